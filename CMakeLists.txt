@@ -1,0 +1,92 @@
+cmake_minimum_required(VERSION 3.16)
+project(quad_dds_testbed CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(fastcdr REQUIRED)
+find_package(fastrtps 2.9 REQUIRED)
+find_package(Catch2 2 REQUIRED)
+find_program(FASTDDSGEN fastddsgen REQUIRED)
+
+# ---- IDL: generated at build time, in the build tree only -------------------
+set(IDL_FILE ${CMAKE_SOURCE_DIR}/idl/quad.idl)
+set(IDL_OUT ${CMAKE_BINARY_DIR}/idl_gen)
+set(IDL_SOURCES ${IDL_OUT}/quad.cxx ${IDL_OUT}/quadPubSubTypes.cxx)
+add_custom_command(
+  OUTPUT ${IDL_SOURCES} ${IDL_OUT}/quad.h ${IDL_OUT}/quadPubSubTypes.h
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${IDL_OUT}
+  COMMAND ${FASTDDSGEN} -replace -d ${IDL_OUT} ${IDL_FILE}
+  DEPENDS ${IDL_FILE}
+  COMMENT "fastddsgen idl/quad.idl"
+  VERBATIM)
+add_library(quad_idl STATIC ${IDL_SOURCES})
+target_include_directories(quad_idl PUBLIC ${IDL_OUT})
+target_link_libraries(quad_idl PUBLIC fastrtps fastcdr)
+set_target_properties(quad_idl PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_compile_options(quad_idl PRIVATE -w)
+# The IDL text is embedded for the recorder's omgidl schema.
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${IDL_FILE})
+file(READ ${IDL_FILE} QUAD_IDL_TEXT)
+configure_file(${CMAKE_SOURCE_DIR}/idl/idl_text.hpp.in ${IDL_OUT}/idl_text.hpp @ONLY)
+
+# ---- pure cores (Eigen, no DDS, no clock) -------------------------------------
+add_library(quad_common STATIC
+  components/common/config.cpp
+  components/common/metrics.cpp)
+target_include_directories(quad_common PUBLIC ${CMAKE_SOURCE_DIR}/components)
+target_link_libraries(quad_common PUBLIC Eigen3::Eigen yaml-cpp)
+
+add_library(quad_plant STATIC components/plant/vehicle_model.cpp components/plant/disturbance.cpp)
+target_link_libraries(quad_plant PUBLIC quad_common)
+add_library(quad_sensors STATIC components/sensors/sensors.cpp)
+target_link_libraries(quad_sensors PUBLIC quad_common)
+add_library(quad_observer STATIC components/observer/disturbance_observer.cpp)
+target_link_libraries(quad_observer PUBLIC quad_common)
+add_library(quad_attitude STATIC components/attitude/mixer.cpp components/attitude/attitude_laws.cpp)
+target_link_libraries(quad_attitude PUBLIC quad_common)
+add_library(quad_position STATIC components/position/position_laws.cpp)
+target_link_libraries(quad_position PUBLIC quad_common)
+add_library(quad_trajectory STATIC components/trajectory/trajectory.cpp)
+target_link_libraries(quad_trajectory PUBLIC quad_common)
+
+add_library(quad_sim STATIC tools/sim/simulation.cpp tools/sim/run_io.cpp)
+target_include_directories(quad_sim PUBLIC ${CMAKE_SOURCE_DIR}/tools)
+target_link_libraries(quad_sim PUBLIC quad_plant quad_sensors quad_observer quad_attitude quad_position quad_trajectory)
+
+add_executable(quadsim tools/quadsim.cpp)
+target_link_libraries(quadsim PRIVATE quad_sim)
+
+# ---- tests -----------------------------------------------------------------------
+enable_testing()
+include(Catch)
+add_library(quad_catch_main STATIC tests/catch_main.cpp)
+target_link_libraries(quad_catch_main PUBLIC Catch2::Catch2)
+
+add_executable(core_tests
+  tests/unit/config_test.cpp
+  tests/unit/vehicle_model_test.cpp
+  tests/unit/mixer_test.cpp
+  tests/unit/observer_test.cpp
+  tests/unit/laws_test.cpp
+  tests/unit/trajectory_test.cpp
+  tests/unit/sensors_test.cpp
+  tests/unit/metrics_test.cpp)
+target_link_libraries(core_tests PRIVATE quad_sim quad_catch_main)
+catch_discover_tests(core_tests TEST_PREFIX "core: ")
+
+add_executable(scenario_tests tests/unit/scenario_test.cpp)
+target_link_libraries(scenario_tests PRIVATE quad_sim quad_catch_main)
+catch_discover_tests(scenario_tests TEST_PREFIX "scenario: ")

@@ -1,0 +1,206 @@
+#include "attitude_laws.hpp"
+
+#include <cmath>
+
+#include "../common/config.hpp"
+
+namespace quad::attitude {
+
+// ---- sliding-mode laws, eq. (17) and (24) ---------------------------------
+
+void SmcAttitudeLaw::configure(const Profile& p, LawForm form, bool use_observer) {
+  vehicle_ = p.vehicle;
+  drag_nominal_ = nominal_drag(p.vehicle);
+  form_ = form;
+  use_observer_ = use_observer;
+  for (int i = 0; i < 3; ++i) {
+    axes_[i].configure(p.gains.attitude, form, supertwisting_, p.gains.practical, p.gains.practical.eps_edot_attitude);
+    rate_filter_[i].configure(form == LawForm::kPractical ? p.gains.practical.gyro_lpf_hz : 0.0);
+  }
+  reset();
+}
+
+void SmcAttitudeLaw::reset() {
+  for (auto& a : axes_) a.reset();
+  for (auto& f : rate_filter_) f.clear();
+}
+
+Vector3 SmcAttitudeLaw::step(const AttitudeInput& in, double dt_s) {
+  Vector3 rates;
+  for (int i = 0; i < 3; ++i) rates[i] = rate_filter_[i].step(in.measured.euler_rates[i], dt_s);
+  // A(chi) with Table 1's drag (ERRATA #1, #2, #4): rotational rows of eq. (3).
+  const Vector6 drift = drift_terms(vehicle_, drag_nominal_, in.measured.velocity, rates, in.sigma_bar);
+  const double inertia[3] = {vehicle_.jx, vehicle_.jy, vehicle_.jz};
+  Vector3 torque;
+  for (int i = 0; i < 3; ++i) {
+    double e = in.measured.attitude[i] - in.setpoint.attitude[i];  // eq. (7)
+    if (i == 2) e = wrap_pi(e);
+    const double e_dot = rates[i] - in.setpoint.rate[i];
+    const double dist = use_observer_ ? in.disturbance_hat[i] : 0.0;
+    const double accel = in.setpoint.acceleration[i] - drift[3 + i] - dist + axes_[i].step(e, e_dot, dt_s);
+    torque[i] = inertia[i] * accel;  // 1/B = J
+  }
+  return torque;
+}
+
+// ---- PID cascade ----------------------------------------------------------
+
+void PidAttitudeLaw::configure(const Profile& p, LawForm, bool) {
+  g_ = p.gains.pid;
+  vehicle_ = p.vehicle;
+  for (int i = 0; i < 3; ++i) {
+    rate_filter_[i].configure(p.gains.practical.gyro_lpf_hz);
+    derivative_filter_[i].configure(30.0);
+  }
+  reset();
+}
+
+void PidAttitudeLaw::reset() {
+  integral_.setZero();
+  has_prev_ = false;
+  for (auto& f : rate_filter_) f.clear();
+  for (auto& f : derivative_filter_) f.clear();
+}
+
+Vector3 PidAttitudeLaw::step(const AttitudeInput& in, double dt_s) {
+  const double inertia[3] = {vehicle_.jx, vehicle_.jy, vehicle_.jz};
+  Vector3 torque;
+  for (int i = 0; i < 3; ++i) {
+    const double rate = rate_filter_[i].step(in.measured.euler_rates[i], dt_s);
+    double att_error = in.setpoint.attitude[i] - in.measured.attitude[i];
+    if (i == 2) att_error = wrap_pi(att_error);
+    const double rate_sp = g_.att_p[i] * att_error + in.setpoint.rate[i];
+    const double rate_error = rate_sp - rate;
+    integral_[i] = clamp_abs(integral_[i] + g_.rate_i[i] * rate_error * dt_s, g_.integrator_limit);
+    const double deriv = has_prev_ && dt_s > 0 ? (rate_error - prev_rate_error_[i]) / dt_s : 0.0;
+    prev_rate_error_[i] = rate_error;
+    const double d_term = g_.rate_d[i] * derivative_filter_[i].step(deriv, dt_s);
+    torque[i] = inertia[i] * (g_.rate_p[i] * rate_error + integral_[i] + d_term + in.setpoint.acceleration[i]);
+  }
+  has_prev_ = true;
+  return torque;
+}
+
+// ---- registry ---------------------------------------------------------------
+
+std::unique_ptr<AttitudeLaw> make_attitude_law(const std::string& name) {
+  if (name == "stntsmc") return std::make_unique<SmcAttitudeLaw>(true);
+  if (name == "ntsmc") return std::make_unique<SmcAttitudeLaw>(false);
+  if (name == "pid") return std::make_unique<PidAttitudeLaw>();
+  return nullptr;
+}
+
+namespace {
+int law_index(const std::string& name) {
+  for (size_t i = 0; i < kAttitudeLawNames.size(); ++i)
+    if (name == kAttitudeLawNames[i]) return static_cast<int>(i);
+  return -1;
+}
+}  // namespace
+
+// ---- controller -------------------------------------------------------------
+
+void AttitudeController::configure(const Profile& profile) {
+  profile_ = profile;
+  for (size_t i = 0; i < laws_.size(); ++i) laws_[i] = make_attitude_law(kAttitudeLawNames[i]);
+  active_ = law_index(profile.controller.attitude);
+  if (active_ < 0) throw ConfigError("controller.attitude: unknown law '" + profile.controller.attitude + "'");
+  form_ = profile.controller.form == "paper" ? LawForm::kPaper : LawForm::kPractical;
+  use_observer_ = profile.controller.observer;
+  mixer_.configure(profile.vehicle);
+  configure_laws();
+  reset();
+}
+
+void AttitudeController::configure_laws() {
+  for (auto& law : laws_) law->configure(profile_, form_, use_observer_);
+}
+
+bool AttitudeController::request(const std::string& law, const std::string& form, std::string* reason) {
+  const int idx = law.empty() ? active_ : law_index(law);
+  if (idx < 0) {
+    if (reason) *reason = "unknown attitude law '" + law + "' (stntsmc, ntsmc, pid)";
+    return false;
+  }
+  LawForm f = form_;
+  if (form == "paper") f = LawForm::kPaper;
+  else if (form == "practical") f = LawForm::kPractical;
+  else if (!form.empty()) {
+    if (reason) *reason = "unknown form '" + form + "' (paper, practical)";
+    return false;
+  }
+  pending_ = idx;
+  pending_form_ = f;
+  if (reason) *reason = std::string("switching to ") + kAttitudeLawNames[idx] + " (" + to_string(f) + ")";
+  return true;
+}
+
+bool AttitudeController::set_gain(const std::string& key, double value, std::string* reason) {
+  if (!std::isfinite(value)) {
+    if (reason) *reason = "gain '" + key + "' must be finite";
+    return false;
+  }
+  Profile candidate = profile_;
+  try {
+    set_key(candidate, key.find('.') == std::string::npos ? "gains.attitude." + key : key,
+            std::to_string(value));
+  } catch (const ConfigError& e) {
+    if (reason) *reason = e.what();
+    return false;
+  }
+  profile_ = candidate;
+  pending_ = active_;  // reconfigure at the next tick, bumpless
+  pending_form_ = form_;
+  return true;
+}
+
+void AttitudeController::reset() {
+  for (auto& law : laws_) law->reset();
+  bumpless_offset_.setZero();
+  last_torque_.setZero();
+  started_ = false;
+  pending_ = -1;
+}
+
+AttitudeOutput AttitudeController::step(const AttitudeInput& in_raw, double dt_s) {
+  AttitudeInput in = in_raw;
+  // The setpoint arrives at the position rate: extrapolate it to now with its
+  // own derivatives (no finite differences, ERRATA #8).
+  const double age = std::clamp(in.sim_time - in.setpoint.sim_time, 0.0, 0.02);
+  in.setpoint.attitude += in.setpoint.rate * age + 0.5 * in.setpoint.acceleration * age * age;
+  in.setpoint.rate += in.setpoint.acceleration * age;
+
+  // The hand-over offset decays from the tick after the swap on.
+  const double tau = profile_.gains.practical.bumpless_tau_s;
+  bumpless_offset_ = tau > 0.0 ? Vector3(bumpless_offset_ * std::exp(-dt_s / tau)) : Vector3::Zero();
+  if (pending_ >= 0) {  // swap at the start of the tick (Crazyflie, ros2_control)
+    const bool reconfigure = form_ != pending_form_ || pending_ == active_;
+    form_ = pending_form_;
+    if (reconfigure) configure_laws();
+    active_ = pending_;
+    laws_[active_]->reset();
+    pending_ = -1;
+    if (started_) {
+      const Vector3 fresh = laws_[active_]->step(in, dt_s);
+      laws_[active_]->reset();
+      bumpless_offset_ = last_torque_ - fresh;
+    }
+  }
+  Vector3 torque = laws_[active_]->step(in, dt_s) + bumpless_offset_;
+
+  AttitudeOutput out;
+  out.desired << in.setpoint.thrust_u1, torque;
+  if (!out.desired.allFinite()) {  // a NaN never reaches the plant
+    out.input_fault = true;
+    out.desired = last_good_;
+    laws_[active_]->reset();
+  } else {
+    last_good_ = out.desired;
+    last_torque_ = torque;
+  }
+  started_ = true;
+  out.mix = mixer_.mix(out.desired);
+  return out;
+}
+
+}  // namespace quad::attitude

@@ -1,0 +1,120 @@
+// Attitude laws behind one interface, and the attitude controller core that
+// owns a table of them (Crazyflie-style), swaps between ticks with a bumpless
+// hand-over (ros2_control-style) and ends in the mixer. Pure core.
+#pragma once
+#include <array>
+#include <memory>
+#include <string>
+
+#include "../common/dynamics.hpp"
+#include "../common/params.hpp"
+#include "../common/sliding_mode.hpp"
+#include "mixer.hpp"
+
+namespace quad::attitude {
+
+struct AttitudeSetpointData {
+  Vector3 attitude = Vector3::Zero();      // phi_d, theta_d, psi_d [rad]
+  Vector3 rate = Vector3::Zero();          // [rad/s]
+  Vector3 acceleration = Vector3::Zero();  // [rad/s^2]
+  double thrust_u1 = 0.0;                  // [N]
+  double sim_time = 0.0;                   // [s] time the setpoint refers to
+};
+
+struct AttitudeInput {
+  RigidState measured;                  // attitude and Euler rates are used
+  AttitudeSetpointData setpoint;
+  Vector3 disturbance_hat = Vector3::Zero();  // Delta-hat phi, theta, psi [rad/s^2]
+  double sigma_bar = 0.0;               // of the last command [rad/s]
+  double sim_time = 0.0;                // now [s]
+};
+
+// One law: torques U_phi, U_theta, U_psi [N m] from the input.
+class AttitudeLaw {
+ public:
+  virtual ~AttitudeLaw() = default;
+  virtual const char* name() const = 0;
+  virtual void configure(const Profile& profile, LawForm form, bool use_observer) = 0;
+  virtual void reset() = 0;
+  virtual Vector3 step(const AttitudeInput& in, double dt_s) = 0;
+};
+
+// ntsmc (eq. 17) or stntsmc (eq. 24) depending on `supertwisting`.
+class SmcAttitudeLaw final : public AttitudeLaw {
+ public:
+  explicit SmcAttitudeLaw(bool supertwisting) : supertwisting_(supertwisting) {}
+  const char* name() const override { return supertwisting_ ? "stntsmc" : "ntsmc"; }
+  void configure(const Profile& profile, LawForm form, bool use_observer) override;
+  void reset() override;
+  Vector3 step(const AttitudeInput& in, double dt_s) override;
+
+ private:
+  bool supertwisting_;
+  bool use_observer_ = true;
+  LawForm form_ = LawForm::kPractical;
+  VehicleParams vehicle_;
+  Vector6 drag_nominal_ = Vector6::Zero();
+  SlidingModeAxis axes_[3];
+  LowPass rate_filter_[3];
+};
+
+// PX4-style: P on attitude -> PID on rate; ignores Delta-hat.
+class PidAttitudeLaw final : public AttitudeLaw {
+ public:
+  const char* name() const override { return "pid"; }
+  void configure(const Profile& profile, LawForm form, bool use_observer) override;
+  void reset() override;
+  Vector3 step(const AttitudeInput& in, double dt_s) override;
+
+ private:
+  PidGains g_;
+  VehicleParams vehicle_;
+  Vector3 integral_ = Vector3::Zero();
+  Vector3 prev_rate_error_ = Vector3::Zero();
+  bool has_prev_ = false;
+  LowPass rate_filter_[3];
+  LowPass derivative_filter_[3];
+};
+
+// Names of the registered laws (the registry).
+constexpr std::array<const char*, 3> kAttitudeLawNames{"stntsmc", "ntsmc", "pid"};
+std::unique_ptr<AttitudeLaw> make_attitude_law(const std::string& name);  // nullptr if unknown
+
+struct AttitudeOutput {
+  MixerResult mix;
+  Wrench desired = Wrench::Zero();
+  bool input_fault = false;   // a non-finite value was replaced by the last good command
+};
+
+class AttitudeController {
+ public:
+  // Builds every law once (no allocation later); selects profile.controller.attitude.
+  void configure(const Profile& profile);
+  // Switches law/form at the next step, seeded from the current command (bumpless).
+  // Returns false with a reason for an unknown law or form.
+  bool request(const std::string& law, const std::string& form, std::string* reason);
+  // Sets a gain of this controller's profile (e.g. "gains.attitude.tau1") and
+  // reconfigures the laws; validation as for the profile. False + reason on error.
+  bool set_gain(const std::string& key, double value, std::string* reason);
+  void reset();
+  AttitudeOutput step(const AttitudeInput& in, double dt_s);
+
+  const char* active_law() const { return laws_[active_]->name(); }
+  LawForm form() const { return form_; }
+  const Profile& profile() const { return profile_; }
+
+ private:
+  void configure_laws();
+  Profile profile_;
+  std::array<std::unique_ptr<AttitudeLaw>, kAttitudeLawNames.size()> laws_;
+  int active_ = 0, pending_ = -1;
+  LawForm form_ = LawForm::kPractical, pending_form_ = LawForm::kPractical;
+  bool use_observer_ = true;
+  Mixer mixer_;
+  Vector3 last_torque_ = Vector3::Zero();
+  Vector3 bumpless_offset_ = Vector3::Zero();
+  Wrench last_good_ = Wrench::Zero();
+  bool started_ = false;
+};
+
+}  // namespace quad::attitude

@@ -1,0 +1,379 @@
+#include "config.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <map>
+#include <set>
+#include <sstream>
+
+namespace quad {
+namespace {
+
+// One declared key: how to set it from YAML and how to print it.
+struct KeyBinding {
+  std::string unit;
+  std::string range;
+  std::function<void(Profile&, const YAML::Node&, const std::string& key)> set;
+  std::function<void(const Profile&, YAML::Emitter&)> emit;
+};
+
+using Registry = std::map<std::string, KeyBinding>;
+
+[[noreturn]] void fail(const std::string& key, const std::string& why) {
+  throw ConfigError("config key '" + key + "': " + why);
+}
+
+double as_double(const YAML::Node& n, const std::string& key) {
+  if (!n.IsScalar()) fail(key, "expected a number");
+  try {
+    const std::string s = n.as<std::string>();
+    size_t pos = 0;
+    const double v = std::stod(s, &pos);
+    if (pos != s.size()) fail(key, "expected a number, got '" + s + "'");
+    if (!std::isfinite(v)) fail(key, "value must be finite, got '" + s + "'");
+    return v;
+  } catch (const std::logic_error&) {
+    fail(key, "expected a number, got '" + n.as<std::string>() + "'");
+  }
+}
+
+void add_double(Registry& r, const std::string& key, std::function<double&(Profile&)> ref,
+                double lo, double hi, const std::string& unit) {
+  std::ostringstream range;
+  range << "[" << lo << ", " << hi << "]";
+  r[key] = KeyBinding{
+      unit, range.str(),
+      [ref, lo, hi, range = range.str()](Profile& p, const YAML::Node& n, const std::string& k) {
+        const double v = as_double(n, k);
+        if (v < lo || v > hi) {
+          std::ostringstream m;
+          m << "value " << v << " out of range " << range;
+          fail(k, m.str());
+        }
+        ref(p) = v;
+      },
+      [ref](const Profile& p, YAML::Emitter& e) { e << ref(const_cast<Profile&>(p)); }};
+}
+
+void add_int(Registry& r, const std::string& key, std::function<int&(Profile&)> ref, int lo,
+             int hi, const std::string& unit) {
+  std::ostringstream range;
+  range << "[" << lo << ", " << hi << "]";
+  r[key] = KeyBinding{unit, range.str(),
+                      [ref, lo, hi, range = range.str()](Profile& p, const YAML::Node& n,
+                                                         const std::string& k) {
+                        const double v = as_double(n, k);
+                        if (v != std::floor(v)) fail(k, "expected an integer");
+                        if (v < lo || v > hi) fail(k, "value out of range " + range);
+                        ref(p) = static_cast<int>(v);
+                      },
+                      [ref](const Profile& p, YAML::Emitter& e) {
+                        e << ref(const_cast<Profile&>(p));
+                      }};
+}
+
+void add_bool(Registry& r, const std::string& key, std::function<bool&(Profile&)> ref) {
+  r[key] = KeyBinding{"", "true|false|on|off",
+                      [ref](Profile& p, const YAML::Node& n, const std::string& k) {
+                        if (!n.IsScalar()) fail(k, "expected true/false");
+                        const std::string s = n.as<std::string>();
+                        if (s == "true" || s == "on" || s == "yes" || s == "1") ref(p) = true;
+                        else if (s == "false" || s == "off" || s == "no" || s == "0") ref(p) = false;
+                        else fail(k, "expected true/false (or on/off), got '" + s + "'");
+                      },
+                      [ref](const Profile& p, YAML::Emitter& e) {
+                        e << ref(const_cast<Profile&>(p));
+                      }};
+}
+
+void add_string(Registry& r, const std::string& key, std::function<std::string&(Profile&)> ref,
+                std::vector<std::string> choices) {
+  std::string range;
+  for (const auto& c : choices) range += (range.empty() ? "" : "|") + c;
+  r[key] = KeyBinding{"", range.empty() ? "text" : range,
+                      [ref, choices, range](Profile& p, const YAML::Node& n, const std::string& k) {
+                        if (!n.IsScalar()) fail(k, "expected a string");
+                        const std::string s = n.as<std::string>();
+                        if (!choices.empty() &&
+                            std::find(choices.begin(), choices.end(), s) == choices.end())
+                          fail(k, "unknown value '" + s + "', expected one of " + range);
+                        ref(p) = s;
+                      },
+                      [ref](const Profile& p, YAML::Emitter& e) {
+                        e << ref(const_cast<Profile&>(p));
+                      }};
+}
+
+template <size_t N>
+void add_array(Registry& r, const std::string& key,
+               std::function<std::array<double, N>&(Profile&)> ref, double lo, double hi,
+               const std::string& unit) {
+  std::ostringstream range;
+  range << N << " values in [" << lo << ", " << hi << "]";
+  r[key] = KeyBinding{
+      unit, range.str(),
+      [ref, lo, hi, range = range.str()](Profile& p, const YAML::Node& n, const std::string& k) {
+        std::array<double, N> out{};
+        if (n.IsScalar()) {  // one value for every element
+          out.fill(as_double(n, k));
+        } else if (n.IsSequence() && n.size() == N) {
+          for (size_t i = 0; i < N; ++i) out[i] = as_double(n[i], k);
+        } else {
+          fail(k, "expected " + std::to_string(N) + " numbers");
+        }
+        for (double v : out)
+          if (v < lo || v > hi) fail(k, "value out of range " + range);
+        ref(p) = out;
+      },
+      [ref](const Profile& p, YAML::Emitter& e) {
+        e << YAML::Flow << YAML::BeginSeq;
+        for (double v : ref(const_cast<Profile&>(p))) e << v;
+        e << YAML::EndSeq;
+      }};
+}
+
+void add_smc(Registry& r, const std::string& prefix, std::function<SmcGains&(Profile&)> g) {
+  add_double(r, prefix + ".kappa", [g](Profile& p) -> double& { return g(p).kappa; }, 1e-6, 1e3, "-");
+  add_double(r, prefix + ".gamma", [g](Profile& p) -> double& { return g(p).gamma; }, 1.0001, 1.9999, "-");
+  add_double(r, prefix + ".tau1", [g](Profile& p) -> double& { return g(p).tau1; }, 0, 1e6, "1/s^2");
+  add_double(r, prefix + ".tau2", [g](Profile& p) -> double& { return g(p).tau2; }, 0, 1e4, "acc");
+  add_double(r, prefix + ".beta1", [g](Profile& p) -> double& { return g(p).beta1; }, 0, 1e4, "-");
+  add_double(r, prefix + ".beta2", [g](Profile& p) -> double& { return g(p).beta2; }, 0, 1e4, "-");
+}
+
+const Registry& registry() {
+  static const Registry reg = [] {
+    Registry r;
+    using P = Profile;
+    // vehicle (Table 1)
+    add_double(r, "vehicle.mass_kg", [](P& p) -> double& { return p.vehicle.mass_kg; }, 0.01, 100, "kg");
+    add_double(r, "vehicle.jx", [](P& p) -> double& { return p.vehicle.jx; }, 1e-6, 10, "kg m^2");
+    add_double(r, "vehicle.jy", [](P& p) -> double& { return p.vehicle.jy; }, 1e-6, 10, "kg m^2");
+    add_double(r, "vehicle.jz", [](P& p) -> double& { return p.vehicle.jz; }, 1e-6, 10, "kg m^2");
+    add_double(r, "vehicle.arm_m", [](P& p) -> double& { return p.vehicle.arm_m; }, 0.01, 5, "m");
+    add_double(r, "vehicle.g", [](P& p) -> double& { return p.vehicle.g; }, 0, 30, "m/s^2");
+    add_array<3>(r, "vehicle.k_trans", [](P& p) -> std::array<double, 3>& { return p.vehicle.k_trans; }, 0, 10, "N s/m");
+    add_array<3>(r, "vehicle.k_rot", [](P& p) -> std::array<double, 3>& { return p.vehicle.k_rot; }, 0, 1, "N m s^2");
+    add_double(r, "vehicle.b_thrust", [](P& p) -> double& { return p.vehicle.b_thrust; }, 1e-9, 1, "N s^2");
+    add_double(r, "vehicle.d_drag", [](P& p) -> double& { return p.vehicle.d_drag; }, 1e-10, 1, "N m s^2");
+    add_double(r, "vehicle.jr", [](P& p) -> double& { return p.vehicle.jr; }, 0, 1, "kg m^2");
+    add_double(r, "vehicle.rotor_min_rad_s", [](P& p) -> double& { return p.vehicle.rotor_min_rad_s; }, 0, 1e4, "rad/s");
+    add_double(r, "vehicle.rotor_max_rad_s", [](P& p) -> double& { return p.vehicle.rotor_max_rad_s; }, 1, 1e4, "rad/s");
+    add_double(r, "vehicle.motor_tau_s", [](P& p) -> double& { return p.vehicle.motor_tau_s; }, 0, 1, "s");
+    // gains (Table 2, ERRATA #15)
+    add_smc(r, "gains.position", [](P& p) -> SmcGains& { return p.gains.position; });
+    add_smc(r, "gains.attitude", [](P& p) -> SmcGains& { return p.gains.attitude; });
+    add_double(r, "gains.practical.eps_edot_attitude", [](P& p) -> double& { return p.gains.practical.eps_edot_attitude; }, 1e-9, 100, "rad/s");
+    add_double(r, "gains.practical.eps_edot_position", [](P& p) -> double& { return p.gains.practical.eps_edot_position; }, 1e-9, 100, "m/s");
+    add_double(r, "gains.practical.eps_sigma", [](P& p) -> double& { return p.gains.practical.eps_sigma; }, 1e-9, 10, "-");
+    add_double(r, "gains.practical.gyro_lpf_hz", [](P& p) -> double& { return p.gains.practical.gyro_lpf_hz; }, 0, 1e4, "Hz");
+    add_double(r, "gains.practical.vel_lpf_hz", [](P& p) -> double& { return p.gains.practical.vel_lpf_hz; }, 0, 1e4, "Hz");
+    add_double(r, "gains.practical.st_integral_limit", [](P& p) -> double& { return p.gains.practical.st_integral_limit; }, 0, 1e4, "acc");
+    add_double(r, "gains.practical.bumpless_tau_s", [](P& p) -> double& { return p.gains.practical.bumpless_tau_s; }, 0, 100, "s");
+    using A3 = std::array<double, 3>;
+    add_array<3>(r, "gains.pid.pos_p", [](P& p) -> A3& { return p.gains.pid.pos_p; }, 0, 1e3, "1/s");
+    add_array<3>(r, "gains.pid.vel_p", [](P& p) -> A3& { return p.gains.pid.vel_p; }, 0, 1e3, "1/s");
+    add_array<3>(r, "gains.pid.vel_i", [](P& p) -> A3& { return p.gains.pid.vel_i; }, 0, 1e3, "1/s^2");
+    add_array<3>(r, "gains.pid.vel_d", [](P& p) -> A3& { return p.gains.pid.vel_d; }, 0, 1e3, "-");
+    add_array<3>(r, "gains.pid.att_p", [](P& p) -> A3& { return p.gains.pid.att_p; }, 0, 1e3, "1/s");
+    add_array<3>(r, "gains.pid.rate_p", [](P& p) -> A3& { return p.gains.pid.rate_p; }, 0, 1e4, "1/s");
+    add_array<3>(r, "gains.pid.rate_i", [](P& p) -> A3& { return p.gains.pid.rate_i; }, 0, 1e4, "1/s^2");
+    add_array<3>(r, "gains.pid.rate_d", [](P& p) -> A3& { return p.gains.pid.rate_d; }, 0, 1e3, "-");
+    add_double(r, "gains.pid.integrator_limit", [](P& p) -> double& { return p.gains.pid.integrator_limit; }, 0, 1e3, "acc");
+    // observer (eq. 6)
+    add_array<6>(r, "observer.gain_l", [](P& p) -> Vec6& { return p.observer.gain_l; }, 1e-3, 1e4, "1/s");
+    add_double(r, "observer.output_lpf_hz", [](P& p) -> double& { return p.observer.output_lpf_hz; }, 0, 1e4, "Hz");
+    // limits
+    add_double(r, "limits.tilt_max_deg", [](P& p) -> double& { return p.limits.tilt_max_deg; }, 1, 80, "deg");
+    add_double(r, "limits.uz_floor_g", [](P& p) -> double& { return p.limits.uz_floor_g; }, 0.01, 1, "g");
+    add_double(r, "limits.cmd_filter_wn", [](P& p) -> double& { return p.limits.cmd_filter_wn; }, 1, 1e4, "rad/s");
+    add_double(r, "limits.cmd_filter_zeta", [](P& p) -> double& { return p.limits.cmd_filter_zeta; }, 0.1, 5, "-");
+    add_double(r, "limits.cmd_filter_rate_max", [](P& p) -> double& { return p.limits.cmd_filter_rate_max; }, 0.01, 1e4, "rad/s");
+    add_double(r, "limits.cmd_filter_acc_max", [](P& p) -> double& { return p.limits.cmd_filter_acc_max; }, 0.01, 1e6, "rad/s^2");
+    // rates
+    add_double(r, "rates.plant_hz", [](P& p) -> double& { return p.rates.plant_hz; }, 10, 10000, "Hz");
+    add_int(r, "rates.plant_substeps", [](P& p) -> int& { return p.rates.plant_substeps; }, 1, 100, "-");
+    add_double(r, "rates.sensors_hz", [](P& p) -> double& { return p.rates.sensors_hz; }, 1, 10000, "Hz");
+    add_double(r, "rates.observer_hz", [](P& p) -> double& { return p.rates.observer_hz; }, 1, 10000, "Hz");
+    add_double(r, "rates.attitude_hz", [](P& p) -> double& { return p.rates.attitude_hz; }, 1, 10000, "Hz");
+    add_double(r, "rates.position_hz", [](P& p) -> double& { return p.rates.position_hz; }, 1, 10000, "Hz");
+    add_double(r, "rates.trajectory_hz", [](P& p) -> double& { return p.rates.trajectory_hz; }, 1, 10000, "Hz");
+    add_double(r, "rates.health_hz", [](P& p) -> double& { return p.rates.health_hz; }, 0.1, 100, "Hz");
+    // sensors
+    add_bool(r, "sensors.noise", [](P& p) -> bool& { return p.sensors.noise; });
+    add_double(r, "sensors.position_std_m", [](P& p) -> double& { return p.sensors.position_std_m; }, 0, 10, "m");
+    add_double(r, "sensors.velocity_std_m_s", [](P& p) -> double& { return p.sensors.velocity_std_m_s; }, 0, 10, "m/s");
+    add_double(r, "sensors.attitude_std_rad", [](P& p) -> double& { return p.sensors.attitude_std_rad; }, 0, 1, "rad");
+    add_double(r, "sensors.rate_std_rad_s", [](P& p) -> double& { return p.sensors.rate_std_rad_s; }, 0, 10, "rad/s");
+    add_double(r, "sensors.accel_std_m_s2", [](P& p) -> double& { return p.sensors.accel_std_m_s2; }, 0, 100, "m/s^2");
+    add_double(r, "sensors.gyro_bias_walk", [](P& p) -> double& { return p.sensors.gyro_bias_walk; }, 0, 1, "rad/s/sqrt(s)");
+    // scenario
+    add_string(r, "scenario.name", [](P& p) -> std::string& { return p.scenario.name; }, {"hover", "square", "figure8", "waypoints"});
+    add_string(r, "scenario.extra_disturbance", [](P& p) -> std::string& { return p.scenario.extra_disturbance; }, {});
+    add_string(r, "scenario.waypoint_file", [](P& p) -> std::string& { return p.scenario.waypoint_file; }, {});
+    add_double(r, "scenario.duration_s", [](P& p) -> double& { return p.scenario.duration_s; }, 0.1, 86400, "s");
+    add_array<2>(r, "scenario.window_s", [](P& p) -> std::array<double, 2>& { return p.scenario.window_s; }, 0, 86400, "s");
+    add_bool(r, "scenario.disturbance", [](P& p) -> bool& { return p.scenario.disturbance; });
+    add_string(r, "scenario.random_drag", [](P& p) -> std::string& { return p.scenario.random_drag; }, {"auto", "on", "off"});
+    add_double(r, "scenario.drag_redraw_s", [](P& p) -> double& { return p.scenario.drag_redraw_s; }, 0.001, 1e4, "s");
+    add_double(r, "scenario.kmax_trans", [](P& p) -> double& { return p.scenario.kmax_trans; }, 0, 100, "N s/m");
+    add_double(r, "scenario.kmax_rot", [](P& p) -> double& { return p.scenario.kmax_rot; }, 0, 1, "N m s^2");
+    add_double(r, "scenario.takeoff_height_m", [](P& p) -> double& { return p.scenario.takeoff_height_m; }, 0, 1000, "m");
+    add_double(r, "scenario.takeoff_time_s", [](P& p) -> double& { return p.scenario.takeoff_time_s; }, 0.1, 1000, "s");
+    // controller
+    add_string(r, "controller.attitude", [](P& p) -> std::string& { return p.controller.attitude; }, {"stntsmc", "ntsmc", "pid"});
+    add_string(r, "controller.position", [](P& p) -> std::string& { return p.controller.position; }, {"stntsmc", "ntsmc", "pid"});
+    add_string(r, "controller.form", [](P& p) -> std::string& { return p.controller.form; }, {"paper", "practical"});
+    add_bool(r, "controller.observer", [](P& p) -> bool& { return p.controller.observer; });
+    add_double(r, "controller.latency_ms", [](P& p) -> double& { return p.controller.latency_ms; }, 0, 1000, "ms");
+    // failsafe
+    add_double(r, "failsafe.cmd_timeout_ms", [](P& p) -> double& { return p.failsafe.cmd_timeout_ms; }, 1, 1e5, "ms");
+    add_double(r, "failsafe.hold_ms", [](P& p) -> double& { return p.failsafe.hold_ms; }, 0, 1e5, "ms");
+    add_double(r, "failsafe.descent_rate_m_s", [](P& p) -> double& { return p.failsafe.descent_rate_m_s; }, 0.01, 10, "m/s");
+    // runtime
+    add_int(r, "runtime.domain_id", [](P& p) -> int& { return p.runtime.domain_id; }, 0, 232, "-");
+    add_string(r, "runtime.qos_file", [](P& p) -> std::string& { return p.runtime.qos_file; }, {});
+    add_string(r, "runtime.participant_profile", [](P& p) -> std::string& { return p.runtime.participant_profile; }, {});
+    add_bool(r, "runtime.realtime", [](P& p) -> bool& { return p.runtime.realtime; });
+    add_int(r, "runtime.rt_priority", [](P& p) -> int& { return p.runtime.rt_priority; }, 1, 99, "-");
+    add_string(r, "runtime.trigger", [](P& p) -> std::string& { return p.runtime.trigger; }, {"timer", "input"});
+    add_string(r, "runtime.instance", [](P& p) -> std::string& { return p.runtime.instance; }, {});
+    add_int(r, "runtime.ownership_strength", [](P& p) -> int& { return p.runtime.ownership_strength; }, 0, 1000000, "-");
+    r["seed"] = KeyBinding{"-", "[0, 2^32)",
+                           [](P& p, const YAML::Node& n, const std::string& k) {
+                             const double v = as_double(n, k);
+                             if (v < 0 || v >= 4294967296.0 || v != std::floor(v))
+                               fail(k, "expected a non-negative integer");
+                             p.seed = static_cast<unsigned long>(v);
+                           },
+                           [](const P& p, YAML::Emitter& e) { e << p.seed; }};
+    return r;
+  }();
+  return reg;
+}
+
+void apply_node(Profile& p, const YAML::Node& node, const std::string& prefix) {
+  const Registry& reg = registry();
+  if (!prefix.empty()) {
+    auto it = reg.find(prefix);
+    if (it != reg.end()) {
+      it->second.set(p, node, prefix);
+      return;
+    }
+  }
+  if (!node.IsMap()) {
+    if (prefix.empty()) throw ConfigError("profile: the top level must be a mapping of sections");
+    fail(prefix, "unknown key");
+  }
+  for (const auto& kv : node) {
+    const std::string key = kv.first.as<std::string>();
+    apply_node(p, kv.second, prefix.empty() ? key : prefix + "." + key);
+  }
+}
+
+}  // namespace
+
+void set_key(Profile& profile, const std::string& key, const std::string& value_text) {
+  const Registry& reg = registry();
+  auto it = reg.find(key);
+  if (it == reg.end()) fail(key, "unknown key (see --help-keys)");
+  YAML::Node node;
+  try {
+    node = YAML::Load(value_text);
+  } catch (const YAML::Exception& e) {
+    fail(key, std::string("cannot parse value: ") + e.what());
+  }
+  if (!node.IsDefined() || node.IsNull()) fail(key, "missing value");
+  it->second.set(profile, node, key);
+}
+
+void apply_override(Profile& profile, const std::string& assignment) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw ConfigError("override '" + assignment + "': expected key=value");
+  set_key(profile, assignment.substr(0, eq), assignment.substr(eq + 1));
+}
+
+void validate(const Profile& p) {
+  auto divides = [&](double hz, const char* key) {
+    const double ratio = p.rates.plant_hz / hz;
+    if (hz > p.rates.plant_hz || std::abs(ratio - std::round(ratio)) > 1e-9)
+      fail(key, "rate must divide rates.plant_hz evenly");
+  };
+  divides(p.rates.sensors_hz, "rates.sensors_hz");
+  divides(p.rates.observer_hz, "rates.observer_hz");
+  divides(p.rates.attitude_hz, "rates.attitude_hz");
+  divides(p.rates.position_hz, "rates.position_hz");
+  divides(p.rates.trajectory_hz, "rates.trajectory_hz");
+  if (p.scenario.window_s[0] >= p.scenario.window_s[1])
+    fail("scenario.window_s", "start must be before end");
+  if (p.vehicle.rotor_min_rad_s >= p.vehicle.rotor_max_rad_s)
+    fail("vehicle.rotor_min_rad_s", "must be below vehicle.rotor_max_rad_s");
+  if (p.scenario.name == "waypoints" && p.scenario.waypoint_file.empty())
+    fail("scenario.waypoint_file", "required when scenario.name is waypoints");
+  const double hover_thrust = p.vehicle.mass_kg * p.vehicle.g;
+  const double max_thrust = 4 * p.vehicle.b_thrust * p.vehicle.rotor_max_rad_s * p.vehicle.rotor_max_rad_s;
+  if (max_thrust <= hover_thrust)
+    fail("vehicle.rotor_max_rad_s", "the rotors cannot lift the vehicle (max thrust <= m g)");
+}
+
+Profile load_profile(const std::string& file, const std::vector<std::string>& overrides) {
+  Profile p;
+  if (!file.empty()) {
+    YAML::Node root;
+    try {
+      root = YAML::LoadFile(file);
+    } catch (const YAML::BadFile&) {
+      throw ConfigError("profile '" + file + "': cannot open file");
+    } catch (const YAML::Exception& e) {
+      throw ConfigError("profile '" + file + "': malformed YAML: " + e.what());
+    }
+    try {
+      if (!root.IsNull()) apply_node(p, root, "");
+    } catch (const ConfigError& e) {
+      throw ConfigError("profile '" + file + "': " + e.what());
+    } catch (const YAML::Exception& e) {
+      throw ConfigError("profile '" + file + "': " + e.what());
+    }
+  }
+  for (const auto& o : overrides) apply_override(p, o);
+  validate(p);
+  return p;
+}
+
+std::string profile_to_yaml(const Profile& p) {
+  // Nested output from the dotted keys (they are sorted, so sections group).
+  YAML::Emitter e;
+  e << YAML::BeginMap;
+  std::vector<std::string> open;
+  for (const auto& [key, binding] : registry()) {
+    std::vector<std::string> parts;
+    std::stringstream ss(key);
+    std::string part;
+    while (std::getline(ss, part, '.')) parts.push_back(part);
+    size_t common = 0;
+    while (common < open.size() && common + 1 < parts.size() && open[common] == parts[common]) ++common;
+    while (open.size() > common) { e << YAML::EndMap; open.pop_back(); }
+    for (size_t i = common; i + 1 < parts.size(); ++i) {
+      e << YAML::Key << parts[i] << YAML::Value << YAML::BeginMap;
+      open.push_back(parts[i]);
+    }
+    e << YAML::Key << parts.back() << YAML::Value;
+    binding.emit(p, e);
+  }
+  while (!open.empty()) { e << YAML::EndMap; open.pop_back(); }
+  e << YAML::EndMap;
+  return std::string(e.c_str()) + "\n";
+}
+
+std::string describe_keys() {
+  std::ostringstream out;
+  for (const auto& [key, b] : registry())
+    out << "  " << key << "  " << b.range << (b.unit.empty() || b.unit == "-" ? "" : "  [" + b.unit + "]") << "\n";
+  return out.str();
+}
+
+}  // namespace quad

@@ -1,0 +1,37 @@
+// Profile loading: YAML files and `key=value` overrides onto quad::Profile.
+// Every key is declared once (config.cpp) with its type, range and unit;
+// unknown keys, wrong types and out-of-range values raise ConfigError naming
+// the key. No DDS, no clock.
+#pragma once
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "params.hpp"
+
+namespace quad {
+
+struct ConfigError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// Loads `file` (may be empty: defaults) and applies `overrides` ("a.b=v").
+// Throws ConfigError with a message naming the file and key.
+Profile load_profile(const std::string& file, const std::vector<std::string>& overrides);
+
+// Applies one "key=value" to a profile (same validation as the file).
+void apply_override(Profile& profile, const std::string& assignment);
+
+// Sets one key from its text value (YAML scalar or flow list like "[1,2,3]").
+void set_key(Profile& profile, const std::string& key, const std::string& value_text);
+
+// The whole profile as YAML (the copy a run folder keeps).
+std::string profile_to_yaml(const Profile& profile);
+
+// Every known key with its unit and range, one per line (for --help).
+std::string describe_keys();
+
+// Cross-field checks (rates divide the plant rate, window inside duration...).
+void validate(const Profile& profile);
+
+}  // namespace quad

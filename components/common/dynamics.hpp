@@ -1,0 +1,118 @@
+// The paper's model, eq. (1) in the state-space form of eq. (3), with ERRATA
+// #1-#4 (drag acts on the rate, opposes motion; y row from eq. (1)).
+// One place owns these terms: the plant integrates them with the true drag
+// and disturbance, the observer and the laws use them with Table 1's K.
+#pragma once
+#include <Eigen/Core>
+
+#include "params.hpp"
+
+namespace quad {
+
+using Vector3 = Eigen::Vector3d;
+using Vector4 = Eigen::Vector4d;
+using Vector6 = Eigen::Matrix<double, 6, 1>;  // [x, y, z, phi, theta, psi]
+
+// Rigid-body state: chi of eq. (2), grouped.
+struct RigidState {
+  Vector3 position = Vector3::Zero();     // [m]
+  Vector3 velocity = Vector3::Zero();     // [m/s]
+  Vector3 attitude = Vector3::Zero();     // phi, theta, psi [rad]
+  Vector3 euler_rates = Vector3::Zero();  // [rad/s]
+};
+
+// Trajectory reference (the `reference` topic).
+struct ReferenceData {
+  Vector3 position = Vector3::Zero();      // [m]
+  Vector3 velocity = Vector3::Zero();      // [m/s]
+  Vector3 acceleration = Vector3::Zero();  // [m/s^2]
+  double yaw = 0.0, yaw_rate = 0.0, yaw_acceleration = 0.0;  // [rad], [rad/s], [rad/s^2]
+};
+
+// Wrench: U1 [N], U_phi, U_theta, U_psi [N m].
+using Wrench = Vector4;
+
+// Drag coefficients [Kx, Ky, Kz, KPhi, KTheta, KPsi].
+inline Vector6 nominal_drag(const VehicleParams& v) {
+  Vector6 k;
+  k << v.k_trans[0], v.k_trans[1], v.k_trans[2], v.k_rot[0], v.k_rot[1], v.k_rot[2];
+  return k;
+}
+
+// A_h(chi) of eq. (2)/(3): everything except the input and Delta.
+// sigma_bar = w1 - w2 + w3 - w4 [rad/s] (gyroscopic term).
+inline Vector6 drift_terms(const VehicleParams& v, const Vector6& drag, const Vector3& vel,
+                           const Vector3& rates, double sigma_bar) {
+  const double p = rates[0], q = rates[1], r = rates[2];
+  Vector6 a;
+  a[0] = -drag[0] / v.mass_kg * vel[0];
+  a[1] = -drag[1] / v.mass_kg * vel[1];
+  a[2] = -v.g - drag[2] / v.mass_kg * vel[2];
+  a[3] = q * r * (v.jy - v.jz) / v.jx - v.jr / v.jx * q * sigma_bar - drag[3] / v.jx * p * std::abs(p);
+  a[4] = p * r * (v.jz - v.jx) / v.jy + v.jr / v.jy * p * sigma_bar - drag[4] / v.jy * q * std::abs(q);
+  a[5] = p * q * (v.jx - v.jy) / v.jz - drag[5] / v.jz * r * std::abs(r);
+  return a;
+}
+
+// B_h(chi) U_h of eq. (3): accelerations produced by the wrench.
+inline Vector6 input_accelerations(const VehicleParams& v, const Vector3& att, const Wrench& u) {
+  const double cphi = std::cos(att[0]), sphi = std::sin(att[0]);
+  const double cth = std::cos(att[1]), sth = std::sin(att[1]);
+  const double cpsi = std::cos(att[2]), spsi = std::sin(att[2]);
+  const double thrust_acc = u[0] / v.mass_kg;
+  Vector6 b;
+  b[0] = thrust_acc * (cphi * sth * cpsi + sphi * spsi);
+  b[1] = thrust_acc * (cphi * sth * spsi - sphi * cpsi);  // ERRATA #3
+  b[2] = thrust_acc * (cphi * cth);
+  b[3] = u[1] / v.jx;
+  b[4] = u[2] / v.jy;
+  b[5] = u[3] / v.jz;
+  return b;
+}
+
+// Plus-frame wrench from rotor speeds w1..w4 [rad/s] (ARCHITECTURE.md section 8):
+// U1 = b sum w^2, U_phi = l b (w2^2 - w4^2), U_theta = l b (w3^2 - w1^2),
+// U_psi = d (-w1^2 + w2^2 - w3^2 + w4^2); rotors 1 and 3 spin about +z.
+inline Wrench wrench_from_rotor_speeds(const VehicleParams& v, const Vector4& w) {
+  const Vector4 w2 = w.cwiseProduct(w);
+  return {v.b_thrust * w2.sum(), v.arm_m * v.b_thrust * (w2[1] - w2[3]),
+          v.arm_m * v.b_thrust * (w2[2] - w2[0]), v.d_drag * (-w2[0] + w2[1] - w2[2] + w2[3])};
+}
+
+inline double sigma_bar_of(const Vector4& w) { return w[0] - w[1] + w[2] - w[3]; }
+
+// Body rates p, q, r from Euler angles and their derivatives (ZYX).
+inline Vector3 body_rates_from_euler(const Vector3& att, const Vector3& euler_rates) {
+  const double sphi = std::sin(att[0]), cphi = std::cos(att[0]);
+  const double sth = std::sin(att[1]), cth = std::cos(att[1]);
+  return {euler_rates[0] - sth * euler_rates[2],
+          cphi * euler_rates[1] + sphi * cth * euler_rates[2],
+          -sphi * euler_rates[1] + cphi * cth * euler_rates[2]};
+}
+
+inline Vector3 euler_rates_from_body(const Vector3& att, const Vector3& body) {
+  const double sphi = std::sin(att[0]), cphi = std::cos(att[0]);
+  const double cth = std::cos(att[1]), tth = std::tan(att[1]);
+  return {body[0] + sphi * tth * body[1] + cphi * tth * body[2], cphi * body[1] - sphi * body[2],
+          (sphi * body[1] + cphi * body[2]) / cth};
+}
+
+// World-from-body rotation (ZYX Euler).
+inline Eigen::Matrix3d rotation_world_from_body(const Vector3& att) {
+  const double cphi = std::cos(att[0]), sphi = std::sin(att[0]);
+  const double cth = std::cos(att[1]), sth = std::sin(att[1]);
+  const double cpsi = std::cos(att[2]), spsi = std::sin(att[2]);
+  Eigen::Matrix3d r;
+  r << cpsi * cth, cpsi * sth * sphi - spsi * cphi, cpsi * sth * cphi + spsi * sphi,
+      spsi * cth, spsi * sth * sphi + cpsi * cphi, spsi * sth * cphi - cpsi * sphi,
+      -sth, cth * sphi, cth * cphi;
+  return r;
+}
+
+inline double wrap_pi(double a) {
+  a = std::fmod(a + M_PI, 2.0 * M_PI);
+  if (a < 0) a += 2.0 * M_PI;
+  return a - M_PI;
+}
+
+}  // namespace quad

@@ -1,0 +1,61 @@
+// Run metrics (ARCHITECTURE.md section 7): RMSE and max per axis over a time
+// window, observer error, input total variation, and a verdict. Running sums
+// only: add() does not allocate.
+#pragma once
+#include <array>
+#include <string>
+
+#include "dynamics.hpp"
+
+namespace quad {
+
+struct MetricSample {
+  double t = 0.0;                 // sim time [s]
+  Vector3 position, reference;    // true position and reference [m]
+  Vector3 attitude, attitude_sp;  // true attitude and (filtered) setpoint [rad]
+  Vector6 disturbance_true;       // lumped true disturbance
+  Vector6 disturbance_hat;        // observer output
+  Wrench wrench;                  // achieved wrench
+  bool rotor_saturated = false;
+};
+
+// Verdict thresholds (documented in README.md):
+//   diverged     a non-finite state, max position error > 2 m, or tilt > 60 deg in the window
+//   limit_cycle  rotors saturated in > 5 % of the window's samples, or roll/pitch
+//                torque total variation > 2 N m/s (sustained chattering)
+//   ok           otherwise
+struct VerdictThresholds {
+  double max_position_error_m = 2.0;
+  double max_tilt_rad = 60.0 * M_PI / 180.0;
+  double saturation_fraction = 0.05;
+  double torque_tv_per_s = 2.0;
+};
+
+struct MetricsSummary {
+  std::array<double, 3> rmse_m{}, max_m{}, rmse_rad{};
+  std::array<double, 6> observer_rmse{};
+  std::array<double, 4> tv_per_s{};
+  double saturation_fraction = 0.0;
+  double window_s[2] = {0, 0};
+  long samples = 0;
+  std::string verdict = "ok";
+};
+
+class MetricsAccumulator {
+ public:
+  void configure(double window_start_s, double window_end_s, VerdictThresholds th = {});
+  void add(const MetricSample& s);
+  MetricsSummary summary() const;
+
+ private:
+  double w0_ = 10.0, w1_ = 50.0;
+  VerdictThresholds th_;
+  long n_ = 0, saturated_ = 0;
+  Vector3 sq_pos_ = Vector3::Zero(), max_pos_ = Vector3::Zero(), sq_att_ = Vector3::Zero();
+  Vector6 sq_obs_ = Vector6::Zero();
+  Wrench tv_ = Wrench::Zero(), last_wrench_ = Wrench::Zero();
+  bool has_last_ = false, non_finite_ = false;
+  double max_tilt_ = 0.0, t_first_ = 0.0, t_last_ = 0.0;
+};
+
+}  // namespace quad

@@ -1,0 +1,161 @@
+// Parameter structs: the one place that owns the model (Table 1), the gains
+// (Table 2 + ERRATA #15), rates, sensors and scenario settings. Plain data;
+// loading, ranges and units live in config.cpp.
+#pragma once
+#include <array>
+#include <string>
+
+namespace quad {
+
+using Vec6 = std::array<double, 6>;  // [x, y, z, phi, theta, psi]
+
+// Table 1 (ERRATA #5: translational K in N s/m, rotational K in N m s^2).
+struct VehicleParams {
+  double mass_kg = 0.74;
+  double jx = 0.004, jy = 0.004, jz = 0.0084;  // [kg m^2]
+  double arm_m = 0.21;                          // l [m]
+  double g = 9.81;                              // [m/s^2]
+  std::array<double, 3> k_trans{5.567e-5, 5.567e-5, 5.567e-5};  // Kx,Ky,Kz [N s/m]
+  std::array<double, 3> k_rot{5.567e-5, 5.567e-5, 5.567e-5};    // KPhi,KTheta,KPsi [N m s^2]
+  double b_thrust = 2.9e-5;     // b [N s^2]
+  double d_drag = 1.1e-6;       // d [N m s^2]
+  double jr = 2.838e-5;         // rotor inertia [kg m^2]
+  double rotor_min_rad_s = 0.0;
+  double rotor_max_rad_s = 400.0;
+  double motor_tau_s = 0.0;     // first-order motor lag; 0 = ideal motors
+};
+
+// One sliding-mode channel group (Table 2).
+struct SmcGains {
+  double kappa = 0.5;   // kappa_h of eq. (8), ERRATA #9
+  double gamma = 1.5;   // 1 < gamma < 2
+  double tau1 = 50.0;   // proportional reaching gain [1/s^2]
+  double tau2 = 0.05;   // constant reaching gain [acceleration units]
+  double beta1 = 3.0;   // supertwisting, eq. (23)
+  double beta2 = 4.0;
+};
+
+// Regularisation of the "practical" form (ERRATA, practical notes).
+struct PracticalParams {
+  // epsilon of e_dot/(|e_dot|+eps)^(gamma-1): sets the damping near e_dot = 0
+  // (slope 1/(kappa gamma sqrt(eps)) for gamma = 1.5): about critical damping
+  // against tau1 with Table 2's gains.
+  double eps_edot_attitude = 2.0;   // [rad/s]
+  double eps_edot_position = 0.02;  // [m/s]
+  double eps_sigma = 0.02;    // boundary layer of sat(sigma/eps)
+  double gyro_lpf_hz = 80.0;  // low-pass on measured rates (attitude law)
+  double vel_lpf_hz = 15.0;   // low-pass on measured velocity (position law)
+  double st_integral_limit = 10.0;  // |beta2 * integral| clamp (anti-windup) [acc units]
+  double bumpless_tau_s = 0.3;      // decay of the hand-over offset after a swap
+};
+
+// PX4-style cascade baseline.
+struct PidGains {
+  std::array<double, 3> pos_p{1.0, 1.0, 1.5};   // [1/s]
+  std::array<double, 3> vel_p{4.0, 4.0, 6.0};   // [1/s]
+  std::array<double, 3> vel_i{1.0, 1.0, 2.0};   // [1/s^2]
+  std::array<double, 3> vel_d{0.1, 0.1, 0.0};   // [-]
+  std::array<double, 3> att_p{8.0, 8.0, 4.0};   // [1/s]
+  std::array<double, 3> rate_p{40.0, 40.0, 20.0};   // [1/s]
+  std::array<double, 3> rate_i{20.0, 20.0, 10.0};   // [1/s^2]
+  std::array<double, 3> rate_d{0.5, 0.5, 0.0};      // [-]
+  double integrator_limit = 5.0;                    // [acceleration units]
+};
+
+struct Gains {
+  SmcGains position{0.5, 1.5, 50.0, 0.05, 3.0, 4.0};
+  SmcGains attitude{0.01, 1.5, 500.0, 0.001, 3.0, 4.0};
+  PracticalParams practical;
+  PidGains pid;
+};
+
+struct ObserverParams {
+  Vec6 gain_l{50.0, 50.0, 6.0, 6.0, 6.0, 6.0};  // L_h of eq. (6), Table 2 [1/s]
+  double output_lpf_hz = 10.0;                    // practical: low-pass on Delta-hat; 0 = off
+};
+
+struct LimitParams {
+  double tilt_max_deg = 35.0;     // |phi_d|, |theta_d|
+  double uz_floor_g = 0.3;        // U_z >= 0.3 g (ERRATA #7)
+  double cmd_filter_wn = 100.0;   // ERRATA #8 [rad/s]
+  double cmd_filter_zeta = 0.7;
+  double cmd_filter_rate_max = 10.0;   // [rad/s]
+  double cmd_filter_acc_max = 500.0;   // [rad/s^2]
+};
+
+struct RateParams {
+  double plant_hz = 1000.0;
+  int plant_substeps = 4;        // RK4 substeps per plant period
+  double sensors_hz = 1000.0;
+  double observer_hz = 1000.0;
+  double attitude_hz = 1000.0;
+  double position_hz = 200.0;
+  double trajectory_hz = 100.0;
+  double health_hz = 2.0;
+};
+
+struct SensorParams {
+  bool noise = true;
+  double position_std_m = 0.001;
+  double velocity_std_m_s = 0.005;
+  double attitude_std_rad = 0.001;
+  double rate_std_rad_s = 0.002;
+  double accel_std_m_s2 = 0.09;
+  double gyro_bias_walk = 1e-4;  // [rad/s/sqrt(s)]
+};
+
+struct ScenarioParams {
+  std::string name = "figure8";       // hover | square | figure8 | waypoints
+  std::string waypoint_file;           // CSV or YAML, for name = waypoints
+  double duration_s = 50.0;
+  std::array<double, 2> window_s{10.0, 50.0};
+  bool disturbance = true;             // the scenario's Delta profile
+  std::string extra_disturbance;       // added terms, e.g. "x:step:0.5:12; phi:sine:1:2"
+  std::string random_drag = "auto";    // auto (on for figure8, paper scenario 2) | on | off
+  double drag_redraw_s = 0.5;
+  double kmax_trans = 0.25;            // [N s/m]
+  double kmax_rot = 1e-3;              // [N m s^2]
+  double takeoff_height_m = 5.0;
+  double takeoff_time_s = 5.0;
+};
+
+struct ControllerParams {
+  std::string attitude = "stntsmc";   // stntsmc | ntsmc | pid
+  std::string position = "stntsmc";
+  std::string form = "practical";     // paper | practical
+  bool observer = true;               // use Delta-hat in the laws
+  double latency_ms = 0.0;            // quadsim: modelled actuator-path latency
+};
+
+struct FailsafeParams {
+  double cmd_timeout_ms = 20.0;       // no actuator_cmd for this long: failsafe
+  double hold_ms = 200.0;             // hold the last command this long
+  double descent_rate_m_s = 0.5;      // then descend at this rate (hover trim, z damping)
+};
+
+struct RuntimeParams {
+  int domain_id = 0;
+  std::string qos_file;               // empty: deploy/qos/quad_qos.xml next to the binary's tree
+  std::string participant_profile = "quad_participant";
+  bool realtime = false;              // SCHED_FIFO + mlockall
+  int rt_priority = 80;
+  std::string trigger = "timer";      // timer | input (1 kHz chain)
+  std::string instance;               // controller instance name
+  int ownership_strength = 10;
+};
+
+struct Profile {
+  VehicleParams vehicle;
+  Gains gains;
+  ObserverParams observer;
+  LimitParams limits;
+  RateParams rates;
+  SensorParams sensors;
+  ScenarioParams scenario;
+  ControllerParams controller;
+  FailsafeParams failsafe;
+  RuntimeParams runtime;
+  unsigned long seed = 1;
+};
+
+}  // namespace quad

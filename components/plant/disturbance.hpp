@@ -1,0 +1,59 @@
+// External disturbances Delta(t) of the scenarios (ARCHITECTURE.md section 8)
+// and the seeded random drag process of scenario 2. Pure core.
+#pragma once
+#include <array>
+#include <random>
+#include <string>
+
+#include "../common/dynamics.hpp"
+#include "../common/params.hpp"
+
+namespace quad::plant {
+
+// One building block on one channel: constant, step amplitude*H(t - t0),
+// or sine amplitude*sin(omega t + phase).
+struct DisturbanceTerm {
+  enum class Kind { kConstant, kStep, kSine } kind = Kind::kConstant;
+  int channel = 0;          // 0..5 = x, y, z, phi, theta, psi
+  double amplitude = 0.0;   // [m/s^2] or [rad/s^2]
+  double param = 0.0;       // step time [s] or angular frequency [rad/s]
+  double phase = 0.0;       // [rad] (sine)
+};
+
+class DisturbanceProfile {
+ public:
+  static constexpr int kMaxTerms = 48;
+  // Adds a term; throws std::invalid_argument when full.
+  void add(const DisturbanceTerm& term);
+  Vector6 at(double t_s) const;
+  int size() const { return count_; }
+
+  // "phi:step:2:12; x:sine:0.4:0.8[:phase]; z:const:0.1" (usable from YAML and --set).
+  // Throws std::invalid_argument naming the bad term.
+  void add_from_text(const std::string& text);
+
+ private:
+  std::array<DisturbanceTerm, kMaxTerms> terms_{};
+  int count_ = 0;
+};
+
+// The scenario's Delta (square: paper scenario 1; figure8: scenario 2; hover: none).
+DisturbanceProfile scenario_disturbance(const std::string& scenario_name);
+
+// True drag K = K_nominal + U(0, Kmax), redrawn every `redraw_s` (scenario 2).
+class RandomDrag {
+ public:
+  void configure(const Vector6& nominal, double kmax_trans, double kmax_rot, double redraw_s,
+                 bool enabled, unsigned long seed);
+  // Piecewise constant in time; call with non-decreasing t.
+  const Vector6& at(double t_s);
+
+ private:
+  Vector6 nominal_ = Vector6::Zero();
+  Vector6 current_ = Vector6::Zero();
+  double kmax_trans_ = 0.0, kmax_rot_ = 0.0, redraw_s_ = 0.5, next_redraw_s_ = 0.0;
+  bool enabled_ = false;
+  std::mt19937_64 rng_;
+};
+
+}  // namespace quad::plant

@@ -1,0 +1,206 @@
+#include "position_laws.hpp"
+
+#include <cmath>
+
+#include "../common/config.hpp"
+
+namespace quad::position {
+
+// ---- sliding-mode laws, eq. (18) and (24) ---------------------------------
+
+void SmcPositionLaw::configure(const Profile& p, LawForm form, bool use_observer) {
+  vehicle_ = p.vehicle;
+  use_observer_ = use_observer;
+  for (int i = 0; i < 3; ++i) {
+    axes_[i].configure(p.gains.position, form, supertwisting_, p.gains.practical, p.gains.practical.eps_edot_position);
+    velocity_filter_[i].configure(form == LawForm::kPractical ? p.gains.practical.vel_lpf_hz : 0.0);
+  }
+  reset();
+}
+
+void SmcPositionLaw::reset() {
+  for (auto& a : axes_) a.reset();
+  for (auto& f : velocity_filter_) f.clear();
+}
+
+Vector3 SmcPositionLaw::step(const PositionInput& in, double dt_s) {
+  Vector3 out;
+  for (int i = 0; i < 3; ++i) {
+    const double vel = velocity_filter_[i].step(in.measured.velocity[i], dt_s);
+    const double e = in.measured.position[i] - in.reference.position[i];  // eq. (7)
+    const double e_dot = vel - in.reference.velocity[i];
+    const double dist = use_observer_ ? in.disturbance_hat[i] : 0.0;
+    const double k = i == 0 ? vehicle_.k_trans[0] : i == 1 ? vehicle_.k_trans[1] : vehicle_.k_trans[2];
+    // -a_h chi = +K/m * velocity; the z row adds g (ERRATA #7: U_z includes g).
+    out[i] = in.reference.acceleration[i] + k / vehicle_.mass_kg * vel - dist + axes_[i].step(e, e_dot, dt_s) +
+             (i == 2 ? vehicle_.g : 0.0);
+  }
+  return out;
+}
+
+// ---- PID cascade (P position -> PID velocity) -------------------------------
+
+void PidPositionLaw::configure(const Profile& p, LawForm, bool) {
+  g_ = p.gains.pid;
+  gravity_ = p.vehicle.g;
+  for (int i = 0; i < 3; ++i) {
+    velocity_filter_[i].configure(p.gains.practical.vel_lpf_hz);
+    derivative_filter_[i].configure(10.0);
+  }
+  reset();
+}
+
+void PidPositionLaw::reset() {
+  integral_.setZero();
+  has_prev_ = false;
+  for (auto& f : velocity_filter_) f.clear();
+  for (auto& f : derivative_filter_) f.clear();
+}
+
+Vector3 PidPositionLaw::step(const PositionInput& in, double dt_s) {
+  Vector3 out;
+  for (int i = 0; i < 3; ++i) {
+    const double vel = velocity_filter_[i].step(in.measured.velocity[i], dt_s);
+    const double vel_sp = g_.pos_p[i] * (in.reference.position[i] - in.measured.position[i]) + in.reference.velocity[i];
+    const double error = vel_sp - vel;
+    integral_[i] = clamp_abs(integral_[i] + g_.vel_i[i] * error * dt_s, g_.integrator_limit);
+    const double deriv = has_prev_ && dt_s > 0 ? (error - prev_error_[i]) / dt_s : 0.0;
+    prev_error_[i] = error;
+    out[i] = g_.vel_p[i] * error + integral_[i] + g_.vel_d[i] * derivative_filter_[i].step(deriv, dt_s) +
+             in.reference.acceleration[i] + (i == 2 ? gravity_ : 0.0);
+  }
+  has_prev_ = true;
+  return out;
+}
+
+std::unique_ptr<PositionLaw> make_position_law(const std::string& name) {
+  if (name == "stntsmc") return std::make_unique<SmcPositionLaw>(true);
+  if (name == "ntsmc") return std::make_unique<SmcPositionLaw>(false);
+  if (name == "pid") return std::make_unique<PidPositionLaw>();
+  return nullptr;
+}
+
+namespace {
+int law_index(const std::string& name) {
+  for (size_t i = 0; i < kPositionLawNames.size(); ++i)
+    if (name == kPositionLawNames[i]) return static_cast<int>(i);
+  return -1;
+}
+}  // namespace
+
+// ---- controller ---------------------------------------------------------------
+
+void PositionController::configure(const Profile& profile) {
+  profile_ = profile;
+  for (size_t i = 0; i < laws_.size(); ++i) laws_[i] = make_position_law(kPositionLawNames[i]);
+  active_ = law_index(profile.controller.position);
+  if (active_ < 0) throw ConfigError("controller.position: unknown law '" + profile.controller.position + "'");
+  form_ = profile.controller.form == "paper" ? LawForm::kPaper : LawForm::kPractical;
+  use_observer_ = profile.controller.observer;
+  const auto& l = profile.limits;
+  for (auto& f : filter_) f.configure(l.cmd_filter_wn, l.cmd_filter_zeta, l.cmd_filter_rate_max, l.cmd_filter_acc_max);
+  configure_laws();
+  reset(RigidState{});
+}
+
+void PositionController::configure_laws() {
+  for (auto& law : laws_) law->configure(profile_, form_, use_observer_);
+}
+
+bool PositionController::request(const std::string& law, const std::string& form, std::string* reason) {
+  const int idx = law.empty() ? active_ : law_index(law);
+  if (idx < 0) {
+    if (reason) *reason = "unknown position law '" + law + "' (stntsmc, ntsmc, pid)";
+    return false;
+  }
+  LawForm f = form_;
+  if (form == "paper") f = LawForm::kPaper;
+  else if (form == "practical") f = LawForm::kPractical;
+  else if (!form.empty()) {
+    if (reason) *reason = "unknown form '" + form + "' (paper, practical)";
+    return false;
+  }
+  pending_ = idx;
+  pending_form_ = f;
+  if (reason) *reason = std::string("switching to ") + kPositionLawNames[idx] + " (" + to_string(f) + ")";
+  return true;
+}
+
+bool PositionController::set_gain(const std::string& key, double value, std::string* reason) {
+  if (!std::isfinite(value)) {
+    if (reason) *reason = "gain '" + key + "' must be finite";
+    return false;
+  }
+  Profile candidate = profile_;
+  try {
+    set_key(candidate, key.find('.') == std::string::npos ? "gains.position." + key : key, std::to_string(value));
+  } catch (const ConfigError& e) {
+    if (reason) *reason = e.what();
+    return false;
+  }
+  profile_ = candidate;
+  pending_ = active_;
+  pending_form_ = form_;
+  return true;
+}
+
+void PositionController::reset(const RigidState& now) {
+  for (auto& law : laws_) law->reset();
+  filter_[0].reset(now.attitude[0]);
+  filter_[1].reset(now.attitude[1]);
+  bumpless_offset_.setZero();
+  started_ = false;
+  pending_ = -1;
+}
+
+PositionOutput PositionController::step(const PositionInput& in, double dt_s) {
+  const double tau = profile_.gains.practical.bumpless_tau_s;
+  bumpless_offset_ = tau > 0.0 ? Vector3(bumpless_offset_ * std::exp(-dt_s / tau)) : Vector3::Zero();
+  if (pending_ >= 0) {
+    const bool reconfigure = form_ != pending_form_ || pending_ == active_;
+    form_ = pending_form_;
+    if (reconfigure) configure_laws();
+    active_ = pending_;
+    laws_[active_]->reset();
+    pending_ = -1;
+    if (started_) {
+      const Vector3 fresh = laws_[active_]->step(in, dt_s);
+      laws_[active_]->reset();
+      bumpless_offset_ = last_virtual_ - fresh;
+    }
+  }
+  const Vector3 nu = laws_[active_]->step(in, dt_s) + bumpless_offset_;
+
+  PositionOutput out;
+  if (!nu.allFinite() || !in.measured.attitude.allFinite()) {  // never pass a NaN on
+    out = last_good_;
+    out.input_fault = true;
+    laws_[active_]->reset();
+    return out;
+  }
+  last_virtual_ = nu;
+  started_ = true;
+  const VehicleParams& v = profile_.vehicle;
+  // ERRATA #7: U_z is the z bracket, floored so eq. (5) stays defined.
+  const double uz = std::max(nu[2], profile_.limits.uz_floor_g * v.g);
+  const double psi_d = in.reference.yaw;
+  const double cpsi = std::cos(psi_d), spsi = std::sin(psi_d);
+  const double tilt_max = profile_.limits.tilt_max_deg * kDegToRad;
+  // eq. (5)
+  const double theta_d = clamp_abs(std::atan((nu[0] * cpsi + nu[1] * spsi) / uz), tilt_max);
+  const double phi_d = clamp_abs(std::atan(std::cos(theta_d) * (nu[0] * spsi - nu[1] * cpsi) / uz), tilt_max);
+  filter_[0].step(phi_d, dt_s);
+  filter_[1].step(theta_d, dt_s);
+  out.attitude = {filter_[0].value(), filter_[1].value(), psi_d};
+  out.rate = {filter_[0].rate(), filter_[1].rate(), in.reference.yaw_rate};
+  out.acceleration = {filter_[0].acceleration(), filter_[1].acceleration(), in.reference.yaw_acceleration};
+  // eq. (24): U1 = m U_z / (cos(phi) cos(theta)) with the measured angles.
+  const double tilt_cos = std::max(0.2, std::cos(in.measured.attitude[0]) * std::cos(in.measured.attitude[1]));
+  const double u1_max = 4.0 * v.b_thrust * v.rotor_max_rad_s * v.rotor_max_rad_s;
+  out.thrust_u1 = std::clamp(v.mass_kg * uz / tilt_cos, 0.0, u1_max);
+  out.virtual_accel = {nu[0], nu[1], uz};
+  last_good_ = out;
+  return out;
+}
+
+}  // namespace quad::position

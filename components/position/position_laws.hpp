@@ -1,0 +1,103 @@
+// Position laws behind one interface and the position controller core:
+// law -> virtual controls (eq. 4) -> attitude reference (eq. 5, ERRATA #7)
+// -> tilt limit -> 2nd-order command filter (ERRATA #8) -> U1 (eq. 24).
+// Pure core.
+#pragma once
+#include <array>
+#include <memory>
+#include <string>
+
+#include "../common/dynamics.hpp"
+#include "../common/math_util.hpp"
+#include "../common/params.hpp"
+#include "../common/sliding_mode.hpp"
+
+namespace quad::position {
+
+struct PositionInput {
+  RigidState measured;
+  ReferenceData reference;
+  Vector3 disturbance_hat = Vector3::Zero();  // Delta-hat x, y, z [m/s^2]
+};
+
+// A law returns the virtual controls nu_x, nu_y and U_z [m/s^2] (U_z includes g).
+class PositionLaw {
+ public:
+  virtual ~PositionLaw() = default;
+  virtual const char* name() const = 0;
+  virtual void configure(const Profile& profile, LawForm form, bool use_observer) = 0;
+  virtual void reset() = 0;
+  virtual Vector3 step(const PositionInput& in, double dt_s) = 0;
+};
+
+class SmcPositionLaw final : public PositionLaw {
+ public:
+  explicit SmcPositionLaw(bool supertwisting) : supertwisting_(supertwisting) {}
+  const char* name() const override { return supertwisting_ ? "stntsmc" : "ntsmc"; }
+  void configure(const Profile& profile, LawForm form, bool use_observer) override;
+  void reset() override;
+  Vector3 step(const PositionInput& in, double dt_s) override;
+
+ private:
+  bool supertwisting_;
+  bool use_observer_ = true;
+  VehicleParams vehicle_;
+  SlidingModeAxis axes_[3];
+  LowPass velocity_filter_[3];
+};
+
+class PidPositionLaw final : public PositionLaw {
+ public:
+  const char* name() const override { return "pid"; }
+  void configure(const Profile& profile, LawForm form, bool use_observer) override;
+  void reset() override;
+  Vector3 step(const PositionInput& in, double dt_s) override;
+
+ private:
+  PidGains g_;
+  double gravity_ = 9.81;
+  Vector3 integral_ = Vector3::Zero();
+  Vector3 prev_error_ = Vector3::Zero();
+  bool has_prev_ = false;
+  LowPass velocity_filter_[3];
+  LowPass derivative_filter_[3];
+};
+
+constexpr std::array<const char*, 3> kPositionLawNames{"stntsmc", "ntsmc", "pid"};
+std::unique_ptr<PositionLaw> make_position_law(const std::string& name);
+
+struct PositionOutput {
+  Vector3 attitude = Vector3::Zero();      // filtered phi_d, theta_d, psi_d [rad]
+  Vector3 rate = Vector3::Zero();          // [rad/s]
+  Vector3 acceleration = Vector3::Zero();  // [rad/s^2]
+  double thrust_u1 = 0.0;                  // [N]
+  Vector3 virtual_accel = Vector3::Zero(); // nu_x, nu_y, U_z [m/s^2]
+  bool input_fault = false;
+};
+
+class PositionController {
+ public:
+  void configure(const Profile& profile);
+  bool request(const std::string& law, const std::string& form, std::string* reason);
+  bool set_gain(const std::string& key, double value, std::string* reason);
+  void reset(const RigidState& now);
+  PositionOutput step(const PositionInput& in, double dt_s);
+
+  const char* active_law() const { return laws_[active_]->name(); }
+  LawForm form() const { return form_; }
+
+ private:
+  void configure_laws();
+  Profile profile_;
+  std::array<std::unique_ptr<PositionLaw>, kPositionLawNames.size()> laws_;
+  int active_ = 0, pending_ = -1;
+  LawForm form_ = LawForm::kPractical, pending_form_ = LawForm::kPractical;
+  bool use_observer_ = true;
+  CommandFilter2 filter_[2];  // phi_d, theta_d
+  Vector3 last_virtual_ = Vector3::Zero();
+  Vector3 bumpless_offset_ = Vector3::Zero();
+  PositionOutput last_good_;
+  bool started_ = false;
+};
+
+}  // namespace quad::position

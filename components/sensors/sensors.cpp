@@ -1,0 +1,41 @@
+#include "sensors.hpp"
+
+#include <cmath>
+
+namespace quad::sensors {
+
+void SensorModel::configure(const SensorParams& params, double gravity, unsigned long seed) {
+  params_ = params;
+  gravity_ = gravity;
+  gyro_bias_.setZero();
+  rng_.seed(seed * 0xD1B54A32D192ED03ull + 5);
+  normal_.reset();
+}
+
+Measurement SensorModel::sample(const RigidState& truth, const Vector3& true_accel, double dt_s) {
+  Measurement m;
+  m.state = truth;
+  const Vector3 body_rates = body_rates_from_euler(truth.attitude, truth.euler_rates);
+  const Vector3 specific_force =
+      rotation_world_from_body(truth.attitude).transpose() * (true_accel + Vector3(0, 0, gravity_));
+  if (!params_.noise) {
+    m.gyro = body_rates;
+    m.accel = specific_force;
+    return m;
+  }
+  // Bias random walk: sigma grows as walk * sqrt(t).
+  for (int i = 0; i < 3; ++i) gyro_bias_[i] += params_.gyro_bias_walk * std::sqrt(dt_s) * noise();
+  for (int i = 0; i < 3; ++i) {
+    m.state.position[i] += params_.position_std_m * noise();
+    m.state.velocity[i] += params_.velocity_std_m_s * noise();
+    m.state.attitude[i] += params_.attitude_std_rad * noise();
+    m.gyro[i] = body_rates[i] + gyro_bias_[i] + params_.rate_std_rad_s * noise();
+    m.accel[i] = specific_force[i] + params_.accel_std_m_s2 * noise();
+  }
+  // The measured Euler rates come from the gyro, as on a flight controller.
+  m.state.euler_rates = euler_rates_from_body(m.state.attitude, m.gyro);
+  m.gyro_bias = gyro_bias_;
+  return m;
+}
+
+}  // namespace quad::sensors

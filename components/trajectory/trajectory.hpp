@@ -1,0 +1,40 @@
+// Reference trajectories (ARCHITECTURE.md section 8): hover, square (paper
+// scenario 1), figure8 (eq. 25, ERRATA #16) after a quintic take-off, and
+// waypoint files with minimum-jerk legs. Pure core: sample(t) has no I/O.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "../common/params.hpp"
+#include "../common/dynamics.hpp"
+
+namespace quad::trajectory {
+
+// A minimum-jerk (quintic, zero end velocity/acceleration) move.
+struct Leg {
+  double t0, t1;      // [s]
+  Vector3 from, to;   // [m]
+  double yaw0 = 0.0, yaw1 = 0.0;  // [rad]
+};
+
+class Trajectory {
+ public:
+  // Throws std::invalid_argument with a clear message (unknown scenario, bad file).
+  void configure(const ScenarioParams& scenario);
+  ReferenceData sample(double t_s) const;
+  const std::string& name() const { return name_; }
+
+  // Waypoint file: CSV rows "t,x,y,z[,yaw]" (header optional) or YAML
+  // `waypoints: [{t: .., x: .., y: .., z: .., yaw: ..}, ...]`; the vehicle is
+  // at each point at its time, minimum-jerk legs between consecutive points.
+  static std::vector<Leg> load_waypoints(const std::string& file);
+
+ private:
+  std::string name_;
+  std::vector<Leg> legs_;  // built once in configure()
+  bool figure8_ = false;
+  double figure8_start_s_ = 10.0;
+  double height_ = 5.0;
+};
+
+}  // namespace quad::trajectory

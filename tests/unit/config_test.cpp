@@ -1,0 +1,57 @@
+#include <catch2/catch.hpp>
+#include <cstdio>
+#include <fstream>
+
+#include "common/config.hpp"
+
+using namespace quad;
+
+TEST_CASE("defaults are Table 1 and Table 2") {
+  Profile p = load_profile("", {});
+  CHECK(p.vehicle.mass_kg == Approx(0.74));
+  CHECK(p.gains.attitude.tau1 == Approx(500));
+  CHECK(p.gains.position.tau2 == Approx(0.05));  // ERRATA #15
+  CHECK(p.observer.gain_l[0] == Approx(50));
+  CHECK(p.observer.gain_l[3] == Approx(6));
+}
+
+TEST_CASE("--set overrides a value by its dotted key") {
+  Profile p = load_profile("", {"gains.attitude.tau1=400", "observer.gain_l=[1,2,3,4,5,6]"});
+  CHECK(p.gains.attitude.tau1 == Approx(400));
+  CHECK(p.observer.gain_l[5] == Approx(6));
+}
+
+TEST_CASE("unknown keys, wrong types and out-of-range values name the key") {
+  auto msg = [](std::vector<std::string> o) {
+    try { load_profile("", o); } catch (const ConfigError& e) { return std::string(e.what()); }
+    return std::string("no error");
+  };
+  CHECK_THAT(msg({"gains.attitude.tua1=3"}), Catch::Contains("gains.attitude.tua1") && Catch::Contains("unknown"));
+  CHECK_THAT(msg({"gains.attitude.tau1=abc"}), Catch::Contains("gains.attitude.tau1") && Catch::Contains("number"));
+  CHECK_THAT(msg({"gains.attitude.gamma=2.5"}), Catch::Contains("gains.attitude.gamma") && Catch::Contains("range"));
+  CHECK_THAT(msg({"controller.attitude=lqr"}), Catch::Contains("lqr"));
+  CHECK_THAT(msg({"rates.position_hz=300"}), Catch::Contains("divide"));
+  CHECK_THAT(msg({"gains.attitude.tau1=nan"}), Catch::Contains("tau1"));
+  CHECK_THAT(msg({"novalue"}), Catch::Contains("key=value"));
+}
+
+TEST_CASE("profile files: nested keys load, malformed and missing files fail clearly") {
+  const std::string good = "/tmp/quad_config_test_good.yaml", bad = "/tmp/quad_config_test_bad.yaml",
+                    unknown = "/tmp/quad_config_test_unknown.yaml";
+  std::ofstream(good) << "gains:\n  position:\n    tau1: 42\nscenario:\n  name: square\n";
+  std::ofstream(bad) << "gains: [unclosed\n";
+  std::ofstream(unknown) << "gains:\n  positon:\n    tau1: 42\n";
+  Profile p = load_profile(good, {});
+  CHECK(p.gains.position.tau1 == Approx(42));
+  CHECK(p.scenario.name == "square");
+  CHECK_THROWS_WITH(load_profile(bad, {}), Catch::Contains("malformed"));
+  CHECK_THROWS_WITH(load_profile(unknown, {}), Catch::Contains("gains.positon"));
+  CHECK_THROWS_WITH(load_profile("/nonexistent/x.yaml", {}), Catch::Contains("cannot open"));
+  // The YAML dump loads back to the same profile.
+  const std::string dump = "/tmp/quad_config_test_dump.yaml";
+  std::ofstream(dump) << profile_to_yaml(p);
+  Profile q = load_profile(dump, {});
+  CHECK(q.gains.position.tau1 == Approx(42));
+  CHECK(q.scenario.name == "square");
+  for (auto f : {good, bad, unknown, dump}) std::remove(f.c_str());
+}

@@ -1,0 +1,124 @@
+#include <catch2/catch.hpp>
+#include <cmath>
+
+#include "attitude/attitude_laws.hpp"
+#include "common/config.hpp"
+#include "plant/vehicle_model.hpp"
+#include "position/position_laws.hpp"
+
+using namespace quad;
+
+TEST_CASE("the registries construct every law under its name") {
+  for (const char* name : attitude::kAttitudeLawNames) {
+    auto law = attitude::make_attitude_law(name);
+    REQUIRE(law);
+    CHECK(std::string(law->name()) == name);
+  }
+  for (const char* name : position::kPositionLawNames) {
+    auto law = position::make_position_law(name);
+    REQUIRE(law);
+    CHECK(std::string(law->name()) == name);
+  }
+  CHECK_FALSE(attitude::make_attitude_law("lqr"));
+  CHECK_FALSE(position::make_position_law(""));
+}
+
+TEST_CASE("zero error and zero reference give zero correction") {
+  Profile p = load_profile("", {});
+  for (const char* form : {"paper", "practical"}) {
+    p.controller.form = form;
+    for (const char* name : attitude::kAttitudeLawNames) {
+      auto law = attitude::make_attitude_law(name);
+      law->configure(p, p.controller.form == "paper" ? LawForm::kPaper : LawForm::kPractical, true);
+      attitude::AttitudeInput in;  // all zero: on the setpoint, at rest
+      for (int k = 0; k < 10; ++k) {
+        const Vector3 torque = law->step(in, 1e-3);
+        INFO(name << " " << form);
+        CHECK(torque.norm() < 1e-12);
+      }
+    }
+    for (const char* name : position::kPositionLawNames) {
+      auto law = position::make_position_law(name);
+      law->configure(p, p.controller.form == "paper" ? LawForm::kPaper : LawForm::kPractical, true);
+      position::PositionInput in;
+      for (int k = 0; k < 10; ++k) {
+        const Vector3 nu = law->step(in, 5e-3);
+        INFO(name << " " << form);
+        CHECK(std::abs(nu[0]) < 1e-12);
+        CHECK(std::abs(nu[1]) < 1e-12);
+        CHECK(nu[2] == Approx(p.vehicle.g));  // U_z = g: hover
+      }
+    }
+  }
+}
+
+TEST_CASE("the estimated disturbance is cancelled only when the observer is on") {
+  Profile p = load_profile("", {});
+  auto law = attitude::make_attitude_law("ntsmc");
+  attitude::AttitudeInput in;
+  in.disturbance_hat = {2.0, 0.0, 0.0};
+  law->configure(p, LawForm::kPaper, true);
+  CHECK(law->step(in, 1e-3)[0] == Approx(-2.0 * p.vehicle.jx));
+  law->configure(p, LawForm::kPaper, false);
+  CHECK(law->step(in, 1e-3)[0] == Approx(0.0).margin(1e-12));
+}
+
+TEST_CASE("closed attitude loop converges from an offset, every law and form") {
+  Profile p = load_profile("", {});
+  for (const char* form : {"paper", "practical"}) {
+    for (const char* name : attitude::kAttitudeLawNames) {
+      p.controller.form = form;
+      p.controller.attitude = name;
+      attitude::AttitudeController ctrl;
+      ctrl.configure(p);
+      plant::VehicleModel m;
+      m.configure(p.vehicle, 4);
+      RigidState s;
+      s.position = {0, 0, 5};
+      s.attitude = {0.3, -0.2, 0.4};
+      m.reset(s);
+      attitude::AttitudeInput in;
+      in.setpoint.thrust_u1 = p.vehicle.mass_kg * p.vehicle.g;
+      const double initial = s.attitude.norm();
+      double worst_last_second = 0;
+      for (int k = 0; k < 3000; ++k) {
+        if (k >= 2000) worst_last_second = std::max(worst_last_second, m.state().attitude.norm());
+        in.measured = m.state();
+        in.sim_time = k * 1e-3;
+        in.setpoint.sim_time = in.sim_time;
+        in.sigma_bar = sigma_bar_of(m.rotor_speed());
+        const auto out = ctrl.step(in, 1e-3);
+        m.set_rotor_command(out.mix.rotor_speed);
+        m.step(1e-3, Vector6::Zero(), nominal_drag(p.vehicle));
+      }
+      INFO(name << " " << form << " attitude " << m.state().attitude.transpose() << " rates " << m.state().euler_rates.transpose());
+      // The paper form approaches zero like 1/t (the |e'|^(2-gamma) term has
+      // infinite slope at e' = 0) and its supertwisting integral then winds up
+      // into a slow oscillation: require a 50x reduction over the whole last second.
+      CHECK(worst_last_second < initial / 50);
+      if (form == std::string("practical")) CHECK(worst_last_second < 2e-3);
+      CHECK(m.state().euler_rates.norm() < 2e-2);
+    }
+  }
+}
+
+TEST_CASE("controller swap: validated, applied at the next tick, bumpless") {
+  Profile p = load_profile("", {});
+  attitude::AttitudeController ctrl;
+  ctrl.configure(p);
+  std::string reason;
+  CHECK_FALSE(ctrl.request("lqr", "", &reason));
+  CHECK_THAT(reason, Catch::Contains("lqr"));
+  CHECK_FALSE(ctrl.set_gain("tau1", NAN, &reason));
+  CHECK_FALSE(ctrl.set_gain("tau9", 1.0, &reason));
+  CHECK(std::string(ctrl.active_law()) == "stntsmc");
+  attitude::AttitudeInput in;
+  in.measured.attitude = {0.05, 0, 0};
+  in.setpoint.thrust_u1 = 7.26;
+  const auto before = ctrl.step(in, 1e-3);
+  REQUIRE(ctrl.request("pid", "", &reason));
+  CHECK(std::string(ctrl.active_law()) == "stntsmc");  // not before the next tick
+  const auto after = ctrl.step(in, 1e-3);
+  CHECK(std::string(ctrl.active_law()) == "pid");
+  CHECK((after.desired - before.desired).norm() < 1e-3 * before.desired.tail<3>().norm() + 1e-9);
+}

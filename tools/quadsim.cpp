@@ -1,0 +1,255 @@
+// quadsim: the in-process runner (ARCHITECTURE.md section 9). Same cores as
+// the distributed nodes, simulated clock, deterministic for a seed.
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <iostream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "common/config.hpp"
+#include "sim/run_io.hpp"
+#include "sim/simulation.hpp"
+
+using namespace quad;
+
+namespace {
+
+const char* kUsage = R"(usage: quadsim [options]
+  --scenario NAME        hover | square | figure8 | waypoints        (default: profile's)
+  --controller LAW       stntsmc | ntsmc | pid, for attitude and position
+  --controllers A,B,..   run each law and print one comparison table
+  --form paper|practical the law as printed (with errata) or regularised (default practical)
+  --observer on|off      use the disturbance observer's estimate in the laws (default on)
+  --noise on|off         sensor noise (default on)
+  --att-hz N --pos-hz N  loop rates (must divide the plant rate, 1000 Hz)
+  --latency-ms X         modelled actuator-path latency
+  --duration S           scenario length [s]
+  --seed N               random seed (noise, random drag)
+  --seeds A..B           Monte Carlo over seeds A..B: mean, std, worst per metric
+  --profile FILE         YAML profile (default: deploy/profiles/default.yaml if present)
+  --set key=value        override any profile key (repeatable); --help-keys lists them
+  --out DIR              write DIR/summary.json and DIR/profile.yaml
+  --trace FILE.csv       write a CSV trace of the run (time, truth, reference, commands, estimates)
+  --trace-hz N           trace rate (default 100 Hz)
+  --quiet                only the summary line
+exit codes: 0 ok, 1 run failed (diverged in a single run), 2 bad arguments
+)";
+
+struct Options {
+  std::string profile_file, out_dir, controllers, seeds, trace;
+  std::vector<std::string> overrides;
+  bool quiet = false;
+  double trace_hz = 100.0;
+};
+
+[[noreturn]] void usage_error(const std::string& msg) {
+  std::fprintf(stderr, "quadsim: %s\n(run quadsim --help for usage)\n", msg.c_str());
+  std::exit(2);
+}
+
+std::string onoff(const std::string& flag, const std::string& v) {
+  if (v != "on" && v != "off") usage_error(flag + " expects on or off, got '" + v + "'");
+  return v == "on" ? "true" : "false";
+}
+
+struct RunOutcome {
+  std::string law;
+  unsigned long seed;
+  sim::SimResult result;
+};
+
+RunOutcome run_one(Profile p, const std::string& law, unsigned long seed, const std::string& trace_file = "",
+                   double trace_hz = 100.0) {
+  if (!law.empty()) p.controller.attitude = p.controller.position = law;
+  p.seed = seed;
+  sim::Simulation sim(p);
+  if (trace_file.empty()) return {law.empty() ? p.controller.attitude : law, seed, sim.run()};
+  FILE* f = std::fopen(trace_file.c_str(), "w");
+  if (!f) throw std::runtime_error("cannot write trace '" + trace_file + "'");
+  std::fprintf(f, "t,x,y,z,phi,theta,psi,xd,yd,zd,phid,thetad,psid,u1,uphi,utheta,upsi,"
+                  "d_x,d_y,d_z,d_phi,d_theta,d_psi,dhat_x,dhat_y,dhat_z,dhat_phi,dhat_theta,dhat_psi,w1,w2,w3,w4\n");
+  long tick = 0;
+  const long every = std::max(1L, std::lround(p.rates.plant_hz / trace_hz));
+  auto result = sim.run([&](const sim::TickRecord& r) {
+    if (tick++ % every) return;
+    std::fprintf(f, "%.3f", r.t);
+    auto put = [&](const auto& v, int n) { for (int i = 0; i < n; ++i) std::fprintf(f, ",%.6g", v[i]); };
+    put(r.truth.position, 3); put(r.truth.attitude, 3); put(r.reference.position, 3); put(r.setpoint.attitude, 3);
+    put(r.command.mix.achieved, 4); put(r.disturbance_lumped, 6); put(r.disturbance_hat, 6); put(r.rotor_speed, 4);
+    std::fputc('\n', f);
+  });
+  std::fclose(f);
+  return {law.empty() ? p.controller.attitude : law, seed, result};
+}
+
+void print_summary(const Profile& p, const RunOutcome& r) {
+  const auto& m = r.result.metrics;
+  std::printf("quadsim: %s / %s (%s, observer %s, noise %s), seed %lu\n", p.scenario.name.c_str(), r.law.c_str(),
+              p.controller.form.c_str(), p.controller.observer ? "on" : "off", p.sensors.noise ? "on" : "off", r.seed);
+  std::printf("  window            %.1f .. %.1f s (%ld samples)\n", m.window_s[0], m.window_s[1], m.samples);
+  std::printf("  position RMSE     x %.4f  y %.4f  z %.4f m   (max %.4f %.4f %.4f)\n", m.rmse_m[0], m.rmse_m[1],
+              m.rmse_m[2], m.max_m[0], m.max_m[1], m.max_m[2]);
+  std::printf("  attitude RMSE     phi %.5f  theta %.5f  psi %.5f rad\n", m.rmse_rad[0], m.rmse_rad[1], m.rmse_rad[2]);
+  std::printf("  observer RMSE     x %.3f y %.3f z %.3f  phi %.3f theta %.3f psi %.3f\n", m.observer_rmse[0],
+              m.observer_rmse[1], m.observer_rmse[2], m.observer_rmse[3], m.observer_rmse[4], m.observer_rmse[5]);
+  std::printf("  input TV /s       U1 %.3f N  Uphi %.4f  Utheta %.4f  Upsi %.5f N m   saturated %.1f %%\n",
+              m.tv_per_s[0], m.tv_per_s[1], m.tv_per_s[2], m.tv_per_s[3], 100 * m.saturation_fraction);
+  std::printf("  speed             %.1f s simulated in %.3f s wall: %.0fx real time\n", r.result.sim_time_s,
+              r.result.wall_time_s, r.result.realtime_factor);
+  std::printf("  verdict           %s\n", m.verdict.c_str());
+}
+
+void write_outputs(const Options& o, const Profile& p, const RunOutcome& r) {
+  if (o.out_dir.empty()) return;
+  sim::make_directories(o.out_dir);
+  JsonWriter j;
+  j.begin_object();
+  sim::RunMeta meta{p.scenario.name, r.law, "inprocess", p.controller.form, p.controller.observer, p.sensors.noise,
+                    r.seed, p.scenario.duration_s};
+  sim::write_summary_fields(j, meta, r.result.metrics);
+  j.begin_object("speed").value("wall_time_s", r.result.wall_time_s).value("realtime_factor", r.result.realtime_factor).end_object();
+  j.end_object();
+  sim::write_text_file(o.out_dir + "/summary.json", j.str() + "\n");
+  sim::write_text_file(o.out_dir + "/profile.yaml", profile_to_yaml(p));
+  std::printf("  wrote             %s/summary.json\n", o.out_dir.c_str());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  std::vector<std::string> cli_overrides;
+  bool profile_given = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() -> std::string {
+      if (i + 1 >= argc) usage_error("option " + a + " needs a value");
+      return argv[++i];
+    };
+    if (a == "--help" || a == "-h") { std::fputs(kUsage, stdout); return 0; }
+    else if (a == "--help-keys") { std::fputs(describe_keys().c_str(), stdout); return 0; }
+    else if (a == "--scenario") cli_overrides.push_back("scenario.name=" + next());
+    else if (a == "--controller") { const auto v = next(); cli_overrides.push_back("controller.attitude=" + v); cli_overrides.push_back("controller.position=" + v); }
+    else if (a == "--controllers") o.controllers = next();
+    else if (a == "--form") cli_overrides.push_back("controller.form=" + next());
+    else if (a == "--observer") cli_overrides.push_back("controller.observer=" + onoff(a, next()));
+    else if (a == "--noise") cli_overrides.push_back("sensors.noise=" + onoff(a, next()));
+    else if (a == "--att-hz") cli_overrides.push_back("rates.attitude_hz=" + next());
+    else if (a == "--pos-hz") cli_overrides.push_back("rates.position_hz=" + next());
+    else if (a == "--latency-ms") cli_overrides.push_back("controller.latency_ms=" + next());
+    else if (a == "--duration") cli_overrides.push_back("scenario.duration_s=" + next());
+    else if (a == "--seed") cli_overrides.push_back("seed=" + next());
+    else if (a == "--seeds") o.seeds = next();
+    else if (a == "--profile") { o.profile_file = next(); profile_given = true; }
+    else if (a == "--set") cli_overrides.push_back(next());
+    else if (a == "--out") o.out_dir = next();
+    else if (a == "--quiet") o.quiet = true;
+    else if (a == "--trace") o.trace = next();
+    else if (a == "--trace-hz") { try { o.trace_hz = std::stod(next()); } catch (...) { usage_error("--trace-hz expects a number"); } if (!(o.trace_hz > 0)) usage_error("--trace-hz must be > 0"); }
+    else usage_error("unknown option '" + a + "'");
+  }
+  Profile profile;
+  try {
+    profile = load_profile(o.profile_file, cli_overrides);
+    // The paper form is the law as printed: no filtering anywhere, also not on Delta-hat.
+    if (profile.controller.form == "paper") profile.observer.output_lpf_hz = 0.0;
+    // A scenario shorter than the metrics window: shrink the window to fit.
+    if (profile.scenario.window_s[0] >= profile.scenario.duration_s) {
+      profile.scenario.window_s[0] = 0.5 * profile.scenario.duration_s;
+    }
+    validate(profile);
+  } catch (const ConfigError& e) {
+    usage_error(e.what());
+  }
+  (void)profile_given;
+
+  std::vector<std::string> laws;
+  if (!o.controllers.empty()) {
+    std::stringstream ss(o.controllers);
+    std::string law;
+    while (std::getline(ss, law, ',')) {
+      if (law != "stntsmc" && law != "ntsmc" && law != "pid") usage_error("--controllers: unknown law '" + law + "' (stntsmc, ntsmc, pid)");
+      laws.push_back(law);
+    }
+  } else {
+    laws.push_back("");
+  }
+  unsigned long seed_lo = profile.seed, seed_hi = profile.seed;
+  if (!o.seeds.empty()) {
+    unsigned long a = 0, b = 0;
+    char dots[3] = {};
+    if (std::sscanf(o.seeds.c_str(), "%lu%2[.]%lu", &a, dots, &b) != 3 || std::string(dots) != ".." || b < a || b - a > 100000)
+      usage_error("--seeds expects A..B with A <= B, got '" + o.seeds + "'");
+    seed_lo = a;
+    seed_hi = b;
+  }
+
+  try {
+    if (laws.size() == 1 && seed_lo == seed_hi) {
+      const RunOutcome r = run_one(profile, laws[0], seed_lo, o.trace, o.trace_hz);
+      print_summary(profile, r);
+      write_outputs(o, profile, r);
+      return r.result.metrics.verdict == "diverged" ? 1 : 0;
+    }
+    // Comparison table and/or Monte Carlo.
+    std::printf("quadsim: %s, form %s, observer %s, noise %s, seeds %lu..%lu\n", profile.scenario.name.c_str(),
+                profile.controller.form.c_str(), profile.controller.observer ? "on" : "off",
+                profile.sensors.noise ? "on" : "off", seed_lo, seed_hi);
+    std::printf("%-8s %-5s | %9s %9s %9s | %9s %9s | %8s %8s %8s | %8s %8s | %s\n", "law", "stat", "rmse_x", "rmse_y",
+                "rmse_z", "att_phi", "att_th", "obs_x", "obs_z", "obs_phi", "tv_u1", "tv_uphi", "verdict");
+    JsonWriter j;
+    j.begin_object().value("scenario", profile.scenario.name).value("form", profile.controller.form);
+    j.begin_array("results");
+    for (const auto& law : laws) {
+      std::vector<RunOutcome> runs;
+      for (unsigned long s = seed_lo; s <= seed_hi; ++s) runs.push_back(run_one(profile, law, s));
+      auto metric_row = [](const MetricsSummary& m) {
+        return std::vector<double>{m.rmse_m[0], m.rmse_m[1], m.rmse_m[2], m.rmse_rad[0], m.rmse_rad[1],
+                                   m.observer_rmse[0], m.observer_rmse[2], m.observer_rmse[3], m.tv_per_s[0], m.tv_per_s[1]};
+      };
+      const size_t k = metric_row(runs[0].result.metrics).size();
+      std::vector<double> mean(k, 0), sq(k, 0), worst(k, 0);
+      std::map<std::string, int> verdicts;
+      for (const auto& r : runs) {
+        const auto row = metric_row(r.result.metrics);
+        for (size_t i = 0; i < k; ++i) { mean[i] += row[i]; sq[i] += row[i] * row[i]; worst[i] = std::max(worst[i], row[i]); }
+        verdicts[r.result.metrics.verdict]++;
+      }
+      const double n = runs.size();
+      std::vector<double> stdev(k);
+      for (size_t i = 0; i < k; ++i) { mean[i] /= n; stdev[i] = std::sqrt(std::max(0.0, sq[i] / n - mean[i] * mean[i])); }
+      std::string vtext;
+      for (auto& [v, c] : verdicts) vtext += (vtext.empty() ? "" : " ") + v + (n > 1 ? "x" + std::to_string(c) : "");
+      auto print_row = [&](const char* stat, const std::vector<double>& v) {
+        std::printf("%-8s %-5s | %9.5f %9.5f %9.5f | %9.6f %9.6f | %8.4f %8.4f %8.4f | %8.3f %8.4f | %s\n",
+                    law.c_str(), stat, v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8], v[9], vtext.c_str());
+      };
+      print_row(n > 1 ? "mean" : "", mean);
+      if (n > 1) { print_row("std", stdev); print_row("worst", worst); }
+      j.begin_object().value("controller", law).value("runs", static_cast<long>(n));
+      static const char* names[] = {"rmse_x_m", "rmse_y_m", "rmse_z_m", "rmse_phi_rad", "rmse_theta_rad",
+                                    "observer_rmse_x", "observer_rmse_z", "observer_rmse_phi", "tv_u1_per_s", "tv_uphi_per_s"};
+      for (const auto& [label, vec] : {std::pair<const char*, std::vector<double>*>{"mean", &mean}, {"std", &stdev}, {"worst", &worst}}) {
+        j.begin_object(label);
+        for (size_t i = 0; i < k; ++i) j.value(names[i], (*vec)[i]);
+        j.end_object();
+      }
+      j.begin_object("verdicts");
+      for (auto& [v, c] : verdicts) j.value(v.c_str(), c);
+      j.end_object().end_object();
+    }
+    j.end_array().end_object();
+    if (!o.out_dir.empty()) {
+      sim::make_directories(o.out_dir);
+      sim::write_text_file(o.out_dir + "/comparison.json", j.str() + "\n");
+      std::printf("wrote %s/comparison.json\n", o.out_dir.c_str());
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "quadsim: %s\n", e.what());
+    return 2;
+  }
+  return 0;
+}

@@ -1,0 +1,51 @@
+#include "run_io.hpp"
+
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+
+namespace quad::sim {
+
+void write_summary_fields(JsonWriter& j, const RunMeta& meta, const MetricsSummary& m) {
+  static const char* axes[] = {"x", "y", "z"};
+  static const char* angles[] = {"phi", "theta", "psi"};
+  static const char* channels[] = {"x", "y", "z", "phi", "theta", "psi"};
+  static const char* inputs[] = {"u1", "uphi", "utheta", "upsi"};
+  j.value("scenario", meta.scenario).value("controller", meta.controller).value("mode", meta.mode);
+  j.value("form", meta.form).value("observer", meta.observer).value("noise", meta.noise).value("seed", meta.seed);
+  j.value("duration_s", meta.duration_s);
+  j.begin_array("window_s").value(nullptr, m.window_s[0]).value(nullptr, m.window_s[1]).end_array();
+  j.begin_object("tracking");
+  j.begin_object("rmse_m");
+  for (int i = 0; i < 3; ++i) j.value(axes[i], m.rmse_m[i]);
+  j.end_object().begin_object("max_m");
+  for (int i = 0; i < 3; ++i) j.value(axes[i], m.max_m[i]);
+  j.end_object().begin_object("rmse_rad");
+  for (int i = 0; i < 3; ++i) j.value(angles[i], m.rmse_rad[i]);
+  j.end_object().end_object();
+  j.begin_object("observer").begin_object("rmse");
+  for (int i = 0; i < 6; ++i) j.value(channels[i], m.observer_rmse[i]);
+  j.end_object().end_object();
+  j.begin_object("effort").begin_object("tv_per_s");
+  for (int i = 0; i < 4; ++i) j.value(inputs[i], m.tv_per_s[i]);
+  j.end_object().value("saturation_fraction", m.saturation_fraction).end_object();
+  j.value("verdict", m.verdict);
+}
+
+void make_directories(const std::string& path) {
+  std::error_code ec;
+  std::filesystem::create_directories(path, ec);
+  if (ec) throw std::runtime_error("cannot create directory '" + path + "': " + ec.message());
+}
+
+void write_text_file(const std::string& path, const std::string& text) {
+  std::ofstream out(path, std::ios::trunc);
+  if (!out) throw std::runtime_error("cannot write '" + path + "': " + std::strerror(errno));
+  out << text;
+  out.flush();
+  if (!out) throw std::runtime_error("write failed for '" + path + "': " + std::strerror(errno));
+}
+
+}  // namespace quad::sim

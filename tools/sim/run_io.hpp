@@ -1,0 +1,25 @@
+// Writing a run folder's summary (ARCHITECTURE.md section 7, contract keys).
+#pragma once
+#include <string>
+
+#include "../../components/common/json.hpp"
+#include "../../components/common/metrics.hpp"
+
+namespace quad::sim {
+
+struct RunMeta {
+  std::string scenario, controller, mode = "inprocess", form;
+  bool observer = true, noise = true;
+  unsigned long seed = 1;
+  double duration_s = 0.0;
+};
+
+// Writes scenario/controller/mode/duration/window, tracking, observer, effort
+// and verdict into an open JSON object (the caller may add timing keys).
+void write_summary_fields(JsonWriter& json, const RunMeta& meta, const MetricsSummary& m);
+
+// Writes `text` to `path`; throws std::runtime_error with the path on failure.
+void write_text_file(const std::string& path, const std::string& text);
+void make_directories(const std::string& path);
+
+}  // namespace quad::sim

@@ -1,0 +1,128 @@
+#include "simulation.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include "../../components/common/config.hpp"
+
+namespace quad::sim {
+
+Simulation::Simulation(const Profile& profile) : profile_(profile) { validate(profile_); }
+
+SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
+                          const std::vector<SwapRequest>& swaps) {
+  const Profile& p = profile_;
+  const double dt = 1.0 / p.rates.plant_hz;
+  const auto every = [&](double hz) { return std::max(1L, std::lround(p.rates.plant_hz / hz)); };
+  const long att_every = every(p.rates.attitude_hz), pos_every = every(p.rates.position_hz);
+  const long traj_every = every(p.rates.trajectory_hz), obs_every = every(p.rates.observer_hz);
+  const long sens_every = every(p.rates.sensors_hz);
+  const long ticks = std::lround(p.scenario.duration_s * p.rates.plant_hz);
+
+  plant::VehicleModel vehicle;
+  vehicle.configure(p.vehicle, p.rates.plant_substeps);
+  vehicle.reset(RigidState{});
+  plant::DisturbanceProfile disturbance;
+  if (p.scenario.disturbance) disturbance = plant::scenario_disturbance(p.scenario.name);
+  disturbance.add_from_text(p.scenario.extra_disturbance);
+  plant::RandomDrag drag;
+  const bool random_drag = p.scenario.random_drag == "on" || (p.scenario.random_drag == "auto" && p.scenario.name == "figure8");
+  drag.configure(nominal_drag(p.vehicle), p.scenario.kmax_trans, p.scenario.kmax_rot, p.scenario.drag_redraw_s,
+                 random_drag, p.seed);
+  sensors::SensorModel sensor;
+  sensor.configure(p.sensors, p.vehicle.g, p.seed);
+  observer::DisturbanceObserver dob;
+  dob.configure(p.vehicle, p.observer);
+  trajectory::Trajectory traj;
+  traj.configure(p.scenario);
+  position::PositionController pos_ctrl;
+  pos_ctrl.configure(p);
+  attitude::AttitudeController att_ctrl;
+  att_ctrl.configure(p);
+  MetricsAccumulator metrics;
+  metrics.configure(p.scenario.window_s[0], std::min(p.scenario.window_s[1], p.scenario.duration_s));
+
+  // Modelled actuator-path latency: a delay line of whole plant ticks.
+  const long delay_ticks = std::lround(p.controller.latency_ms * 1e-3 * p.rates.plant_hz);
+  std::vector<attitude::AttitudeOutput> delay_line(static_cast<size_t>(delay_ticks + 1));
+  attitude::AttitudeOutput idle;  // motors off until the first command
+  for (auto& d : delay_line) d = idle;
+
+  TickRecord rec;
+  rec.command = idle;
+  attitude::AttitudeOutput latest = idle;
+  Wrench applied = Wrench::Zero();
+  size_t next_swap = 0;
+  const auto wall_start = std::chrono::steady_clock::now();
+  for (long k = 0; k < ticks; ++k) {
+    const double t = k * dt;
+    rec.t = t;
+    rec.truth = vehicle.state();
+    rec.disturbance = disturbance.at(t);
+    rec.drag = drag.at(t);
+    rec.disturbance_lumped = vehicle.lumped_disturbance(rec.disturbance, rec.drag);
+
+    if (k % sens_every == 0) rec.measured = sensor.sample(vehicle.state(), vehicle.acceleration(), dt * sens_every);
+    if (k % obs_every == 0) {
+      observer::ObserverInput oin{rec.measured.state, applied, sigma_bar_of(vehicle.rotor_speed())};
+      rec.disturbance_hat = dob.step(oin, dt * obs_every);
+    }
+    if (k % traj_every == 0) rec.reference = traj.sample(t);
+    while (next_swap < swaps.size() && swaps[next_swap].t_s <= t) {
+      const auto& s = swaps[next_swap++];
+      std::string reason;
+      bool ok = s.component == "attitude" ? att_ctrl.request(s.law, "", &reason) : pos_ctrl.request(s.law, "", &reason);
+      if (!ok) throw std::invalid_argument("swap at t=" + std::to_string(s.t_s) + ": " + reason);
+    }
+    if (k % pos_every == 0) {
+      position::PositionInput pin{rec.measured.state, rec.reference, rec.disturbance_hat.head<3>()};
+      rec.setpoint = pos_ctrl.step(pin, dt * pos_every);
+      rec.setpoint_time = t;
+    }
+    if (k % att_every == 0) {
+      attitude::AttitudeInput ain;
+      ain.measured = rec.measured.state;
+      ain.setpoint = {rec.setpoint.attitude, rec.setpoint.rate, rec.setpoint.acceleration, rec.setpoint.thrust_u1,
+                      rec.setpoint_time};
+      ain.disturbance_hat = rec.disturbance_hat.tail<3>();
+      ain.sigma_bar = sigma_bar_of(rec.command.mix.rotor_speed);
+      ain.sim_time = t;
+      latest = att_ctrl.step(ain, dt * att_every);
+    }
+    // The command computed delay_ticks ago reaches the motors now.
+    delay_line[k % delay_line.size()] = latest;
+    rec.command = delay_line[(k + 1) % delay_line.size()];
+    vehicle.set_rotor_command(rec.command.mix.rotor_speed);
+    applied = rec.command.mix.achieved;
+    rec.rotor_speed = vehicle.rotor_speed();
+
+    MetricSample ms;
+    ms.t = t;
+    ms.position = rec.truth.position;
+    ms.reference = rec.reference.position;
+    ms.attitude = rec.truth.attitude;
+    ms.attitude_sp = rec.setpoint.attitude;
+    ms.disturbance_true = rec.disturbance_lumped;
+    ms.disturbance_hat = rec.disturbance_hat;
+    ms.wrench = rec.command.mix.achieved;
+    ms.rotor_saturated = rec.command.mix.saturated;
+    metrics.add(ms);
+    if (on_tick) on_tick(rec);
+
+    vehicle.step(dt, rec.disturbance, rec.drag);
+    if (!vehicle.state().position.allFinite() || vehicle.state().position.norm() > 1e4) {
+      ms.position.setConstant(NAN);
+      metrics.add(ms);
+      break;  // diverged: stop integrating garbage
+    }
+  }
+  SimResult out;
+  out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  out.sim_time_s = p.scenario.duration_s;
+  out.realtime_factor = out.sim_time_s / std::max(out.wall_time_s, 1e-9);
+  out.metrics = metrics.summary();
+  return out;
+}
+
+}  // namespace quad::sim
