@@ -14,7 +14,8 @@ void SmcAttitudeLaw::configure(const Profile& p, LawForm form, bool use_observer
   form_ = form;
   use_observer_ = use_observer;
   for (int i = 0; i < 3; ++i) {
-    axes_[i].configure(p.gains.attitude, form, supertwisting_, p.gains.practical, p.gains.practical.eps_edot_attitude);
+    axes_[i].configure(p.gains.attitude, form, supertwisting_, p.gains.practical, p.gains.practical.eps_edot_attitude,
+                       p.gains.practical.eps_sigma_attitude);
     rate_filter_[i].configure(form == LawForm::kPractical ? p.gains.practical.gyro_lpf_hz : 0.0);
   }
   reset();

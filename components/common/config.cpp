@@ -168,7 +168,8 @@ const Registry& registry() {
     add_smc(r, "gains.attitude", [](P& p) -> SmcGains& { return p.gains.attitude; });
     add_double(r, "gains.practical.eps_edot_attitude", [](P& p) -> double& { return p.gains.practical.eps_edot_attitude; }, 1e-9, 100, "rad/s");
     add_double(r, "gains.practical.eps_edot_position", [](P& p) -> double& { return p.gains.practical.eps_edot_position; }, 1e-9, 100, "m/s");
-    add_double(r, "gains.practical.eps_sigma", [](P& p) -> double& { return p.gains.practical.eps_sigma; }, 1e-9, 10, "-");
+    add_double(r, "gains.practical.eps_sigma_attitude", [](P& p) -> double& { return p.gains.practical.eps_sigma_attitude; }, 1e-9, 10, "rad");
+    add_double(r, "gains.practical.eps_sigma_position", [](P& p) -> double& { return p.gains.practical.eps_sigma_position; }, 1e-9, 10, "m");
     add_double(r, "gains.practical.gyro_lpf_hz", [](P& p) -> double& { return p.gains.practical.gyro_lpf_hz; }, 0, 1e4, "Hz");
     add_double(r, "gains.practical.vel_lpf_hz", [](P& p) -> double& { return p.gains.practical.vel_lpf_hz; }, 0, 1e4, "Hz");
     add_double(r, "gains.practical.st_integral_limit", [](P& p) -> double& { return p.gains.practical.st_integral_limit; }, 0, 1e4, "acc");

@@ -27,6 +27,7 @@ struct ReferenceData {
   Vector3 velocity = Vector3::Zero();      // [m/s]
   Vector3 acceleration = Vector3::Zero();  // [m/s^2]
   double yaw = 0.0, yaw_rate = 0.0, yaw_acceleration = 0.0;  // [rad], [rad/s], [rad/s^2]
+  double sim_time = 0.0;  // time the sample refers to [s]
 };
 
 // Wrench: U1 [N], U_phi, U_theta, U_psi [N m].

@@ -52,9 +52,13 @@ MetricsSummary MetricsAccumulator::summary() const {
   const double max_err = std::max({out.max_m[0], out.max_m[1], out.max_m[2]});
   if (!finite || n_ == 0 || max_err > th_.max_position_error_m || max_tilt_ > th_.max_tilt_rad) {
     out.verdict = "diverged";
-  } else if (out.saturation_fraction > th_.saturation_fraction ||
-             std::max(out.tv_per_s[1], out.tv_per_s[2]) > th_.torque_tv_per_s) {
-    out.verdict = "limit_cycle";
+  } else {
+    bool chattering = false;
+    for (int i = 0; i < 3; ++i)
+      chattering |= out.tv_per_s[1 + i] > th_.normalised_torque_tv_per_s * th_.torque_authority_nm[i];
+    if (out.saturation_fraction > th_.saturation_fraction || chattering ||
+        std::max(out.rmse_rad[0], out.rmse_rad[1]) > th_.attitude_rmse_rad)
+      out.verdict = "limit_cycle";
   }
   return out;
 }

@@ -15,12 +15,12 @@ inline const char* to_string(LawForm f) { return f == LawForm::kPaper ? "paper" 
 class SlidingModeAxis {
  public:
   void configure(const SmcGains& gains, LawForm form, bool supertwisting,
-                 const PracticalParams& practical, double eps_edot) {
+                 const PracticalParams& practical, double eps_edot, double eps_sigma) {
     g_ = gains;
     form_ = form;
     supertwisting_ = supertwisting;
     eps_edot_ = eps_edot;
-    eps_sigma_ = practical.eps_sigma;
+    eps_sigma_ = eps_sigma;
     integral_limit_ = practical.st_integral_limit;
   }
   void reset() { sign_integral_ = 0.0; }

@@ -12,7 +12,8 @@ void SmcPositionLaw::configure(const Profile& p, LawForm form, bool use_observer
   vehicle_ = p.vehicle;
   use_observer_ = use_observer;
   for (int i = 0; i < 3; ++i) {
-    axes_[i].configure(p.gains.position, form, supertwisting_, p.gains.practical, p.gains.practical.eps_edot_position);
+    axes_[i].configure(p.gains.position, form, supertwisting_, p.gains.practical, p.gains.practical.eps_edot_position,
+                       p.gains.practical.eps_sigma_position);
     velocity_filter_[i].configure(form == LawForm::kPractical ? p.gains.practical.vel_lpf_hz : 0.0);
   }
   reset();
@@ -153,7 +154,14 @@ void PositionController::reset(const RigidState& now) {
   pending_ = -1;
 }
 
-PositionOutput PositionController::step(const PositionInput& in, double dt_s) {
+PositionOutput PositionController::step(const PositionInput& in_raw, double dt_s) {
+  // The reference arrives at the trajectory rate: extrapolate it to now with
+  // its own derivatives, or the held sample makes the error a sawtooth.
+  PositionInput in = in_raw;
+  const double age = std::clamp(in.sim_time - in.reference.sim_time, 0.0, 0.05);
+  in.reference.position += in.reference.velocity * age + 0.5 * in.reference.acceleration * age * age;
+  in.reference.velocity += in.reference.acceleration * age;
+  in.reference.yaw += in.reference.yaw_rate * age;
   const double tau = profile_.gains.practical.bumpless_tau_s;
   bumpless_offset_ = tau > 0.0 ? Vector3(bumpless_offset_ * std::exp(-dt_s / tau)) : Vector3::Zero();
   if (pending_ >= 0) {

@@ -18,6 +18,7 @@ struct PositionInput {
   RigidState measured;
   ReferenceData reference;
   Vector3 disturbance_hat = Vector3::Zero();  // Delta-hat x, y, z [m/s^2]
+  double sim_time = 0.0;                      // now [s]
 };
 
 // A law returns the virtual controls nu_x, nu_y and U_z [m/s^2] (U_z includes g).

@@ -43,6 +43,7 @@ void Trajectory::configure(const ScenarioParams& sc) {
 
 ReferenceData Trajectory::sample(double t) const {
   ReferenceData r;
+  r.sim_time = t;
   if (figure8_ && t >= figure8_start_s_) {  // eq. (25), t in [10, 50] (ERRATA #16)
     const double u = t - figure8_start_s_;
     r.position = {2.0 * (1.0 - std::cos(0.2 * u)), 2.0 * std::sin(0.4 * u), height_};

@@ -14,7 +14,7 @@ TEST_CASE("RMSE, max and total variation over the window from known inputs") {
     s.position = {(k % 2) ? 0.1 : -0.1, 0.0, 0.0};  // RMSE 0.1, max 0.1
     s.reference = Vector3::Zero();
     s.attitude = Vector3::Zero();
-    s.attitude_sp = {0, 0.02, 0};
+    s.attitude_sp = {0, 0.01, 0};
     s.disturbance_true = Vector6::Zero();
     s.disturbance_hat = Vector6::Constant(0.5);
     s.wrench = {s.t, 0, 0, 0};  // U1 ramps 1 N/s
@@ -24,7 +24,7 @@ TEST_CASE("RMSE, max and total variation over the window from known inputs") {
   CHECK(m.rmse_m[0] == Approx(0.1));
   CHECK(m.max_m[0] == Approx(0.1));
   CHECK(m.rmse_m[1] == 0);
-  CHECK(m.rmse_rad[1] == Approx(0.02));
+  CHECK(m.rmse_rad[1] == Approx(0.01));
   CHECK(m.observer_rmse[4] == Approx(0.5));
   CHECK(m.tv_per_s[0] == Approx(1.0));
   CHECK(m.samples == 1001);
@@ -48,7 +48,10 @@ TEST_CASE("verdicts: diverged on NaN or a large error, limit_cycle on chattering
   };
   CHECK(run([&](int k) { auto s = base(k); if (k == 500) s.position.x() = NAN; return s; }) == "diverged");
   CHECK(run([&](int k) { auto s = base(k); s.position.x() = 3.0; return s; }) == "diverged");
-  CHECK(run([&](int k) { auto s = base(k); s.wrench[1] = (k % 2) ? 0.01 : -0.01; return s; }) == "limit_cycle");
+  // Torque authority 1 N m: a +-0.05 N m zig-zag at 1 kHz is TV 100/s > 80/s; +-0.03 is 60/s.
+  CHECK(run([&](int k) { auto s = base(k); s.wrench[1] = (k % 2) ? 0.05 : -0.05; return s; }) == "limit_cycle");
+  CHECK(run([&](int k) { auto s = base(k); s.wrench[1] = (k % 2) ? 0.03 : -0.03; return s; }) == "ok");
+  CHECK(run([&](int k) { auto s = base(k); s.attitude.x() = 0.03; return s; }) == "limit_cycle");
   CHECK(run([&](int k) { auto s = base(k); s.rotor_saturated = k % 3 == 0; return s; }) == "limit_cycle");
   CHECK(run(base) == "ok");
 }

@@ -41,7 +41,9 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
   attitude::AttitudeController att_ctrl;
   att_ctrl.configure(p);
   MetricsAccumulator metrics;
-  metrics.configure(p.scenario.window_s[0], std::min(p.scenario.window_s[1], p.scenario.duration_s));
+  VerdictThresholds thresholds;
+  thresholds.torque_authority_nm = torque_authority(p.vehicle);
+  metrics.configure(p.scenario.window_s[0], std::min(p.scenario.window_s[1], p.scenario.duration_s), thresholds);
 
   // Modelled actuator-path latency: a delay line of whole plant ticks.
   const long delay_ticks = std::lround(p.controller.latency_ms * 1e-3 * p.rates.plant_hz);
@@ -76,7 +78,7 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
       if (!ok) throw std::invalid_argument("swap at t=" + std::to_string(s.t_s) + ": " + reason);
     }
     if (k % pos_every == 0) {
-      position::PositionInput pin{rec.measured.state, rec.reference, rec.disturbance_hat.head<3>()};
+      position::PositionInput pin{rec.measured.state, rec.reference, rec.disturbance_hat.head<3>(), t};
       rec.setpoint = pos_ctrl.step(pin, dt * pos_every);
       rec.setpoint_time = t;
     }
