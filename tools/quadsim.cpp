@@ -29,8 +29,9 @@ const char* kUsage = R"(usage: quadsim [options]
   --duration S           scenario length [s]
   --seed N               random seed (noise, random drag)
   --seeds A..B           Monte Carlo over seeds A..B: mean, std, worst per metric
-  --profile FILE         YAML profile (default: deploy/profiles/default.yaml if present)
+  --profile FILE         YAML profile (deploy/profiles/*.yaml); without it the built-in defaults
   --set key=value        override any profile key (repeatable); --help-keys lists them
+  --dump-profile         print the complete profile (after overrides) as YAML and exit
   --out DIR              write DIR/summary.json and DIR/profile.yaml
   --trace FILE.csv       write a CSV trace of the run (time, truth, reference, commands, estimates)
   --trace-hz N           trace rate (default 100 Hz)
@@ -41,7 +42,7 @@ exit codes: 0 ok, 1 run failed (diverged in a single run), 2 bad arguments
 struct Options {
   std::string profile_file, out_dir, controllers, seeds, trace;
   std::vector<std::string> overrides;
-  bool quiet = false;
+  bool quiet = false, dump = false;
   double trace_hz = 100.0;
 };
 
@@ -85,8 +86,13 @@ RunOutcome run_one(Profile p, const std::string& law, unsigned long seed, const 
   return {law.empty() ? p.controller.attitude : law, seed, result};
 }
 
-void print_summary(const Profile& p, const RunOutcome& r) {
+void print_summary(const Profile& p, const RunOutcome& r, bool quiet) {
   const auto& m = r.result.metrics;
+  if (quiet) {
+    std::printf("%s %s rmse_m %.4f %.4f %.4f verdict %s %.0fx\n", p.scenario.name.c_str(), r.law.c_str(), m.rmse_m[0],
+                m.rmse_m[1], m.rmse_m[2], m.verdict.c_str(), r.result.realtime_factor);
+    return;
+  }
   std::printf("quadsim: %s / %s (%s, observer %s, noise %s), seed %lu\n", p.scenario.name.c_str(), r.law.c_str(),
               p.controller.form.c_str(), p.controller.observer ? "on" : "off", p.sensors.noise ? "on" : "off", r.seed);
   std::printf("  window            %.1f .. %.1f s (%ld samples)\n", m.window_s[0], m.window_s[1], m.samples);
@@ -147,6 +153,7 @@ int main(int argc, char** argv) {
     else if (a == "--set") cli_overrides.push_back(next());
     else if (a == "--out") o.out_dir = next();
     else if (a == "--quiet") o.quiet = true;
+    else if (a == "--dump-profile") o.dump = true;
     else if (a == "--trace") o.trace = next();
     else if (a == "--trace-hz") { try { o.trace_hz = std::stod(next()); } catch (...) { usage_error("--trace-hz expects a number"); } if (!(o.trace_hz > 0)) usage_error("--trace-hz must be > 0"); }
     else usage_error("unknown option '" + a + "'");
@@ -165,6 +172,7 @@ int main(int argc, char** argv) {
     usage_error(e.what());
   }
   (void)profile_given;
+  if (o.dump) { std::fputs(profile_to_yaml(profile).c_str(), stdout); return 0; }
 
   std::vector<std::string> laws;
   if (!o.controllers.empty()) {
@@ -190,7 +198,7 @@ int main(int argc, char** argv) {
   try {
     if (laws.size() == 1 && seed_lo == seed_hi) {
       const RunOutcome r = run_one(profile, laws[0], seed_lo, o.trace, o.trace_hz);
-      print_summary(profile, r);
+      print_summary(profile, r, o.quiet);
       write_outputs(o, profile, r);
       return r.result.metrics.verdict == "diverged" ? 1 : 0;
     }

@@ -30,26 +30,30 @@ constexpr double kDegToRad = M_PI / 180.0;
 // cutoff_hz <= 0 disables it (output = input).
 class LowPass {
  public:
-  void configure(double cutoff_hz) { cutoff_hz_ = cutoff_hz; }
+  void configure(double cutoff_hz) { cutoff_hz_ = cutoff_hz; alpha_dt_ = -1.0; }
   void reset(double value) { y_ = value; initialised_ = true; }
   void clear() { initialised_ = false; }  // next input initialises the output
   double step(double x, double dt_s) {
     if (cutoff_hz_ <= 0.0 || !initialised_) { y_ = x; initialised_ = true; return y_; }
-    const double alpha = 1.0 - std::exp(-2.0 * M_PI * cutoff_hz_ * dt_s);
-    y_ += alpha * (x - y_);
+    if (dt_s != alpha_dt_) {  // the period rarely changes: cache exp()
+      alpha_ = 1.0 - std::exp(-2.0 * M_PI * cutoff_hz_ * dt_s);
+      alpha_dt_ = dt_s;
+    }
+    y_ += alpha_ * (x - y_);
     return y_;
   }
   double value() const { return y_; }
 
  private:
   double cutoff_hz_ = 0.0;
+  double alpha_ = 0.0, alpha_dt_ = -1.0;
   double y_ = 0.0;
   bool initialised_ = false;
 };
 
 // 2nd-order command filter with rate and acceleration limits (ERRATA #8):
 // gives a smooth command and its first two derivatives without finite
-// differences. Integrated with substeps <= 0.2 ms for stability at wn=100 rad/s.
+// differences. Integrated with substeps <= 0.2 ms (wn h <= 0.02 at wn = 100 rad/s).
 class CommandFilter2 {
  public:
   void configure(double wn_rad_s, double zeta, double rate_limit, double acc_limit) {

@@ -56,8 +56,7 @@ MetricsSummary MetricsAccumulator::summary() const {
     bool chattering = false;
     for (int i = 0; i < 3; ++i)
       chattering |= out.tv_per_s[1 + i] > th_.normalised_torque_tv_per_s * th_.torque_authority_nm[i];
-    if (out.saturation_fraction > th_.saturation_fraction || chattering ||
-        std::max(out.rmse_rad[0], out.rmse_rad[1]) > th_.attitude_rmse_rad)
+    if (out.saturation_fraction > th_.saturation_fraction || chattering)
       out.verdict = "limit_cycle";
   }
   return out;

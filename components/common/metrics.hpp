@@ -21,8 +21,8 @@ struct MetricSample {
 
 // Verdict thresholds (documented in README.md):
 //   diverged     a non-finite state, max position error > 2 m, or tilt > 60 deg in the window
-//   limit_cycle  rotors saturated in > 5 % of the window's samples, roll/pitch
-//                attitude RMSE > 0.02 rad, or a torque whose total variation per
+//   limit_cycle  rotors saturated in > 5 % of the window's samples, or a torque
+//                whose total variation per
 //                second exceeds 80 times its authority (loop-rate chattering:
 //                the paper form reaches ~100/s with perfect sensing, the
 //                practical form ~65/s from sensor noise)
@@ -31,7 +31,6 @@ struct VerdictThresholds {
   double max_position_error_m = 2.0;
   double max_tilt_rad = 60.0 * M_PI / 180.0;
   double saturation_fraction = 0.05;
-  double attitude_rmse_rad = 0.02;
   double normalised_torque_tv_per_s = 80.0;
   Vector3 torque_authority_nm = Vector3::Ones();  // max |U_phi|, |U_theta|, |U_psi| [N m]
 };

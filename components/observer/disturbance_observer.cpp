@@ -12,6 +12,7 @@ void DisturbanceObserver::configure(const VehicleParams& vehicle, const Observer
     output_filter_[i].configure(params.output_lpf_hz);
   }
   drag_nominal_ = nominal_drag(vehicle);
+  decay_dt_ = -1.0;
   reset();
 }
 
@@ -47,8 +48,12 @@ const Vector6& DisturbanceObserver::step(const ObserverInput& in, double dt_s) {
              input_accelerations(vehicle_, in.measured.attitude, in.applied_wrench));
   // Exact ZOH solution of Delta-hat' = L (Delta - Delta-hat) with the
   // interval's mean Delta = (chi_{i+1}(k+1) - chi_{i+1}(k)) / T - (A + B U).
+  if (dt_s != decay_dt_) {
+    for (int i = 0; i < 6; ++i) decay_[i] = std::exp(-gain_[i] * dt_s);
+    decay_dt_ = dt_s;
+  }
   for (int i = 0; i < 6; ++i) {
-    const double decay = std::exp(-gain_[i] * dt_s);
+    const double decay = decay_[i];
     const double mean_disturbance = (velocity[i] - velocity_prev_[i]) / dt_s - model_accel[i];
     estimate_[i] = decay * estimate_[i] + (1.0 - decay) * mean_disturbance;
     output_[i] = output_filter_[i].step(estimate_[i], dt_s);

@@ -39,6 +39,8 @@ class DisturbanceObserver {
   Vector6 velocity_prev_ = Vector6::Zero();
   RigidState state_prev_;
   bool has_prev_ = false;
+  Vector6 decay_ = Vector6::Zero();  // exp(-L T), cached for the last T
+  double decay_dt_ = -1.0;
   LowPass output_filter_[6];
 };
 

@@ -118,14 +118,13 @@ void RandomDrag::configure(const Vector6& nominal, double kmax_trans, double kma
   redraw_s_ = redraw_s;
   enabled_ = enabled;
   next_redraw_s_ = 0.0;
-  rng_.seed(seed * 0x9E3779B97F4A7C15ull + 17);
+  rng_.seed_with(seed * 0x9E3779B97F4A7C15ull + 17);
 }
 
 const Vector6& RandomDrag::at(double t) {
   if (!enabled_) return nominal_;
   while (t >= next_redraw_s_) {
-    std::uniform_real_distribution<double> u01(0.0, 1.0);
-    for (int i = 0; i < 6; ++i) current_[i] = nominal_[i] + u01(rng_) * (i < 3 ? kmax_trans_ : kmax_rot_);
+    for (int i = 0; i < 6; ++i) current_[i] = nominal_[i] + rng_.uniform01() * (i < 3 ? kmax_trans_ : kmax_rot_);
     next_redraw_s_ += redraw_s_;
   }
   return current_;

@@ -2,11 +2,11 @@
 // and the seeded random drag process of scenario 2. Pure core.
 #pragma once
 #include <array>
-#include <random>
 #include <string>
 
 #include "../common/dynamics.hpp"
 #include "../common/params.hpp"
+#include "../common/random.hpp"
 
 namespace quad::plant {
 
@@ -53,7 +53,7 @@ class RandomDrag {
   Vector6 current_ = Vector6::Zero();
   double kmax_trans_ = 0.0, kmax_rot_ = 0.0, redraw_s_ = 0.5, next_redraw_s_ = 0.0;
   bool enabled_ = false;
-  std::mt19937_64 rng_;
+  Random rng_;
 };
 
 }  // namespace quad::plant

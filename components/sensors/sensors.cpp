@@ -8,8 +8,7 @@ void SensorModel::configure(const SensorParams& params, double gravity, unsigned
   params_ = params;
   gravity_ = gravity;
   gyro_bias_.setZero();
-  rng_.seed(seed * 0xD1B54A32D192ED03ull + 5);
-  normal_.reset();
+  rng_.seed_with(seed * 0xD1B54A32D192ED03ull + 5);
 }
 
 Measurement SensorModel::sample(const RigidState& truth, const Vector3& true_accel, double dt_s) {

@@ -2,10 +2,10 @@
 // (gyro with white noise and bias random walk, accelerometer), seeded.
 // Pure core: the caller passes the true state and the sample period.
 #pragma once
-#include <random>
 
 #include "../common/dynamics.hpp"
 #include "../common/params.hpp"
+#include "../common/random.hpp"
 
 namespace quad::sensors {
 
@@ -23,12 +23,11 @@ class SensorModel {
   Measurement sample(const RigidState& truth, const Vector3& true_accel, double dt_s);
 
  private:
-  double noise() { return normal_(rng_); }
+  double noise() { return rng_.normal(); }
   SensorParams params_;
   double gravity_ = 9.81;
   Vector3 gyro_bias_ = Vector3::Zero();
-  std::mt19937_64 rng_;
-  std::normal_distribution<double> normal_{0.0, 1.0};
+  Random rng_;
 };
 
 }  // namespace quad::sensors

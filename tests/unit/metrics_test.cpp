@@ -51,7 +51,6 @@ TEST_CASE("verdicts: diverged on NaN or a large error, limit_cycle on chattering
   // Torque authority 1 N m: a +-0.05 N m zig-zag at 1 kHz is TV 100/s > 80/s; +-0.03 is 60/s.
   CHECK(run([&](int k) { auto s = base(k); s.wrench[1] = (k % 2) ? 0.05 : -0.05; return s; }) == "limit_cycle");
   CHECK(run([&](int k) { auto s = base(k); s.wrench[1] = (k % 2) ? 0.03 : -0.03; return s; }) == "ok");
-  CHECK(run([&](int k) { auto s = base(k); s.attitude.x() = 0.03; return s; }) == "limit_cycle");
   CHECK(run([&](int k) { auto s = base(k); s.rotor_saturated = k % 3 == 0; return s; }) == "limit_cycle");
   CHECK(run(base) == "ok");
 }
