@@ -83,10 +83,34 @@ add_executable(core_tests
   tests/unit/laws_test.cpp
   tests/unit/trajectory_test.cpp
   tests/unit/sensors_test.cpp
-  tests/unit/metrics_test.cpp)
+  tests/unit/metrics_test.cpp
+  tests/unit/histogram_test.cpp)
 target_link_libraries(core_tests PRIVATE quad_sim quad_catch_main)
 catch_discover_tests(core_tests TEST_PREFIX "core: ")
 
 add_executable(scenario_tests tests/unit/scenario_test.cpp)
 target_link_libraries(scenario_tests PRIVATE quad_sim quad_catch_main)
 catch_discover_tests(scenario_tests TEST_PREFIX "scenario: ")
+
+# ---- DDS runtime layer and the distributed nodes --------------------------------
+add_library(quad_dds STATIC
+  components/dds/runtime.cpp
+  components/dds/periodic_loop.cpp
+  components/dds/node.cpp)
+target_link_libraries(quad_dds PUBLIC quad_idl quad_common spdlog::spdlog fastrtps fastcdr pthread)
+target_compile_definitions(quad_dds PUBLIC QUAD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
+add_executable(quad-plant components/plant/plant_node.cpp)
+target_link_libraries(quad-plant PRIVATE quad_dds quad_plant)
+add_executable(quad-sensors components/sensors/sensors_node.cpp)
+target_link_libraries(quad-sensors PRIVATE quad_dds quad_sensors)
+add_executable(quad-observer components/observer/observer_node.cpp)
+target_link_libraries(quad-observer PRIVATE quad_dds quad_observer)
+add_executable(quad-attitude components/attitude/attitude_node.cpp)
+target_link_libraries(quad-attitude PRIVATE quad_dds quad_attitude)
+add_executable(quad-position components/position/position_node.cpp)
+target_link_libraries(quad-position PRIVATE quad_dds quad_position)
+add_executable(quad-trajectory components/trajectory/trajectory_node.cpp)
+target_link_libraries(quad-trajectory PRIVATE quad_dds quad_trajectory)
+add_executable(quadctl tools/quadctl.cpp)
+target_link_libraries(quadctl PRIVATE quad_dds)

@@ -143,7 +143,7 @@ struct RuntimeParams {
   std::string participant_profile = "quad_participant";
   bool realtime = false;              // SCHED_FIFO + mlockall
   int rt_priority = 80;
-  std::string trigger = "timer";      // timer | input (1 kHz chain)
+  std::string trigger = "input";      // input | timer: how the 1 kHz chain after the plant is paced
   std::string instance;               // controller instance name
   int ownership_strength = 10;
 };

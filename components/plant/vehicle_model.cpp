@@ -65,6 +65,13 @@ void VehicleModel::step(double dt_s, const Vector6& dist, const Vector6& drag) {
   state_.velocity = x.segment<3>(3);
   state_.attitude = x.segment<3>(6);
   state_.euler_rates = x.segment<3>(9);
+  if (state_.position.z() < 0.0) {  // ground contact: the vehicle rests on z = 0
+    state_.position.z() = 0.0;
+    if (state_.velocity.z() < 0.0) state_.velocity.setZero();
+    on_ground_ = true;
+  } else {
+    on_ground_ = false;
+  }
   acceleration_ = derivative(x, wrench(), sigma_bar(), dist, drag).segment<3>(3);
 }
 

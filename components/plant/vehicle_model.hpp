@@ -25,6 +25,7 @@ class VehicleModel {
   // What an observer with Table 1's K sees: Delta plus the unmodelled drag.
   Vector6 lumped_disturbance(const Vector6& disturbance, const Vector6& drag) const;
   double sigma_bar() const;
+  bool on_ground() const { return on_ground_; }
   const VehicleParams& params() const { return params_; }
 
  private:
@@ -39,6 +40,7 @@ class VehicleModel {
   Vector4 rotor_speed_ = Vector4::Zero();
   Vector4 rotor_cmd_ = Vector4::Zero();
   Vector3 acceleration_ = Vector3::Zero();
+  bool on_ground_ = false;
 };
 
 }  // namespace quad::plant

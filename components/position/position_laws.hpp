@@ -86,6 +86,7 @@ class PositionController {
 
   const char* active_law() const { return laws_[active_]->name(); }
   LawForm form() const { return form_; }
+  const Profile& profile() const { return profile_; }
 
  private:
   void configure_laws();

@@ -1,0 +1,142 @@
+// quad-attitude: the attitude controller (law table + mixer) at
+// rates.attitude_hz, triggered by each measurement (runtime.trigger=input) or
+// its timer. Publishes rotor speeds and the achieved wrench on the EXCLUSIVE
+// actuator_cmd topic (strength runtime.ownership_strength) and on the SHARED
+// diagnostic topic. Swaps laws on quad/control/select.
+#include <spdlog/spdlog.h>
+
+#include "attitude_laws.hpp"
+#include "dds/control_link.hpp"
+#include "dds/node.hpp"
+
+using namespace quad;
+using namespace quad::dds;
+
+int main(int argc, char** argv) {
+  const NodeOptions opts = parse_node_args(argc, argv, "quad-attitude",
+      "Reads measured_state, attitude_setpoint and disturbance_estimate; publishes actuator_cmd.\n"
+      "Laws: stntsmc (eq. 24), ntsmc (eq. 17), pid; controller.attitude, controller.form.");
+  try {
+    Node node("attitude", opts);
+    const Profile& p = node.profile();
+    attitude::AttitudeController ctrl;
+    ctrl.configure(p);
+    auto meas_reader = node.runtime().make_reader<MeasuredState>(topics::kMeasuredState);
+    auto sp_reader = node.runtime().make_reader<AttitudeSetpoint>(topics::kAttitudeSetpoint);
+    auto est_reader = node.runtime().make_reader<DisturbanceEstimate>(topics::kDisturbanceEstimate);
+    auto cmd_writer = node.runtime().make_writer<ActuatorCmd>(topics::kActuatorCmd, {p.runtime.ownership_strength});
+    auto diag_writer = node.runtime().make_writer<ActuatorCmd>(topics::kActuatorCmdDiag);
+    node.add_input(meas_reader.get());
+    node.add_input(sp_reader.get());
+    node.add_input(est_reader.get());
+    node.add_output(cmd_writer.get());
+    uint32_t strength = static_cast<uint32_t>(p.runtime.ownership_strength);
+
+    ControlLink link(node, "attitude", [&](const ControlSelect& req, std::string* reason) {
+      // Validate everything first: a rejected request changes nothing.
+      std::string why;
+      const std::string law = req.law().to_string(), form = req.form().to_string();
+      for (const auto& prm_raw : req.parameters()) {
+        const std::string prm_key = prm_raw.key().to_string();
+        const double prm_value = prm_raw.value();
+        Profile probe = ctrl.profile();
+        const std::string key = prm_key.find('.') == std::string::npos ? "gains.attitude." + prm_key : prm_key;
+        if (!std::isfinite(prm_value)) { *reason = "parameter '" + prm_key + "' must be finite"; return false; }
+        try { set_key(probe, key, std::to_string(prm_value)); } catch (const ConfigError& e) { *reason = e.what(); return false; }
+      }
+      if (!law.empty() || !form.empty()) {
+        if (!ctrl.request(law, form, &why)) { *reason = why; return false; }
+      }
+      for (const auto& prm : req.parameters()) ctrl.set_gain(prm.key().to_string(), prm.value(), &why);
+      if (req.ownership_strength() > 0) {
+        strength = req.ownership_strength();
+        cmd_writer->set_ownership_strength(strength);
+      }
+      *reason = (law.empty() ? std::string("kept ") + ctrl.active_law() : "switching to " + law) +
+                (req.parameters().empty() ? "" : ", gains updated") +
+                (req.ownership_strength() > 0 ? ", strength " + std::to_string(strength) : "");
+      return true;
+    });
+
+    const double dt = 1.0 / p.rates.attitude_hz;
+    PeriodicLoop loop(p.rates.attitude_hz);
+    node.set_loop(&loop);
+    MeasuredState meas;
+    AttitudeSetpoint sp;
+    DisturbanceEstimate est;
+    ActuatorCmd out;
+    out.instance(node.instance());
+    bool ready = false;
+    double last_sim = 0.0;
+    uint64_t ticks = 0;
+    const uint64_t status_every = std::max<uint64_t>(1, static_cast<uint64_t>(p.rates.attitude_hz / 10.0));
+    auto body = [&](int64_t) {
+      bool fresh = false;
+      const bool has_meas = meas_reader->latest(meas, &fresh);
+      if (p.runtime.trigger == "input" && !fresh) return;
+      const bool has_sp = sp_reader->latest(sp), has_est = est_reader->latest(est);
+      const double sim = meas.hdr().sim_time();
+      link.poll(sim);
+      if (++ticks % status_every == 0) {
+        link.set_state(ctrl.active_law(), to_string(ctrl.form()), strength, ready);
+        link.publish(sim);
+      }
+      if (!(has_meas && has_sp && has_est)) return;
+      if (!ready) {
+        spdlog::info("inputs complete: {} ({}) active, strength {}", ctrl.active_law(), to_string(ctrl.form()), strength);
+        ready = true;
+      }
+      attitude::AttitudeInput in;
+      for (int i = 0; i < 3; ++i) {
+        in.measured.position[i] = meas.position()[i];
+        in.measured.velocity[i] = meas.velocity()[i];
+        in.measured.attitude[i] = meas.attitude()[i];
+        in.measured.euler_rates[i] = meas.euler_rates()[i];
+        in.setpoint.attitude[i] = sp.attitude()[i];
+        in.setpoint.rate[i] = sp.rate()[i];
+        in.setpoint.acceleration[i] = sp.acceleration()[i];
+        in.disturbance_hat[i] = est.estimate()[3 + i];
+      }
+      in.setpoint.thrust_u1 = sp.thrust_u1();
+      in.setpoint.sim_time = sp.hdr().sim_time();
+      in.sim_time = sim;
+      Vector4 w_prev;
+      for (int i = 0; i < 4; ++i) w_prev[i] = out.rotor_speed()[i];
+      in.sigma_bar = sigma_bar_of(w_prev);
+      const double step = last_sim > 0.0 ? std::clamp(sim - last_sim, 0.2 * dt, 20.0 * dt) : dt;
+      last_sim = std::max(last_sim, sim);
+      const attitude::AttitudeOutput o = ctrl.step(in, step);
+      copy_into(out.rotor_speed(), o.mix.rotor_speed);
+      copy_into(out.wrench_desired(), o.desired);
+      copy_into(out.wrench_achieved(), o.mix.achieved);
+      out.source_stamp_ns(meas.source_stamp_ns());
+      out.law(ctrl.active_law());
+      cmd_writer->publish(out, sim);
+      diag_writer->publish(out, sim);
+      node.set_sim_time(sim);
+    };
+    spdlog::info("waiting for {}, {}, {}", topics::kMeasuredState.name, topics::kAttitudeSetpoint.name,
+                 topics::kDisturbanceEstimate.name);
+    node.start();
+    if (p.runtime.trigger == "input")
+      loop.run_triggered(g_stop, [&](int64_t deadline) { return meas_reader->wait_fresh(deadline); }, body);
+    else
+      loop.run(g_stop, body);
+    node.finish();
+    node.runtime().destroy(meas_reader);
+    node.runtime().destroy(sp_reader);
+    node.runtime().destroy(est_reader);
+    node.runtime().destroy(cmd_writer);
+    node.runtime().destroy(diag_writer);
+  } catch (const RuntimeError& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  } catch (const ConfigError& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,78 @@
+// A controller's side of quad/control/select and quad/control/status
+// (ARCHITECTURE.md section 5): requests are validated by the controller core
+// and applied at the start of the next tick; the outcome is reported back.
+#pragma once
+#include <functional>
+#include <string>
+
+#include "node.hpp"
+
+namespace quad::dds {
+
+class ControlLink {
+ public:
+  // apply(request, &reason) -> accepted?  (validates law/form/gains; changes nothing on reject)
+  using Apply = std::function<bool(const ::quad::ControlSelect&, std::string*)>;
+
+  ControlLink(Node& node, const char* controller, Apply apply)
+      : node_(node), controller_(controller), apply_(std::move(apply)) {
+    select_ = node.runtime().make_reader<::quad::ControlSelect>(topics::kControlSelect);
+    status_ = node.runtime().make_writer<::quad::ControlStatus>(topics::kControlStatus);
+    started_ns_ = monotonic_ns();
+    msg_.controller(controller);
+    msg_.instance(node.instance());
+  }
+  ~ControlLink() {
+    node_.runtime().destroy(select_);
+    node_.runtime().destroy(status_);
+  }
+
+  // Call at the start of a tick; returns true when a request was accepted.
+  bool poll(double sim_time) {
+    bool fresh = false;
+    if (!select_->latest(request_, &fresh) || !fresh) return false;
+    // Transient-local history may replay requests made before this process started.
+    if (request_.hdr().stamp_ns() < started_ns_) return false;
+    if (request_.target().to_string() != controller_) return false;
+    if (request_.instance().size() != 0 && request_.instance().to_string() != node_.instance()) return false;
+    std::string reason;
+    const bool ok = apply_(request_, &reason);
+    msg_.last_request_id(request_.request_id());
+    msg_.last_request_ok(ok);
+    msg_.last_result(reason.substr(0, 127));
+    char text[96];
+    std::snprintf(text, sizeof text, "%s request %u: %.60s", ok ? "accepted" : "rejected", request_.request_id(), reason.c_str());
+    node_.events().push(sim_time, text);
+    publish(sim_time);
+    return ok;
+  }
+  void publish(double sim_time) {
+    msg_.active_law(active_law_);
+    msg_.form(form_);
+    msg_.ownership_strength(strength_);
+    msg_.ready(ready_);
+    status_->publish(msg_, sim_time);
+  }
+  void set_state(const char* law, const char* form, uint32_t strength, bool ready) {
+    active_law_ = law;
+    form_ = form;
+    strength_ = strength;
+    ready_ = ready;
+  }
+
+ private:
+  Node& node_;
+  std::string controller_;
+  Apply apply_;
+  std::unique_ptr<Reader<::quad::ControlSelect>> select_;
+  std::unique_ptr<Writer<::quad::ControlStatus>> status_;
+  ::quad::ControlSelect request_;
+  ::quad::ControlStatus msg_;
+  int64_t started_ns_ = 0;
+  const char* active_law_ = "";
+  const char* form_ = "";
+  uint32_t strength_ = 0;
+  bool ready_ = false;
+};
+
+}  // namespace quad::dds

@@ -1,0 +1,249 @@
+#include "node.hpp"
+
+#include <signal.h>
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <cstring>
+
+namespace quad::dds {
+
+std::atomic<bool> g_stop{false};
+
+namespace {
+void on_signal(int) { g_stop.store(true); }
+
+[[noreturn]] void usage_error(const char* node, const std::string& msg) {
+  std::fprintf(stderr, "%s: %s\n(run %s --help for usage)\n", node, msg.c_str(), node);
+  std::exit(2);
+}
+}  // namespace
+
+NodeOptions parse_node_args(int argc, char** argv, const char* node, const char* extra_usage) {
+  NodeOptions o;
+  std::vector<std::string> overrides;
+  int domain = -1;
+  std::string instance, strength;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() -> std::string {
+      if (i + 1 >= argc) usage_error(node, "option " + a + " needs a value");
+      return argv[++i];
+    };
+    if (a == "--help" || a == "-h") {
+      std::printf(
+          "usage: %s [--profile FILE] [--set key=value]... [--domain N] [--instance NAME]\n"
+          "          [--strength N] [--standby] [--duration S] [--realtime]\n"
+          "%s\n"
+          "  --profile FILE   YAML profile (deploy/profiles/); --set overrides any key (--help-keys)\n"
+          "  --domain N       DDS domain id (default: runtime.domain_id, or $QUAD_DOMAIN_ID)\n"
+          "  --instance NAME  instance name in health/status (default: the component name)\n"
+          "  --strength N     ownership strength of EXCLUSIVE outputs (controllers)\n"
+          "  --standby        run as hot standby (lower strength: 1 unless --strength)\n"
+          "  --duration S     stop by itself after S seconds of wall time\n"
+          "  --realtime       SCHED_FIFO + mlockall (falls back with a warning)\n"
+          "SIGINT/SIGTERM stop cleanly with a timing summary. Exit codes: 0 ok, 1 runtime failure, 2 bad arguments.\n",
+          node, extra_usage);
+      std::exit(0);
+    } else if (a == "--help-keys") {
+      std::fputs(describe_keys().c_str(), stdout);
+      std::exit(0);
+    } else if (a == "--profile") o.profile_file = next();
+    else if (a == "--set") overrides.push_back(next());
+    else if (a == "--domain") {
+      const std::string v = next();
+      char* end = nullptr;
+      const long d = std::strtol(v.c_str(), &end, 10);
+      if (v.empty() || *end || d < 0 || d > 232) usage_error(node, "--domain expects an integer in [0, 232], got '" + v + "'");
+      domain = static_cast<int>(d);
+    } else if (a == "--instance") instance = next();
+    else if (a == "--strength") strength = next();
+    else if (a == "--standby") o.standby = true;
+    else if (a == "--realtime") overrides.push_back("runtime.realtime=true");
+    else if (a == "--duration") {
+      const std::string v = next();
+      char* end = nullptr;
+      o.duration_s = std::strtod(v.c_str(), &end);
+      if (v.empty() || *end || !(o.duration_s > 0)) usage_error(node, "--duration expects seconds > 0, got '" + v + "'");
+    } else usage_error(node, "unknown option '" + a + "'");
+  }
+  try {
+    o.profile = load_profile(o.profile_file, overrides);
+    if (domain >= 0) o.profile.runtime.domain_id = domain;
+    else o.profile.runtime.domain_id = domain_id_from_env(o.profile.runtime.domain_id);
+    if (!instance.empty()) {
+      if (instance.size() > 31) usage_error(node, "--instance: at most 31 characters");
+      o.profile.runtime.instance = instance;
+    }
+    if (!strength.empty()) set_key(o.profile, "runtime.ownership_strength", strength);
+    else if (o.standby) o.profile.runtime.ownership_strength = 1;
+  } catch (const ConfigError& e) {
+    usage_error(node, e.what());
+  } catch (const RuntimeError& e) {
+    usage_error(node, e.what());
+  }
+  return o;
+}
+
+void EventLog::push(double sim_time, const char* text) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto& slot = ring_[total_ % kSize];
+  std::snprintf(slot.data(), kLen, "t=%.3f %s", sim_time, text);
+  ++total_;
+}
+
+std::vector<std::string> EventLog::recent() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::vector<std::string> out;
+  const uint64_t n = std::min<uint64_t>(total_, kSize);
+  for (uint64_t i = total_ - n; i < total_; ++i) out.emplace_back(ring_[i % kSize].data());
+  return out;
+}
+
+Node::Node(const char* component, const NodeOptions& options)
+    : component_(component), instance_(options.profile.runtime.instance.empty() ? component : options.profile.runtime.instance),
+      options_(options) {
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  spdlog::set_pattern("[%H:%M:%S.%e] [" + instance_ + "] [%l] %v");
+  RuntimeConfig rc;
+  rc.qos_file = options.profile.runtime.qos_file;
+  rc.participant_profile = options.profile.runtime.participant_profile;
+  rc.domain_id = options.profile.runtime.domain_id;
+  rc.participant_name = instance_;
+  runtime_ = std::make_unique<Runtime>(rc);
+  health_writer_ = runtime_->make_writer<::quad::Health>(topics::kHealth);
+  const std::string warning = apply_realtime({options.profile.runtime.realtime, options.profile.runtime.rt_priority});
+  if (!warning.empty()) spdlog::warn("{}", warning);
+  spdlog::info("domain {}, QoS {}", runtime_->domain_id(), runtime_->qos_file());
+  start_ns_ = monotonic_ns();
+}
+
+Node::~Node() {
+  if (housekeeping_.joinable()) {
+    housekeeping_stop_ = true;
+    housekeeping_.join();
+  }
+}
+
+bool Node::stop_requested() const {
+  if (g_stop.load(std::memory_order_relaxed)) return true;
+  return options_.duration_s > 0 && (monotonic_ns() - start_ns_) * 1e-9 >= options_.duration_s;
+}
+
+void Node::start() { housekeeping_ = std::thread([this] { housekeeping(); }); }
+
+void Node::housekeeping() {
+  const int64_t period = static_cast<int64_t>(1e9 / options_.profile.rates.health_hz);
+  int64_t next = monotonic_ns() + period;
+  std::vector<uint64_t> last_missed(inputs_.size(), 0);
+  uint64_t last_events = 0, status_ticks = 0;
+  while (!housekeeping_stop_.load()) {
+    const timespec ts = to_timespec(next);
+    clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
+    next += period;
+    if (stop_requested()) g_stop.store(true);  // --duration elapsed
+    for (size_t i = 0; i < inputs_.size(); ++i) {
+      const uint64_t m = inputs_[i].deadline_missed();
+      if (m > last_missed[i] && inputs_[i].received() > 0)
+        spdlog::warn("deadline missed on {}: {} (total {})", inputs_[i].topic, m - last_missed[i], m);
+      last_missed[i] = m;
+    }
+    if (events_.total() > last_events) {
+      const auto ev = events_.recent();
+      const uint64_t fresh = std::min<uint64_t>(events_.total() - last_events, ev.size());
+      for (size_t i = ev.size() - fresh; i < ev.size(); ++i) spdlog::info("event: {}", ev[i]);
+      last_events = events_.total();
+    }
+    publish_health();
+    if (status_line_ && ++status_ticks % static_cast<uint64_t>(std::max(1.0, 2.0 * options_.profile.rates.health_hz)) == 0)
+      spdlog::info("{}", status_line_());
+  }
+}
+
+namespace {
+void fill_stats(::quad::LatencyStats& dst, const char* name, const HistogramStats& s) {
+  dst.name(name);
+  dst.count(s.count);
+  dst.mean_us(s.mean_us);
+  dst.p50_us(s.p50_us);
+  dst.p90_us(s.p90_us);
+  dst.p99_us(s.p99_us);
+  dst.p999_us(s.p999_us);
+  dst.max_us(s.max_us);
+}
+}  // namespace
+
+void Node::publish_health() {
+  ::quad::Health& h = health_msg_;
+  h.component_name(component_);
+  h.instance(instance_);
+  if (loop_) {
+    const LoopStats ls = loop_->stats();
+    h.rate_hz(ls.rate_hz);
+    fill_stats(h.period_error(), "period_error", ls.period_error);
+    fill_stats(h.exec_time(), "exec_time", ls.exec_time);
+    h.overruns(ls.overruns);
+  }
+  uint64_t requested = 0, offered = 0;
+  for (auto& in : inputs_) requested += in.deadline_missed();
+  for (auto& fn : offered_) offered += fn();
+  h.deadline_requested_missed(requested);
+  h.deadline_offered_missed(offered);
+  h.latency().clear();
+  for (auto& in : inputs_) {
+    if (h.latency().size() >= 12) break;
+    ::quad::LatencyStats s;
+    fill_stats(s, in.topic, in.latency());
+    h.latency().push_back(s);
+  }
+  for (auto& [name, fn] : measures_) {
+    if (h.latency().size() >= 12) break;
+    ::quad::LatencyStats s;
+    fill_stats(s, name, fn());
+    h.latency().push_back(s);
+  }
+  h.events().clear();
+  for (const auto& e : events_.recent()) h.events().push_back(e.substr(0, 95));
+  health_writer_->publish(h, sim_time_.load(std::memory_order_relaxed));
+}
+
+std::string Node::summary() const {
+  char buf[512];
+  std::string out;
+  if (loop_) {
+    const LoopStats ls = loop_->stats();
+    std::snprintf(buf, sizeof buf,
+                  "timing: %llu ticks at %.1f Hz, period error p50 %.0f us p99 %.0f us max %.0f us, exec p99 %.0f us, overruns %llu",
+                  static_cast<unsigned long long>(ls.ticks), ls.rate_hz, ls.period_error.p50_us, ls.period_error.p99_us,
+                  ls.period_error.max_us, ls.exec_time.p99_us, static_cast<unsigned long long>(ls.overruns));
+    out += buf;
+  }
+  for (const auto& in : inputs_) {
+    const HistogramStats s = in.latency();
+    std::snprintf(buf, sizeof buf, "\n  input %s: %llu samples, latency p50 %.0f us p99 %.0f us max %.0f us, deadline missed %llu",
+                  in.topic, static_cast<unsigned long long>(s.count), s.p50_us, s.p99_us, s.max_us,
+                  static_cast<unsigned long long>(in.deadline_missed()));
+    out += buf;
+  }
+  for (const auto& [name, fn] : measures_) {
+    const HistogramStats s = fn();
+    std::snprintf(buf, sizeof buf, "\n  %s: %llu samples, p50 %.0f us p99 %.0f us max %.0f us", name,
+                  static_cast<unsigned long long>(s.count), s.p50_us, s.p99_us, s.max_us);
+    out += buf;
+  }
+  return out;
+}
+
+void Node::finish() {
+  housekeeping_stop_ = true;
+  if (housekeeping_.joinable()) housekeeping_.join();
+  publish_health();
+  spdlog::info("{}", summary());
+}
+
+}  // namespace quad::dds

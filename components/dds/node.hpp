@@ -1,0 +1,117 @@
+// What every executable shares: the command line (--help, --profile, --set,
+// --domain, --instance, --duration), clean SIGINT/SIGTERM handling, the
+// participant, and health reporting on quad/health at rates.health_hz with a
+// timing summary at exit. Nodes stay thin: read inputs, call step(), publish.
+#pragma once
+#include <array>
+#include <atomic>
+#include <cstdio>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "../common/config.hpp"
+#include "periodic_loop.hpp"
+#include "runtime.hpp"
+
+namespace quad::dds {
+
+extern std::atomic<bool> g_stop;  // set by SIGINT/SIGTERM
+
+struct NodeOptions {
+  Profile profile;
+  std::string profile_file;
+  double duration_s = 0.0;  // > 0: stop by itself after this wall time
+  bool standby = false;
+};
+
+// Parses the common options; prints usage and exits 0 on --help, prints a
+// clear error and exits 2 on bad arguments or a bad profile.
+// `extra_usage` documents node-specific behaviour.
+NodeOptions parse_node_args(int argc, char** argv, const char* node_name, const char* extra_usage);
+
+// A fixed-size ring of recent event texts (no allocation after start-up).
+class EventLog {
+ public:
+  static constexpr int kSize = 8, kLen = 96;
+  void push(double sim_time, const char* text);
+  std::vector<std::string> recent() const;  // oldest first (housekeeping thread only)
+  uint64_t total() const { return total_; }
+
+ private:
+  mutable std::mutex mutex_;
+  std::array<std::array<char, kLen>, kSize> ring_{};
+  uint64_t total_ = 0;
+};
+
+// Reader statistics a node reports (one per input topic).
+struct InputStats {
+  const char* topic;
+  std::function<HistogramStats()> latency;
+  std::function<uint64_t()> deadline_missed;
+  std::function<uint64_t()> received;
+};
+
+class Node {
+ public:
+  Node(const char* component, const NodeOptions& options);
+  ~Node();
+
+  Runtime& runtime() { return *runtime_; }
+  const Profile& profile() const { return options_.profile; }
+  const NodeOptions& options() const { return options_; }
+  const std::string& instance() const { return instance_; }
+  EventLog& events() { return events_; }
+
+  template <typename T> void add_input(Reader<T>* reader) {
+    inputs_.push_back({reader->topic_name(), [reader] { return reader->latency(); },
+                       [reader] { return reader->requested_deadline_missed(); }, [reader] { return reader->received(); }});
+  }
+  template <typename T> void add_output(Writer<T>* writer) {
+    offered_.push_back([writer] { return writer->offered_deadline_missed(); });
+  }
+  // Extra figures for the health message and exit summary (e.g. e2e latency).
+  void add_measure(const char* name, std::function<HistogramStats()> fn) { measures_.push_back({name, std::move(fn)}); }
+  void set_loop(PeriodicLoop* loop) { loop_ = loop; }
+  // One status line appended to the housekeeping log (e.g. sim time, errors).
+  void set_status_line(std::function<std::string()> fn) { status_line_ = std::move(fn); }
+
+  // Starts the housekeeping thread (health at health_hz, logging of new deadline misses).
+  void start();
+  // Stops housekeeping, publishes a last health sample, logs the timing summary.
+  void finish();
+  bool stop_requested() const;
+  void set_sim_time(double t) { sim_time_.store(t, std::memory_order_relaxed); }
+
+ private:
+  void housekeeping();
+  void publish_health();
+  std::string summary() const;
+
+  std::string component_, instance_;
+  NodeOptions options_;
+  std::unique_ptr<Runtime> runtime_;
+  std::unique_ptr<Writer<::quad::Health>> health_writer_;
+  std::vector<InputStats> inputs_;
+  std::vector<std::function<uint64_t()>> offered_;
+  std::vector<std::pair<const char*, std::function<HistogramStats()>>> measures_;
+  std::function<std::string()> status_line_;
+  PeriodicLoop* loop_ = nullptr;
+  EventLog events_;
+  std::thread housekeeping_;
+  std::atomic<bool> housekeeping_stop_{false};
+  int64_t start_ns_ = 0;
+  std::atomic<double> sim_time_{0.0};
+  ::quad::Health health_msg_;
+};
+
+// Copies an Eigen vector / std::array into a fixed IDL array.
+template <typename Dst, typename Src>
+inline void copy_into(Dst& dst, const Src& src) {
+  for (size_t i = 0; i < dst.size(); ++i) dst[i] = src[static_cast<int>(i)];
+}
+
+}  // namespace quad::dds

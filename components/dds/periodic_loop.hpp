@@ -1,0 +1,61 @@
+// Periodic loop: absolute-time clock_nanosleep(TIMER_ABSTIME) on
+// CLOCK_MONOTONIC, optional SCHED_FIFO and mlockall (falls back with a
+// warning where not permitted). Measures period error (actual - nominal),
+// execution time and overruns in fixed-memory histograms.
+#pragma once
+#include <atomic>
+#include <cstdint>
+#include <mutex>
+#include <string>
+
+#include "../common/histogram.hpp"
+
+namespace quad::dds {
+
+struct RealtimeOptions {
+  bool enable = false;  // SCHED_FIFO + mlockall
+  int priority = 80;
+};
+
+// Applies SCHED_FIFO/mlockall to the calling thread; returns a warning text
+// when not permitted (empty on success or when disabled).
+std::string apply_realtime(const RealtimeOptions& options);
+
+struct LoopStats {
+  HistogramStats period_error;  // |actual period - nominal| [us]
+  HistogramStats exec_time;     // body execution time [us]
+  uint64_t ticks = 0, overruns = 0;
+  double rate_hz = 0.0;         // achieved, over the whole run
+};
+
+class PeriodicLoop {
+ public:
+  explicit PeriodicLoop(double rate_hz) : period_ns_(static_cast<int64_t>(1e9 / rate_hz + 0.5)) {}
+  int64_t period_ns() const { return period_ns_; }
+
+  // Calls body(tick_start_ns) every period until `stop` is set. An overrun
+  // (body longer than a period) skips the missed wake-ups instead of bursting.
+  template <typename Body>
+  void run(const std::atomic<bool>& stop, Body&& body);
+
+  // Input-triggered variant: wait(deadline_ns) blocks until the primary input
+  // arrives (true) or the deadline passes (false); body runs on every arrival
+  // and, as a fallback, once per period without one. The rate is then the
+  // input's, enforced by the reader deadline.
+  template <typename Wait, typename Body>
+  void run_triggered(const std::atomic<bool>& stop, Wait&& wait, Body&& body);
+
+  LoopStats stats() const;
+
+ private:
+  void record(int64_t start_ns, int64_t end_ns);
+  int64_t period_ns_;
+  mutable std::mutex mutex_;  // stats are read by the health publisher at 2 Hz
+  LatencyHistogram period_error_, exec_time_;
+  uint64_t ticks_ = 0, overruns_ = 0;
+  int64_t first_ns_ = 0, last_start_ns_ = 0;
+};
+
+}  // namespace quad::dds
+
+#include "periodic_loop_impl.hpp"

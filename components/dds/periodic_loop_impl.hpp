@@ -1,0 +1,42 @@
+#pragma once
+#include <time.h>
+
+#include "clock.hpp"
+
+namespace quad::dds {
+
+template <typename Body>
+void PeriodicLoop::run(const std::atomic<bool>& stop, Body&& body) {
+  int64_t next = monotonic_ns() + period_ns_;
+  while (!stop.load(std::memory_order_relaxed)) {
+    const timespec ts = to_timespec(next);
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+      if (stop.load(std::memory_order_relaxed)) return;
+    }
+    const int64_t start = monotonic_ns();
+    body(start);
+    const int64_t end = monotonic_ns();
+    record(start, end);
+    next += period_ns_;
+    if (end > next) {  // overrun: skip the missed periods, keep the phase
+      std::lock_guard<std::mutex> lock(mutex_);
+      ++overruns_;
+      next += ((end - next) / period_ns_ + 1) * period_ns_;
+    }
+  }
+}
+
+template <typename Wait, typename Body>
+void PeriodicLoop::run_triggered(const std::atomic<bool>& stop, Wait&& wait, Body&& body) {
+  while (!stop.load(std::memory_order_relaxed)) {
+    // Allow half a period of lateness before the fallback tick.
+    const int64_t deadline = monotonic_ns() + period_ns_ + period_ns_ / 2;
+    wait(deadline);
+    if (stop.load(std::memory_order_relaxed)) return;
+    const int64_t start = monotonic_ns();
+    body(start);
+    record(start, monotonic_ns());
+  }
+}
+
+}  // namespace quad::dds

@@ -1,0 +1,98 @@
+#include "runtime.hpp"
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+namespace quad::dds {
+
+#ifndef QUAD_SOURCE_DIR
+#define QUAD_SOURCE_DIR "."
+#endif
+
+std::string default_qos_file() {
+  if (const char* env = std::getenv("QUAD_QOS_FILE"); env && *env) return env;
+  return std::string(QUAD_SOURCE_DIR) + "/deploy/qos/quad_qos.xml";
+}
+
+int domain_id_from_env(int fallback) {
+  const char* env = std::getenv("QUAD_DOMAIN_ID");
+  if (!env || !*env) return fallback;
+  char* end = nullptr;
+  const long v = std::strtol(env, &end, 10);
+  if (*end != '\0' || v < 0 || v > 232)
+    throw RuntimeError(std::string("QUAD_DOMAIN_ID='") + env + "': expected an integer in [0, 232]");
+  return static_cast<int>(v);
+}
+
+namespace {
+using RC = ReturnCode_t;
+// Fast DDS keeps loaded profiles process-wide; load each file once.
+std::mutex g_loaded_mutex;
+std::map<std::string, bool> g_loaded;
+
+void load_profiles_once(const std::string& file) {
+  std::lock_guard<std::mutex> lock(g_loaded_mutex);
+  if (g_loaded.count(file)) return;
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(file, ec))
+    throw RuntimeError("QoS profile file '" + file + "': not found (set runtime.qos_file or QUAD_QOS_FILE)");
+  std::ifstream probe(file);
+  if (!probe) throw RuntimeError("QoS profile file '" + file + "': cannot be read");
+  if (fdds::DomainParticipantFactory::get_instance()->load_XML_profiles_file(file) != RC::RETCODE_OK)
+    throw RuntimeError("QoS profile file '" + file + "': malformed Fast DDS XML (see the parser's message above)");
+  g_loaded[file] = true;
+}
+}  // namespace
+
+Runtime::Runtime(const RuntimeConfig& config) : qos_file_(config.qos_file.empty() ? default_qos_file() : config.qos_file) {
+  domain_id_ = config.domain_id;
+  if (domain_id_ < 0 || domain_id_ > 232)
+    throw RuntimeError("domain id " + std::to_string(domain_id_) + " is invalid: expected [0, 232]");
+  load_profiles_once(qos_file_);
+  auto* factory = fdds::DomainParticipantFactory::get_instance();
+  fdds::DomainParticipantQos pqos;
+  if (factory->get_participant_qos_from_profile(config.participant_profile, pqos) != RC::RETCODE_OK)
+    throw RuntimeError("participant profile '" + config.participant_profile + "' not found in '" + qos_file_ + "'");
+  pqos.name(config.participant_name);
+  participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(domain_id_), pqos);
+  if (!participant_) throw RuntimeError("cannot create a participant on domain " + std::to_string(domain_id_));
+  publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+  subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  if (!publisher_ || !subscriber_) throw RuntimeError("cannot create publisher/subscriber");
+}
+
+Runtime::~Runtime() {
+  if (participant_) {
+    participant_->delete_contained_entities();
+    fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+  }
+}
+
+fdds::Topic* Runtime::topic_for(const char* name, fdds::TypeSupport type) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = topics_.find(name);
+  if (it != topics_.end()) return it->second;
+  if (type.register_type(participant_) != RC::RETCODE_OK && !participant_->find_type(type.get_type_name()).get())
+    throw RuntimeError(std::string("cannot register type ") + type.get_type_name());
+  fdds::Topic* t = participant_->create_topic(name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+  if (!t) throw RuntimeError(std::string("cannot create topic '") + name + "'");
+  topics_[name] = t;
+  return t;
+}
+
+fdds::DataWriterQos Runtime::writer_qos(const char* profile) const {
+  fdds::DataWriterQos qos;
+  if (publisher_->get_datawriter_qos_from_profile(profile, qos) != RC::RETCODE_OK)
+    throw RuntimeError(std::string("data_writer profile '") + profile + "' not found in '" + qos_file_ + "'");
+  return qos;
+}
+
+fdds::DataReaderQos Runtime::reader_qos(const char* profile) const {
+  fdds::DataReaderQos qos;
+  if (subscriber_->get_datareader_qos_from_profile(profile, qos) != RC::RETCODE_OK)
+    throw RuntimeError(std::string("data_reader profile '") + profile + "' not found in '" + qos_file_ + "'");
+  return qos;
+}
+
+}  // namespace quad::dds

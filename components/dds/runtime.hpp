@@ -1,0 +1,257 @@
+// The DDS runtime layer: the only code that includes Fast DDS. A Runtime owns
+// one participant built from an XML profile file (deploy/qos/quad_qos.xml is
+// the one place QoS is decided) and makes typed writers and readers.
+#pragma once
+#include <atomic>
+#include <condition_variable>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include "../common/histogram.hpp"
+#include "clock.hpp"
+#include "topics.hpp"
+
+namespace quad::dds {
+
+namespace fdds = eprosima::fastdds::dds;
+using ReturnCode_t = eprosima::fastrtps::types::ReturnCode_t;
+
+struct RuntimeError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+struct RuntimeConfig {
+  std::string qos_file;                                // XML profiles file
+  std::string participant_profile = "quad_participant";
+  int domain_id = 0;                                   // QUAD_DOMAIN_ID overrides when domain_from_env
+  std::string participant_name = "quad";
+};
+
+// Default XML path: $QUAD_QOS_FILE, else deploy/qos/quad_qos.xml of the source tree.
+std::string default_qos_file();
+// Domain id: QUAD_DOMAIN_ID when set (validated), else `fallback`.
+int domain_id_from_env(int fallback);
+
+// Options an endpoint may need beyond its XML profile (failover, section 5).
+struct EndpointOptions {
+  int ownership_strength = -1;  // >= 0: set on the writer (EXCLUSIVE topics)
+};
+
+class Runtime;
+
+// Typed writer: stamps the header (seq, stamp_ns, sim_time) and counts
+// offered-deadline misses.
+template <typename T>
+class Writer : public fdds::DataWriterListener {
+ public:
+  // Publishes `sample` with a fresh header; returns false if the write failed.
+  bool publish(T& sample, double sim_time) {
+    auto& h = sample.hdr();
+    h.seq(++seq_);
+    h.stamp_ns(monotonic_ns());
+    h.sim_time(sim_time);
+    return writer_->write(&sample);
+  }
+  uint64_t offered_deadline_missed() const { return offered_missed_.load(std::memory_order_relaxed); }
+  int matched() const { return matched_.load(std::memory_order_relaxed); }
+  bool set_ownership_strength(uint32_t strength) {
+    fdds::DataWriterQos q = writer_->get_qos();
+    q.ownership_strength().value = strength;
+    return writer_->set_qos(q) == ReturnOk();
+  }
+  uint32_t ownership_strength() const { return writer_->get_qos().ownership_strength().value; }
+  fdds::DataWriter* raw() { return writer_; }
+  const char* topic_name() const { return topic_name_; }
+
+  void on_offered_deadline_missed(fdds::DataWriter*, const fdds::OfferedDeadlineMissedStatus& s) override {
+    offered_missed_.store(s.total_count, std::memory_order_relaxed);
+  }
+  void on_publication_matched(fdds::DataWriter*, const fdds::PublicationMatchedStatus& s) override {
+    matched_.store(s.current_count, std::memory_order_relaxed);
+  }
+
+ private:
+  friend class Runtime;
+  static ReturnCode_t ReturnOk() { return ReturnCode_t::RETCODE_OK; }
+  fdds::DataWriter* writer_ = nullptr;
+  const char* topic_name_ = "";
+  uint64_t seq_ = 0;
+  std::atomic<uint64_t> offered_missed_{0};
+  std::atomic<int> matched_{0};
+};
+
+// Typed reader: the listener only copies the newest sample into a slot (a
+// briefly held mutex, never across a DDS call) and records one-way latency
+// (now - stamp_ns) and seq gaps. The component's own loop reads the slot.
+template <typename T>
+class Reader : public fdds::DataReaderListener {
+ public:
+  // Newest sample (if any arrived); `fresh` tells whether it is new since the last call.
+  bool latest(T& out, bool* fresh = nullptr) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (fresh) *fresh = fresh_;
+    fresh_ = false;
+    if (!has_sample_) return false;
+    out = slot_;
+    return true;
+  }
+  // Waits until a new sample arrives or the absolute monotonic deadline passes.
+  bool wait_fresh(int64_t deadline_ns) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    while (!fresh_) {
+      const int64_t now = monotonic_ns();
+      if (now >= deadline_ns) return false;
+      cv_.wait_for(lock, std::chrono::nanoseconds(deadline_ns - now));
+    }
+    return true;
+  }
+  uint64_t received() const { return received_.load(std::memory_order_relaxed); }
+  uint64_t lost() const { return lost_.load(std::memory_order_relaxed); }
+  uint64_t requested_deadline_missed() const { return requested_missed_.load(std::memory_order_relaxed); }
+  int alive_writers() const { return alive_.load(std::memory_order_relaxed); }
+  int matched() const { return matched_.load(std::memory_order_relaxed); }
+  int64_t last_arrival_ns() const { return last_arrival_ns_.load(std::memory_order_relaxed); }
+  HistogramStats latency() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return latency_.stats();
+  }
+  fdds::DataReader* raw() { return reader_; }
+  const char* topic_name() const { return topic_name_; }
+
+  void on_data_available(fdds::DataReader* reader) override {
+    fdds::SampleInfo info;
+    while (reader->take_next_sample(&incoming_, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      const int64_t now = monotonic_ns();
+      const uint64_t seq = incoming_.hdr().seq();
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        slot_ = incoming_;
+        has_sample_ = true;
+        fresh_ = true;
+        latency_.add((now - incoming_.hdr().stamp_ns()) * 1e-3);
+        // Loss from seq gaps, per writer (the last writer seen: exclusive topics
+        // have one owner; a change of owner restarts the count).
+        if (info.publication_handle == last_writer_ && seq > last_seq_ + 1) lost_ += seq - last_seq_ - 1;
+        last_writer_ = info.publication_handle;
+        last_seq_ = seq;
+      }
+      received_.fetch_add(1, std::memory_order_relaxed);
+      last_arrival_ns_.store(now, std::memory_order_relaxed);
+      cv_.notify_one();
+    }
+  }
+  void on_requested_deadline_missed(fdds::DataReader*, const fdds::RequestedDeadlineMissedStatus& s) override {
+    requested_missed_.store(s.total_count, std::memory_order_relaxed);
+  }
+  void on_liveliness_changed(fdds::DataReader*, const fdds::LivelinessChangedStatus& s) override {
+    alive_.store(s.alive_count, std::memory_order_relaxed);
+  }
+  void on_subscription_matched(fdds::DataReader*, const fdds::SubscriptionMatchedStatus& s) override {
+    matched_.store(s.current_count, std::memory_order_relaxed);
+  }
+
+ private:
+  friend class Runtime;
+  fdds::DataReader* reader_ = nullptr;
+  const char* topic_name_ = "";
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  T slot_{}, incoming_{};
+  bool has_sample_ = false, fresh_ = false;
+  LatencyHistogram latency_;
+  fdds::InstanceHandle_t last_writer_;
+  uint64_t last_seq_ = 0;
+  std::atomic<uint64_t> lost_{0}, received_{0}, requested_missed_{0};
+  std::atomic<int> alive_{0}, matched_{0};
+  std::atomic<int64_t> last_arrival_ns_{0};
+};
+
+class Runtime {
+ public:
+  // Loads the XML file and creates the participant. Throws RuntimeError with
+  // a clear message: missing/malformed file, unknown profile, bad domain id.
+  explicit Runtime(const RuntimeConfig& config);
+  ~Runtime();
+  Runtime(const Runtime&) = delete;
+  Runtime& operator=(const Runtime&) = delete;
+
+  template <typename T>
+  std::unique_ptr<Writer<T>> make_writer(const TopicSpec& spec, EndpointOptions options = {});
+  template <typename T>
+  std::unique_ptr<Reader<T>> make_reader(const TopicSpec& spec);
+
+  // Must be called before the Writer/Reader objects are destroyed (deletes the entities).
+  template <typename E> void destroy(std::unique_ptr<E>& endpoint);
+
+  fdds::DomainParticipant* participant() { return participant_; }
+  int domain_id() const { return domain_id_; }
+  const std::string& qos_file() const { return qos_file_; }
+
+ private:
+  fdds::Topic* topic_for(const char* name, fdds::TypeSupport type);
+  fdds::DataWriterQos writer_qos(const char* profile) const;
+  fdds::DataReaderQos reader_qos(const char* profile) const;
+
+  std::string qos_file_;
+  int domain_id_ = 0;
+  fdds::DomainParticipant* participant_ = nullptr;
+  fdds::Publisher* publisher_ = nullptr;
+  fdds::Subscriber* subscriber_ = nullptr;
+  std::map<std::string, fdds::Topic*> topics_;
+  std::mutex mutex_;
+};
+
+template <typename T>
+std::unique_ptr<Writer<T>> Runtime::make_writer(const TopicSpec& spec, EndpointOptions options) {
+  auto w = std::make_unique<Writer<T>>();
+  fdds::DataWriterQos qos = writer_qos(spec.writer_profile);
+  if (options.ownership_strength >= 0) qos.ownership_strength().value = static_cast<uint32_t>(options.ownership_strength);
+  fdds::Topic* topic = topic_for(spec.name, fdds::TypeSupport(new typename TypeSupportOf<T>::type()));
+  w->writer_ = publisher_->create_datawriter(topic, qos, w.get(), fdds::StatusMask::all());
+  if (!w->writer_) throw RuntimeError(std::string("cannot create writer on '") + spec.name + "' with profile '" + spec.writer_profile + "'");
+  w->topic_name_ = spec.name;
+  return w;
+}
+
+template <typename T>
+std::unique_ptr<Reader<T>> Runtime::make_reader(const TopicSpec& spec) {
+  auto r = std::make_unique<Reader<T>>();
+  const fdds::DataReaderQos qos = reader_qos(spec.reader_profile);
+  fdds::Topic* topic = topic_for(spec.name, fdds::TypeSupport(new typename TypeSupportOf<T>::type()));
+  r->topic_name_ = spec.name;
+  r->reader_ = subscriber_->create_datareader(topic, qos, r.get(), fdds::StatusMask::all());
+  if (!r->reader_) throw RuntimeError(std::string("cannot create reader on '") + spec.name + "' with profile '" + spec.reader_profile + "'");
+  return r;
+}
+
+template <typename E>
+void Runtime::destroy(std::unique_ptr<E>& endpoint) {
+  if (!endpoint) return;
+  auto* raw = endpoint->raw();
+  if (raw) {
+    raw->set_listener(nullptr);
+    if constexpr (std::is_base_of_v<fdds::DataWriterListener, E>) publisher_->delete_datawriter(raw);
+    else subscriber_->delete_datareader(raw);
+  }
+  endpoint.reset();
+}
+
+}  // namespace quad::dds

@@ -1,0 +1,48 @@
+// Topic names (ARCHITECTURE.md section 3, contract), their types, and the XML
+// QoS profile each side uses. The one place that names topics: nodes, tests,
+// the recorder and quadctl take them from here.
+#pragma once
+#include "quadPubSubTypes.h"
+
+namespace quad::dds {
+
+struct TopicSpec {
+  const char* name;
+  const char* writer_profile;  // <data_writer profile_name=...> in deploy/qos/quad_qos.xml
+  const char* reader_profile;  // <data_reader profile_name=...>
+};
+
+namespace topics {
+inline constexpr TopicSpec kTrueState{"quad/plant/true_state", "stream_writer", "stream_reader"};
+inline constexpr TopicSpec kImu{"quad/sensors/imu", "stream_writer", "stream_reader"};
+inline constexpr TopicSpec kMeasuredState{"quad/sensors/measured_state", "stream_writer", "stream_reader"};
+inline constexpr TopicSpec kDisturbanceEstimate{"quad/observer/disturbance_estimate", "stream_writer", "stream_reader"};
+inline constexpr TopicSpec kReference{"quad/trajectory/reference", "reference_writer", "reference_reader"};
+inline constexpr TopicSpec kAttitudeSetpoint{"quad/position/attitude_setpoint", "setpoint_writer", "setpoint_reader"};
+inline constexpr TopicSpec kActuatorCmd{"quad/attitude/actuator_cmd", "actuator_writer", "actuator_reader"};
+// Every controller instance also publishes its output here (SHARED), so the
+// recorder sees standby laws too.
+inline constexpr TopicSpec kActuatorCmdDiag{"quad/attitude/actuator_cmd_all", "diag_writer", "diag_reader"};
+inline constexpr TopicSpec kAttitudeSetpointDiag{"quad/position/attitude_setpoint_all", "diag_writer", "diag_reader"};
+inline constexpr TopicSpec kControlSelect{"quad/control/select", "command_writer", "command_reader"};
+inline constexpr TopicSpec kControlStatus{"quad/control/status", "status_writer", "status_reader"};
+inline constexpr TopicSpec kHealth{"quad/health", "health_writer", "health_reader"};
+}  // namespace topics
+
+// Type -> generated TopicDataType.
+template <typename T> struct TypeSupportOf;
+#define QUAD_TYPE_SUPPORT(T) \
+  template <> struct TypeSupportOf<::quad::T> { using type = ::quad::T##PubSubType; };
+QUAD_TYPE_SUPPORT(TrueState)
+QUAD_TYPE_SUPPORT(Imu)
+QUAD_TYPE_SUPPORT(MeasuredState)
+QUAD_TYPE_SUPPORT(DisturbanceEstimate)
+QUAD_TYPE_SUPPORT(Reference)
+QUAD_TYPE_SUPPORT(AttitudeSetpoint)
+QUAD_TYPE_SUPPORT(ActuatorCmd)
+QUAD_TYPE_SUPPORT(ControlSelect)
+QUAD_TYPE_SUPPORT(ControlStatus)
+QUAD_TYPE_SUPPORT(Health)
+#undef QUAD_TYPE_SUPPORT
+
+}  // namespace quad::dds

@@ -1,0 +1,88 @@
+// quad-observer: the disturbance observer, eq. (6), on the measured state and
+// the wrench the mixer achieved (actuator_cmd). Runs on each measurement
+// (runtime.trigger=input) or on its timer. Holds reset until the plant's clock
+// moves (before take-off the ground reaction would look like a disturbance).
+#include <spdlog/spdlog.h>
+
+#include "dds/node.hpp"
+#include "disturbance_observer.hpp"
+
+using namespace quad;
+using namespace quad::dds;
+
+int main(int argc, char** argv) {
+  const NodeOptions opts = parse_node_args(argc, argv, "quad-observer",
+      "Reads quad/sensors/measured_state and quad/attitude/actuator_cmd, publishes\n"
+      "quad/observer/disturbance_estimate (Delta-hat for x, y, z, phi, theta, psi).");
+  try {
+    Node node("observer", opts);
+    const Profile& p = node.profile();
+    auto meas_reader = node.runtime().make_reader<MeasuredState>(topics::kMeasuredState);
+    auto cmd_reader = node.runtime().make_reader<ActuatorCmd>(topics::kActuatorCmd);
+    auto est_writer = node.runtime().make_writer<DisturbanceEstimate>(topics::kDisturbanceEstimate);
+    node.add_input(meas_reader.get());
+    node.add_input(cmd_reader.get());
+    node.add_output(est_writer.get());
+    observer::DisturbanceObserver dob;
+    ObserverParams op = p.observer;
+    if (p.controller.form == "paper") op.output_lpf_hz = 0.0;  // the law as printed: no filtering
+    dob.configure(p.vehicle, op);
+    const double dt = 1.0 / p.rates.observer_hz;
+    PeriodicLoop loop(p.rates.observer_hz);
+    node.set_loop(&loop);
+    MeasuredState meas;
+    ActuatorCmd cmd;
+    DisturbanceEstimate out;
+    double last_sim = 0.0;
+    bool running = false;
+    auto body = [&](int64_t) {
+      bool fresh = false;
+      if (!meas_reader->latest(meas, &fresh)) return;
+      if (!fresh && p.runtime.trigger == "input") return;
+      const double sim = meas.hdr().sim_time();
+      const bool has_cmd = cmd_reader->latest(cmd);
+      if (has_cmd && sim > last_sim) {
+        if (!running) { spdlog::info("plant clock running: observer active"); running = true; }
+        observer::ObserverInput in;
+        for (int i = 0; i < 3; ++i) {
+          in.measured.position[i] = meas.position()[i];
+          in.measured.velocity[i] = meas.velocity()[i];
+          in.measured.attitude[i] = meas.attitude()[i];
+          in.measured.euler_rates[i] = meas.euler_rates()[i];
+        }
+        Vector4 w;
+        for (int i = 0; i < 4; ++i) {
+          in.applied_wrench[i] = cmd.wrench_achieved()[i];
+          w[i] = cmd.rotor_speed()[i];
+        }
+        in.sigma_bar = sigma_bar_of(w);
+        // The interval since the last sample, from the plant's clock (clamped as PX4 does).
+        dob.step(in, last_sim > 0.0 ? std::clamp(sim - last_sim, 0.2 * dt, 20.0 * dt) : dt);
+      } else if (sim <= 0.0) {
+        dob.reset();
+      }
+      last_sim = std::max(last_sim, sim);
+      copy_into(out.estimate(), dob.estimate());
+      out.source_stamp_ns(meas.source_stamp_ns());
+      est_writer->publish(out, sim);
+      node.set_sim_time(sim);
+    };
+    spdlog::info("waiting for {} and {}", topics::kMeasuredState.name, topics::kActuatorCmd.name);
+    node.start();
+    if (p.runtime.trigger == "input")
+      loop.run_triggered(g_stop, [&](int64_t deadline) { return meas_reader->wait_fresh(deadline); }, body);
+    else
+      loop.run(g_stop, body);
+    node.finish();
+    node.runtime().destroy(meas_reader);
+    node.runtime().destroy(cmd_reader);
+    node.runtime().destroy(est_writer);
+  } catch (const RuntimeError& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,134 @@
+// quad-position: the position controller (law table + eq. 5 + command filter)
+// at rates.position_hz on its own timer. Publishes the attitude setpoint on the
+// EXCLUSIVE topic (strength runtime.ownership_strength) and the SHARED
+// diagnostic topic. Swaps laws on quad/control/select.
+#include <spdlog/spdlog.h>
+
+#include "dds/control_link.hpp"
+#include "dds/node.hpp"
+#include "position_laws.hpp"
+
+using namespace quad;
+using namespace quad::dds;
+
+int main(int argc, char** argv) {
+  const NodeOptions opts = parse_node_args(argc, argv, "quad-position",
+      "Reads measured_state, reference and disturbance_estimate; publishes attitude_setpoint.\n"
+      "Laws: stntsmc (eq. 24), ntsmc (eq. 18), pid; controller.position, controller.form.");
+  try {
+    Node node("position", opts);
+    const Profile& p = node.profile();
+    position::PositionController ctrl;
+    ctrl.configure(p);
+    auto meas_reader = node.runtime().make_reader<MeasuredState>(topics::kMeasuredState);
+    auto ref_reader = node.runtime().make_reader<Reference>(topics::kReference);
+    auto est_reader = node.runtime().make_reader<DisturbanceEstimate>(topics::kDisturbanceEstimate);
+    auto sp_writer = node.runtime().make_writer<AttitudeSetpoint>(topics::kAttitudeSetpoint, {p.runtime.ownership_strength});
+    auto diag_writer = node.runtime().make_writer<AttitudeSetpoint>(topics::kAttitudeSetpointDiag);
+    node.add_input(meas_reader.get());
+    node.add_input(ref_reader.get());
+    node.add_input(est_reader.get());
+    node.add_output(sp_writer.get());
+    uint32_t strength = static_cast<uint32_t>(p.runtime.ownership_strength);
+
+    ControlLink link(node, "position", [&](const ControlSelect& req, std::string* reason) {
+      std::string why;
+      const std::string law = req.law().to_string(), form = req.form().to_string();
+      for (const auto& prm_raw : req.parameters()) {
+        const std::string prm_key = prm_raw.key().to_string();
+        const double prm_value = prm_raw.value();
+        Profile probe = ctrl.profile();
+        const std::string key = prm_key.find('.') == std::string::npos ? "gains.position." + prm_key : prm_key;
+        if (!std::isfinite(prm_value)) { *reason = "parameter '" + prm_key + "' must be finite"; return false; }
+        try { set_key(probe, key, std::to_string(prm_value)); } catch (const ConfigError& e) { *reason = e.what(); return false; }
+      }
+      if (!law.empty() || !form.empty()) {
+        if (!ctrl.request(law, form, &why)) { *reason = why; return false; }
+      }
+      for (const auto& prm : req.parameters()) ctrl.set_gain(prm.key().to_string(), prm.value(), &why);
+      if (req.ownership_strength() > 0) {
+        strength = req.ownership_strength();
+        sp_writer->set_ownership_strength(strength);
+      }
+      *reason = (law.empty() ? std::string("kept ") + ctrl.active_law() : "switching to " + law) +
+                (req.parameters().empty() ? "" : ", gains updated") +
+                (req.ownership_strength() > 0 ? ", strength " + std::to_string(strength) : "");
+      return true;
+    });
+
+    const double dt = 1.0 / p.rates.position_hz;
+    PeriodicLoop loop(p.rates.position_hz);
+    node.set_loop(&loop);
+    MeasuredState meas;
+    Reference ref;
+    DisturbanceEstimate est;
+    AttitudeSetpoint out;
+    out.instance(node.instance());
+    bool ready = false;
+    double last_sim = 0.0;
+    uint64_t ticks = 0;
+    const uint64_t status_every = std::max<uint64_t>(1, static_cast<uint64_t>(p.rates.position_hz / 10.0));
+    spdlog::info("waiting for {}, {}, {}", topics::kMeasuredState.name, topics::kReference.name, topics::kDisturbanceEstimate.name);
+    node.start();
+    loop.run(g_stop, [&](int64_t) {
+      const bool has_meas = meas_reader->latest(meas), has_ref = ref_reader->latest(ref), has_est = est_reader->latest(est);
+      const double sim = meas.hdr().sim_time();
+      link.poll(sim);
+      if (++ticks % status_every == 0) {
+        link.set_state(ctrl.active_law(), to_string(ctrl.form()), strength, ready);
+        link.publish(sim);
+      }
+      if (!(has_meas && has_ref && has_est)) return;
+      position::PositionInput in;
+      for (int i = 0; i < 3; ++i) {
+        in.measured.position[i] = meas.position()[i];
+        in.measured.velocity[i] = meas.velocity()[i];
+        in.measured.attitude[i] = meas.attitude()[i];
+        in.measured.euler_rates[i] = meas.euler_rates()[i];
+        in.reference.position[i] = ref.position()[i];
+        in.reference.velocity[i] = ref.velocity()[i];
+        in.reference.acceleration[i] = ref.acceleration()[i];
+        in.disturbance_hat[i] = est.estimate()[i];
+      }
+      in.reference.yaw = ref.yaw();
+      in.reference.yaw_rate = ref.yaw_rate();
+      in.reference.yaw_acceleration = ref.yaw_acceleration();
+      in.reference.sim_time = ref.hdr().sim_time();
+      in.sim_time = sim;
+      if (!ready) {
+        spdlog::info("inputs complete: {} ({}) active, strength {}", ctrl.active_law(), to_string(ctrl.form()), strength);
+        ctrl.reset(in.measured);
+        ready = true;
+      }
+      const double step = last_sim > 0.0 ? std::clamp(sim - last_sim, 0.2 * dt, 4.0 * dt) : dt;
+      last_sim = std::max(last_sim, sim);
+      const position::PositionOutput o = ctrl.step(in, step);
+      copy_into(out.attitude(), o.attitude);
+      copy_into(out.rate(), o.rate);
+      copy_into(out.acceleration(), o.acceleration);
+      copy_into(out.virtual_accel(), o.virtual_accel);
+      out.thrust_u1(o.thrust_u1);
+      out.source_stamp_ns(meas.source_stamp_ns());
+      out.law(ctrl.active_law());
+      sp_writer->publish(out, sim);
+      diag_writer->publish(out, sim);
+      node.set_sim_time(sim);
+    });
+    node.finish();
+    node.runtime().destroy(meas_reader);
+    node.runtime().destroy(ref_reader);
+    node.runtime().destroy(est_reader);
+    node.runtime().destroy(sp_writer);
+    node.runtime().destroy(diag_writer);
+  } catch (const RuntimeError& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  } catch (const ConfigError& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
+  return 0;
+}

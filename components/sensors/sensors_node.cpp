@@ -1,0 +1,79 @@
+// quad-sensors: IMU and full-state measurement emulation at rates.sensors_hz.
+// Triggered by each true_state sample (runtime.trigger=input, default) or by
+// its own timer; carries the true_state stamp on for the e2e latency.
+#include <spdlog/spdlog.h>
+
+#include "dds/node.hpp"
+#include "sensors.hpp"
+
+using namespace quad;
+using namespace quad::dds;
+
+int main(int argc, char** argv) {
+  const NodeOptions opts = parse_node_args(argc, argv, "quad-sensors",
+      "Reads quad/plant/true_state, adds noise, bias and rate (sensors.*), publishes\n"
+      "quad/sensors/measured_state and quad/sensors/imu.");
+  try {
+    Node node("sensors", opts);
+    const Profile& p = node.profile();
+    auto truth_reader = node.runtime().make_reader<TrueState>(topics::kTrueState);
+    auto meas_writer = node.runtime().make_writer<MeasuredState>(topics::kMeasuredState);
+    auto imu_writer = node.runtime().make_writer<Imu>(topics::kImu);
+    node.add_input(truth_reader.get());
+    node.add_output(meas_writer.get());
+    node.add_output(imu_writer.get());
+    sensors::SensorModel model;
+    model.configure(p.sensors, p.vehicle.g, p.seed);
+    const double dt = 1.0 / p.rates.sensors_hz;
+    PeriodicLoop loop(p.rates.sensors_hz);
+    node.set_loop(&loop);
+    TrueState truth;
+    MeasuredState meas;
+    Imu imu;
+    bool announced = false;
+    auto body = [&](int64_t) {
+      bool fresh = false;
+      if (!truth_reader->latest(truth, &fresh)) return;
+      if (!announced) { spdlog::info("true_state arriving: publishing measurements"); announced = true; }
+      if (!fresh && p.runtime.trigger == "input") return;
+      RigidState s;
+      for (int i = 0; i < 3; ++i) {
+        s.position[i] = truth.position()[i];
+        s.velocity[i] = truth.velocity()[i];
+        s.attitude[i] = truth.attitude()[i];
+        s.euler_rates[i] = truth.euler_rates()[i];
+      }
+      const Vector3 acc(truth.acceleration()[0], truth.acceleration()[1], truth.acceleration()[2]);
+      const double sim = truth.hdr().sim_time();
+      const auto m = model.sample(s, acc, dt);
+      copy_into(meas.position(), m.state.position);
+      copy_into(meas.velocity(), m.state.velocity);
+      copy_into(meas.attitude(), m.state.attitude);
+      copy_into(meas.euler_rates(), m.state.euler_rates);
+      meas.source_stamp_ns(truth.hdr().stamp_ns());
+      meas_writer->publish(meas, sim);
+      copy_into(imu.gyro(), m.gyro);
+      copy_into(imu.accel(), m.accel);
+      imu.source_stamp_ns(truth.hdr().stamp_ns());
+      imu_writer->publish(imu, sim);
+      node.set_sim_time(sim);
+    };
+    spdlog::info("waiting for {}", topics::kTrueState.name);
+    node.start();
+    if (p.runtime.trigger == "input")
+      loop.run_triggered(g_stop, [&](int64_t deadline) { return truth_reader->wait_fresh(deadline); }, body);
+    else
+      loop.run(g_stop, body);
+    node.finish();
+    node.runtime().destroy(truth_reader);
+    node.runtime().destroy(meas_writer);
+    node.runtime().destroy(imu_writer);
+  } catch (const RuntimeError& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
+  return 0;
+}

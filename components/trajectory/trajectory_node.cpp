@@ -1,0 +1,57 @@
+// quad-trajectory: the mission source. Samples the scenario's reference at
+// rates.trajectory_hz on the plant's clock (sim_time of measured_state).
+#include <spdlog/spdlog.h>
+
+#include "dds/node.hpp"
+#include "trajectory.hpp"
+
+using namespace quad;
+using namespace quad::dds;
+
+int main(int argc, char** argv) {
+  const NodeOptions opts = parse_node_args(argc, argv, "quad-trajectory",
+      "Publishes quad/trajectory/reference for scenario.name (hover, square, figure8, waypoints).");
+  try {
+    Node node("trajectory", opts);
+    const Profile& p = node.profile();
+    trajectory::Trajectory traj;
+    try {
+      traj.configure(p.scenario);
+    } catch (const std::invalid_argument& e) {
+      spdlog::error("{}", e.what());
+      return 2;
+    }
+    auto meas_reader = node.runtime().make_reader<MeasuredState>(topics::kMeasuredState);
+    auto ref_writer = node.runtime().make_writer<Reference>(topics::kReference);
+    node.add_input(meas_reader.get());
+    node.add_output(ref_writer.get());
+    PeriodicLoop loop(p.rates.trajectory_hz);
+    node.set_loop(&loop);
+    MeasuredState meas;
+    Reference out;
+    node.start();
+    spdlog::info("scenario {}: waiting for {} (the plant's clock)", p.scenario.name, topics::kMeasuredState.name);
+    loop.run(g_stop, [&](int64_t) {
+      const double sim = meas_reader->latest(meas) ? meas.hdr().sim_time() : 0.0;
+      const ReferenceData r = traj.sample(sim);
+      copy_into(out.position(), r.position);
+      copy_into(out.velocity(), r.velocity);
+      copy_into(out.acceleration(), r.acceleration);
+      out.yaw(r.yaw);
+      out.yaw_rate(r.yaw_rate);
+      out.yaw_acceleration(r.yaw_acceleration);
+      ref_writer->publish(out, sim);
+      node.set_sim_time(sim);
+    });
+    node.finish();
+    node.runtime().destroy(meas_reader);
+    node.runtime().destroy(ref_writer);
+  } catch (const RuntimeError& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
+  return 0;
+}

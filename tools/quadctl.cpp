@@ -1,0 +1,215 @@
+// quadctl: operator commands for a running stack.
+//   quadctl status [--seconds S]             every component's rate, timing, deadlines, active laws
+//   quadctl swap attitude|position LAW [--form F] [--set gain=value]... [--instance NAME]
+//   quadctl set attitude|position gain=value...   (gains only)
+//   quadctl promote INSTANCE [--strength N]   make a controller instance the owner
+// Common: --domain N (or $QUAD_DOMAIN_ID), --qos FILE.
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <map>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "dds/runtime.hpp"
+
+using namespace quad;
+using namespace quad::dds;
+
+namespace {
+
+const char* kUsage =
+    "usage: quadctl status [--seconds S] [--json]\n"
+    "       quadctl swap attitude|position LAW [--form paper|practical] [--set gain=value]... [--instance NAME]\n"
+    "       quadctl set attitude|position gain=value... [--instance NAME]\n"
+    "       quadctl promote INSTANCE [--strength N] [--controller attitude|position]\n"
+    "options: --domain N (default $QUAD_DOMAIN_ID or 0), --qos FILE, --timeout S (default 3)\n"
+    "exit codes: 0 ok, 1 rejected or no answer, 2 bad arguments\n";
+
+[[noreturn]] void usage_error(const std::string& m) {
+  std::fprintf(stderr, "quadctl: %s\n%s", m.c_str(), kUsage);
+  std::exit(2);
+}
+
+void sleep_s(double s) { std::this_thread::sleep_for(std::chrono::duration<double>(s)); }
+
+int status(Runtime& rt, double seconds, bool json) {
+  auto health = rt.make_reader<Health>(topics::kHealth);
+  auto status = rt.make_reader<ControlStatus>(topics::kControlStatus);
+  std::map<std::string, Health> by_instance;
+  std::map<std::string, ControlStatus> laws;
+  const int64_t end = monotonic_ns() + static_cast<int64_t>(seconds * 1e9);
+  Health h;
+  ControlStatus cs;
+  while (monotonic_ns() < end) {
+    bool fresh = false;
+    if (health->latest(h, &fresh) && fresh) by_instance[h.instance().to_string()] = h;
+    if (status->latest(cs, &fresh) && fresh) laws[cs.instance().to_string()] = cs;
+    sleep_s(0.002);
+  }
+  if (json) {
+    std::printf("{\"components\": [");
+    bool first = true;
+    for (auto& [inst, x] : by_instance) {
+      std::printf("%s{\"instance\": \"%s\", \"component\": \"%s\", \"rate_hz\": %.2f, \"period_error_us\": {\"p50\": %.1f, \"p99\": %.1f, \"max\": %.1f}, \"overruns\": %llu, \"deadline_missed\": %llu, \"sim_time\": %.3f}",
+                  first ? "" : ", ", inst.c_str(), x.component_name().c_str(), x.rate_hz(), x.period_error().p50_us(),
+                  x.period_error().p99_us(), x.period_error().max_us(), static_cast<unsigned long long>(x.overruns()),
+                  static_cast<unsigned long long>(x.deadline_requested_missed()), x.hdr().sim_time());
+      first = false;
+    }
+    std::printf("]}\n");
+    return by_instance.empty() ? 1 : 0;
+  }
+  if (by_instance.empty()) {
+    std::printf("quadctl: no component answered on domain %d within %.1f s\n", rt.domain_id(), seconds);
+    return 1;
+  }
+  std::printf("%-14s %-10s %9s %9s %9s %9s %8s %9s %9s  %s\n", "instance", "component", "rate_Hz", "perr_p50", "perr_p99",
+              "perr_max", "overrun", "dl_req", "dl_off", "law / state");
+  for (auto& [inst, x] : by_instance) {
+    std::string law;
+    if (auto it = laws.find(inst); it != laws.end())
+ law = it->second.active_law().to_string() + " (" + it->second.form().to_string() + ") strength " + std::to_string(it->second.ownership_strength()) +
+            (it->second.ready() ? " ready" : " waiting");
+    std::printf("%-14s %-10s %9.1f %9.0f %9.0f %9.0f %8llu %9llu %9llu  %s\n", inst.c_str(), x.component_name().c_str(),
+                x.rate_hz(), x.period_error().p50_us(), x.period_error().p99_us(), x.period_error().max_us(),
+                static_cast<unsigned long long>(x.overruns()), static_cast<unsigned long long>(x.deadline_requested_missed()),
+                static_cast<unsigned long long>(x.deadline_offered_missed()), law.c_str());
+    for (const auto& l : x.latency())
+      std::printf("%-14s   latency %-38s p50 %6.0f us  p99 %6.0f us  max %7.0f us  (%llu)\n", "", l.name().c_str(), l.p50_us(),
+                  l.p99_us(), l.max_us(), static_cast<unsigned long long>(l.count()));
+    for (const auto& e : x.events()) std::printf("%-14s   event %s\n", "", e.c_str());
+  }
+  rt.destroy(health);
+  rt.destroy(status);
+  return 0;
+}
+
+int send(Runtime& rt, ControlSelect& req, double timeout_s) {
+  auto writer = rt.make_writer<ControlSelect>(topics::kControlSelect);
+  auto status = rt.make_reader<ControlStatus>(topics::kControlStatus);
+  // Wait for the controllers to match, then publish and wait for the confirmation.
+  const int64_t match_end = monotonic_ns() + static_cast<int64_t>(timeout_s * 1e9);
+  while (writer->matched() == 0 && monotonic_ns() < match_end) sleep_s(0.01);
+  if (writer->matched() == 0) {
+    std::printf("quadctl: no %s controller on domain %d\n", req.target().c_str(), rt.domain_id());
+    return 1;
+  }
+  sleep_s(0.2);  // let discovery settle on every controller
+  req.request_id(static_cast<uint32_t>(monotonic_ns() & 0x7fffffff));
+  writer->publish(req, 0.0);
+  const int64_t end = monotonic_ns() + static_cast<int64_t>(timeout_s * 1e9);
+  ControlStatus cs;
+  int answers = 0, rejected = 0;
+  std::map<std::string, bool> seen;
+  while (monotonic_ns() < end) {
+    bool fresh = false;
+    if (status->latest(cs, &fresh) && fresh && cs.last_request_id() == req.request_id() && !seen[cs.instance().to_string()]) {
+      seen[cs.instance().to_string()] = true;
+      ++answers;
+      if (!cs.last_request_ok()) ++rejected;
+      std::printf("%s %s: %s\n", cs.instance().c_str(), cs.last_request_ok() ? "accepted" : "REJECTED", cs.last_result().c_str());
+      if (req.instance().size() != 0) break;
+    }
+    sleep_s(0.002);
+    if (answers > 0 && answers >= writer->matched()) break;
+  }
+  rt.destroy(writer);
+  rt.destroy(status);
+  if (answers == 0) {
+    std::printf("quadctl: no confirmation within %.1f s\n", timeout_s);
+    return 1;
+  }
+  return rejected ? 1 : 0;
+}
+
+bool parse_assignment(const std::string& a, Parameter* p) {
+  const auto eq = a.find('=');
+  if (eq == std::string::npos || eq == 0) return false;
+  char* end = nullptr;
+  const std::string v = a.substr(eq + 1);
+  const double value = std::strtod(v.c_str(), &end);
+  if (v.empty() || *end) return false;
+  p->key(a.substr(0, eq));
+  p->value(value);  // NaN passes through: the controller rejects it with a reason
+  return true;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) usage_error("missing command");
+  const std::string cmd = argv[1];
+  if (cmd == "--help" || cmd == "-h" || cmd == "help") { std::fputs(kUsage, stdout); return 0; }
+  std::vector<std::string> pos;
+  int domain = -1;
+  double seconds = 1.5, timeout = 3.0;
+  bool json = false;
+  std::string qos, form, instance, controller = "attitude";
+  long strength = 100;
+  ControlSelect req;
+  for (int i = 2; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() -> std::string { if (i + 1 >= argc) usage_error(a + " needs a value"); return argv[++i]; };
+    if (a == "--domain") { const std::string v = next(); char* e; domain = (int)std::strtol(v.c_str(), &e, 10); if (*e || domain < 0 || domain > 232) usage_error("--domain expects [0, 232]"); }
+    else if (a == "--qos") qos = next();
+    else if (a == "--seconds") seconds = std::atof(next().c_str());
+    else if (a == "--timeout") timeout = std::atof(next().c_str());
+    else if (a == "--json") json = true;
+    else if (a == "--form") form = next();
+    else if (a == "--instance") instance = next();
+    else if (a == "--controller") controller = next();
+    else if (a == "--strength") { strength = std::atol(next().c_str()); if (strength <= 0) usage_error("--strength must be > 0"); }
+    else if (a == "--set") { Parameter p; if (!parse_assignment(next(), &p)) usage_error("--set expects gain=value"); req.parameters().push_back(p); }
+    else if (!a.empty() && a[0] == '-') usage_error("unknown option '" + a + "'");
+    else pos.push_back(a);
+  }
+  try {
+    RuntimeConfig rc;
+    rc.qos_file = qos;
+    rc.domain_id = domain >= 0 ? domain : domain_id_from_env(0);
+    rc.participant_name = "quadctl";
+    if (cmd == "status") {
+      if (!pos.empty()) usage_error("status takes no arguments");
+      Runtime rt(rc);
+      return status(rt, seconds, json);
+    }
+    if (cmd == "swap" || cmd == "set") {
+      if (pos.empty()) usage_error(cmd + ": which controller? (attitude or position)");
+      if (pos[0] != "attitude" && pos[0] != "position") {
+        std::printf("quadctl: REJECTED: no component '%s' (attitude or position)\n", pos[0].c_str());
+        return 1;
+      }
+      req.target(pos[0]);
+      size_t first_gain = 1;
+      if (cmd == "swap") {
+        if (pos.size() < 2) usage_error("swap: which law? (stntsmc, ntsmc, pid)");
+        req.law(pos[1]);
+        first_gain = 2;
+      }
+      for (size_t k = first_gain; k < pos.size(); ++k) {
+        Parameter p;
+        if (!parse_assignment(pos[k], &p)) usage_error("expected gain=value, got '" + pos[k] + "'");
+        req.parameters().push_back(p);
+      }
+      if (cmd == "set" && req.parameters().empty()) usage_error("set: no gain=value given");
+      req.form(form);
+      req.instance(instance);
+      Runtime rt(rc);
+      return send(rt, req, timeout);
+    }
+    if (cmd == "promote") {
+      if (pos.size() != 1) usage_error("promote: which instance?");
+      req.target(controller);
+      req.instance(pos[0]);
+      req.ownership_strength(static_cast<uint32_t>(strength));
+      Runtime rt(rc);
+      return send(rt, req, timeout);
+    }
+    usage_error("unknown command '" + cmd + "'");
+  } catch (const RuntimeError& e) {
+    std::fprintf(stderr, "quadctl: %s\n", e.what());
+    return 2;
+  }
+}
