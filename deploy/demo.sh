@@ -1,26 +1,58 @@
 #!/usr/bin/env bash
-# The README's first command: set up, build, fly the default scenario and
-# print the summary. Options: --scenario NAME --controller LAW --duration S
-# --out DIR --inprocess (quadsim only).
+# The README's first command: set up, build, fly the default scenario
+# (figure8, DO-STNTSMC, practical form, sensor noise on) across all processes
+# in real time, stop, print the summary and write runs/<id>/.
+#   deploy/demo.sh [--scenario NAME] [--controller LAW] [--duration S] [--out DIR]
+#                  [--inprocess]   (quadsim only, no DDS)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-scenario=figure8 controller=stntsmc duration="" out=""
+scenario=figure8 controller=stntsmc duration=50 out="" inprocess=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --scenario) scenario="$2"; shift 2 ;;
     --controller) controller="$2"; shift 2 ;;
     --duration) duration="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
-    -h|--help) sed -n '2,5p' "$0"; exit 0 ;;
+    --inprocess) inprocess=1; shift ;;
+    -h|--help) sed -n '2,7p' "$0"; exit 0 ;;
     *) echo "demo.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
 "$root/tools/setup.sh"
-"$root/tools/build.sh"
-id="$(date +%Y%m%d-%H%M%S)-$scenario-$controller"
-out="${out:-$root/runs/$id}"
+"$root/tools/build.sh" >/dev/null
+bin="${BUILD_DIR:-$root/build}"
+out="${out:-$root/runs/$(date +%Y%m%d-%H%M%S)-$scenario-$controller}"
 mkdir -p "$out"
-args=(--profile "$root/deploy/profiles/default.yaml" --scenario "$scenario" --controller "$controller" --out "$out")
-[ -n "$duration" ] && args+=(--duration "$duration")
-"${BUILD_DIR:-$root/build}/quadsim" "${args[@]}"
+profile="$root/deploy/profiles/default.yaml"
+sets=(--scenario "$scenario" --controller "$controller" --duration "$duration")
+
+if [ "$inprocess" = 1 ]; then
+  "$bin/quadsim" --profile "$profile" "${sets[@]}" --out "$out"
+  exit $?
+fi
+
+"$bin/quadsim" --profile "$profile" "${sets[@]}" --dump-profile >/dev/null  # clear error on bad input
+"$root/deploy/up.sh" --profile "$profile" --out "$out" "${sets[@]}"
+cleanup() { "$root/deploy/down.sh" "$out" >/dev/null 2>&1 || true; }
+trap cleanup EXIT INT TERM
+echo "flying $scenario with $controller for $duration s of sim time (live status every second):"
+deadline=$(( $(date +%s) + duration + 30 ))
+sim=0
+while :; do
+  sleep 1
+  line=$(grep -a "sim " "$out/logs/recorder.log" 2>/dev/null | tail -n 1 | sed 's/^.*\[info\] //' || true)
+  [ -n "$line" ] && printf '\r  %s   ' "$line"
+  sim=$(printf '%s' "$line" | awk '{print $2}' || true)
+  awk -v s="${sim:-0}" -v d="$duration" 'BEGIN { exit !(s + 0.6 >= d) }' && break
+  for f in "$out"/pids/*.pid; do
+    kill -0 "$(cat "$f")" 2>/dev/null || { echo; echo "demo.sh: $(basename "$f" .pid) died; see $out/logs/" >&2; exit 1; }
+  done
+  [ "$(date +%s)" -lt "$deadline" ] || { echo; echo "demo.sh: the flight did not reach t=$duration s in time" >&2; exit 1; }
+done
+echo
+"$root/deploy/status.sh" "$out" > "$out/logs/status_at_end.txt" 2>&1 || true
+trap - EXIT INT TERM
+"$root/deploy/down.sh" "$out" >/dev/null
+cp "$profile" "$out/profile_source.yaml"
+python3 "$root/tools/print_summary.py" "$out/summary.json"
 echo "run folder: $out"

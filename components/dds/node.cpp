@@ -160,7 +160,7 @@ void Node::housekeeping() {
       last_events = events_.total();
     }
     publish_health();
-    if (status_line_ && ++status_ticks % static_cast<uint64_t>(std::max(1.0, 2.0 * options_.profile.rates.health_hz)) == 0)
+    if (status_line_ && ++status_ticks % static_cast<uint64_t>(std::max(1.0, options_.profile.rates.health_hz)) == 0)
       spdlog::info("{}", status_line_());
   }
 }

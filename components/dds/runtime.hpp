@@ -9,6 +9,7 @@
 #include <mutex>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
@@ -135,6 +136,32 @@ class Reader : public fdds::DataReaderListener {
   fdds::DataReader* raw() { return reader_; }
   const char* topic_name() const { return topic_name_; }
 
+  // Queue mode (recorders, monitors): besides the newest-sample slot, every
+  // sample also goes into a fixed ring of `capacity` (allocated here, once);
+  // drain() hands them out in arrival order. A full ring drops and counts.
+  void enable_queue(size_t capacity) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    queue_.assign(capacity, T{});
+    arrival_.assign(capacity, 0);
+    head_ = tail_ = 0;
+  }
+  template <typename Fn> size_t drain(Fn&& fn) {
+    size_t n = 0;
+    while (true) {
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (head_ == tail_) break;
+        drained_ = queue_[tail_ % queue_.size()];
+        drained_arrival_ = arrival_[tail_ % queue_.size()];
+        ++tail_;
+      }
+      fn(static_cast<const T&>(drained_), drained_arrival_);  // outside the lock
+      ++n;
+    }
+    return n;
+  }
+  uint64_t queue_dropped() const { return queue_dropped_.load(std::memory_order_relaxed); }
+
   void on_data_available(fdds::DataReader* reader) override {
     fdds::SampleInfo info;
     while (reader->take_next_sample(&incoming_, &info) == ReturnCode_t::RETCODE_OK) {
@@ -152,6 +179,15 @@ class Reader : public fdds::DataReaderListener {
         if (info.publication_handle == last_writer_ && seq > last_seq_ + 1) lost_ += seq - last_seq_ - 1;
         last_writer_ = info.publication_handle;
         last_seq_ = seq;
+        if (!queue_.empty()) {
+          if (head_ - tail_ < queue_.size()) {
+            queue_[head_ % queue_.size()] = incoming_;
+            arrival_[head_ % queue_.size()] = now;
+            ++head_;
+          } else {
+            queue_dropped_.fetch_add(1, std::memory_order_relaxed);
+          }
+        }
       }
       received_.fetch_add(1, std::memory_order_relaxed);
       last_arrival_ns_.store(now, std::memory_order_relaxed);
@@ -179,8 +215,13 @@ class Reader : public fdds::DataReaderListener {
   LatencyHistogram latency_;
   fdds::InstanceHandle_t last_writer_;
   uint64_t last_seq_ = 0;
-  std::atomic<uint64_t> lost_{0}, received_{0}, requested_missed_{0};
+  std::atomic<uint64_t> lost_{0}, received_{0}, requested_missed_{0}, queue_dropped_{0};
   std::atomic<int> alive_{0}, matched_{0};
+  std::vector<T> queue_;
+  std::vector<int64_t> arrival_;
+  uint64_t head_ = 0, tail_ = 0;
+  T drained_{};
+  int64_t drained_arrival_ = 0;
   std::atomic<int64_t> last_arrival_ns_{0};
 };
 

@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# Stop the components of a run cleanly: SIGTERM, then SIGKILL after a timeout.
+#   deploy/down.sh [RUN_DIR] [--timeout S]     (default: runs/current, 5 s)
+# Controllers and the plant stop first, the recorder last (it writes the summary).
+set -uo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+run="" timeout=5
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --timeout) timeout="$2"; shift 2 ;;
+    -h|--help) sed -n '2,4p' "$0"; exit 0 ;;
+    *) run="$1"; shift ;;
+  esac
+done
+run="${run:-$root/runs/current}"
+[ -d "$run/pids" ] || { echo "down.sh: no pid files in '$run'" >&2; exit 1; }
+stop_group() {  # pid files...
+  local pids=() f pid
+  for f in "$@"; do
+    [ -f "$f" ] || continue
+    pid=$(cat "$f")
+    if kill -0 "$pid" 2>/dev/null; then kill -TERM "$pid" 2>/dev/null && pids+=("$pid"); fi
+  done
+  local deadline=$(( $(date +%s%N) + timeout * 1000000000 ))
+  for pid in "${pids[@]}"; do
+    while kill -0 "$pid" 2>/dev/null && [ "$(date +%s%N)" -lt "$deadline" ]; do sleep 0.05; done
+    if kill -0 "$pid" 2>/dev/null; then echo "down.sh: pid $pid ignored SIGTERM, sending SIGKILL" >&2; kill -KILL "$pid" 2>/dev/null; fi
+  done
+  for f in "$@"; do [ -f "$f" ] && rm -f "$f"; done
+}
+shopt -s nullglob
+others=()
+for f in "$run"/pids/*.pid; do [ "$(basename "$f")" = recorder.pid ] || others+=("$f"); done
+stop_group "${others[@]}"
+sleep 0.3
+stop_group "$run/pids/recorder.pid"
+command -v fastdds >/dev/null 2>&1 && fastdds shm clean >/dev/null 2>&1 || true
+echo "down: stopped ($run)"

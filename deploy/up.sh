@@ -1,0 +1,65 @@
+#!/usr/bin/env bash
+# Start every component in the background.
+#   deploy/up.sh [--profile FILE] [--out RUN_DIR] [--domain N] [--standby]
+#                [--scenario NAME] [--controller LAW] [--duration S] [--set key=value]...
+# Logs go to RUN_DIR/logs/, pid files to RUN_DIR/pids/; runs/current points at
+# the newest run folder (deploy/status.sh and deploy/down.sh default to it).
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+bin="${BUILD_DIR:-$root/build}"
+profile="$root/deploy/profiles/default.yaml"
+out="" domain="${QUAD_DOMAIN_ID:-}" standby=0 sets=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --profile) profile="$2"; shift 2 ;;
+    --out) out="$2"; shift 2 ;;
+    --domain) domain="$2"; shift 2 ;;
+    --standby) standby=1; shift ;;
+    --scenario) sets+=(--set "scenario.name=$2"); shift 2 ;;
+    --controller) sets+=(--set "controller.attitude=$2" --set "controller.position=$2"); shift 2 ;;
+    --duration) sets+=(--set "scenario.duration_s=$2"); shift 2 ;;
+    --set) sets+=(--set "$2"); shift 2 ;;
+    -h|--help) sed -n '2,7p' "$0"; exit 0 ;;
+    *) echo "up.sh: unknown option '$1'" >&2; exit 2 ;;
+  esac
+done
+[ -f "$profile" ] || { echo "up.sh: profile '$profile' not found" >&2; exit 2; }
+for exe in quad-plant quad-sensors quad-observer quad-trajectory quad-position quad-attitude quad-recorder quadctl; do
+  [ -x "$bin/$exe" ] || { echo "up.sh: $bin/$exe missing: build first (tools/build.sh)" >&2; exit 2; }
+done
+domain="${domain:-$(( ($$ % 200) + 20 ))}"
+out="${out:-$root/runs/$(date +%Y%m%d-%H%M%S)}"
+mkdir -p "$out/logs" "$out/pids"
+# Validate the profile once, with a clear message, before starting anything.
+"$bin/quadsim" --profile "$profile" "${sets[@]}" --dump-profile > "$out/profile.yaml" 2>"$out/logs/validate.log" || { cat "$out/logs/validate.log" >&2; exit 2; }
+echo "$domain" > "$out/domain"
+common=(--profile "$out/profile.yaml" --domain "$domain" --realtime)
+start() {  # name executable args...
+  local name="$1"; shift
+  "$@" >"$out/logs/$name.log" 2>&1 &
+  echo $! > "$out/pids/$name.pid"
+}
+start recorder "$bin/quad-recorder" "${common[@]}" --out "$out"
+start plant "$bin/quad-plant" "${common[@]}"
+start sensors "$bin/quad-sensors" "${common[@]}"
+start observer "$bin/quad-observer" "${common[@]}"
+start trajectory "$bin/quad-trajectory" "${common[@]}"
+start position "$bin/quad-position" "${common[@]}" --instance position
+start attitude "$bin/quad-attitude" "${common[@]}" --instance attitude
+if [ "$standby" = 1 ]; then
+  start position_b "$bin/quad-position" "${common[@]}" --instance position_b --standby
+  start attitude_b "$bin/quad-attitude" "${common[@]}" --instance attitude_b --standby
+fi
+mkdir -p "$root/runs"
+ln -sfn "$out" "$root/runs/current"
+sleep 0.5
+for f in "$out"/pids/*.pid; do
+  pid=$(cat "$f")
+  if ! kill -0 "$pid" 2>/dev/null; then
+    name=$(basename "$f" .pid)
+    echo "up.sh: $name exited at start-up:" >&2; tail -5 "$out/logs/$name.log" >&2
+    "$root/deploy/down.sh" "$out" >/dev/null 2>&1 || true
+    exit 1
+  fi
+done
+echo "up: $(ls "$out"/pids | wc -l) components on domain $domain, run folder $out"
