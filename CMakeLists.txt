@@ -118,3 +118,7 @@ add_library(quad_recorder STATIC components/recorder/flight_metrics.cpp)
 target_link_libraries(quad_recorder PUBLIC quad_common)
 add_executable(quad-recorder components/recorder/recorder_node.cpp)
 target_link_libraries(quad-recorder PRIVATE quad_dds quad_recorder quad_sim)
+
+# ---- benchmarks (print figures, write JSON; not timed tests) --------------------
+add_executable(bench_pingpong bench/bench_pingpong.cpp)
+target_link_libraries(bench_pingpong PRIVATE quad_dds)

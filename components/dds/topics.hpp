@@ -27,6 +27,9 @@ inline constexpr TopicSpec kAttitudeSetpointDiag{"quad/position/attitude_setpoin
 inline constexpr TopicSpec kControlSelect{"quad/control/select", "command_writer", "command_reader"};
 inline constexpr TopicSpec kControlStatus{"quad/control/status", "status_writer", "status_reader"};
 inline constexpr TopicSpec kHealth{"quad/health", "health_writer", "health_reader"};
+// Benchmark topics (best effort streams without deadline).
+inline constexpr TopicSpec kBenchPing{"quad/bench/ping", "diag_writer", "diag_reader"};
+inline constexpr TopicSpec kBenchPong{"quad/bench/pong", "diag_writer", "diag_reader"};
 }  // namespace topics
 
 // Type -> generated TopicDataType.
@@ -43,6 +46,7 @@ QUAD_TYPE_SUPPORT(ActuatorCmd)
 QUAD_TYPE_SUPPORT(ControlSelect)
 QUAD_TYPE_SUPPORT(ControlStatus)
 QUAD_TYPE_SUPPORT(Health)
+QUAD_TYPE_SUPPORT(Ping)
 #undef QUAD_TYPE_SUPPORT
 
 }  // namespace quad::dds
