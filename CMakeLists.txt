@@ -122,3 +122,13 @@ target_link_libraries(quad-recorder PRIVATE quad_dds quad_recorder quad_sim)
 # ---- benchmarks (print figures, write JSON; not timed tests) --------------------
 add_executable(bench_pingpong bench/bench_pingpong.cpp)
 target_link_libraries(bench_pingpong PRIVATE quad_dds)
+
+add_executable(dds_tests tests/dds/dds_test.cpp)
+target_link_libraries(dds_tests PRIVATE quad_dds quad_catch_main)
+catch_discover_tests(dds_tests TEST_PREFIX "dds: ")
+
+# ---- integration tests: the real processes ------------------------------------
+foreach(t hover_test failsafe_test figure8_test bad_input_test)
+  add_test(NAME integration.${t} COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/${t}.sh)
+  set_tests_properties(integration.${t} PROPERTIES TIMEOUT 180 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
+endforeach()

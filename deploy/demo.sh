@@ -6,6 +6,7 @@
 #                  [--inprocess]   (quadsim only, no DDS)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+source "$root/deploy/lib.sh"
 scenario=figure8 controller=stntsmc duration=50 out="" inprocess=0
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -45,7 +46,7 @@ while :; do
   sim=$(printf '%s' "$line" | awk '{print $2}' || true)
   awk -v s="${sim:-0}" -v d="$duration" 'BEGIN { exit !(s + 0.6 >= d) }' && break
   for f in "$out"/pids/*.pid; do
-    kill -0 "$(cat "$f")" 2>/dev/null || { echo; echo "demo.sh: $(basename "$f" .pid) died; see $out/logs/" >&2; exit 1; }
+    alive "$(cat "$f")" || { echo; echo "demo.sh: $(basename "$f" .pid) died; see $out/logs/" >&2; exit 1; }
   done
   [ "$(date +%s)" -lt "$deadline" ] || { echo; echo "demo.sh: the flight did not reach t=$duration s in time" >&2; exit 1; }
 done

@@ -4,6 +4,7 @@
 # Controllers and the plant stop first, the recorder last (it writes the summary).
 set -uo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+source "$root/deploy/lib.sh"
 run="" timeout=5
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -19,12 +20,12 @@ stop_group() {  # pid files...
   for f in "$@"; do
     [ -f "$f" ] || continue
     pid=$(cat "$f")
-    if kill -0 "$pid" 2>/dev/null; then kill -TERM "$pid" 2>/dev/null && pids+=("$pid"); fi
+    if alive "$pid"; then kill -TERM "$pid" 2>/dev/null && pids+=("$pid"); fi
   done
   local deadline=$(( $(date +%s%N) + timeout * 1000000000 ))
   for pid in "${pids[@]}"; do
-    while kill -0 "$pid" 2>/dev/null && [ "$(date +%s%N)" -lt "$deadline" ]; do sleep 0.05; done
-    if kill -0 "$pid" 2>/dev/null; then echo "down.sh: pid $pid ignored SIGTERM, sending SIGKILL" >&2; kill -KILL "$pid" 2>/dev/null; fi
+    while alive "$pid" && [ "$(date +%s%N)" -lt "$deadline" ]; do sleep 0.05; done
+    if alive "$pid"; then echo "down.sh: pid $pid ignored SIGTERM, sending SIGKILL" >&2; kill -KILL "$pid" 2>/dev/null; fi
   done
   for f in "$@"; do [ -f "$f" ] && rm -f "$f"; done
 }

@@ -3,12 +3,13 @@
 #   deploy/status.sh [RUN_DIR]      (default: runs/current)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+source "$root/deploy/lib.sh"
 run="${1:-$root/runs/current}"
 [ -f "$run/domain" ] || { echo "status.sh: no run at '$run'" >&2; exit 1; }
 for f in "$run"/pids/*.pid; do
   [ -f "$f" ] || continue
   pid=$(cat "$f"); name=$(basename "$f" .pid)
-  if kill -0 "$pid" 2>/dev/null; then
+  if alive "$pid"; then
     printf '%-12s pid %-7s running  cpu %5s%%  rss %6s kB\n' "$name" "$pid" "$(ps -o %cpu= -p "$pid" | tr -d ' ')" "$(ps -o rss= -p "$pid" | tr -d ' ')"
   else
     printf '%-12s pid %-7s EXITED\n' "$name" "$pid"

@@ -6,6 +6,7 @@
 # the newest run folder (deploy/status.sh and deploy/down.sh default to it).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+source "$root/deploy/lib.sh"
 bin="${BUILD_DIR:-$root/build}"
 profile="$root/deploy/profiles/default.yaml"
 out="" domain="${QUAD_DOMAIN_ID:-}" standby=0 sets=()
@@ -34,8 +35,10 @@ mkdir -p "$out/logs" "$out/pids"
 "$bin/quadsim" --profile "$profile" "${sets[@]}" --dump-profile > "$out/profile.yaml" 2>"$out/logs/validate.log" || { cat "$out/logs/validate.log" >&2; exit 2; }
 echo "$domain" > "$out/domain"
 common=(--profile "$out/profile.yaml" --domain "$domain" --realtime)
-start() {  # name executable args...
+mkdir -p "$out/cmd"
+start() {  # name executable args...   (deploy/restart.sh NAME replays RUN_DIR/cmd/NAME)
   local name="$1"; shift
+  printf '%q ' "$@" > "$out/cmd/$name"
   "$@" >"$out/logs/$name.log" 2>&1 &
   echo $! > "$out/pids/$name.pid"
 }
@@ -55,7 +58,7 @@ ln -sfn "$out" "$root/runs/current"
 sleep 0.5
 for f in "$out"/pids/*.pid; do
   pid=$(cat "$f")
-  if ! kill -0 "$pid" 2>/dev/null; then
+  if ! alive "$pid"; then
     name=$(basename "$f" .pid)
     echo "up.sh: $name exited at start-up:" >&2; tail -5 "$out/logs/$name.log" >&2
     "$root/deploy/down.sh" "$out" >/dev/null 2>&1 || true

@@ -42,11 +42,13 @@ struct PracticalParams {
   // against tau1 with Table 2's gains.
   double eps_edot_attitude = 2.0;   // [rad/s]
   double eps_edot_position = 0.02;  // [m/s]
-  // boundary layer of sat(sigma/eps) in sign(sigma) and the supertwisting term;
-  // the position layer is wide because |sigma|^(1/2) has infinite slope at 0 and,
-  // with the figure8 velocity jump, drives the position loop into tilt saturation.
+  // boundary layer of sat(sigma/eps) in sign(sigma) and the supertwisting term.
+  // The position layer is wide: |sigma|^(1/2) sign(sigma) has infinite slope at 0
+  // and, after figure8's printed velocity jump, drives the position loop into
+  // tilt and torque saturation; with 1 m the loop survives 8 ms of actuator
+  // latency (0.02 m: < 3 ms), at the same tracking error.
   double eps_sigma_attitude = 0.02;  // [rad]
-  double eps_sigma_position = 0.3;   // [m]
+  double eps_sigma_position = 1.0;   // [m]
   double gyro_lpf_hz = 80.0;  // low-pass on measured rates (attitude law)
   double vel_lpf_hz = 15.0;   // low-pass on measured velocity (position law)
   double st_integral_limit = 10.0;  // |beta2 * integral| clamp (anti-windup) [acc units]

@@ -31,10 +31,14 @@ struct LoopStats {
 class PeriodicLoop {
  public:
   explicit PeriodicLoop(double rate_hz) : period_ns_(static_cast<int64_t>(1e9 / rate_hz + 0.5)) {}
+  // After a stall of up to `periods`, run the missed ticks back to back instead
+  // of skipping them (the plant: its clock must keep up with wall time).
+  void set_catch_up(int periods) { catch_up_ = periods; }
   int64_t period_ns() const { return period_ns_; }
 
   // Calls body(tick_start_ns) every period until `stop` is set. An overrun
-  // (body longer than a period) skips the missed wake-ups instead of bursting.
+  // (a tick ending after the next one was due) skips the missed wake-ups,
+  // unless catch-up is set and the stall is shorter than that.
   template <typename Body>
   void run(const std::atomic<bool>& stop, Body&& body);
 
@@ -50,6 +54,7 @@ class PeriodicLoop {
  private:
   void record(int64_t start_ns, int64_t end_ns);
   int64_t period_ns_;
+  int catch_up_ = 0;
   mutable std::mutex mutex_;  // stats are read by the health publisher at 2 Hz
   LatencyHistogram period_error_, exec_time_;
   uint64_t ticks_ = 0, overruns_ = 0;

@@ -18,10 +18,11 @@ void PeriodicLoop::run(const std::atomic<bool>& stop, Body&& body) {
     const int64_t end = monotonic_ns();
     record(start, end);
     next += period_ns_;
-    if (end > next) {  // overrun: skip the missed periods, keep the phase
+    if (end > next) {  // overrun
       std::lock_guard<std::mutex> lock(mutex_);
       ++overruns_;
-      next += ((end - next) / period_ns_ + 1) * period_ns_;
+      const int64_t behind = (end - next) / period_ns_ + 1;
+      if (behind > catch_up_) next += behind * period_ns_;  // skip, keep the phase
     }
   }
 }

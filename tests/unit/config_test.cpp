@@ -15,7 +15,7 @@ TEST_CASE("defaults are Table 1 and Table 2") {
   CHECK(p.observer.gain_l[3] == Approx(6));
 }
 
-TEST_CASE("--set overrides a value by its dotted key") {
+TEST_CASE("overrides (--set) change a value by its dotted key") {
   Profile p = load_profile("", {"gains.attitude.tau1=400", "observer.gain_l=[1,2,3,4,5,6]"});
   CHECK(p.gains.attitude.tau1 == Approx(400));
   CHECK(p.observer.gain_l[5] == Approx(6));

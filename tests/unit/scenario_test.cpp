@@ -70,9 +70,9 @@ TEST_CASE("modelled latency of a few ms is tolerated (ERRATA practical notes)") 
   const auto square = fly("square", "stntsmc", true, true, "practical", {"controller.latency_ms=5"});
   CHECK(square.verdict == "ok");
   CHECK(rmse_xyz(square) < 0.01);
-  // figure8's printed velocity jump at t = 10 s saturates tilt and torque; with
-  // more than ~2 ms of actuator latency that transient is no longer recovered.
-  const auto figure8 = fly("figure8", "stntsmc", true, true, "practical", {"controller.latency_ms=2"});
+  // figure8's printed velocity jump at t = 10 s saturates tilt and torque: the
+  // hardest case for latency (see gains.practical.eps_sigma_position).
+  const auto figure8 = fly("figure8", "stntsmc", true, true, "practical", {"controller.latency_ms=5"});
   CHECK(figure8.verdict == "ok");
   CHECK(rmse_xyz(figure8) < 0.05);
 }

@@ -28,14 +28,23 @@ TEST_CASE("hover: the trim rotor speed sqrt(m g / 4 b) holds position") {
   CHECK(m.state().attitude.norm() < 1e-9);
 }
 
-TEST_CASE("free fall matches g t^2 / 2") {
+TEST_CASE("free fall matches g t^2 / 2; the ground stops it") {
   VehicleParams v;
   v.k_trans = {0, 0, 0};
-  auto m = make_model(v);
+  plant::VehicleModel m;
+  m.configure(v, 4);
+  RigidState s;
+  s.position = {0, 0, 50};
+  m.reset(s);
   m.set_rotor_command(Vector4::Zero());
   for (int i = 0; i < 2000; ++i) m.step(1e-3, Vector6::Zero(), nominal_drag(v));
-  CHECK(m.state().position.z() == Approx(5.0 - 0.5 * v.g * 4.0).epsilon(1e-9));
+  CHECK(m.state().position.z() == Approx(50.0 - 0.5 * v.g * 4.0).epsilon(1e-9));
   CHECK(m.state().velocity.z() == Approx(-v.g * 2.0).epsilon(1e-9));
+  CHECK_FALSE(m.on_ground());
+  for (int i = 0; i < 3000; ++i) m.step(1e-3, Vector6::Zero(), nominal_drag(v));
+  CHECK(m.state().position.z() == 0.0);
+  CHECK(m.state().velocity.norm() == 0.0);
+  CHECK(m.on_ground());
 }
 
 TEST_CASE("a pure roll torque gives U_phi / Jx angular acceleration") {

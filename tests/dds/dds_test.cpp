@@ -1,0 +1,168 @@
+// The DDS runtime layer against a real Fast DDS: deadlines, the XML profile
+// being the one loaded, latency, the periodic loop, and bad input.
+#include <unistd.h>
+
+#include <catch2/catch.hpp>
+#include <cstdio>
+#include <fstream>
+#include <thread>
+
+#include "dds/periodic_loop.hpp"
+#include "dds/runtime.hpp"
+
+using namespace quad;
+using namespace quad::dds;
+
+namespace {
+// A domain id of this test process's own (tests may run in parallel).
+int test_domain(int offset) { return 150 + (static_cast<int>(getpid()) * 7 + offset) % 80; }
+
+RuntimeConfig config(int offset) {
+  RuntimeConfig rc;
+  rc.domain_id = test_domain(offset);
+  return rc;
+}
+
+void sleep_ms(int ms) { std::this_thread::sleep_for(std::chrono::milliseconds(ms)); }
+
+template <typename Pred> bool wait_until(Pred p, int timeout_ms) {
+  for (int i = 0; i < timeout_ms / 10; ++i) { if (p()) return true; sleep_ms(10); }
+  return p();
+}
+}  // namespace
+
+TEST_CASE("the XML profile is the one loaded: QoS read back from the entities") {
+  Runtime rt(config(1));
+  auto stream = rt.make_reader<MeasuredState>(topics::kMeasuredState);
+  auto ref = rt.make_reader<Reference>(topics::kReference);
+  auto cmd_w = rt.make_writer<ActuatorCmd>(topics::kActuatorCmd, {42});
+  auto cmd_r = rt.make_reader<ActuatorCmd>(topics::kActuatorCmd);
+  const auto sq = stream->raw()->get_qos();
+  CHECK(sq.deadline().period.seconds == 0);
+  CHECK(sq.deadline().period.nanosec == 3000000u);
+  CHECK(sq.reliability().kind == fdds::BEST_EFFORT_RELIABILITY_QOS);
+  CHECK(ref->raw()->get_qos().deadline().period.nanosec == 20000000u);
+  CHECK(ref->raw()->get_qos().durability().kind == fdds::TRANSIENT_LOCAL_DURABILITY_QOS);
+  const auto cq = cmd_r->raw()->get_qos();
+  CHECK(cq.ownership().kind == fdds::EXCLUSIVE_OWNERSHIP_QOS);
+  CHECK(cq.liveliness().kind == fdds::MANUAL_BY_TOPIC_LIVELINESS_QOS);
+  CHECK(cmd_w->ownership_strength() == 42u);
+  CHECK(cmd_w->set_ownership_strength(7));
+  CHECK(cmd_w->ownership_strength() == 7u);
+  rt.destroy(stream); rt.destroy(ref); rt.destroy(cmd_w); rt.destroy(cmd_r);
+}
+
+TEST_CASE("1 kHz writer, 3 ms reader deadline: misses only while the writer pauses") {
+  Runtime pub_rt(config(2)), sub_rt(config(2));
+  auto writer = pub_rt.make_writer<MeasuredState>(topics::kMeasuredState);
+  auto reader = sub_rt.make_reader<MeasuredState>(topics::kMeasuredState);
+  REQUIRE(wait_until([&] { return writer->matched() > 0 && reader->matched() > 0; }, 5000));
+  std::atomic<bool> paused{false}, stop{false};
+  std::thread pub([&] {
+    apply_realtime({true, 70});  // best effort: falls back silently where not permitted
+    PeriodicLoop loop(1000.0);
+    MeasuredState m;
+    loop.run(stop, [&](int64_t) { if (!paused) writer->publish(m, 0.0); });
+  });
+  sleep_ms(500);  // warm-up
+  const uint64_t m0 = reader->requested_deadline_missed();
+  sleep_ms(2000);
+  const uint64_t m1 = reader->requested_deadline_missed();
+  paused = true;
+  sleep_ms(500);
+  const uint64_t m2 = reader->requested_deadline_missed();
+  paused = false;
+  sleep_ms(300);
+  const uint64_t m3 = reader->requested_deadline_missed();
+  sleep_ms(1500);
+  const uint64_t m4 = reader->requested_deadline_missed();
+  stop = true;
+  pub.join();
+  INFO("misses: running " << m1 - m0 << ", paused " << m2 - m1 << ", resumed " << m4 - m3);
+  CHECK(m1 - m0 <= 20);   // ~2000 samples; generous for a loaded 2-core VM
+  CHECK(m2 - m1 >= 50);   // 500 ms without samples: > 100 deadline periods
+  CHECK(m4 - m3 <= 15);   // stops growing after the writer resumes
+  CHECK(reader->received() > 2500);
+  const auto lat = reader->latency();
+  CHECK(lat.count == reader->received());
+  CHECK(lat.p50_us > 0);
+  CHECK(lat.p50_us < 5000);
+  pub_rt.destroy(writer);
+  sub_rt.destroy(reader);
+}
+
+TEST_CASE("seq gaps count as loss; the slot holds the newest sample") {
+  Runtime rt(config(3));
+  auto writer = rt.make_writer<Reference>(topics::kReference);
+  auto reader = rt.make_reader<Reference>(topics::kReference);
+  REQUIRE(wait_until([&] { return writer->matched() > 0 && reader->matched() > 0; }, 5000));
+  Reference r;
+  for (int i = 0; i < 3; ++i) { r.yaw(i); writer->publish(r, i); sleep_ms(5); }  // seq 1, 2, 3
+  r.yaw(9.0);
+  r.hdr().seq(6);  // seq 4 and 5 never sent
+  r.hdr().stamp_ns(monotonic_ns());
+  writer->raw()->write(&r);
+  REQUIRE(wait_until([&] { return reader->received() == 4; }, 2000));
+  Reference got;
+  bool fresh = false;
+  REQUIRE(reader->latest(got, &fresh));
+  CHECK(fresh);
+  CHECK(got.yaw() == 9.0);
+  CHECK(reader->lost() == 2);
+  reader->latest(got, &fresh);
+  CHECK_FALSE(fresh);
+  rt.destroy(writer);
+  rt.destroy(reader);
+}
+
+TEST_CASE("periodic loop: 1 kHz within bounds, absolute-time (no drift)") {
+  PeriodicLoop loop(1000.0);
+  std::atomic<bool> stop{false};
+  const int64_t start = monotonic_ns();
+  loop.run(stop, [&](int64_t now) { if (now - start > 1'000'000'000) stop = true; });
+  const LoopStats s = loop.stats();
+  // Generous for a shared VM (stalls of tens of ms were seen): the loop keeps
+  // its phase and skips what it missed, so it never runs faster than nominal.
+  CHECK(s.rate_hz == Approx(1000.0).epsilon(0.05));
+  CHECK(s.ticks >= 950);
+  CHECK(s.ticks <= 1002);
+  CHECK(s.period_error.p50_us < 200);
+}
+
+TEST_CASE("periodic loop with catch-up: a stall is made up, the tick count stays exact") {
+  PeriodicLoop loop(1000.0);
+  loop.set_catch_up(50);
+  std::atomic<bool> stop{false};
+  const int64_t start = monotonic_ns();
+  int calls = 0;
+  loop.run(stop, [&](int64_t now) {
+    if (++calls == 100) std::this_thread::sleep_for(std::chrono::milliseconds(20));  // a 20 ms stall
+    if (now - start >= 500'000'000) stop = true;
+  });
+  CHECK(loop.stats().overruns >= 1);
+  CHECK(calls >= 495);  // 500 periods in 0.5 s despite the stall
+  CHECK(calls <= 503);
+}
+
+TEST_CASE("bad input: missing or malformed QoS file, unknown profile, invalid domain") {
+  RuntimeConfig rc = config(4);
+  rc.qos_file = "/nonexistent/quad_qos.xml";
+  CHECK_THROWS_WITH(Runtime(rc), Catch::Contains("not found"));
+  const std::string bad = "/tmp/quad_bad_qos_" + std::to_string(getpid()) + ".xml";
+  std::ofstream(bad) << "<dds><profiles><participant profile_name=\"x\"><rtps></participant></dds>";
+  rc.qos_file = bad;
+  CHECK_THROWS_WITH(Runtime(rc), Catch::Contains("malformed"));
+  std::remove(bad.c_str());
+  rc = config(4);
+  rc.participant_profile = "no_such_profile";
+  CHECK_THROWS_WITH(Runtime(rc), Catch::Contains("no_such_profile"));
+  rc = config(4);
+  rc.domain_id = 500;
+  CHECK_THROWS_WITH(Runtime(rc), Catch::Contains("domain id 500"));
+  setenv("QUAD_DOMAIN_ID", "abc", 1);
+  CHECK_THROWS_WITH(domain_id_from_env(0), Catch::Contains("QUAD_DOMAIN_ID"));
+  setenv("QUAD_DOMAIN_ID", "12", 1);
+  CHECK(domain_id_from_env(0) == 12);
+  unsetenv("QUAD_DOMAIN_ID");
+  CHECK(domain_id_from_env(3) == 3);
+}

@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# figure8 (shortened to 25 s, it includes the t = 10 s velocity jump) across all
+# processes in real time, against quadsim on the same profile: no process
+# crashes, and the distributed tracking RMSE is within a factor 3 of quadsim's
+# (the distributed penalty; measured ~1.0-1.3, see README).
+source "$(dirname "$0")/lib.sh"
+"$root/deploy/up.sh" --profile "$root/deploy/profiles/default.yaml" --out "$run" --domain "$domain" --duration 25
+for i in $(seq 1 60); do
+  sleep 1
+  for f in "$run"/pids/*.pid; do alive "$(cat "$f")" || fail "$(basename "$f" .pid) crashed"; done
+  line=$(grep -a "sim " "$run/logs/recorder.log" | tail -n 1 || true)
+  sim=$(printf '%s' "$line" | sed -n 's/.*sim *\([0-9.]*\) s.*/\1/p')
+  awk -v s="${sim:-0}" 'BEGIN { exit !(s >= 25.5) }' && break
+done
+"$root/deploy/down.sh" "$run" >/dev/null
+"$bin/quadsim" --profile "$root/deploy/profiles/default.yaml" --duration 25 --out "$run/inprocess" >/dev/null
+python3 - "$run" <<'PY'
+import json, math, sys
+run = sys.argv[1]
+d = json.load(open(f"{run}/summary.json")); q = json.load(open(f"{run}/inprocess/summary.json"))
+norm = lambda s: math.sqrt(sum(v * v for v in s["tracking"]["rmse_m"].values()))
+penalty = norm(d) / norm(q)
+print(f"distributed RMSE {1e3*norm(d):.2f} mm, quadsim {1e3*norm(q):.2f} mm, penalty {penalty:.2f}, verdicts {d['verdict']} / {q['verdict']}")
+assert d["verdict"] != "diverged", "distributed flight diverged"
+assert penalty < 3.0, f"distributed penalty {penalty:.2f} >= 3"
+PY

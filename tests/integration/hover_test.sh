@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# hover for ~15 s across all processes: every process up, (0,0,5) held within
+# a few cm, rates within 1 % of nominal, (almost) no deadline misses at the
+# plant and the attitude controller in steady state.
+source "$(dirname "$0")/lib.sh"
+"$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$run" --domain "$domain" --duration 20
+sleep 7
+"$bin/quadctl" status --domain "$domain" --json --seconds 1.5 > "$run/s1.json"
+sleep 8
+"$bin/quadctl" status --domain "$domain" --json --seconds 1.5 > "$run/s2.json"
+for f in "$run"/pids/*.pid; do alive "$(cat "$f")" || fail "$(basename "$f" .pid) died"; done
+"$root/deploy/down.sh" "$run" >/dev/null
+python3 - "$run" <<'PY'
+import json, sys
+run = sys.argv[1]
+s1 = {c["instance"]: c for c in json.load(open(f"{run}/s1.json"))["components"]}
+s2 = {c["instance"]: c for c in json.load(open(f"{run}/s2.json"))["components"]}
+nominal = {"plant": 1000, "sensors": 1000, "observer": 1000, "attitude": 1000, "position": 200, "trajectory": 100}
+ok = True
+def check(cond, msg):
+    global ok
+    print(("ok   " if cond else "FAIL ") + msg)
+    ok &= bool(cond)
+for name, hz in nominal.items():
+    check(name in s2, f"{name} reports health")
+    if name not in s2: continue
+    check(abs(s2[name]["rate_hz"] - hz) <= 0.01 * hz, f"{name} rate {s2[name]['rate_hz']:.2f} Hz within 1% of {hz}")
+span_s = s2["plant"]["sim_time"] - s1["plant"]["sim_time"]
+for name, inputs in (("plant", 1), ("attitude", 3)):
+    d = s2[name]["deadline_missed"] - s1[name]["deadline_missed"]
+    # at most 0.5 % of the inputs' samples (a loaded, shared 2-core VM; measured: 0-10 in 10 s)
+    check(d <= 0.005 * 1000 * span_s * inputs, f"{name}: {d} deadline misses in {span_s:.1f} s of steady flight")
+s = json.load(open(f"{run}/summary.json"))
+r = s["tracking"]["rmse_m"]; mx = s["tracking"]["max_m"]
+check(s["verdict"] == "ok", f"verdict {s['verdict']}")
+check(max(r.values()) < 0.02, f"position RMSE {r} < 2 cm")
+check(max(mx.values()) < 0.05, f"max position error {mx} < 5 cm")
+check(s["mode"] == "distributed", "mode distributed")
+lost = s["recorder"]["quad/plant/true_state"]["lost"]; rec = s["recorder"]["quad/plant/true_state"]["received"]
+check(rec > 10000 and lost <= 0.01 * rec, f"recorder: true_state received {rec}, lost {lost}")
+sys.exit(0 if ok else 1)
+PY

@@ -1,0 +1,23 @@
+# Shared set-up for the integration tests: a run folder and a DDS domain of
+# this test's own, and a cleanup that stops only the processes it started
+# (by pid file) and cleans shared-memory files, even when the test fails.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
+bin="${BUILD_DIR:-$root/build}"
+source "$root/deploy/lib.sh"
+run="$(mktemp -d /tmp/quad_it.XXXXXX)"
+domain=$(( ($$ % 100) + 30 ))
+export QUAD_DOMAIN_ID="$domain"
+keep_on_failure() {
+  local rc=$?
+  "$root/deploy/down.sh" "$run" --timeout 3 >/dev/null 2>&1 || true
+  if [ $rc -ne 0 ]; then
+    echo "---- FAILED (rc $rc); last log lines from $run/logs:"
+    for f in "$run"/logs/*.log; do [ -f "$f" ] && { echo "== $f"; tail -n 8 "$f"; }; done
+  fi
+  rm -rf "$run"
+  command -v fastdds >/dev/null 2>&1 && fastdds shm clean >/dev/null 2>&1 || true
+  exit $rc
+}
+trap keep_on_failure EXIT
+fail() { echo "FAIL: $*"; exit 1; }
