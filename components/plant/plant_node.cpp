@@ -40,7 +40,7 @@ int main(int argc, char** argv) {
     node.add_measure("e2e_sense_to_actuate", [&] { std::lock_guard<std::mutex> l(e2e_mutex); return e2e.stats(); });
 
     PeriodicLoop loop(p.rates.plant_hz);
-    loop.set_catch_up(static_cast<int>(0.05 * p.rates.plant_hz));  // up to 50 ms behind: catch up
+    loop.set_catch_up(static_cast<int>(0.2 * p.rates.plant_hz));  // up to 200 ms behind: catch up
     node.set_loop(&loop);
     const double dt = 1.0 / p.rates.plant_hz;
     ActuatorCmd cmd;
