@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Stop the components of a run cleanly: SIGTERM, then SIGKILL after a timeout.
 #   deploy/down.sh [RUN_DIR] [--timeout S]     (default: runs/current, 5 s)
-# Controllers and the plant stop first, the recorder last (it writes the summary).
+# The recorder stops first: its summary then holds the components' figures of
+# the flight itself, not of the shutdown (deadlines fire as upstream processes go).
 set -uo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$root/deploy/lib.sh"
@@ -32,8 +33,7 @@ stop_group() {  # pid files...
 shopt -s nullglob
 others=()
 for f in "$run"/pids/*.pid; do [ "$(basename "$f")" = recorder.pid ] || others+=("$f"); done
-stop_group "${others[@]}"
-sleep 0.3
 stop_group "$run/pids/recorder.pid"
+stop_group "${others[@]}"
 command -v fastdds >/dev/null 2>&1 && fastdds shm clean >/dev/null 2>&1 || true
 echo "down: stopped ($run)"
