@@ -126,11 +126,14 @@ int run_runtime(const Args& a) {
     Ping in, out;
     loop.run_triggered(stop, [&](int64_t deadline) { return reader->wait_fresh(deadline); }, [&](int64_t now) {
       bool fresh = false;
+      int n = 0;
       if (reader->latest(in, &fresh) && fresh) {
         out.origin_ns(in.hdr().stamp_ns());
         writer->publish(out, 0.0);
+        n = 1;
       }
       if (now > end) stop = true;
+      return n;
     });
   } else {
     reader->enable_queue(1024);

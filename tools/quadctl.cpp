@@ -34,9 +34,17 @@ const char* kUsage =
 
 void sleep_s(double s) { std::this_thread::sleep_for(std::chrono::duration<double>(s)); }
 
+// Deletes the DDS entities of endpoints before they go out of scope (their
+// listeners must not outlive them), whatever path the function returns by.
+template <typename A, typename B> struct EndpointGuard {
+  Runtime& rt; std::unique_ptr<A>& a; std::unique_ptr<B>& b;
+  ~EndpointGuard() { rt.destroy(a); rt.destroy(b); }
+};
+
 int status(Runtime& rt, double seconds, bool json) {
   auto health = rt.make_reader<Health>(topics::kHealth);
   auto status = rt.make_reader<ControlStatus>(topics::kControlStatus);
+  EndpointGuard<Reader<Health>, Reader<ControlStatus>> guard{rt, health, status};
   std::map<std::string, Health> by_instance;
   std::map<std::string, ControlStatus> laws;
   const int64_t end = monotonic_ns() + static_cast<int64_t>(seconds * 1e9);
@@ -81,14 +89,13 @@ int status(Runtime& rt, double seconds, bool json) {
                   l.p99_us(), l.max_us(), static_cast<unsigned long long>(l.count()));
     for (const auto& e : x.events()) std::printf("%-14s   event %s\n", "", e.c_str());
   }
-  rt.destroy(health);
-  rt.destroy(status);
   return 0;
 }
 
 int send(Runtime& rt, ControlSelect& req, double timeout_s) {
   auto writer = rt.make_writer<ControlSelect>(topics::kControlSelect);
   auto status = rt.make_reader<ControlStatus>(topics::kControlStatus);
+  EndpointGuard<Writer<ControlSelect>, Reader<ControlStatus>> guard{rt, writer, status};
   // Wait for the controllers to match, then publish and wait for the confirmation.
   const int64_t match_end = monotonic_ns() + static_cast<int64_t>(timeout_s * 1e9);
   while (writer->matched() == 0 && monotonic_ns() < match_end) sleep_s(0.01);
@@ -115,8 +122,6 @@ int send(Runtime& rt, ControlSelect& req, double timeout_s) {
     sleep_s(0.002);
     if (answers > 0 && answers >= writer->matched()) break;
   }
-  rt.destroy(writer);
-  rt.destroy(status);
   if (answers == 0) {
     std::printf("quadctl: no confirmation within %.1f s\n", timeout_s);
     return 1;
@@ -144,7 +149,7 @@ int main(int argc, char** argv) {
   if (cmd == "--help" || cmd == "-h" || cmd == "help") { std::fputs(kUsage, stdout); return 0; }
   std::vector<std::string> pos;
   int domain = -1;
-  double seconds = 1.5, timeout = 3.0;
+  double seconds = 2.5, timeout = 3.0;
   bool json = false;
   std::string qos, form, instance, controller = "attitude";
   long strength = 100;

@@ -35,6 +35,9 @@ const char* kUsage = R"(usage: quadsim [options]
   --out DIR              write DIR/summary.json and DIR/profile.yaml
   --trace FILE.csv       write a CSV trace of the run (time, truth, reference, commands, estimates)
   --trace-hz N           trace rate (default 100 Hz)
+  --swap T:COMP:LAW      swap a controller in flight at sim time T (COMP attitude|position; repeatable)
+  --swap-matrix          mid-figure8 swap (t = 25 s) for every pair of laws: command step and
+                         position excursion against the same flight without a swap
   --quiet                only the summary line
 exit codes: 0 ok, 1 run failed (diverged in a single run), 2 bad arguments
 )";
@@ -42,7 +45,8 @@ exit codes: 0 ok, 1 run failed (diverged in a single run), 2 bad arguments
 struct Options {
   std::string profile_file, out_dir, controllers, seeds, trace;
   std::vector<std::string> overrides;
-  bool quiet = false, dump = false;
+  bool quiet = false, dump = false, swap_matrix = false;
+  std::vector<sim::SwapRequest> swaps;
   double trace_hz = 100.0;
 };
 
@@ -63,11 +67,11 @@ struct RunOutcome {
 };
 
 RunOutcome run_one(Profile p, const std::string& law, unsigned long seed, const std::string& trace_file = "",
-                   double trace_hz = 100.0) {
+                   double trace_hz = 100.0, const std::vector<sim::SwapRequest>& swaps = {}) {
   if (!law.empty()) p.controller.attitude = p.controller.position = law;
   p.seed = seed;
   sim::Simulation sim(p);
-  if (trace_file.empty()) return {law.empty() ? p.controller.attitude : law, seed, sim.run()};
+  if (trace_file.empty()) return {law.empty() ? p.controller.attitude : law, seed, sim.run({}, swaps)};
   FILE* f = std::fopen(trace_file.c_str(), "w");
   if (!f) throw std::runtime_error("cannot write trace '" + trace_file + "'");
   std::fprintf(f, "t,x,y,z,phi,theta,psi,xd,yd,zd,phid,thetad,psid,u1,uphi,utheta,upsi,"
@@ -81,7 +85,7 @@ RunOutcome run_one(Profile p, const std::string& law, unsigned long seed, const 
     put(r.truth.position, 3); put(r.truth.attitude, 3); put(r.reference.position, 3); put(r.setpoint.attitude, 3);
     put(r.command.mix.achieved, 4); put(r.disturbance_lumped, 6); put(r.disturbance_hat, 6); put(r.rotor_speed, 4);
     std::fputc('\n', f);
-  });
+  }, swaps);
   std::fclose(f);
   return {law.empty() ? p.controller.attitude : law, seed, result};
 }
@@ -123,6 +127,59 @@ void write_outputs(const Options& o, const Profile& p, const RunOutcome& r) {
   std::printf("  wrote             %s/summary.json\n", o.out_dir.c_str());
 }
 
+// Mid-flight swap of both controllers from law A to law B at t_swap: the step
+// in the commanded wrench at the swap tick (against the tick before) and the
+// position error excursion over the next 3 s beyond the no-swap flight's.
+int swap_matrix(const Options& o, Profile p) {
+  const double t_swap = 25.0;
+  const char* laws[] = {"stntsmc", "ntsmc", "pid"};
+  auto fly = [&](const char* from, const char* to, double* du1, double* dtorque, double* max_err) {
+    Profile q = p;
+    q.controller.attitude = q.controller.position = from;
+    sim::Simulation sim(q);
+    Wrench before = Wrench::Zero();
+    *du1 = *dtorque = *max_err = 0.0;
+    std::vector<sim::SwapRequest> swaps;
+    if (to) swaps = {{t_swap, "attitude", to}, {t_swap, "position", to}};
+    const auto res = sim.run([&](const sim::TickRecord& r) {
+      if (std::abs(r.t - (t_swap - 1e-3)) < 5e-4) before = r.command.desired;
+      if (std::abs(r.t - t_swap) < 5e-4) {
+        *du1 = std::abs(r.command.desired[0] - before[0]);
+        *dtorque = (r.command.desired.tail<3>() - before.tail<3>()).cwiseAbs().maxCoeff();
+      }
+      if (r.t >= t_swap && r.t <= t_swap + 3.0) *max_err = std::max(*max_err, (r.truth.position - r.reference.position).norm());
+    }, swaps);
+    return res.metrics.verdict;
+  };
+  std::printf("quadsim: swap both controllers at t = %.0f s of figure8 (%s form, noise %s)\n", t_swap,
+              p.controller.form.c_str(), p.sensors.noise ? "on" : "off");
+  std::printf("%-8s -> %-8s | %10s %12s | %12s %12s | %s\n", "from", "to", "dU1_N", "dtorque_Nm", "typ_dtorque", "excursion_mm", "verdict");
+  JsonWriter j;
+  j.begin_object().value("t_swap_s", t_swap).begin_array("swaps");
+  // No-swap flights of every law: their own error over the same 3 s.
+  double base_tq[3], base_err[3], unused;
+  for (int i = 0; i < 3; ++i) fly(laws[i], nullptr, &unused, &base_tq[i], &base_err[i]);
+  for (int a = 0; a < 3; ++a) {
+    for (int b = 0; b < 3; ++b) {
+      if (a == b) continue;
+      double du1, dtq, err;
+      const std::string verdict = fly(laws[a], laws[b], &du1, &dtq, &err);
+      // Excursion: beyond what either law shows on its own over that interval.
+      const double excursion = std::max(0.0, err - std::max(base_err[a], base_err[b]));
+      std::printf("%-8s -> %-8s | %10.4f %12.6f | %12.6f %12.2f | %s\n", laws[a], laws[b], du1, dtq, base_tq[a], 1e3 * excursion,
+                  verdict.c_str());
+      j.begin_object().value("from", laws[a]).value("to", laws[b]).value("du1_n", du1).value("dtorque_nm", dtq)
+          .value("typical_dtorque_nm", base_tq[a]).value("excursion_m", excursion).value("verdict", verdict).end_object();
+    }
+  }
+  j.end_array().end_object();
+  if (!o.out_dir.empty()) {
+    sim::make_directories(o.out_dir);
+    sim::write_text_file(o.out_dir + "/swap_matrix.json", j.str() + "\n");
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -154,6 +211,19 @@ int main(int argc, char** argv) {
     else if (a == "--out") o.out_dir = next();
     else if (a == "--quiet") o.quiet = true;
     else if (a == "--dump-profile") o.dump = true;
+    else if (a == "--swap-matrix") o.swap_matrix = true;
+    else if (a == "--swap") {
+      const std::string v = next();
+      const auto c1 = v.find(':'), c2 = v.find(':', c1 == std::string::npos ? 0 : c1 + 1);
+      if (c1 == std::string::npos || c2 == std::string::npos) usage_error("--swap expects T:attitude|position:LAW, got '" + v + "'");
+      sim::SwapRequest r;
+      try { r.t_s = std::stod(v.substr(0, c1)); } catch (...) { usage_error("--swap: bad time in '" + v + "'"); }
+      r.component = v.substr(c1 + 1, c2 - c1 - 1);
+      r.law = v.substr(c2 + 1);
+      if (r.component != "attitude" && r.component != "position") usage_error("--swap: no component '" + r.component + "' (attitude, position)");
+      if (r.law != "stntsmc" && r.law != "ntsmc" && r.law != "pid") usage_error("--swap: unknown law '" + r.law + "' (stntsmc, ntsmc, pid)");
+      o.swaps.push_back(r);
+    }
     else if (a == "--trace") o.trace = next();
     else if (a == "--trace-hz") { try { o.trace_hz = std::stod(next()); } catch (...) { usage_error("--trace-hz expects a number"); } if (!(o.trace_hz > 0)) usage_error("--trace-hz must be > 0"); }
     else usage_error("unknown option '" + a + "'");
@@ -173,6 +243,7 @@ int main(int argc, char** argv) {
   }
   (void)profile_given;
   if (o.dump) { std::fputs(profile_to_yaml(profile).c_str(), stdout); return 0; }
+  if (o.swap_matrix) return swap_matrix(o, profile);
 
   std::vector<std::string> laws;
   if (!o.controllers.empty()) {
@@ -197,7 +268,7 @@ int main(int argc, char** argv) {
 
   try {
     if (laws.size() == 1 && seed_lo == seed_hi) {
-      const RunOutcome r = run_one(profile, laws[0], seed_lo, o.trace, o.trace_hz);
+      const RunOutcome r = run_one(profile, laws[0], seed_lo, o.trace, o.trace_hz, o.swaps);
       print_summary(profile, r, o.quiet);
       write_outputs(o, profile, r);
       return r.result.metrics.verdict == "diverged" ? 1 : 0;

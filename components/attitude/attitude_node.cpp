@@ -70,10 +70,8 @@ int main(int argc, char** argv) {
     double last_sim = 0.0;
     uint64_t ticks = 0;
     const uint64_t status_every = std::max<uint64_t>(1, static_cast<uint64_t>(p.rates.attitude_hz / 10.0));
-    auto body = [&](int64_t) {
-      bool fresh = false;
-      const bool has_meas = meas_reader->latest(meas, &fresh);
-      if (p.runtime.trigger == "input" && !fresh) return;
+    auto process = [&](const MeasuredState& meas) {
+      const bool has_meas = true;
       const bool has_sp = sp_reader->latest(sp), has_est = est_reader->latest(est);
       const double sim = meas.hdr().sim_time();
       link.poll(sim);
@@ -118,10 +116,13 @@ int main(int argc, char** argv) {
     spdlog::info("waiting for {}, {}, {}", topics::kMeasuredState.name, topics::kAttitudeSetpoint.name,
                  topics::kDisturbanceEstimate.name);
     node.start();
-    if (p.runtime.trigger == "input")
-      loop.run_triggered(g_stop, [&](int64_t deadline) { return meas_reader->wait_fresh(deadline); }, body);
-    else
-      loop.run(g_stop, body);
+    if (p.runtime.trigger == "input") {
+      meas_reader->enable_queue(256);  // every measurement, in order: dt stays one plant period
+      loop.run_triggered(g_stop, [&](int64_t deadline) { return meas_reader->wait_fresh(deadline); },
+                         [&](int64_t) { return static_cast<int>(meas_reader->drain([&](const MeasuredState& m, int64_t) { process(m); })); });
+    } else {
+      loop.run(g_stop, [&](int64_t) { if (meas_reader->latest(meas)) process(meas); });
+    }
     node.finish();
     node.runtime().destroy(meas_reader);
     node.runtime().destroy(sp_reader);

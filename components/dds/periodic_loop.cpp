@@ -21,13 +21,13 @@ std::string apply_realtime(const RealtimeOptions& options) {
   return warning;
 }
 
-void PeriodicLoop::record(int64_t start_ns, int64_t end_ns) {
+void PeriodicLoop::record(int64_t start_ns, int64_t end_ns, uint64_t ticks) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (ticks_ == 0) first_ns_ = start_ns;
   else period_error_.add(std::abs(static_cast<double>(start_ns - last_start_ns_ - period_ns_)) * 1e-3);
-  exec_time_.add((end_ns - start_ns) * 1e-3);
+  exec_time_.add((end_ns - start_ns) * 1e-3 / static_cast<double>(ticks));
   last_start_ns_ = start_ns;
-  ++ticks_;
+  ticks_ += ticks;
 }
 
 LoopStats PeriodicLoop::stats() const {

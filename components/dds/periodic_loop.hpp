@@ -43,8 +43,9 @@ class PeriodicLoop {
   void run(const std::atomic<bool>& stop, Body&& body);
 
   // Input-triggered variant: wait(deadline_ns) blocks until the primary input
-  // arrives (true) or the deadline passes (false); body runs on every arrival
-  // and, as a fallback, once per period without one. The rate is then the
+  // arrives (true) or the deadline passes (false); body(now) runs on every
+  // wake-up and returns how many input samples it processed (a burst after a
+  // stall may bring several): those count as ticks. The rate is then the
   // input's, enforced by the reader deadline.
   template <typename Wait, typename Body>
   void run_triggered(const std::atomic<bool>& stop, Wait&& wait, Body&& body);
@@ -52,7 +53,7 @@ class PeriodicLoop {
   LoopStats stats() const;
 
  private:
-  void record(int64_t start_ns, int64_t end_ns);
+  void record(int64_t start_ns, int64_t end_ns, uint64_t ticks = 1);
   int64_t period_ns_;
   int catch_up_ = 0;
   mutable std::mutex mutex_;  // stats are read by the health publisher at 2 Hz

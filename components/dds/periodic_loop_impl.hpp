@@ -35,8 +35,8 @@ void PeriodicLoop::run_triggered(const std::atomic<bool>& stop, Wait&& wait, Bod
     wait(deadline);
     if (stop.load(std::memory_order_relaxed)) return;
     const int64_t start = monotonic_ns();
-    body(start);
-    record(start, monotonic_ns());
+    const int processed = body(start);
+    if (processed > 0) record(start, monotonic_ns(), static_cast<uint64_t>(processed));
   }
 }
 

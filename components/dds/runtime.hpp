@@ -150,6 +150,7 @@ class Reader : public fdds::DataReaderListener {
     while (true) {
       {
         std::lock_guard<std::mutex> lock(mutex_);
+        fresh_ = false;  // the queue consumes what the slot announced
         if (head_ == tail_) break;
         drained_ = queue_[tail_ % queue_.size()];
         drained_arrival_ = arrival_[tail_ % queue_.size()];

@@ -35,10 +35,7 @@ int main(int argc, char** argv) {
     DisturbanceEstimate out;
     double last_sim = 0.0;
     bool running = false;
-    auto body = [&](int64_t) {
-      bool fresh = false;
-      if (!meas_reader->latest(meas, &fresh)) return;
-      if (!fresh && p.runtime.trigger == "input") return;
+    auto process = [&](const MeasuredState& meas) {
       const double sim = meas.hdr().sim_time();
       const bool has_cmd = cmd_reader->latest(cmd);
       if (has_cmd && sim > last_sim) {
@@ -69,10 +66,13 @@ int main(int argc, char** argv) {
     };
     spdlog::info("waiting for {} and {}", topics::kMeasuredState.name, topics::kActuatorCmd.name);
     node.start();
-    if (p.runtime.trigger == "input")
-      loop.run_triggered(g_stop, [&](int64_t deadline) { return meas_reader->wait_fresh(deadline); }, body);
-    else
-      loop.run(g_stop, body);
+    if (p.runtime.trigger == "input") {
+      meas_reader->enable_queue(256);  // every measurement, in order (each is one exact DO interval)
+      loop.run_triggered(g_stop, [&](int64_t deadline) { return meas_reader->wait_fresh(deadline); },
+                         [&](int64_t) { return static_cast<int>(meas_reader->drain([&](const MeasuredState& m, int64_t) { process(m); })); });
+    } else {
+      loop.run(g_stop, [&](int64_t) { if (meas_reader->latest(meas)) process(meas); });
+    }
     node.finish();
     node.runtime().destroy(meas_reader);
     node.runtime().destroy(cmd_reader);

@@ -46,6 +46,8 @@ int main(int argc, char** argv) {
     ActuatorCmd cmd;
     TrueState out;
     bool flying = false;
+    std::string owner;          // instance whose commands the plant applies (EXCLUSIVE ownership)
+    int64_t owner_last_ns = 0;  // arrival of the owner's last command
     double sim_time = 0.0;
     uint64_t ticks = 0;
     node.set_status_line([&] {
@@ -62,6 +64,17 @@ int main(int argc, char** argv) {
       if (cmd_reader->latest(cmd, &fresh) && fresh) {
         if (!flying) spdlog::info("first actuator command from '{}' ({}): flight starts", cmd.instance(), cmd.law());
         flying = true;
+        const int64_t arrival = cmd_reader->last_arrival_ns();
+        if (owner != cmd.instance().c_str()) {  // failover or promotion: a new owner's commands
+          if (!owner.empty()) {
+            char text[96];
+            std::snprintf(text, sizeof text, "owner %s -> %s after %.1f ms", owner.c_str(), cmd.instance().c_str(),
+                          (arrival - owner_last_ns) * 1e-6);
+            node.events().push(sim_time, text);
+          }
+          owner = cmd.instance().c_str();
+        }
+        owner_last_ns = arrival;
         {  // arrival (taken by the listener) minus the true_state stamp the command came from
           std::lock_guard<std::mutex> l(e2e_mutex);
           e2e.add((cmd_reader->last_arrival_ns() - cmd.source_stamp_ns()) * 1e-3);

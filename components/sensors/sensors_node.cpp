@@ -31,11 +31,9 @@ int main(int argc, char** argv) {
     MeasuredState meas;
     Imu imu;
     bool announced = false;
-    auto body = [&](int64_t) {
-      bool fresh = false;
-      if (!truth_reader->latest(truth, &fresh)) return;
+    // One measurement per plant sample.
+    auto process = [&](const TrueState& truth) {
       if (!announced) { spdlog::info("true_state arriving: publishing measurements"); announced = true; }
-      if (!fresh && p.runtime.trigger == "input") return;
       RigidState s;
       for (int i = 0; i < 3; ++i) {
         s.position[i] = truth.position()[i];
@@ -60,10 +58,14 @@ int main(int argc, char** argv) {
     };
     spdlog::info("waiting for {}", topics::kTrueState.name);
     node.start();
-    if (p.runtime.trigger == "input")
-      loop.run_triggered(g_stop, [&](int64_t deadline) { return truth_reader->wait_fresh(deadline); }, body);
-    else
-      loop.run(g_stop, body);
+    if (p.runtime.trigger == "input") {
+      // Every sample, in order: a burst after a stall is one measurement each.
+      truth_reader->enable_queue(256);
+      loop.run_triggered(g_stop, [&](int64_t deadline) { return truth_reader->wait_fresh(deadline); },
+                         [&](int64_t) { return static_cast<int>(truth_reader->drain([&](const TrueState& t, int64_t) { process(t); })); });
+    } else {
+      loop.run(g_stop, [&](int64_t) { if (truth_reader->latest(truth)) process(truth); });
+    }
     node.finish();
     node.runtime().destroy(truth_reader);
     node.runtime().destroy(meas_writer);

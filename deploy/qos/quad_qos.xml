@@ -72,9 +72,9 @@
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
-    <!-- 1 kHz streams (true_state, imu, measured_state, disturbance_estimate): best effort, keep last 1, 3 ms deadline (Fast DDS re-arms deadlines at whole ms: >= 3 ms for 1 kHz) -->
+    <!-- 1 kHz streams, reader side: keep last 32 so a burst after a stall reaches the listener whole (writers keep last 1) -->
     <data_reader profile_name="stream_reader">
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>32</depth></historyQos></topic>
       <qos>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>

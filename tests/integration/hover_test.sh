@@ -5,9 +5,9 @@
 source "$(dirname "$0")/lib.sh"
 "$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$run" --domain "$domain" --duration 20
 sleep 7
-"$bin/quadctl" status --domain "$domain" --json --seconds 1.5 > "$run/s1.json"
+"$bin/quadctl" status --domain "$domain" --json --seconds 3 > "$run/s1.json"
 sleep 8
-"$bin/quadctl" status --domain "$domain" --json --seconds 1.5 > "$run/s2.json"
+"$bin/quadctl" status --domain "$domain" --json --seconds 3 > "$run/s2.json"
 for f in "$run"/pids/*.pid; do alive "$(cat "$f")" || fail "$(basename "$f" .pid) died"; done
 "$root/deploy/down.sh" "$run" >/dev/null
 python3 - "$run" <<'PY'

@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# Swap stntsmc -> ntsmc -> pid -> stntsmc during one flight (figure8): each
+# swap confirmed on quad/control/status, recorded as an event, no divergence;
+# an unknown law, a NaN gain and a component that does not exist are rejected
+# with a reason and change nothing.
+source "$(dirname "$0")/lib.sh"
+"$root/deploy/up.sh" --profile "$root/deploy/profiles/default.yaml" --out "$run" --domain "$domain" --duration 40
+sleep 12
+ctl() { "$bin/quadctl" --domain "$domain" "$@"; }
+for law in ntsmc pid stntsmc; do
+  out=$(ctl swap attitude "$law" --timeout 5) || fail "attitude swap to $law: $out"
+  echo "$out"; grep -q "accepted" <<<"$out" || fail "attitude swap to $law not confirmed"
+  out=$(ctl swap position "$law" --timeout 5) || fail "position swap to $law: $out"
+  echo "$out"
+  sleep 3
+done
+set +e
+out=$(ctl swap attitude lqr --timeout 5); rc=$?
+set -e
+[ $rc -ne 0 ] && grep -q "REJECTED.*unknown attitude law 'lqr'" <<<"$out" || fail "unknown law not rejected: $out"
+echo "$out"
+set +e
+out=$(ctl set attitude tau1=nan --timeout 5); rc=$?
+set -e
+[ $rc -ne 0 ] && grep -q "REJECTED.*finite" <<<"$out" || fail "NaN gain not rejected: $out"
+echo "$out"
+set +e
+out=$(ctl swap rotor stntsmc --timeout 5); rc=$?
+set -e
+[ $rc -ne 0 ] && grep -q "no component 'rotor'" <<<"$out" || fail "unknown component not rejected: $out"
+echo "$out"
+status=$(ctl status)
+grep -E "^attitude .*stntsmc \(practical\)" <<<"$status" >/dev/null || fail "active law after the rejects is not stntsmc: $status"
+for f in "$run"/pids/*.pid; do alive "$(cat "$f")" || fail "$(basename "$f" .pid) died"; done
+"$root/deploy/down.sh" "$run" >/dev/null
+python3 - "$run" <<'PY'
+import json, sys
+s = json.load(open(f"{sys.argv[1]}/summary.json"))
+ev = s.get("events", [])
+print("verdict", s["verdict"], "rmse", s["tracking"]["rmse_m"])
+accepted = [e for e in ev if "accepted" in e]
+rejected = [e for e in ev if "rejected" in e]
+print("\n".join(ev))
+assert len([e for e in accepted if e.startswith("attitude")]) >= 3, "swaps not recorded as events"
+assert rejected, "rejections not recorded"
+assert s["verdict"] != "diverged", "diverged during the swaps"
+assert max(s["tracking"]["max_m"].values()) < 0.5, "excursion above 0.5 m"
+PY
