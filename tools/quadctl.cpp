@@ -109,6 +109,7 @@ int send(Runtime& rt, ControlSelect& req, double timeout_s) {
   const int64_t end = monotonic_ns() + static_cast<int64_t>(timeout_s * 1e9);
   ControlStatus cs;
   int answers = 0, rejected = 0;
+  int64_t first_answer_ns = 0;
   std::map<std::string, bool> seen;
   while (monotonic_ns() < end) {
     bool fresh = false;
@@ -120,7 +121,9 @@ int send(Runtime& rt, ControlSelect& req, double timeout_s) {
       if (req.instance().size() != 0) break;
     }
     sleep_s(0.002);
-    if (answers > 0 && answers >= writer->matched()) break;
+    // After the first answer, give other instances of the target 0.3 s more.
+    if (answers == 1 && first_answer_ns == 0) first_answer_ns = monotonic_ns();
+    if (first_answer_ns && monotonic_ns() - first_answer_ns > 300'000'000) break;
   }
   if (answers == 0) {
     std::printf("quadctl: no confirmation within %.1f s\n", timeout_s);

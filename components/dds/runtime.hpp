@@ -62,6 +62,12 @@ class Runtime;
 template <typename T>
 class Writer : public fdds::DataWriterListener {
  public:
+  ~Writer() override {  // RAII: the entity goes before its listener (this object)
+    if (writer_) {
+      writer_->set_listener(nullptr);
+      publisher_->delete_datawriter(writer_);
+    }
+  }
   // Publishes `sample` with a fresh header; returns false if the write failed.
   bool publish(T& sample, double sim_time) {
     auto& h = sample.hdr();
@@ -91,6 +97,7 @@ class Writer : public fdds::DataWriterListener {
  private:
   friend class Runtime;
   static ReturnCode_t ReturnOk() { return ReturnCode_t::RETCODE_OK; }
+  fdds::Publisher* publisher_ = nullptr;
   fdds::DataWriter* writer_ = nullptr;
   const char* topic_name_ = "";
   uint64_t seq_ = 0;
@@ -104,6 +111,12 @@ class Writer : public fdds::DataWriterListener {
 template <typename T>
 class Reader : public fdds::DataReaderListener {
  public:
+  ~Reader() override {
+    if (reader_) {
+      reader_->set_listener(nullptr);
+      subscriber_->delete_datareader(reader_);
+    }
+  }
   // Newest sample (if any arrived); `fresh` tells whether it is new since the last call.
   bool latest(T& out, bool* fresh = nullptr) {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -207,6 +220,7 @@ class Reader : public fdds::DataReaderListener {
 
  private:
   friend class Runtime;
+  fdds::Subscriber* subscriber_ = nullptr;
   fdds::DataReader* reader_ = nullptr;
   const char* topic_name_ = "";
   std::mutex mutex_;
@@ -240,7 +254,7 @@ class Runtime {
   template <typename T>
   std::unique_ptr<Reader<T>> make_reader(const TopicSpec& spec);
 
-  // Must be called before the Writer/Reader objects are destroyed (deletes the entities).
+  // Endpoints delete their entities when destroyed; they must not outlive the Runtime.
   template <typename E> void destroy(std::unique_ptr<E>& endpoint);
 
   fdds::DomainParticipant* participant() { return participant_; }
@@ -267,6 +281,7 @@ std::unique_ptr<Writer<T>> Runtime::make_writer(const TopicSpec& spec, EndpointO
   fdds::DataWriterQos qos = writer_qos(spec.writer_profile);
   if (options.ownership_strength >= 0) qos.ownership_strength().value = static_cast<uint32_t>(options.ownership_strength);
   fdds::Topic* topic = topic_for(spec.name, fdds::TypeSupport(new typename TypeSupportOf<T>::type()));
+  w->publisher_ = publisher_;
   w->writer_ = publisher_->create_datawriter(topic, qos, w.get(), fdds::StatusMask::all());
   if (!w->writer_) throw RuntimeError(std::string("cannot create writer on '") + spec.name + "' with profile '" + spec.writer_profile + "'");
   w->topic_name_ = spec.name;
@@ -279,6 +294,7 @@ std::unique_ptr<Reader<T>> Runtime::make_reader(const TopicSpec& spec) {
   const fdds::DataReaderQos qos = reader_qos(spec.reader_profile);
   fdds::Topic* topic = topic_for(spec.name, fdds::TypeSupport(new typename TypeSupportOf<T>::type()));
   r->topic_name_ = spec.name;
+  r->subscriber_ = subscriber_;
   r->reader_ = subscriber_->create_datareader(topic, qos, r.get(), fdds::StatusMask::all());
   if (!r->reader_) throw RuntimeError(std::string("cannot create reader on '") + spec.name + "' with profile '" + spec.reader_profile + "'");
   return r;
@@ -286,14 +302,7 @@ std::unique_ptr<Reader<T>> Runtime::make_reader(const TopicSpec& spec) {
 
 template <typename E>
 void Runtime::destroy(std::unique_ptr<E>& endpoint) {
-  if (!endpoint) return;
-  auto* raw = endpoint->raw();
-  if (raw) {
-    raw->set_listener(nullptr);
-    if constexpr (std::is_base_of_v<fdds::DataWriterListener, E>) publisher_->delete_datawriter(raw);
-    else subscriber_->delete_datareader(raw);
-  }
-  endpoint.reset();
+  endpoint.reset();  // the endpoint deletes its own entity
 }
 
 }  // namespace quad::dds

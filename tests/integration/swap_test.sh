@@ -6,7 +6,7 @@
 source "$(dirname "$0")/lib.sh"
 "$root/deploy/up.sh" --profile "$root/deploy/profiles/default.yaml" --out "$run" --domain "$domain" --duration 40
 sleep 12
-ctl() { "$bin/quadctl" --domain "$domain" "$@"; }
+ctl() { local cmd="$1"; shift; "$bin/quadctl" "$cmd" --domain "$domain" "$@"; }
 for law in ntsmc pid stntsmc; do
   out=$(ctl swap attitude "$law" --timeout 5) || fail "attitude swap to $law: $out"
   echo "$out"; grep -q "accepted" <<<"$out" || fail "attitude swap to $law not confirmed"
