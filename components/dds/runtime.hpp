@@ -258,13 +258,14 @@ class Runtime {
   template <typename E> void destroy(std::unique_ptr<E>& endpoint);
 
   fdds::DomainParticipant* participant() { return participant_; }
+  fdds::Subscriber* subscriber() { return subscriber_; }
+  fdds::DataWriterQos writer_qos(const char* profile) const;
+  fdds::DataReaderQos reader_qos(const char* profile) const;
   int domain_id() const { return domain_id_; }
   const std::string& qos_file() const { return qos_file_; }
 
  private:
   fdds::Topic* topic_for(const char* name, fdds::TypeSupport type);
-  fdds::DataWriterQos writer_qos(const char* profile) const;
-  fdds::DataReaderQos reader_qos(const char* profile) const;
 
   std::string qos_file_;
   int domain_id_ = 0;

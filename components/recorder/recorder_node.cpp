@@ -4,13 +4,18 @@
 // run's summary.json (ARCHITECTURE.md section 7) at exit.
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <map>
 #include <set>
+#include <sstream>
 
 #include "../../tools/sim/run_io.hpp"
 #include "dds/node.hpp"
+#include "dds/raw_reader.hpp"
 #include "flight_metrics.hpp"
+#include "idl_text.hpp"
+#include "mcap_writer.hpp"
 
 using namespace quad;
 using namespace quad::dds;
@@ -28,17 +33,74 @@ void write_stats(JsonWriter& j, const char* key, double p50, double p99, double 
 }
 }  // namespace
 
+// What the recorder stores: every topic of ARCHITECTURE.md section 3 plus the
+// controllers' SHARED diagnostic copies.
+struct RecordedTopic {
+  const TopicSpec* spec;
+  std::string type_name;
+  uint32_t max_size;
+};
+
+template <typename PubSub> RecordedTopic recorded(const TopicSpec& spec) {
+  PubSub t;
+  return {&spec, t.getName(), t.m_typeSize};
+}
+
+std::vector<RecordedTopic> all_topics() {
+  return {recorded<TrueStatePubSubType>(topics::kTrueState),
+          recorded<ImuPubSubType>(topics::kImu),
+          recorded<MeasuredStatePubSubType>(topics::kMeasuredState),
+          recorded<DisturbanceEstimatePubSubType>(topics::kDisturbanceEstimate),
+          recorded<ReferencePubSubType>(topics::kReference),
+          recorded<AttitudeSetpointPubSubType>(topics::kAttitudeSetpoint),
+          recorded<AttitudeSetpointPubSubType>(topics::kAttitudeSetpointDiag),
+          recorded<ActuatorCmdPubSubType>(topics::kActuatorCmd),
+          recorded<ActuatorCmdPubSubType>(topics::kActuatorCmdDiag),
+          recorded<ControlSelectPubSubType>(topics::kControlSelect),
+          recorded<ControlStatusPubSubType>(topics::kControlStatus),
+          recorded<HealthPubSubType>(topics::kHealth)};
+}
+
+// Per topic: samples received and lost (seq gaps, per writer).
+struct TopicCount {
+  uint64_t received = 0, lost = 0;
+  std::map<uint64_t, uint64_t> last_seq;  // writer -> seq
+  uint16_t channel = 0;
+};
+
 int main(int argc, char** argv) {
-  std::string out_dir = ".";
-  // --out DIR is the recorder's own option; strip it before the common parser.
+  std::string out_dir = ".", topic_list;
+  bool mcap = true;
+  // The recorder's own options; stripped before the common parser.
   std::vector<char*> args;
   for (int i = 0; i < argc; ++i) {
-    if (std::string(argv[i]) == "--out" && i + 1 < argc) { out_dir = argv[++i]; continue; }
+    const std::string a = argv[i];
+    if (a == "--out" && i + 1 < argc) { out_dir = argv[++i]; continue; }
+    if (a == "--topics" && i + 1 < argc) { topic_list = argv[++i]; continue; }
+    if (a == "--no-mcap") { mcap = false; continue; }
     args.push_back(argv[i]);
   }
   const NodeOptions opts = parse_node_args(static_cast<int>(args.size()), args.data(), "quad-recorder",
-      "  --out DIR        where summary.json goes (default: .)\n"
-      "Subscribes to every topic, prints a live status line, writes DIR/summary.json at exit.");
+      "  --out DIR        run folder: DIR/recording.mcap and DIR/summary.json (default: .)\n"
+      "  --topics A,B     record only these topics (default: all of them)\n"
+      "  --no-mcap        metrics and summary only\n"
+      "Records every topic's CDR payload as received into MCAP (omgidl schemas, zstd chunks,\n"
+      "index, summary), prints a live status line, writes DIR/summary.json at exit.");
+  std::vector<RecordedTopic> wanted = all_topics();
+  if (!topic_list.empty()) {
+    std::vector<RecordedTopic> chosen;
+    std::stringstream ss(topic_list);
+    std::string name;
+    while (std::getline(ss, name, ',')) {
+      auto it = std::find_if(wanted.begin(), wanted.end(), [&](const RecordedTopic& t) { return name == t.spec->name; });
+      if (it == wanted.end()) {
+        std::fprintf(stderr, "quad-recorder: --topics: unknown topic '%s'\n", name.c_str());
+        return 2;
+      }
+      chosen.push_back(*it);
+    }
+    wanted = chosen;
+  }
   try {
     Node node("recorder", opts);
     const Profile& p = node.profile();
@@ -59,6 +121,64 @@ int main(int argc, char** argv) {
     cmd->enable_queue(4096);
     health->enable_queue(256);
     status->enable_queue(256);
+
+    // Raw recording on a participant of its own: the raw types carry the IDL
+    // type names, which this process's typed participant has registered already.
+    RuntimeConfig raw_config;
+    raw_config.qos_file = p.runtime.qos_file;
+    raw_config.participant_profile = p.runtime.participant_profile;
+    raw_config.domain_id = p.runtime.domain_id;
+    raw_config.participant_name = "recorder_raw";
+    std::unique_ptr<Runtime> raw_rt;
+    std::vector<std::unique_ptr<RawReader>> raw_readers;
+    std::vector<TopicCount> counts(wanted.size());
+    recorder::McapWriter writer;
+    bool writer_failed = false;
+    if (mcap) {
+      std::string error;
+      try {
+        sim::make_directories(out_dir);
+      } catch (const std::exception& e) {
+        spdlog::error("recording: {}", e.what());
+        return 2;
+      }
+      if (!writer.open(out_dir + "/recording.mcap", "zstd", 1 << 20, &error)) {
+        spdlog::error("recording: {}", error);
+        return 2;
+      }
+      raw_rt = std::make_unique<Runtime>(raw_config);
+      std::map<std::string, uint16_t> schema_ids;
+      for (size_t i = 0; i < wanted.size(); ++i) {
+        const auto& t = wanted[i];
+        if (!schema_ids.count(t.type_name)) schema_ids[t.type_name] = writer.add_schema(t.type_name, "omgidl", kIdlText);
+        counts[i].channel = writer.add_channel(schema_ids[t.type_name], t.spec->name, "cdr",
+                                               {{"qos_profile", t.spec->reader_profile}});
+        raw_readers.push_back(std::make_unique<RawReader>(raw_rt->participant(), raw_rt->subscriber(), t.spec->name, t.type_name,
+                                                          t.max_size, raw_rt->reader_qos(t.spec->reader_profile), 8192));
+      }
+      spdlog::info("recording {} topics to {}/recording.mcap", wanted.size(), out_dir);
+    }
+    auto drain_raw = [&] {
+      for (size_t i = 0; i < raw_readers.size(); ++i) {
+        raw_readers[i]->drain([&](const RawReader::Entry& e) {
+          TopicCount& c = counts[i];
+          RawHeader h;
+          if (parse_header(e.sample.bytes.data(), e.sample.size, &h)) {
+            auto [it, first] = c.last_seq.emplace(e.writer, h.seq);
+            if (!first) {
+              if (h.seq > it->second + 1) c.lost += h.seq - it->second - 1;
+              it->second = h.seq;
+            }
+          }
+          ++c.received;
+          if (!writer_failed && !writer.write_message(c.channel, static_cast<uint32_t>(h.seq), e.receive_ns, e.source_ns,
+                                                      e.sample.bytes.data(), e.sample.size)) {
+            writer_failed = true;
+            spdlog::error("recording stopped: {} (metrics and summary continue)", writer.error());
+          }
+        });
+      }
+    };
 
     recorder::FlightMetrics metrics;
     VerdictThresholds th;
@@ -124,9 +244,25 @@ int main(int argc, char** argv) {
         }
       });
       status->drain([](const ControlStatus&, int64_t) {});
+      drain_raw();
       node.set_sim_time(sim_now);
     });
     node.finish();
+    drain_raw();
+    if (mcap) {
+      std::map<std::string, std::string> md;
+      for (size_t i = 0; i < wanted.size(); ++i) {
+        md[std::string(wanted[i].spec->name) + ".received"] = std::to_string(counts[i].received);
+        md[std::string(wanted[i].spec->name) + ".lost"] = std::to_string(counts[i].lost);
+        md[std::string(wanted[i].spec->name) + ".dropped_by_recorder"] = std::to_string(raw_readers[i]->dropped());
+      }
+      writer.add_metadata("recorder_counts", md);
+      writer.add_metadata("run", {{"scenario", p.scenario.name}, {"controller", p.controller.attitude},
+                                  {"form", p.controller.form}, {"profile", profile_to_yaml(p)}});
+      raw_readers.clear();
+      if (!writer.close()) spdlog::error("recording.mcap: {}", writer.error());
+      else spdlog::info("wrote {}/recording.mcap: {} messages, {:.1f} MB", out_dir, writer.message_count(), writer.bytes_written() / 1e6);
+    }
 
     // ---- summary.json -------------------------------------------------------------
     const MetricsSummary m = metrics.summary();
@@ -161,17 +297,21 @@ int main(int argc, char** argv) {
     j.end_object();
     if (e2e) write_stats(j, "e2e_latency_us", e2e->p50_us(), e2e->p99_us(), e2e->max_us(), e2e->count(), true);
     j.begin_object("recorder");
-    auto counts = [&](const char* name, uint64_t rec, uint64_t lost) {
+    auto put_count = [&](const char* name, uint64_t rec, uint64_t lost) {
       j.begin_object(name).value("received", static_cast<unsigned long long>(rec)).value("lost", static_cast<unsigned long long>(lost)).end_object();
     };
-    counts(truth->topic_name(), truth->received(), truth->lost());
-    counts(meas->topic_name(), meas->received(), meas->lost());
-    counts(imu->topic_name(), imu->received(), imu->lost());
-    counts(est->topic_name(), est->received(), est->lost());
-    counts(ref->topic_name(), ref->received(), ref->lost());
-    counts(sp->topic_name(), sp->received(), sp->lost());
-    counts(cmd->topic_name(), cmd->received(), cmd->lost());
-    counts(health->topic_name(), health->received(), health->lost());
+    if (mcap) {
+      for (size_t i = 0; i < wanted.size(); ++i) put_count(wanted[i].spec->name, counts[i].received, counts[i].lost);
+    } else {
+      put_count(truth->topic_name(), truth->received(), truth->lost());
+      put_count(meas->topic_name(), meas->received(), meas->lost());
+      put_count(imu->topic_name(), imu->received(), imu->lost());
+      put_count(est->topic_name(), est->received(), est->lost());
+      put_count(ref->topic_name(), ref->received(), ref->lost());
+      put_count(sp->topic_name(), sp->received(), sp->lost());
+      put_count(cmd->topic_name(), cmd->received(), cmd->lost());
+      put_count(health->topic_name(), health->received(), health->lost());
+    }
     j.end_object();
     j.begin_array("events");
     for (const auto& e : events) j.value(nullptr, e);

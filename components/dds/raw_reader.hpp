@@ -1,0 +1,139 @@
+// Raw-payload subscription for the recorder: a TopicDataType registered under
+// the IDL type's name that keeps each sample's serialized CDR bytes as
+// received (encapsulation header included): no decode / re-encode. Samples go
+// into a fixed ring (allocated once) that the recorder's loop drains.
+#pragma once
+#include <atomic>
+#include <cstring>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include <fastdds/dds/topic/TopicDataType.hpp>
+
+#include "runtime.hpp"
+
+namespace quad::dds {
+
+struct RawSample {
+  std::vector<uint8_t> bytes;  // capacity = the type's max serialized size
+  uint32_t size = 0;
+};
+
+class RawType : public fdds::TopicDataType {
+ public:
+  RawType(const std::string& name, uint32_t max_size) {
+    setName(name.c_str());
+    m_typeSize = max_size;
+    m_isGetKeyDefined = false;
+  }
+  bool serialize(void* data, eprosima::fastrtps::rtps::SerializedPayload_t* payload) override {
+    auto* s = static_cast<RawSample*>(data);
+    if (s->size > payload->max_size) return false;
+    std::memcpy(payload->data, s->bytes.data(), s->size);
+    payload->length = s->size;
+    return true;
+  }
+  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
+    auto* s = static_cast<RawSample*>(data);
+    if (payload->length > s->bytes.size()) return false;
+    std::memcpy(s->bytes.data(), payload->data, payload->length);
+    s->size = payload->length;
+    return true;
+  }
+  std::function<uint32_t()> getSerializedSizeProvider(void* data) override {
+    return [data] { return static_cast<RawSample*>(data)->size; };
+  }
+  void* createData() override { auto* s = new RawSample; s->bytes.resize(m_typeSize); return s; }
+  void deleteData(void* data) override { delete static_cast<RawSample*>(data); }
+  bool getKey(void*, eprosima::fastrtps::rtps::InstanceHandle_t*, bool) override { return false; }
+};
+
+// The header fields every sample starts with, read from the CDR bytes
+// (little-endian CDR; offsets after the 4-byte encapsulation header).
+struct RawHeader { uint64_t seq = 0; int64_t stamp_ns = 0; double sim_time = 0.0; };
+inline bool parse_header(const uint8_t* bytes, uint32_t size, RawHeader* h) {
+  if (size < 4 + 24 || bytes[1] != 0x01) return false;  // CDR_LE only (what fastddsgen writes here)
+  std::memcpy(&h->seq, bytes + 4, 8);
+  std::memcpy(&h->stamp_ns, bytes + 12, 8);
+  std::memcpy(&h->sim_time, bytes + 20, 8);
+  return true;
+}
+
+class RawReader : public fdds::DataReaderListener {
+ public:
+  struct Entry { RawSample sample; int64_t receive_ns = 0; int64_t source_ns = 0; uint64_t writer = 0; };
+
+  RawReader(fdds::DomainParticipant* participant, fdds::Subscriber* subscriber, const std::string& topic,
+            const std::string& type_name, uint32_t max_size, const fdds::DataReaderQos& qos, size_t capacity)
+      : subscriber_(subscriber), topic_name_(topic), ring_(capacity) {
+    for (auto& e : ring_) e.sample.bytes.resize(max_size);
+    incoming_.bytes.resize(max_size);
+    scratch_.sample.bytes.resize(max_size);
+    fdds::TypeSupport type(new RawType(type_name, max_size));
+    type.register_type(participant);
+    fdds::Topic* t = participant->create_topic(topic, type_name, fdds::TOPIC_QOS_DEFAULT);
+    if (!t) throw RuntimeError("recorder: cannot create topic '" + topic + "'");
+    topic_ = t;
+    participant_ = participant;
+    reader_ = subscriber->create_datareader(t, qos, this, fdds::StatusMask::data_available());
+    if (!reader_) throw RuntimeError("recorder: cannot create a reader on '" + topic + "'");
+  }
+  ~RawReader() override {
+    if (reader_) { reader_->set_listener(nullptr); subscriber_->delete_datareader(reader_); }
+    if (topic_) participant_->delete_topic(topic_);
+  }
+
+  void on_data_available(fdds::DataReader* r) override {
+    fdds::SampleInfo info;
+    void* data = &incoming_;
+    while (r->take_next_sample(data, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      timespec ts;
+      clock_gettime(CLOCK_REALTIME, &ts);
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (head_ - tail_ >= ring_.size()) { ++dropped_; continue; }
+      Entry& e = ring_[head_ % ring_.size()];
+      std::memcpy(e.sample.bytes.data(), incoming_.bytes.data(), incoming_.size);
+      e.sample.size = incoming_.size;
+      e.receive_ns = static_cast<int64_t>(ts.tv_sec) * 1000000000LL + ts.tv_nsec;
+      e.source_ns = static_cast<int64_t>(info.source_timestamp.seconds()) * 1000000000LL + info.source_timestamp.nanosec();
+      fdds::InstanceHandle_t writer_handle = info.publication_handle;
+      const eprosima::fastrtps::rtps::octet* id = writer_handle.value;
+      std::memcpy(&e.writer, id + 8, 8);  // writer identity (end of prefix + entity id)
+      ++head_;
+    }
+  }
+  // fn(const Entry&) for every queued sample, outside the lock.
+  template <typename Fn> size_t drain(Fn&& fn) {
+    size_t n = 0;
+    while (true) {
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (head_ == tail_) break;
+        std::swap(scratch_, ring_[tail_ % ring_.size()]);  // O(1): buffers trade places
+        ++tail_;
+      }
+      fn(static_cast<const Entry&>(scratch_));
+      ++n;
+    }
+    return n;
+  }
+  uint64_t dropped() const { std::lock_guard<std::mutex> lock(mutex_); return dropped_; }
+  const std::string& topic_name() const { return topic_name_; }
+
+ private:
+  fdds::Subscriber* subscriber_;
+  fdds::DomainParticipant* participant_ = nullptr;
+  fdds::Topic* topic_ = nullptr;
+  fdds::DataReader* reader_ = nullptr;
+  std::string topic_name_;
+  RawSample incoming_;
+  mutable std::mutex mutex_;
+  std::vector<Entry> ring_;
+  Entry scratch_;
+  uint64_t head_ = 0, tail_ = 0, dropped_ = 0;
+};
+
+}  // namespace quad::dds

@@ -1,0 +1,55 @@
+#!/usr/bin/env bash
+# MCAP round trip: quad-recorder records what a test publisher sends; an
+# independent reader (npm @mcap/core + @foxglove/omgidl-serialization, installed
+# here from the npm registry) decodes every channel with the stored schema and
+# checks the values. Also: a kill -9 leaves the chunks written so far readable
+# (no footer), and an unwritable output path is a clear error.
+source "$(dirname "$0")/../integration/lib.sh"
+n=400
+# 1) an unwritable path: clear error, exit 2
+set +e; out=$("$bin/quad-recorder" --domain "$domain" --out /proc/quad_no_such_dir --duration 1 2>&1); rc=$?; set -e
+[ $rc -eq 2 ] && grep -q "cannot" <<<"$out" || fail "unwritable path: rc $rc, $out"
+echo "ok   unwritable output path -> exit 2: $(grep -o 'cannot.*' <<<"$out" | head -1)"
+# 2) record, stop cleanly
+"$bin/quad-recorder" --domain "$domain" --out "$run/rec" > "$run/recorder.log" 2>&1 &
+rec=$!
+"$bin/mcap_test_publisher" --domain "$domain" --count "$n" --matched 2
+kill -TERM "$rec"; wait "$rec" || fail "recorder exited with an error: $(tail -3 "$run/recorder.log")"
+[ -s "$run/rec/recording.mcap" ] || fail "no recording.mcap"
+# 3) the independent reader
+check="${BUILD_DIR:-$root/build}/mcap_check"
+mkdir -p "$check"
+cp "$root/tests/mcap/package.json" "$root/tests/mcap/verify_mcap.mjs" "$check/"
+if [ ! -d "$check/node_modules/@mcap/core" ]; then
+  if ! command -v npm >/dev/null 2>&1 || ! (cd "$check" && timeout 300 npm install --no-audit --no-fund --loglevel=error > "$check/npm-install.log" 2>&1); then
+    echo "SKIP: npm install failed (npm missing or the registry unreachable; see npm-install.log): the independent MCAP check did not run"
+    exit 77
+  fi
+fi
+node "$check/verify_mcap.mjs" "$run/rec/recording.mcap" "$n"
+python3 - "$run/rec/summary.json" "$n" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1])); n = int(sys.argv[2])
+r = s["recorder"]["quad/trajectory/reference"]
+assert r["received"] == n and r["lost"] == 0, r
+print("ok   summary.json recorder counts: reference received %d, lost %d" % (r["received"], r["lost"]))
+PY
+# 4) kill -9 mid-recording: chunks written so far stay readable
+"$bin/quad-recorder" --domain "$domain" --out "$run/killed" > "$run/killed.log" 2>&1 &
+rec=$!
+"$bin/mcap_test_publisher" --domain "$domain" --count 2000 --matched 2 >/dev/null
+kill -KILL "$rec"; wait "$rec" 2>/dev/null || true
+node --input-type=module - "$run/killed/recording.mcap" "$check" <<'JS'
+import { readFile } from "node:fs/promises";
+import { createRequire } from "node:module";
+const [file, dir] = process.argv.slice(2);
+const require = createRequire(dir + "/package.json");
+const { McapStreamReader } = require("@mcap/core");
+const { loadDecompressHandlers } = require("@mcap/support");
+const reader = new McapStreamReader({ decompressHandlers: await loadDecompressHandlers(), validateCrcs: true });
+reader.append(await readFile(file));
+let messages = 0, footer = false, rec;
+while ((rec = reader.nextRecord())) { if (rec.type === "Message") messages++; if (rec.type === "Footer") footer = true; }
+if (messages === 0) { console.error("FAIL: nothing readable after kill -9"); process.exit(1); }
+console.log(`ok   after kill -9: ${messages} messages readable up to the last complete chunk, footer ${footer ? "present" : "absent (expected)"}`);
+JS
