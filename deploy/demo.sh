@@ -55,5 +55,6 @@ echo
 trap - EXIT INT TERM
 "$root/deploy/down.sh" "$out" >/dev/null
 cp "$profile" "$out/profile_source.yaml"
-python3 "$root/tools/print_summary.py" "$out/summary.json"
-echo "run folder: $out"
+"$bin/quad-report" "$out" >/dev/null || echo "demo.sh: quad-report failed (see above); the recorder's summary.json is kept" >&2
+/usr/bin/python3 "$root/tools/print_summary.py" "$out/summary.json"
+echo "run folder: $out  (report: $out/report.md, plots: $out/plots/, recording: $out/recording.mcap)"

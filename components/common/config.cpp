@@ -345,6 +345,20 @@ Profile load_profile(const std::string& file, const std::vector<std::string>& ov
   return p;
 }
 
+Profile load_profile_text(const std::string& text, const std::string& origin) {
+  Profile p;
+  try {
+    const YAML::Node root = YAML::Load(text);
+    if (!root.IsNull()) apply_node(p, root, "");
+  } catch (const ConfigError& e) {
+    throw ConfigError(origin + ": " + e.what());
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(origin + ": malformed YAML: " + e.what());
+  }
+  validate(p);
+  return p;
+}
+
 std::string profile_to_yaml(const Profile& p) {
   // Nested output from the dotted keys (they are sorted, so sections group).
   YAML::Emitter e;

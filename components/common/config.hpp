@@ -19,6 +19,9 @@ struct ConfigError : std::runtime_error {
 // Throws ConfigError with a message naming the file and key.
 Profile load_profile(const std::string& file, const std::vector<std::string>& overrides);
 
+// The same from YAML text (e.g. the profile stored in a recording's metadata).
+Profile load_profile_text(const std::string& yaml_text, const std::string& origin);
+
 // Applies one "key=value" to a profile (same validation as the file).
 void apply_override(Profile& profile, const std::string& assignment);
 

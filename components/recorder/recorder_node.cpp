@@ -13,7 +13,7 @@
 #include "../../tools/sim/run_io.hpp"
 #include "dds/node.hpp"
 #include "dds/raw_reader.hpp"
-#include "flight_metrics.hpp"
+#include "flight_collector.hpp"
 #include "idl_text.hpp"
 #include "mcap_writer.hpp"
 
@@ -21,16 +21,6 @@ using namespace quad;
 using namespace quad::dds;
 
 namespace {
-struct HealthView {
-  ::quad::Health last;
-  bool seen = false;
-};
-
-void write_stats(JsonWriter& j, const char* key, double p50, double p99, double max, unsigned long long count, bool with_count) {
-  j.begin_object(key).value("p50", p50).value("p99", p99).value("max", max);
-  if (with_count) j.value("count", count);
-  j.end_object();
-}
 }  // namespace
 
 // What the recorder stores: every topic of ARCHITECTURE.md section 3 plus the
@@ -180,72 +170,31 @@ int main(int argc, char** argv) {
       }
     };
 
-    recorder::FlightMetrics metrics;
-    VerdictThresholds th;
-    th.torque_authority_nm = torque_authority(p.vehicle);
-    metrics.configure(p.scenario.window_s[0], std::min(p.scenario.window_s[1], p.scenario.duration_s), th);
-    std::map<std::string, HealthView> healths;
-    std::vector<std::string> events;
-    std::set<std::string> seen_events;
-    double err_now = 0.0, sim_now = 0.0;
-    int failsafe_mode = 0;
-
+    recorder::FlightCollector flight;
+    flight.configure(p);
     PeriodicLoop loop(200.0);
     node.set_loop(&loop);
     node.set_status_line([&] {
-      unsigned long long missed = 0;
-      for (auto& [k, h] : healths) missed += h.last.deadline_requested_missed();
-      const auto m = metrics.summary();
+      const auto m = flight.metrics();
       char b[200];
       std::snprintf(b, sizeof b, "sim %6.2f s | pos error %7.2f mm | rmse x %.1f y %.1f z %.1f mm | deadline misses %llu | failsafe %d",
-                    sim_now, 1e3 * err_now, 1e3 * m.rmse_m[0], 1e3 * m.rmse_m[1], 1e3 * m.rmse_m[2], missed, failsafe_mode);
+                    flight.sim_time(), 1e3 * flight.position_error(), 1e3 * m.rmse_m[0], 1e3 * m.rmse_m[1], 1e3 * m.rmse_m[2],
+                    flight.deadline_misses(), flight.failsafe_mode());
       return std::string(b);
     });
     node.start();
     spdlog::info("recording; summary goes to {}/summary.json", out_dir);
     loop.run(g_stop, [&](int64_t) {
-      ref->drain([&](const Reference& r, int64_t) {
-        ReferenceData d;
-        for (int i = 0; i < 3; ++i) { d.position[i] = r.position()[i]; d.velocity[i] = r.velocity()[i]; d.acceleration[i] = r.acceleration()[i]; }
-        d.yaw = r.yaw();
-        d.sim_time = r.hdr().sim_time();
-        metrics.on_reference(d);
-      });
-      sp->drain([&](const AttitudeSetpoint& s, int64_t) {
-        metrics.on_setpoint(s.hdr().sim_time(), {s.attitude()[0], s.attitude()[1], s.attitude()[2]},
-                            {s.rate()[0], s.rate()[1], s.rate()[2]});
-      });
-      cmd->drain([&](const ActuatorCmd& c, int64_t) {
-        Wrench a, d;
-        for (int i = 0; i < 4; ++i) { a[i] = c.wrench_achieved()[i]; d[i] = c.wrench_desired()[i]; }
-        metrics.on_command(a, (a - d).cwiseAbs().maxCoeff() > 1e-6 * (1.0 + d.cwiseAbs().maxCoeff()));
-      });
-      truth->drain([&](const TrueState& s, int64_t) {
-        if (s.hdr().sim_time() <= 0.0) return;  // waiting on the ground
-        Vector6 lumped;
-        for (int i = 0; i < 6; ++i) lumped[i] = s.disturbance_lumped()[i];
-        sim_now = s.hdr().sim_time();
-        failsafe_mode = s.failsafe();
-        err_now = metrics.on_true_state(sim_now, {s.position()[0], s.position()[1], s.position()[2]},
-                                        {s.attitude()[0], s.attitude()[1], s.attitude()[2]}, lumped);
-      });
-      est->drain([&](const DisturbanceEstimate& e, int64_t) {
-        Vector6 v;
-        for (int i = 0; i < 6; ++i) v[i] = e.estimate()[i];
-        metrics.on_estimate(e.hdr().sim_time(), v);
-      });
-      health->drain([&](const Health& h, int64_t) {
-        auto& view = healths[h.instance().to_string()];
-        view.last = h;
-        view.seen = true;
-        for (const auto& e : h.events()) {
-          const std::string key = h.instance().to_string() + ": " + e.to_string();
-          if (seen_events.insert(key).second) events.push_back(key);
-        }
-      });
+      // Order within a tick: what the metrics align against first.
+      ref->drain([&](const Reference& r, int64_t) { flight.on(r); });
+      sp->drain([&](const AttitudeSetpoint& x, int64_t) { flight.on(x); });
+      cmd->drain([&](const ActuatorCmd& c, int64_t) { flight.on(c); });
+      truth->drain([&](const TrueState& x, int64_t) { flight.on(x); });
+      est->drain([&](const DisturbanceEstimate& e, int64_t) { flight.on(e); });
+      health->drain([&](const Health& h, int64_t) { flight.on(h); });
       status->drain([](const ControlStatus&, int64_t) {});
       drain_raw();
-      node.set_sim_time(sim_now);
+      node.set_sim_time(flight.sim_time());
     });
     node.finish();
     drain_raw();
@@ -265,61 +214,16 @@ int main(int argc, char** argv) {
     }
 
     // ---- summary.json -------------------------------------------------------------
-    const MetricsSummary m = metrics.summary();
-    JsonWriter j;
-    j.begin_object();
-    sim::RunMeta meta{p.scenario.name, p.controller.attitude, "distributed", p.controller.form, p.controller.observer,
-                      p.sensors.noise, p.seed, metrics.last_sim_time()};
-    sim::write_summary_fields(j, meta, m);
-    j.begin_object("timing");
-    for (auto& [inst, v] : healths) {
-      const auto& h = v.last;
-      j.begin_object(inst.c_str()).value("rate_hz", h.rate_hz());
-      write_stats(j, "period_error_us", h.period_error().p50_us(), h.period_error().p99_us(), h.period_error().max_us(), 0, false);
-      j.value("overruns", static_cast<unsigned long long>(h.overruns()))
-          .value("deadline_missed", static_cast<unsigned long long>(h.deadline_requested_missed()))
-          .value("deadline_offered_missed", static_cast<unsigned long long>(h.deadline_offered_missed()))
-          .end_object();
-    }
-    j.end_object();
-    // Per topic, the worst consumer (highest p99) among the components reading it.
-    std::map<std::string, ::quad::LatencyStats> per_topic;
-    const ::quad::LatencyStats* e2e = nullptr;
-    for (auto& [inst, v] : healths)
-      for (const auto& l : v.last.latency()) {
-        const std::string name = l.name().to_string();
-        if (name == "e2e_sense_to_actuate") { e2e = &l; continue; }
-        auto it = per_topic.find(name);
-        if (it == per_topic.end() || l.p99_us() > it->second.p99_us()) per_topic[name] = l;
-      }
-    j.begin_object("latency_us");
-    for (auto& [name, l] : per_topic) write_stats(j, name.c_str(), l.p50_us(), l.p99_us(), l.max_us(), l.count(), true);
-    j.end_object();
-    if (e2e) write_stats(j, "e2e_latency_us", e2e->p50_us(), e2e->p99_us(), e2e->max_us(), e2e->count(), true);
-    j.begin_object("recorder");
-    auto put_count = [&](const char* name, uint64_t rec, uint64_t lost) {
-      j.begin_object(name).value("received", static_cast<unsigned long long>(rec)).value("lost", static_cast<unsigned long long>(lost)).end_object();
-    };
+    std::map<std::string, recorder::TopicCounts> topic_counts;
     if (mcap) {
-      for (size_t i = 0; i < wanted.size(); ++i) put_count(wanted[i].spec->name, counts[i].received, counts[i].lost);
+      for (size_t i = 0; i < wanted.size(); ++i) topic_counts[wanted[i].spec->name] = {counts[i].received, counts[i].lost};
     } else {
-      put_count(truth->topic_name(), truth->received(), truth->lost());
-      put_count(meas->topic_name(), meas->received(), meas->lost());
-      put_count(imu->topic_name(), imu->received(), imu->lost());
-      put_count(est->topic_name(), est->received(), est->lost());
-      put_count(ref->topic_name(), ref->received(), ref->lost());
-      put_count(sp->topic_name(), sp->received(), sp->lost());
-      put_count(cmd->topic_name(), cmd->received(), cmd->lost());
-      put_count(health->topic_name(), health->received(), health->lost());
+      auto put = [&](const auto& r) { topic_counts[r->topic_name()] = {r->received(), r->lost()}; };
+      put(truth); put(meas); put(imu); put(est); put(ref); put(sp); put(cmd); put(health);
     }
-    j.end_object();
-    j.begin_array("events");
-    for (const auto& e : events) j.value(nullptr, e);
-    j.end_array();
-    j.end_object();
     sim::make_directories(out_dir);
-    sim::write_text_file(out_dir + "/summary.json", j.str() + "\n");
-    spdlog::info("wrote {}/summary.json (verdict {})", out_dir, m.verdict);
+    sim::write_text_file(out_dir + "/summary.json", flight.summary_json("distributed", topic_counts));
+    spdlog::info("wrote {}/summary.json (verdict {})", out_dir, flight.metrics().verdict);
     rt.destroy(truth); rt.destroy(meas); rt.destroy(imu); rt.destroy(est); rt.destroy(ref);
     rt.destroy(sp); rt.destroy(cmd); rt.destroy(health); rt.destroy(status);
   } catch (const RuntimeError& e) {

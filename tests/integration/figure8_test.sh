@@ -13,6 +13,8 @@ for i in $(seq 1 60); do
   awk -v s="${sim:-0}" 'BEGIN { exit !(s >= 25.5) }' && break
 done
 "$root/deploy/down.sh" "$run" >/dev/null
+"$bin/quad-report" "$run" --out "$run/report" >/dev/null || fail "quad-report failed"
+[ -s "$run/report/report.md" ] && [ -s "$run/report/plots/path_xy.png" ] || fail "no report or plots"
 "$bin/quadsim" --profile "$root/deploy/profiles/default.yaml" --duration 25 --out "$run/inprocess" >/dev/null
 python3 - "$run" <<'PY'
 import json, math, sys
@@ -23,4 +25,10 @@ penalty = norm(d) / norm(q)
 print(f"distributed RMSE {1e3*norm(d):.2f} mm, quadsim {1e3*norm(q):.2f} mm, penalty {penalty:.2f}, verdicts {d['verdict']} / {q['verdict']}")
 assert d["verdict"] != "diverged", "distributed flight diverged"
 assert penalty < 3.0, f"distributed penalty {penalty:.2f} >= 3"
+# The report, computed afterwards from recording.mcap, reproduces the recorder's live figures.
+rep = json.load(open(f"{run}/report/summary.json"))
+for k in ("x", "y", "z"):
+    a, b = d["tracking"]["rmse_m"][k], rep["tracking"]["rmse_m"][k]
+    assert abs(a - b) <= 0.02 * max(a, b) + 1e-5, f"report rmse {k} {b} vs recorder {a}"
+print("ok: quad-report from recording.mcap reproduces the recorder's RMSE:", rep["tracking"]["rmse_m"])
 PY

@@ -34,7 +34,32 @@ r = s["recorder"]["quad/trajectory/reference"]
 assert r["received"] == n and r["lost"] == 0, r
 print("ok   summary.json recorder counts: reference received %d, lost %d" % (r["received"], r["lost"]))
 PY
-# 4) kill -9 mid-recording: chunks written so far stay readable
+# 4) quad-report on good, truncated and corrupt files
+"$bin/quad-report" "$run/rec" --out "$run/rep" --no-plots >/dev/null || fail "quad-report on a good recording"
+size=$(stat -c %s "$run/rec/recording.mcap")
+head -c $((size / 2)) "$run/rec/recording.mcap" > "$run/half.mcap"
+out=$("$bin/quad-report" "$run/half.mcap" --out "$run/rep_half" --no-plots 2>&1) || fail "truncated file: $out"
+grep -q "truncated" <<<"$out" || fail "truncation not reported: $out"
+echo "ok   truncated recording: $out"
+printf 'garbage' > "$run/bad.mcap"
+set +e; out=$("$bin/quad-report" "$run/bad.mcap" --no-plots 2>&1); rc=$?; set -e
+[ $rc -eq 2 ] && grep -q "not an MCAP file" <<<"$out" || fail "bad magic: rc $rc $out"
+echo "ok   not an MCAP file -> exit 2"
+cp "$run/rec/recording.mcap" "$run/corrupt.mcap"
+python3 - "$run/corrupt.mcap" <<'PY'
+import sys
+import struct
+p = sys.argv[1]; b = bytearray(open(p, "rb").read())
+i = 8
+while b[i] != 0x06:                  # walk the records to the first chunk
+    i += 9 + struct.unpack_from("<Q", b, i + 1)[0]
+for k in range(i + 120, i + 600): b[k] ^= 0x5A   # scramble its compressed records
+open(p, "wb").write(bytes(b))
+PY
+set +e; out=$("$bin/quad-report" "$run/corrupt.mcap" --no-plots 2>&1); rc=$?; set -e
+[ $rc -eq 2 ] && grep -qi "corrupt" <<<"$out" || fail "corrupt chunk: rc $rc $out"
+echo "ok   corrupt chunk -> exit 2: $out"
+# 5) kill -9 mid-recording: chunks written so far stay readable
 "$bin/quad-recorder" --domain "$domain" --out "$run/killed" > "$run/killed.log" 2>&1 &
 rec=$!
 "$bin/mcap_test_publisher" --domain "$domain" --count 2000 --matched 2 >/dev/null

@@ -1,0 +1,112 @@
+#include "flight_collector.hpp"
+
+namespace quad::recorder {
+
+void FlightCollector::configure(const Profile& p) {
+  profile_ = p;
+  VerdictThresholds th;
+  th.torque_authority_nm = torque_authority(p.vehicle);
+  metrics_.configure(p.scenario.window_s[0], std::min(p.scenario.window_s[1], p.scenario.duration_s), th);
+}
+
+void FlightCollector::on(const ::quad::Reference& r) {
+  ReferenceData d;
+  for (int i = 0; i < 3; ++i) { d.position[i] = r.position()[i]; d.velocity[i] = r.velocity()[i]; d.acceleration[i] = r.acceleration()[i]; }
+  d.yaw = r.yaw();
+  d.sim_time = r.hdr().sim_time();
+  metrics_.on_reference(d);
+}
+
+void FlightCollector::on(const ::quad::AttitudeSetpoint& s) {
+  metrics_.on_setpoint(s.hdr().sim_time(), {s.attitude()[0], s.attitude()[1], s.attitude()[2]}, {s.rate()[0], s.rate()[1], s.rate()[2]});
+}
+
+void FlightCollector::on(const ::quad::ActuatorCmd& c) {
+  Wrench a, d;
+  for (int i = 0; i < 4; ++i) { a[i] = c.wrench_achieved()[i]; d[i] = c.wrench_desired()[i]; }
+  metrics_.on_command(a, (a - d).cwiseAbs().maxCoeff() > 1e-6 * (1.0 + d.cwiseAbs().maxCoeff()));
+}
+
+void FlightCollector::on(const ::quad::TrueState& s) {
+  if (s.hdr().sim_time() <= 0.0) return;  // waiting on the ground
+  Vector6 lumped;
+  for (int i = 0; i < 6; ++i) lumped[i] = s.disturbance_lumped()[i];
+  sim_now_ = s.hdr().sim_time();
+  failsafe_mode_ = s.failsafe();
+  err_now_ = metrics_.on_true_state(sim_now_, {s.position()[0], s.position()[1], s.position()[2]},
+                                    {s.attitude()[0], s.attitude()[1], s.attitude()[2]}, lumped);
+}
+
+void FlightCollector::on(const ::quad::DisturbanceEstimate& e) {
+  Vector6 v;
+  for (int i = 0; i < 6; ++i) v[i] = e.estimate()[i];
+  metrics_.on_estimate(e.hdr().sim_time(), v);
+}
+
+void FlightCollector::on(const ::quad::Health& h) {
+  healths_[h.instance().to_string()] = h;
+  for (const auto& e : h.events()) {
+    const std::string key = h.instance().to_string() + ": " + e.to_string();
+    if (seen_events_.insert(key).second) events_.push_back(key);
+  }
+}
+
+unsigned long long FlightCollector::deadline_misses() const {
+  unsigned long long n = 0;
+  for (const auto& [k, h] : healths_) n += h.deadline_requested_missed();
+  return n;
+}
+
+namespace {
+void write_stats(JsonWriter& j, const char* key, double p50, double p99, double max, unsigned long long count, bool with_count) {
+  j.begin_object(key).value("p50", p50).value("p99", p99).value("max", max);
+  if (with_count) j.value("count", count);
+  j.end_object();
+}
+}  // namespace
+
+std::string FlightCollector::summary_json(const std::string& mode, const std::map<std::string, TopicCounts>& counts) const {
+  const Profile& p = profile_;
+  const MetricsSummary m = metrics_.summary();
+  JsonWriter j;
+  j.begin_object();
+  sim::RunMeta meta{p.scenario.name, p.controller.attitude, mode, p.controller.form, p.controller.observer,
+                    p.sensors.noise, p.seed, metrics_.last_sim_time()};
+  sim::write_summary_fields(j, meta, m);
+  j.begin_object("timing");
+  for (const auto& [inst, h] : healths_) {
+    j.begin_object(inst.c_str()).value("rate_hz", h.rate_hz());
+    write_stats(j, "period_error_us", h.period_error().p50_us(), h.period_error().p99_us(), h.period_error().max_us(), 0, false);
+    j.value("overruns", static_cast<unsigned long long>(h.overruns()))
+        .value("deadline_missed", static_cast<unsigned long long>(h.deadline_requested_missed()))
+        .value("deadline_offered_missed", static_cast<unsigned long long>(h.deadline_offered_missed()))
+        .end_object();
+  }
+  j.end_object();
+  // Per topic, the worst consumer (highest p99) among the components reading it.
+  std::map<std::string, ::quad::LatencyStats> per_topic;
+  const ::quad::LatencyStats* e2e = nullptr;
+  for (const auto& [inst, h] : healths_)
+    for (const auto& l : h.latency()) {
+      const std::string name = l.name().to_string();
+      if (name == "e2e_sense_to_actuate") { e2e = &l; continue; }
+      auto it = per_topic.find(name);
+      if (it == per_topic.end() || l.p99_us() > it->second.p99_us()) per_topic[name] = l;
+    }
+  j.begin_object("latency_us");
+  for (const auto& [name, l] : per_topic) write_stats(j, name.c_str(), l.p50_us(), l.p99_us(), l.max_us(), l.count(), true);
+  j.end_object();
+  if (e2e) write_stats(j, "e2e_latency_us", e2e->p50_us(), e2e->p99_us(), e2e->max_us(), e2e->count(), true);
+  j.begin_object("recorder");
+  for (const auto& [topic, c] : counts)
+    j.begin_object(topic.c_str()).value("received", static_cast<unsigned long long>(c.received))
+        .value("lost", static_cast<unsigned long long>(c.lost)).end_object();
+  j.end_object();
+  j.begin_array("events");
+  for (const auto& e : events_) j.value(nullptr, e);
+  j.end_array();
+  j.end_object();
+  return j.str() + "\n";
+}
+
+}  // namespace quad::recorder

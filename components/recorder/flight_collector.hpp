@@ -1,0 +1,47 @@
+// Turns the topic samples of a flight (live from DDS in quad-recorder, or
+// decoded from recording.mcap in quad-report) into the run's summary.json
+// (ARCHITECTURE.md section 7). One place for both paths.
+#pragma once
+#include <map>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "../../tools/sim/run_io.hpp"
+#include "flight_metrics.hpp"
+#include "quad.h"
+
+namespace quad::recorder {
+
+struct TopicCounts { uint64_t received = 0, lost = 0; };
+
+class FlightCollector {
+ public:
+  void configure(const Profile& profile);
+  void on(const ::quad::Reference& r);
+  void on(const ::quad::AttitudeSetpoint& s);
+  void on(const ::quad::ActuatorCmd& c);
+  void on(const ::quad::TrueState& s);
+  void on(const ::quad::DisturbanceEstimate& e);
+  void on(const ::quad::Health& h);
+
+  double sim_time() const { return sim_now_; }
+  double position_error() const { return err_now_; }
+  int failsafe_mode() const { return failsafe_mode_; }
+  unsigned long long deadline_misses() const;
+  MetricsSummary metrics() const { return metrics_.summary(); }
+  const std::vector<std::string>& events() const { return events_; }
+  // summary.json text; counts: per topic received/lost.
+  std::string summary_json(const std::string& mode, const std::map<std::string, TopicCounts>& counts) const;
+
+ private:
+  Profile profile_;
+  FlightMetrics metrics_;
+  std::map<std::string, ::quad::Health> healths_;
+  std::vector<std::string> events_;
+  std::set<std::string> seen_events_;
+  double sim_now_ = 0.0, err_now_ = 0.0;
+  int failsafe_mode_ = 0;
+};
+
+}  // namespace quad::recorder

@@ -1,0 +1,181 @@
+// quad-report: a recording (or a run folder) -> summary.json, report.md and
+// plots/*.png (via tools/plot_report.py), and per-topic CSV (--csv DIR).
+//   quad-report runs/<id> | runs/<id>/recording.mcap [--out DIR] [--csv DIR] [--no-plots]
+// Truncated or corrupt files give a clear error (exit 2), never a crash.
+#include <sys/stat.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+
+#include "common/config.hpp"
+#include "quadPubSubTypes.h"
+#include "recorder/flight_collector.hpp"
+#include "recorder/mcap_reader.hpp"
+#include "sim/run_io.hpp"
+
+using namespace quad;
+using namespace quad::recorder;
+
+namespace {
+
+[[noreturn]] void die(const std::string& m, int code = 2) {
+  std::fprintf(stderr, "quad-report: %s\n", m.c_str());
+  std::exit(code);
+}
+
+template <typename T, typename PubSub>
+bool decode(const McapMessage& m, T* out) {
+  PubSub type;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<uint32_t>(m.size));
+  std::memcpy(payload.data, m.data, m.size);
+  payload.length = static_cast<uint32_t>(m.size);
+  return type.deserialize(&payload, out);
+}
+
+// One CSV per topic with the columns plots and users need.
+class CsvSet {
+ public:
+  explicit CsvSet(const std::string& dir) : dir_(dir) { sim::make_directories(dir); }
+  ~CsvSet() { for (auto& [k, f] : files_) std::fclose(f); }
+  FILE* get(const std::string& name, const char* header) {
+    auto it = files_.find(name);
+    if (it != files_.end()) return it->second;
+    FILE* f = std::fopen((dir_ + "/" + name + ".csv").c_str(), "w");
+    if (!f) die("cannot write " + dir_ + "/" + name + ".csv");
+    std::fputs(header, f);
+    files_[name] = f;
+    return f;
+  }
+
+ private:
+  std::string dir_;
+  std::map<std::string, FILE*> files_;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string input, out_dir, csv_dir;
+  bool plots = true;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--help" || a == "-h") {
+      std::printf("usage: quad-report RUN_DIR|recording.mcap [--out DIR] [--csv DIR] [--no-plots]\n");
+      return 0;
+    } else if (a == "--out" && i + 1 < argc) out_dir = argv[++i];
+    else if (a == "--csv" && i + 1 < argc) csv_dir = argv[++i];
+    else if (a == "--no-plots") plots = false;
+    else if (!a.empty() && a[0] == '-') die("unknown option '" + a + "'");
+    else input = a;
+  }
+  if (input.empty()) die("which recording? (a run folder or a .mcap file)");
+  std::string mcap = input;
+  if (std::filesystem::is_directory(input)) mcap = input + "/recording.mcap";
+  if (!std::filesystem::exists(mcap)) die("'" + mcap + "' not found");
+  if (out_dir.empty()) out_dir = std::filesystem::path(mcap).parent_path().string();
+  if (out_dir.empty()) out_dir = ".";
+  const std::string data_dir = csv_dir.empty() ? out_dir + "/data" : csv_dir;
+
+  // First pass: metadata (the profile the flight ran with).
+  std::map<uint16_t, McapChannel> channels;
+  McapReadResult meta = read_mcap(mcap, &channels, [](const McapChannel&, const McapMessage&) {});
+  if (!meta.ok) die(meta.error);
+  Profile profile;
+  try {
+    auto it = meta.metadata.find("run");
+    profile = it != meta.metadata.end() && it->second.count("profile") ? load_profile_text(it->second.at("profile"), mcap + " (run metadata)")
+                                                                       : load_profile("", {});
+  } catch (const ConfigError& e) {
+    die(e.what());
+  }
+  FlightCollector flight;
+  flight.configure(profile);
+  std::map<std::string, TopicCounts> counts;
+  std::map<std::string, uint64_t> last_seq;
+  auto csv_files = std::make_unique<CsvSet>(data_dir);
+  CsvSet& csv = *csv_files;
+  channels.clear();
+  const McapReadResult r = read_mcap(mcap, &channels, [&](const McapChannel& ch, const McapMessage& m) {
+    auto& c = counts[ch.topic];
+    ++c.received;
+    const std::string& t = ch.topic;
+    if (t == "quad/plant/true_state") {
+      TrueState s;
+      if (!decode<TrueState, TrueStatePubSubType>(m, &s)) return;
+      flight.on(s);
+      FILE* f = csv.get("true_state", "sim_time,x,y,z,phi,theta,psi,vx,vy,vz,w1,w2,w3,w4,d_x,d_y,d_z,d_phi,d_theta,d_psi,kx,kphi,failsafe\n");
+      std::fprintf(f, "%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%d\n",
+                   s.hdr().sim_time(), s.position()[0], s.position()[1], s.position()[2], s.attitude()[0], s.attitude()[1], s.attitude()[2],
+                   s.velocity()[0], s.velocity()[1], s.velocity()[2], s.rotor_speed()[0], s.rotor_speed()[1], s.rotor_speed()[2], s.rotor_speed()[3],
+                   s.disturbance_lumped()[0], s.disturbance_lumped()[1], s.disturbance_lumped()[2], s.disturbance_lumped()[3],
+                   s.disturbance_lumped()[4], s.disturbance_lumped()[5], s.drag()[0], s.drag()[3], s.failsafe());
+    } else if (t == "quad/trajectory/reference") {
+      Reference x;
+      if (!decode<Reference, ReferencePubSubType>(m, &x)) return;
+      flight.on(x);
+      std::fprintf(csv.get("reference", "sim_time,x,y,z,vx,vy,vz,yaw\n"), "%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g\n", x.hdr().sim_time(),
+                   x.position()[0], x.position()[1], x.position()[2], x.velocity()[0], x.velocity()[1], x.velocity()[2], x.yaw());
+    } else if (t == "quad/position/attitude_setpoint") {
+      AttitudeSetpoint x;
+      if (!decode<AttitudeSetpoint, AttitudeSetpointPubSubType>(m, &x)) return;
+      flight.on(x);
+      std::fprintf(csv.get("attitude_setpoint", "sim_time,phi_d,theta_d,psi_d,u1,law,instance\n"), "%.4f,%.6g,%.6g,%.6g,%.6g,%s,%s\n",
+                   x.hdr().sim_time(), x.attitude()[0], x.attitude()[1], x.attitude()[2], x.thrust_u1(), x.law().c_str(), x.instance().c_str());
+    } else if (t == "quad/attitude/actuator_cmd") {
+      ActuatorCmd x;
+      if (!decode<ActuatorCmd, ActuatorCmdPubSubType>(m, &x)) return;
+      flight.on(x);
+      std::fprintf(csv.get("actuator_cmd", "sim_time,u1,uphi,utheta,upsi,w1,w2,w3,w4,law,instance\n"),
+                   "%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%s,%s\n", x.hdr().sim_time(), x.wrench_achieved()[0], x.wrench_achieved()[1],
+                   x.wrench_achieved()[2], x.wrench_achieved()[3], x.rotor_speed()[0], x.rotor_speed()[1], x.rotor_speed()[2],
+                   x.rotor_speed()[3], x.law().c_str(), x.instance().c_str());
+    } else if (t == "quad/observer/disturbance_estimate") {
+      DisturbanceEstimate x;
+      if (!decode<DisturbanceEstimate, DisturbanceEstimatePubSubType>(m, &x)) return;
+      flight.on(x);
+      std::fprintf(csv.get("disturbance_estimate", "sim_time,x,y,z,phi,theta,psi\n"), "%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g\n",
+                   x.hdr().sim_time(), x.estimate()[0], x.estimate()[1], x.estimate()[2], x.estimate()[3], x.estimate()[4], x.estimate()[5]);
+    } else if (t == "quad/health") {
+      Health h;
+      if (!decode<Health, HealthPubSubType>(m, &h)) return;
+      flight.on(h);
+      FILE* f = csv.get("health", "sim_time,instance,rate_hz,period_error_p50_us,period_error_p99_us,period_error_max_us,deadline_missed\n");
+      std::fprintf(f, "%.3f,%s,%.2f,%.1f,%.1f,%.1f,%llu\n", h.hdr().sim_time(), h.instance().c_str(), h.rate_hz(),
+                   h.period_error().p50_us(), h.period_error().p99_us(), h.period_error().max_us(),
+                   static_cast<unsigned long long>(h.deadline_requested_missed()));
+    }
+  });
+  csv_files.reset();  // flush and close before anyone reads them
+  if (!r.ok) die(r.error);
+  // Recorder counts: the recorder's own figures when present (loss from seq gaps at record time).
+  if (auto it = meta.metadata.find("recorder_counts"); it != meta.metadata.end()) {
+    for (auto& [topic, c] : counts) {
+      auto lost = it->second.find(topic + ".lost");
+      if (lost != it->second.end()) c.lost = std::strtoull(lost->second.c_str(), nullptr, 10);
+    }
+  }
+  sim::make_directories(out_dir);
+  sim::write_text_file(out_dir + "/summary.json", flight.summary_json("distributed", counts));
+  {
+    FILE* f = std::fopen((data_dir + "/events.csv").c_str(), "w");
+    if (f) {
+      std::fputs("event\n", f);
+      for (const auto& e : flight.events()) std::fprintf(f, "\"%s\"\n", e.c_str());
+      std::fclose(f);
+    }
+  }
+  const auto m = flight.metrics();
+  std::printf("quad-report: %s: %llu messages%s; verdict %s, position RMSE x %.2f y %.2f z %.2f mm\n", mcap.c_str(),
+              static_cast<unsigned long long>(r.messages), r.truncated ? " (file truncated: the recorder did not finish; read up to the last complete chunk)" : "",
+              m.verdict.c_str(), 1e3 * m.rmse_m[0], 1e3 * m.rmse_m[1], 1e3 * m.rmse_m[2]);
+  if (plots) {
+    const char* py = std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";  // Debian's, with matplotlib
+    const std::string cmd = std::string(py) + " '" + std::string(QUAD_SOURCE_DIR) + "/tools/plot_report.py' '" + out_dir + "' '" + data_dir + "'";
+    if (std::system(cmd.c_str()) != 0) die("plotting failed (python3-matplotlib installed? tools/setup.sh installs it)", 1);
+  }
+  return 0;
+}
