@@ -1,7 +1,7 @@
 // Publishes N samples with known values on a few topics (reference,
 // actuator_cmd, control/select, health) for the MCAP round-trip test:
 // sample k has seq k, sim_time k ms and values verify_mcap.mjs recomputes.
-//   mcap_test_publisher --domain D --count N [--matched M]
+//   mcap_test_publisher --domain D --count N [--matched M] [--rate HZ]
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -15,11 +15,13 @@ using namespace quad::dds;
 
 int main(int argc, char** argv) {
   int domain = 0, count = 200, matched = 2;
+  double rate_hz = 200.0;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--domain") domain = std::atoi(argv[i + 1]);
     else if (a == "--count") count = std::atoi(argv[i + 1]);
     else if (a == "--matched") matched = std::atoi(argv[i + 1]);
+    else if (a == "--rate") rate_hz = std::atof(argv[i + 1]);
   }
   RuntimeConfig rc;
   rc.domain_id = domain;
@@ -32,7 +34,7 @@ int main(int argc, char** argv) {
                                health_w->matched() < matched); ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  PeriodicLoop loop(200.0);
+  PeriodicLoop loop(rate_hz);
   std::atomic<bool> stop{false};
   int k = 0;
   Reference ref;
