@@ -45,7 +45,8 @@ configure_file(${CMAKE_SOURCE_DIR}/idl/idl_text.hpp.in ${IDL_OUT}/idl_text.hpp @
 # ---- pure cores (Eigen, no DDS, no clock) -------------------------------------
 add_library(quad_common STATIC
   components/common/config.cpp
-  components/common/metrics.cpp)
+  components/common/metrics.cpp
+  components/common/flight_metrics.cpp)
 target_include_directories(quad_common PUBLIC ${CMAKE_SOURCE_DIR}/components)
 target_link_libraries(quad_common PUBLIC Eigen3::Eigen yaml-cpp)
 
@@ -62,9 +63,13 @@ target_link_libraries(quad_position PUBLIC quad_common)
 add_library(quad_trajectory STATIC components/trajectory/trajectory.cpp)
 target_link_libraries(quad_trajectory PUBLIC quad_common)
 
-add_library(quad_sim STATIC tools/sim/simulation.cpp tools/sim/run_io.cpp)
+find_library(ZSTD_LIBRARY zstd REQUIRED)
+add_library(quad_mcap STATIC components/recorder/mcap_writer.cpp components/recorder/mcap_reader.cpp)
+target_link_libraries(quad_mcap PUBLIC ${ZSTD_LIBRARY})
+add_library(quad_sim STATIC tools/sim/simulation.cpp tools/sim/run_io.cpp tools/sim/mcap_sink.cpp)
 target_include_directories(quad_sim PUBLIC ${CMAKE_SOURCE_DIR}/tools)
-target_link_libraries(quad_sim PUBLIC quad_plant quad_sensors quad_observer quad_attitude quad_position quad_trajectory)
+target_link_libraries(quad_sim PUBLIC quad_plant quad_sensors quad_observer quad_attitude quad_position quad_trajectory
+  quad_idl quad_mcap)
 
 add_executable(quadsim tools/quadsim.cpp)
 target_link_libraries(quadsim PRIVATE quad_sim)
@@ -114,10 +119,8 @@ add_executable(quad-trajectory components/trajectory/trajectory_node.cpp)
 target_link_libraries(quad-trajectory PRIVATE quad_dds quad_trajectory)
 add_executable(quadctl tools/quadctl.cpp)
 target_link_libraries(quadctl PRIVATE quad_dds)
-find_library(ZSTD_LIBRARY zstd REQUIRED)
-add_library(quad_recorder STATIC components/recorder/flight_metrics.cpp components/recorder/mcap_writer.cpp
-  components/recorder/mcap_reader.cpp components/recorder/flight_collector.cpp)
-target_link_libraries(quad_recorder PUBLIC quad_common quad_idl quad_sim ${ZSTD_LIBRARY})
+add_library(quad_recorder STATIC components/recorder/flight_collector.cpp)
+target_link_libraries(quad_recorder PUBLIC quad_common quad_idl quad_sim quad_mcap)
 add_executable(quad-recorder components/recorder/recorder_node.cpp)
 target_link_libraries(quad-recorder PRIVATE quad_dds quad_recorder quad_sim)
 
@@ -130,7 +133,7 @@ target_link_libraries(dds_tests PRIVATE quad_dds quad_catch_main)
 catch_discover_tests(dds_tests TEST_PREFIX "dds: ")
 
 # ---- integration tests: the real processes ------------------------------------
-foreach(t hover_test failsafe_test figure8_test swap_test failover_test bad_input_test)
+foreach(t hover_test failsafe_test figure8_test swap_test failover_test report_test bad_input_test)
   add_test(NAME integration.${t} COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/${t}.sh)
   set_tests_properties(integration.${t} PROPERTIES TIMEOUT 180 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 endforeach()

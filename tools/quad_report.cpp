@@ -159,7 +159,9 @@ int main(int argc, char** argv) {
     }
   }
   sim::make_directories(out_dir);
-  sim::write_text_file(out_dir + "/summary.json", flight.summary_json("distributed", counts));
+  std::string mode = "distributed";
+  if (auto it = meta.metadata.find("run"); it != meta.metadata.end() && it->second.count("mode")) mode = it->second.at("mode");
+  sim::write_text_file(out_dir + "/summary.json", flight.summary_json(mode, counts));
   {
     FILE* f = std::fopen((data_dir + "/events.csv").c_str(), "w");
     if (f) {

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "common/config.hpp"
+#include "sim/mcap_sink.hpp"
 #include "sim/run_io.hpp"
 #include "sim/simulation.hpp"
 
@@ -267,6 +268,22 @@ int main(int argc, char** argv) {
   }
 
   try {
+    if (laws.size() == 1 && seed_lo == seed_hi && !o.out_dir.empty() && o.trace.empty()) {
+      // --out: also write recording.mcap (the recorder's layout; quad-report reads both modes).
+      Profile p = profile;
+      if (!laws[0].empty()) p.controller.attitude = p.controller.position = laws[0];
+      p.seed = seed_lo;
+      sim::make_directories(o.out_dir);
+      sim::McapSink sink;
+      sink.open(o.out_dir + "/recording.mcap", p);
+      sim::Simulation simulation(p);
+      const RunOutcome r{p.controller.attitude, seed_lo, simulation.run([&](const sim::TickRecord& t) { sink.write(t); }, o.swaps)};
+      sink.close(r.result.metrics);
+      print_summary(profile, r, o.quiet);
+      write_outputs(o, profile, r);
+      if (!o.quiet) std::printf("  wrote             %s/recording.mcap\n", o.out_dir.c_str());
+      return r.result.metrics.verdict == "diverged" ? 1 : 0;
+    }
     if (laws.size() == 1 && seed_lo == seed_hi) {
       const RunOutcome r = run_one(profile, laws[0], seed_lo, o.trace, o.trace_hz, o.swaps);
       print_summary(profile, r, o.quiet);

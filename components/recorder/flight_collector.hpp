@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "../../tools/sim/run_io.hpp"
-#include "flight_metrics.hpp"
+#include "../common/flight_metrics.hpp"
 #include "quad.h"
 
 namespace quad::recorder {

@@ -207,7 +207,8 @@ int main(int argc, char** argv) {
       }
       writer.add_metadata("recorder_counts", md);
       writer.add_metadata("run", {{"scenario", p.scenario.name}, {"controller", p.controller.attitude},
-                                  {"form", p.controller.form}, {"profile", profile_to_yaml(p)}});
+                                  {"form", p.controller.form}, {"mode", "distributed"},
+                                  {"profile", profile_to_yaml(p)}});
       raw_readers.clear();
       if (!writer.close()) spdlog::error("recording.mcap: {}", writer.error());
       else spdlog::info("wrote {}/recording.mcap: {} messages, {:.1f} MB", out_dir, writer.message_count(), writer.bytes_written() / 1e6);

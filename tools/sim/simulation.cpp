@@ -40,7 +40,9 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
   pos_ctrl.configure(p);
   attitude::AttitudeController att_ctrl;
   att_ctrl.configure(p);
-  MetricsAccumulator metrics;
+  // The same alignment by sim_time as the recorder and quad-report (fed in the
+  // order a recording holds the samples), so all three agree on one flight.
+  FlightMetrics metrics;
   VerdictThresholds thresholds;
   thresholds.torque_authority_nm = torque_authority(p.vehicle);
   metrics.configure(p.scenario.window_s[0], std::min(p.scenario.window_s[1], p.scenario.duration_s), thresholds);
@@ -65,6 +67,10 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
     rec.drag = drag.at(t);
     rec.disturbance_lumped = vehicle.lumped_disturbance(rec.disturbance, rec.drag);
 
+    rec.fresh_measurement = k % sens_every == 0;
+    rec.fresh_estimate = k % obs_every == 0;
+    rec.fresh_reference = k % traj_every == 0;
+    rec.fresh_setpoint = k % pos_every == 0;
     if (k % sens_every == 0) rec.measured = sensor.sample(vehicle.state(), vehicle.acceleration(), dt * sens_every);
     if (k % obs_every == 0) {
       observer::ObserverInput oin{rec.measured.state, applied, sigma_bar_of(vehicle.rotor_speed())};
@@ -99,23 +105,16 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
     applied = rec.command.mix.achieved;
     rec.rotor_speed = vehicle.rotor_speed();
 
-    MetricSample ms;
-    ms.t = t;
-    ms.position = rec.truth.position;
-    ms.reference = rec.reference.position;
-    ms.attitude = rec.truth.attitude;
-    ms.attitude_sp = rec.setpoint.attitude;
-    ms.disturbance_true = rec.disturbance_lumped;
-    ms.disturbance_hat = rec.disturbance_hat;
-    ms.wrench = rec.command.mix.achieved;
-    ms.rotor_saturated = rec.command.mix.saturated;
-    metrics.add(ms);
+    if (rec.fresh_reference) metrics.on_reference(rec.reference);
+    if (rec.fresh_setpoint) metrics.on_setpoint(rec.setpoint_time, rec.setpoint.attitude, rec.setpoint.rate);
+    metrics.on_command(rec.command.mix.achieved, rec.command.mix.saturated);
+    if (t > 0.0) metrics.on_true_state(t, rec.truth.position, rec.truth.attitude, rec.disturbance_lumped);
+    if (rec.fresh_estimate) metrics.on_estimate(t, rec.disturbance_hat);
     if (on_tick) on_tick(rec);
 
     vehicle.step(dt, rec.disturbance, rec.drag);
     if (!vehicle.state().position.allFinite() || vehicle.state().position.norm() > 1e4) {
-      ms.position.setConstant(NAN);
-      metrics.add(ms);
+      metrics.on_true_state(t + dt, Vector3::Constant(NAN), Vector3::Constant(NAN), rec.disturbance_lumped);
       break;  // diverged: stop integrating garbage
     }
   }

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "../../components/attitude/attitude_laws.hpp"
+#include "../../components/common/flight_metrics.hpp"
 #include "../../components/common/metrics.hpp"
 #include "../../components/common/params.hpp"
 #include "../../components/observer/disturbance_observer.hpp"
@@ -31,6 +32,8 @@ struct TickRecord {
   attitude::AttitudeOutput command;
   Vector6 disturbance, disturbance_lumped, disturbance_hat, drag;
   Vector4 rotor_speed;
+  // Which topics would have published a new sample this tick (the rates).
+  bool fresh_measurement = false, fresh_estimate = false, fresh_reference = false, fresh_setpoint = false;
 };
 
 struct SimResult {

@@ -6,9 +6,9 @@
 #pragma once
 #include <array>
 
-#include "../common/metrics.hpp"
+#include "metrics.hpp"
 
-namespace quad::recorder {
+namespace quad {
 
 class FlightMetrics {
  public:
@@ -38,4 +38,4 @@ class FlightMetrics {
   Vector6 estimate_error_basis_ = Vector6::Zero();
 };
 
-}  // namespace quad::recorder
+}  // namespace quad

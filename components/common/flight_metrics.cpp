@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-namespace quad::recorder {
+namespace quad {
 
 void FlightMetrics::configure(double w0, double w1, const VerdictThresholds& th) {
   acc_.configure(w0, w1, th);
@@ -37,4 +37,4 @@ double FlightMetrics::on_true_state(double t, const Vector3& position, const Vec
   return (s.position - s.reference).norm();
 }
 
-}  // namespace quad::recorder
+}  // namespace quad
