@@ -7,8 +7,10 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <algorithm>
 #include <map>
 #include <memory>
+#include <vector>
 #include <string>
 
 #include "common/config.hpp"
@@ -94,6 +96,17 @@ int main(int argc, char** argv) {
   }
   FlightCollector flight;
   flight.configure(profile);
+  // Samples are fed by (sim_time, topic priority), not in file order: the
+  // live recorder writes in arrival order, which depends on the machine; this
+  // order is the one quadsim feeds its own metrics in (reference, setpoint,
+  // command, true state, estimate), so quad-report reproduces quadsim exactly.
+  std::vector<Reference> refs;
+  std::vector<AttitudeSetpoint> sps;
+  std::vector<ActuatorCmd> cmds;
+  std::vector<TrueState> truths;
+  std::vector<DisturbanceEstimate> ests;
+  struct Item { double t; int priority; size_t index; };
+  std::vector<Item> order;
   std::map<std::string, TopicCounts> counts;
   std::map<std::string, uint64_t> last_seq;
   auto csv_files = std::make_unique<CsvSet>(data_dir);
@@ -106,7 +119,8 @@ int main(int argc, char** argv) {
     if (t == "quad/plant/true_state") {
       TrueState s;
       if (!decode<TrueState, TrueStatePubSubType>(m, &s)) return;
-      flight.on(s);
+      order.push_back({s.hdr().sim_time(), 3, truths.size()});
+      truths.push_back(s);
       FILE* f = csv.get("true_state", "sim_time,x,y,z,phi,theta,psi,vx,vy,vz,w1,w2,w3,w4,d_x,d_y,d_z,d_phi,d_theta,d_psi,kx,kphi,failsafe\n");
       std::fprintf(f, "%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%d\n",
                    s.hdr().sim_time(), s.position()[0], s.position()[1], s.position()[2], s.attitude()[0], s.attitude()[1], s.attitude()[2],
@@ -116,19 +130,22 @@ int main(int argc, char** argv) {
     } else if (t == "quad/trajectory/reference") {
       Reference x;
       if (!decode<Reference, ReferencePubSubType>(m, &x)) return;
-      flight.on(x);
+      order.push_back({x.hdr().sim_time(), 0, refs.size()});
+      refs.push_back(x);
       std::fprintf(csv.get("reference", "sim_time,x,y,z,vx,vy,vz,yaw\n"), "%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g\n", x.hdr().sim_time(),
                    x.position()[0], x.position()[1], x.position()[2], x.velocity()[0], x.velocity()[1], x.velocity()[2], x.yaw());
     } else if (t == "quad/position/attitude_setpoint") {
       AttitudeSetpoint x;
       if (!decode<AttitudeSetpoint, AttitudeSetpointPubSubType>(m, &x)) return;
-      flight.on(x);
+      order.push_back({x.hdr().sim_time(), 1, sps.size()});
+      sps.push_back(x);
       std::fprintf(csv.get("attitude_setpoint", "sim_time,phi_d,theta_d,psi_d,u1,law,instance\n"), "%.4f,%.6g,%.6g,%.6g,%.6g,%s,%s\n",
                    x.hdr().sim_time(), x.attitude()[0], x.attitude()[1], x.attitude()[2], x.thrust_u1(), x.law().c_str(), x.instance().c_str());
     } else if (t == "quad/attitude/actuator_cmd") {
       ActuatorCmd x;
       if (!decode<ActuatorCmd, ActuatorCmdPubSubType>(m, &x)) return;
-      flight.on(x);
+      order.push_back({x.hdr().sim_time(), 2, cmds.size()});
+      cmds.push_back(x);
       std::fprintf(csv.get("actuator_cmd", "sim_time,u1,uphi,utheta,upsi,w1,w2,w3,w4,law,instance\n"),
                    "%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%s,%s\n", x.hdr().sim_time(), x.wrench_achieved()[0], x.wrench_achieved()[1],
                    x.wrench_achieved()[2], x.wrench_achieved()[3], x.rotor_speed()[0], x.rotor_speed()[1], x.rotor_speed()[2],
@@ -136,7 +153,8 @@ int main(int argc, char** argv) {
     } else if (t == "quad/observer/disturbance_estimate") {
       DisturbanceEstimate x;
       if (!decode<DisturbanceEstimate, DisturbanceEstimatePubSubType>(m, &x)) return;
-      flight.on(x);
+      order.push_back({x.hdr().sim_time(), 4, ests.size()});
+      ests.push_back(x);
       std::fprintf(csv.get("disturbance_estimate", "sim_time,x,y,z,phi,theta,psi\n"), "%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g\n",
                    x.hdr().sim_time(), x.estimate()[0], x.estimate()[1], x.estimate()[2], x.estimate()[3], x.estimate()[4], x.estimate()[5]);
     } else if (t == "quad/health") {
@@ -151,6 +169,18 @@ int main(int argc, char** argv) {
   });
   csv_files.reset();  // flush and close before anyone reads them
   if (!r.ok) die(r.error);
+  std::stable_sort(order.begin(), order.end(), [](const Item& a, const Item& b) {
+    return a.t != b.t ? a.t < b.t : a.priority < b.priority;
+  });
+  for (const Item& it : order) {
+    switch (it.priority) {
+      case 0: flight.on(refs[it.index]); break;
+      case 1: flight.on(sps[it.index]); break;
+      case 2: flight.on(cmds[it.index]); break;
+      case 3: flight.on(truths[it.index]); break;
+      default: flight.on(ests[it.index]); break;
+    }
+  }
   // Recorder counts: the recorder's own figures when present (loss from seq gaps at record time).
   if (auto it = meta.metadata.find("recorder_counts"); it != meta.metadata.end()) {
     for (auto& [topic, c] : counts) {

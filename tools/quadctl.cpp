@@ -45,16 +45,17 @@ int status(Runtime& rt, double seconds, bool json) {
   auto health = rt.make_reader<Health>(topics::kHealth);
   auto status = rt.make_reader<ControlStatus>(topics::kControlStatus);
   EndpointGuard<Reader<Health>, Reader<ControlStatus>> guard{rt, health, status};
+  // Queues, not the newest-sample slot: components publish health in phase,
+  // a slot would keep only the last of two samples arriving together.
+  health->enable_queue(512);
+  status->enable_queue(512);
   std::map<std::string, Health> by_instance;
   std::map<std::string, ControlStatus> laws;
   const int64_t end = monotonic_ns() + static_cast<int64_t>(seconds * 1e9);
-  Health h;
-  ControlStatus cs;
   while (monotonic_ns() < end) {
-    bool fresh = false;
-    if (health->latest(h, &fresh) && fresh) by_instance[h.instance().to_string()] = h;
-    if (status->latest(cs, &fresh) && fresh) laws[cs.instance().to_string()] = cs;
-    sleep_s(0.002);
+    health->drain([&](const Health& h, int64_t) { by_instance[h.instance().to_string()] = h; });
+    status->drain([&](const ControlStatus& cs, int64_t) { laws[cs.instance().to_string()] = cs; });
+    sleep_s(0.01);
   }
   if (json) {
     std::printf("{\"components\": [");
@@ -95,6 +96,7 @@ int status(Runtime& rt, double seconds, bool json) {
 int send(Runtime& rt, ControlSelect& req, double timeout_s) {
   auto writer = rt.make_writer<ControlSelect>(topics::kControlSelect);
   auto status = rt.make_reader<ControlStatus>(topics::kControlStatus);
+  status->enable_queue(512);
   EndpointGuard<Writer<ControlSelect>, Reader<ControlStatus>> guard{rt, writer, status};
   // Wait for the controllers to match, then publish and wait for the confirmation.
   const int64_t match_end = monotonic_ns() + static_cast<int64_t>(timeout_s * 1e9);
@@ -107,19 +109,19 @@ int send(Runtime& rt, ControlSelect& req, double timeout_s) {
   req.request_id(static_cast<uint32_t>(monotonic_ns() & 0x7fffffff));
   writer->publish(req, 0.0);
   const int64_t end = monotonic_ns() + static_cast<int64_t>(timeout_s * 1e9);
-  ControlStatus cs;
   int answers = 0, rejected = 0;
   int64_t first_answer_ns = 0;
   std::map<std::string, bool> seen;
-  while (monotonic_ns() < end) {
-    bool fresh = false;
-    if (status->latest(cs, &fresh) && fresh && cs.last_request_id() == req.request_id() && !seen[cs.instance().to_string()]) {
+  bool done = false;
+  while (monotonic_ns() < end && !done) {
+    status->drain([&](const ControlStatus& cs, int64_t) {
+      if (cs.last_request_id() != req.request_id() || seen[cs.instance().to_string()]) return;
       seen[cs.instance().to_string()] = true;
       ++answers;
       if (!cs.last_request_ok()) ++rejected;
       std::printf("%s %s: %s\n", cs.instance().c_str(), cs.last_request_ok() ? "accepted" : "REJECTED", cs.last_result().c_str());
-      if (req.instance().size() != 0) break;
-    }
+      if (req.instance().size() != 0) done = true;
+    });
     sleep_s(0.002);
     // After the first answer, give other instances of the target 0.3 s more.
     if (answers == 1 && first_answer_ns == 0) first_answer_ns = monotonic_ns();

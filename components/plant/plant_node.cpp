@@ -40,7 +40,10 @@ int main(int argc, char** argv) {
     node.add_measure("e2e_sense_to_actuate", [&] { std::lock_guard<std::mutex> l(e2e_mutex); return e2e.stats(); });
 
     PeriodicLoop loop(p.rates.plant_hz);
-    loop.set_catch_up(static_cast<int>(0.2 * p.rates.plant_hz));  // up to 200 ms behind: catch up
+    // Catch up stalls of up to 5 ms (the loops tolerate that much actuation
+    // latency); longer ones pause the clock: integrating them back to back
+    // would fly the vehicle without its controllers for that long.
+    loop.set_catch_up(static_cast<int>(0.005 * p.rates.plant_hz));
     node.set_loop(&loop);
     const double dt = 1.0 / p.rates.plant_hz;
     ActuatorCmd cmd;
