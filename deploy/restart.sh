@@ -10,6 +10,8 @@ run="${2:-$root/runs/current}"
 if [ -f "$run/pids/$name.pid" ] && alive "$(cat "$run/pids/$name.pid")"; then
   echo "restart.sh: $name is still running (pid $(cat "$run/pids/$name.pid"))" >&2; exit 1
 fi
-eval "$(cat "$run/cmd/$name")" >>"$run/logs/$name.log" 2>&1 &
+# exec: the pid file must name the component itself, not a wrapper shell
+# (down.sh signals that pid; a wrapper would leave the component running).
+eval "exec $(cat "$run/cmd/$name")" >>"$run/logs/$name.log" 2>&1 &
 echo $! > "$run/pids/$name.pid"
 echo "restarted $name (pid $!)"

@@ -17,6 +17,7 @@ class ControlLink {
   ControlLink(Node& node, const char* controller, Apply apply)
       : node_(node), controller_(controller), apply_(std::move(apply)) {
     select_ = node.runtime().make_reader<::quad::ControlSelect>(topics::kControlSelect);
+    select_->enable_queue(32);  // every request, even two within one tick
     status_ = node.runtime().make_writer<::quad::ControlStatus>(topics::kControlStatus);
     started_ns_ = monotonic_ns();
     msg_.controller(controller);
@@ -29,8 +30,14 @@ class ControlLink {
 
   // Call at the start of a tick; returns true when a request was accepted.
   bool poll(double sim_time) {
-    bool fresh = false;
-    if (!select_->latest(request_, &fresh) || !fresh) return false;
+    bool accepted = false;
+    select_->drain([&](const ::quad::ControlSelect& r, int64_t) { accepted |= handle(r, sim_time); });
+    return accepted;
+  }
+
+ private:
+  bool handle(const ::quad::ControlSelect& request, double sim_time) {
+    request_ = request;
     // Transient-local history may replay requests made before this process started.
     if (request_.hdr().stamp_ns() < started_ns_) return false;
     if (request_.target().to_string() != controller_) return false;
@@ -46,6 +53,8 @@ class ControlLink {
     publish(sim_time);
     return ok;
   }
+
+ public:
   void publish(double sim_time) {
     msg_.active_law(active_law_);
     msg_.form(form_);

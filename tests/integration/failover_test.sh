@@ -14,8 +14,10 @@ for f in "$run"/pids/*.pid; do
   alive "$(cat "$f")" || fail "$(basename "$f" .pid) died"
 done
 "$root/deploy/down.sh" "$run" >/dev/null
+"$bin/quad-report" "$run" --out "$run/report" --no-plots >/dev/null || fail "quad-report"
 python3 - "$run" <<'PY'
-import json, re, sys
+import csv, json, re, sys
+import bisect
 s = json.load(open(f"{sys.argv[1]}/summary.json"))
 ev = s.get("events", [])
 print("\n".join(ev))
@@ -31,6 +33,20 @@ print(f"failover time {ms:.1f} ms (target 10 ms); earlier momentary hand-overs {
 late_failsafe = [e for e in ev if "failsafe" in e and float(re.search(r"t=([0-9.]+)", e).group(1)) >= t_kill - 0.05]
 assert not late_failsafe, f"the plant entered its failsafe at the failover: {late_failsafe}"
 assert not any("owner attitude_b -> attitude" in e and float(re.search(r"t=([0-9.]+)", e).group(1)) > t_kill for e in ev), "killed owner came back"
+# Position excursion caused by the hand-over: max error over 2 s after it,
+# against the max over the 2 s before it (figure8 is moving throughout).
+d = f"{sys.argv[1]}/report/data"
+ref = list(csv.DictReader(open(f"{d}/reference.csv"))); rt = [float(r["sim_time"]) for r in ref]
+def err(row):
+    t = float(row["sim_time"]); i = max(0, bisect.bisect_right(rt, t) - 1); r = ref[i]; dt = t - float(r["sim_time"])
+    return sum((float(row[k]) - (float(r[k]) + float(r["v" + k]) * dt)) ** 2 for k in ("x", "y", "z")) ** 0.5
+before = after = 0.0
+for row in csv.DictReader(open(f"{d}/true_state.csv")):
+    t = float(row["sim_time"])
+    if t_kill - 2.0 <= t < t_kill: before = max(before, err(row))
+    elif t_kill <= t < t_kill + 2.0: after = max(after, err(row))
+print(f"position error: max {1e3*before:.1f} mm in the 2 s before the failover, {1e3*after:.1f} mm in the 2 s after")
+assert after - before < 0.05, f"failover excursion {after - before:.3f} m"
 assert ms < 50.0, f"failover took {ms} ms"
 assert s["verdict"] != "diverged"
 PY
