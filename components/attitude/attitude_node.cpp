@@ -16,7 +16,7 @@ int main(int argc, char** argv) {
   const NodeOptions opts = parse_node_args(argc, argv, "quad-attitude",
       "Reads measured_state, attitude_setpoint and disturbance_estimate; publishes actuator_cmd.\n"
       "Laws: stntsmc (eq. 24), ntsmc (eq. 17), pid; controller.attitude, controller.form.");
-  try {
+  return run_guarded([&]() -> int {
     Node node("attitude", opts);
     const Profile& p = node.profile();
     attitude::AttitudeController ctrl;
@@ -33,35 +33,12 @@ int main(int argc, char** argv) {
     uint32_t strength = static_cast<uint32_t>(p.runtime.ownership_strength);
 
     ControlLink link(node, "attitude", [&](const ControlSelect& req, std::string* reason) {
-      // Validate everything first: a rejected request changes nothing.
-      std::string why;
-      const std::string law = req.law().to_string(), form = req.form().to_string();
-      for (const auto& prm_raw : req.parameters()) {
-        const std::string prm_key = prm_raw.key().to_string();
-        const double prm_value = prm_raw.value();
-        Profile probe = ctrl.profile();
-        const std::string key = prm_key.find('.') == std::string::npos ? "gains.attitude." + prm_key : prm_key;
-        if (!std::isfinite(prm_value)) { *reason = "parameter '" + prm_key + "' must be finite"; return false; }
-        try { set_key(probe, key, std::to_string(prm_value)); } catch (const ConfigError& e) { *reason = e.what(); return false; }
-      }
-      if (!law.empty() || !form.empty()) {
-        if (!ctrl.request(law, form, &why)) { *reason = why; return false; }
-      }
-      for (const auto& prm : req.parameters()) ctrl.set_gain(prm.key().to_string(), prm.value(), &why);
-      if (req.ownership_strength() > 0) {
-        strength = req.ownership_strength();
-        cmd_writer->set_ownership_strength(strength);
-      }
-      *reason = (law.empty() ? std::string("kept ") + ctrl.active_law() : "switching to " + law) +
-                (req.parameters().empty() ? "" : ", gains updated") +
-                (req.ownership_strength() > 0 ? ", strength " + std::to_string(strength) : "");
-      return true;
+      return apply_select(ctrl, "gains.attitude.", req, *cmd_writer, strength, reason);
     });
 
     const double dt = 1.0 / p.rates.attitude_hz;
     PeriodicLoop loop(p.rates.attitude_hz);
     node.set_loop(&loop);
-    MeasuredState meas;
     AttitudeSetpoint sp;
     DisturbanceEstimate est;
     ActuatorCmd out;
@@ -116,28 +93,13 @@ int main(int argc, char** argv) {
     spdlog::info("waiting for {}, {}, {}", topics::kMeasuredState.name, topics::kAttitudeSetpoint.name,
                  topics::kDisturbanceEstimate.name);
     node.start();
-    if (p.runtime.trigger == "input") {
-      meas_reader->enable_queue(256);  // every measurement, in order: dt stays one plant period
-      loop.run_triggered(g_stop, [&](int64_t deadline) { return meas_reader->wait_fresh(deadline); },
-                         [&](int64_t) { return static_cast<int>(meas_reader->drain([&](const MeasuredState& m, int64_t) { process(m); })); });
-    } else {
-      loop.run(g_stop, [&](int64_t) { if (meas_reader->latest(meas)) process(meas); });
-    }
+    run_chain(loop, p.runtime.trigger, *meas_reader, process);
     node.finish();
     node.runtime().destroy(meas_reader);
     node.runtime().destroy(sp_reader);
     node.runtime().destroy(est_reader);
     node.runtime().destroy(cmd_writer);
     node.runtime().destroy(diag_writer);
-  } catch (const RuntimeError& e) {
-    spdlog::error("{}", e.what());
-    return 2;
-  } catch (const ConfigError& e) {
-    spdlog::error("{}", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    return 1;
-  }
-  return 0;
+    return 0;
+  });
 }

@@ -2,6 +2,7 @@
 // (ARCHITECTURE.md section 5): requests are validated by the controller core
 // and applied at the start of the next tick; the outcome is reported back.
 #pragma once
+#include <cmath>
 #include <functional>
 #include <string>
 
@@ -83,5 +84,37 @@ class ControlLink {
   uint32_t strength_ = 0;
   bool ready_ = false;
 };
+
+// Applies a select request to a controller core (AttitudeController or
+// PositionController): every gain is validated on a copy of its profile
+// first, so a rejected request changes nothing; then law/form, gains and
+// ownership strength. `gains_prefix` is "gains.attitude." or "gains.position.".
+template <typename Controller, typename Output>
+bool apply_select(Controller& ctrl, const char* gains_prefix, const ::quad::ControlSelect& req, Output& writer,
+                  uint32_t& strength, std::string* reason) {
+  std::string why;
+  const std::string law = req.law().to_string(), form = req.form().to_string();
+  for (const auto& prm : req.parameters()) {
+    const std::string name = prm.key().to_string();
+    if (!std::isfinite(prm.value())) { *reason = "parameter '" + name + "' must be finite"; return false; }
+    Profile probe = ctrl.profile();
+    try {
+      set_key(probe, name.find('.') == std::string::npos ? gains_prefix + name : name, std::to_string(prm.value()));
+    } catch (const ConfigError& e) {
+      *reason = e.what();
+      return false;
+    }
+  }
+  if ((!law.empty() || !form.empty()) && !ctrl.request(law, form, &why)) { *reason = why; return false; }
+  for (const auto& prm : req.parameters()) ctrl.set_gain(prm.key().to_string(), prm.value(), &why);
+  if (req.ownership_strength() > 0) {
+    strength = req.ownership_strength();
+    writer.set_ownership_strength(strength);
+  }
+  *reason = (law.empty() ? std::string("kept ") + ctrl.active_law() : "switching to " + law) +
+            (req.parameters().empty() ? "" : ", gains updated") +
+            (req.ownership_strength() > 0 ? ", strength " + std::to_string(strength) : "");
+  return true;
+}
 
 }  // namespace quad::dds

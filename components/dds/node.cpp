@@ -86,6 +86,21 @@ NodeOptions parse_node_args(int argc, char** argv, const char* node, const char*
   return o;
 }
 
+int run_guarded(const std::function<int()>& body) {
+  try {
+    return body();
+  } catch (const RuntimeError& e) {  // bad QoS file, profile name, domain: bad input
+    spdlog::error("{}", e.what());
+    return 2;
+  } catch (const ConfigError& e) {
+    spdlog::error("{}", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  }
+}
+
 void EventLog::push(double sim_time, const char* text) {
   std::lock_guard<std::mutex> lock(mutex_);
   auto& slot = ring_[total_ % kSize];

@@ -108,6 +108,25 @@ class Node {
   ::quad::Health health_msg_;
 };
 
+// Runs a node's body and maps failures to exit codes with a logged message:
+// bad input (profile, QoS file, profile name, domain) 2, anything else 1.
+int run_guarded(const std::function<int()>& body);
+
+// Paces a 1 kHz chain component (runtime.trigger): "input" processes every
+// sample of its primary input in arrival order as it comes; "timer" the
+// newest one on each tick of the loop.
+template <typename T, typename Process>
+void run_chain(PeriodicLoop& loop, const std::string& trigger, Reader<T>& primary, Process&& process) {
+  if (trigger == "input") {
+    primary.enable_queue(256);
+    loop.run_triggered(g_stop, [&](int64_t deadline) { return primary.wait_fresh(deadline); },
+                       [&](int64_t) { return static_cast<int>(primary.drain([&](const T& s, int64_t) { process(s); })); });
+  } else {
+    T latest;
+    loop.run(g_stop, [&](int64_t) { if (primary.latest(latest)) process(latest); });
+  }
+}
+
 // Copies an Eigen vector / std::array into a fixed IDL array.
 template <typename Dst, typename Src>
 inline void copy_into(Dst& dst, const Src& src) {

@@ -14,7 +14,7 @@ int main(int argc, char** argv) {
   const NodeOptions opts = parse_node_args(argc, argv, "quad-observer",
       "Reads quad/sensors/measured_state and quad/attitude/actuator_cmd, publishes\n"
       "quad/observer/disturbance_estimate (Delta-hat for x, y, z, phi, theta, psi).");
-  try {
+  return run_guarded([&]() -> int {
     Node node("observer", opts);
     const Profile& p = node.profile();
     auto meas_reader = node.runtime().make_reader<MeasuredState>(topics::kMeasuredState);
@@ -30,7 +30,6 @@ int main(int argc, char** argv) {
     const double dt = 1.0 / p.rates.observer_hz;
     PeriodicLoop loop(p.rates.observer_hz);
     node.set_loop(&loop);
-    MeasuredState meas;
     ActuatorCmd cmd;
     DisturbanceEstimate out;
     double last_sim = 0.0;
@@ -66,23 +65,11 @@ int main(int argc, char** argv) {
     };
     spdlog::info("waiting for {} and {}", topics::kMeasuredState.name, topics::kActuatorCmd.name);
     node.start();
-    if (p.runtime.trigger == "input") {
-      meas_reader->enable_queue(256);  // every measurement, in order (each is one exact DO interval)
-      loop.run_triggered(g_stop, [&](int64_t deadline) { return meas_reader->wait_fresh(deadline); },
-                         [&](int64_t) { return static_cast<int>(meas_reader->drain([&](const MeasuredState& m, int64_t) { process(m); })); });
-    } else {
-      loop.run(g_stop, [&](int64_t) { if (meas_reader->latest(meas)) process(meas); });
-    }
+    run_chain(loop, p.runtime.trigger, *meas_reader, process);  // input: every measurement is one exact DO interval
     node.finish();
     node.runtime().destroy(meas_reader);
     node.runtime().destroy(cmd_reader);
     node.runtime().destroy(est_writer);
-  } catch (const RuntimeError& e) {
-    spdlog::error("{}", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    return 1;
-  }
-  return 0;
+    return 0;
+  });
 }

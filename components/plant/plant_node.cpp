@@ -15,7 +15,7 @@ int main(int argc, char** argv) {
   const NodeOptions opts = parse_node_args(argc, argv, "quad-plant",
       "Integrates the quadrotor (eq. 1, Table 1) with the scenario's disturbances and publishes\n"
       "quad/plant/true_state; applies quad/attitude/actuator_cmd; failsafe on command loss.");
-  try {
+  return run_guarded([&]() -> int {
     Node node("plant", opts);
     const Profile& p = node.profile();
     auto cmd_reader = node.runtime().make_reader<ActuatorCmd>(topics::kActuatorCmd);
@@ -124,12 +124,6 @@ int main(int argc, char** argv) {
     spdlog::info("flight ended at sim time {:.3f} s, failsafe entries {}", sim_time, failsafe.entries());
     node.runtime().destroy(cmd_reader);
     node.runtime().destroy(state_writer);
-  } catch (const RuntimeError& e) {  // bad QoS file, profile name, domain: bad input
-    spdlog::error("{}", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    return 1;
-  }
-  return 0;
+    return 0;
+  });
 }

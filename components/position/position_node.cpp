@@ -15,7 +15,7 @@ int main(int argc, char** argv) {
   const NodeOptions opts = parse_node_args(argc, argv, "quad-position",
       "Reads measured_state, reference and disturbance_estimate; publishes attitude_setpoint.\n"
       "Laws: stntsmc (eq. 24), ntsmc (eq. 18), pid; controller.position, controller.form.");
-  try {
+  return run_guarded([&]() -> int {
     Node node("position", opts);
     const Profile& p = node.profile();
     position::PositionController ctrl;
@@ -32,28 +32,7 @@ int main(int argc, char** argv) {
     uint32_t strength = static_cast<uint32_t>(p.runtime.ownership_strength);
 
     ControlLink link(node, "position", [&](const ControlSelect& req, std::string* reason) {
-      std::string why;
-      const std::string law = req.law().to_string(), form = req.form().to_string();
-      for (const auto& prm_raw : req.parameters()) {
-        const std::string prm_key = prm_raw.key().to_string();
-        const double prm_value = prm_raw.value();
-        Profile probe = ctrl.profile();
-        const std::string key = prm_key.find('.') == std::string::npos ? "gains.position." + prm_key : prm_key;
-        if (!std::isfinite(prm_value)) { *reason = "parameter '" + prm_key + "' must be finite"; return false; }
-        try { set_key(probe, key, std::to_string(prm_value)); } catch (const ConfigError& e) { *reason = e.what(); return false; }
-      }
-      if (!law.empty() || !form.empty()) {
-        if (!ctrl.request(law, form, &why)) { *reason = why; return false; }
-      }
-      for (const auto& prm : req.parameters()) ctrl.set_gain(prm.key().to_string(), prm.value(), &why);
-      if (req.ownership_strength() > 0) {
-        strength = req.ownership_strength();
-        sp_writer->set_ownership_strength(strength);
-      }
-      *reason = (law.empty() ? std::string("kept ") + ctrl.active_law() : "switching to " + law) +
-                (req.parameters().empty() ? "" : ", gains updated") +
-                (req.ownership_strength() > 0 ? ", strength " + std::to_string(strength) : "");
-      return true;
+      return apply_select(ctrl, "gains.position.", req, *sp_writer, strength, reason);
     });
 
     const double dt = 1.0 / p.rates.position_hz;
@@ -120,15 +99,6 @@ int main(int argc, char** argv) {
     node.runtime().destroy(est_reader);
     node.runtime().destroy(sp_writer);
     node.runtime().destroy(diag_writer);
-  } catch (const RuntimeError& e) {
-    spdlog::error("{}", e.what());
-    return 2;
-  } catch (const ConfigError& e) {
-    spdlog::error("{}", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    return 1;
-  }
-  return 0;
+    return 0;
+  });
 }

@@ -91,7 +91,7 @@ int main(int argc, char** argv) {
     }
     wanted = chosen;
   }
-  try {
+  return run_guarded([&]() -> int {
     Node node("recorder", opts);
     const Profile& p = node.profile();
     Runtime& rt = node.runtime();
@@ -227,12 +227,6 @@ int main(int argc, char** argv) {
     spdlog::info("wrote {}/summary.json (verdict {})", out_dir, flight.metrics().verdict);
     rt.destroy(truth); rt.destroy(meas); rt.destroy(imu); rt.destroy(est); rt.destroy(ref);
     rt.destroy(sp); rt.destroy(cmd); rt.destroy(health); rt.destroy(status);
-  } catch (const RuntimeError& e) {
-    spdlog::error("{}", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    return 1;
-  }
-  return 0;
+    return 0;
+  });
 }

@@ -13,7 +13,7 @@ int main(int argc, char** argv) {
   const NodeOptions opts = parse_node_args(argc, argv, "quad-sensors",
       "Reads quad/plant/true_state, adds noise, bias and rate (sensors.*), publishes\n"
       "quad/sensors/measured_state and quad/sensors/imu.");
-  try {
+  return run_guarded([&]() -> int {
     Node node("sensors", opts);
     const Profile& p = node.profile();
     auto truth_reader = node.runtime().make_reader<TrueState>(topics::kTrueState);
@@ -27,7 +27,6 @@ int main(int argc, char** argv) {
     const double dt = 1.0 / p.rates.sensors_hz;
     PeriodicLoop loop(p.rates.sensors_hz);
     node.set_loop(&loop);
-    TrueState truth;
     MeasuredState meas;
     Imu imu;
     bool announced = false;
@@ -58,24 +57,11 @@ int main(int argc, char** argv) {
     };
     spdlog::info("waiting for {}", topics::kTrueState.name);
     node.start();
-    if (p.runtime.trigger == "input") {
-      // Every sample, in order: a burst after a stall is one measurement each.
-      truth_reader->enable_queue(256);
-      loop.run_triggered(g_stop, [&](int64_t deadline) { return truth_reader->wait_fresh(deadline); },
-                         [&](int64_t) { return static_cast<int>(truth_reader->drain([&](const TrueState& t, int64_t) { process(t); })); });
-    } else {
-      loop.run(g_stop, [&](int64_t) { if (truth_reader->latest(truth)) process(truth); });
-    }
+    run_chain(loop, p.runtime.trigger, *truth_reader, process);  // input: one measurement per plant sample
     node.finish();
     node.runtime().destroy(truth_reader);
     node.runtime().destroy(meas_writer);
     node.runtime().destroy(imu_writer);
-  } catch (const RuntimeError& e) {
-    spdlog::error("{}", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    return 1;
-  }
-  return 0;
+    return 0;
+  });
 }

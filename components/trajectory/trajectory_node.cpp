@@ -11,7 +11,7 @@ using namespace quad::dds;
 int main(int argc, char** argv) {
   const NodeOptions opts = parse_node_args(argc, argv, "quad-trajectory",
       "Publishes quad/trajectory/reference for scenario.name (hover, square, figure8, waypoints).");
-  try {
+  return run_guarded([&]() -> int {
     Node node("trajectory", opts);
     const Profile& p = node.profile();
     trajectory::Trajectory traj;
@@ -46,12 +46,6 @@ int main(int argc, char** argv) {
     node.finish();
     node.runtime().destroy(meas_reader);
     node.runtime().destroy(ref_writer);
-  } catch (const RuntimeError& e) {
-    spdlog::error("{}", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    spdlog::error("{}", e.what());
-    return 1;
-  }
-  return 0;
+    return 0;
+  });
 }
