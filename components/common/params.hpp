@@ -91,7 +91,7 @@ struct LimitParams {
 
 struct RateParams {
   double plant_hz = 1000.0;
-  int plant_substeps = 2;        // RK4 substeps per plant period (2 and 4 agree to 0.1 mm on figure8)
+  int plant_substeps = 1;        // RK4 substeps per plant period (1, 2 and 4 agree to 0.1 mm on figure8)
   double sensors_hz = 1000.0;
   double observer_hz = 1000.0;
   double attitude_hz = 1000.0;
