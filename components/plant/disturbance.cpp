@@ -130,4 +130,13 @@ const Vector6& RandomDrag::at(double t) {
   return current_;
 }
 
+void configure_environment(const Profile& p, Environment* env) {
+  env->disturbance = p.scenario.disturbance ? scenario_disturbance(p.scenario.name) : DisturbanceProfile();
+  env->disturbance.add_from_text(p.scenario.extra_disturbance);
+  const bool random_drag =
+      p.scenario.random_drag == "on" || (p.scenario.random_drag == "auto" && p.scenario.name == "figure8");
+  env->drag.configure(nominal_drag(p.vehicle), p.scenario.kmax_trans, p.scenario.kmax_rot, p.scenario.drag_redraw_s,
+                      random_drag, p.seed);
+}
+
 }  // namespace quad::plant

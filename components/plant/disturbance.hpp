@@ -56,4 +56,15 @@ class RandomDrag {
   Random rng_;
 };
 
+// The scenario's environment from a profile: Delta(t) (scenario profile plus
+// scenario.extra_disturbance) and the drag process (scenario.random_drag:
+// auto = on for figure8, the paper's scenario 2). The one place that decides
+// it, for the plant node and quadsim alike. Throws std::invalid_argument on a
+// bad extra_disturbance term.
+struct Environment {
+  DisturbanceProfile disturbance;
+  RandomDrag drag;
+};
+void configure_environment(const Profile& profile, Environment* env);
+
 }  // namespace quad::plant

@@ -26,12 +26,10 @@ int main(int argc, char** argv) {
     plant::VehicleModel vehicle;
     vehicle.configure(p.vehicle, p.rates.plant_substeps);
     vehicle.reset(RigidState{});
-    plant::DisturbanceProfile disturbance;
-    if (p.scenario.disturbance) disturbance = plant::scenario_disturbance(p.scenario.name);
-    disturbance.add_from_text(p.scenario.extra_disturbance);
-    plant::RandomDrag drag;
-    const bool random_drag = p.scenario.random_drag == "on" || (p.scenario.random_drag == "auto" && p.scenario.name == "figure8");
-    drag.configure(nominal_drag(p.vehicle), p.scenario.kmax_trans, p.scenario.kmax_rot, p.scenario.drag_redraw_s, random_drag, p.seed);
+    plant::Environment env;
+    plant::configure_environment(p, &env);
+    plant::DisturbanceProfile& disturbance = env.disturbance;
+    plant::RandomDrag& drag = env.drag;
     plant::Failsafe failsafe;
     failsafe.configure(p.failsafe, p.vehicle);
 

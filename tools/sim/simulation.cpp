@@ -23,13 +23,10 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
   plant::VehicleModel vehicle;
   vehicle.configure(p.vehicle, p.rates.plant_substeps);
   vehicle.reset(RigidState{});
-  plant::DisturbanceProfile disturbance;
-  if (p.scenario.disturbance) disturbance = plant::scenario_disturbance(p.scenario.name);
-  disturbance.add_from_text(p.scenario.extra_disturbance);
-  plant::RandomDrag drag;
-  const bool random_drag = p.scenario.random_drag == "on" || (p.scenario.random_drag == "auto" && p.scenario.name == "figure8");
-  drag.configure(nominal_drag(p.vehicle), p.scenario.kmax_trans, p.scenario.kmax_rot, p.scenario.drag_redraw_s,
-                 random_drag, p.seed);
+  plant::Environment env;
+  plant::configure_environment(p, &env);
+  plant::DisturbanceProfile& disturbance = env.disturbance;
+  plant::RandomDrag& drag = env.drag;
   sensors::SensorModel sensor;
   sensor.configure(p.sensors, p.vehicle.g, p.seed);
   observer::DisturbanceObserver dob;
