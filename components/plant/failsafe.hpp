@@ -1,6 +1,8 @@
 // The plant's actuator-command failsafe (documented in README.md):
 //   normal   commands arrive;
-//   hold     no command for cmd_timeout_ms: keep the last rotor speeds for hold_ms;
+//   hold     no command for cmd_timeout_ms: keep the last command's collective
+//            thrust for hold_ms, on equal rotor speeds (its torques are one
+//            noisy tick's: held for 200 ms they would tip the vehicle over);
 //   descent  then a level-thrust controlled descent at descent_rate_m_s
 //            (equal rotor speeds; thrust = m (g + 2 (v_target - v_z)) / cos(phi) cos(theta));
 //   off      motors off once on the ground.
@@ -44,6 +46,10 @@ class Failsafe {
     if (mode_ != before && mode_ != FailsafeMode::kNormal && before == FailsafeMode::kNormal) ++entries_;
     if (changed) *changed = mode_ != before;
     return mode_;
+  }
+  // Rotor speeds for the hold mode: the same total thrust, no torques.
+  static Vector4 hold_command(const Vector4& last_rotor_speeds) {
+    return Vector4::Constant(std::sqrt(last_rotor_speeds.squaredNorm() / 4.0));
   }
   // Rotor speeds for the descent mode.
   Vector4 descent_command(const RigidState& s) const {

@@ -92,7 +92,7 @@ int main(int argc, char** argv) {
         Vector4 w;
         switch (mode) {
           case plant::FailsafeMode::kNormal: for (int i = 0; i < 4; ++i) w[i] = cmd.rotor_speed()[i]; vehicle.set_rotor_command(w); break;
-          case plant::FailsafeMode::kHold: break;  // keep the last rotor speeds
+          case plant::FailsafeMode::kHold: if (changed) vehicle.set_rotor_command(plant::Failsafe::hold_command(vehicle.rotor_speed())); break;
           case plant::FailsafeMode::kDescent: vehicle.set_rotor_command(failsafe.descent_command(vehicle.state())); break;
           case plant::FailsafeMode::kMotorsOff: vehicle.set_rotor_command(Vector4::Zero()); break;
         }

@@ -99,3 +99,30 @@ TEST_CASE("motor lag: first-order response with the configured time constant") {
   m.step(0.02, Vector6::Zero(), nominal_drag(v));
   CHECK(m.rotor_speed()[0] == Approx(300 * (1 - std::exp(-1.0))).epsilon(1e-6));
 }
+
+#include "plant/failsafe.hpp"
+
+TEST_CASE("failsafe: hold keeps the thrust without the torques, then descent, normal on a fresh command") {
+  VehicleParams v;
+  FailsafeParams fp;
+  plant::Failsafe fs;
+  fs.configure(fp, v);
+  bool changed = false;
+  CHECK(fs.update(0.0, false, true, &changed) == plant::FailsafeMode::kNormal);  // not armed before the first command
+  CHECK(fs.update(1.0, true, false, &changed) == plant::FailsafeMode::kNormal);
+  CHECK(fs.update(1.0 + 0.5 * fp.cmd_timeout_ms * 1e-3, false, false, &changed) == plant::FailsafeMode::kNormal);
+  CHECK(fs.update(1.0 + 2e-3 * fp.cmd_timeout_ms, false, false, &changed) == plant::FailsafeMode::kHold);
+  CHECK(changed);
+  CHECK(fs.update(1.0 + (fp.cmd_timeout_ms + fp.hold_ms + 1) * 1e-3, false, false, &changed) == plant::FailsafeMode::kDescent);
+  CHECK(fs.update(3.0, false, true, &changed) == plant::FailsafeMode::kMotorsOff);
+  CHECK(fs.update(3.1, true, true, &changed) == plant::FailsafeMode::kNormal);
+  CHECK(fs.entries() == 1);
+  const Vector4 last(240, 260, 250, 250);  // a roll torque in the last command
+  const Vector4 held = plant::Failsafe::hold_command(last);
+  const Wrench a = wrench_from_rotor_speeds(v, last), b = wrench_from_rotor_speeds(v, held);
+  CHECK(b[0] == Approx(a[0]));
+  CHECK(b.tail<3>().norm() < 1e-12);
+  RigidState s;
+  s.velocity.z() = -0.5;  // at the descent rate: thrust = m g
+  CHECK(wrench_from_rotor_speeds(v, fs.descent_command(s))[0] == Approx(v.mass_kg * v.g));
+}
