@@ -14,6 +14,7 @@
 #include <string>
 
 #include "common/config.hpp"
+#include "dds/cdr.hpp"
 #include "quadPubSubTypes.h"
 #include "recorder/flight_collector.hpp"
 #include "recorder/mcap_reader.hpp"
@@ -29,14 +30,7 @@ namespace {
   std::exit(code);
 }
 
-template <typename T, typename PubSub>
-bool decode(const McapMessage& m, T* out) {
-  PubSub type;
-  eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<uint32_t>(m.size));
-  std::memcpy(payload.data, m.data, m.size);
-  payload.length = static_cast<uint32_t>(m.size);
-  return type.deserialize(&payload, out);
-}
+template <typename T> bool decode(const McapMessage& m, T* out) { return dds::decode_cdr(m.data, m.size, out); }
 
 // One CSV per topic with the columns plots and users need.
 class CsvSet {
@@ -118,7 +112,7 @@ int main(int argc, char** argv) {
     const std::string& t = ch.topic;
     if (t == "quad/plant/true_state") {
       TrueState s;
-      if (!decode<TrueState, TrueStatePubSubType>(m, &s)) return;
+      if (!decode(m, &s)) return;
       order.push_back({s.hdr().sim_time(), 3, truths.size()});
       truths.push_back(s);
       FILE* f = csv.get("true_state", "sim_time,x,y,z,phi,theta,psi,vx,vy,vz,w1,w2,w3,w4,d_x,d_y,d_z,d_phi,d_theta,d_psi,kx,kphi,failsafe\n");
@@ -129,21 +123,21 @@ int main(int argc, char** argv) {
                    s.disturbance_lumped()[4], s.disturbance_lumped()[5], s.drag()[0], s.drag()[3], s.failsafe());
     } else if (t == "quad/trajectory/reference") {
       Reference x;
-      if (!decode<Reference, ReferencePubSubType>(m, &x)) return;
+      if (!decode(m, &x)) return;
       order.push_back({x.hdr().sim_time(), 0, refs.size()});
       refs.push_back(x);
       std::fprintf(csv.get("reference", "sim_time,x,y,z,vx,vy,vz,yaw\n"), "%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g\n", x.hdr().sim_time(),
                    x.position()[0], x.position()[1], x.position()[2], x.velocity()[0], x.velocity()[1], x.velocity()[2], x.yaw());
     } else if (t == "quad/position/attitude_setpoint") {
       AttitudeSetpoint x;
-      if (!decode<AttitudeSetpoint, AttitudeSetpointPubSubType>(m, &x)) return;
+      if (!decode(m, &x)) return;
       order.push_back({x.hdr().sim_time(), 1, sps.size()});
       sps.push_back(x);
       std::fprintf(csv.get("attitude_setpoint", "sim_time,phi_d,theta_d,psi_d,u1,law,instance\n"), "%.4f,%.6g,%.6g,%.6g,%.6g,%s,%s\n",
                    x.hdr().sim_time(), x.attitude()[0], x.attitude()[1], x.attitude()[2], x.thrust_u1(), x.law().c_str(), x.instance().c_str());
     } else if (t == "quad/attitude/actuator_cmd") {
       ActuatorCmd x;
-      if (!decode<ActuatorCmd, ActuatorCmdPubSubType>(m, &x)) return;
+      if (!decode(m, &x)) return;
       order.push_back({x.hdr().sim_time(), 2, cmds.size()});
       cmds.push_back(x);
       std::fprintf(csv.get("actuator_cmd", "sim_time,u1,uphi,utheta,upsi,w1,w2,w3,w4,law,instance\n"),
@@ -152,14 +146,14 @@ int main(int argc, char** argv) {
                    x.rotor_speed()[3], x.law().c_str(), x.instance().c_str());
     } else if (t == "quad/observer/disturbance_estimate") {
       DisturbanceEstimate x;
-      if (!decode<DisturbanceEstimate, DisturbanceEstimatePubSubType>(m, &x)) return;
+      if (!decode(m, &x)) return;
       order.push_back({x.hdr().sim_time(), 4, ests.size()});
       ests.push_back(x);
       std::fprintf(csv.get("disturbance_estimate", "sim_time,x,y,z,phi,theta,psi\n"), "%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g\n",
                    x.hdr().sim_time(), x.estimate()[0], x.estimate()[1], x.estimate()[2], x.estimate()[3], x.estimate()[4], x.estimate()[5]);
     } else if (t == "quad/health") {
       Health h;
-      if (!decode<Health, HealthPubSubType>(m, &h)) return;
+      if (!decode(m, &h)) return;
       flight.on(h);
       FILE* f = csv.get("health", "sim_time,instance,rate_hz,period_error_p50_us,period_error_p99_us,period_error_max_us,deadline_missed\n");
       std::fprintf(f, "%.3f,%s,%.2f,%.1f,%.1f,%.1f,%llu\n", h.hdr().sim_time(), h.instance().c_str(), h.rate_hz(),

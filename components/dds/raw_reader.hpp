@@ -48,6 +48,10 @@ class RawType : public fdds::TopicDataType {
   void* createData() override { auto* s = new RawSample; s->bytes.resize(m_typeSize); return s; }
   void deleteData(void* data) override { delete static_cast<RawSample*>(data); }
   bool getKey(void*, eprosima::fastrtps::rtps::InstanceHandle_t*, bool) override { return false; }
+  // Bounded (max_size) like the IDL types: lets the writers deliver to the
+  // recorder by data-sharing as they do to every other reader, instead of one
+  // UDP datagram per sample and recorder.
+  bool is_bounded() const override { return true; }
 };
 
 // The header fields every sample starts with, read from the CDR bytes

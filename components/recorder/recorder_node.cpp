@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "../../tools/sim/run_io.hpp"
+#include "dds/cdr.hpp"
 #include "dds/node.hpp"
 #include "dds/raw_reader.hpp"
 #include "flight_collector.hpp"
@@ -94,34 +95,20 @@ int main(int argc, char** argv) {
   return run_guarded([&]() -> int {
     Node node("recorder", opts);
     const Profile& p = node.profile();
-    Runtime& rt = node.runtime();
-    auto truth = rt.make_reader<TrueState>(topics::kTrueState);
-    auto meas = rt.make_reader<MeasuredState>(topics::kMeasuredState);
-    auto imu = rt.make_reader<Imu>(topics::kImu);
-    auto est = rt.make_reader<DisturbanceEstimate>(topics::kDisturbanceEstimate);
-    auto ref = rt.make_reader<Reference>(topics::kReference);
-    auto sp = rt.make_reader<AttitudeSetpoint>(topics::kAttitudeSetpoint);
-    auto cmd = rt.make_reader<ActuatorCmd>(topics::kActuatorCmd);
-    auto health = rt.make_reader<Health>(topics::kHealth);
-    auto status = rt.make_reader<ControlStatus>(topics::kControlStatus);
-    truth->enable_queue(4096);
-    est->enable_queue(4096);
-    ref->enable_queue(1024);
-    sp->enable_queue(1024);
-    cmd->enable_queue(4096);
-    health->enable_queue(256);
-    status->enable_queue(256);
-
-    // Raw recording on a participant of its own: the raw types carry the IDL
-    // type names, which this process's typed participant has registered already.
+    // One raw subscription per topic (on a participant of its own: the raw
+    // types carry the IDL type names, which this process's typed participant
+    // has registered for its health writer). The live metrics decode the same
+    // bytes the file gets, so every sample reaches this process once.
     RuntimeConfig raw_config;
     raw_config.qos_file = p.runtime.qos_file;
     raw_config.participant_profile = p.runtime.participant_profile;
     raw_config.domain_id = p.runtime.domain_id;
     raw_config.participant_name = "recorder_raw";
-    std::unique_ptr<Runtime> raw_rt;
+    auto raw_rt = std::make_unique<Runtime>(raw_config);
+    const std::vector<RecordedTopic> topics_all = all_topics();
     std::vector<std::unique_ptr<RawReader>> raw_readers;
-    std::vector<TopicCount> counts(wanted.size());
+    std::vector<TopicCount> counts(topics_all.size());
+    std::vector<bool> recorded_here(topics_all.size(), false);
     recorder::McapWriter writer;
     bool writer_failed = false;
     if (mcap) {
@@ -136,20 +123,44 @@ int main(int argc, char** argv) {
         spdlog::error("recording: {}", error);
         return 2;
       }
-      raw_rt = std::make_unique<Runtime>(raw_config);
-      std::map<std::string, uint16_t> schema_ids;
-      for (size_t i = 0; i < wanted.size(); ++i) {
-        const auto& t = wanted[i];
-        if (!schema_ids.count(t.type_name)) schema_ids[t.type_name] = writer.add_schema(t.type_name, "omgidl", kIdlText);
-        counts[i].channel = writer.add_channel(schema_ids[t.type_name], t.spec->name, "cdr",
-                                               {{"qos_profile", t.spec->reader_profile}});
-        raw_readers.push_back(std::make_unique<RawReader>(raw_rt->participant(), raw_rt->subscriber(), t.spec->name, t.type_name,
-                                                          t.max_size, raw_rt->reader_qos(t.spec->reader_profile), 8192));
-      }
-      spdlog::info("recording {} topics to {}/recording.mcap", wanted.size(), out_dir);
     }
+    std::map<std::string, uint16_t> schema_ids;
+    for (size_t i = 0; i < topics_all.size(); ++i) {
+      const auto& t = topics_all[i];
+      recorded_here[i] = mcap && std::any_of(wanted.begin(), wanted.end(), [&](const RecordedTopic& w) { return w.spec == t.spec; });
+      if (recorded_here[i]) {
+        if (!schema_ids.count(t.type_name)) schema_ids[t.type_name] = writer.add_schema(t.type_name, "omgidl", kIdlText);
+        counts[i].channel = writer.add_channel(schema_ids[t.type_name], t.spec->name, "cdr", {{"qos_profile", t.spec->reader_profile}});
+      }
+      raw_readers.push_back(std::make_unique<RawReader>(raw_rt->participant(), raw_rt->subscriber(), t.spec->name, t.type_name,
+                                                        t.max_size, raw_rt->reader_qos(t.spec->reader_profile), 8192));
+    }
+    if (mcap) spdlog::info("recording {} topics to {}/recording.mcap", wanted.size(), out_dir);
+
+    recorder::FlightCollector flight;
+    flight.configure(p);
+    // Decoded for the live metrics: the topics the collector aligns.
+    auto feed = [&](const TopicSpec* spec, const uint8_t* bytes, uint32_t size) {
+      bool ok = true;
+      if (spec == &topics::kReference) { Reference x; if ((ok = decode_cdr(bytes, size, &x))) flight.on(x); }
+      else if (spec == &topics::kAttitudeSetpoint) { AttitudeSetpoint x; if ((ok = decode_cdr(bytes, size, &x))) flight.on(x); }
+      else if (spec == &topics::kActuatorCmd) { ActuatorCmd x; if ((ok = decode_cdr(bytes, size, &x))) flight.on(x); }
+      else if (spec == &topics::kTrueState) { TrueState x; if ((ok = decode_cdr(bytes, size, &x))) flight.on(x); }
+      else if (spec == &topics::kDisturbanceEstimate) { DisturbanceEstimate x; if ((ok = decode_cdr(bytes, size, &x))) flight.on(x); }
+      else if (spec == &topics::kHealth) { Health x; if ((ok = decode_cdr(bytes, size, &x))) flight.on(x); }
+      return ok;
+    };
+    // Drain order within a tick: what the metrics align against first
+    // (reference, setpoint, command, true state, estimate), then the rest.
+    std::vector<size_t> drain_order;
+    for (const TopicSpec* first : {&topics::kReference, &topics::kAttitudeSetpoint, &topics::kActuatorCmd, &topics::kTrueState,
+                                   &topics::kDisturbanceEstimate, &topics::kHealth})
+      for (size_t i = 0; i < topics_all.size(); ++i) if (topics_all[i].spec == first) drain_order.push_back(i);
+    for (size_t i = 0; i < topics_all.size(); ++i)
+      if (std::find(drain_order.begin(), drain_order.end(), i) == drain_order.end()) drain_order.push_back(i);
+    uint64_t undecodable = 0;
     auto drain_raw = [&] {
-      for (size_t i = 0; i < raw_readers.size(); ++i) {
+      for (size_t i : drain_order) {
         raw_readers[i]->drain([&](const RawReader::Entry& e) {
           TopicCount& c = counts[i];
           RawHeader h;
@@ -161,8 +172,10 @@ int main(int argc, char** argv) {
             }
           }
           ++c.received;
-          if (!writer_failed && !writer.write_message(c.channel, static_cast<uint32_t>(h.seq), e.receive_ns, e.source_ns,
-                                                      e.sample.bytes.data(), e.sample.size)) {
+          if (!feed(topics_all[i].spec, e.sample.bytes.data(), e.sample.size)) ++undecodable;
+          if (recorded_here[i] && !writer_failed &&
+              !writer.write_message(c.channel, static_cast<uint32_t>(h.seq), e.receive_ns, e.source_ns, e.sample.bytes.data(),
+                                    e.sample.size)) {
             writer_failed = true;
             spdlog::error("recording stopped: {} (metrics and summary continue)", writer.error());
           }
@@ -170,8 +183,6 @@ int main(int argc, char** argv) {
       }
     };
 
-    recorder::FlightCollector flight;
-    flight.configure(p);
     PeriodicLoop loop(200.0);
     node.set_loop(&loop);
     node.set_status_line([&] {
@@ -185,14 +196,6 @@ int main(int argc, char** argv) {
     node.start();
     spdlog::info("recording; summary goes to {}/summary.json", out_dir);
     loop.run(g_stop, [&](int64_t) {
-      // Order within a tick: what the metrics align against first.
-      ref->drain([&](const Reference& r, int64_t) { flight.on(r); });
-      sp->drain([&](const AttitudeSetpoint& x, int64_t) { flight.on(x); });
-      cmd->drain([&](const ActuatorCmd& c, int64_t) { flight.on(c); });
-      truth->drain([&](const TrueState& x, int64_t) { flight.on(x); });
-      est->drain([&](const DisturbanceEstimate& e, int64_t) { flight.on(e); });
-      health->drain([&](const Health& h, int64_t) { flight.on(h); });
-      status->drain([](const ControlStatus&, int64_t) {});
       drain_raw();
       node.set_sim_time(flight.sim_time());
     });
@@ -200,33 +203,28 @@ int main(int argc, char** argv) {
     drain_raw();
     if (mcap) {
       std::map<std::string, std::string> md;
-      for (size_t i = 0; i < wanted.size(); ++i) {
-        md[std::string(wanted[i].spec->name) + ".received"] = std::to_string(counts[i].received);
-        md[std::string(wanted[i].spec->name) + ".lost"] = std::to_string(counts[i].lost);
-        md[std::string(wanted[i].spec->name) + ".dropped_by_recorder"] = std::to_string(raw_readers[i]->dropped());
+      for (size_t i = 0; i < topics_all.size(); ++i) {
+        if (!recorded_here[i]) continue;
+        md[std::string(topics_all[i].spec->name) + ".received"] = std::to_string(counts[i].received);
+        md[std::string(topics_all[i].spec->name) + ".lost"] = std::to_string(counts[i].lost);
+        md[std::string(topics_all[i].spec->name) + ".dropped_by_recorder"] = std::to_string(raw_readers[i]->dropped());
       }
       writer.add_metadata("recorder_counts", md);
       writer.add_metadata("run", {{"scenario", p.scenario.name}, {"controller", p.controller.attitude},
                                   {"form", p.controller.form}, {"mode", "distributed"},
                                   {"profile", profile_to_yaml(p)}});
-      raw_readers.clear();
       if (!writer.close()) spdlog::error("recording.mcap: {}", writer.error());
       else spdlog::info("wrote {}/recording.mcap: {} messages, {:.1f} MB", out_dir, writer.message_count(), writer.bytes_written() / 1e6);
     }
 
     // ---- summary.json -------------------------------------------------------------
     std::map<std::string, recorder::TopicCounts> topic_counts;
-    if (mcap) {
-      for (size_t i = 0; i < wanted.size(); ++i) topic_counts[wanted[i].spec->name] = {counts[i].received, counts[i].lost};
-    } else {
-      auto put = [&](const auto& r) { topic_counts[r->topic_name()] = {r->received(), r->lost()}; };
-      put(truth); put(meas); put(imu); put(est); put(ref); put(sp); put(cmd); put(health);
-    }
+    for (size_t i = 0; i < topics_all.size(); ++i) topic_counts[topics_all[i].spec->name] = {counts[i].received, counts[i].lost};
+    if (undecodable) spdlog::warn("{} samples could not be decoded for the live metrics", undecodable);
+    raw_readers.clear();
     sim::make_directories(out_dir);
     sim::write_text_file(out_dir + "/summary.json", flight.summary_json("distributed", topic_counts));
     spdlog::info("wrote {}/summary.json (verdict {})", out_dir, flight.metrics().verdict);
-    rt.destroy(truth); rt.destroy(meas); rt.destroy(imu); rt.destroy(est); rt.destroy(ref);
-    rt.destroy(sp); rt.destroy(cmd); rt.destroy(health); rt.destroy(status);
     return 0;
   });
 }
