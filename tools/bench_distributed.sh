@@ -1,22 +1,26 @@
 #!/usr/bin/env bash
 # Distributed-stack benchmark (issue: the distributed system). For each
-# trigger mode of the 1 kHz chain (input-triggered and timer-triggered) it
-# flies figure8 across all processes for --seconds (default 60, the scenario
-# is stretched to that length) and reports per component: achieved rate, loop
-# period error p50/p99/max, deadline misses; per topic: one-way latency; the
-# end-to-end sense->actuate latency; CPU % and RSS per process; and the
-# distributed penalty (distributed RMSE / quadsim RMSE on the same profile).
+# variant -- input: input-triggered 1 kHz chain (the default), timer:
+# timer-triggered chain, unpinned: input-triggered without runtime.cpus
+# pinning -- it flies figure8 across all processes for --seconds (default 60,
+# the scenario is stretched to that length) and reports per component:
+# achieved rate, loop period error p50/p99/max, deadline misses; per topic:
+# one-way latency; the end-to-end sense->actuate latency; CPU % and RSS per
+# process; and the distributed penalty (distributed RMSE / quadsim RMSE on the
+# same profile). CPU: on-CPU time of every thread (/proc/PID/task/*/schedstat,
+# ns) over consecutive 10 s windows of the flight; the median window is
+# reported (this shared VM's load varies from minute to minute).
 # Prints tables, writes JSON (--json FILE, default bench_distributed.json).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$root/deploy/lib.sh"
-seconds=60 json="bench_distributed.json" modes="input timer"
+seconds=60 json="bench_distributed.json" modes="input timer unpinned"
 while [ $# -gt 0 ]; do
   case "$1" in
     --seconds) seconds="$2"; shift 2 ;;
     --json) json="$2"; shift 2 ;;
     --modes) modes="$2"; shift 2 ;;
-    -h|--help) sed -n '2,10p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,14p' "$0"; exit 0 ;;
     *) echo "bench_distributed.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
 done
@@ -24,28 +28,45 @@ done
 "$root/tools/build.sh" >/dev/null
 bin="${BUILD_DIR:-$root/build}"
 work=$(mktemp -d /tmp/quad_bench.XXXXXX)
-trap '"$root/deploy/down.sh" "$work/input" >/dev/null 2>&1 || true; "$root/deploy/down.sh" "$work/timer" >/dev/null 2>&1 || true' EXIT
+trap 'for m in $modes; do "$root/deploy/down.sh" "$work/$m" >/dev/null 2>&1 || true; done' EXIT
 profile="$root/deploy/profiles/default.yaml"
+# Sum of on-CPU ns of every thread of every process of a run folder.
+cpu_ns() {
+  local total=0 f t v
+  for f in "$1"/pids/*.pid; do
+    for t in /proc/"$(cat "$f")"/task/*/schedstat; do
+      read -r v _ < "$t" 2>/dev/null || continue
+      echo "$(basename "$f" .pid) $v"
+    done
+  done | awk '{s[$1] += $2} END {for (k in s) printf "%s %d\n", k, s[k]}'
+}
 for mode in $modes; do
   out="$work/$mode"
-  "$root/deploy/up.sh" --profile "$profile" --out "$out" --duration "$seconds" --set "runtime.trigger=$mode" \
+  case "$mode" in
+    input) sets=(--set runtime.trigger=input) ;;
+    timer) sets=(--set runtime.trigger=timer) ;;
+    unpinned) sets=(--set runtime.trigger=input --set runtime.cpus=none) ;;
+    *) echo "bench_distributed.sh: unknown mode '$mode' (input, timer, unpinned)" >&2; exit 2 ;;
+  esac
+  "$root/deploy/up.sh" --profile "$profile" --out "$out" --duration "$seconds" "${sets[@]}" \
       --set "scenario.window_s=[10,$seconds]" >/dev/null
-  ticks0=$(getconf CLK_TCK)
-  start=$(date +%s.%N)
-  sleep "$seconds"; sleep 3
-  # CPU and RSS per process from /proc, before stopping.
-  : > "$out/cpu.txt"
-  for f in "$out"/pids/*.pid; do
-    pid=$(cat "$f"); name=$(basename "$f" .pid)
-    if alive "$pid"; then
-      read -r -a st < "/proc/$pid/stat"
-      # utime + stime (fields 14, 15) and start time (22) in clock ticks
-      up=$(awk '{print $1}' /proc/uptime)
-      echo "$name ${st[13]} ${st[14]} ${st[21]} $up $ticks0 $(awk '/VmRSS/ {print $2}' "/proc/$pid/status")" >> "$out/cpu.txt"
-    fi
+  sleep 10  # start-up and take-off
+  : > "$out/cpu_windows.txt"
+  windows=$(( (seconds - 15) / 10 ))
+  [ "$windows" -ge 1 ] || windows=1
+  for w in $(seq "$windows"); do
+    t0=$(date +%s%N); cpu_ns "$out" > "$out/cpu0.txt"
+    sleep 10
+    t1=$(date +%s%N); cpu_ns "$out" > "$out/cpu1.txt"
+    join "$out/cpu0.txt" "$out/cpu1.txt" | awk -v w="$w" -v dt=$(( t1 - t0 )) '{printf "%d %s %.2f\n", w, $1, 100.0 * ($3 - $2) / dt}' >> "$out/cpu_windows.txt"
   done
+  : > "$out/rss.txt"
+  for f in "$out"/pids/*.pid; do
+    pid=$(cat "$f"); alive "$pid" && echo "$(basename "$f" .pid) $(awk '/VmRSS/ {print $2}' "/proc/$pid/status")" >> "$out/rss.txt"
+  done
+  while alive "$(cat "$out/pids/plant.pid")"; do sleep 1; done  # --duration ends the run
   "$root/deploy/down.sh" "$out" >/dev/null
-  "$bin/quadsim" --profile "$profile" --duration "$seconds" --set "scenario.window_s=[10,$seconds]" --set "runtime.trigger=$mode" \
+  "$bin/quadsim" --profile "$profile" --duration "$seconds" --set "scenario.window_s=[10,$seconds]" --set "runtime.trigger=$([ "$mode" = timer ] && echo timer || echo input)" \
       --out "$out/inprocess" >/dev/null || true
 done
 python3 - "$work" "$json" $modes <<'PY'
@@ -55,22 +76,25 @@ res = {}
 for mode in modes:
     d = json.load(open(f"{work}/{mode}/summary.json")); q = json.load(open(f"{work}/{mode}/inprocess/summary.json"))
     norm = lambda s: math.sqrt(sum(v * v for v in s["tracking"]["rmse_m"].values()))
-    procs = {}
-    total_cpu = 0.0
-    for line in open(f"{work}/{mode}/cpu.txt"):
-        name, ut, stt, start, up, hz, rss = line.split()
-        life = float(up) - int(start) / int(hz)
-        cpu = 100.0 * (int(ut) + int(stt)) / int(hz) / life if life > 0 else 0.0
-        procs[name] = {"cpu_percent": round(cpu, 1), "rss_kb": int(rss)}
-        total_cpu += cpu
+    windows = {}
+    for line in open(f"{work}/{mode}/cpu_windows.txt"):
+        w, name, pct = line.split()
+        windows.setdefault(int(w), {})[name] = float(pct)
+    totals = sorted((sum(v.values()), w) for w, v in windows.items())
+    median_w = totals[len(totals) // 2][1]
+    rss = dict(l.split() for l in open(f"{work}/{mode}/rss.txt"))
+    procs = {name: {"cpu_percent": round(pct, 1), "rss_kb": int(rss.get(name, 0))} for name, pct in windows[median_w].items()}
+    total_cpu = sum(windows[median_w].values())
     res[mode] = {"timing": d.get("timing", {}), "latency_us": d.get("latency_us", {}), "e2e_latency_us": d.get("e2e_latency_us"),
                  "processes": procs, "stack_cpu_percent_of_one_core": round(total_cpu, 1),
+                 "stack_cpu_windows_percent": [round(t, 1) for t, _ in totals],
                  "rmse_distributed_m": norm(d), "rmse_inprocess_m": norm(q), "distributed_penalty": norm(d) / norm(q),
                  "verdict": d["verdict"], "recorder": d.get("recorder", {})}
 json.dump(res, open(out, "w"), indent=2)
 for mode, r in res.items():
-    print(f"\n=== 1 kHz chain {mode}-triggered: figure8, verdict {r['verdict']}, distributed penalty {r['distributed_penalty']:.2f} "
-          f"({1e3*r['rmse_distributed_m']:.2f} mm vs {1e3*r['rmse_inprocess_m']:.2f} mm), stack CPU {r['stack_cpu_percent_of_one_core']:.0f} % of one core")
+    print(f"\n=== {mode}: figure8, verdict {r['verdict']}, distributed penalty {r['distributed_penalty']:.2f} "
+          f"({1e3*r['rmse_distributed_m']:.2f} mm vs {1e3*r['rmse_inprocess_m']:.2f} mm), stack CPU {r['stack_cpu_percent_of_one_core']:.0f} % of one core "
+          f"(median of 10 s windows {r['stack_cpu_windows_percent']})")
     print("%-11s %8s %9s %9s %9s %8s %7s %8s" % ("component", "rate_Hz", "perr_p50", "perr_p99", "perr_max", "dl_miss", "cpu_%", "rss_MB"))
     for name, t in r["timing"].items():
         pe = t["period_error_us"]; p = r["processes"].get(name, {})

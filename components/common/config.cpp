@@ -1,5 +1,7 @@
 #include "config.hpp"
 
+#include "cpu_list.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -241,6 +243,16 @@ const Registry& registry() {
     add_bool(r, "runtime.realtime", [](P& p) -> bool& { return p.runtime.realtime; });
     add_int(r, "runtime.rt_priority", [](P& p) -> int& { return p.runtime.rt_priority; }, 1, 99, "-");
     add_string(r, "runtime.trigger", [](P& p) -> std::string& { return p.runtime.trigger; }, {"timer", "input"});
+    r["runtime.cpus"] = KeyBinding{"-", "none | last | CPU list (0,2-3)",
+                                   [](P& p, const YAML::Node& n, const std::string& k) {
+                                     if (!n.IsScalar()) fail(k, "expected a CPU list");
+                                     const std::string s = n.as<std::string>();
+                                     CpuSpec spec;
+                                     std::string why;
+                                     if (!parse_cpu_spec(s, &spec, &why)) fail(k, why);
+                                     p.runtime.cpus = s;
+                                   },
+                                   [](const P& p, YAML::Emitter& e) { e << p.runtime.cpus; }};
     add_string(r, "runtime.instance", [](P& p) -> std::string& { return p.runtime.instance; }, {});
     add_int(r, "runtime.ownership_strength", [](P& p) -> int& { return p.runtime.ownership_strength; }, 0, 1000000, "-");
     r["seed"] = KeyBinding{"-", "[0, 2^32)",

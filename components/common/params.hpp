@@ -145,6 +145,11 @@ struct RuntimeParams {
   std::string participant_profile = "quad_participant";
   bool realtime = false;              // SCHED_FIFO + mlockall
   int rt_priority = 80;
+  // CPU affinity of every thread of a node (components/common/cpu_list.hpp):
+  // "" none, "last", or a list. Keeping the whole stack on one CPU makes every
+  // hand-over between processes a same-CPU wake-up, no inter-processor
+  // interrupt: on this 2-vCPU VM that cut the stack's CPU by ~20 % (README).
+  std::string cpus;
   std::string trigger = "input";      // input | timer: how the 1 kHz chain after the plant is paced
   std::string instance;               // controller instance name
   int ownership_strength = 10;

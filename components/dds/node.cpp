@@ -152,16 +152,36 @@ bool Node::stop_requested() const {
 
 void Node::start() { housekeeping_ = std::thread([this] { housekeeping(); }); }
 
+void Node::pin_to_cpus() {
+  std::string pinned;
+  const std::string warning = apply_cpu_affinity(options_.profile.runtime.cpus, &pinned);
+  if (!warning.empty()) spdlog::warn("{}", warning);
+  if (!pinned.empty()) spdlog::info("pinned to CPU {}", pinned);
+}
+
 void Node::housekeeping() {
   const int64_t period = static_cast<int64_t>(1e9 / options_.profile.rates.health_hz);
   int64_t next = monotonic_ns() + period;
   std::vector<uint64_t> last_missed(inputs_.size(), 0);
   uint64_t last_events = 0, status_ticks = 0;
+  // runtime.cpus is applied once every input has delivered (or after 3 s):
+  // start-up of all processes at once (participants, discovery, matching,
+  // shared-memory segments) squeezed onto one CPU stalled every loop for ~1 s.
+  bool pinned = options_.profile.runtime.cpus.empty() || options_.profile.runtime.cpus == "none";
+  const int64_t pin_by_ns = monotonic_ns() + 3'000'000'000LL;
   while (!housekeeping_stop_.load()) {
     const timespec ts = to_timespec(next);
     clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
     next += period;
     if (stop_requested()) g_stop.store(true);  // --duration elapsed
+    if (!pinned) {
+      bool inputs_live = true;
+      for (const auto& in : inputs_) inputs_live = inputs_live && in.received() > 0;
+      if (inputs_live || monotonic_ns() >= pin_by_ns) {
+        pin_to_cpus();
+        pinned = true;
+      }
+    }
     for (size_t i = 0; i < inputs_.size(); ++i) {
       const uint64_t m = inputs_[i].deadline_missed();
       if (m > last_missed[i] && inputs_[i].received() > 0)

@@ -88,6 +88,7 @@ class Node {
 
  private:
   void housekeeping();
+  void pin_to_cpus();
   void publish_health();
   std::string summary() const;
 

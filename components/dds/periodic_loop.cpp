@@ -1,10 +1,15 @@
 #include "periodic_loop.hpp"
 
+#include <dirent.h>
 #include <sched.h>
 #include <sys/mman.h>
 
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
+#include <vector>
+
+#include "common/cpu_list.hpp"
 
 namespace quad::dds {
 
@@ -19,6 +24,50 @@ std::string apply_realtime(const RealtimeOptions& options) {
     warning += std::string("SCHED_FIFO ") + std::to_string(options.priority) + " not permitted (" +
                std::strerror(errno) + "), running SCHED_OTHER";
   return warning;
+}
+
+std::string apply_cpu_affinity(const std::string& spec_text, std::string* applied) {
+  applied->clear();
+  CpuSpec spec;
+  std::string why;
+  if (!parse_cpu_spec(spec_text, &spec, &why)) return "runtime.cpus " + why;
+  if (spec.none) return "";
+  cpu_set_t allowed;
+  CPU_ZERO(&allowed);
+  if (sched_getaffinity(0, sizeof allowed, &allowed) != 0)
+    return std::string("runtime.cpus: sched_getaffinity failed (") + std::strerror(errno) + "), not pinned";
+  std::vector<int> chosen;
+  if (spec.last) {
+    for (int c = CPU_SETSIZE - 1; c >= 0; --c) if (CPU_ISSET(c, &allowed)) { chosen.push_back(c); break; }
+  } else {
+    for (int c : spec.cpus) if (c < CPU_SETSIZE && CPU_ISSET(c, &allowed)) chosen.push_back(c);
+  }
+  if (chosen.empty()) return "runtime.cpus '" + spec_text + "': none of these CPUs is available here, not pinned";
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  for (int c : chosen) {
+    CPU_SET(c, &set);
+    *applied += (applied->empty() ? "" : ",") + std::to_string(c);
+  }
+  // Every thread of the process: those the DDS library has started already,
+  // and (through the caller's mask) those started later.
+  int failed = 0, first_errno = 0;
+  if (DIR* tasks = opendir("/proc/self/task")) {
+    while (dirent* e = readdir(tasks)) {
+      if (e->d_name[0] < '0' || e->d_name[0] > '9') continue;
+      if (sched_setaffinity(static_cast<pid_t>(std::atol(e->d_name)), sizeof set, &set) != 0) {
+        if (!failed++) first_errno = errno;
+      }
+    }
+    closedir(tasks);
+  }
+  if (sched_setaffinity(0, sizeof set, &set) != 0) {
+    applied->clear();
+    return std::string("runtime.cpus: sched_setaffinity failed (") + std::strerror(errno) + "), not pinned";
+  }
+  if (failed)
+    return "runtime.cpus: " + std::to_string(failed) + " thread(s) could not be pinned (" + std::strerror(first_errno) + ")";
+  return "";
 }
 
 void PeriodicLoop::record(int64_t start_ns, int64_t end_ns, uint64_t ticks) {

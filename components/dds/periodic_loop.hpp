@@ -20,6 +20,10 @@ struct RealtimeOptions {
 // Applies SCHED_FIFO/mlockall to the calling thread; returns a warning text
 // when not permitted (empty on success or when disabled).
 std::string apply_realtime(const RealtimeOptions& options);
+// Pins every thread of the process (and so the threads started later) to the
+// CPUs of a runtime.cpus spec (common/cpu_list.hpp). Returns a warning (empty
+// when fine); *applied is the CPU list used (empty: not pinned).
+std::string apply_cpu_affinity(const std::string& spec, std::string* applied);
 
 struct LoopStats {
   HistogramStats period_error;  // |actual period - nominal| [us]

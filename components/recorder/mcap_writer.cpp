@@ -58,6 +58,7 @@ uint32_t crc32_update(uint32_t crc, const uint8_t* data, size_t size) {
 
 McapWriter::~McapWriter() {
   if (file_) std::fclose(file_);
+  if (zstd_) ZSTD_freeCCtx(static_cast<ZSTD_CCtx*>(zstd_));
 }
 
 bool McapWriter::write_raw(const void* data, size_t size) {
@@ -71,9 +72,21 @@ bool McapWriter::write_raw(const void* data, size_t size) {
 }
 
 bool McapWriter::write_record(uint8_t opcode, const std::string& body) {
-  const std::string r = record(opcode, body);
-  data_crc_ = crc32_update(data_crc_, reinterpret_cast<const uint8_t*>(r.data()), r.size());
-  return write_raw(r.data(), r.size());
+  return write_record_parts(opcode, body.data(), body.size(), nullptr, 0);
+}
+
+// A record whose body is head + tail, written in place (a chunk's compressed
+// bytes are not copied into a record string first).
+bool McapWriter::write_record_parts(uint8_t opcode, const char* head, size_t head_size, const char* tail, size_t tail_size) {
+  std::string prefix;
+  put_u8(prefix, opcode);
+  put_u64(prefix, head_size + tail_size);
+  for (const auto& [data, size] : {std::pair<const char*, size_t>{prefix.data(), prefix.size()}, {head, head_size}, {tail, tail_size}}) {
+    if (size == 0) continue;
+    data_crc_ = crc32_update(data_crc_, reinterpret_cast<const uint8_t*>(data), size);
+    if (!write_raw(data, size)) return false;
+  }
+  return true;
 }
 
 bool McapWriter::open(const std::string& path, const std::string& compression, size_t chunk_bytes, std::string* error) {
@@ -132,6 +145,7 @@ bool McapWriter::write_message(uint16_t channel, uint32_t seq, uint64_t log_time
   put_u64(chunk_, log_time);
   put_u64(chunk_, publish_time);
   chunk_.append(reinterpret_cast<const char*>(data), size);
+  if (!compress_pending(false)) return false;
   chunk_start_ = std::min(chunk_start_, log_time);
   chunk_end_ = std::max(chunk_end_, log_time);
   start_time_ = std::min(start_time_, log_time);
@@ -143,32 +157,52 @@ bool McapWriter::write_message(uint16_t channel, uint32_t seq, uint64_t log_time
   return true;
 }
 
+// The chunk is compressed (and its CRC computed) as messages arrive, a few kB
+// per recorder tick: compressing a whole 1 MB chunk at once was a ~5-10 ms
+// burst of CPU that delayed the plant's ticks on a shared CPU past its
+// catch-up limit. Buffers and the zstd context are kept across chunks.
+bool McapWriter::compress_pending(bool end_of_chunk) {
+  const char* fresh = chunk_.data() + fed_;
+  const size_t fresh_size = chunk_.size() - fed_;
+  chunk_crc_ = crc32_update(chunk_crc_, reinterpret_cast<const uint8_t*>(fresh), fresh_size);
+  fed_ = chunk_.size();
+  if (compression_ != "zstd") return true;
+  if (!zstd_) {
+    zstd_ = ZSTD_createCCtx();
+    if (!zstd_) { error_ = "zstd: cannot create a compression context"; return false; }
+    ZSTD_CCtx_setParameter(static_cast<ZSTD_CCtx*>(zstd_), ZSTD_c_compressionLevel, 1);
+  }
+  if (compressed_.size() < ZSTD_compressBound(chunk_bytes_) + 4096) compressed_.resize(ZSTD_compressBound(chunk_bytes_) + 4096);
+  ZSTD_inBuffer in{fresh, fresh_size, 0};
+  while (true) {
+    if (compressed_size_ + ZSTD_CStreamOutSize() > compressed_.size()) compressed_.resize(compressed_.size() * 2);  // rare
+    ZSTD_outBuffer out{compressed_.data(), compressed_.size(), compressed_size_};
+    const size_t left = ZSTD_compressStream2(static_cast<ZSTD_CCtx*>(zstd_), &out, &in, end_of_chunk ? ZSTD_e_end : ZSTD_e_continue);
+    if (ZSTD_isError(left)) { error_ = std::string("zstd: ") + ZSTD_getErrorName(left); return false; }
+    compressed_size_ = out.pos;
+    if (end_of_chunk ? left == 0 : in.pos == in.size) return true;
+  }
+}
+
 bool McapWriter::flush_chunk() {
   if (chunk_.empty()) return ok();
-  std::string payload;
-  if (compression_ == "zstd") {
-    payload.resize(ZSTD_compressBound(chunk_.size()));
-    const size_t n = ZSTD_compress(payload.data(), payload.size(), chunk_.data(), chunk_.size(), 3);
-    if (ZSTD_isError(n)) { error_ = std::string("zstd: ") + ZSTD_getErrorName(n); return false; }
-    payload.resize(n);
-  } else {
-    payload = chunk_;
-  }
+  if (!compress_pending(true)) return false;
+  const char* payload_data = compression_ == "zstd" ? compressed_.data() : chunk_.data();
+  const size_t payload_size = compression_ == "zstd" ? compressed_size_ : chunk_.size();
   std::string b;
   put_u64(b, chunk_start_);
   put_u64(b, chunk_end_);
   put_u64(b, chunk_.size());
-  put_u32(b, crc32_update(0, reinterpret_cast<const uint8_t*>(chunk_.data()), chunk_.size()));
+  put_u32(b, chunk_crc_);
   put_str(b, compression_);
-  put_u64(b, payload.size());
-  b += payload;
+  put_u64(b, payload_size);
   ChunkIndex ci{};
   ci.start_time = chunk_start_;
   ci.end_time = chunk_end_;
   ci.offset = offset_;
-  ci.compressed_size = payload.size();
+  ci.compressed_size = payload_size;
   ci.uncompressed_size = chunk_.size();
-  write_record(kChunk, b);
+  if (!write_record_parts(kChunk, b.data(), b.size(), payload_data, payload_size)) return false;
   ci.length = offset_ - ci.offset;
   const uint64_t index_start = offset_;
   for (const auto& [channel, entries] : chunk_message_index_) {
@@ -182,6 +216,9 @@ bool McapWriter::flush_chunk() {
   ci.message_index_length = offset_ - index_start;
   chunk_indexes_.push_back(ci);
   chunk_.clear();
+  fed_ = 0;
+  compressed_size_ = 0;
+  chunk_crc_ = 0;
   chunk_message_index_.clear();
   chunk_start_ = UINT64_MAX;
   chunk_end_ = 0;

@@ -44,6 +44,7 @@ class McapWriter {
   bool flush_chunk();
   bool write_raw(const void* data, size_t size);
   bool write_record(uint8_t opcode, const std::string& body);
+  bool write_record_parts(uint8_t opcode, const char* head, size_t head_size, const char* tail, size_t tail_size);
 
   FILE* file_ = nullptr;
   std::string compression_, error_;
@@ -56,6 +57,12 @@ class McapWriter {
   std::vector<std::pair<std::string, std::map<std::string, std::string>>> pending_metadata_;
   // Current chunk
   std::string chunk_;
+  std::string compressed_;      // the chunk compressed so far (capacity kept across chunks)
+  size_t compressed_size_ = 0;  // bytes of compressed_ in use
+  size_t fed_ = 0;              // bytes of chunk_ compressed and CRC'd so far
+  uint32_t chunk_crc_ = 0;      // CRC-32 of chunk_ so far
+  void* zstd_ = nullptr;        // ZSTD_CCtx, kept across chunks
+  bool compress_pending(bool end_of_chunk);
   uint64_t chunk_start_ = UINT64_MAX, chunk_end_ = 0;
   std::map<uint16_t, std::vector<std::pair<uint64_t, uint64_t>>> chunk_message_index_;  // channel -> (time, offset)
   // Statistics

@@ -19,3 +19,7 @@ rates:
   position_hz: 200
   trajectory_hz: 100
 seed: 1
+runtime:
+  # Every process of the stack on one CPU (the last one): process-to-process
+  # hand-overs become same-CPU wake-ups (README, "CPU affinity").
+  cpus: last

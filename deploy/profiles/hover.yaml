@@ -3,3 +3,7 @@ scenario:
   name: hover
   duration_s: 20
   window_s: [10, 20]
+runtime:
+  # Every process of the stack on one CPU (the last one): process-to-process
+  # hand-overs become same-CPU wake-ups (README, "CPU affinity").
+  cpus: last

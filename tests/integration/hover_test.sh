@@ -9,6 +9,14 @@ sleep 7
 sleep 8
 "$bin/quadctl" status --domain "$domain" --json --seconds 3 > "$run/s2.json"
 for f in "$run"/pids/*.pid; do alive "$(cat "$f")" || fail "$(basename "$f" .pid) died"; done
+# runtime.cpus=last (hover.yaml): every thread of every process, the DDS
+# library's included, is allowed on the last CPU only.
+last_cpu=$(( $(nproc) - 1 ))
+for f in "$run"/pids/*.pid; do
+  allowed=$(cat /proc/"$(cat "$f")"/task/*/status 2>/dev/null | awk '/Cpus_allowed_list/ {print $2}' | sort -u | tr '\n' ' ')
+  [ "$allowed" = "$last_cpu " ] || fail "$(basename "$f" .pid): threads allowed on CPUs '$allowed', expected '$last_cpu'"
+done
+echo "ok   every thread pinned to CPU $last_cpu"
 "$root/deploy/down.sh" "$run" >/dev/null
 python3 - "$run" <<'PY'
 import json, sys

@@ -3,6 +3,7 @@
 #include <fstream>
 
 #include "common/config.hpp"
+#include "common/cpu_list.hpp"
 
 using namespace quad;
 
@@ -54,4 +55,29 @@ TEST_CASE("profile files: nested keys load, malformed and missing files fail cle
   CHECK(q.gains.position.tau1 == Approx(42));
   CHECK(q.scenario.name == "square");
   for (auto f : {good, bad, unknown, dump}) std::remove(f.c_str());
+}
+
+TEST_CASE("runtime.cpus: none, last, lists and ranges; malformed lists name the key") {
+  CpuSpec s;
+  std::string why;
+  REQUIRE(parse_cpu_spec("", &s, &why));
+  CHECK(s.none);
+  REQUIRE(parse_cpu_spec("none", &s, &why));
+  CHECK(s.none);
+  REQUIRE(parse_cpu_spec("last", &s, &why));
+  CHECK((!s.none && s.last && s.cpus.empty()));
+  REQUIRE(parse_cpu_spec("3,0-1,1", &s, &why));
+  CHECK(s.cpus == std::vector<int>{0, 1, 3});
+  for (const char* bad : {"1,", "a", "2-1", "-1", "1;2", "0-99999", ","}) {
+    INFO(bad);
+    CHECK_FALSE(parse_cpu_spec(bad, &s, &why));
+    CHECK_THAT(why, Catch::Contains(bad));
+  }
+  CHECK(load_profile("", {"runtime.cpus=0-1"}).runtime.cpus == "0-1");
+  try {
+    load_profile("", {"runtime.cpus=1,x"});
+    FAIL("accepted a malformed CPU list");
+  } catch (const ConfigError& e) {
+    CHECK_THAT(std::string(e.what()), Catch::Contains("runtime.cpus"));
+  }
 }
