@@ -38,7 +38,7 @@ cpu_ns() {
       read -r v _ < "$t" 2>/dev/null || continue
       echo "$(basename "$f" .pid) $v"
     done
-  done | awk '{s[$1] += $2} END {for (k in s) printf "%s %d\n", k, s[k]}'
+  done | awk '{s[$1] += $2} END {for (k in s) printf "%s %.0f\n", k, s[k]}' | sort
 }
 for mode in $modes; do
   out="$work/$mode"
@@ -50,6 +50,7 @@ for mode in $modes; do
   esac
   "$root/deploy/up.sh" --profile "$profile" --out "$out" --duration "$seconds" "${sets[@]}" \
       --set "scenario.window_s=[10,$seconds]" >/dev/null
+  started=$(date +%s)
   sleep 10  # start-up and take-off
   : > "$out/cpu_windows.txt"
   windows=$(( (seconds - 15) / 10 ))
@@ -64,7 +65,8 @@ for mode in $modes; do
   for f in "$out"/pids/*.pid; do
     pid=$(cat "$f"); alive "$pid" && echo "$(basename "$f" .pid) $(awk '/VmRSS/ {print $2}' "/proc/$pid/status")" >> "$out/rss.txt"
   done
-  while alive "$(cat "$out/pids/plant.pid")"; do sleep 1; done  # --duration ends the run
+  left=$(( started + seconds + 3 - $(date +%s) ))
+  [ "$left" -gt 0 ] && sleep "$left"  # the scenario's end
   "$root/deploy/down.sh" "$out" >/dev/null
   "$bin/quadsim" --profile "$profile" --duration "$seconds" --set "scenario.window_s=[10,$seconds]" --set "runtime.trigger=$([ "$mode" = timer ] && echo timer || echo input)" \
       --out "$out/inprocess" >/dev/null || true
