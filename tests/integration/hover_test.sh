@@ -4,10 +4,13 @@
 # plant and the attitude controller in steady state.
 source "$(dirname "$0")/lib.sh"
 "$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$run" --domain "$domain" --duration 20
-sleep 7
-"$bin/quadctl" status --domain "$domain" --json --seconds 3 > "$run/s1.json"
-sleep 8
-"$bin/quadctl" status --domain "$domain" --json --seconds 3 > "$run/s2.json"
+# quadctl is a new participant each time: 5 s windows leave room for its
+# discovery by a stack that shares one CPU (runtime.cpus=last); both windows
+# end before the 20 s flight does.
+sleep 5
+"$bin/quadctl" status --domain "$domain" --json --seconds 5 > "$run/s1.json"
+sleep 3
+"$bin/quadctl" status --domain "$domain" --json --seconds 5 > "$run/s2.json"
 for f in "$run"/pids/*.pid; do alive "$(cat "$f")" || fail "$(basename "$f" .pid) died"; done
 # runtime.cpus=last (hover.yaml): every thread of every process, the DDS
 # library's included, is allowed on the last CPU only.
