@@ -48,10 +48,11 @@ class RawType : public fdds::TopicDataType {
   void* createData() override { auto* s = new RawSample; s->bytes.resize(m_typeSize); return s; }
   void deleteData(void* data) override { delete static_cast<RawSample*>(data); }
   bool getKey(void*, eprosima::fastrtps::rtps::InstanceHandle_t*, bool) override { return false; }
-  // Bounded (max_size) like the IDL types: lets the writers deliver to the
-  // recorder by data-sharing as they do to every other reader, instead of one
-  // UDP datagram per sample and recorder.
-  bool is_bounded() const override { return true; }
+  // Not declared bounded on purpose: that would let the recorder receive by
+  // data-sharing (cheaper than one UDP datagram per sample), but a writer
+  // killed with -9 while holding its segment's lock made the recorder's
+  // data-sharing thread throw boost's "owner died" mutex timeout and abort
+  // (seen in failsafe_test). The recorder must survive any writer's death.
 };
 
 // The header fields every sample starts with, read from the CDR bytes
