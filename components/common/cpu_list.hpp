@@ -1,7 +1,7 @@
 // CPU affinity specifications ("runtime.cpus"): "" or "none" (no pinning), "last" (the
 // highest CPU the process may use), or a list like "1", "0,2" or "0-3". Pure
-// parsing here; components/dds applies it to the process before any thread
-// (the DDS library's included) is created.
+// parsing here; components/dds (apply_cpu_affinity) pins every thread of a
+// node with it once the node's inputs are live.
 #pragma once
 #include <string>
 #include <vector>

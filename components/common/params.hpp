@@ -148,7 +148,7 @@ struct RuntimeParams {
   // CPU affinity of every thread of a node (components/common/cpu_list.hpp):
   // "" none, "last", or a list. Keeping the whole stack on one CPU makes every
   // hand-over between processes a same-CPU wake-up, no inter-processor
-  // interrupt: on this 2-vCPU VM that cut the stack's CPU by ~20 % (README).
+  // interrupt (figures in README, "CPU affinity").
   std::string cpus;
   std::string trigger = "input";      // input | timer: how the 1 kHz chain after the plant is paced
   std::string instance;               // controller instance name

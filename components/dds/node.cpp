@@ -167,7 +167,7 @@ void Node::housekeeping() {
   // runtime.cpus is applied once every input has delivered (or after 3 s):
   // start-up of all processes at once (participants, discovery, matching,
   // shared-memory segments) squeezed onto one CPU stalled every loop for ~1 s.
-  bool pinned = options_.profile.runtime.cpus.empty() || options_.profile.runtime.cpus == "none";
+  bool pinned = false;  // for runtime.cpus=none pinning is a no-op
   const int64_t pin_by_ns = monotonic_ns() + 3'000'000'000LL;
   while (!housekeeping_stop_.load()) {
     const timespec ts = to_timespec(next);

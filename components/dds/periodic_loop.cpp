@@ -49,21 +49,20 @@ std::string apply_cpu_affinity(const std::string& spec_text, std::string* applie
     CPU_SET(c, &set);
     *applied += (applied->empty() ? "" : ",") + std::to_string(c);
   }
-  // Every thread of the process: those the DDS library has started already,
-  // and (through the caller's mask) those started later.
-  int failed = 0, first_errno = 0;
+  // Every thread of the process (the caller among them): those the DDS
+  // library has started already, and, through their masks, those started later.
+  int pinned_threads = 0, failed = 0, first_errno = 0;
   if (DIR* tasks = opendir("/proc/self/task")) {
     while (dirent* e = readdir(tasks)) {
       if (e->d_name[0] < '0' || e->d_name[0] > '9') continue;
-      if (sched_setaffinity(static_cast<pid_t>(std::atol(e->d_name)), sizeof set, &set) != 0) {
-        if (!failed++) first_errno = errno;
-      }
+      if (sched_setaffinity(static_cast<pid_t>(std::atol(e->d_name)), sizeof set, &set) == 0) ++pinned_threads;
+      else if (!failed++) first_errno = errno;
     }
     closedir(tasks);
   }
-  if (sched_setaffinity(0, sizeof set, &set) != 0) {
+  if (pinned_threads == 0) {
     applied->clear();
-    return std::string("runtime.cpus: sched_setaffinity failed (") + std::strerror(errno) + "), not pinned";
+    return std::string("runtime.cpus: sched_setaffinity failed (") + std::strerror(failed ? first_errno : errno) + "), not pinned";
   }
   if (failed)
     return "runtime.cpus: " + std::to_string(failed) + " thread(s) could not be pinned (" + std::strerror(first_errno) + ")";

@@ -92,6 +92,17 @@ bool McapWriter::write_record_parts(uint8_t opcode, const char* head, size_t hea
 bool McapWriter::open(const std::string& path, const std::string& compression, size_t chunk_bytes, std::string* error) {
   compression_ = compression;
   chunk_bytes_ = chunk_bytes;
+  if (compression_ == "zstd") {
+    // Context and output buffer made once, used by every chunk.
+    zstd_ = ZSTD_createCCtx();
+    if (!zstd_) {
+      error_ = "zstd: cannot create a compression context";
+      if (error) *error = error_;
+      return false;
+    }
+    ZSTD_CCtx_setParameter(static_cast<ZSTD_CCtx*>(zstd_), ZSTD_c_compressionLevel, 1);
+    compressed_.resize(ZSTD_compressBound(chunk_bytes_) + ZSTD_CStreamOutSize());
+  }
   file_ = std::fopen(path.c_str(), "wb");
   if (!file_) {
     error_ = "cannot open '" + path + "' for writing: " + std::strerror(errno);
@@ -166,13 +177,7 @@ bool McapWriter::compress_pending(bool end_of_chunk) {
   const size_t fresh_size = chunk_.size() - fed_;
   chunk_crc_ = crc32_update(chunk_crc_, reinterpret_cast<const uint8_t*>(fresh), fresh_size);
   fed_ = chunk_.size();
-  if (compression_ != "zstd") return true;
-  if (!zstd_) {
-    zstd_ = ZSTD_createCCtx();
-    if (!zstd_) { error_ = "zstd: cannot create a compression context"; return false; }
-    ZSTD_CCtx_setParameter(static_cast<ZSTD_CCtx*>(zstd_), ZSTD_c_compressionLevel, 1);
-  }
-  if (compressed_.size() < ZSTD_compressBound(chunk_bytes_) + 4096) compressed_.resize(ZSTD_compressBound(chunk_bytes_) + 4096);
+  if (!zstd_) return true;  // uncompressed chunks
   ZSTD_inBuffer in{fresh, fresh_size, 0};
   while (true) {
     if (compressed_size_ + ZSTD_CStreamOutSize() > compressed_.size()) compressed_.resize(compressed_.size() * 2);  // rare
@@ -187,8 +192,8 @@ bool McapWriter::compress_pending(bool end_of_chunk) {
 bool McapWriter::flush_chunk() {
   if (chunk_.empty()) return ok();
   if (!compress_pending(true)) return false;
-  const char* payload_data = compression_ == "zstd" ? compressed_.data() : chunk_.data();
-  const size_t payload_size = compression_ == "zstd" ? compressed_size_ : chunk_.size();
+  const char* payload_data = zstd_ ? compressed_.data() : chunk_.data();
+  const size_t payload_size = zstd_ ? compressed_size_ : chunk_.size();
   std::string b;
   put_u64(b, chunk_start_);
   put_u64(b, chunk_end_);

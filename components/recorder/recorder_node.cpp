@@ -21,11 +21,10 @@
 using namespace quad;
 using namespace quad::dds;
 
-namespace {
-}  // namespace
-
 // What the recorder stores: every topic of ARCHITECTURE.md section 3 plus the
-// controllers' SHARED diagnostic copies.
+// controllers' SHARED diagnostic copies. The order is the drain order within
+// a recorder tick: first what the live metrics align against (reference,
+// setpoint, command, true state, estimate, health), then the rest.
 struct RecordedTopic {
   const TopicSpec* spec;
   std::string type_name;
@@ -38,18 +37,18 @@ template <typename PubSub> RecordedTopic recorded(const TopicSpec& spec) {
 }
 
 std::vector<RecordedTopic> all_topics() {
-  return {recorded<TrueStatePubSubType>(topics::kTrueState),
+  return {recorded<ReferencePubSubType>(topics::kReference),
+          recorded<AttitudeSetpointPubSubType>(topics::kAttitudeSetpoint),
+          recorded<ActuatorCmdPubSubType>(topics::kActuatorCmd),
+          recorded<TrueStatePubSubType>(topics::kTrueState),
+          recorded<DisturbanceEstimatePubSubType>(topics::kDisturbanceEstimate),
+          recorded<HealthPubSubType>(topics::kHealth),
           recorded<ImuPubSubType>(topics::kImu),
           recorded<MeasuredStatePubSubType>(topics::kMeasuredState),
-          recorded<DisturbanceEstimatePubSubType>(topics::kDisturbanceEstimate),
-          recorded<ReferencePubSubType>(topics::kReference),
-          recorded<AttitudeSetpointPubSubType>(topics::kAttitudeSetpoint),
           recorded<AttitudeSetpointPubSubType>(topics::kAttitudeSetpointDiag),
-          recorded<ActuatorCmdPubSubType>(topics::kActuatorCmd),
           recorded<ActuatorCmdPubSubType>(topics::kActuatorCmdDiag),
           recorded<ControlSelectPubSubType>(topics::kControlSelect),
-          recorded<ControlStatusPubSubType>(topics::kControlStatus),
-          recorded<HealthPubSubType>(topics::kHealth)};
+          recorded<ControlStatusPubSubType>(topics::kControlStatus)};
 }
 
 // Per topic: samples received and lost (seq gaps, per writer).
@@ -150,17 +149,9 @@ int main(int argc, char** argv) {
       else if (spec == &topics::kHealth) { Health x; if ((ok = decode_cdr(bytes, size, &x))) flight.on(x); }
       return ok;
     };
-    // Drain order within a tick: what the metrics align against first
-    // (reference, setpoint, command, true state, estimate), then the rest.
-    std::vector<size_t> drain_order;
-    for (const TopicSpec* first : {&topics::kReference, &topics::kAttitudeSetpoint, &topics::kActuatorCmd, &topics::kTrueState,
-                                   &topics::kDisturbanceEstimate, &topics::kHealth})
-      for (size_t i = 0; i < topics_all.size(); ++i) if (topics_all[i].spec == first) drain_order.push_back(i);
-    for (size_t i = 0; i < topics_all.size(); ++i)
-      if (std::find(drain_order.begin(), drain_order.end(), i) == drain_order.end()) drain_order.push_back(i);
     uint64_t undecodable = 0;
     auto drain_raw = [&] {
-      for (size_t i : drain_order) {
+      for (size_t i = 0; i < raw_readers.size(); ++i) {
         raw_readers[i]->drain([&](const RawReader::Entry& e) {
           TopicCount& c = counts[i];
           RawHeader h;
