@@ -3,9 +3,9 @@
 #  (a) raw Fast DDS ping-pong between two processes, (b) the same through our
 #  runtime wrappers, ~200-byte sample at 1 kHz for --seconds each (default 10),
 #  (c) a periodic 1 kHz loop alone (SCHED_FIFO when permitted).
-# (a)-(c) run pinned to one CPU (--cpus, default the last one: how
-# deploy/profiles/default.yaml runs the stack, runtime.cpus=last), and (a)-(b)
-# again unpinned for comparison (JSON key "unpinned"; --cpus none: unpinned only).
+# (a)-(c) run pinned to one CPU (--cpus, default the last one: what the
+# stack's runtime.cpus=last option does), and (a)-(b) again unpinned, as the
+# default profiles run the stack (JSON key "unpinned"; --cpus none: unpinned only).
 # Prints a table and writes JSON (--json FILE, default bench_latency.json).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"

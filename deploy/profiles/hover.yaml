@@ -4,6 +4,8 @@ scenario:
   duration_s: 20
   window_s: [10, 20]
 runtime:
-  # Every process of the stack on one CPU (the last one): process-to-process
-  # hand-overs become same-CPU wake-ups (README, "CPU affinity").
-  cpus: last
+  # CPU affinity (README, "CPU affinity"): `last` puts every process on one CPU
+  # (less CPU, fewer deadline misses, but a longer e2e latency tail; figure8
+  # diverged once that way in a fresh-clone test), so the default leaves the
+  # scheduler's choice.
+  cpus: none

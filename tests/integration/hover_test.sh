@@ -3,7 +3,10 @@
 # a few cm, rates within 1 % of nominal, (almost) no deadline misses at the
 # plant and the attitude controller in steady state.
 source "$(dirname "$0")/lib.sh"
-"$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$run" --domain "$domain" --duration 20
+# With the whole stack pinned to one CPU (runtime.cpus=last; the default
+# profiles leave it unpinned): rates and hold must not suffer from it.
+"$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$run" --domain "$domain" --duration 20 \
+    --set runtime.cpus=last
 # quadctl is a new participant each time: 5 s windows leave room for its
 # discovery by a stack that shares one CPU (runtime.cpus=last); both windows
 # end before the 20 s flight does.
@@ -12,7 +15,7 @@ sleep 5
 sleep 3
 "$bin/quadctl" status --domain "$domain" --json --seconds 5 > "$run/s2.json"
 for f in "$run"/pids/*.pid; do alive "$(cat "$f")" || fail "$(basename "$f" .pid) died"; done
-# runtime.cpus=last (hover.yaml): every thread of every process, the DDS
+# runtime.cpus=last: every thread of every process, the DDS
 # library's included, is allowed on the last CPU only.
 last_cpu=$(( $(nproc) - 1 ))
 for f in "$run"/pids/*.pid; do
