@@ -37,6 +37,8 @@ const char* kUsage = R"(usage: quadsim [options]
   --trace FILE.csv       write a CSV trace of the run (time, truth, reference, commands, estimates)
   --trace-hz N           trace rate (default 100 Hz)
   --swap T:COMP:LAW      swap a controller in flight at sim time T (COMP attitude|position; repeatable)
+  --stall T:COMP:MS      stop a component for MS ms at sim time T, as a stalled process (COMP sensors|
+                         observer|trajectory|position|attitude; the plant's failsafe acts; repeatable)
   --swap-matrix          mid-figure8 swap (t = 25 s) for every pair of laws: command step and
                          position excursion against the same flight without a swap
   --quiet                only the summary line
@@ -47,7 +49,7 @@ struct Options {
   std::string profile_file, out_dir, controllers, seeds, trace;
   std::vector<std::string> overrides;
   bool quiet = false, dump = false, swap_matrix = false;
-  std::vector<sim::SwapRequest> swaps;
+  sim::FlightEvents events;  // --swap, --stall
   double trace_hz = 100.0;
 };
 
@@ -68,15 +70,16 @@ struct RunOutcome {
 };
 
 RunOutcome run_one(Profile p, const std::string& law, unsigned long seed, const std::string& trace_file = "",
-                   double trace_hz = 100.0, const std::vector<sim::SwapRequest>& swaps = {}) {
+                   double trace_hz = 100.0, const sim::FlightEvents& events = {}) {
   if (!law.empty()) p.controller.attitude = p.controller.position = law;
   p.seed = seed;
   sim::Simulation sim(p);
-  if (trace_file.empty()) return {law.empty() ? p.controller.attitude : law, seed, sim.run({}, swaps)};
+  if (trace_file.empty()) return {law.empty() ? p.controller.attitude : law, seed, sim.run({}, events)};
   FILE* f = std::fopen(trace_file.c_str(), "w");
   if (!f) throw std::runtime_error("cannot write trace '" + trace_file + "'");
   std::fprintf(f, "t,x,y,z,phi,theta,psi,xd,yd,zd,phid,thetad,psid,u1,uphi,utheta,upsi,"
-                  "d_x,d_y,d_z,d_phi,d_theta,d_psi,dhat_x,dhat_y,dhat_z,dhat_phi,dhat_theta,dhat_psi,w1,w2,w3,w4\n");
+                  "d_x,d_y,d_z,d_phi,d_theta,d_psi,dhat_x,dhat_y,dhat_z,dhat_phi,dhat_theta,dhat_psi,w1,w2,w3,w4,"
+                  "u1_des,uphi_des,utheta_des,upsi_des,failsafe\n");
   long tick = 0;
   const long every = std::max(1L, std::lround(p.rates.plant_hz / trace_hz));
   auto result = sim.run([&](const sim::TickRecord& r) {
@@ -85,8 +88,9 @@ RunOutcome run_one(Profile p, const std::string& law, unsigned long seed, const 
     auto put = [&](const auto& v, int n) { for (int i = 0; i < n; ++i) std::fprintf(f, ",%.6g", v[i]); };
     put(r.truth.position, 3); put(r.truth.attitude, 3); put(r.reference.position, 3); put(r.setpoint.attitude, 3);
     put(r.command.mix.achieved, 4); put(r.disturbance_lumped, 6); put(r.disturbance_hat, 6); put(r.rotor_speed, 4);
+    put(r.command.desired, 4); std::fprintf(f, ",%d", static_cast<int>(r.failsafe));
     std::fputc('\n', f);
-  }, swaps);
+  }, events);
   std::fclose(f);
   return {law.empty() ? p.controller.attitude : law, seed, result};
 }
@@ -140,8 +144,8 @@ int swap_matrix(const Options& o, Profile p) {
     sim::Simulation sim(q);
     Wrench before = Wrench::Zero();
     *du1 = *dtorque = *max_err = 0.0;
-    std::vector<sim::SwapRequest> swaps;
-    if (to) swaps = {{t_swap, "attitude", to}, {t_swap, "position", to}};
+    sim::FlightEvents events;
+    if (to) events.swaps = {{t_swap, "attitude", to}, {t_swap, "position", to}};
     const auto res = sim.run([&](const sim::TickRecord& r) {
       if (std::abs(r.t - (t_swap - 1e-3)) < 5e-4) before = r.command.desired;
       if (std::abs(r.t - t_swap) < 5e-4) {
@@ -149,7 +153,7 @@ int swap_matrix(const Options& o, Profile p) {
         *dtorque = (r.command.desired.tail<3>() - before.tail<3>()).cwiseAbs().maxCoeff();
       }
       if (r.t >= t_swap && r.t <= t_swap + 3.0) *max_err = std::max(*max_err, (r.truth.position - r.reference.position).norm());
-    }, swaps);
+    }, events);
     return res.metrics.verdict;
   };
   std::printf("quadsim: swap both controllers at t = %.0f s of figure8 (%s form, noise %s)\n", t_swap,
@@ -223,7 +227,19 @@ int main(int argc, char** argv) {
       r.law = v.substr(c2 + 1);
       if (r.component != "attitude" && r.component != "position") usage_error("--swap: no component '" + r.component + "' (attitude, position)");
       if (r.law != "stntsmc" && r.law != "ntsmc" && r.law != "pid") usage_error("--swap: unknown law '" + r.law + "' (stntsmc, ntsmc, pid)");
-      o.swaps.push_back(r);
+      o.events.swaps.push_back(r);
+    }
+    else if (a == "--stall") {
+      const std::string v = next();
+      const auto c1 = v.find(':'), c2 = v.find(':', c1 == std::string::npos ? 0 : c1 + 1);
+      if (c1 == std::string::npos || c2 == std::string::npos) usage_error("--stall expects T:COMPONENT:MS, got '" + v + "'");
+      sim::StallRequest r;
+      try { r.t_s = std::stod(v.substr(0, c1)); r.duration_ms = std::stod(v.substr(c2 + 1)); }
+      catch (...) { usage_error("--stall: bad time or duration in '" + v + "'"); }
+      r.component = v.substr(c1 + 1, c2 - c1 - 1);
+      if (!sim::is_stallable(r.component)) usage_error("--stall: no component '" + r.component + "' (sensors, observer, trajectory, position, attitude)");
+      if (!(r.t_s >= 0.0) || !(r.duration_ms >= 0.0) || r.duration_ms > 1e6) usage_error("--stall: time and duration must be >= 0 (duration <= 1e6 ms), got '" + v + "'");
+      o.events.stalls.push_back(r);
     }
     else if (a == "--trace") o.trace = next();
     else if (a == "--trace-hz") { try { o.trace_hz = std::stod(next()); } catch (...) { usage_error("--trace-hz expects a number"); } if (!(o.trace_hz > 0)) usage_error("--trace-hz must be > 0"); }
@@ -277,7 +293,7 @@ int main(int argc, char** argv) {
       sim::McapSink sink;
       sink.open(o.out_dir + "/recording.mcap", p);
       sim::Simulation simulation(p);
-      const RunOutcome r{p.controller.attitude, seed_lo, simulation.run([&](const sim::TickRecord& t) { sink.write(t); }, o.swaps)};
+      const RunOutcome r{p.controller.attitude, seed_lo, simulation.run([&](const sim::TickRecord& t) { sink.write(t); }, o.events)};
       sink.close(r.result.metrics);
       print_summary(profile, r, o.quiet);
       write_outputs(o, profile, r);
@@ -285,7 +301,7 @@ int main(int argc, char** argv) {
       return r.result.metrics.verdict == "diverged" ? 1 : 0;
     }
     if (laws.size() == 1 && seed_lo == seed_hi) {
-      const RunOutcome r = run_one(profile, laws[0], seed_lo, o.trace, o.trace_hz, o.swaps);
+      const RunOutcome r = run_one(profile, laws[0], seed_lo, o.trace, o.trace_hz, o.events);
       print_summary(profile, r, o.quiet);
       write_outputs(o, profile, r);
       return r.result.metrics.verdict == "diverged" ? 1 : 0;

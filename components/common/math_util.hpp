@@ -71,11 +71,15 @@ class CommandFilter2 {
     has_input_ = true;
     for (int i = 0; i < substeps; ++i) {
       const double u = from + (input - from) * (i + 1) / substeps;
-      double a = wn_ * wn_ * (u - x_) - 2.0 * zeta_ * wn_ * v_;
-      a = clamp_abs(a, acc_limit_);
+      const double a = clamp_abs(wn_ * wn_ * (u - x_) - 2.0 * zeta_ * wn_ * v_, acc_limit_);
+      const double v_before = v_;
       v_ = clamp_abs(v_ + a * h, rate_limit_);  // semi-implicit Euler
       x_ += v_ * h;
-      a_ = a;
+      // The acceleration the output really had: 0 while the rate is at its
+      // limit. (Reporting `a` there fed the attitude law up to acc_limit of
+      // feedforward on a setpoint that was not accelerating, and the vehicle
+      // overshot large tilt steps.)
+      a_ = (v_ - v_before) / h;
     }
   }
   double value() const { return x_; }

@@ -1,8 +1,10 @@
 #include <catch2/catch.hpp>
+#include <algorithm>
 #include <cmath>
 
 #include "attitude/attitude_laws.hpp"
 #include "common/config.hpp"
+#include "common/math_util.hpp"
 #include "plant/vehicle_model.hpp"
 #include "position/position_laws.hpp"
 
@@ -121,4 +123,31 @@ TEST_CASE("controller swap: validated, applied at the next tick, bumpless") {
   const auto after = ctrl.step(in, 1e-3);
   CHECK(std::string(ctrl.active_law()) == "pid");
   CHECK((after.desired - before.desired).norm() < 1e-3 * before.desired.tail<3>().norm() + 1e-9);
+}
+
+TEST_CASE("command filter: its acceleration output is the derivative of its rate output, 0 at the rate limit") {
+  // 1 rad step at the position rate (200 Hz), the default limits: the rate
+  // saturates at 10 rad/s for most of the way.
+  CommandFilter2 f;
+  f.configure(100.0, 0.7, 10.0, 500.0);
+  f.reset(0.0);
+  const double dt = 0.005;
+  int ticks_at_limit = 0;
+  double max_abs_acc = 0.0;
+  for (int k = 0; k < 100; ++k) {
+    const double rate_before = f.rate();
+    f.step(1.0, dt);
+    max_abs_acc = std::max(max_abs_acc, std::abs(f.acceleration()));
+    CHECK(std::abs(f.acceleration()) <= 500.0 + 1e-9);
+    if (std::abs(f.rate()) >= 10.0 - 1e-12 && std::abs(rate_before) >= 10.0 - 1e-12) {
+      ++ticks_at_limit;
+      // Riding the rate limit, the setpoint does not accelerate: the attitude
+      // law's feedforward must be 0 here (it was acc_limit before the fix).
+      CHECK(std::abs(f.acceleration()) < 1e-9);
+    }
+  }
+  CHECK(ticks_at_limit >= 10);
+  CHECK(max_abs_acc > 100.0);             // it does accelerate into and out of the ramp
+  CHECK(f.value() == Approx(1.0).margin(1e-3));
+  CHECK(std::abs(f.rate()) < 1e-2);
 }

@@ -4,18 +4,23 @@
 #include "common/config.hpp"
 #include "sim/simulation.hpp"
 
+#include <functional>
+#include <stdexcept>
+
 using namespace quad;
 
 namespace {
 MetricsSummary fly(const std::string& scenario, const std::string& law, bool observer, bool noise,
-                   const std::string& form = "practical", std::vector<std::string> extra = {}) {
+                   const std::string& form = "practical", std::vector<std::string> extra = {},
+                   const sim::FlightEvents& events = {},
+                   const std::function<void(const sim::TickRecord&)>& on_tick = {}) {
   std::vector<std::string> o = {"scenario.name=" + scenario, "controller.attitude=" + law,
                                 "controller.position=" + law, std::string("controller.observer=") + (observer ? "true" : "false"),
                                 std::string("sensors.noise=") + (noise ? "true" : "false"), "controller.form=" + form};
   o.insert(o.end(), extra.begin(), extra.end());
   Profile p = load_profile("", o);
   if (form == "paper") p.observer.output_lpf_hz = 0;
-  return sim::Simulation(p).run().metrics;
+  return sim::Simulation(p).run(on_tick, events).metrics;
 }
 double rmse_xyz(const MetricsSummary& m) { return std::sqrt(m.rmse_m[0] * m.rmse_m[0] + m.rmse_m[1] * m.rmse_m[1] + m.rmse_m[2] * m.rmse_m[2]); }
 }  // namespace
@@ -83,4 +88,71 @@ TEST_CASE("a run is deterministic for a seed and differs across seeds") {
   const auto c = fly("square", "stntsmc", true, true, "practical", {"seed=6", "scenario.duration_s=15", "scenario.window_s=[10,15]"});
   CHECK(a.rmse_m == b.rmse_m);
   CHECK(a.rmse_m != c.rmse_m);
+}
+
+// A stalled process (a 20-50 ms VM pause, SIGSTOP) at figure8's velocity jump
+// used to send the distributed flight into a persistent y ~0.3 m limit cycle:
+// the command filter reported acc_limit (500 rad/s^2) as the setpoint's
+// acceleration while its rate sat at the limit, and that feedforward made the
+// vehicle overshoot the large tilt steps of the recovery.
+TEST_CASE("figure8 recovers from an attitude-controller stall at the velocity jump") {
+  const auto stalled_for = [](double ms, const char* window) {
+    sim::FlightEvents ev;
+    ev.stalls.push_back({10.0, "attitude", ms});
+    return fly("figure8", "stntsmc", true, true, "practical", {"scenario.duration_s=25", window}, ev);
+  };
+  // 20 ms (the common VM stall): the flight stays ok through the jump.
+  const auto short_stall = stalled_for(20.0, "scenario.window_s=[10,25]");
+  INFO("20 ms: " << short_stall.verdict << ", rmse " << rmse_xyz(short_stall) << " m");
+  CHECK(short_stall.verdict == "ok");
+  CHECK(rmse_xyz(short_stall) < 0.05);
+  // 50 and 100 ms: a saturated transient of ~2 s, then back on the figure8
+  // (before the fix: a persistent y ~0.3 m oscillation, verdict diverged).
+  for (double ms : {50.0, 100.0}) {
+    const auto whole = stalled_for(ms, "scenario.window_s=[10,25]");
+    const auto after = stalled_for(ms, "scenario.window_s=[14,25]");
+    INFO(ms << " ms: " << whole.verdict << " (rmse " << rmse_xyz(whole) << " m), from 14 s " << after.verdict
+            << " (rmse " << rmse_xyz(after) << " m)");
+    CHECK(whole.verdict != "diverged");
+    CHECK(after.verdict == "ok");
+    CHECK(rmse_xyz(after) < 0.02);
+  }
+}
+
+TEST_CASE("stall injection: the plant's failsafe sees the commands stop, input-triggered loops wait for the sensors") {
+  using plant::FailsafeMode;
+  // 275 ms without actuator commands: hold after 20 ms, descent after 220 ms, normal again after.
+  sim::FlightEvents ev;
+  ev.stalls.push_back({8.0, "attitude", 275.0});
+  double hold_from = -1, descent_from = -1, normal_again = -1;
+  fly("hover", "stntsmc", true, false, "practical", {"scenario.duration_s=10", "scenario.window_s=[5,10]"}, ev,
+      [&](const sim::TickRecord& r) {
+        if (r.failsafe == FailsafeMode::kHold && hold_from < 0) hold_from = r.t;
+        if (r.failsafe == FailsafeMode::kDescent && descent_from < 0) descent_from = r.t;
+        if (descent_from > 0 && r.failsafe == FailsafeMode::kNormal && normal_again < 0) normal_again = r.t;
+      });
+  CHECK(hold_from == Approx(8.021).margin(2e-3));
+  CHECK(descent_from == Approx(8.221).margin(2e-3));
+  CHECK(normal_again == Approx(8.275).margin(2e-3));
+
+  // A sensors stall: no fresh measurement, estimate or command while it lasts (trigger=input) ...
+  sim::FlightEvents sensors;
+  sensors.stalls.push_back({6.0, "sensors", 30.0});
+  int fresh_during = 0, estimates_after = 0;
+  const auto watch = [&](const sim::TickRecord& r) {
+    if (r.t >= 6.0 && r.t < 6.03) fresh_during += r.fresh_measurement + r.fresh_estimate;
+    if (r.t >= 6.03 && r.t < 6.04) estimates_after += r.fresh_estimate;
+  };
+  fly("hover", "stntsmc", true, false, "practical", {"scenario.duration_s=7", "scenario.window_s=[5,7]"}, sensors, watch);
+  CHECK(fresh_during == 0);
+  CHECK(estimates_after == 10);
+  // ... while timer-triggered loops go on with the last measurement.
+  fresh_during = estimates_after = 0;
+  fly("hover", "stntsmc", true, false, "practical",
+      {"scenario.duration_s=7", "scenario.window_s=[5,7]", "runtime.trigger=timer"}, sensors, watch);
+  CHECK(fresh_during == 30);
+
+  sim::FlightEvents bad;
+  bad.stalls.push_back({1.0, "plant", 10.0});
+  CHECK_THROWS_AS(fly("hover", "stntsmc", true, false, "practical", {}, bad), std::invalid_argument);
 }

@@ -1,5 +1,6 @@
 #include "simulation.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
@@ -10,8 +11,12 @@ namespace quad::sim {
 
 Simulation::Simulation(const Profile& profile) : profile_(profile) { validate(profile_); }
 
-SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
-                          const std::vector<SwapRequest>& swaps) {
+SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick, const FlightEvents& events) {
+  const std::vector<SwapRequest>& swaps = events.swaps;
+  for (const StallRequest& s : events.stalls) {
+    if (!is_stallable(s.component)) throw std::invalid_argument("stall: no component '" + s.component + "'");
+    if (!(s.duration_ms >= 0.0) || !std::isfinite(s.t_s)) throw std::invalid_argument("stall: bad time or duration");
+  }
   const Profile& p = profile_;
   const double dt = 1.0 / p.rates.plant_hz;
   const auto every = [&](double hz) { return std::max(1L, std::lround(p.rates.plant_hz / hz)); };
@@ -37,6 +42,9 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
   pos_ctrl.configure(p);
   attitude::AttitudeController att_ctrl;
   att_ctrl.configure(p);
+  plant::Failsafe failsafe;  // as quad-plant runs it: the commands can stop (a stalled attitude controller)
+  failsafe.configure(p.failsafe, p.vehicle);
+  bool flying = false;
   // The same alignment by sim_time as the recorder and quad-report (fed in the
   // order a recording holds the samples), so all three agree on one flight.
   FlightMetrics metrics;
@@ -46,9 +54,27 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
 
   // Modelled actuator-path latency: a delay line of whole plant ticks.
   const long delay_ticks = std::lround(p.controller.latency_ms * 1e-3 * p.rates.plant_hz);
-  std::vector<attitude::AttitudeOutput> delay_line(static_cast<size_t>(delay_ticks + 1));
+  struct Command { attitude::AttitudeOutput out; bool fresh = false; };  // fresh: computed on that tick
+  std::vector<Command> delay_line(static_cast<size_t>(delay_ticks + 1));
   attitude::AttitudeOutput idle;  // motors off until the first command
-  for (auto& d : delay_line) d = idle;
+  for (auto& d : delay_line) d.out = idle;
+
+  // Stalls (FlightEvents): is `component` stopped at t? And the interval a
+  // component steps over when it runs at t: its nominal period, or the gap since
+  // its last step after a stall, clamped as the nodes clamp it (20 periods; the
+  // position node 4).
+  const auto stalled = [&](const char* component, double t) {
+    for (const StallRequest& s : events.stalls)
+      if (s.component == component && t >= s.t_s && t < s.t_s + 1e-3 * s.duration_ms) return true;
+    return false;
+  };
+  const auto interval = [](double t, double* last_t, double period, double max_periods) {
+    const double gap = *last_t < 0.0 ? period : std::clamp(t - *last_t, period, max_periods * period);
+    *last_t = t;
+    return gap;
+  };
+  double last_obs_t = -1.0, last_pos_t = -1.0, last_att_t = -1.0;
+  const bool input_triggered = p.runtime.trigger == "input";
 
   TickRecord rec;
   rec.command = idle;
@@ -64,28 +90,31 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
     rec.drag = drag.at(t);
     rec.disturbance_lumped = vehicle.lumped_disturbance(rec.disturbance, rec.drag);
 
-    rec.fresh_measurement = k % sens_every == 0;
-    rec.fresh_estimate = k % obs_every == 0;
-    rec.fresh_reference = k % traj_every == 0;
-    rec.fresh_setpoint = k % pos_every == 0;
-    if (k % sens_every == 0) rec.measured = sensor.sample(vehicle.state(), vehicle.acceleration(), dt * sens_every);
-    if (k % obs_every == 0) {
+    rec.fresh_measurement = k % sens_every == 0 && !stalled("sensors", t);
+    // Input-triggered, the observer and the attitude controller run on each measurement.
+    const bool measured = !input_triggered || rec.fresh_measurement;
+    rec.fresh_estimate = k % obs_every == 0 && measured && !stalled("observer", t);
+    rec.fresh_reference = k % traj_every == 0 && !stalled("trajectory", t);
+    rec.fresh_setpoint = k % pos_every == 0 && !stalled("position", t);
+    const bool fresh_command = k % att_every == 0 && measured && !stalled("attitude", t);
+    if (rec.fresh_measurement) rec.measured = sensor.sample(vehicle.state(), vehicle.acceleration(), dt * sens_every);
+    if (rec.fresh_estimate) {
       observer::ObserverInput oin{rec.measured.state, applied, sigma_bar_of(vehicle.rotor_speed())};
-      rec.disturbance_hat = dob.step(oin, dt * obs_every);
+      rec.disturbance_hat = dob.step(oin, interval(t, &last_obs_t, dt * obs_every, 20.0));
     }
-    if (k % traj_every == 0) rec.reference = traj.sample(t);
+    if (rec.fresh_reference) rec.reference = traj.sample(t);
     while (next_swap < swaps.size() && swaps[next_swap].t_s <= t) {
       const auto& s = swaps[next_swap++];
       std::string reason;
       bool ok = s.component == "attitude" ? att_ctrl.request(s.law, "", &reason) : pos_ctrl.request(s.law, "", &reason);
       if (!ok) throw std::invalid_argument("swap at t=" + std::to_string(s.t_s) + ": " + reason);
     }
-    if (k % pos_every == 0) {
+    if (rec.fresh_setpoint) {
       position::PositionInput pin{rec.measured.state, rec.reference, rec.disturbance_hat.head<3>(), t};
-      rec.setpoint = pos_ctrl.step(pin, dt * pos_every);
+      rec.setpoint = pos_ctrl.step(pin, interval(t, &last_pos_t, dt * pos_every, 4.0));
       rec.setpoint_time = t;
     }
-    if (k % att_every == 0) {
+    if (fresh_command) {
       attitude::AttitudeInput ain;
       ain.measured = rec.measured.state;
       ain.setpoint = {rec.setpoint.attitude, rec.setpoint.rate, rec.setpoint.acceleration, rec.setpoint.thrust_u1,
@@ -93,12 +122,25 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
       ain.disturbance_hat = rec.disturbance_hat.tail<3>();
       ain.sigma_bar = sigma_bar_of(rec.command.mix.rotor_speed);
       ain.sim_time = t;
-      latest = att_ctrl.step(ain, dt * att_every);
+      latest = att_ctrl.step(ain, interval(t, &last_att_t, dt * att_every, 20.0));
     }
-    // The command computed delay_ticks ago reaches the motors now.
-    delay_line[k % delay_line.size()] = latest;
-    rec.command = delay_line[(k + 1) % delay_line.size()];
-    vehicle.set_rotor_command(rec.command.mix.rotor_speed);
+    // The command computed delay_ticks ago reaches the plant now; the plant
+    // applies it, or its failsafe when the commands have stopped (as quad-plant).
+    delay_line[k % delay_line.size()] = {latest, fresh_command};
+    const Command& arriving = delay_line[(k + 1) % delay_line.size()];
+    rec.command = arriving.out;
+    flying = flying || arriving.fresh;
+    if (flying) {
+      bool changed = false;
+      rec.failsafe = failsafe.update(t, arriving.fresh, vehicle.on_ground(), &changed);
+      switch (rec.failsafe) {
+        case plant::FailsafeMode::kNormal: vehicle.set_rotor_command(rec.command.mix.rotor_speed); break;
+        case plant::FailsafeMode::kHold: if (changed) vehicle.set_rotor_command(plant::Failsafe::hold_command(vehicle.rotor_speed())); break;
+        case plant::FailsafeMode::kDescent: vehicle.set_rotor_command(failsafe.descent_command(vehicle.state())); break;
+        case plant::FailsafeMode::kMotorsOff: vehicle.set_rotor_command(Vector4::Zero()); break;
+      }
+    }
+    // What the observer knows was applied: the last command it saw (as quad-observer).
     applied = rec.command.mix.achieved;
     rec.rotor_speed = vehicle.rotor_speed();
 

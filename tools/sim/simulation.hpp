@@ -14,6 +14,7 @@
 #include "../../components/common/params.hpp"
 #include "../../components/observer/disturbance_observer.hpp"
 #include "../../components/plant/disturbance.hpp"
+#include "../../components/plant/failsafe.hpp"
 #include "../../components/plant/vehicle_model.hpp"
 #include "../../components/position/position_laws.hpp"
 #include "../../components/sensors/sensors.hpp"
@@ -30,6 +31,7 @@ struct TickRecord {
   position::PositionOutput setpoint;
   double setpoint_time = 0.0;     // sim time the setpoint was computed [s]
   attitude::AttitudeOutput command;
+  plant::FailsafeMode failsafe = plant::FailsafeMode::kNormal;
   Vector6 disturbance, disturbance_lumped, disturbance_hat, drag;
   Vector4 rotor_speed;
   // Which topics would have published a new sample this tick (the rates).
@@ -49,13 +51,33 @@ struct SwapRequest {
   std::string law;
 };
 
+// A component that stops for a while (a process stall, SIGSTOP, a VM pause),
+// as a distributed node would: its last output stays published, and when it
+// resumes it steps once over the gap (clamped as the nodes clamp it). When the
+// attitude controller stalls, the plant's failsafe sees the commands stop;
+// when the sensors stall, the input-triggered observer and attitude controller
+// (runtime.trigger=input) wait with them.
+struct StallRequest {
+  double t_s;
+  std::string component;  // sensors | observer | trajectory | position | attitude
+  double duration_ms;
+};
+inline bool is_stallable(const std::string& c) {
+  return c == "sensors" || c == "observer" || c == "trajectory" || c == "position" || c == "attitude";
+}
+
+// What happens during a flight besides the scenario itself.
+struct FlightEvents {
+  std::vector<SwapRequest> swaps;
+  std::vector<StallRequest> stalls;
+};
+
 class Simulation {
  public:
   // Throws ConfigError / std::invalid_argument on an inconsistent profile.
   explicit Simulation(const Profile& profile);
-  // on_tick (optional) sees every plant tick; swaps are applied at their times.
-  SimResult run(const std::function<void(const TickRecord&)>& on_tick = {},
-                const std::vector<SwapRequest>& swaps = {});
+  // on_tick (optional) sees every plant tick; swaps and stalls happen at their times.
+  SimResult run(const std::function<void(const TickRecord&)>& on_tick = {}, const FlightEvents& events = {});
 
  private:
   Profile profile_;
