@@ -4,10 +4,6 @@
 # crashes, and the distributed tracking RMSE is within a factor 3 of quadsim's
 # (the distributed penalty; measured ~1.0-1.3, see README).
 source "$(dirname "$0")/lib.sh"
-# figure8's t = 10 s velocity jump is the known fragile transient: on this
-# shared VM a whole-VM stall (20-50 ms) at that moment sends the distributed
-# flight into a limit cycle now and then (README, "Not done yet"). A diverged
-# flight is flown once more and the retry is reported; two in a row fail.
 fly_and_check() {
   "$root/deploy/up.sh" --profile "$root/deploy/profiles/default.yaml" --out "$run" --domain "$domain" --duration 25
   for i in $(seq 1 60); do
@@ -45,10 +41,4 @@ PY
 }
 rc=0
 fly_and_check || rc=$?
-if [ "$rc" -eq 3 ]; then
-  echo "RETRY: the distributed figure8 flight diverged; flying it once more"
-  rm -rf "${run:?}"/*
-  rc=0
-  fly_and_check || rc=$?
-fi
 [ "$rc" -eq 0 ] || fail "figure8 check failed (rc $rc)"
