@@ -36,4 +36,5 @@ for f in "$run"/pids/*.pid; do [ "$(basename "$f")" = recorder.pid ] || others+=
 stop_group "$run/pids/recorder.pid"
 stop_group "${others[@]}"
 command -v fastdds >/dev/null 2>&1 && fastdds shm clean >/dev/null 2>&1 || true
+clean_shm_files "$run/domain"  # up.sh wrote it before starting anything
 echo "down: stopped ($run)"

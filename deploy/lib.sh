@@ -7,3 +7,17 @@ alive() {
   state=$(ps -o stat= -p "$1" 2>/dev/null | tr -d ' ')
   [ -n "$state" ] && [ "${state#Z}" = "$state" ]
 }
+# clean_shm_files MARKER: remove Fast DDS shared-memory files created after
+# MARKER (a file) that no live process maps any more: data-sharing segments
+# (fast_datasharing_*) and SHM transport ports (fastrtps_port*, their
+# sem.*_mutex). Fast DDS 2.9 leaves them behind when a process is killed or
+# dies, and `fastdds shm clean` does not see these (it reports 0 zombies).
+clean_shm_files() {
+  local marker="$1" f mapped
+  [ -e "$marker" ] || return 0
+  mapped=$(cat /proc/[0-9]*/maps 2>/dev/null | grep -o '/dev/shm/[^ ]*' | sort -u || true)
+  for f in /dev/shm/fast_datasharing_* /dev/shm/fastrtps_* /dev/shm/sem.fastrtps_*; do
+    [ -f "$f" ] && [ "$f" -nt "$marker" ] || continue
+    printf '%s\n' "$mapped" | grep -qxF "$f" || rm -f "$f"
+  done
+}

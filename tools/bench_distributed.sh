@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Distributed-stack benchmark (issue: the distributed system). For each
-# variant -- input: input-triggered 1 kHz chain (the default), timer:
-# timer-triggered chain, pinned: input-triggered with the whole stack on
-# one CPU (runtime.cpus=last) -- it flies figure8 across all processes for --seconds (default 60,
+# variant -- pinned: input-triggered 1 kHz chain, the whole stack on one CPU
+# (runtime.cpus=last; the profiles' default), timer: timer-triggered chain,
+# pinned, unpinned: input-triggered, the scheduler's choice of CPU
+# (runtime.cpus=none) -- it flies figure8 across all processes for --seconds (default 60,
 # the scenario is stretched to that length) and reports per component:
 # achieved rate, loop period error p50/p99/max, deadline misses; per topic:
 # one-way latency; the end-to-end sense->actuate latency; CPU % and RSS per
@@ -14,7 +15,7 @@
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$root/deploy/lib.sh"
-seconds=60 json="bench_distributed.json" modes="input timer pinned"
+seconds=60 json="bench_distributed.json" modes="pinned timer unpinned"
 while [ $# -gt 0 ]; do
   case "$1" in
     --seconds) seconds="$2"; shift 2 ;;
@@ -43,10 +44,10 @@ cpu_ns() {
 for mode in $modes; do
   out="$work/$mode"
   case "$mode" in
-    input) sets=(--set runtime.trigger=input) ;;
-    timer) sets=(--set runtime.trigger=timer) ;;
     pinned) sets=(--set runtime.trigger=input --set runtime.cpus=last) ;;
-    *) echo "bench_distributed.sh: unknown mode '$mode' (input, timer, pinned)" >&2; exit 2 ;;
+    timer) sets=(--set runtime.trigger=timer --set runtime.cpus=last) ;;
+    unpinned) sets=(--set runtime.trigger=input --set runtime.cpus=none) ;;
+    *) echo "bench_distributed.sh: unknown mode '$mode' (pinned, timer, unpinned)" >&2; exit 2 ;;
   esac
   "$root/deploy/up.sh" --profile "$profile" --out "$out" --duration "$seconds" "${sets[@]}" \
       --set "scenario.window_s=[10,$seconds]" >/dev/null

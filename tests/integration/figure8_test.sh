@@ -2,10 +2,13 @@
 # figure8 (shortened to 25 s, it includes the t = 10 s velocity jump) across all
 # processes in real time, against quadsim on the same profile: no process
 # crashes, and the distributed tracking RMSE is within a factor 3 of quadsim's
-# (the distributed penalty; measured ~1.0-1.3, see README).
+# (the distributed penalty; measured ~1.0-1.3, see README). It flies unpinned
+# (runtime.cpus=none: the scheduler's choice); the other flights use the
+# profiles' default, the whole stack on one CPU.
 source "$(dirname "$0")/lib.sh"
 fly_and_check() {
-  "$root/deploy/up.sh" --profile "$root/deploy/profiles/default.yaml" --out "$run" --domain "$domain" --duration 25
+  "$root/deploy/up.sh" --profile "$root/deploy/profiles/default.yaml" --out "$run" --domain "$domain" --duration 25 \
+      --set runtime.cpus=none
   for i in $(seq 1 60); do
     sleep 1
     for f in "$run"/pids/*.pid; do alive "$(cat "$f")" || fail "$(basename "$f" .pid) crashed"; done

@@ -3,10 +3,9 @@
 # a few cm, rates within 1 % of nominal, (almost) no deadline misses at the
 # plant and the attitude controller in steady state.
 source "$(dirname "$0")/lib.sh"
-# With the whole stack pinned to one CPU (runtime.cpus=last; the default
-# profiles leave it unpinned): rates and hold must not suffer from it.
-"$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$run" --domain "$domain" --duration 20 \
-    --set runtime.cpus=last
+# The profile pins the whole stack to one CPU (runtime.cpus=last, the
+# default): rates and hold must not suffer from it.
+"$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$run" --domain "$domain" --duration 20
 # quadctl is a new participant each time: 5 s windows leave room for its
 # discovery by a stack that shares one CPU (runtime.cpus=last); both windows
 # end before the 20 s flight does.

@@ -6,6 +6,7 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 bin="${BUILD_DIR:-$root/build}"
 source "$root/deploy/lib.sh"
 run="$(mktemp -d /tmp/quad_it.XXXXXX)"
+touch "$run/.started"  # data-sharing segments newer than this are the test's
 domain=$(( ($$ % 100) + 30 ))
 export QUAD_DOMAIN_ID="$domain"
 keep_on_failure() {
@@ -15,8 +16,9 @@ keep_on_failure() {
     echo "---- FAILED (rc $rc); last log lines from $run/logs:"
     for f in "$run"/logs/*.log; do [ -f "$f" ] && { echo "== $f"; tail -n 8 "$f"; }; done
   fi
-  rm -rf "$run"
   command -v fastdds >/dev/null 2>&1 && fastdds shm clean >/dev/null 2>&1 || true
+  clean_shm_files "$run/.started"
+  rm -rf "$run"
   exit $rc
 }
 trap keep_on_failure EXIT
