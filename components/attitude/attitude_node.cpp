@@ -37,6 +37,7 @@ int main(int argc, char** argv) {
     });
 
     const double dt = 1.0 / p.rates.attitude_hz;
+    RateDivider diag_rate(p.rates.attitude_hz, p.rates.diag_hz);
     PeriodicLoop loop(p.rates.attitude_hz);
     node.set_loop(&loop);
     AttitudeSetpoint sp;
@@ -87,7 +88,7 @@ int main(int argc, char** argv) {
       out.source_stamp_ns(meas.source_stamp_ns());
       out.law(ctrl.active_law());
       cmd_writer->publish(out, sim);
-      diag_writer->publish(out, sim);
+      if (diag_rate.tick()) diag_writer->publish(out, sim);
       node.set_sim_time(sim);
     };
     spdlog::info("waiting for {}, {}, {}", topics::kMeasuredState.name, topics::kAttitudeSetpoint.name,

@@ -205,6 +205,7 @@ const Registry& registry() {
     add_double(r, "rates.position_hz", [](P& p) -> double& { return p.rates.position_hz; }, 1, 10000, "Hz");
     add_double(r, "rates.trajectory_hz", [](P& p) -> double& { return p.rates.trajectory_hz; }, 1, 10000, "Hz");
     add_double(r, "rates.health_hz", [](P& p) -> double& { return p.rates.health_hz; }, 0.1, 100, "Hz");
+    add_double(r, "rates.diag_hz", [](P& p) -> double& { return p.rates.diag_hz; }, 1, 10000, "Hz");
     // sensors
     add_bool(r, "sensors.noise", [](P& p) -> bool& { return p.sensors.noise; });
     add_double(r, "sensors.position_std_m", [](P& p) -> double& { return p.sensors.position_std_m; }, 0, 10, "m");

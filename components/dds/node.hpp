@@ -3,7 +3,9 @@
 // participant, and health reporting on quad/health at rates.health_hz with a
 // timing summary at exit. Nodes stay thin: read inputs, call step(), publish.
 #pragma once
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <atomic>
 #include <cstdio>
 #include <functional>
@@ -127,6 +129,23 @@ void run_chain(PeriodicLoop& loop, const std::string& trigger, Reader<T>& primar
     loop.run(g_stop, [&](int64_t) { if (primary.latest(latest)) process(latest); });
   }
 }
+
+// Every n-th call of a loop at loop_hz returns true, for an output at out_hz
+// (at most the loop rate).
+class RateDivider {
+ public:
+  RateDivider(double loop_hz, double out_hz)
+      : every_(std::max<long>(1, std::lround(loop_hz / std::max(out_hz, 1e-9)))), count_(every_ - 1) {}
+  bool tick() {
+    if (++count_ < every_) return false;
+    count_ = 0;
+    return true;
+  }
+
+ private:
+  long every_;
+  long count_;  // starts at every_ - 1: the first call fires
+};
 
 // Copies an Eigen vector / std::array into a fixed IDL array.
 template <typename Dst, typename Src>

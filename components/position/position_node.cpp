@@ -36,6 +36,7 @@ int main(int argc, char** argv) {
     });
 
     const double dt = 1.0 / p.rates.position_hz;
+    RateDivider diag_rate(p.rates.position_hz, p.rates.diag_hz);
     PeriodicLoop loop(p.rates.position_hz);
     node.set_loop(&loop);
     MeasuredState meas;
@@ -90,7 +91,7 @@ int main(int argc, char** argv) {
       out.source_stamp_ns(meas.source_stamp_ns());
       out.law(ctrl.active_law());
       sp_writer->publish(out, sim);
-      diag_writer->publish(out, sim);
+      if (diag_rate.tick()) diag_writer->publish(out, sim);
       node.set_sim_time(sim);
     });
     node.finish();

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <thread>
 
+#include "dds/node.hpp"
 #include "dds/periodic_loop.hpp"
 #include "dds/runtime.hpp"
 
@@ -165,4 +166,17 @@ TEST_CASE("bad input: missing or malformed QoS file, unknown profile, invalid do
   CHECK(domain_id_from_env(0) == 12);
   unsetenv("QUAD_DOMAIN_ID");
   CHECK(domain_id_from_env(3) == 3);
+}
+
+TEST_CASE("rate divider: the diagnostic copies go out at rates.diag_hz of the loop's ticks") {
+  quad::dds::RateDivider every10(1000.0, 100.0);
+  int fired = 0, first = -1;
+  for (int k = 0; k < 1000; ++k)
+    if (every10.tick()) { ++fired; if (first < 0) first = k; }
+  CHECK(fired == 100);
+  CHECK(first == 0);  // the first tick publishes: the recorder sees the instance at once
+  quad::dds::RateDivider faster_than_loop(200.0, 1000.0);  // capped at the loop rate
+  int all = 0;
+  for (int k = 0; k < 50; ++k) all += faster_than_loop.tick();
+  CHECK(all == 50);
 }
