@@ -243,6 +243,7 @@ const Registry& registry() {
     add_string(r, "runtime.participant_profile", [](P& p) -> std::string& { return p.runtime.participant_profile; }, {});
     add_bool(r, "runtime.realtime", [](P& p) -> bool& { return p.runtime.realtime; });
     add_int(r, "runtime.rt_priority", [](P& p) -> int& { return p.runtime.rt_priority; }, 1, 99, "-");
+    add_int(r, "runtime.wake_latency_us", [](P& p) -> int& { return p.runtime.wake_latency_us; }, -1, 100000, "us");
     add_string(r, "runtime.trigger", [](P& p) -> std::string& { return p.runtime.trigger; }, {"timer", "input"});
     r["runtime.cpus"] = KeyBinding{"-", "none | last | CPU list (0,2-3)",
                                    [](P& p, const YAML::Node& n, const std::string& k) {

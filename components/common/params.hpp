@@ -150,6 +150,9 @@ struct RuntimeParams {
   std::string participant_profile = "quad_participant";
   bool realtime = false;              // SCHED_FIFO + mlockall
   int rt_priority = 80;
+  // With realtime: PM QoS wake-latency request (/dev/cpu_dma_latency) [us];
+  // -1 leaves the CPUs' idle states alone.
+  int wake_latency_us = 0;
   // CPU affinity of every thread of a node (components/common/cpu_list.hpp):
   // "" none, "last", or a list. Keeping the whole stack on one CPU makes every
   // hand-over between processes a same-CPU wake-up, no inter-processor

@@ -132,7 +132,8 @@ Node::Node(const char* component, const NodeOptions& options)
   rc.participant_name = instance_;
   runtime_ = std::make_unique<Runtime>(rc);
   health_writer_ = runtime_->make_writer<::quad::Health>(topics::kHealth);
-  const std::string warning = apply_realtime({options.profile.runtime.realtime, options.profile.runtime.rt_priority});
+  const std::string warning = apply_realtime(
+      {options.profile.runtime.realtime, options.profile.runtime.rt_priority, options.profile.runtime.wake_latency_us});
   if (!warning.empty()) spdlog::warn("{}", warning);
   spdlog::info("domain {}, QoS {}", runtime_->domain_id(), runtime_->qos_file());
   start_ns_ = monotonic_ns();

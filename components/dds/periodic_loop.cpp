@@ -1,7 +1,9 @@
 #include "periodic_loop.hpp"
 
 #include <dirent.h>
+#include <fcntl.h>
 #include <sched.h>
+#include <unistd.h>
 #include <sys/mman.h>
 
 #include <cerrno>
@@ -22,7 +24,22 @@ std::string apply_realtime(const RealtimeOptions& options) {
   sp.sched_priority = options.priority;
   if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0)
     warning += std::string("SCHED_FIFO ") + std::to_string(options.priority) + " not permitted (" +
-               std::strerror(errno) + "), running SCHED_OTHER";
+               std::strerror(errno) + "), running SCHED_OTHER; ";
+  // The kernel honours the request while the file stays open: the descriptor
+  // is kept for the life of the process (closed by its exit).
+  static int pm_qos_fd = -1;
+  if (options.wake_latency_us >= 0 && pm_qos_fd < 0) {
+    const int32_t latency = options.wake_latency_us;
+    const int fd = open("/dev/cpu_dma_latency", O_WRONLY | O_CLOEXEC);
+    if (fd < 0 || write(fd, &latency, sizeof latency) != static_cast<ssize_t>(sizeof latency)) {
+      warning += std::string("/dev/cpu_dma_latency not writable (") + std::strerror(errno) +
+                 "): CPUs may idle in slow-wake states";
+      if (fd >= 0) close(fd);
+    } else {
+      pm_qos_fd = fd;
+    }
+  }
+  while (warning.size() >= 2 && warning.compare(warning.size() - 2, 2, "; ") == 0) warning.resize(warning.size() - 2);
   return warning;
 }
 

@@ -13,12 +13,17 @@
 namespace quad::dds {
 
 struct RealtimeOptions {
-  bool enable = false;  // SCHED_FIFO + mlockall
+  bool enable = false;  // SCHED_FIFO + mlockall + the wake-latency request
   int priority = 80;
+  // PM QoS request on /dev/cpu_dma_latency while the process lives (-1: none).
+  // 0 keeps the CPUs out of idle states they wake from slowly: on this VM the
+  // 1 kHz loop's period error p99 drops from ~120 us to ~17 us (README).
+  int wake_latency_us = 0;
 };
 
-// Applies SCHED_FIFO/mlockall to the calling thread; returns a warning text
-// when not permitted (empty on success or when disabled).
+// Applies SCHED_FIFO/mlockall to the calling thread and places the
+// wake-latency request; returns a warning text for what was not permitted
+// (empty on success or when disabled).
 std::string apply_realtime(const RealtimeOptions& options);
 // Pins every thread of the process (and so the threads started later) to the
 // CPUs of a runtime.cpus spec (common/cpu_list.hpp). Returns a warning (empty
