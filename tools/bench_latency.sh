@@ -6,19 +6,26 @@
 # (a)-(c) run pinned to one CPU (--cpus, default the last one: what the
 # stack's runtime.cpus=last option does), and (a)-(b) again unpinned, as the
 # default profiles run the stack (JSON key "unpinned"; --cpus none: unpinned only).
+# The whole set runs --repeats times (default 3; raw and runtime back to back
+# each time, so load drift hits both): the figures are the medians over the
+# repeats and the ratios those of the medians ("repeats" in the JSON keeps
+# each run; single runs' ratios scatter by +-0.4 at ~15 us); max_us is the
+# largest of all.
 # Prints a table and writes JSON (--json FILE, default bench_latency.json).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-seconds=10 json="bench_latency.json" cpus=last
+seconds=10 json="bench_latency.json" cpus=last repeats=3
 while [ $# -gt 0 ]; do
   case "$1" in
     --seconds) seconds="$2"; shift 2 ;;
     --json) json="$2"; shift 2 ;;
     --cpus) cpus="$2"; shift 2 ;;
-    -h|--help) sed -n '2,9p' "$0"; exit 0 ;;
+    --repeats) repeats="$2"; shift 2 ;;
+    -h|--help) sed -n '2,13p' "$0"; exit 0 ;;
     *) echo "bench_latency.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
 done
+[[ "$repeats" =~ ^[1-9][0-9]?$ ]] || { echo "bench_latency.sh: --repeats expects 1-99, got '$repeats'" >&2; exit 2; }
 "$root/tools/setup.sh"
 "$root/tools/build.sh" >/dev/null
 bin="${BUILD_DIR:-$root/build}/bench_pingpong"
@@ -36,35 +43,45 @@ pingpong() {  # pingpong MODE TAG [taskset prefix...]
   wait "${pids[-1]}" 2>/dev/null || true
   domain=$((domain + 1))
 }
-if [ "$cpus" != none ]; then
-  pingpong raw raw taskset -c "$cpus"
-  pingpong runtime runtime taskset -c "$cpus"
-  pingpong raw raw_unpinned
-  pingpong runtime runtime_unpinned
-  taskset -c "$cpus" "$bin" --loop --seconds "$seconds" --realtime --json "$tmp/loop.json"
-else
-  pingpong raw raw; pingpong runtime runtime
-  cp "$tmp/raw.json" "$tmp/raw_unpinned.json"; cp "$tmp/runtime.json" "$tmp/runtime_unpinned.json"
-  "$bin" --loop --seconds "$seconds" --realtime --json "$tmp/loop.json"
-fi
-python3 - "$tmp" "$json" "$cpus" <<'PY'
-import json, sys
-tmp, out, cpus = sys.argv[1], sys.argv[2], sys.argv[3]
-raw = json.load(open(f"{tmp}/raw.json")); rt = json.load(open(f"{tmp}/runtime.json")); loop = json.load(open(f"{tmp}/loop.json"))
-uraw = json.load(open(f"{tmp}/raw_unpinned.json")); urt = json.load(open(f"{tmp}/runtime_unpinned.json"))
-res = {"raw": {k: raw[k] for k in ("p50_us", "p99_us", "max_us", "count")},
-       "runtime": {k: rt[k] for k in ("p50_us", "p99_us", "max_us", "count")},
-       "ratio_p50": rt["p50_us"] / raw["p50_us"] if raw["p50_us"] else None,
-       "ratio_p99": rt["p99_us"] / raw["p99_us"] if raw["p99_us"] else None,
-       "loop": {k: loop[k] for k in ("period_error_p50_us", "period_error_p99_us", "max_us")}}
-res["loop"]["realtime"] = loop.get("realtime")
-res["cpus"] = cpus
+for r in $(seq "$repeats"); do
+  if [ "$cpus" != none ]; then
+    pingpong raw "raw.$r" taskset -c "$cpus"
+    pingpong runtime "runtime.$r" taskset -c "$cpus"
+    pingpong raw "raw_unpinned.$r"
+    pingpong runtime "runtime_unpinned.$r"
+    taskset -c "$cpus" "$bin" --loop --seconds "$seconds" --realtime --json "$tmp/loop.$r.json"
+  else
+    pingpong raw "raw.$r"; pingpong runtime "runtime.$r"
+    cp "$tmp/raw.$r.json" "$tmp/raw_unpinned.$r.json"; cp "$tmp/runtime.$r.json" "$tmp/runtime_unpinned.$r.json"
+    "$bin" --loop --seconds "$seconds" --realtime --json "$tmp/loop.$r.json"
+  fi
+done
+python3 - "$tmp" "$json" "$cpus" "$repeats" <<'PY'
+import json, statistics, sys
+tmp, out, cpus, n = sys.argv[1], sys.argv[2], sys.argv[3], int(sys.argv[4])
+load = lambda tag: [json.load(open(f"{tmp}/{tag}.{r}.json")) for r in range(1, n + 1)]
+med = statistics.median
 keys = ("p50_us", "p99_us", "max_us", "count")
-res["unpinned"] = {"raw": {k: uraw[k] for k in keys}, "runtime": {k: urt[k] for k in keys},
-                   "ratio_p50": urt["p50_us"] / uraw["p50_us"] if uraw["p50_us"] else None,
-                   "ratio_p99": urt["p99_us"] / uraw["p99_us"] if uraw["p99_us"] else None}
+def summary(runs):  # medians over the repeats; max of the maxima
+    return {"p50_us": med(x["p50_us"] for x in runs), "p99_us": med(x["p99_us"] for x in runs),
+            "max_us": max(x["max_us"] for x in runs), "count": int(med(x["count"] for x in runs))}
+def pair(raw_tag, rt_tag):
+    raw, rt = load(raw_tag), load(rt_tag)
+    a, b = summary(raw), summary(rt)
+    return {"raw": a, "runtime": b, "ratio_p50": b["p50_us"] / a["p50_us"] if a["p50_us"] else None,
+            "ratio_p99": b["p99_us"] / a["p99_us"] if a["p99_us"] else None,
+            "repeats": [{"raw": {k: a[k] for k in keys}, "runtime": {k: b[k] for k in keys}} for a, b in zip(raw, rt)]}
+res = pair("raw", "runtime")
+loops = load("loop")
+res["loop"] = {"period_error_p50_us": med(x["period_error_p50_us"] for x in loops),
+               "period_error_p99_us": med(x["period_error_p99_us"] for x in loops),
+               "max_us": max(x["max_us"] for x in loops), "realtime": all(x.get("realtime") for x in loops),
+               "repeats_p99_us": [x["period_error_p99_us"] for x in loops]}
+res["cpus"] = cpus
+res["repeat_count"] = n
+res["unpinned"] = pair("raw_unpinned", "runtime_unpinned")
 json.dump(res, open(out, "w"), indent=2)
-print("one-way latency, 200 B at 1 kHz (round trip / 2), both processes on CPU %s:" % cpus)
+print("one-way latency, 200 B at 1 kHz (round trip / 2), both processes on CPU %s; medians of %d repeats:" % (cpus, n))
 print("%-10s %9s %9s %9s %8s" % ("", "p50_us", "p99_us", "max_us", "count"))
 for name in ("raw", "runtime"):
     r = res[name]; print("%-10s %9.1f %9.1f %9.1f %8d" % (name, r["p50_us"], r["p99_us"], r["max_us"], r["count"]))
@@ -72,8 +89,12 @@ print("ratio runtime/raw: p50 %.2f, p99 %.2f" % (res["ratio_p50"], res["ratio_p9
 u = res["unpinned"]
 print("unpinned:  raw p50 %.1f p99 %.1f us, runtime p50 %.1f p99 %.1f us, ratio p50 %.2f, p99 %.2f" % (
     u["raw"]["p50_us"], u["raw"]["p99_us"], u["runtime"]["p50_us"], u["runtime"]["p99_us"], u["ratio_p50"], u["ratio_p99"]))
+print("per-repeat ratio p50/p99: pinned %s, unpinned %s" % (
+    ", ".join("%.2f/%.2f" % (x["runtime"]["p50_us"] / x["raw"]["p50_us"], x["runtime"]["p99_us"] / x["raw"]["p99_us"]) for x in res["repeats"]),
+    ", ".join("%.2f/%.2f" % (x["runtime"]["p50_us"] / x["raw"]["p50_us"], x["runtime"]["p99_us"] / x["raw"]["p99_us"]) for x in u["repeats"])))
 l = res["loop"]
-print("1 kHz loop alone (%s, CPU %s): period error p50 %.1f us, p99 %.1f us, max %.1f us" % (
-    "SCHED_FIFO" if l["realtime"] else "SCHED_OTHER", cpus, l["period_error_p50_us"], l["period_error_p99_us"], l["max_us"]))
+print("1 kHz loop alone (%s, CPU %s): period error p50 %.1f us, p99 %.1f us (repeats %s), max %.1f us" % (
+    "SCHED_FIFO" if l["realtime"] else "SCHED_OTHER", cpus, l["period_error_p50_us"], l["period_error_p99_us"],
+    "/".join("%.0f" % v for v in l["repeats_p99_us"]), l["max_us"]))
 print("wrote " + out)
 PY
