@@ -42,7 +42,10 @@ start() {  # name executable args...   (deploy/restart.sh NAME replays RUN_DIR/c
   "$@" >"$out/logs/$name.log" 2>&1 &
   echo $! > "$out/pids/$name.pid"
 }
-start recorder "$bin/quad-recorder" "${common[@]}" --out "$out"
+# The recorder is not in the control loop: its threads (6 kHz of raw
+# samples by UDP, compression) run below the loop's priority so that they
+# never delay it on a shared CPU.
+start recorder "$bin/quad-recorder" "${common[@]}" --set runtime.rt_priority=40 --out "$out"
 start plant "$bin/quad-plant" "${common[@]}"
 start sensors "$bin/quad-sensors" "${common[@]}"
 start observer "$bin/quad-observer" "${common[@]}"

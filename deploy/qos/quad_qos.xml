@@ -8,6 +8,16 @@
   shared memory, and discovers peers by unicast on 127.0.0.1: nothing
   multicasts on other interfaces. quad_participant_udp_only is the same
   without shared memory (benchmarks, transport comparisons).
+
+  Data-sharing is OFF for every topic a process that may die on purpose
+  writes: the controllers (failover kills them), quadctl, and every health
+  writer. Fast DDS 2.9.1's data-sharing readers abort the whole reading
+  process (boost interprocess "owner died" mutex timeout, uncaught in the
+  library's thread) when a writer is killed while it holds the reader's
+  notification lock: failover_test lost the plant that way. Those topics go
+  by the transports instead. The 1 kHz sensor/plant/observer streams keep
+  data-sharing (~40 % of the stack's CPU without it; a stream writer's death
+  ends the flight anyway).
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
@@ -109,6 +119,7 @@
     <data_writer profile_name="setpoint_writer">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
       <qos>
+        <data_sharing><kind>OFF</kind></data_sharing>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
         <deadline><period><sec>0</sec><nanosec>10000000</nanosec></period></deadline>
@@ -122,6 +133,7 @@
     <data_reader profile_name="setpoint_reader">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
       <qos>
+        <data_sharing><kind>OFF</kind></data_sharing>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
         <deadline><period><sec>0</sec><nanosec>10000000</nanosec></period></deadline>
@@ -134,6 +146,7 @@
     <data_writer profile_name="actuator_writer">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
       <qos>
+        <data_sharing><kind>OFF</kind></data_sharing>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
         <deadline><period><sec>0</sec><nanosec>3000000</nanosec></period></deadline>
@@ -147,6 +160,7 @@
     <data_reader profile_name="actuator_reader">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
       <qos>
+        <data_sharing><kind>OFF</kind></data_sharing>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
         <deadline><period><sec>0</sec><nanosec>3000000</nanosec></period></deadline>
@@ -159,6 +173,7 @@
     <data_writer profile_name="diag_writer">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos></topic>
       <qos>
+        <data_sharing><kind>OFF</kind></data_sharing>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
         <ownership><kind>SHARED</kind></ownership>
@@ -169,6 +184,7 @@
     <data_reader profile_name="diag_reader">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos></topic>
       <qos>
+        <data_sharing><kind>OFF</kind></data_sharing>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
         <ownership><kind>SHARED</kind></ownership>
@@ -179,6 +195,7 @@
     <data_writer profile_name="command_writer">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos></topic>
       <qos>
+        <data_sharing><kind>OFF</kind></data_sharing>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
         <ownership><kind>SHARED</kind></ownership>
@@ -189,6 +206,7 @@
     <data_reader profile_name="command_reader">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos></topic>
       <qos>
+        <data_sharing><kind>OFF</kind></data_sharing>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
         <ownership><kind>SHARED</kind></ownership>
@@ -199,6 +217,7 @@
     <data_writer profile_name="status_writer">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
       <qos>
+        <data_sharing><kind>OFF</kind></data_sharing>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
         <ownership><kind>SHARED</kind></ownership>
@@ -209,6 +228,7 @@
     <data_reader profile_name="status_reader">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
       <qos>
+        <data_sharing><kind>OFF</kind></data_sharing>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
         <ownership><kind>SHARED</kind></ownership>
@@ -219,6 +239,7 @@
     <data_writer profile_name="health_writer">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>8</depth></historyQos></topic>
       <qos>
+        <data_sharing><kind>OFF</kind></data_sharing>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
         <ownership><kind>SHARED</kind></ownership>
@@ -229,6 +250,7 @@
     <data_reader profile_name="health_reader">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>8</depth></historyQos></topic>
       <qos>
+        <data_sharing><kind>OFF</kind></data_sharing>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
         <ownership><kind>SHARED</kind></ownership>
