@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# quadctl promote: with a hot standby running, make it the owner on purpose
+# (strength 100 > the active's 10), then hand back with a higher strength.
+# The plant applies the new owner's commands each time (its "owner a -> b"
+# events), quadctl reports the controller's confirmation, the plant never
+# enters its failsafe, and the flight stays on the figure8.
+source "$(dirname "$0")/lib.sh"
+"$root/deploy/up.sh" --profile "$root/deploy/profiles/default.yaml" --out "$run" --domain "$domain" --duration 30 --standby
+sleep 12
+"$bin/quadctl" promote attitude_b --controller attitude --domain "$domain" > "$run/promote1.txt" 2>&1 \
+  || { cat "$run/promote1.txt"; fail "quadctl promote attitude_b failed"; }
+sleep 4
+"$bin/quadctl" promote attitude --controller attitude --strength 200 --domain "$domain" > "$run/promote2.txt" 2>&1 \
+  || { cat "$run/promote2.txt"; fail "quadctl promote attitude failed"; }
+sleep 4
+for f in "$run"/pids/*.pid; do alive "$(cat "$f")" || fail "$(basename "$f" .pid) died"; done
+"$bin/quadctl" promote nobody --controller attitude --domain "$domain" --timeout 2 > "$run/promote3.txt" 2>&1 && fail "promoting an unknown instance succeeded"
+"$root/deploy/down.sh" "$run" >/dev/null
+cat "$run/promote1.txt" "$run/promote2.txt" "$run/promote3.txt"
+python3 - "$run" <<'PY'
+import json, re, sys
+s = json.load(open(f"{sys.argv[1]}/summary.json"))
+ev = s.get("events", [])
+print("\n".join(ev))
+t = lambda e: float(re.search(r"t=([0-9.]+)", e).group(1))
+to_b = [t(e) for e in ev if "owner attitude -> attitude_b" in e]
+back = [t(e) for e in ev if "owner attitude_b -> attitude " in e + " "]
+assert to_b, "the plant never applied attitude_b's commands after the promote"
+assert back and max(back) > max(to_b), "the plant did not hand back to attitude after the second promote"
+fs = [e for e in ev if "failsafe" in e and t(e) > 10.0]
+assert not fs, f"failsafe during the hand-overs: {fs}"
+assert s["verdict"] != "diverged", "the flight diverged"
+print(f"ok: promoted to attitude_b at t={max(to_b):.2f} s, back to attitude at t={max(back):.2f} s, verdict {s['verdict']}")
+PY
