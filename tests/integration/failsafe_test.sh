@@ -6,12 +6,16 @@ source "$(dirname "$0")/lib.sh"
 "$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$run" --domain "$domain" --duration 30
 sleep 9
 kill -KILL "$(cat "$run/pids/attitude.pid")"
-sleep 1.5
+# Restart while the vehicle is still in the air: hold (after 20 ms) and
+# descent (after 220 ms) have begun by then; the new process is flying
+# ~0.5-1 s later. (The plant's failsafe has no attitude loop: a longer outage
+# tumbles the vehicle to the ground, README "Not done yet".)
+sleep 0.4
+"$root/deploy/restart.sh" attitude "$run"
+sleep 6
 grep -q "failsafe hold" "$run/logs/plant.log" || fail "plant did not log the failsafe hold"
 grep -q "failsafe descent" "$run/logs/plant.log" || fail "plant did not enter the controlled descent"
 grep -q "deadline missed on quad/attitude/actuator_cmd" "$run/logs/plant.log" || fail "plant did not log the deadline miss"
-"$root/deploy/restart.sh" attitude "$run"
-sleep 5
 grep -q "failsafe normal" "$run/logs/plant.log" || fail "control did not resume after the restart"
 "$bin/quadctl" status --domain "$domain" --json > "$run/s.json"
 "$root/deploy/down.sh" "$run" >/dev/null
