@@ -36,8 +36,9 @@ int main(int argc, char** argv) {
       return apply_select(ctrl, "gains.attitude.", req, *cmd_writer, strength, reason);
     });
 
-    const double dt = 1.0 / p.rates.attitude_hz;
+    StepInterval interval(1.0 / p.rates.attitude_hz, 20.0);
     RateDivider diag_rate(p.rates.attitude_hz, p.rates.diag_hz);
+    RateDivider status_rate(p.rates.attitude_hz, 10.0);
     PeriodicLoop loop(p.rates.attitude_hz);
     node.set_loop(&loop);
     AttitudeSetpoint sp;
@@ -45,15 +46,12 @@ int main(int argc, char** argv) {
     ActuatorCmd out;
     out.instance(node.instance());
     bool ready = false;
-    double last_sim = 0.0;
-    uint64_t ticks = 0;
-    const uint64_t status_every = std::max<uint64_t>(1, static_cast<uint64_t>(p.rates.attitude_hz / 10.0));
     auto process = [&](const MeasuredState& meas) {
       const bool has_meas = true;
       const bool has_sp = sp_reader->latest(sp), has_est = est_reader->latest(est);
       const double sim = meas.hdr().sim_time();
       link.poll(sim);
-      if (++ticks % status_every == 0) {
+      if (status_rate.tick()) {
         link.set_state(ctrl.active_law(), to_string(ctrl.form()), strength, ready);
         link.publish(sim);
       }
@@ -79,9 +77,7 @@ int main(int argc, char** argv) {
       Vector4 w_prev;
       for (int i = 0; i < 4; ++i) w_prev[i] = out.rotor_speed()[i];
       in.sigma_bar = sigma_bar_of(w_prev);
-      const double step = last_sim > 0.0 ? std::clamp(sim - last_sim, 0.2 * dt, 20.0 * dt) : dt;
-      last_sim = std::max(last_sim, sim);
-      const attitude::AttitudeOutput o = ctrl.step(in, step);
+      const attitude::AttitudeOutput o = ctrl.step(in, interval.next(sim));
       copy_into(out.rotor_speed(), o.mix.rotor_speed);
       copy_into(out.wrench_desired(), o.desired);
       copy_into(out.wrench_achieved(), o.mix.achieved);

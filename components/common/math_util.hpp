@@ -54,6 +54,26 @@ class LowPass {
 // 2nd-order command filter with rate and acceleration limits (ERRATA #8):
 // gives a smooth command and its first two derivatives without finite
 // differences. Integrated with substeps <= 0.2 ms (wn h <= 0.02 at wn = 100 rad/s).
+// The interval a component steps over, from the plant's clock (the sim_time
+// of its input): the nominal period until the clock has moved, then the time
+// since the last sample, clamped to [0.2, max_periods] periods (as PX4 clamps
+// dt): a stall is stepped over once, never as a huge dt.
+class StepInterval {
+ public:
+  StepInterval(double period_s, double max_periods) : period_(period_s), max_periods_(max_periods) {}
+  double next(double now_s) {
+    const double dt = last_ > 0.0 ? std::clamp(now_s - last_, 0.2 * period_, max_periods_ * period_) : period_;
+    note(now_s);
+    return dt;
+  }
+  void note(double now_s) { last_ = std::max(last_, now_s); }  // a sample not stepped on
+  double last() const { return last_; }
+
+ private:
+  double period_, max_periods_;
+  double last_ = 0.0;
+};
+
 class CommandFilter2 {
  public:
   void configure(double wn_rad_s, double zeta, double rate_limit, double acc_limit) {

@@ -18,13 +18,13 @@ namespace quad::dds {
 std::string apply_realtime(const RealtimeOptions& options) {
   if (!options.enable) return "";
   std::string warning;
-  if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0)
-    warning += std::string("mlockall failed (") + std::strerror(errno) + "); ";
+  const auto add = [&](const std::string& w) { warning += (warning.empty() ? "" : "; ") + w; };
+  if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) add(std::string("mlockall failed (") + std::strerror(errno) + ")");
   sched_param sp{};
   sp.sched_priority = options.priority;
   if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0)
-    warning += std::string("SCHED_FIFO ") + std::to_string(options.priority) + " not permitted (" +
-               std::strerror(errno) + "), running SCHED_OTHER; ";
+    add("SCHED_FIFO " + std::to_string(options.priority) + " not permitted (" + std::strerror(errno) +
+        "), running SCHED_OTHER");
   // The kernel honours the request while the file stays open: the descriptor
   // is kept for the life of the process (closed by its exit).
   static int pm_qos_fd = -1;
@@ -32,14 +32,13 @@ std::string apply_realtime(const RealtimeOptions& options) {
     const int32_t latency = options.wake_latency_us;
     const int fd = open("/dev/cpu_dma_latency", O_WRONLY | O_CLOEXEC);
     if (fd < 0 || write(fd, &latency, sizeof latency) != static_cast<ssize_t>(sizeof latency)) {
-      warning += std::string("/dev/cpu_dma_latency not writable (") + std::strerror(errno) +
-                 "): CPUs may idle in slow-wake states";
+      add(std::string("/dev/cpu_dma_latency not writable (") + std::strerror(errno) +
+          "): CPUs may idle in slow-wake states");
       if (fd >= 0) close(fd);
     } else {
       pm_qos_fd = fd;
     }
   }
-  while (warning.size() >= 2 && warning.compare(warning.size() - 2, 2, "; ") == 0) warning.resize(warning.size() - 2);
   return warning;
 }
 

@@ -27,17 +27,16 @@ int main(int argc, char** argv) {
     ObserverParams op = p.observer;
     if (p.controller.form == "paper") op.output_lpf_hz = 0.0;  // the law as printed: no filtering
     dob.configure(p.vehicle, op);
-    const double dt = 1.0 / p.rates.observer_hz;
+    StepInterval interval(1.0 / p.rates.observer_hz, 20.0);
     PeriodicLoop loop(p.rates.observer_hz);
     node.set_loop(&loop);
     ActuatorCmd cmd;
     DisturbanceEstimate out;
-    double last_sim = 0.0;
     bool running = false;
     auto process = [&](const MeasuredState& meas) {
       const double sim = meas.hdr().sim_time();
       const bool has_cmd = cmd_reader->latest(cmd);
-      if (has_cmd && sim > last_sim) {
+      if (has_cmd && sim > interval.last()) {
         if (!running) { spdlog::info("plant clock running: observer active"); running = true; }
         observer::ObserverInput in;
         for (int i = 0; i < 3; ++i) {
@@ -52,12 +51,11 @@ int main(int argc, char** argv) {
           w[i] = cmd.rotor_speed()[i];
         }
         in.sigma_bar = sigma_bar_of(w);
-        // The interval since the last sample, from the plant's clock (clamped as PX4 does).
-        dob.step(in, last_sim > 0.0 ? std::clamp(sim - last_sim, 0.2 * dt, 20.0 * dt) : dt);
-      } else if (sim <= 0.0) {
-        dob.reset();
+        dob.step(in, interval.next(sim));
+      } else {
+        if (sim <= 0.0) dob.reset();
+        interval.note(sim);
       }
-      last_sim = std::max(last_sim, sim);
       copy_into(out.estimate(), dob.estimate());
       out.source_stamp_ns(meas.source_stamp_ns());
       est_writer->publish(out, sim);

@@ -47,6 +47,19 @@ class Failsafe {
     if (changed) *changed = mode_ != before;
     return mode_;
   }
+  // The rotor command for this tick's mode (from update(), with its
+  // `changed`): false when the motors keep the one they have (hold, after its
+  // first tick). `commanded` is the last actuator command's rotor speeds.
+  bool rotor_command(FailsafeMode mode, bool changed, const Vector4& commanded, const Vector4& rotor_speed,
+                     const RigidState& s, Vector4* out) const {
+    switch (mode) {
+      case FailsafeMode::kNormal: *out = commanded; return true;
+      case FailsafeMode::kHold: if (!changed) return false; *out = hold_command(rotor_speed); return true;
+      case FailsafeMode::kDescent: *out = descent_command(s); return true;
+      case FailsafeMode::kMotorsOff: *out = Vector4::Zero(); return true;
+    }
+    return false;
+  }
   // Rotor speeds for the hold mode: the same total thrust, no torques.
   static Vector4 hold_command(const Vector4& last_rotor_speeds) {
     return Vector4::Constant(std::sqrt(last_rotor_speeds.squaredNorm() / 4.0));

@@ -89,13 +89,10 @@ int main(int argc, char** argv) {
           std::snprintf(text, sizeof text, "failsafe %s", plant::to_string(mode));
           node.events().push(sim_time, text);
         }
-        Vector4 w;
-        switch (mode) {
-          case plant::FailsafeMode::kNormal: for (int i = 0; i < 4; ++i) w[i] = cmd.rotor_speed()[i]; vehicle.set_rotor_command(w); break;
-          case plant::FailsafeMode::kHold: if (changed) vehicle.set_rotor_command(plant::Failsafe::hold_command(vehicle.rotor_speed())); break;
-          case plant::FailsafeMode::kDescent: vehicle.set_rotor_command(failsafe.descent_command(vehicle.state())); break;
-          case plant::FailsafeMode::kMotorsOff: vehicle.set_rotor_command(Vector4::Zero()); break;
-        }
+        Vector4 commanded, w;
+        for (int i = 0; i < 4; ++i) commanded[i] = cmd.rotor_speed()[i];
+        if (failsafe.rotor_command(mode, changed, commanded, vehicle.rotor_speed(), vehicle.state(), &w))
+          vehicle.set_rotor_command(w);
         const Vector6 dist = disturbance.at(sim_time);
         const Vector6& k = drag.at(sim_time);
         vehicle.step(dt, dist, k);

@@ -35,8 +35,9 @@ int main(int argc, char** argv) {
       return apply_select(ctrl, "gains.position.", req, *sp_writer, strength, reason);
     });
 
-    const double dt = 1.0 / p.rates.position_hz;
+    StepInterval interval(1.0 / p.rates.position_hz, 4.0);
     RateDivider diag_rate(p.rates.position_hz, p.rates.diag_hz);
+    RateDivider status_rate(p.rates.position_hz, 10.0);
     PeriodicLoop loop(p.rates.position_hz);
     node.set_loop(&loop);
     MeasuredState meas;
@@ -45,16 +46,13 @@ int main(int argc, char** argv) {
     AttitudeSetpoint out;
     out.instance(node.instance());
     bool ready = false;
-    double last_sim = 0.0;
-    uint64_t ticks = 0;
-    const uint64_t status_every = std::max<uint64_t>(1, static_cast<uint64_t>(p.rates.position_hz / 10.0));
     spdlog::info("waiting for {}, {}, {}", topics::kMeasuredState.name, topics::kReference.name, topics::kDisturbanceEstimate.name);
     node.start();
     loop.run(g_stop, [&](int64_t) {
       const bool has_meas = meas_reader->latest(meas), has_ref = ref_reader->latest(ref), has_est = est_reader->latest(est);
       const double sim = meas.hdr().sim_time();
       link.poll(sim);
-      if (++ticks % status_every == 0) {
+      if (status_rate.tick()) {
         link.set_state(ctrl.active_law(), to_string(ctrl.form()), strength, ready);
         link.publish(sim);
       }
@@ -80,9 +78,7 @@ int main(int argc, char** argv) {
         ctrl.reset(in.measured);
         ready = true;
       }
-      const double step = last_sim > 0.0 ? std::clamp(sim - last_sim, 0.2 * dt, 4.0 * dt) : dt;
-      last_sim = std::max(last_sim, sim);
-      const position::PositionOutput o = ctrl.step(in, step);
+      const position::PositionOutput o = ctrl.step(in, interval.next(sim));
       copy_into(out.attitude(), o.attitude);
       copy_into(out.rate(), o.rate);
       copy_into(out.acceleration(), o.acceleration);

@@ -59,21 +59,15 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
   attitude::AttitudeOutput idle;  // motors off until the first command
   for (auto& d : delay_line) d.out = idle;
 
-  // Stalls (FlightEvents): is `component` stopped at t? And the interval a
-  // component steps over when it runs at t: its nominal period, or the gap since
-  // its last step after a stall, clamped as the nodes clamp it (20 periods; the
-  // position node 4).
+  // Stalls (FlightEvents): is `component` stopped at t? The intervals the
+  // components step over are the nodes' (StepInterval: one clamped step over a
+  // stall, 20 periods at most; the position node 4).
   const auto stalled = [&](const char* component, double t) {
     for (const StallRequest& s : events.stalls)
       if (s.component == component && t >= s.t_s && t < s.t_s + 1e-3 * s.duration_ms) return true;
     return false;
   };
-  const auto interval = [](double t, double* last_t, double period, double max_periods) {
-    const double gap = *last_t < 0.0 ? period : std::clamp(t - *last_t, period, max_periods * period);
-    *last_t = t;
-    return gap;
-  };
-  double last_obs_t = -1.0, last_pos_t = -1.0, last_att_t = -1.0;
+  StepInterval obs_interval(dt * obs_every, 20.0), pos_interval(dt * pos_every, 4.0), att_interval(dt * att_every, 20.0);
   const bool input_triggered = p.runtime.trigger == "input";
 
   TickRecord rec;
@@ -100,7 +94,7 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
     if (rec.fresh_measurement) rec.measured = sensor.sample(vehicle.state(), vehicle.acceleration(), dt * sens_every);
     if (rec.fresh_estimate) {
       observer::ObserverInput oin{rec.measured.state, applied, sigma_bar_of(vehicle.rotor_speed())};
-      rec.disturbance_hat = dob.step(oin, interval(t, &last_obs_t, dt * obs_every, 20.0));
+      rec.disturbance_hat = dob.step(oin, obs_interval.next(t));
     }
     if (rec.fresh_reference) rec.reference = traj.sample(t);
     while (next_swap < swaps.size() && swaps[next_swap].t_s <= t) {
@@ -111,7 +105,7 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
     }
     if (rec.fresh_setpoint) {
       position::PositionInput pin{rec.measured.state, rec.reference, rec.disturbance_hat.head<3>(), t};
-      rec.setpoint = pos_ctrl.step(pin, interval(t, &last_pos_t, dt * pos_every, 4.0));
+      rec.setpoint = pos_ctrl.step(pin, pos_interval.next(t));
       rec.setpoint_time = t;
     }
     if (fresh_command) {
@@ -122,7 +116,7 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
       ain.disturbance_hat = rec.disturbance_hat.tail<3>();
       ain.sigma_bar = sigma_bar_of(rec.command.mix.rotor_speed);
       ain.sim_time = t;
-      latest = att_ctrl.step(ain, interval(t, &last_att_t, dt * att_every, 20.0));
+      latest = att_ctrl.step(ain, att_interval.next(t));
     }
     // The command computed delay_ticks ago reaches the plant now; the plant
     // applies it, or its failsafe when the commands have stopped (as quad-plant).
@@ -133,12 +127,9 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
     if (flying) {
       bool changed = false;
       rec.failsafe = failsafe.update(t, arriving.fresh, vehicle.on_ground(), &changed);
-      switch (rec.failsafe) {
-        case plant::FailsafeMode::kNormal: vehicle.set_rotor_command(rec.command.mix.rotor_speed); break;
-        case plant::FailsafeMode::kHold: if (changed) vehicle.set_rotor_command(plant::Failsafe::hold_command(vehicle.rotor_speed())); break;
-        case plant::FailsafeMode::kDescent: vehicle.set_rotor_command(failsafe.descent_command(vehicle.state())); break;
-        case plant::FailsafeMode::kMotorsOff: vehicle.set_rotor_command(Vector4::Zero()); break;
-      }
+      Vector4 w;
+      if (failsafe.rotor_command(rec.failsafe, changed, rec.command.mix.rotor_speed, vehicle.rotor_speed(), vehicle.state(), &w))
+        vehicle.set_rotor_command(w);
     }
     // What the observer knows was applied: the last command it saw (as quad-observer).
     applied = rec.command.mix.achieved;
