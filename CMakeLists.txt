@@ -50,14 +50,18 @@ add_library(quad_common STATIC
 target_include_directories(quad_common PUBLIC ${CMAKE_SOURCE_DIR}/components)
 target_link_libraries(quad_common PUBLIC Eigen3::Eigen yaml-cpp)
 
-add_library(quad_plant STATIC components/plant/vehicle_model.cpp components/plant/disturbance.cpp)
-target_link_libraries(quad_plant PUBLIC quad_common)
+# The mixer is the vehicle's allocation: the attitude controller and the
+# plant's failsafe (which flies the vehicle itself) both mix through it.
+add_library(quad_mixer STATIC components/attitude/mixer.cpp)
+target_link_libraries(quad_mixer PUBLIC quad_common)
+add_library(quad_plant STATIC components/plant/vehicle_model.cpp components/plant/disturbance.cpp components/plant/plant.cpp)
+target_link_libraries(quad_plant PUBLIC quad_common quad_mixer)
 add_library(quad_sensors STATIC components/sensors/sensors.cpp)
 target_link_libraries(quad_sensors PUBLIC quad_common)
 add_library(quad_observer STATIC components/observer/disturbance_observer.cpp)
 target_link_libraries(quad_observer PUBLIC quad_common)
-add_library(quad_attitude STATIC components/attitude/mixer.cpp components/attitude/attitude_laws.cpp)
-target_link_libraries(quad_attitude PUBLIC quad_common)
+add_library(quad_attitude STATIC components/attitude/attitude_laws.cpp)
+target_link_libraries(quad_attitude PUBLIC quad_common quad_mixer)
 add_library(quad_position STATIC components/position/position_laws.cpp)
 target_link_libraries(quad_position PUBLIC quad_common)
 add_library(quad_trajectory STATIC components/trajectory/trajectory.cpp)

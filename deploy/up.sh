@@ -45,7 +45,7 @@ start() {  # name executable args...   (deploy/restart.sh NAME replays RUN_DIR/c
 # The recorder is not in the control loop: its threads (6 kHz of raw
 # samples by UDP, compression) run below the loop's priority so that they
 # never delay it on a shared CPU.
-start recorder "$bin/quad-recorder" "${common[@]}" --set runtime.rt_priority=40 --out "$out"
+start recorder "$bin/quad-recorder" "${common[@]}" --set runtime.rt_priority=40 --set runtime.dds_priority=30 --out "$out"
 start plant "$bin/quad-plant" "${common[@]}"
 start sensors "$bin/quad-sensors" "${common[@]}"
 start observer "$bin/quad-observer" "${common[@]}"

@@ -237,12 +237,20 @@ const Registry& registry() {
     add_double(r, "failsafe.cmd_timeout_ms", [](P& p) -> double& { return p.failsafe.cmd_timeout_ms; }, 1, 1e5, "ms");
     add_double(r, "failsafe.hold_ms", [](P& p) -> double& { return p.failsafe.hold_ms; }, 0, 1e5, "ms");
     add_double(r, "failsafe.descent_rate_m_s", [](P& p) -> double& { return p.failsafe.descent_rate_m_s; }, 0.01, 10, "m/s");
+    add_double(r, "failsafe.land_rate_m_s", [](P& p) -> double& { return p.failsafe.land_rate_m_s; }, 0.01, 10, "m/s");
+    add_double(r, "failsafe.land_height_m", [](P& p) -> double& { return p.failsafe.land_height_m; }, 0, 100, "m");
+    add_double(r, "failsafe.tilt_max_deg", [](P& p) -> double& { return p.failsafe.tilt_max_deg; }, 1, 45, "deg");
+    add_double(r, "failsafe.attitude_wn_rad_s", [](P& p) -> double& { return p.failsafe.attitude_wn_rad_s; }, 1, 100, "rad/s");
+    add_double(r, "failsafe.position_wn_rad_s", [](P& p) -> double& { return p.failsafe.position_wn_rad_s; }, 0, 10, "rad/s");
+    add_double(r, "failsafe.vertical_gain_1_s", [](P& p) -> double& { return p.failsafe.vertical_gain_1_s; }, 0.1, 20, "1/s");
     // runtime
     add_int(r, "runtime.domain_id", [](P& p) -> int& { return p.runtime.domain_id; }, 0, 232, "-");
     add_string(r, "runtime.qos_file", [](P& p) -> std::string& { return p.runtime.qos_file; }, {});
     add_string(r, "runtime.participant_profile", [](P& p) -> std::string& { return p.runtime.participant_profile; }, {});
     add_bool(r, "runtime.realtime", [](P& p) -> bool& { return p.runtime.realtime; });
     add_int(r, "runtime.rt_priority", [](P& p) -> int& { return p.runtime.rt_priority; }, 1, 99, "-");
+    add_int(r, "runtime.dds_priority", [](P& p) -> int& { return p.runtime.dds_priority; }, 0, 99, "-");
+    add_int(r, "runtime.housekeeping_priority", [](P& p) -> int& { return p.runtime.housekeeping_priority; }, 0, 99, "-");
     add_int(r, "runtime.wake_latency_us", [](P& p) -> int& { return p.runtime.wake_latency_us; }, -1, 100000, "us");
     add_string(r, "runtime.trigger", [](P& p) -> std::string& { return p.runtime.trigger; }, {"timer", "input"});
     r["runtime.cpus"] = KeyBinding{"-", "none | last | CPU list (0,2-3)",

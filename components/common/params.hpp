@@ -139,17 +139,28 @@ struct ControllerParams {
 };
 
 struct FailsafeParams {
-  double cmd_timeout_ms = 20.0;       // no actuator_cmd for this long: failsafe
-  double hold_ms = 200.0;             // hold the last command this long
-  double descent_rate_m_s = 0.5;      // then descend at this rate (hover trim, z damping)
+  double cmd_timeout_ms = 20.0;       // no valid actuator_cmd for this long: failsafe
+  double hold_ms = 200.0;             // level and hold position this long, then descend
+  double descent_rate_m_s = 0.5;      // bounded descent rate above land_height_m
+  double land_rate_m_s = 0.25;        // descent rate below land_height_m (touch-down speed)
+  double land_height_m = 1.0;         // [m] above the ground
+  double tilt_max_deg = 20.0;         // tilt the position hold may command
+  double attitude_wn_rad_s = 12.0;    // attitude loop natural frequency (zeta 0.8)
+  double position_wn_rad_s = 1.2;     // horizontal position hold natural frequency (zeta 1)
+  double vertical_gain_1_s = 2.0;     // vertical velocity loop gain [1/s]
 };
+
 
 struct RuntimeParams {
   int domain_id = 0;
   std::string qos_file;               // empty: deploy/qos/quad_qos.xml next to the binary's tree
   std::string participant_profile = "quad_participant";
   bool realtime = false;              // SCHED_FIFO + mlockall
-  int rt_priority = 80;
+  // Thread priorities by role (README "Scheduling"), with realtime:
+  int rt_priority = 80;               // the node's loop thread (SCHED_FIFO)
+  int dds_priority = 70;              // every Fast DDS thread (event, receive, data-sharing listeners),
+                                      // set before the participant exists so they inherit it; 0: SCHED_OTHER
+  int housekeeping_priority = 5;      // health, status, logging (SCHED_FIFO, below everything else); 0: SCHED_OTHER
   // With realtime: PM QoS wake-latency request (/dev/cpu_dma_latency) [us];
   // -1 leaves the CPUs' idle states alone.
   int wake_latency_us = 0;

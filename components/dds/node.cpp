@@ -130,11 +130,16 @@ Node::Node(const char* component, const NodeOptions& options)
   rc.participant_profile = options.profile.runtime.participant_profile;
   rc.domain_id = options.profile.runtime.domain_id;
   rc.participant_name = instance_;
+  // Thread roles (README "Scheduling"): this thread takes the DDS priority
+  // before the participant exists, so every thread Fast DDS starts (event,
+  // transport receive, and the data-sharing listeners of the readers the node
+  // creates next) inherits it; start() gives the loop (this thread) and
+  // housekeeping their own.
+  const RuntimeParams& rp = options.profile.runtime;
+  const std::string warning = apply_realtime({rp.realtime, rp.dds_priority, rp.wake_latency_us});
+  if (!warning.empty()) spdlog::warn("{}", warning);
   runtime_ = std::make_unique<Runtime>(rc);
   health_writer_ = runtime_->make_writer<::quad::Health>(topics::kHealth);
-  const std::string warning = apply_realtime(
-      {options.profile.runtime.realtime, options.profile.runtime.rt_priority, options.profile.runtime.wake_latency_us});
-  if (!warning.empty()) spdlog::warn("{}", warning);
   spdlog::info("domain {}, QoS {}", runtime_->domain_id(), runtime_->qos_file());
   start_ns_ = monotonic_ns();
 }
@@ -151,7 +156,21 @@ bool Node::stop_requested() const {
   return options_.duration_s > 0 && (monotonic_ns() - start_ns_) * 1e-9 >= options_.duration_s;
 }
 
-void Node::start() { housekeeping_ = std::thread([this] { housekeeping(); }); }
+void Node::start() {
+  const RuntimeParams& rp = options_.profile.runtime;
+  housekeeping_ = std::thread([this, realtime = rp.realtime, prio = rp.housekeeping_priority] {
+    // Logging and health never compete with the loop or the DDS delivery threads.
+    if (realtime) {
+      const std::string w = set_thread_priority(prio);
+      if (!w.empty()) spdlog::warn("housekeeping: {}", w);
+    }
+    housekeeping();
+  });
+  if (rp.realtime) {  // the loop runs on this thread from here on
+    const std::string w = set_thread_priority(rp.rt_priority);
+    if (!w.empty()) spdlog::warn("loop: {}", w);
+  }
+}
 
 void Node::pin_to_cpus() {
   std::string pinned;
@@ -245,6 +264,14 @@ void Node::publish_health() {
   }
   h.events().clear();
   for (const auto& e : events_.recent()) h.events().push_back(e.substr(0, 95));
+  h.rejected().clear();
+  for (auto& in : inputs_) {
+    if (!in.rejected || h.rejected().size() >= 12) continue;
+    ::quad::InputRejections r;
+    r.topic(in.topic);
+    r.count(in.rejected());
+    h.rejected().push_back(r);
+  }
   health_writer_->publish(h, sim_time_.load(std::memory_order_relaxed));
 }
 
@@ -265,6 +292,10 @@ std::string Node::summary() const {
                   in.topic, static_cast<unsigned long long>(s.count), s.p50_us, s.p99_us, s.max_us,
                   static_cast<unsigned long long>(in.deadline_missed()));
     out += buf;
+    if (in.rejected()) {
+      std::snprintf(buf, sizeof buf, ", rejected %llu", static_cast<unsigned long long>(in.rejected()));
+      out += buf;
+    }
   }
   for (const auto& [name, fn] : measures_) {
     const HistogramStats s = fn();

@@ -55,6 +55,7 @@ struct InputStats {
   std::function<HistogramStats()> latency;
   std::function<uint64_t()> deadline_missed;
   std::function<uint64_t()> received;
+  std::function<uint64_t()> rejected;  // samples rejected as invalid (empty: the input is not checked)
 };
 
 class Node {
@@ -68,9 +69,12 @@ class Node {
   const std::string& instance() const { return instance_; }
   EventLog& events() { return events_; }
 
-  template <typename T> void add_input(Reader<T>* reader) {
+  // `rejected` (optional) counts the samples of this input the node rejected
+  // as invalid (non-finite, out of range): summary.json `rejected`.
+  template <typename T> void add_input(Reader<T>* reader, std::function<uint64_t()> rejected = {}) {
     inputs_.push_back({reader->topic_name(), [reader] { return reader->latency(); },
-                       [reader] { return reader->requested_deadline_missed(); }, [reader] { return reader->received(); }});
+                       [reader] { return reader->requested_deadline_missed(); }, [reader] { return reader->received(); },
+                       std::move(rejected)});
   }
   template <typename T> void add_output(Writer<T>* writer) {
     offered_.push_back([writer] { return writer->offered_deadline_missed(); });

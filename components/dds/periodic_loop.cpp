@@ -20,11 +20,8 @@ std::string apply_realtime(const RealtimeOptions& options) {
   std::string warning;
   const auto add = [&](const std::string& w) { warning += (warning.empty() ? "" : "; ") + w; };
   if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) add(std::string("mlockall failed (") + std::strerror(errno) + ")");
-  sched_param sp{};
-  sp.sched_priority = options.priority;
-  if (sched_setscheduler(0, SCHED_FIFO, &sp) != 0)
-    add("SCHED_FIFO " + std::to_string(options.priority) + " not permitted (" + std::strerror(errno) +
-        "), running SCHED_OTHER");
+  const std::string policy = set_thread_priority(options.priority);
+  if (!policy.empty()) add(policy);
   // The kernel honours the request while the file stays open: the descriptor
   // is kept for the life of the process (closed by its exit).
   static int pm_qos_fd = -1;
@@ -40,6 +37,15 @@ std::string apply_realtime(const RealtimeOptions& options) {
     }
   }
   return warning;
+}
+
+std::string set_thread_priority(int priority) {
+  sched_param sp{};
+  sp.sched_priority = priority > 0 ? priority : 0;
+  if (sched_setscheduler(0, priority > 0 ? SCHED_FIFO : SCHED_OTHER, &sp) != 0)
+    return "SCHED_FIFO " + std::to_string(priority) + " not permitted (" + std::strerror(errno) +
+           "), running SCHED_OTHER";
+  return "";
 }
 
 std::string apply_cpu_affinity(const std::string& spec_text, std::string* applied) {

@@ -25,6 +25,9 @@ struct RealtimeOptions {
 // wake-latency request; returns a warning text for what was not permitted
 // (empty on success or when disabled).
 std::string apply_realtime(const RealtimeOptions& options);
+// The calling thread's policy: SCHED_FIFO at `priority` (1..99), SCHED_OTHER
+// for 0. Returns a warning where not permitted (empty on success).
+std::string set_thread_priority(int priority);
 // Pins every thread of the process (and so the threads started later) to the
 // CPUs of a runtime.cpus spec (common/cpu_list.hpp). Returns a warning (empty
 // when fine); *applied is the CPU list used (empty: not pinned).

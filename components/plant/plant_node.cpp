@@ -4,9 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include "dds/node.hpp"
-#include "disturbance.hpp"
-#include "failsafe.hpp"
-#include "vehicle_model.hpp"
+#include "plant.hpp"
 
 using namespace quad;
 using namespace quad::dds;
@@ -20,18 +18,13 @@ int main(int argc, char** argv) {
     const Profile& p = node.profile();
     auto cmd_reader = node.runtime().make_reader<ActuatorCmd>(topics::kActuatorCmd);
     auto state_writer = node.runtime().make_writer<TrueState>(topics::kTrueState);
-    node.add_input(cmd_reader.get());
-    node.add_output(state_writer.get());
 
-    plant::VehicleModel vehicle;
-    vehicle.configure(p.vehicle, p.rates.plant_substeps);
-    vehicle.reset(RigidState{});
-    plant::Environment env;
-    plant::configure_environment(p, &env);
-    plant::DisturbanceProfile& disturbance = env.disturbance;
-    plant::RandomDrag& drag = env.drag;
-    plant::Failsafe failsafe;
-    failsafe.configure(p.failsafe, p.vehicle);
+    plant::Plant plant;  // airframe, environment, command check and failsafe (shared with quadsim)
+    plant.configure(p);
+    const plant::VehicleModel& vehicle = plant.vehicle();
+    const plant::Failsafe& failsafe = plant.failsafe();
+    node.add_input(cmd_reader.get(), [&plant] { return static_cast<uint64_t>(plant.rejected()); });
+    node.add_output(state_writer.get());
 
     std::mutex e2e_mutex;
     LatencyHistogram e2e;  // sense -> actuate: command arrival - stamp of the true_state it came from
@@ -46,7 +39,7 @@ int main(int argc, char** argv) {
     const double dt = 1.0 / p.rates.plant_hz;
     ActuatorCmd cmd;
     TrueState out;
-    bool flying = false;
+    unsigned long rejected_reported = 0;  // rejections already reported as an event
     std::string owner;          // instance whose commands the plant applies (EXCLUSIVE ownership)
     int64_t owner_last_ns = 0;  // arrival of the owner's last command
     double sim_time = 0.0;
@@ -63,8 +56,9 @@ int main(int argc, char** argv) {
     loop.run(g_stop, [&](int64_t) {
       bool fresh = false;
       if (cmd_reader->latest(cmd, &fresh) && fresh) {
-        if (!flying) spdlog::info("first actuator command from '{}' ({}): flight starts", cmd.instance(), cmd.law());
-        flying = true;
+        if (!plant.flying() && plant.check(Vector4(cmd.rotor_speed()[0], cmd.rotor_speed()[1], cmd.rotor_speed()[2],
+                                                   cmd.rotor_speed()[3])) == plant::CommandFault::kNone)
+          spdlog::info("first actuator command from '{}' ({}): flight starts", cmd.instance(), cmd.law());
         const int64_t arrival = cmd_reader->last_arrival_ns();
         if (owner != cmd.instance().c_str()) {  // failover or promotion: a new owner's commands
           if (!owner.empty()) {
@@ -81,25 +75,29 @@ int main(int argc, char** argv) {
           e2e.add((cmd_reader->last_arrival_ns() - cmd.source_stamp_ns()) * 1e-3);
         }
       }
-      if (flying) {
-        bool changed = false;
-        const auto mode = failsafe.update(sim_time, fresh, vehicle.on_ground(), &changed);
-        if (changed) {
+      Vector4 commanded = Vector4::Zero();
+      for (int i = 0; i < 4; ++i) commanded[i] = cmd.rotor_speed()[i];
+      const plant::CommandResult applied = plant.command(sim_time, dt, fresh, commanded);
+      if (applied.fault != plant::CommandFault::kNone && plant.rejected() == 1 + rejected_reported) {
+        // One event per run of rejections (a bad writer at 1 kHz must not flood the log).
+        char text[112];
+        std::snprintf(text, sizeof text, "rejected actuator_cmd from '%s': %s (rotor speeds)", cmd.instance().c_str(),
+                      plant::to_string(applied.fault));
+        node.events().push(sim_time, text);
+      }
+      if (applied.fault == plant::CommandFault::kNone) rejected_reported = plant.rejected();
+      if (plant.flying()) {
+        if (applied.mode_changed) {
           char text[80];
-          std::snprintf(text, sizeof text, "failsafe %s", plant::to_string(mode));
+          std::snprintf(text, sizeof text, "failsafe %s", plant::to_string(applied.mode));
           node.events().push(sim_time, text);
         }
-        Vector4 commanded, w;
-        for (int i = 0; i < 4; ++i) commanded[i] = cmd.rotor_speed()[i];
-        if (failsafe.rotor_command(mode, changed, commanded, vehicle.rotor_speed(), vehicle.state(), &w))
-          vehicle.set_rotor_command(w);
-        const Vector6 dist = disturbance.at(sim_time);
-        const Vector6& k = drag.at(sim_time);
-        vehicle.step(dt, dist, k);
+        const plant::EnvironmentSample env = plant.environment(sim_time);
+        plant.advance(sim_time, dt);
         sim_time += dt;
-        copy_into(out.disturbance(), dist);
-        copy_into(out.drag(), k);
-        copy_into(out.disturbance_lumped(), vehicle.lumped_disturbance(dist, k));
+        copy_into(out.disturbance(), env.disturbance);
+        copy_into(out.drag(), env.drag);
+        copy_into(out.disturbance_lumped(), env.lumped);
       }
       const RigidState& s = vehicle.state();
       copy_into(out.position(), s.position);
@@ -116,7 +114,8 @@ int main(int argc, char** argv) {
     });
     node.set_sim_time(sim_time);
     node.finish();
-    spdlog::info("flight ended at sim time {:.3f} s, failsafe entries {}", sim_time, failsafe.entries());
+    spdlog::info("flight ended at sim time {:.3f} s, failsafe entries {}, rejected commands {}", sim_time,
+                 failsafe.entries(), plant.rejected());
     node.runtime().destroy(cmd_reader);
     node.runtime().destroy(state_writer);
     return 0;

@@ -102,6 +102,15 @@ std::string FlightCollector::summary_json(const std::string& mode, const std::ma
     j.begin_object(topic.c_str()).value("received", static_cast<unsigned long long>(c.received))
         .value("lost", static_cast<unsigned long long>(c.lost)).end_object();
   j.end_object();
+  // Inputs rejected as invalid, per component instance and input topic.
+  j.begin_object("rejected");
+  for (const auto& [inst, h] : healths_) {
+    if (h.rejected().empty()) continue;
+    j.begin_object(inst.c_str());
+    for (const auto& r : h.rejected()) j.value(r.topic().c_str(), static_cast<unsigned long long>(r.count()));
+    j.end_object();
+  }
+  j.end_object();
   j.begin_array("events");
   for (const auto& e : events_) j.value(nullptr, e);
   j.end_array();

@@ -25,13 +25,9 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
   const long sens_every = every(p.rates.sensors_hz);
   const long ticks = std::lround(p.scenario.duration_s * p.rates.plant_hz);
 
-  plant::VehicleModel vehicle;
-  vehicle.configure(p.vehicle, p.rates.plant_substeps);
-  vehicle.reset(RigidState{});
-  plant::Environment env;
-  plant::configure_environment(p, &env);
-  plant::DisturbanceProfile& disturbance = env.disturbance;
-  plant::RandomDrag& drag = env.drag;
+  plant::Plant plant;  // as quad-plant runs it, failsafe included: the commands can stop (a stalled controller)
+  plant.configure(p);
+  const plant::VehicleModel& vehicle = plant.vehicle();
   sensors::SensorModel sensor;
   sensor.configure(p.sensors, p.vehicle.g, p.seed);
   observer::DisturbanceObserver dob;
@@ -42,9 +38,6 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
   pos_ctrl.configure(p);
   attitude::AttitudeController att_ctrl;
   att_ctrl.configure(p);
-  plant::Failsafe failsafe;  // as quad-plant runs it: the commands can stop (a stalled attitude controller)
-  failsafe.configure(p.failsafe, p.vehicle);
-  bool flying = false;
   // The same alignment by sim_time as the recorder and quad-report (fed in the
   // order a recording holds the samples), so all three agree on one flight.
   FlightMetrics metrics;
@@ -80,9 +73,10 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
     const double t = k * dt;
     rec.t = t;
     rec.truth = vehicle.state();
-    rec.disturbance = disturbance.at(t);
-    rec.drag = drag.at(t);
-    rec.disturbance_lumped = vehicle.lumped_disturbance(rec.disturbance, rec.drag);
+    const plant::EnvironmentSample env = plant.environment(t);
+    rec.disturbance = env.disturbance;
+    rec.drag = env.drag;
+    rec.disturbance_lumped = env.lumped;
 
     rec.fresh_measurement = k % sens_every == 0 && !stalled("sensors", t);
     // Input-triggered, the observer and the attitude controller run on each measurement.
@@ -123,14 +117,7 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
     delay_line[k % delay_line.size()] = {latest, fresh_command};
     const Command& arriving = delay_line[(k + 1) % delay_line.size()];
     rec.command = arriving.out;
-    flying = flying || arriving.fresh;
-    if (flying) {
-      bool changed = false;
-      rec.failsafe = failsafe.update(t, arriving.fresh, vehicle.on_ground(), &changed);
-      Vector4 w;
-      if (failsafe.rotor_command(rec.failsafe, changed, rec.command.mix.rotor_speed, vehicle.rotor_speed(), vehicle.state(), &w))
-        vehicle.set_rotor_command(w);
-    }
+    rec.failsafe = plant.command(t, dt, arriving.fresh, rec.command.mix.rotor_speed).mode;
     // What the observer knows was applied: the last command it saw (as quad-observer).
     applied = rec.command.mix.achieved;
     rec.rotor_speed = vehicle.rotor_speed();
@@ -142,7 +129,7 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
     if (rec.fresh_estimate) metrics.on_estimate(t, rec.disturbance_hat);
     if (on_tick) on_tick(rec);
 
-    vehicle.step(dt, rec.disturbance, rec.drag);
+    plant.advance(t, dt);
     if (!vehicle.state().position.allFinite() || vehicle.state().position.norm() > 1e4) {
       metrics.on_true_state(t + dt, Vector3::Constant(NAN), Vector3::Constant(NAN), rec.disturbance_lumped);
       break;  // diverged: stop integrating garbage
