@@ -180,6 +180,7 @@ int main(int argc, char** argv) {
     rc.qos_file = qos;
     rc.domain_id = domain >= 0 ? domain : domain_id_from_env(0);
     rc.participant_name = "quadctl";
+    rc.participant_profile = "quad_participant_tool";  // long lease, UDP only (deploy/qos/quad_qos.xml)
     if (cmd == "status") {
       if (!pos.empty()) usage_error("status takes no arguments");
       Runtime rt(rc);

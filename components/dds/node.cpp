@@ -264,13 +264,19 @@ void Node::publish_health() {
   }
   h.events().clear();
   for (const auto& e : events_.recent()) h.events().push_back(e.substr(0, 95));
-  h.rejected().clear();
+  h.inputs().clear();
   for (auto& in : inputs_) {
-    if (!in.rejected || h.rejected().size() >= 12) continue;
-    ::quad::InputRejections r;
+    if (h.inputs().size() >= 12) break;
+    ::quad::InputHealth r;
+    const HistogramStats g = in.gaps();
     r.topic(in.topic);
-    r.count(in.rejected());
-    h.rejected().push_back(r);
+    r.deadline_us(in.deadline_us);
+    r.gap_p99_us(g.p99_us);
+    r.gap_max_us(g.max_us);
+    r.deadline_missed_gap(in.gap_missed());
+    r.deadline_missed_dds(in.deadline_missed());
+    r.rejected(in.rejected ? static_cast<long long>(in.rejected()) : -1);
+    h.inputs().push_back(r);
   }
   health_writer_->publish(h, sim_time_.load(std::memory_order_relaxed));
 }
@@ -288,8 +294,12 @@ std::string Node::summary() const {
   }
   for (const auto& in : inputs_) {
     const HistogramStats s = in.latency();
-    std::snprintf(buf, sizeof buf, "\n  input %s: %llu samples, latency p50 %.0f us p99 %.0f us max %.0f us, deadline missed %llu",
-                  in.topic, static_cast<unsigned long long>(s.count), s.p50_us, s.p99_us, s.max_us,
+    const HistogramStats g = in.gaps();
+    std::snprintf(buf, sizeof buf,
+                  "\n  input %s: %llu samples, latency p50 %.0f us p99 %.0f us max %.0f us, gap p99 %.0f us max %.0f us, "
+                  "deadline (%.0f us) missed %llu by our gap check, %llu by DDS",
+                  in.topic, static_cast<unsigned long long>(s.count), s.p50_us, s.p99_us, s.max_us, g.p99_us, g.max_us,
+                  in.deadline_us, static_cast<unsigned long long>(in.gap_missed()),
                   static_cast<unsigned long long>(in.deadline_missed()));
     out += buf;
     if (in.rejected()) {

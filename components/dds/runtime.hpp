@@ -105,6 +105,17 @@ class Writer : public fdds::DataWriterListener {
   std::atomic<int> matched_{0};
 };
 
+// Fast DDS 2.9.1 re-arms a reader's DEADLINE timer with the time left cut to
+// whole milliseconds (DataReaderImpl::deadline_timer_reschedule), so it fires
+// at the configured period rounded down to whole ms, minus the re-arm delay.
+// The QoS file therefore configures documented + 0.9 ms (3.9 ms for 3 ms):
+// this is the documented deadline a configured period stands for (0: none).
+inline int64_t effective_deadline_ns(const eprosima::fastrtps::Duration_t& configured) {
+  if (configured == eprosima::fastrtps::c_TimeInfinite) return 0;
+  const int64_t ns = static_cast<int64_t>(configured.seconds) * 1'000'000'000LL + configured.nanosec;
+  return ns / 1'000'000 * 1'000'000;
+}
+
 // Typed reader: the listener only copies the newest sample into a slot (a
 // briefly held mutex, never across a DDS call) and records one-way latency
 // (now - stamp_ns) and seq gaps. The component's own loop reads the slot.
@@ -146,6 +157,14 @@ class Reader : public fdds::DataReaderListener {
     std::lock_guard<std::mutex> lock(mutex_);
     return latency_.stats();
   }
+  // Our own deadline check (microsecond-precise, unlike Fast DDS 2.9.1's whole
+  // ms): inter-arrival gaps, and how many exceeded the documented deadline.
+  HistogramStats gaps() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return gaps_.stats();
+  }
+  uint64_t gap_deadline_missed() const { return gap_missed_.load(std::memory_order_relaxed); }
+  int64_t deadline_ns() const { return deadline_ns_; }  // documented (effective) deadline; 0: none
   fdds::DataReader* raw() { return reader_; }
   const char* topic_name() const { return topic_name_; }
 
@@ -188,6 +207,12 @@ class Reader : public fdds::DataReaderListener {
         has_sample_ = true;
         fresh_ = true;
         latency_.add((now - incoming_.hdr().stamp_ns()) * 1e-3);
+        if (prev_arrival_ns_ > 0) {
+          const int64_t gap = now - prev_arrival_ns_;
+          gaps_.add(gap * 1e-3);
+          if (deadline_ns_ > 0 && gap > deadline_ns_) gap_missed_.fetch_add(1, std::memory_order_relaxed);
+        }
+        prev_arrival_ns_ = now;
         // Loss from seq gaps, per writer (the last writer seen: exclusive topics
         // have one owner; a change of owner restarts the count).
         if (info.publication_handle == last_writer_ && seq > last_seq_ + 1) lost_ += seq - last_seq_ - 1;
@@ -227,7 +252,9 @@ class Reader : public fdds::DataReaderListener {
   std::condition_variable cv_;
   T slot_{}, incoming_{};
   bool has_sample_ = false, fresh_ = false;
-  LatencyHistogram latency_;
+  LatencyHistogram latency_, gaps_;
+  int64_t prev_arrival_ns_ = 0, deadline_ns_ = 0;
+  std::atomic<uint64_t> gap_missed_{0};
   fdds::InstanceHandle_t last_writer_;
   uint64_t last_seq_ = 0;
   std::atomic<uint64_t> lost_{0}, received_{0}, requested_missed_{0}, queue_dropped_{0};
@@ -295,6 +322,7 @@ std::unique_ptr<Reader<T>> Runtime::make_reader(const TopicSpec& spec) {
   const fdds::DataReaderQos qos = reader_qos(spec.reader_profile);
   fdds::Topic* topic = topic_for(spec.name, fdds::TypeSupport(new typename TypeSupportOf<T>::type()));
   r->topic_name_ = spec.name;
+  r->deadline_ns_ = effective_deadline_ns(qos.deadline().period);
   r->subscriber_ = subscriber_;
   r->reader_ = subscriber_->create_datareader(topic, qos, r.get(), fdds::StatusMask::all());
   if (!r->reader_) throw RuntimeError(std::string("cannot create reader on '") + spec.name + "' with profile '" + spec.reader_profile + "'");

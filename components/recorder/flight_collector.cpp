@@ -102,12 +102,32 @@ std::string FlightCollector::summary_json(const std::string& mode, const std::ma
     j.begin_object(topic.c_str()).value("received", static_cast<unsigned long long>(c.received))
         .value("lost", static_cast<unsigned long long>(c.lost)).end_object();
   j.end_object();
-  // Inputs rejected as invalid, per component instance and input topic.
+  // Inputs rejected as invalid, per component instance and checked input topic.
   j.begin_object("rejected");
   for (const auto& [inst, h] : healths_) {
-    if (h.rejected().empty()) continue;
+    bool any = false;
+    for (const auto& r : h.inputs()) any = any || r.rejected() >= 0;
+    if (!any) continue;
     j.begin_object(inst.c_str());
-    for (const auto& r : h.rejected()) j.value(r.topic().c_str(), static_cast<unsigned long long>(r.count()));
+    for (const auto& r : h.inputs())
+      if (r.rejected() >= 0) j.value(r.topic().c_str(), static_cast<unsigned long long>(r.rejected()));
+    j.end_object();
+  }
+  j.end_object();
+  // Per input: our gap check against the documented deadline, and Fast DDS's count.
+  j.begin_object("inputs");
+  for (const auto& [inst, h] : healths_) {
+    if (h.inputs().empty()) continue;
+    j.begin_object(inst.c_str());
+    for (const auto& r : h.inputs()) {
+      j.begin_object(r.topic().c_str())
+          .value("deadline_us", r.deadline_us())
+          .value("gap_p99_us", r.gap_p99_us())
+          .value("gap_max_us", r.gap_max_us())
+          .value("deadline_missed_gap", static_cast<unsigned long long>(r.deadline_missed_gap()))
+          .value("deadline_missed_dds", static_cast<unsigned long long>(r.deadline_missed_dds()))
+          .end_object();
+    }
     j.end_object();
   }
   j.end_object();

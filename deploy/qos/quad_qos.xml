@@ -56,6 +56,33 @@
       </rtps>
     </participant>
 
+    <!-- Tools (quadctl): short-lived participants that join and leave during a flight.
+         leaseDuration 60 s: the stack's participants check a remote participant's lease
+         first one lease after discovering it, and Fast DDS 2.9.1 aborts (PDP.cpp:1140
+         assertion, kept on in Debian's build) when that check races the removal of a
+         participant that just left. With a 5 s lease, a 5 s `quadctl status` left exactly
+         then, and quad-attitude aborted in hover_test. A tool lives seconds, so its clean
+         exit never meets the check. UDP only: a tool killed inside a shared-memory lock
+         cannot take a reader down with it (README "Crash containment"). -->
+    <participant profile_name="quad_participant_tool">
+      <rtps>
+        <builtin>
+          <discovery_config>
+            <leaseDuration><sec>60</sec></leaseDuration>
+            <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+          </discovery_config>
+          <metatrafficUnicastLocatorList>
+            <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+          </metatrafficUnicastLocatorList>
+          <initialPeersList>
+            <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+          </initialPeersList>
+        </builtin>
+        <userTransports><transport_id>quad_udp_loopback</transport_id></userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+      </rtps>
+    </participant>
+
     <participant profile_name="quad_participant_udp_only">
       <rtps>
         <builtin>
@@ -77,7 +104,7 @@
       <qos>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <deadline><period><sec>0</sec><nanosec>3000000</nanosec></period></deadline>
+        <deadline><period><sec>0</sec><nanosec>3900000</nanosec></period></deadline>
         <ownership><kind>SHARED</kind></ownership>
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
@@ -88,7 +115,7 @@
       <qos>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <deadline><period><sec>0</sec><nanosec>3000000</nanosec></period></deadline>
+        <deadline><period><sec>0</sec><nanosec>3900000</nanosec></period></deadline>
         <ownership><kind>SHARED</kind></ownership>
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
@@ -99,7 +126,7 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
-        <deadline><period><sec>0</sec><nanosec>20000000</nanosec></period></deadline>
+        <deadline><period><sec>0</sec><nanosec>20900000</nanosec></period></deadline>
         <ownership><kind>SHARED</kind></ownership>
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
@@ -110,7 +137,7 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
-        <deadline><period><sec>0</sec><nanosec>20000000</nanosec></period></deadline>
+        <deadline><period><sec>0</sec><nanosec>20900000</nanosec></period></deadline>
         <ownership><kind>SHARED</kind></ownership>
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
@@ -122,7 +149,7 @@
         <data_sharing><kind>OFF</kind></data_sharing>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <deadline><period><sec>0</sec><nanosec>10000000</nanosec></period></deadline>
+        <deadline><period><sec>0</sec><nanosec>10900000</nanosec></period></deadline>
         <ownership><kind>EXCLUSIVE</kind></ownership>
         <ownershipStrength><value>10</value></ownershipStrength>
         <liveliness><kind>MANUAL_BY_TOPIC</kind><lease_duration><sec>0</sec><nanosec>100000000</nanosec></lease_duration><announcement_period><sec>0</sec><nanosec>50000000</nanosec></announcement_period></liveliness>
@@ -136,7 +163,7 @@
         <data_sharing><kind>OFF</kind></data_sharing>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <deadline><period><sec>0</sec><nanosec>10000000</nanosec></period></deadline>
+        <deadline><period><sec>0</sec><nanosec>10900000</nanosec></period></deadline>
         <ownership><kind>EXCLUSIVE</kind></ownership>
         <liveliness><kind>MANUAL_BY_TOPIC</kind><lease_duration><sec>0</sec><nanosec>100000000</nanosec></lease_duration></liveliness>
       </qos>
@@ -149,7 +176,7 @@
         <data_sharing><kind>OFF</kind></data_sharing>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <deadline><period><sec>0</sec><nanosec>3000000</nanosec></period></deadline>
+        <deadline><period><sec>0</sec><nanosec>3900000</nanosec></period></deadline>
         <ownership><kind>EXCLUSIVE</kind></ownership>
         <ownershipStrength><value>10</value></ownershipStrength>
         <liveliness><kind>MANUAL_BY_TOPIC</kind><lease_duration><sec>0</sec><nanosec>100000000</nanosec></lease_duration><announcement_period><sec>0</sec><nanosec>50000000</nanosec></announcement_period></liveliness>
@@ -163,7 +190,7 @@
         <data_sharing><kind>OFF</kind></data_sharing>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <deadline><period><sec>0</sec><nanosec>3000000</nanosec></period></deadline>
+        <deadline><period><sec>0</sec><nanosec>3900000</nanosec></period></deadline>
         <ownership><kind>EXCLUSIVE</kind></ownership>
         <liveliness><kind>MANUAL_BY_TOPIC</kind><lease_duration><sec>0</sec><nanosec>100000000</nanosec></lease_duration></liveliness>
       </qos>

@@ -40,9 +40,11 @@ TEST_CASE("the XML profile is the one loaded: QoS read back from the entities") 
   auto cmd_r = rt.make_reader<ActuatorCmd>(topics::kActuatorCmd);
   const auto sq = stream->raw()->get_qos();
   CHECK(sq.deadline().period.seconds == 0);
-  CHECK(sq.deadline().period.nanosec == 3000000u);
+  CHECK(sq.deadline().period.nanosec == 3900000u);  // documented 3 ms + 0.9 ms (whole-ms re-arm)
+  CHECK(stream->deadline_ns() == 3000000);           // what our gap check holds it to
   CHECK(sq.reliability().kind == fdds::BEST_EFFORT_RELIABILITY_QOS);
-  CHECK(ref->raw()->get_qos().deadline().period.nanosec == 20000000u);
+  CHECK(ref->raw()->get_qos().deadline().period.nanosec == 20900000u);
+  CHECK(ref->deadline_ns() == 20000000);
   CHECK(ref->raw()->get_qos().durability().kind == fdds::TRANSIENT_LOCAL_DURABILITY_QOS);
   const auto cq = cmd_r->raw()->get_qos();
   CHECK(cq.ownership().kind == fdds::EXCLUSIVE_OWNERSHIP_QOS);
@@ -69,6 +71,7 @@ TEST_CASE("1 kHz writer, 3 ms reader deadline: misses only while the writer paus
   const uint64_t m0 = reader->requested_deadline_missed();
   sleep_ms(2000);
   const uint64_t m1 = reader->requested_deadline_missed();
+  const uint64_t g1 = reader->gap_deadline_missed();
   paused = true;
   sleep_ms(500);
   const uint64_t m2 = reader->requested_deadline_missed();
@@ -83,11 +86,51 @@ TEST_CASE("1 kHz writer, 3 ms reader deadline: misses only while the writer paus
   CHECK(m1 - m0 <= 20);   // ~2000 samples; generous for a loaded 2-core VM
   CHECK(m2 - m1 >= 50);   // 500 ms without samples: > 100 deadline periods
   CHECK(m4 - m3 <= 15);   // stops growing after the writer resumes
+  // Our gap check counts the 500 ms pause once, as one gap of ~500 ms (DDS
+  // counts every expired period while it lasts).
+  const uint64_t g4 = reader->gap_deadline_missed();
+  INFO("gap misses over the pause and after " << g4 - g1);
+  CHECK(g4 - g1 >= 1);
+  CHECK(g4 - g1 <= 15);
+  CHECK(reader->gaps().max_us >= 400000.0);
   CHECK(reader->received() > 2500);
   const auto lat = reader->latency();
   CHECK(lat.count == reader->received());
   CHECK(lat.p50_us > 0);
   CHECK(lat.p50_us < 5000);
+  pub_rt.destroy(writer);
+  sub_rt.destroy(reader);
+}
+
+TEST_CASE("our gap check: a writer with ten known 8 ms gaps at 1 kHz is counted at the documented 3 ms") {
+  Runtime pub_rt(config(4)), sub_rt(config(4));
+  auto writer = pub_rt.make_writer<MeasuredState>(topics::kMeasuredState);
+  auto reader = sub_rt.make_reader<MeasuredState>(topics::kMeasuredState);
+  REQUIRE(wait_until([&] { return writer->matched() > 0 && reader->matched() > 0; }, 5000));
+  std::atomic<bool> stop{false};
+  std::thread pub([&] {
+    apply_realtime({true, 70});
+    PeriodicLoop loop(1000.0);
+    MeasuredState m;
+    long tick = 0;
+    loop.run(stop, [&](int64_t) {
+      ++tick;
+      const long phase = tick % 150;  // every 150 ticks: 7 ticks silent, an 8 ms gap
+      if (tick > 300 && tick <= 300 + 10 * 150 && phase < 7) return;
+      writer->publish(m, 0.0);
+    });
+  });
+  sleep_ms(250);
+  const uint64_t before = reader->gap_deadline_missed();
+  sleep_ms(1500 + 300);  // the ten gaps
+  const uint64_t after = reader->gap_deadline_missed();
+  stop = true;
+  pub.join();
+  INFO("gap misses " << after - before << ", gap p99 " << reader->gaps().p99_us << " us, max " << reader->gaps().max_us);
+  CHECK(after - before >= 10);
+  CHECK(after - before <= 40);  // a VM stall over 3 ms adds one; generous
+  CHECK(reader->gaps().max_us >= 7000.0);
+  CHECK(reader->gaps().p50_us < 2000.0);
   pub_rt.destroy(writer);
   sub_rt.destroy(reader);
 }
