@@ -15,12 +15,13 @@
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$root/deploy/lib.sh"
-seconds=60 json="bench_distributed.json" modes="pinned timer unpinned"
+seconds=60 json="bench_distributed.json" modes="pinned timer unpinned" extra=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --seconds) seconds="$2"; shift 2 ;;
     --json) json="$2"; shift 2 ;;
     --modes) modes="$2"; shift 2 ;;
+    --set) extra+=(--set "$2"); shift 2 ;;
     -h|--help) sed -n '2,14p' "$0"; exit 0 ;;
     *) echo "bench_distributed.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
@@ -46,10 +47,13 @@ for mode in $modes; do
   case "$mode" in
     pinned) sets=(--set runtime.trigger=input --set runtime.cpus=last) ;;
     timer) sets=(--set runtime.trigger=timer --set runtime.cpus=last) ;;
-    unpinned) sets=(--set runtime.trigger=input --set runtime.cpus=none) ;;
+    unpinned) sets=(--set runtime.trigger=input --set runtime.cpus=none --set placement.position=
+                    --set placement.trajectory= --set placement.recorder=) ;;
+    onecpu) sets=(--set runtime.trigger=input --set runtime.cpus=last --set placement.position=
+                  --set placement.trajectory= --set placement.recorder=) ;;
     *) echo "bench_distributed.sh: unknown mode '$mode' (pinned, timer, unpinned)" >&2; exit 2 ;;
   esac
-  "$root/deploy/up.sh" --profile "$profile" --out "$out" --duration "$seconds" "${sets[@]}" \
+  "$root/deploy/up.sh" --profile "$profile" --out "$out" --duration "$seconds" "${sets[@]}" "${extra[@]}" \
       --set "scenario.window_s=[10,$seconds]" >/dev/null
   started=$(date +%s)
   sleep 10  # start-up and take-off

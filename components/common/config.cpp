@@ -263,6 +263,23 @@ const Registry& registry() {
                                      p.runtime.cpus = s;
                                    },
                                    [](const P& p, YAML::Emitter& e) { e << p.runtime.cpus; }};
+    // placement.<component>: where that component's process runs (README "Scheduling").
+    for (const char* c : {"plant", "sensors", "observer", "attitude", "position", "trajectory", "recorder"}) {
+      const std::string comp = c;
+      r["placement." + comp] = KeyBinding{"-", "none | last | CPU list (0,2-3); empty: runtime.cpus",
+                                          [comp](P& p, const YAML::Node& n, const std::string& k) {
+                                            if (!n.IsScalar() && !n.IsNull()) fail(k, "expected a CPU list");
+                                            const std::string s = n.IsNull() ? std::string() : n.as<std::string>();
+                                            CpuSpec spec;
+                                            std::string why;
+                                            if (!s.empty() && !parse_cpu_spec(s, &spec, &why)) fail(k, why);
+                                            p.runtime.placement[comp] = s;
+                                          },
+                                          [comp](const P& p, YAML::Emitter& e) {
+                                            const auto it = p.runtime.placement.find(comp);
+                                            e << (it == p.runtime.placement.end() ? std::string() : it->second);
+                                          }};
+    }
     add_string(r, "runtime.instance", [](P& p) -> std::string& { return p.runtime.instance; }, {});
     add_int(r, "runtime.ownership_strength", [](P& p) -> int& { return p.runtime.ownership_strength; }, 0, 1000000, "-");
     r["seed"] = KeyBinding{"-", "[0, 2^32)",

@@ -3,6 +3,7 @@
 // loading, ranges and units live in config.cpp.
 #pragma once
 #include <array>
+#include <map>
 #include <string>
 
 namespace quad {
@@ -169,6 +170,9 @@ struct RuntimeParams {
   // hand-over between processes a same-CPU wake-up, no inter-processor
   // interrupt (figures in README, "CPU affinity").
   std::string cpus;
+  // Per-component placement (placement.<component> in a profile): a CPU spec
+  // that overrides `cpus` for that component's process; "" = `cpus`.
+  std::map<std::string, std::string> placement;
   std::string trigger = "input";      // input | timer: how the 1 kHz chain after the plant is paced
   std::string instance;               // controller instance name
   int ownership_strength = 10;

@@ -174,7 +174,10 @@ void Node::start() {
 
 void Node::pin_to_cpus() {
   std::string pinned;
-  const std::string warning = apply_cpu_affinity(options_.profile.runtime.cpus, &pinned);
+  const RuntimeParams& rp = options_.profile.runtime;
+  const auto placed = rp.placement.find(component_);
+  const std::string& cpus = placed != rp.placement.end() && !placed->second.empty() ? placed->second : rp.cpus;
+  const std::string warning = apply_cpu_affinity(cpus, &pinned);
   if (!warning.empty()) spdlog::warn("{}", warning);
   if (!pinned.empty()) spdlog::info("pinned to CPU {}", pinned);
 }

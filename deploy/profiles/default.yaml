@@ -20,7 +20,13 @@ rates:
   trajectory_hz: 100
 seed: 1
 runtime:
-  # CPU affinity (README, "CPU affinity"): every thread of every process on the
-  # last CPU. Measured: ~30 % less CPU and 4-10x fewer deadline misses than the
-  # scheduler's choice (`none`), at a somewhat longer e2e latency tail.
+  # CPU placement (README, "Scheduling"): the 1 kHz chain (plant, sensors,
+  # observer, attitude) on the last CPU, so each hand-over inside it is a
+  # same-CPU wake-up; the position controller, the trajectory and the recorder
+  # on CPU 0, so the chain's CPU keeps headroom. Measured: every topic's p99
+  # under 0.7 ms with a busy loop on each core; all on one CPU saturated it.
   cpus: last
+placement:
+  position: "0"
+  trajectory: "0"
+  recorder: "0"

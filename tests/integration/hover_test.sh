@@ -3,25 +3,37 @@
 # a few cm, rates within 1 % of nominal, (almost) no deadline misses at the
 # plant and the attitude controller in steady state.
 source "$(dirname "$0")/lib.sh"
-# The profile pins the whole stack to one CPU (runtime.cpus=last, the
-# default): rates and hold must not suffer from it.
+# The profile's placement (README "Scheduling"): rates and hold must not
+# suffer from it.
 "$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$run" --domain "$domain" --duration 20
-# quadctl is a new participant each time: 5 s windows leave room for its
-# discovery by a stack that shares one CPU (runtime.cpus=last); both windows
-# end before the 20 s flight does.
+# quadctl is a new participant each time (with a long lease: its exit never
+# meets a lease check, deploy/qos/quad_qos.xml); 5 s windows leave room for its
+# discovery; both windows end before the 20 s flight does.
 sleep 5
 "$bin/quadctl" status --domain "$domain" --json --seconds 5 > "$run/s1.json"
 sleep 3
 "$bin/quadctl" status --domain "$domain" --json --seconds 5 > "$run/s2.json"
 for f in "$run"/pids/*.pid; do alive "$(cat "$f")" || fail "$(basename "$f" .pid) died"; done
-# runtime.cpus=last: every thread of every process, the DDS
-# library's included, is allowed on the last CPU only.
+# The profile's placement: the 1 kHz chain on the last CPU, the position
+# controller, trajectory and recorder on CPU 0; every thread of each process,
+# the DDS library's included, is allowed on its CPU only.
 last_cpu=$(( $(nproc) - 1 ))
 for f in "$run"/pids/*.pid; do
+  name=$(basename "$f" .pid)
+  case "$name" in position*|trajectory|recorder) want=0 ;; *) want=$last_cpu ;; esac
   allowed=$(cat /proc/"$(cat "$f")"/task/*/status 2>/dev/null | awk '/Cpus_allowed_list/ {print $2}' | sort -u | tr '\n' ' ')
-  [ "$allowed" = "$last_cpu " ] || fail "$(basename "$f" .pid): threads allowed on CPUs '$allowed', expected '$last_cpu'"
+  [ "$allowed" = "$want " ] || fail "$name: threads allowed on CPUs '$allowed', expected '$want'"
 done
-echo "ok   every thread pinned to CPU $last_cpu"
+echo "ok   every thread on its placement's CPU (chain on $last_cpu, the rest on 0)"
+# Thread roles: the loop FIFO 80 (recorder 40), the DDS library's threads
+# FIFO 70 (recorder 30), housekeeping FIFO 5; nothing SCHED_OTHER.
+for f in "$run"/pids/*.pid; do
+  name=$(basename "$f" .pid)
+  prios=$(ps -L -o cls=,rtprio= -p "$(cat "$f")" | awk '{print $1 $2}' | sort -u | tr '\n' ' ')
+  case "$name" in recorder) want="FF30 FF40 FF5 " ;; *) want="FF5 FF70 FF80 " ;; esac
+  [ "$prios" = "$want" ] || fail "$name: thread policies '$prios', expected '$want'"
+done
+echo "ok   thread roles: loop, DDS and housekeeping priorities"
 "$root/deploy/down.sh" "$run" >/dev/null
 python3 - "$run" <<'PY'
 import json, sys
