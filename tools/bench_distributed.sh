@@ -47,10 +47,10 @@ for mode in $modes; do
   case "$mode" in
     pinned) sets=(--set runtime.trigger=input --set runtime.cpus=last) ;;
     timer) sets=(--set runtime.trigger=timer --set runtime.cpus=last) ;;
-    unpinned) sets=(--set runtime.trigger=input --set runtime.cpus=none --set placement.position=
-                    --set placement.trajectory= --set placement.recorder=) ;;
-    onecpu) sets=(--set runtime.trigger=input --set runtime.cpus=last --set placement.position=
-                  --set placement.trajectory= --set placement.recorder=) ;;
+    unpinned) sets=(--set runtime.trigger=input --set runtime.cpus=none --set placement.position=none
+                    --set placement.trajectory=none --set placement.recorder=none) ;;
+    onecpu) sets=(--set runtime.trigger=input --set runtime.cpus=last --set placement.position=last
+                  --set placement.trajectory=last --set placement.recorder=last) ;;
     *) echo "bench_distributed.sh: unknown mode '$mode' (pinned, timer, unpinned)" >&2; exit 2 ;;
   esac
   "$root/deploy/up.sh" --profile "$profile" --out "$out" --duration "$seconds" "${sets[@]}" "${extra[@]}" \

@@ -103,6 +103,7 @@ int law_index(const std::string& name) {
 
 void AttitudeController::configure(const Profile& profile) {
   profile_ = profile;
+  guidance_.configure(profile.failsafe, profile.vehicle);
   for (size_t i = 0; i < laws_.size(); ++i) laws_[i] = make_attitude_law(kAttitudeLawNames[i]);
   active_ = law_index(profile.controller.attitude);
   if (active_ < 0) throw ConfigError("controller.attitude: unknown law '" + profile.controller.attitude + "'");
@@ -163,8 +164,55 @@ void AttitudeController::reset() {
   pending_ = -1;
 }
 
+const char* to_string(SetpointUse u) {
+  switch (u) {
+    case SetpointUse::kSetpoint: return "setpoint";
+    case SetpointUse::kLevel: return "level descent";
+    case SetpointUse::kLanded: return "landed";
+  }
+  return "?";
+}
+
+bool AttitudeController::setpoint_valid(const AttitudeSetpointData& sp) const {
+  if (!sp.attitude.allFinite() || !sp.rate.allFinite() || !sp.acceleration.allFinite() || !std::isfinite(sp.thrust_u1) ||
+      !std::isfinite(sp.sim_time))
+    return false;
+  const double tilt_max = (profile_.limits.tilt_max_deg + 1.0) * kDegToRad;
+  const VehicleParams& v = profile_.vehicle;
+  const double u1_max = 4.0 * v.b_thrust * v.rotor_max_rad_s * v.rotor_max_rad_s;
+  return std::abs(sp.attitude[0]) <= tilt_max && std::abs(sp.attitude[1]) <= tilt_max && sp.thrust_u1 >= 0.0 &&
+         sp.thrust_u1 <= 1.01 * u1_max;
+}
+
 AttitudeOutput AttitudeController::step(const AttitudeInput& in_raw, double dt_s) {
   AttitudeInput in = in_raw;
+  // Setpoint guard: an invalid setpoint counts as missing; with no valid one
+  // for failsafe.setpoint_timeout_ms (the position controller died, stalled or
+  // went mad) fly level at a bounded descent rate on the measured state, and
+  // idle the motors once down. A fresh valid setpoint resumes normal flight.
+  const bool rejected = !setpoint_valid(in.setpoint);
+  if (!rejected && (!has_valid_setpoint_ || in.setpoint.sim_time >= valid_setpoint_.sim_time)) {
+    valid_setpoint_ = in.setpoint;
+    has_valid_setpoint_ = true;
+  }
+  const FailsafeParams& fs = profile_.failsafe;
+  const bool fresh = has_valid_setpoint_ && (in.sim_time - valid_setpoint_.sim_time) * 1e3 <= fs.setpoint_timeout_ms;
+  if (fresh) {
+    use_ = SetpointUse::kSetpoint;
+    in.setpoint = valid_setpoint_;
+  } else {
+    if (use_ == SetpointUse::kSetpoint) guidance_.start(in.measured);
+    const RigidState& m = in.measured;
+    // On the ground (measured), or landed already: idle; else hold the spot
+    // and descend, level.
+    if (use_ == SetpointUse::kLanded || (m.position.z() < 0.05 && std::abs(m.velocity.z()) < 0.2)) use_ = SetpointUse::kLanded;
+    else use_ = SetpointUse::kLevel;
+    const DescentSetpoint d = guidance_.step(m, false, dt_s);
+    in.setpoint = AttitudeSetpointData{};
+    in.setpoint.attitude = {d.phi_d, d.theta_d, d.psi_d};
+    in.setpoint.thrust_u1 = use_ == SetpointUse::kLanded ? 0.0 : d.thrust_u1;
+    in.setpoint.sim_time = in.sim_time;
+  }
   // The setpoint arrives at the position rate: extrapolate it to now with its
   // own derivatives (no finite differences, ERRATA #8).
   const double age = std::clamp(in.sim_time - in.setpoint.sim_time, 0.0, 0.02);
@@ -201,6 +249,8 @@ AttitudeOutput AttitudeController::step(const AttitudeInput& in_raw, double dt_s
   }
   started_ = true;
   out.mix = mixer_.mix(out.desired);
+  out.setpoint_rejected = rejected;
+  out.setpoint_use = use_;
   return out;
 }
 

@@ -9,6 +9,7 @@
 #include "../common/dynamics.hpp"
 #include "../common/params.hpp"
 #include "../common/sliding_mode.hpp"
+#include "../common/descent_guidance.hpp"
 #include "mixer.hpp"
 
 namespace quad::attitude {
@@ -80,10 +81,20 @@ class PidAttitudeLaw final : public AttitudeLaw {
 constexpr std::array<const char*, 3> kAttitudeLawNames{"stntsmc", "ntsmc", "pid"};
 std::unique_ptr<AttitudeLaw> make_attitude_law(const std::string& name);  // nullptr if unknown
 
+// What the controller flew this tick (its own degradation, README "Failsafe").
+enum class SetpointUse : unsigned char {
+  kSetpoint = 0,  // the position controller's setpoint
+  kLevel = 1,     // no valid setpoint within failsafe.setpoint_timeout_ms: level, bounded descent
+  kLanded = 2,    // level descent reached the ground: motors idle
+};
+const char* to_string(SetpointUse u);
+
 struct AttitudeOutput {
   MixerResult mix;
   Wrench desired = Wrench::Zero();
   bool input_fault = false;   // a non-finite value was replaced by the last good command
+  bool setpoint_rejected = false;  // this tick's setpoint was invalid (counted as missing)
+  SetpointUse setpoint_use = SetpointUse::kSetpoint;
 };
 
 class AttitudeController {
@@ -98,6 +109,9 @@ class AttitudeController {
   bool set_gain(const std::string& key, double value, std::string* reason);
   void reset();
   AttitudeOutput step(const AttitudeInput& in, double dt_s);
+  // A setpoint the controller may fly: finite, tilt within limits.tilt_max_deg
+  // (+1 deg), thrust within [0, the rotors' maximum].
+  bool setpoint_valid(const AttitudeSetpointData& sp) const;
 
   const char* active_law() const { return laws_[active_]->name(); }
   LawForm form() const { return form_; }
@@ -115,6 +129,11 @@ class AttitudeController {
   Vector3 bumpless_offset_ = Vector3::Zero();
   Wrench last_good_ = Wrench::Zero();
   bool started_ = false;
+  // Setpoint guard: the newest valid setpoint and the level setpoint's yaw.
+  AttitudeSetpointData valid_setpoint_;
+  bool has_valid_setpoint_ = false;
+  SetpointUse use_ = SetpointUse::kSetpoint;
+  DescentGuidance guidance_;  // the level descent over the spot where the setpoint was lost
 };
 
 }  // namespace quad::attitude

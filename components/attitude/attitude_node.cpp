@@ -5,6 +5,8 @@
 // diagnostic topic. Swaps laws on quad/control/select.
 #include <spdlog/spdlog.h>
 
+#include <atomic>
+
 #include "attitude_laws.hpp"
 #include "dds/control_link.hpp"
 #include "dds/node.hpp"
@@ -27,7 +29,8 @@ int main(int argc, char** argv) {
     auto cmd_writer = node.runtime().make_writer<ActuatorCmd>(topics::kActuatorCmd, {p.runtime.ownership_strength});
     auto diag_writer = node.runtime().make_writer<ActuatorCmd>(topics::kActuatorCmdDiag);
     node.add_input(meas_reader.get());
-    node.add_input(sp_reader.get());
+    std::atomic<uint64_t> rejected_setpoints{0};
+    node.add_input(sp_reader.get(), [&rejected_setpoints] { return rejected_setpoints.load(); });
     node.add_input(est_reader.get());
     node.add_output(cmd_writer.get());
     uint32_t strength = static_cast<uint32_t>(p.runtime.ownership_strength);
@@ -46,9 +49,12 @@ int main(int argc, char** argv) {
     ActuatorCmd out;
     out.instance(node.instance());
     bool ready = false;
+    uint64_t rejected_reported = 0;  // one event per run of rejected setpoints
+    attitude::SetpointUse setpoint_use = attitude::SetpointUse::kSetpoint;
     auto process = [&](const MeasuredState& meas) {
       const bool has_meas = true;
-      const bool has_sp = sp_reader->latest(sp), has_est = est_reader->latest(est);
+      bool sp_fresh = false;
+      const bool has_sp = sp_reader->latest(sp, &sp_fresh), has_est = est_reader->latest(est);
       const double sim = meas.hdr().sim_time();
       link.poll(sim);
       if (status_rate.tick()) {
@@ -78,6 +84,16 @@ int main(int argc, char** argv) {
       for (int i = 0; i < 4; ++i) w_prev[i] = out.rotor_speed()[i];
       in.sigma_bar = sigma_bar_of(w_prev);
       const attitude::AttitudeOutput o = ctrl.step(in, interval.next(sim));
+      if (o.setpoint_rejected && sp_fresh && rejected_setpoints.fetch_add(1) == rejected_reported) {
+        node.events().push(sim, "rejected attitude_setpoint (non-finite or beyond the limits)");
+      }
+      if (!o.setpoint_rejected && sp_fresh) rejected_reported = rejected_setpoints.load();
+      if (o.setpoint_use != setpoint_use) {
+        char text[80];
+        std::snprintf(text, sizeof text, "flying %s", attitude::to_string(o.setpoint_use));
+        node.events().push(sim, text);
+        setpoint_use = o.setpoint_use;
+      }
       copy_into(out.rotor_speed(), o.mix.rotor_speed);
       copy_into(out.wrench_desired(), o.desired);
       copy_into(out.wrench_achieved(), o.mix.achieved);

@@ -242,6 +242,7 @@ const Registry& registry() {
     add_double(r, "failsafe.tilt_max_deg", [](P& p) -> double& { return p.failsafe.tilt_max_deg; }, 1, 45, "deg");
     add_double(r, "failsafe.attitude_wn_rad_s", [](P& p) -> double& { return p.failsafe.attitude_wn_rad_s; }, 1, 100, "rad/s");
     add_double(r, "failsafe.position_wn_rad_s", [](P& p) -> double& { return p.failsafe.position_wn_rad_s; }, 0, 10, "rad/s");
+    add_double(r, "failsafe.setpoint_timeout_ms", [](P& p) -> double& { return p.failsafe.setpoint_timeout_ms; }, 1, 1e5, "ms");
     add_double(r, "failsafe.vertical_gain_1_s", [](P& p) -> double& { return p.failsafe.vertical_gain_1_s; }, 0.1, 20, "1/s");
     // runtime
     add_int(r, "runtime.domain_id", [](P& p) -> int& { return p.runtime.domain_id; }, 0, 232, "-");

@@ -149,6 +149,9 @@ struct FailsafeParams {
   double attitude_wn_rad_s = 12.0;    // attitude loop natural frequency (zeta 0.8)
   double position_wn_rad_s = 1.2;     // horizontal position hold natural frequency (zeta 1)
   double vertical_gain_1_s = 2.0;     // vertical velocity loop gain [1/s]
+  // The attitude controller's own degradation: a setpoint older than this
+  // (plant time), or none valid, and it flies level at descent_rate_m_s.
+  double setpoint_timeout_ms = 100.0;
 };
 
 

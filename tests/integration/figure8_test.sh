@@ -8,7 +8,7 @@
 source "$(dirname "$0")/lib.sh"
 fly_and_check() {
   "$root/deploy/up.sh" --profile "$root/deploy/profiles/default.yaml" --out "$run" --domain "$domain" --duration 25 \
-      --set runtime.cpus=none --set placement.position= --set placement.trajectory= --set placement.recorder=
+      --set runtime.cpus=none --set placement.position=none --set placement.trajectory=none --set placement.recorder=none
   for i in $(seq 1 60); do
     sleep 1
     for f in "$run"/pids/*.pid; do alive "$(cat "$f")" || fail "$(basename "$f" .pid) crashed"; done

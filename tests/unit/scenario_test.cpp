@@ -156,3 +156,37 @@ TEST_CASE("stall injection: the plant's failsafe sees the commands stop, input-t
   bad.stalls.push_back({1.0, "plant", 10.0});
   CHECK_THROWS_AS(fly("hover", "stntsmc", true, false, "practical", {}, bad), std::invalid_argument);
 }
+
+TEST_CASE("outages that tumbled the vehicle before: 1 s attitude, 3 s sensors, 20 s position; level, no drift, lands") {
+  struct Case { const char* component; double ms; };
+  for (const Case c : {Case{"attitude", 1000.0}, Case{"sensors", 3000.0}, Case{"position", 20000.0}}) {
+    sim::FlightEvents ev;
+    const double t0 = 9.4, t1 = t0 + 1e-3 * c.ms;
+    ev.stalls.push_back({t0, c.component, c.ms});
+    double tilt_during = 0.0, tilt_after = 0.0, drift_max = 0.0, z_min = 10.0, vz_at_ground = 0.0, prev_vz = 0.0;
+    bool finite = true, landed = false;
+    Vector3 fault = Vector3::Zero();
+    fly("figure8", "stntsmc", true, true, "practical", {"scenario.duration_s=32", "scenario.window_s=[5,32]"}, ev,
+        [&](const sim::TickRecord& r) {
+          finite = finite && r.truth.position.allFinite() && r.truth.attitude.allFinite();
+          if (r.t < t0) { fault = r.truth.position; return; }
+          const double tilt = std::acos(std::cos(r.truth.attitude[0]) * std::cos(r.truth.attitude[1])) * 57.29578;
+          if (r.t < t1) {
+            tilt_during = std::max(tilt_during, tilt);
+            drift_max = std::max(drift_max, (r.truth.position - fault).head<2>().norm());
+            z_min = std::min(z_min, r.truth.position.z());
+          } else {
+            tilt_after = std::max(tilt_after, tilt);
+          }
+          if (!landed && r.truth.position.z() <= 0.0) { landed = true; vz_at_ground = prev_vz; }
+          prev_vz = r.truth.velocity.z();
+        });
+    INFO(c.component << " " << c.ms << " ms: tilt max " << tilt_during << " deg during, " << tilt_after << " after; drift "
+                     << drift_max << " m, z min " << z_min << ", landed " << landed << " at " << vz_at_ground << " m/s");
+    CHECK(finite);
+    CHECK(tilt_during < 30.0);
+    CHECK(drift_max < 2.0);
+    if (landed) CHECK(std::abs(vz_at_ground) < 0.5);
+    if (std::string(c.component) == "position") CHECK(z_min < 0.05);  // the attitude controller's own level descent
+  }
+}
