@@ -141,6 +141,9 @@ foreach(t hover_test failsafe_test figure8_test stall_test swap_test failover_te
   add_test(NAME integration.${t} COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/${t}.sh)
   set_tests_properties(integration.${t} PROPERTIES TIMEOUT 180 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 endforeach()
+# One hover flight per fault (~25 s each).
+add_test(NAME integration.kill_matrix_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/kill_matrix_test.sh)
+set_tests_properties(integration.kill_matrix_test PROPERTIES TIMEOUT 600 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 
 add_executable(mcap_test_publisher tests/mcap/test_publisher.cpp)
 target_link_libraries(mcap_test_publisher PRIVATE quad_dds)

@@ -3,6 +3,8 @@
 //   quadctl swap attitude|position LAW [--form F] [--set gain=value]... [--instance NAME]
 //   quadctl set attitude|position gain=value...   (gains only)
 //   quadctl promote INSTANCE [--strength N]   make a controller instance the owner
+//   quadctl inject nan|range [--strength N] [--seconds S]   fault injection: bad actuator_cmd
+//                                             from a stronger writer (the plant must reject it)
 // Common: --domain N (or $QUAD_DOMAIN_ID), --qos FILE.
 #include <cmath>
 #include <cstdio>
@@ -24,6 +26,9 @@ const char* kUsage =
     "       quadctl swap attitude|position LAW [--form paper|practical] [--set gain=value]... [--instance NAME]\n"
     "       quadctl set attitude|position gain=value... [--instance NAME]\n"
     "       quadctl promote INSTANCE [--strength N] [--controller attitude|position]\n"
+    "       quadctl inject nan|range [--strength N (default 1000)] [--seconds S (default 2)]\n"
+    "         fault injection: publishes actuator_cmd at 1 kHz with non-finite (nan) or out-of-range\n"
+    "         (range: 10000 rad/s) rotor speeds, as instance 'inject', stronger than the controllers\n"
     "options: --domain N (default $QUAD_DOMAIN_ID or 0), --qos FILE, --timeout S (default 3)\n"
     "exit codes: 0 ok, 1 rejected or no answer, 2 bad arguments\n";
 
@@ -146,6 +151,39 @@ bool parse_assignment(const std::string& a, Parameter* p) {
   return true;
 }
 
+// Fault injection: a second, stronger writer of actuator_cmd with bad rotor
+// speeds. It takes the EXCLUSIVE ownership, so the plant sees only it: every
+// sample must be rejected and the failsafe must run (README "Failsafe").
+int inject(Runtime& rt, const std::string& kind, long strength, double seconds) {
+  auto writer = rt.make_writer<ActuatorCmd>(topics::kActuatorCmd, {static_cast<int>(strength)});
+  const int64_t match_end = monotonic_ns() + 5'000'000'000LL;
+  while (writer->matched() == 0 && monotonic_ns() < match_end) sleep_s(0.01);
+  if (writer->matched() == 0) {
+    std::printf("quadctl: inject: no reader of %s within 5 s\n", topics::kActuatorCmd.name);
+    rt.destroy(writer);
+    return 1;
+  }
+  ActuatorCmd cmd;
+  cmd.instance("inject");
+  cmd.law(kind);
+  const double w = kind == "nan" ? std::nan("") : 1e4;
+  for (int i = 0; i < 4; ++i) cmd.rotor_speed()[i] = w;
+  const int64_t start = monotonic_ns(), end = start + static_cast<int64_t>(seconds * 1e9);
+  int64_t next = start;
+  uint64_t sent = 0;
+  while (monotonic_ns() < end) {
+    writer->publish(cmd, 0.0);
+    ++sent;
+    next += 1'000'000;
+    const timespec ts = to_timespec(next);
+    clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
+  }
+  std::printf("quadctl: injected %llu %s actuator_cmd samples at strength %ld over %.1f s\n",
+              static_cast<unsigned long long>(sent), kind.c_str(), strength, seconds);
+  rt.destroy(writer);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -158,6 +196,7 @@ int main(int argc, char** argv) {
   bool json = false;
   std::string qos, form, instance, controller = "attitude";
   long strength = 100;
+  bool strength_given = false;
   ControlSelect req;
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
@@ -170,7 +209,7 @@ int main(int argc, char** argv) {
     else if (a == "--form") form = next();
     else if (a == "--instance") instance = next();
     else if (a == "--controller") controller = next();
-    else if (a == "--strength") { strength = std::atol(next().c_str()); if (strength <= 0) usage_error("--strength must be > 0"); }
+    else if (a == "--strength") { strength_given = true; strength = std::atol(next().c_str()); if (strength <= 0) usage_error("--strength must be > 0"); }
     else if (a == "--set") { Parameter p; if (!parse_assignment(next(), &p)) usage_error("--set expects gain=value"); req.parameters().push_back(p); }
     else if (!a.empty() && a[0] == '-') usage_error("unknown option '" + a + "'");
     else pos.push_back(a);
@@ -209,6 +248,12 @@ int main(int argc, char** argv) {
       req.instance(instance);
       Runtime rt(rc);
       return send(rt, req, timeout);
+    }
+    if (cmd == "inject") {
+      if (pos.size() != 1 || (pos[0] != "nan" && pos[0] != "range")) usage_error("inject: nan or range?");
+      if (!(seconds > 0.0)) usage_error("--seconds must be > 0");
+      Runtime rt(rc);
+      return inject(rt, pos[0], strength_given ? strength : 1000, seconds);
     }
     if (cmd == "promote") {
       if (pos.size() != 1) usage_error("promote: which instance?");

@@ -203,9 +203,12 @@ AttitudeOutput AttitudeController::step(const AttitudeInput& in_raw, double dt_s
   } else {
     if (use_ == SetpointUse::kSetpoint) guidance_.start(in.measured);
     const RigidState& m = in.measured;
-    // On the ground (measured), or landed already: idle; else hold the spot
-    // and descend, level.
-    if (use_ == SetpointUse::kLanded || (m.position.z() < 0.05 && std::abs(m.velocity.z()) < 0.2)) use_ = SetpointUse::kLanded;
+    // Down (measured on the ground and still for 0.5 s: idling any earlier
+    // drops it the last centimetres), or landed already: idle; else hold the
+    // spot and descend, level.
+    const bool on_ground = m.position.z() < 0.01 && std::abs(m.velocity.z()) < 0.05;
+    if (!on_ground || use_ == SetpointUse::kSetpoint) ground_since_s_ = in.sim_time;
+    if (use_ == SetpointUse::kLanded || (on_ground && in.sim_time - ground_since_s_ >= 0.5)) use_ = SetpointUse::kLanded;
     else use_ = SetpointUse::kLevel;
     const DescentSetpoint d = guidance_.step(m, false, dt_s);
     in.setpoint = AttitudeSetpointData{};

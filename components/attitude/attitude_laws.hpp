@@ -133,6 +133,7 @@ class AttitudeController {
   AttitudeSetpointData valid_setpoint_;
   bool has_valid_setpoint_ = false;
   SetpointUse use_ = SetpointUse::kSetpoint;
+  double ground_since_s_ = 0.0;  // measured on the ground since [s]
   DescentGuidance guidance_;  // the level descent over the spot where the setpoint was lost
 };
 

@@ -1,5 +1,8 @@
 #include "node.hpp"
 
+#include <cstdlib>
+#include <exception>
+
 #include <signal.h>
 #include <spdlog/spdlog.h>
 
@@ -86,7 +89,28 @@ NodeOptions parse_node_args(int argc, char** argv, const char* node, const char*
   return o;
 }
 
+namespace {
+// An exception escaping a library thread (Fast DDS 2.9.1 lets boost's
+// "owner died" interprocess error escape its shared-memory threads when a
+// writer is killed inside a lock) ends in std::terminate: say what happened
+// and exit with kExitLibraryFault, so a supervisor or a test tells it from a
+// crash of our own (README "Crash containment").
+[[noreturn]] void on_terminate() {
+  const char* what = "unknown";
+  try {
+    if (auto e = std::current_exception()) std::rethrow_exception(e);
+  } catch (const std::exception& e) {
+    what = e.what();
+  } catch (...) {
+  }
+  std::fprintf(stderr, "fatal: uncaught exception in a thread (%s): exiting with code %d\n", what, kExitLibraryFault);
+  std::fflush(stderr);
+  std::_Exit(kExitLibraryFault);
+}
+}  // namespace
+
 int run_guarded(const std::function<int()>& body) {
+  std::set_terminate(on_terminate);
   try {
     return body();
   } catch (const RuntimeError& e) {  // bad QoS file, profile name, domain: bad input

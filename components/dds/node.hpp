@@ -119,8 +119,12 @@ class Node {
   ::quad::Health health_msg_;
 };
 
+// Exit code of a process ended by an exception escaping a library thread.
+constexpr int kExitLibraryFault = 70;
+
 // Runs a node's body and maps failures to exit codes with a logged message:
-// bad input (profile, QoS file, profile name, domain) 2, anything else 1.
+// bad input (profile, QoS file, profile name, domain) 2, anything else 1; an
+// exception escaping any thread (std::terminate) kExitLibraryFault.
 int run_guarded(const std::function<int()>& body);
 
 // Paces a 1 kHz chain component (runtime.trigger): "input" processes every

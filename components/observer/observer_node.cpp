@@ -4,6 +4,9 @@
 // moves (before take-off the ground reaction would look like a disturbance).
 #include <spdlog/spdlog.h>
 
+#include <atomic>
+
+#include "common/command_check.hpp"
 #include "dds/node.hpp"
 #include "disturbance_observer.hpp"
 
@@ -21,7 +24,8 @@ int main(int argc, char** argv) {
     auto cmd_reader = node.runtime().make_reader<ActuatorCmd>(topics::kActuatorCmd);
     auto est_writer = node.runtime().make_writer<DisturbanceEstimate>(topics::kDisturbanceEstimate);
     node.add_input(meas_reader.get());
-    node.add_input(cmd_reader.get());
+    std::atomic<uint64_t> rejected_cmds{0};
+    node.add_input(cmd_reader.get(), [&rejected_cmds] { return rejected_cmds.load(); });
     node.add_output(est_writer.get());
     observer::DisturbanceObserver dob;
     ObserverParams op = p.observer;
@@ -30,12 +34,31 @@ int main(int argc, char** argv) {
     StepInterval interval(1.0 / p.rates.observer_hz, 20.0);
     PeriodicLoop loop(p.rates.observer_hz);
     node.set_loop(&loop);
-    ActuatorCmd cmd;
+    ActuatorCmd cmd, valid_cmd;
     DisturbanceEstimate out;
-    bool running = false;
+    bool running = false, has_valid = false;
+    double valid_cmd_sim = 0.0;  // sim time of the newest valid command
+    uint64_t rejected_reported = 0;
     auto process = [&](const MeasuredState& meas) {
       const double sim = meas.hdr().sim_time();
-      const bool has_cmd = cmd_reader->latest(cmd);
+      bool fresh = false;
+      if (cmd_reader->latest(cmd, &fresh) && fresh) {
+        Vector4 w;
+        for (int i = 0; i < 4; ++i) w[i] = cmd.rotor_speed()[i];
+        Vector4 u;
+        for (int i = 0; i < 4; ++i) u[i] = cmd.wrench_achieved()[i];
+        if (check_rotor_speeds(p.vehicle, w) == CommandFault::kNone && u.allFinite()) {
+          valid_cmd = cmd;
+          has_valid = true;
+          valid_cmd_sim = sim;
+          rejected_reported = rejected_cmds.load();
+        } else if (rejected_cmds.fetch_add(1) == rejected_reported) {
+          node.events().push(sim, "rejected actuator_cmd (non-finite or out-of-range rotor speeds)");
+        }
+      }
+      // Without a valid command for the plant's command timeout the applied
+      // wrench is unknown (the plant's failsafe flies): hold the estimate.
+      const bool has_cmd = has_valid && (sim - valid_cmd_sim) * 1e3 <= p.failsafe.cmd_timeout_ms;
       if (has_cmd && sim > interval.last()) {
         if (!running) { spdlog::info("plant clock running: observer active"); running = true; }
         observer::ObserverInput in;
@@ -47,8 +70,8 @@ int main(int argc, char** argv) {
         }
         Vector4 w;
         for (int i = 0; i < 4; ++i) {
-          in.applied_wrench[i] = cmd.wrench_achieved()[i];
-          w[i] = cmd.rotor_speed()[i];
+          in.applied_wrench[i] = valid_cmd.wrench_achieved()[i];
+          w[i] = valid_cmd.rotor_speed()[i];
         }
         in.sigma_bar = sigma_bar_of(w);
         dob.step(in, interval.next(sim));

@@ -4,15 +4,6 @@
 
 namespace quad::plant {
 
-const char* to_string(CommandFault f) {
-  switch (f) {
-    case CommandFault::kNone: return "none";
-    case CommandFault::kNonFinite: return "non-finite";
-    case CommandFault::kOutOfRange: return "out of range";
-  }
-  return "?";
-}
-
 void Plant::configure(const Profile& p) {
   vehicle_params_ = p.vehicle;
   vehicle_.configure(p.vehicle, p.rates.plant_substeps);
@@ -22,15 +13,6 @@ void Plant::configure(const Profile& p) {
   last_valid_.setZero();
   flying_ = last_rejected_ = false;
   rejected_ = rejected_bursts_ = 0;
-}
-
-CommandFault Plant::check(const Vector4& w) const {
-  if (!w.allFinite()) return CommandFault::kNonFinite;
-  const double margin = 0.01 * vehicle_params_.rotor_max_rad_s;
-  if ((w.array() < vehicle_params_.rotor_min_rad_s - margin).any() ||
-      (w.array() > vehicle_params_.rotor_max_rad_s + margin).any())
-    return CommandFault::kOutOfRange;
-  return CommandFault::kNone;
 }
 
 CommandResult Plant::command(double t_s, double dt_s, bool arrived, const Vector4& rotor_speed_rad_s) {

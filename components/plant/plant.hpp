@@ -5,6 +5,7 @@
 // rejected and counted, and counts as missing (it never refreshes the
 // failsafe's timeout). Pure core: time is passed in; no allocation.
 #pragma once
+#include "../common/command_check.hpp"
 #include "../common/params.hpp"
 #include "disturbance.hpp"
 #include "failsafe.hpp"
@@ -12,9 +13,7 @@
 
 namespace quad::plant {
 
-// Why a command was rejected (none: accepted).
-enum class CommandFault : unsigned char { kNone = 0, kNonFinite = 1, kOutOfRange = 2 };
-const char* to_string(CommandFault f);
+using quad::CommandFault;
 
 // What one tick's command() did.
 struct CommandResult {
@@ -36,9 +35,8 @@ class Plant {
   void configure(const Profile& profile);
   // Place the vehicle in a state (tests; a flight starts at rest at the origin).
   void reset(const RigidState& state) { vehicle_.reset(state); }
-  // The rotor-speed check: finite and inside [rotor_min, rotor_max] (with a
-  // 1 % margin for rounding).
-  CommandFault check(const Vector4& rotor_speed_rad_s) const;
+  // The rotor-speed check (common/command_check.hpp).
+  CommandFault check(const Vector4& rotor_speed_rad_s) const { return check_rotor_speeds(vehicle_params_, rotor_speed_rad_s); }
   // This tick's command at plant time t_s, held for the tick dt_s: `arrived`
   // when a new command came (rotor speeds [rad/s]). Applies it, or the
   // failsafe's rotor speeds.

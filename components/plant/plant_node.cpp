@@ -57,7 +57,7 @@ int main(int argc, char** argv) {
       bool fresh = false;
       if (cmd_reader->latest(cmd, &fresh) && fresh) {
         if (!plant.flying() && plant.check(Vector4(cmd.rotor_speed()[0], cmd.rotor_speed()[1], cmd.rotor_speed()[2],
-                                                   cmd.rotor_speed()[3])) == plant::CommandFault::kNone)
+                                                   cmd.rotor_speed()[3])) == CommandFault::kNone)
           spdlog::info("first actuator command from '{}' ({}): flight starts", cmd.instance(), cmd.law());
         const int64_t arrival = cmd_reader->last_arrival_ns();
         if (owner != cmd.instance().c_str()) {  // failover or promotion: a new owner's commands
@@ -78,14 +78,14 @@ int main(int argc, char** argv) {
       Vector4 commanded = Vector4::Zero();
       for (int i = 0; i < 4; ++i) commanded[i] = cmd.rotor_speed()[i];
       const plant::CommandResult applied = plant.command(sim_time, dt, fresh, commanded);
-      if (applied.fault != plant::CommandFault::kNone && plant.rejected() == 1 + rejected_reported) {
+      if (applied.fault != CommandFault::kNone && plant.rejected() == 1 + rejected_reported) {
         // One event per run of rejections (a bad writer at 1 kHz must not flood the log).
         char text[112];
         std::snprintf(text, sizeof text, "rejected actuator_cmd from '%s': %s (rotor speeds)", cmd.instance().c_str(),
-                      plant::to_string(applied.fault));
+                      to_string(applied.fault));
         node.events().push(sim_time, text);
       }
-      if (applied.fault == plant::CommandFault::kNone) rejected_reported = plant.rejected();
+      if (applied.fault == CommandFault::kNone) rejected_reported = plant.rejected();
       if (plant.flying()) {
         if (applied.mode_changed) {
           char text[80];

@@ -220,7 +220,7 @@ TEST_CASE("plant core: non-finite and out-of-range commands are rejected, counte
   plant.configure(p);
   const double nan = std::numeric_limits<double>::quiet_NaN();
   // Before any valid command the vehicle stays on the ground, whatever arrives.
-  CHECK(plant.command(0.0, 1e-3, true, Vector4(nan, 250, 250, 250)).fault == plant::CommandFault::kNonFinite);
+  CHECK(plant.command(0.0, 1e-3, true, Vector4(nan, 250, 250, 250)).fault == CommandFault::kNonFinite);
   CHECK_FALSE(plant.flying());
   CHECK(plant.command(0.0, 1e-3, true, Vector4::Constant(250)).accepted);
   CHECK(plant.flying());
@@ -240,6 +240,6 @@ TEST_CASE("plant core: non-finite and out-of-range commands are rejected, counte
   CHECK(plant.vehicle().rotor_speed().allFinite());
   CHECK(plant.vehicle().rotor_speed().maxCoeff() < 300.0);
   CHECK(plant.command(t + 1e-3, 1e-3, true, Vector4::Constant(250)).mode == plant::FailsafeMode::kNormal);
-  CHECK(plant.check(Vector4(-10, 250, 250, 250)) == plant::CommandFault::kOutOfRange);
-  CHECK(plant.check(Vector4(0, 400, 250, 250)) == plant::CommandFault::kNone);
+  CHECK(plant.check(Vector4(-10, 250, 250, 250)) == CommandFault::kOutOfRange);
+  CHECK(plant.check(Vector4(0, 400, 250, 250)) == CommandFault::kNone);
 }

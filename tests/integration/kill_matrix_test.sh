@@ -1,0 +1,126 @@
+#!/usr/bin/env bash
+# Every single fault, one hover flight each (real processes): kill -9 of each
+# component at a random moment of steady hover (attitude also with a standby
+# pair), and bad actuator commands (NaN, out of range) from a second, stronger
+# writer. Asserts per fault, from the recording's true_state:
+#   - no other process died (nor exited with the library-fault code);
+#   - no non-finite state; tilt < 45 deg throughout;
+#   - the vehicle either keeps flying (back within 0.3 m of (0,0,5)) or lands
+#     within 2 m of where the fault happened at < 0.5 m/s;
+#   - the recording is readable (quad-report reads it).
+# The failsafe descends at 1 m/s here (failsafe.descent_rate_m_s) so a landing
+# from 5 m fits a short flight; the timeline is the profile's otherwise.
+# KILL_MATRIX="sensors plant" restricts the cases (debugging).
+source "$(dirname "$0")/lib.sh"
+cases="${KILL_MATRIX:-sensors observer trajectory position attitude attitude_standby plant recorder inject_nan inject_range}"
+flight_s=21
+summary="$run/matrix.txt"
+: > "$summary"
+# Stop every case's processes too when the test fails half-way.
+stop_cases() {
+  local rc=$?
+  for d in "$run"/*/; do [ -d "$d/pids" ] && "$root/deploy/down.sh" "$d" --timeout 3 >/dev/null 2>&1; done
+  ( exit $rc )
+  keep_on_failure
+}
+trap stop_cases EXIT
+for c in $cases; do
+  out="$run/$c"
+  dom=$(( domain + 100 ))
+  standby=()
+  [ "$c" = attitude_standby ] && standby=(--standby)
+  "$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$out" --domain "$dom" --duration "$flight_s" \
+      --set failsafe.descent_rate_m_s=1.0 "${standby[@]}" >/dev/null
+  at_ms=$(( 8000 + RANDOM % 2000 ))  # a random moment of the steady hover (the flight starts ~0.5 s after up)
+  sleep "$(printf '%d.%03d' $((at_ms / 1000)) $((at_ms % 1000)))"
+  victim=""
+  case "$c" in
+    inject_nan) "$bin/quadctl" inject nan --domain "$dom" --seconds 2 >"$out/inject.txt" 2>&1 || true ;;
+    inject_range) "$bin/quadctl" inject range --domain "$dom" --seconds 2 >"$out/inject.txt" 2>&1 || true ;;
+    attitude_standby) victim=attitude ;;
+    *) victim="$c" ;;
+  esac
+  [ -n "$victim" ] && kill -KILL "$(cat "$out/pids/$victim.pid")"
+  # Wait for the rest of the flight, then check every other process is alive.
+  sleep $(( flight_s - at_ms / 1000 - 2 ))
+  for f in "$out"/pids/*.pid; do
+    name=$(basename "$f" .pid)
+    [ "$name" = "$victim" ] && continue
+    alive "$(cat "$f")" || { cat "$out/logs/$name.log" | tail -5; fail "$c: $name died after the fault"; }
+  done
+  "$root/deploy/down.sh" "$out" >/dev/null 2>&1 || true
+  for f in "$out"/logs/*.log; do
+    grep -q "fatal: uncaught exception" "$f" && fail "$c: $(basename "$f" .log) hit a library fault"
+  done
+  if [ "$c" = recorder ]; then
+    # No summary or index from a killed recorder: the file must still read up to its last chunk.
+    "$bin/quad-report" "$out/recording.mcap" --csv "$out/csv" --no-plots >"$out/report.txt" 2>&1 ||
+      { cat "$out/report.txt"; fail "$c: the killed recorder's file is not readable"; }
+  else
+    "$bin/quad-report" "$out" --csv "$out/csv" --no-plots >"$out/report.txt" 2>&1 ||
+      { cat "$out/report.txt"; fail "$c: quad-report cannot read the recording"; }
+  fi
+  python3 - "$out" "$c" "$at_ms" >>"$summary" <<'PY' || { cat "$summary"; fail "$c: see above"; }
+import csv, math, sys
+out, case, at_ms = sys.argv[1], sys.argv[2], int(sys.argv[3])
+rows = [r for r in csv.DictReader(open(f"{out}/csv/true_state.csv"))]
+assert rows, f"{case}: no true_state in the recording"
+t = [float(r["sim_time"]) for r in rows]
+p = [(float(r["x"]), float(r["y"]), float(r["z"])) for r in rows]
+v = [float(r["vz"]) for r in rows]
+tilt = [math.degrees(math.acos(max(-1.0, min(1.0, math.cos(float(r["phi"])) * math.cos(float(r["theta"])))))) for r in rows]
+fs = [int(r["failsafe"]) for r in rows]
+bad = [i for i, r in enumerate(rows) if not all(math.isfinite(float(r[k])) for k in ("x", "y", "z", "phi", "theta", "psi"))]
+problems = []
+if bad: problems.append(f"non-finite state at t={t[bad[0]]:.3f}")
+# The fault's moment in sim time: the first failsafe entry, else the kill's
+# wall time mapped by the flight's start (sim time runs with wall time).
+t_fault = next((t[i] for i in range(len(t)) if fs[i] != 0 and t[i] > 6.0), at_ms / 1000.0 - 0.5)
+i_fault = min(range(len(t)), key=lambda i: abs(t[i] - t_fault))
+if max(tilt) >= 45.0: problems.append(f"tilt {max(tilt):.1f} deg")
+end = p[-1]
+kept_flying = math.dist(end, (0.0, 0.0, 5.0)) < 0.3 and t[-1] > t_fault + 5.0
+landed = [i for i in range(i_fault, len(p)) if p[i][2] <= 1e-6]
+outcome = ""
+if case == "plant":
+    outcome = f"plant killed at t={t[-1]:.2f}: no state after it"
+elif case == "recorder":
+    outcome = f"recording readable up to t={t[-1]:.2f}"
+    if t[-1] < at_ms / 1000.0 - 2.0: problems.append(f"the recording ends at t={t[-1]:.2f}, before the kill")
+elif kept_flying:
+    outcome = f"kept flying, end {end[0]:.2f},{end[1]:.2f},{end[2]:.2f}"
+elif landed:
+    i = landed[0]
+    drift = math.dist(p[i][:2], p[i_fault][:2])
+    speed = abs(v[i - 1])
+    outcome = f"landed at t={t[i]:.2f} {drift:.2f} m from the fault at {speed:.2f} m/s"
+    if drift >= 2.0: problems.append(f"landed {drift:.2f} m away")
+    if speed >= 0.5: problems.append(f"touch-down {speed:.2f} m/s")
+else:
+    problems.append(f"neither flying on nor landed: end {end}")
+levels = [t[i] - t_fault for i in range(i_fault, len(t)) if tilt[i] < 2.0]
+line = (f"{case:16s} fault t={t_fault:6.2f}  tilt max {max(tilt[i_fault:] or [0]):5.1f} deg  {outcome}"
+        + ("" if not levels else f"  level after {levels[0]*1e3:.0f} ms"))
+print(line + ("  PROBLEMS: " + "; ".join(problems) if problems else ""))
+sys.exit(1 if problems else 0)
+PY
+  tail -1 "$summary"
+  # This case's processes are gone: free its shared-memory files before the next.
+  command -v fastdds >/dev/null 2>&1 && fastdds shm clean >/dev/null 2>&1 || true
+done
+if [[ " $cases " == *" attitude_standby "* ]]; then
+  # The hand-over: the plant's owner event names the standby and the gap.
+  grep -ah "owner attitude -> attitude_b" "$run/attitude_standby/logs/plant.log" | head -1 ||
+    fail "attitude_standby: no hand-over to the standby in the plant's log"
+fi
+if [[ " $cases " == *" inject_nan "* ]]; then
+  python3 - "$run/inject_nan/summary.json" <<'PY' || fail "inject_nan: rejections not counted in summary.json"
+import json, sys
+s = json.load(open(sys.argv[1]))
+n = s["rejected"]["plant"]["quad/attitude/actuator_cmd"]
+print("inject_nan: plant rejected", n, "actuator_cmd samples")
+assert n > 500, n
+PY
+fi
+echo "kill matrix:"
+cat "$summary"
