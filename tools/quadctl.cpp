@@ -14,6 +14,7 @@
 #include <thread>
 #include <vector>
 
+#include "dds/periodic_loop.hpp"
 #include "dds/runtime.hpp"
 
 using namespace quad;
@@ -252,6 +253,11 @@ int main(int argc, char** argv) {
     if (cmd == "inject") {
       if (pos.size() != 1 || (pos[0] != "nan" && pos[0] != "range")) usage_error("inject: nan or range?");
       if (!(seconds > 0.0)) usage_error("--seconds must be > 0");
+      // A steady 1 kHz writer, as a real rogue one would be: SCHED_FIFO where
+      // permitted, set before the participant so its threads inherit it. A
+      // jittery one keeps losing and retaking ownership on its deadline.
+      const std::string w = set_thread_priority(70);
+      if (!w.empty()) std::fprintf(stderr, "quadctl: inject: %s\n", w.c_str());
       Runtime rt(rc);
       return inject(rt, pos[0], strength_given ? strength : 1000, seconds);
     }
