@@ -23,6 +23,12 @@ void DisturbanceObserver::reset() {
   for (auto& f : output_filter_) f.reset(0.0);
 }
 
+void DisturbanceObserver::hold(const RigidState& measured) {
+  velocity_prev_ << measured.velocity, measured.euler_rates;
+  state_prev_ = measured;
+  has_prev_ = true;
+}
+
 Vector6 DisturbanceObserver::internal_state() const {
   Vector6 z;
   for (int i = 0; i < 6; ++i) z[i] = estimate_[i] - gain_[i] * velocity_prev_[i];

@@ -23,6 +23,11 @@ class DisturbanceObserver {
   void reset();
   // Returns Delta-hat [x,y,z m/s^2; phi,theta,psi rad/s^2] after this sample.
   const Vector6& step(const ObserverInput& in, double dt_s);
+  // A sample while the applied wrench is unknown (no valid command): keep the
+  // estimate, but track the state, so the next step() differentiates over one
+  // sample interval, not over the whole gap (a 2 s gap divided by a clamped
+  // 20 ms step was a 50 m/s^2 spike that threw the controllers into saturation).
+  void hold(const RigidState& measured);
 
   const Vector6& estimate() const { return output_; }
   const Vector6& raw_estimate() const { return estimate_; }

@@ -77,6 +77,16 @@ int main(int argc, char** argv) {
         dob.step(in, interval.next(sim));
       } else {
         if (sim <= 0.0) dob.reset();
+        else if (has_valid) {  // flying, no valid command live: hold, keep the state in step
+          observer::ObserverInput held;
+          for (int i = 0; i < 3; ++i) {
+            held.measured.velocity[i] = meas.velocity()[i];
+            held.measured.attitude[i] = meas.attitude()[i];
+            held.measured.euler_rates[i] = meas.euler_rates()[i];
+            held.measured.position[i] = meas.position()[i];
+          }
+          dob.hold(held.measured);
+        }
         interval.note(sim);
       }
       copy_into(out.estimate(), dob.estimate());

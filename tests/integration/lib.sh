@@ -18,6 +18,8 @@ keep_on_failure() {
   fi
   command -v fastdds >/dev/null 2>&1 && fastdds shm clean >/dev/null 2>&1 || true
   clean_shm_files "$run/.started"
+  # KEEP_FAILED=DIR keeps a failed test's run folder there (debugging).
+  if [ $rc -ne 0 ] && [ -n "${KEEP_FAILED:-}" ]; then mkdir -p "$KEEP_FAILED" && cp -r "$run" "$KEEP_FAILED/"; fi
   rm -rf "$run"
   exit $rc
 }

@@ -86,3 +86,32 @@ TEST_CASE("exact discretisation stays stable where forward Euler would diverge (
   CHECK(dob.estimate()[0] == Approx(0.3).epsilon(1e-3));
   CHECK(std::abs(dob.estimate()[2]) < 1e-3);
 }
+
+TEST_CASE("hold: a 2 s gap with the state moving does not spike the estimate when stepping resumes") {
+  VehicleParams v;
+  ObserverParams op;
+  op.output_lpf_hz = 0.0;
+  observer::DisturbanceObserver dob, no_hold;
+  dob.configure(v, op);
+  no_hold.configure(v, op);
+  const double dt = 1e-3;
+  const Wrench hover(v.mass_kg * v.g, 0, 0, 0);
+  RigidState s;
+  s.position = {0, 0, 5};
+  for (int k = 0; k < 500; ++k) {  // at rest at hover trim: estimate 0
+    dob.step({s, hover, 0.0}, dt);
+    no_hold.step({s, hover, 0.0}, dt);
+  }
+  // 2 s without a known wrench: the vehicle (flown by someone else) speeds up to 1 m/s down.
+  for (int k = 1; k <= 2000; ++k) {
+    s.velocity.z() = -1.0 * k / 2000.0;
+    s.position.z() -= 0.0005;
+    dob.hold(s);
+  }
+  // Stepping resumes on a steady state: the difference is one sample, not the gap.
+  const Vector6 held = dob.step({s, hover, 0.0}, 20 * dt);         // the node's clamped interval
+  const Vector6 spiked = no_hold.step({s, hover, 0.0}, 20 * dt);   // what it did before hold()
+  INFO("with hold " << held.transpose() << "; without " << spiked.transpose());
+  CHECK(held.norm() < 0.05);
+  CHECK(std::abs(spiked[2]) > 1.0);  // the spike the hold removes (-1 m/s over 20 ms, filtered by L)
+}

@@ -95,6 +95,7 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
       observer::ObserverInput oin{rec.measured.state, applied, sigma_bar_of(vehicle.rotor_speed())};
       rec.disturbance_hat = dob.step(oin, obs_interval.next(t));
     } else if (rec.fresh_estimate) {
+      dob.hold(rec.measured.state);
       obs_interval.note(t);
     }
     if (rec.fresh_reference) rec.reference = traj.sample(t);
