@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# figure8 (25 s) with the profile's default scheduling while a busy loop
+# (SCHED_OTHER, as any other job on the machine) runs on every CPU for the
+# whole flight: the stack's threads are all SCHED_FIFO (README "Scheduling"),
+# so the load must not cost the vehicle. Generous bounds (a test, not a
+# benchmark): verdict ok, penalty against quadsim < 3, fewer than 8 failsafe
+# entries, every control-path topic's one-way p99 < 5 ms.
+source "$(dirname "$0")/lib.sh"
+hogs=()
+stop_hogs() { local rc=$?; for h in "${hogs[@]}"; do kill "$h" 2>/dev/null; done; ( exit $rc ); keep_on_failure; }
+trap stop_hogs EXIT
+for cpu in $(seq 0 $(( $(nproc) - 1 ))); do
+  taskset -c "$cpu" bash -c 'while :; do :; done' &
+  hogs+=($!)
+done
+"$root/deploy/up.sh" --profile "$root/deploy/profiles/default.yaml" --out "$run" --domain "$domain" --duration 25
+for i in $(seq 1 60); do
+  sleep 1
+  for f in "$run"/pids/*.pid; do alive "$(cat "$f")" || fail "$(basename "$f" .pid) crashed"; done
+  line=$(grep -a "sim " "$run/logs/recorder.log" | tail -n 1 || true)
+  sim=$(printf '%s' "$line" | sed -n 's/.*sim *\([0-9.]*\) s.*/\1/p')
+  awk -v s="${sim:-0}" 'BEGIN { exit !(s >= 25.5) }' && break
+done
+"$root/deploy/down.sh" "$run" >/dev/null
+for h in "${hogs[@]}"; do kill "$h" 2>/dev/null; done
+hogs=()
+"$bin/quadsim" --profile "$root/deploy/profiles/default.yaml" --duration 25 --out "$run/inprocess" >/dev/null
+python3 - "$run" <<'PY'
+import json, math, sys
+run = sys.argv[1]
+d = json.load(open(f"{run}/summary.json")); q = json.load(open(f"{run}/inprocess/summary.json"))
+norm = lambda s: math.sqrt(sum(v * v for v in s["tracking"]["rmse_m"].values()))
+penalty = norm(d) / norm(q)
+failsafe = sum(1 for e in d["events"] if "failsafe hold" in e)
+worst = max((v["p99"], k) for k, v in d["latency_us"].items())
+print(f"under load: verdict {d['verdict']}, RMSE {1e3*norm(d):.2f} mm vs quadsim {1e3*norm(q):.2f} mm (penalty {penalty:.2f}), "
+      f"failsafe entries {failsafe} (of the last events), worst topic p99 {worst[0]:.0f} us ({worst[1]}), e2e p99 {d['e2e_latency_us']['p99']:.0f} us")
+assert d["verdict"] == "ok", d["verdict"]
+assert penalty < 3.0, penalty
+assert failsafe < 8, failsafe  # a burst of hand-overs to the failsafe is what load did before
+assert worst[0] < 5000.0, worst
+PY
