@@ -12,25 +12,35 @@
 # ns) over consecutive 10 s windows of the flight; the median window is
 # reported (this shared VM's load varies from minute to minute).
 # Prints tables, writes JSON (--json FILE, default bench_distributed.json).
+# --repeats N flies each mode N times back to back and adds a roll-up per mode
+# (diverged flights, failsafe entries, medians of per-topic p99, loop p99,
+# stack CPU, penalty; misses by our gap check); --hog runs a SCHED_OTHER busy
+# loop on every CPU for each whole flight; --set k=v goes to every process.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$root/deploy/lib.sh"
-seconds=60 json="bench_distributed.json" modes="pinned timer unpinned" extra=()
+seconds=60 json="bench_distributed.json" modes="pinned timer unpinned" extra=() repeats=1 hog=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --seconds) seconds="$2"; shift 2 ;;
     --json) json="$2"; shift 2 ;;
     --modes) modes="$2"; shift 2 ;;
     --set) extra+=(--set "$2"); shift 2 ;;
-    -h|--help) sed -n '2,14p' "$0"; exit 0 ;;
+    --repeats) repeats="$2"; shift 2 ;;
+    --hog) hog=1; shift ;;
+    -h|--help) sed -n '2,18p' "$0"; exit 0 ;;
     *) echo "bench_distributed.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
 done
 "$root/tools/setup.sh"
 "$root/tools/build.sh" >/dev/null
 bin="${BUILD_DIR:-$root/build}"
+[[ "$repeats" =~ ^[1-9][0-9]*$ ]] || { echo "bench_distributed.sh: --repeats expects a positive integer" >&2; exit 2; }
 work=$(mktemp -d /tmp/quad_bench.XXXXXX)
-trap 'for m in $modes; do "$root/deploy/down.sh" "$work/$m" >/dev/null 2>&1 || true; done' EXIT
+hogs=()
+stop_hogs() { for h in "${hogs[@]}"; do kill "$h" 2>/dev/null || true; done; hogs=(); }
+trap 'stop_hogs; for d in "$work"/*/; do "$root/deploy/down.sh" "$d" >/dev/null 2>&1 || true; done' EXIT
+runs=()
 profile="$root/deploy/profiles/default.yaml"
 # Sum of on-CPU ns of every thread of every process of a run folder.
 cpu_ns() {
@@ -43,7 +53,14 @@ cpu_ns() {
   done | awk '{s[$1] += $2} END {for (k in s) printf "%s %.0f\n", k, s[k]}' | sort
 }
 for mode in $modes; do
-  out="$work/$mode"
+ for rep in $(seq "$repeats"); do
+  key="$mode-$rep"
+  runs+=("$key")
+  out="$work/$key"
+  echo "bench_distributed: $key ($seconds s figure8$([ "$hog" = 1 ] && echo ", busy loop per CPU"))" >&2
+  if [ "$hog" = 1 ]; then
+    for cpu in $(seq 0 $(( $(nproc) - 1 ))); do taskset -c "$cpu" bash -c 'while :; do :; done' & hogs+=($!); done
+  fi
   case "$mode" in
     pinned) sets=(--set runtime.trigger=input --set runtime.cpus=last) ;;
     timer) sets=(--set runtime.trigger=timer --set runtime.cpus=last) ;;
@@ -73,12 +90,15 @@ for mode in $modes; do
   left=$(( started + seconds + 3 - $(date +%s) ))
   [ "$left" -gt 0 ] && sleep "$left"  # the scenario's end
   "$root/deploy/down.sh" "$out" >/dev/null
+  stop_hogs
+  grep -ac "event: .*failsafe hold" "$out/logs/plant.log" > "$out/failsafe_entries.txt" || true
   "$bin/quadsim" --profile "$profile" --duration "$seconds" --set "scenario.window_s=[10,$seconds]" --set "runtime.trigger=$([ "$mode" = timer ] && echo timer || echo input)" \
       --out "$out/inprocess" >/dev/null || true
+ done
 done
-python3 - "$work" "$json" $modes <<'PY'
-import json, math, sys
-work, out, modes = sys.argv[1], sys.argv[2], sys.argv[3:]
+python3 - "$work" "$json" "$hog" "${runs[@]}" <<'PY'
+import json, math, statistics, sys
+work, out, hog, modes = sys.argv[1], sys.argv[2], sys.argv[3] == "1", sys.argv[4:]
 res = {}
 for mode in modes:
     d = json.load(open(f"{work}/{mode}/summary.json")); q = json.load(open(f"{work}/{mode}/inprocess/summary.json"))
@@ -96,8 +116,31 @@ for mode in modes:
                  "processes": procs, "stack_cpu_percent_of_one_core": round(total_cpu, 1),
                  "stack_cpu_windows_percent": [round(t, 1) for t, _ in totals],
                  "rmse_distributed_m": norm(d), "rmse_inprocess_m": norm(q), "distributed_penalty": norm(d) / norm(q),
-                 "verdict": d["verdict"], "recorder": d.get("recorder", {})}
-json.dump(res, open(out, "w"), indent=2)
+                 "verdict": d["verdict"], "recorder": d.get("recorder", {}), "inputs": d.get("inputs", {}),
+                 "failsafe_entries": int(open(f"{work}/{mode}/failsafe_entries.txt").read().strip() or 0)}
+# Roll-up per mode over its repeats.
+rollup = {}
+for key, r in res.items():
+    rollup.setdefault(key.rsplit("-", 1)[0], []).append(r)
+summary = {}
+for mode, rs in rollup.items():
+    med = statistics.median
+    topics = sorted({t for r in rs for t in r["latency_us"]})
+    summary[mode] = {
+        "flights": len(rs), "hog": hog,
+        "diverged": sum(r["verdict"] == "diverged" for r in rs),
+        "not_ok": sum(r["verdict"] != "ok" for r in rs),
+        "failsafe_entries": sum(r["failsafe_entries"] for r in rs),
+        "topic_p99_us_median": {t: med([r["latency_us"][t]["p99"] for r in rs if t in r["latency_us"]]) for t in topics},
+        "e2e_p99_us_median": med([(r["e2e_latency_us"] or {}).get("p99", 0) for r in rs]),
+        "loop_p99_us_median": {c: med([r["timing"][c]["period_error_us"]["p99"] for r in rs if c in r["timing"]])
+                               for c in sorted({c for r in rs for c in r["timing"]})},
+        "deadline_missed_gap_total": sum(v["deadline_missed_gap"] for r in rs for inst in r["inputs"].values() for v in inst.values()),
+        "deadline_missed_dds_total": sum(v["deadline_missed_dds"] for r in rs for inst in r["inputs"].values() for v in inst.values()),
+        "stack_cpu_percent_median": med([r["stack_cpu_percent_of_one_core"] for r in rs]),
+        "penalty_median": med([r["distributed_penalty"] for r in rs]),
+    }
+json.dump({"flights": res, "rollup": summary}, open(out, "w"), indent=2)
 for mode, r in res.items():
     print(f"\n=== {mode}: figure8, verdict {r['verdict']}, distributed penalty {r['distributed_penalty']:.2f} "
           f"({1e3*r['rmse_distributed_m']:.2f} mm vs {1e3*r['rmse_inprocess_m']:.2f} mm), stack CPU {r['stack_cpu_percent_of_one_core']:.0f} % of one core "
@@ -112,5 +155,12 @@ for mode, r in res.items():
         print("%-40s %8.0f %8.0f %8.0f" % (name, l["p50"], l["p99"], l["max"]))
     e = r["e2e_latency_us"] or {}
     print("e2e sense->actuate: p50 %.0f us, p99 %.0f us, max %.0f us" % (e.get("p50", 0), e.get("p99", 0), e.get("max", 0)))
+for mode, s in summary.items():
+    print(f"\n=== roll-up {mode}: {s['flights']} flights{' with a busy loop per CPU' if hog else ''}: "
+          f"{s['flights'] - s['not_ok']} ok, {s['diverged']} diverged, {s['failsafe_entries']} failsafe entries; "
+          f"penalty median {s['penalty_median']:.2f}, stack CPU median {s['stack_cpu_percent_median']:.0f} %, "
+          f"e2e p99 median {s['e2e_p99_us_median']:.0f} us; misses: ours {s['deadline_missed_gap_total']}, DDS {s['deadline_missed_dds_total']}")
+    print("  topic p99 medians [us]: " + ", ".join(f"{t.split('/')[-1]} {v:.0f}" for t, v in s["topic_p99_us_median"].items()))
+    print("  loop p99 medians [us]: " + ", ".join(f"{c} {v:.0f}" for c, v in s["loop_p99_us_median"].items()))
 print("wrote " + out)
 PY
