@@ -91,7 +91,9 @@ for mode in $modes; do
   [ "$left" -gt 0 ] && sleep "$left"  # the scenario's end
   "$root/deploy/down.sh" "$out" >/dev/null
   stop_hogs
-  grep -ac "event: .*failsafe hold" "$out/logs/plant.log" > "$out/failsafe_entries.txt" || true
+  # Failsafe entries inside the scenario (the shutdown's, after it, do not count).
+  grep -a "event: t=.* failsafe hold" "$out/logs/plant.log" | sed -n 's/.*event: t=\([0-9.]*\) .*/\1/p' |
+      awk -v end="$seconds" '$1 <= end { n++ } END { print n + 0 }' > "$out/failsafe_entries.txt" || true
   "$bin/quadsim" --profile "$profile" --duration "$seconds" --set "scenario.window_s=[10,$seconds]" --set "runtime.trigger=$([ "$mode" = timer ] && echo timer || echo input)" \
       --out "$out/inprocess" >/dev/null || true
  done
