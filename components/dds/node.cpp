@@ -329,7 +329,7 @@ std::string Node::summary() const {
                   in.deadline_us, static_cast<unsigned long long>(in.gap_missed()),
                   static_cast<unsigned long long>(in.deadline_missed()));
     out += buf;
-    if (in.rejected()) {
+    if (in.rejected) {
       std::snprintf(buf, sizeof buf, ", rejected %llu", static_cast<unsigned long long>(in.rejected()));
       out += buf;
     }
