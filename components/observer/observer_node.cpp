@@ -59,15 +59,17 @@ int main(int argc, char** argv) {
       // Without a valid command for the plant's command timeout the applied
       // wrench is unknown (the plant's failsafe flies): hold the estimate.
       const bool has_cmd = has_valid && (sim - valid_cmd_sim) * 1e3 <= p.failsafe.cmd_timeout_ms;
+      RigidState measured;
+      for (int i = 0; i < 3; ++i) {
+        measured.position[i] = meas.position()[i];
+        measured.velocity[i] = meas.velocity()[i];
+        measured.attitude[i] = meas.attitude()[i];
+        measured.euler_rates[i] = meas.euler_rates()[i];
+      }
       if (has_cmd && sim > interval.last()) {
         if (!running) { spdlog::info("plant clock running: observer active"); running = true; }
         observer::ObserverInput in;
-        for (int i = 0; i < 3; ++i) {
-          in.measured.position[i] = meas.position()[i];
-          in.measured.velocity[i] = meas.velocity()[i];
-          in.measured.attitude[i] = meas.attitude()[i];
-          in.measured.euler_rates[i] = meas.euler_rates()[i];
-        }
+        in.measured = measured;
         Vector4 w;
         for (int i = 0; i < 4; ++i) {
           in.applied_wrench[i] = valid_cmd.wrench_achieved()[i];
@@ -77,16 +79,7 @@ int main(int argc, char** argv) {
         dob.step(in, interval.next(sim));
       } else {
         if (sim <= 0.0) dob.reset();
-        else if (has_valid) {  // flying, no valid command live: hold, keep the state in step
-          observer::ObserverInput held;
-          for (int i = 0; i < 3; ++i) {
-            held.measured.velocity[i] = meas.velocity()[i];
-            held.measured.attitude[i] = meas.attitude()[i];
-            held.measured.euler_rates[i] = meas.euler_rates()[i];
-            held.measured.position[i] = meas.position()[i];
-          }
-          dob.hold(held.measured);
-        }
+        else if (has_valid) dob.hold(measured);  // flying, no valid command live: hold, keep the state in step
         interval.note(sim);
       }
       copy_into(out.estimate(), dob.estimate());

@@ -9,13 +9,7 @@ source "$(dirname "$0")/lib.sh"
 fly_and_check() {
   "$root/deploy/up.sh" --profile "$root/deploy/profiles/default.yaml" --out "$run" --domain "$domain" --duration 25 \
       --set runtime.cpus=none --set placement.position=none --set placement.trajectory=none --set placement.recorder=none
-  for i in $(seq 1 60); do
-    sleep 1
-    for f in "$run"/pids/*.pid; do alive "$(cat "$f")" || fail "$(basename "$f" .pid) crashed"; done
-    line=$(grep -a "sim " "$run/logs/recorder.log" | tail -n 1 || true)
-    sim=$(printf '%s' "$line" | sed -n 's/.*sim *\([0-9.]*\) s.*/\1/p')
-    awk -v s="${sim:-0}" 'BEGIN { exit !(s >= 25.5) }' && break
-  done
+  wait_flight_end 25.5
   "$root/deploy/down.sh" "$run" >/dev/null
   "$bin/quad-report" "$run" --out "$run/report" >/dev/null || fail "quad-report failed"
   [ -s "$run/report/report.md" ] && [ -s "$run/report/plots/path_xy.png" ] || fail "no report or plots"

@@ -14,13 +14,7 @@ for cpu in $(seq 0 $(( $(nproc) - 1 ))); do
   hogs+=($!)
 done
 "$root/deploy/up.sh" --profile "$root/deploy/profiles/default.yaml" --out "$run" --domain "$domain" --duration 25
-for i in $(seq 1 60); do
-  sleep 1
-  for f in "$run"/pids/*.pid; do alive "$(cat "$f")" || fail "$(basename "$f" .pid) crashed"; done
-  line=$(grep -a "sim " "$run/logs/recorder.log" | tail -n 1 || true)
-  sim=$(printf '%s' "$line" | sed -n 's/.*sim *\([0-9.]*\) s.*/\1/p')
-  awk -v s="${sim:-0}" 'BEGIN { exit !(s >= 25.5) }' && break
-done
+wait_flight_end 25.5
 "$root/deploy/down.sh" "$run" >/dev/null
 for h in "${hogs[@]}"; do kill "$h" 2>/dev/null; done
 hogs=()
