@@ -109,7 +109,7 @@ void AttitudeController::configure(const Profile& profile) {
   if (active_ < 0) throw ConfigError("controller.attitude: unknown law '" + profile.controller.attitude + "'");
   form_ = profile.controller.form == "paper" ? LawForm::kPaper : LawForm::kPractical;
   use_observer_ = profile.controller.observer;
-  mixer_.configure(profile.vehicle);
+  mixer_.configure(profile.vehicle, profile.limits.mixer_raise_ceiling_g);
   configure_laws();
   reset();
 }

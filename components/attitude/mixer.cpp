@@ -24,8 +24,17 @@ MixerResult Mixer::mix(const Wrench& desired) const {
   // 1. roll/pitch first: each pair (2,4) and (1,3) must fit in the speed span.
   const double roll_c = std::clamp(roll, -span, span), pitch_c = std::clamp(pitch, -span, span);
   out.saturated |= roll_c != roll || pitch_c != pitch;
-  const double diff[4] = {-pitch_c / 2, roll_c / 2, pitch_c / 2, -roll_c / 2};
-  // 2. thrust: the common part must keep every motor inside [w2_min, w2_max].
+  // 2. the collective that keeping them would need (every motor >= w2_min) must
+  // not exceed both the request and the raise ceiling: scale roll/pitch down.
+  const double common_cap = std::max(thrust / 4.0, raise_ceiling_n_ / (4.0 * v.b_thrust));
+  const double needed_below = std::max(std::abs(roll_c), std::abs(pitch_c)) / 2;  // max_i(-diff_i)
+  double scale = 1.0;
+  if (w2_min + needed_below > common_cap && needed_below > 0.0) {
+    scale = std::clamp((common_cap - w2_min) / needed_below, 0.0, 1.0);
+    out.saturated = true;
+  }
+  const double diff[4] = {-scale * pitch_c / 2, scale * roll_c / 2, scale * pitch_c / 2, -scale * roll_c / 2};
+  // 3. thrust: the common part must keep every motor inside [w2_min, w2_max].
   double lo = -1e300, hi = 1e300;
   for (double d : diff) {
     lo = std::max(lo, w2_min - d);
@@ -33,7 +42,7 @@ MixerResult Mixer::mix(const Wrench& desired) const {
   }
   const double common = std::clamp(thrust / 4.0, lo, hi);
   out.saturated |= common != thrust / 4.0;
-  // 3. yaw with what is left: motor i gets s_i * Y/4, s = (-, +, -, +).
+  // 4. yaw with what is left: motor i gets s_i * Y/4, s = (-, +, -, +).
   const double s[4] = {-1, 1, -1, 1};
   double ylo = -1e300, yhi = 1e300;
   for (int i = 0; i < 4; ++i) {

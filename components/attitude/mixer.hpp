@@ -1,6 +1,11 @@
 // Plus-frame control allocation (ARCHITECTURE.md section 8). Under saturation
-// roll/pitch keep priority over thrust, thrust over yaw. Returns the rotor
-// speeds and the wrench they actually achieve (what the observer must use).
+// roll/pitch keep priority over thrust, thrust over yaw, with one bound: to
+// keep roll/pitch the collective may be raised above the request only up to
+// raise_ceiling_g of the weight (README "Mixer"); beyond it roll/pitch are
+// scaled down instead. Without the bound a torque-saturated vehicle asking for
+// little thrust got mid-range thrust (9.3 N against 7.3 N weight) and climbed
+// away. Returns the rotor speeds and the wrench they actually achieve (what
+// the observer must use).
 #pragma once
 #include "../common/dynamics.hpp"
 #include "../common/params.hpp"
@@ -15,11 +20,17 @@ struct MixerResult {
 
 class Mixer {
  public:
-  void configure(const VehicleParams& params) { params_ = params; }
+  // raise_ceiling_g: collective ceiling for the roll/pitch priority, as a
+  // fraction of the weight m g (limits.mixer_raise_ceiling_g).
+  void configure(const VehicleParams& params, double raise_ceiling_g) {
+    params_ = params;
+    raise_ceiling_n_ = raise_ceiling_g * params.mass_kg * params.g;
+  }
   MixerResult mix(const Wrench& desired) const;
 
  private:
   VehicleParams params_;
+  double raise_ceiling_n_ = 0.0;  // [N]
 };
 
 }  // namespace quad::attitude

@@ -192,6 +192,7 @@ const Registry& registry() {
     // limits
     add_double(r, "limits.tilt_max_deg", [](P& p) -> double& { return p.limits.tilt_max_deg; }, 1, 80, "deg");
     add_double(r, "limits.uz_floor_g", [](P& p) -> double& { return p.limits.uz_floor_g; }, 0.01, 1, "g");
+    add_double(r, "limits.mixer_raise_ceiling_g", [](P& p) -> double& { return p.limits.mixer_raise_ceiling_g; }, 0, 1.5, "g");
     add_double(r, "limits.cmd_filter_wn", [](P& p) -> double& { return p.limits.cmd_filter_wn; }, 1, 1e4, "rad/s");
     add_double(r, "limits.cmd_filter_zeta", [](P& p) -> double& { return p.limits.cmd_filter_zeta; }, 0.1, 5, "-");
     add_double(r, "limits.cmd_filter_rate_max", [](P& p) -> double& { return p.limits.cmd_filter_rate_max; }, 0.01, 1e4, "rad/s");

@@ -84,6 +84,7 @@ struct ObserverParams {
 struct LimitParams {
   double tilt_max_deg = 35.0;     // |phi_d|, |theta_d|
   double uz_floor_g = 0.3;        // U_z >= 0.3 g (ERRATA #7)
+  double mixer_raise_ceiling_g = 1.0;  // the mixer raises the collective for roll/pitch up to m g, never more
   double cmd_filter_wn = 100.0;   // ERRATA #8 [rad/s]
   double cmd_filter_zeta = 0.7;
   double cmd_filter_rate_max = 10.0;   // [rad/s]

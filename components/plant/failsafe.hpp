@@ -35,10 +35,10 @@ inline const char* to_string(FailsafeMode m) {
 
 class Failsafe {
  public:
-  void configure(const FailsafeParams& p, const VehicleParams& v) {
+  void configure(const FailsafeParams& p, const VehicleParams& v, double mixer_raise_ceiling_g) {
     p_ = p;
     v_ = v;
-    mixer_.configure(v);
+    mixer_.configure(v, mixer_raise_ceiling_g);
     guidance_.configure(p, v);
   }
   // now_s: plant time; fresh: a new valid actuator command arrived this tick;

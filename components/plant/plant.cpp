@@ -9,7 +9,7 @@ void Plant::configure(const Profile& p) {
   vehicle_.configure(p.vehicle, p.rates.plant_substeps);
   vehicle_.reset(RigidState{});
   configure_environment(p, &env_);
-  failsafe_.configure(p.failsafe, p.vehicle);
+  failsafe_.configure(p.failsafe, p.vehicle, p.limits.mixer_raise_ceiling_g);
   last_valid_.setZero();
   flying_ = last_rejected_ = false;
   rejected_ = rejected_bursts_ = 0;

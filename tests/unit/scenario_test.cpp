@@ -190,3 +190,23 @@ TEST_CASE("outages that tumbled the vehicle before: 1 s attitude, 3 s sensors, 2
     if (std::string(c.component) == "position") CHECK(z_min < 0.05);  // the attitude controller's own level descent
   }
 }
+
+// The climb-away (README "Mixer"): after a 3 s attitude outage in a hover the
+// vehicle came back 1.3 m low and climbing; the position law asked its 0.3 g
+// thrust floor to brake, the torque-saturated mixer gave mid-range thrust
+// (9.28 N, weight 7.26 N) and the vehicle climbed to 46 m.
+TEST_CASE("after a long outage the recovery never climbs away") {
+  for (double ms : {2000.0, 3000.0, 5000.0}) {
+    sim::FlightEvents ev;
+    ev.stalls.push_back({10.0, "attitude", ms});
+    double z_max_after = 0.0, z_end = 0.0;
+    const double t_back = 10.0 + 1e-3 * ms;
+    fly("hover", "stntsmc", true, true, "practical", {"scenario.duration_s=30"}, ev, [&](const sim::TickRecord& r) {
+      if (r.t > t_back) z_max_after = std::max(z_max_after, r.truth.position.z());
+      z_end = r.truth.position.z();
+    });
+    INFO(ms << " ms outage: z max after it " << z_max_after << " m, z at the end " << z_end << " m");
+    CHECK(z_max_after < 5.5);  // the hover is at 5 m
+    CHECK(std::abs(z_end - 5.0) < 0.1);
+  }
+}

@@ -106,7 +106,7 @@ TEST_CASE("failsafe: timeline normal -> hold -> descent -> motors off, normal on
   VehicleParams v;
   FailsafeParams fp;
   plant::Failsafe fs;
-  fs.configure(fp, v);
+  fs.configure(fp, v, LimitParams{}.mixer_raise_ceiling_g);
   RigidState s;
   bool changed = false;
   CHECK(fs.update(0.0, false, true, s, &changed) == plant::FailsafeMode::kNormal);  // not armed before the first command
