@@ -10,13 +10,9 @@
 #   - the recording is readable (quad-report reads it).
 # The failsafe descends at 1 m/s here (failsafe.descent_rate_m_s) so a landing
 # from 5 m fits a short flight; the timeline is the profile's otherwise.
-# KILL_MATRIX="sensors plant" chooses the cases. inject_nan and inject_range
-# are not in the default set: the plant rejects every bad sample and its
-# failsafe flies, but once the rogue writer leaves, the controllers' recovery
-# falls into a saturated torque limit cycle (observer + sliding mode) and the
-# mixer's torque priority climbs the vehicle away (README "Not done yet").
+# KILL_MATRIX="sensors plant" chooses the cases (default: all of them).
 source "$(dirname "$0")/lib.sh"
-cases="${KILL_MATRIX:-sensors observer trajectory position attitude attitude_standby plant recorder}"
+cases="${KILL_MATRIX:-sensors observer trajectory position attitude attitude_standby plant recorder inject_nan inject_range}"
 flight_s=21
 summary="$run/matrix.txt"
 : > "$summary"
