@@ -137,7 +137,7 @@ target_link_libraries(dds_tests PRIVATE quad_dds quad_catch_main)
 catch_discover_tests(dds_tests TEST_PREFIX "dds: ")
 
 # ---- integration tests: the real processes ------------------------------------
-foreach(t hover_test failsafe_test figure8_test load_test stall_test swap_test failover_test promote_test report_test bad_input_test)
+foreach(t hover_test failsafe_test figure8_test load_test stall_test swap_test failover_test promote_test report_test bad_input_test supervise_test)
   add_test(NAME integration.${t} COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/${t}.sh)
   set_tests_properties(integration.${t} PROPERTIES TIMEOUT 180 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 endforeach()
@@ -154,3 +154,7 @@ add_executable(quad-report tools/quad_report.cpp)
 target_link_libraries(quad-report PRIVATE quad_recorder quad_idl)
 target_include_directories(quad-report PRIVATE ${CMAKE_SOURCE_DIR}/components ${CMAKE_SOURCE_DIR}/tools)
 target_compile_definitions(quad-report PRIVATE QUAD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
+# The deploy supervisor (no DDS: it must not share its children's failure modes).
+add_executable(quad-supervise tools/supervise.cpp)
+target_link_libraries(quad-supervise PRIVATE quad_common)

@@ -31,10 +31,31 @@ stop_group() {  # pid files...
   for f in "$@"; do [ -f "$f" ] && rm -f "$f"; done
 }
 shopt -s nullglob
+# The supervisors first: no restarts from now on (SIGUSR1), then the components.
+for f in "$run"/supervisors/*.pid; do
+  pid=$(cat "$f"); alive "$pid" && kill -USR1 "$pid" 2>/dev/null
+done
 others=()
 for f in "$run"/pids/*.pid; do [ "$(basename "$f")" = recorder.pid ] || others+=("$f"); done
 stop_group "$run/pids/recorder.pid"
 stop_group "${others[@]}"
+# Each supervisor exits with its component. One still alive had a child that
+# started as down.sh began: SIGTERM to the supervisor forwards it to that child.
+for f in "$run"/supervisors/*.pid; do
+  pid=$(cat "$f")
+  for i in $(seq 1 40); do alive "$pid" || break; sleep 0.05; done
+  if alive "$pid"; then
+    kill -TERM "$pid" 2>/dev/null
+    for i in $(seq 1 $(( timeout * 20 ))); do alive "$pid" || break; sleep 0.05; done
+    if alive "$pid"; then
+      echo "down.sh: supervisor $pid ignored SIGTERM, sending SIGKILL to it and its component" >&2
+      child="$run/pids/$(basename "$f")"
+      [ -f "$child" ] && kill -KILL "$(cat "$child")" 2>/dev/null
+      kill -KILL "$pid" 2>/dev/null
+    fi
+  fi
+  rm -f "$f" "$run/pids/$(basename "$f")"
+done
 command -v fastdds >/dev/null 2>&1 && fastdds shm clean >/dev/null 2>&1 || true
 clean_shm_files "$run/domain"  # up.sh wrote it before starting anything
 echo "down: stopped ($run)"

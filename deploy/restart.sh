@@ -10,8 +10,14 @@ run="${2:-$root/runs/current}"
 if [ -f "$run/pids/$name.pid" ] && alive "$(cat "$run/pids/$name.pid")"; then
   echo "restart.sh: $name is still running (pid $(cat "$run/pids/$name.pid"))" >&2; exit 1
 fi
-# exec: the pid file must name the component itself, not a wrapper shell
-# (down.sh signals that pid; a wrapper would leave the component running).
+if [ -f "$run/supervisors/$name.pid" ] && alive "$(cat "$run/supervisors/$name.pid")"; then
+  echo "restart.sh: $name's supervisor is restarting it (pid $(cat "$run/supervisors/$name.pid"))" >&2; exit 1
+fi
+# Under its supervisor again (RUN_DIR/cmd/NAME is the supervised command line):
+# the supervisor writes pids/NAME.pid for the component itself.
+rm -f "$run/pids/$name.pid"
 eval "exec $(cat "$run/cmd/$name")" >>"$run/logs/$name.log" 2>&1 &
-echo $! > "$run/pids/$name.pid"
-echo "restarted $name (pid $!)"
+echo $! > "$run/supervisors/$name.pid"
+for i in $(seq 1 100); do [ -f "$run/pids/$name.pid" ] && break; sleep 0.01; done
+[ -f "$run/pids/$name.pid" ] || { echo "restart.sh: $name did not start (see $run/logs/$name.log)" >&2; exit 1; }
+echo "restarted $name (pid $(cat "$run/pids/$name.pid"))"

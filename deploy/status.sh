@@ -15,4 +15,14 @@ for f in "$run"/pids/*.pid; do
     printf '%-12s pid %-7s EXITED\n' "$name" "$pid"
   fi
 done
+if [ -s "$run/supervisor.jsonl" ]; then
+  # Restarts and give-ups by the supervisors (README "Supervisor").
+  python3 - "$run/supervisor.jsonl" <<'PY'
+import json, sys
+lines = [json.loads(l) for l in open(sys.argv[1]) if l.strip()]
+for e in lines:
+    if e["event"] in ("restart", "gave_up"):
+        print(f"{e['component']:<12} {e['event']:<8} {e['detail']}")
+PY
+fi
 exec "${BUILD_DIR:-$root/build}/quadctl" status --domain "$(cat "$run/domain")"

@@ -2,6 +2,7 @@
 # Start every component in the background.
 #   deploy/up.sh [--profile FILE] [--out RUN_DIR] [--domain N] [--standby]
 #                [--scenario NAME] [--controller LAW] [--duration S] [--set key=value]...
+#                [--restart always|on-failure|never]   (every component's supervisor.policy)
 # Logs go to RUN_DIR/logs/, pid files to RUN_DIR/pids/; runs/current points at
 # the newest run folder (deploy/status.sh and deploy/down.sh default to it).
 set -euo pipefail
@@ -20,12 +21,13 @@ while [ $# -gt 0 ]; do
     --controller) sets+=(--set "controller.attitude=$2" --set "controller.position=$2"); shift 2 ;;
     --duration) sets+=(--set "scenario.duration_s=$2"); shift 2 ;;
     --set) sets+=(--set "$2"); shift 2 ;;
+    --restart) for c in plant sensors observer trajectory position attitude recorder; do sets+=(--set "supervisor.policy.$c=$2"); done; shift 2 ;;
     -h|--help) sed -n '2,7p' "$0"; exit 0 ;;
     *) echo "up.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
 done
 [ -f "$profile" ] || { echo "up.sh: profile '$profile' not found" >&2; exit 2; }
-for exe in quad-plant quad-sensors quad-observer quad-trajectory quad-position quad-attitude quad-recorder quadctl; do
+for exe in quad-supervise quad-plant quad-sensors quad-observer quad-trajectory quad-position quad-attitude quad-recorder quadctl; do
   [ -x "$bin/$exe" ] || { echo "up.sh: $bin/$exe missing: build first (tools/build.sh)" >&2; exit 2; }
 done
 domain="${domain:-$(( ($$ % 200) + 20 ))}"
@@ -35,34 +37,46 @@ mkdir -p "$out/logs" "$out/pids"
 "$bin/quadsim" --profile "$profile" "${sets[@]}" --dump-profile > "$out/profile.yaml" 2>"$out/logs/validate.log" || { cat "$out/logs/validate.log" >&2; exit 2; }
 echo "$domain" > "$out/domain"
 common=(--profile "$out/profile.yaml" --domain "$domain" --realtime)
-mkdir -p "$out/cmd"
-start() {  # name executable args...   (deploy/restart.sh NAME replays RUN_DIR/cmd/NAME)
-  local name="$1"; shift
-  printf '%q ' "$@" > "$out/cmd/$name"
-  "$@" >"$out/logs/$name.log" 2>&1 &
-  echo $! > "$out/pids/$name.pid"
+mkdir -p "$out/cmd" "$out/supervisors"
+# Every component runs under quad-supervise (README "Supervisor"): its restart
+# policy is the profile's supervisor.policy.<component>. pids/NAME.pid names
+# the component's process (the supervisor rewrites it on a restart),
+# supervisors/NAME.pid its supervisor; supervisor.jsonl logs starts, exits
+# and restarts.
+start() {  # name component executable args...   (deploy/restart.sh NAME replays RUN_DIR/cmd/NAME)
+  local name="$1" component="$2"; shift 2
+  local cmd=("$bin/quad-supervise" --profile "$out/profile.yaml" --component "$component" --name "$name" --run-dir "$out" -- "$@")
+  printf '%q ' "${cmd[@]}" > "$out/cmd/$name"
+  "${cmd[@]}" >"$out/logs/$name.log" 2>&1 &
+  echo $! > "$out/supervisors/$name.pid"
 }
 # The recorder is not in the control loop: its threads (6 kHz of raw
 # samples by UDP, compression) run below the loop's priority so that they
 # never delay it on a shared CPU.
-start recorder "$bin/quad-recorder" "${common[@]}" --set runtime.rt_priority=40 --set runtime.dds_priority=30 --out "$out"
-start plant "$bin/quad-plant" "${common[@]}"
-start sensors "$bin/quad-sensors" "${common[@]}"
-start observer "$bin/quad-observer" "${common[@]}"
-start trajectory "$bin/quad-trajectory" "${common[@]}"
-start position "$bin/quad-position" "${common[@]}" --instance position
-start attitude "$bin/quad-attitude" "${common[@]}" --instance attitude
+start recorder recorder "$bin/quad-recorder" "${common[@]}" --set runtime.rt_priority=40 --set runtime.dds_priority=30 --out "$out"
+start plant plant "$bin/quad-plant" "${common[@]}"
+start sensors sensors "$bin/quad-sensors" "${common[@]}"
+start observer observer "$bin/quad-observer" "${common[@]}"
+start trajectory trajectory "$bin/quad-trajectory" "${common[@]}"
+start position position "$bin/quad-position" "${common[@]}" --instance position
+start attitude attitude "$bin/quad-attitude" "${common[@]}" --instance attitude
 if [ "$standby" = 1 ]; then
-  start position_b "$bin/quad-position" "${common[@]}" --instance position_b --standby
-  start attitude_b "$bin/quad-attitude" "${common[@]}" --instance attitude_b --standby
+  start position_b position "$bin/quad-position" "${common[@]}" --instance position_b --standby
+  start attitude_b attitude "$bin/quad-attitude" "${common[@]}" --instance attitude_b --standby
 fi
 mkdir -p "$root/runs"
 ln -sfn "$out" "$root/runs/current"
+# Each supervisor writes its component's pid file at once; then every
+# component must still be running after 0.5 s (a bad flag or profile exits at
+# start-up, with code 2, which no policy restarts).
+for f in "$out"/supervisors/*.pid; do
+  name=$(basename "$f" .pid)
+  for i in $(seq 1 100); do [ -f "$out/pids/$name.pid" ] && break; sleep 0.01; done
+done
 sleep 0.5
-for f in "$out"/pids/*.pid; do
-  pid=$(cat "$f")
-  if ! alive "$pid"; then
-    name=$(basename "$f" .pid)
+for f in "$out"/supervisors/*.pid; do
+  name=$(basename "$f" .pid)
+  if [ ! -f "$out/pids/$name.pid" ] || ! alive "$(cat "$out/pids/$name.pid")" || grep -q "\"$name\", \"event\": \"restart\"" "$out/supervisor.jsonl" 2>/dev/null; then
     echo "up.sh: $name exited at start-up:" >&2; tail -5 "$out/logs/$name.log" >&2
     "$root/deploy/down.sh" "$out" >/dev/null 2>&1 || true
     exit 1

@@ -282,6 +282,17 @@ const Registry& registry() {
                                             e << (it == p.runtime.placement.end() ? std::string() : it->second);
                                           }};
     }
+    for (const char* c : {"plant", "sensors", "observer", "attitude", "position", "trajectory", "recorder"}) {
+      const std::string comp = c;
+      add_string(r, "supervisor.policy." + comp, [comp](P& p) -> std::string& { return p.supervisor.policy[comp]; },
+                 {"always", "on-failure", "never"});
+    }
+    add_int(r, "supervisor.backoff_ms", [](P& p) -> int& { return p.supervisor.backoff_ms; }, 0, 600000, "ms");
+    add_int(r, "supervisor.backoff_max_ms", [](P& p) -> int& { return p.supervisor.backoff_max_ms; }, 0, 600000, "ms");
+    add_double(r, "supervisor.stable_s", [](P& p) -> double& { return p.supervisor.stable_s; }, 0, 86400, "s");
+    add_int(r, "supervisor.restart_limit", [](P& p) -> int& { return p.supervisor.restart_limit; }, 0, 1000000, "-");
+    add_double(r, "supervisor.restart_window_s", [](P& p) -> double& { return p.supervisor.restart_window_s; }, 0.001, 86400, "s");
+    add_string(r, "supervisor.rejoin", [](P& p) -> std::string& { return p.supervisor.rejoin; }, {"standby", "active"});
     add_string(r, "runtime.instance", [](P& p) -> std::string& { return p.runtime.instance; }, {});
     add_int(r, "runtime.ownership_strength", [](P& p) -> int& { return p.runtime.ownership_strength; }, 0, 1000000, "-");
     r["seed"] = KeyBinding{"-", "[0, 2^32)",

@@ -182,6 +182,30 @@ struct RuntimeParams {
   int ownership_strength = 10;
 };
 
+// The deploy supervisor (tools/supervise.cpp, README "Supervisor"): how
+// deploy/up.sh keeps each component's process running.
+struct SupervisorParams {
+  // supervisor.policy.<component>: always | on-failure | never. on-failure
+  // restarts after a signal or a non-zero exit, except exit 2 (bad arguments or
+  // profile: a restart would fail the same way). The plant stays down (a new
+  // plant would be a new vehicle on the ground) and so does the recorder (a new
+  // one would start a new file over the old).
+  std::map<std::string, std::string> policy{{"plant", "never"},       {"sensors", "on-failure"},
+                                            {"observer", "on-failure"}, {"attitude", "on-failure"},
+                                            {"position", "on-failure"}, {"trajectory", "on-failure"},
+                                            {"recorder", "never"}};
+  int backoff_ms = 200;       // delay before the 2nd quick restart in a row, doubling; the 1st is immediate
+  int backoff_max_ms = 3000;  // the doubling's cap
+  double stable_s = 10.0;     // a run this long resets the back-off
+  int restart_limit = 5;      // at most this many restarts within restart_window_s, then it stays down
+  double restart_window_s = 60.0;
+  // A restarted controller (attitude, position) rejoins as `standby` (ownership
+  // strength 0: it owns the commands only when no other writer is alive, so it
+  // never takes them back from a standby that has taken over) or `active`
+  // (its configured strength).
+  std::string rejoin = "standby";
+};
+
 struct Profile {
   VehicleParams vehicle;
   Gains gains;
@@ -193,6 +217,7 @@ struct Profile {
   ControllerParams controller;
   FailsafeParams failsafe;
   RuntimeParams runtime;
+  SupervisorParams supervisor;
   unsigned long seed = 1;
 };
 

@@ -1,6 +1,4 @@
 #include "node.hpp"
-
-#include <cstdlib>
 #include <exception>
 
 #include <signal.h>
@@ -166,6 +164,14 @@ Node::Node(const char* component, const NodeOptions& options)
   health_writer_ = runtime_->make_writer<::quad::Health>(topics::kHealth);
   spdlog::info("domain {}, QoS {}", runtime_->domain_id(), runtime_->qos_file());
   start_ns_ = monotonic_ns();
+  // Started again by quad-supervise (tools/supervise.cpp): "N:how the previous run ended".
+  if (const char* restart = std::getenv("QUAD_RESTART")) {
+    const std::string r = restart;
+    const auto colon = r.find(':');
+    restart_note_ = "restart #" + r.substr(0, colon) + " by the supervisor (" +
+                    (colon == std::string::npos ? std::string("?") : r.substr(colon + 1)) + ")";
+    spdlog::warn("{}", restart_note_);
+  }
 }
 
 Node::~Node() {
@@ -288,6 +294,10 @@ void Node::publish_health() {
     ::quad::LatencyStats s;
     fill_stats(s, name, fn());
     h.latency().push_back(s);
+  }
+  if (!restart_note_.empty() && sim_time_.load(std::memory_order_relaxed) > 0.0) {
+    events_.push(sim_time_.load(std::memory_order_relaxed), restart_note_.c_str());
+    restart_note_.clear();
   }
   h.events().clear();
   for (const auto& e : events_.recent()) h.events().push_back(e.substr(0, 95));

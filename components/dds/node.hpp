@@ -116,6 +116,7 @@ class Node {
   std::atomic<bool> housekeeping_stop_{false};
   int64_t start_ns_ = 0;
   std::atomic<double> sim_time_{0.0};
+  std::string restart_note_;  // a supervisor restart, reported once the sim time is known
   ::quad::Health health_msg_;
 };
 

@@ -5,6 +5,7 @@
 # failsafe, and the failover time (last command of the dead owner to the first
 # applied from the standby) is reported.
 source "$(dirname "$0")/lib.sh"
+expect_restarts=1  # the killed controller comes back (as a standby, strength 0)
 "$root/deploy/up.sh" --profile "$root/deploy/profiles/default.yaml" --out "$run" --domain "$domain" --duration 40 --standby
 sleep 14
 kill -KILL "$(cat "$run/pids/attitude.pid")"

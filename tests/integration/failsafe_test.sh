@@ -3,7 +3,8 @@
 # fires, the failsafe engages (hold, then descent) and is logged; restarting
 # the controller resumes control (failsafe back to normal, altitude regained).
 source "$(dirname "$0")/lib.sh"
-"$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$run" --domain "$domain" --duration 30
+# --restart never: the plant's failsafe alone; the restart below is by hand.
+"$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$run" --domain "$domain" --duration 30 --restart never
 sleep 9
 kill -KILL "$(cat "$run/pids/attitude.pid")"
 # Restart while the vehicle is still in the air: hold (after 20 ms) and

@@ -8,7 +8,9 @@
 #   - the vehicle either keeps flying (back within 0.3 m of (0,0,5)) or lands
 #     within 2 m of where the fault happened at < 0.5 m/s;
 #   - the recording is readable (quad-report reads it).
-# The failsafe descends at 1 m/s here (failsafe.descent_rate_m_s) so a landing
+# The supervisors restart nothing here (--restart never): this is what the
+# failsafe and the controllers' own degradation do alone; supervise_test has
+# the restarts. The failsafe descends at 1 m/s here (failsafe.descent_rate_m_s) so a landing
 # from 5 m fits a short flight; the timeline is the profile's otherwise.
 # KILL_MATRIX="sensors plant" chooses the cases (default: all of them).
 source "$(dirname "$0")/lib.sh"
@@ -30,7 +32,7 @@ for c in $cases; do
   standby=()
   [ "$c" = attitude_standby ] && standby=(--standby)
   "$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$out" --domain "$dom" --duration "$flight_s" \
-      --set failsafe.descent_rate_m_s=1.0 "${standby[@]}" >/dev/null
+      --set failsafe.descent_rate_m_s=1.0 --restart never "${standby[@]}" >/dev/null
   at_ms=$(( 8000 + RANDOM % 2000 ))  # a random moment of the steady hover (the flight starts ~0.5 s after up)
   sleep "$(printf '%d.%03d' $((at_ms / 1000)) $((at_ms % 1000)))"
   victim=""
@@ -49,6 +51,9 @@ for c in $cases; do
     alive "$(cat "$f")" || { cat "$out/logs/$name.log" | tail -5; fail "$c: $name died after the fault"; }
   done
   "$root/deploy/down.sh" "$out" >/dev/null 2>&1 || true
+  if grep -q '"event": "restart"' "$out/supervisor.jsonl"; then
+    grep '"restart"' "$out/supervisor.jsonl"; fail "$c: a process was restarted"
+  fi
   for f in "$out"/logs/*.log; do
     grep -q "fatal: uncaught exception" "$f" && fail "$c: $(basename "$f" .log) hit a library fault"
   done

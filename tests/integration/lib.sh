@@ -9,9 +9,16 @@ run="$(mktemp -d /tmp/quad_it.XXXXXX)"
 touch "$run/.started"  # data-sharing segments newer than this are the test's
 domain=$(( ($$ % 100) + 30 ))
 export QUAD_DOMAIN_ID="$domain"
+# A test that kills a component sets expect_restarts=1; in any other, a
+# supervisor restart is a crash the restart would otherwise hide: it fails.
+expect_restarts=0
 keep_on_failure() {
   local rc=$?
   "$root/deploy/down.sh" "$run" --timeout 3 >/dev/null 2>&1 || true
+  if [ $rc -eq 0 ] && [ "$expect_restarts" = 0 ] && grep -qs '"event": "restart"' "$run/supervisor.jsonl"; then
+    echo "FAIL: a component crashed and was restarted by its supervisor:"; grep '"restart"' "$run/supervisor.jsonl"
+    rc=1
+  fi
   if [ $rc -ne 0 ]; then
     echo "---- FAILED (rc $rc); last log lines from $run/logs:"
     for f in "$run"/logs/*.log; do [ -f "$f" ] && { echo "== $f"; tail -n 8 "$f"; }; done
