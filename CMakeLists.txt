@@ -105,7 +105,8 @@ catch_discover_tests(scenario_tests TEST_PREFIX "scenario: ")
 add_library(quad_dds STATIC
   components/dds/runtime.cpp
   components/dds/periodic_loop.cpp
-  components/dds/node.cpp)
+  components/dds/node.cpp
+  components/dds/stall_log.cpp)
 target_link_libraries(quad_dds PUBLIC quad_idl quad_common spdlog::spdlog fastrtps fastcdr pthread)
 target_compile_definitions(quad_dds PUBLIC QUAD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
@@ -121,6 +122,8 @@ add_executable(quad-position components/position/position_node.cpp)
 target_link_libraries(quad-position PRIVATE quad_dds quad_position)
 add_executable(quad-trajectory components/trajectory/trajectory_node.cpp)
 target_link_libraries(quad-trajectory PRIVATE quad_dds quad_trajectory)
+add_executable(quad-probe components/probe/probe_node.cpp)
+target_link_libraries(quad-probe PRIVATE quad_dds)
 add_executable(quadctl tools/quadctl.cpp)
 target_link_libraries(quadctl PRIVATE quad_dds)
 add_library(quad_recorder STATIC components/recorder/flight_collector.cpp)
@@ -137,7 +140,7 @@ target_link_libraries(dds_tests PRIVATE quad_dds quad_catch_main)
 catch_discover_tests(dds_tests TEST_PREFIX "dds: ")
 
 # ---- integration tests: the real processes ------------------------------------
-foreach(t hover_test failsafe_test figure8_test load_test stall_test swap_test failover_test promote_test report_test bad_input_test supervise_test)
+foreach(t hover_test failsafe_test figure8_test load_test stall_test swap_test failover_test promote_test report_test bad_input_test supervise_test attribution_test)
   add_test(NAME integration.${t} COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/${t}.sh)
   set_tests_properties(integration.${t} PROPERTIES TIMEOUT 180 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 endforeach()

@@ -58,4 +58,5 @@ for f in "$run"/supervisors/*.pid; do
 done
 command -v fastdds >/dev/null 2>&1 && fastdds shm clean >/dev/null 2>&1 || true
 clean_shm_files "$run/domain"  # up.sh wrote it before starting anything
+rm -f "/dev/shm/quad_stalls.$(cat "$run/domain" 2>/dev/null)"  # the probe's, if it was killed
 echo "down: stopped ($run)"

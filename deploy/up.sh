@@ -21,13 +21,13 @@ while [ $# -gt 0 ]; do
     --controller) sets+=(--set "controller.attitude=$2" --set "controller.position=$2"); shift 2 ;;
     --duration) sets+=(--set "scenario.duration_s=$2"); shift 2 ;;
     --set) sets+=(--set "$2"); shift 2 ;;
-    --restart) for c in plant sensors observer trajectory position attitude recorder; do sets+=(--set "supervisor.policy.$c=$2"); done; shift 2 ;;
+    --restart) for c in plant sensors observer trajectory position attitude recorder probe; do sets+=(--set "supervisor.policy.$c=$2"); done; shift 2 ;;
     -h|--help) sed -n '2,7p' "$0"; exit 0 ;;
     *) echo "up.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
 done
 [ -f "$profile" ] || { echo "up.sh: profile '$profile' not found" >&2; exit 2; }
-for exe in quad-supervise quad-plant quad-sensors quad-observer quad-trajectory quad-position quad-attitude quad-recorder quadctl; do
+for exe in quad-supervise quad-probe quad-plant quad-sensors quad-observer quad-trajectory quad-position quad-attitude quad-recorder quadctl; do
   [ -x "$bin/$exe" ] || { echo "up.sh: $bin/$exe missing: build first (tools/build.sh)" >&2; exit 2; }
 done
 domain="${domain:-$(( ($$ % 200) + 20 ))}"
@@ -53,6 +53,9 @@ start() {  # name component executable args...   (deploy/restart.sh NAME replays
 # The recorder is not in the control loop: its threads (6 kHz of raw
 # samples by UDP, compression) run below the loop's priority so that they
 # never delay it on a shared CPU.
+# The machine-stall probe first, above every thread of the stack (README
+# "Attribution"); its DDS threads (health only) stay SCHED_OTHER.
+start probe probe "$bin/quad-probe" "${common[@]}" --set runtime.rt_priority=99 --set runtime.dds_priority=0
 start recorder recorder "$bin/quad-recorder" "${common[@]}" --set runtime.rt_priority=40 --set runtime.dds_priority=30 --out "$out"
 start plant plant "$bin/quad-plant" "${common[@]}"
 start sensors sensors "$bin/quad-sensors" "${common[@]}"

@@ -154,11 +154,19 @@ def main(run, data):
     if health is not None:
         fig, ax = plt.subplots(figsize=(9, 4))
         inst = health["instance"]
-        for name in sorted(set(inst)):
+        split = "deadline_missed_software" in health
+        for k, name in enumerate(sorted(set(inst))):
             idx = [i for i, n in enumerate(inst) if n == name]
-            ax.plot(health["sim_time"][idx], health["deadline_missed"][idx], lw=1, label=name)
-        ax.set_xlabel("sim time [s]"); ax.set_ylabel("deadline misses (cumulative)"); ax.grid(alpha=0.3); ax.legend(fontsize=8)
-        mark(ax, marks); ax.set_title("Deadline misses over the flight")
+            color = f"C{k % 10}"
+            if split:  # our gap check, split by the machine-stall probe (README "Attribution")
+                ax.plot(health["sim_time"][idx], health["deadline_missed_software"][idx], lw=1.2, color=color, label=f"{name} software")
+                ax.plot(health["sim_time"][idx], health["deadline_missed_machine"][idx], lw=1, ls="--", color=color, label=f"{name} machine")
+            else:
+                ax.plot(health["sim_time"][idx], health["deadline_missed"][idx], lw=1, color=color, label=name)
+        ax.set_xlabel("sim time [s]"); ax.set_ylabel("deadline misses (cumulative)"); ax.grid(alpha=0.3); ax.legend(fontsize=7, ncol=2)
+        m = s.get("machine")
+        mark(ax, marks); ax.set_title("Deadline misses: software (solid) and machine stalls (dashed)" +
+                                      (f"; probe p99 {m['stall_p99_us']:.0f} us, {m['stalls_over_2ms']} stalls >= 2 ms" if m else ""))
         save(fig, "deadlines.png", "Deadline misses per component over time")
 
     r, mx, a = s["tracking"]["rmse_m"], s["tracking"]["max_m"], s["tracking"]["rmse_rad"]
@@ -170,11 +178,16 @@ def main(run, data):
              "Attitude RMSE [mrad]: phi %.2f, theta %.2f, psi %.2f. " % (1e3 * a["phi"], 1e3 * a["theta"], 1e3 * a["psi"]),
              "Observer RMSE: " + ", ".join(f"{k} {v:.3f}" for k, v in s["observer"]["rmse"].items()) + ".", ""]
     if timing:
-        lines += ["| component | rate [Hz] | period error p50 / p99 / max [us] | deadline misses |", "|---|---|---|---|"]
+        lines += ["| component | rate [Hz] | period error p50 / p99 / max [us] | deadline misses (DDS) | software / machine (gap check) |", "|---|---|---|---|---|"]
         for n, v in timing.items():
             pe = v["period_error_us"]
-            lines.append(f"| {n} | {v['rate_hz']:.1f} | {pe['p50']:.0f} / {pe['p99']:.0f} / {pe['max']:.0f} | {v['deadline_missed']} |")
+            lines.append(f"| {n} | {v['rate_hz']:.1f} | {pe['p50']:.0f} / {pe['p99']:.0f} / {pe['max']:.0f} | {v['deadline_missed']} | "
+                         f"{v.get('deadline_missed_software', '-')} / {v.get('deadline_missed_machine', '-')} |")
         lines.append("")
+        if s.get("machine"):
+            m = s["machine"]
+            lines += [f"Machine (quad-probe, 1 kHz at FIFO 99 per CPU): lateness p50 {m['stall_p50_us']:.0f} us, "
+                      f"p99 {m['stall_p99_us']:.0f} us, max {m['stall_max_us']:.0f} us, {m['stalls_over_2ms']} stalls of 2 ms or more.", ""]
     if s.get("e2e_latency_us"):
         e = s["e2e_latency_us"]
         lines += [f"Sense-to-actuate latency: p50 {e['p50']:.0f} us, p99 {e['p99']:.0f} us, max {e['max']:.0f} us.", ""]

@@ -282,7 +282,7 @@ const Registry& registry() {
                                             e << (it == p.runtime.placement.end() ? std::string() : it->second);
                                           }};
     }
-    for (const char* c : {"plant", "sensors", "observer", "attitude", "position", "trajectory", "recorder"}) {
+    for (const char* c : {"plant", "sensors", "observer", "attitude", "position", "trajectory", "recorder", "probe"}) {
       const std::string comp = c;
       add_string(r, "supervisor.policy." + comp, [comp](P& p) -> std::string& { return p.supervisor.policy[comp]; },
                  {"always", "on-failure", "never"});

@@ -227,6 +227,8 @@ void Node::housekeeping() {
     clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
     next += period;
     if (stop_requested()) g_stop.store(true);  // --duration elapsed
+    if (!process_stall_log().attached())  // the probe may start after this node
+      process_stall_log().open_readonly(StallLog::path_for_domain(runtime_->domain_id()));
     if (!pinned) {
       bool inputs_live = true;
       for (const auto& in : inputs_) inputs_live = inputs_live && in.received() > 0;
@@ -276,6 +278,7 @@ void Node::publish_health() {
     fill_stats(h.period_error(), "period_error", ls.period_error);
     fill_stats(h.exec_time(), "exec_time", ls.exec_time);
     h.overruns(ls.overruns);
+    h.overruns_machine(ls.overruns_machine);
   }
   uint64_t requested = 0, offered = 0;
   for (auto& in : inputs_) requested += in.deadline_missed();
@@ -313,8 +316,16 @@ void Node::publish_health() {
     r.deadline_missed_gap(in.gap_missed());
     r.deadline_missed_dds(in.deadline_missed());
     r.rejected(in.rejected ? static_cast<long long>(in.rejected()) : -1);
+    r.deadline_missed_gap_machine(in.gap_missed_machine());
     h.inputs().push_back(r);
   }
+  uint64_t gap_missed = 0, gap_missed_machine = 0;
+  for (auto& in : inputs_) {
+    gap_missed += in.gap_missed();
+    gap_missed_machine += in.gap_missed_machine();
+  }
+  h.deadline_missed_gap(gap_missed);
+  h.deadline_missed_gap_machine(gap_missed_machine);
   health_writer_->publish(h, sim_time_.load(std::memory_order_relaxed));
 }
 
@@ -334,9 +345,10 @@ std::string Node::summary() const {
     const HistogramStats g = in.gaps();
     std::snprintf(buf, sizeof buf,
                   "\n  input %s: %llu samples, latency p50 %.0f us p99 %.0f us max %.0f us, gap p99 %.0f us max %.0f us, "
-                  "deadline (%.0f us) missed %llu by our gap check, %llu by DDS",
+                  "deadline (%.0f us) missed %llu by our gap check (%llu machine), %llu by DDS",
                   in.topic, static_cast<unsigned long long>(s.count), s.p50_us, s.p99_us, s.max_us, g.p99_us, g.max_us,
                   in.deadline_us, static_cast<unsigned long long>(in.gap_missed()),
+                  static_cast<unsigned long long>(in.gap_missed_machine()),
                   static_cast<unsigned long long>(in.deadline_missed()));
     out += buf;
     if (in.rejected) {

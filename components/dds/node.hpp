@@ -58,6 +58,7 @@ struct InputStats {
   std::function<uint64_t()> rejected;  // samples rejected as invalid (empty: the input is not checked)
   std::function<HistogramStats()> gaps;
   std::function<uint64_t()> gap_missed;
+  std::function<uint64_t()> gap_missed_machine;
   double deadline_us = 0.0;
 };
 
@@ -78,7 +79,8 @@ class Node {
     inputs_.push_back({reader->topic_name(), [reader] { return reader->latency(); },
                        [reader] { return reader->requested_deadline_missed(); }, [reader] { return reader->received(); },
                        std::move(rejected), [reader] { return reader->gaps(); },
-                       [reader] { return reader->gap_deadline_missed(); }, reader->deadline_ns() * 1e-3});
+                       [reader] { return reader->gap_deadline_missed(); },
+                       [reader] { return reader->gap_deadline_missed_machine(); }, reader->deadline_ns() * 1e-3});
   }
   template <typename T> void add_output(Writer<T>* writer) {
     offered_.push_back([writer] { return writer->offered_deadline_missed(); });

@@ -107,6 +107,7 @@ LoopStats PeriodicLoop::stats() const {
   s.exec_time = exec_time_.stats();
   s.ticks = ticks_;
   s.overruns = overruns_;
+  s.overruns_machine = overruns_machine_;
   if (ticks_ > 1 && last_start_ns_ > first_ns_) s.rate_hz = (ticks_ - 1) * 1e9 / (last_start_ns_ - first_ns_);
   return s;
 }

@@ -37,6 +37,7 @@ struct LoopStats {
   HistogramStats period_error;  // |actual period - nominal| [us]
   HistogramStats exec_time;     // body execution time [us]
   uint64_t ticks = 0, overruns = 0;
+  uint64_t overruns_machine = 0;  // of the overruns, those a machine stall explains (stall_log.hpp)
   double rate_hz = 0.0;         // achieved, over the whole run
 };
 
@@ -70,7 +71,7 @@ class PeriodicLoop {
   int catch_up_ = 0;
   mutable std::mutex mutex_;  // stats are read by the health publisher at 2 Hz
   LatencyHistogram period_error_, exec_time_;
-  uint64_t ticks_ = 0, overruns_ = 0;
+  uint64_t ticks_ = 0, overruns_ = 0, overruns_machine_ = 0;
   int64_t first_ns_ = 0, last_start_ns_ = 0;
 };
 

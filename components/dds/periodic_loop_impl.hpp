@@ -2,6 +2,7 @@
 #include <time.h>
 
 #include "clock.hpp"
+#include "stall_log.hpp"
 
 namespace quad::dds {
 
@@ -21,6 +22,8 @@ void PeriodicLoop::run(const std::atomic<bool>& stop, Body&& body) {
     if (end > next) {  // overrun
       std::lock_guard<std::mutex> lock(mutex_);
       ++overruns_;
+      // The tick was due at next - period: machine when the probe saw a stall covering the excess.
+      if (process_stall_log().machine_caused(next - period_ns_, end, end - next)) ++overruns_machine_;
       const int64_t behind = (end - next) / period_ns_ + 1;
       if (behind > catch_up_) next += behind * period_ns_;  // skip, keep the phase
     }

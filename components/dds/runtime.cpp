@@ -50,6 +50,7 @@ Runtime::Runtime(const RuntimeConfig& config) : qos_file_(config.qos_file.empty(
   if (domain_id_ < 0 || domain_id_ > 232)
     throw RuntimeError("domain id " + std::to_string(domain_id_) + " is invalid: expected [0, 232]");
   load_profiles_once(qos_file_);
+  process_stall_log().open_readonly(StallLog::path_for_domain(domain_id_));  // none yet: housekeeping retries
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   fdds::DomainParticipantQos pqos;
   if (factory->get_participant_qos_from_profile(config.participant_profile, pqos) != RC::RETCODE_OK)

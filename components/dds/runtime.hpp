@@ -27,6 +27,7 @@
 
 #include "../common/histogram.hpp"
 #include "clock.hpp"
+#include "stall_log.hpp"
 #include "topics.hpp"
 
 namespace quad::dds {
@@ -164,6 +165,8 @@ class Reader : public fdds::DataReaderListener {
     return gaps_.stats();
   }
   uint64_t gap_deadline_missed() const { return gap_missed_.load(std::memory_order_relaxed); }
+  // Of those, the ones the machine-stall probe explains (the rest are software's).
+  uint64_t gap_deadline_missed_machine() const { return gap_missed_machine_.load(std::memory_order_relaxed); }
   int64_t deadline_ns() const { return deadline_ns_; }  // documented (effective) deadline; 0: none
   fdds::DataReader* raw() { return reader_; }
   const char* topic_name() const { return topic_name_; }
@@ -210,7 +213,12 @@ class Reader : public fdds::DataReaderListener {
         if (prev_arrival_ns_ > 0) {
           const int64_t gap = now - prev_arrival_ns_;
           gaps_.add(gap * 1e-3);
-          if (deadline_ns_ > 0 && gap > deadline_ns_) gap_missed_.fetch_add(1, std::memory_order_relaxed);
+          if (deadline_ns_ > 0 && gap > deadline_ns_) {
+            gap_missed_.fetch_add(1, std::memory_order_relaxed);
+            // machine: the probe saw the machine stalled for at least the excess (stall_log.hpp)
+            if (process_stall_log().machine_caused(prev_arrival_ns_, now, gap - deadline_ns_))
+              gap_missed_machine_.fetch_add(1, std::memory_order_relaxed);
+          }
         }
         prev_arrival_ns_ = now;
         // Loss from seq gaps, per writer (the last writer seen: exclusive topics
@@ -254,7 +262,7 @@ class Reader : public fdds::DataReaderListener {
   bool has_sample_ = false, fresh_ = false;
   LatencyHistogram latency_, gaps_;
   int64_t prev_arrival_ns_ = 0, deadline_ns_ = 0;
-  std::atomic<uint64_t> gap_missed_{0};
+  std::atomic<uint64_t> gap_missed_{0}, gap_missed_machine_{0};
   fdds::InstanceHandle_t last_writer_;
   uint64_t last_seq_ = 0;
   std::atomic<uint64_t> lost_{0}, received_{0}, requested_missed_{0}, queue_dropped_{0};

@@ -75,14 +75,49 @@ std::string FlightCollector::summary_json(const std::string& mode, const std::ma
   sim::write_summary_fields(j, meta, m);
   j.begin_object("timing");
   for (const auto& [inst, h] : healths_) {
+    if (inst == "probe") continue;  // no loop of the stack: the `machine` section below
     j.begin_object(inst.c_str()).value("rate_hz", h.rate_hz());
     write_stats(j, "period_error_us", h.period_error().p50_us(), h.period_error().p99_us(), h.period_error().max_us(), 0, false);
     j.value("overruns", static_cast<unsigned long long>(h.overruns()))
         .value("deadline_missed", static_cast<unsigned long long>(h.deadline_requested_missed()))
         .value("deadline_offered_missed", static_cast<unsigned long long>(h.deadline_offered_missed()))
+        // Our gap check's misses and the loop's overruns, split by the machine-stall probe (README "Attribution").
+        .value("deadline_missed_software", static_cast<unsigned long long>(h.deadline_missed_gap() - h.deadline_missed_gap_machine()))
+        .value("deadline_missed_machine", static_cast<unsigned long long>(h.deadline_missed_gap_machine()))
+        .value("overruns_software", static_cast<unsigned long long>(h.overruns() - h.overruns_machine()))
+        .value("overruns_machine", static_cast<unsigned long long>(h.overruns_machine()))
         .end_object();
   }
   j.end_object();
+  // The machine itself, from quad-probe's lateness per CPU.
+  if (const auto probe = healths_.find("probe"); probe != healths_.end()) {
+    double p50 = 0, p99 = 0, max = 0;
+    unsigned long long over_2ms = 0, samples = 0;
+    for (const auto& l : probe->second.latency()) {
+      const std::string name = l.name().to_string();
+      if (name.rfind("probe_lateness_cpu", 0) == 0) {
+        p50 = std::max(p50, l.p50_us());
+        p99 = std::max(p99, l.p99_us());
+        max = std::max(max, l.max_us());
+        samples += l.count();
+      } else if (name.rfind("probe_stalls_cpu", 0) == 0) {
+        over_2ms += l.count();
+      }
+    }
+    j.begin_object("machine")
+        .value("stall_p50_us", p50)
+        .value("stall_p99_us", p99)
+        .value("stall_max_us", max)
+        .value("stalls_over_2ms", over_2ms)
+        .value("probe_samples", samples)
+        .begin_object("per_cpu");
+    for (const auto& l : probe->second.latency()) {
+      const std::string name = l.name().to_string();
+      if (name.rfind("probe_lateness_", 0) == 0)
+        write_stats(j, name.substr(15).c_str(), l.p50_us(), l.p99_us(), l.max_us(), l.count(), true);
+    }
+    j.end_object().end_object();
+  }
   // Per topic, the worst consumer (highest p99) among the components reading it.
   std::map<std::string, ::quad::LatencyStats> per_topic;
   const ::quad::LatencyStats* e2e = nullptr;
@@ -90,6 +125,7 @@ std::string FlightCollector::summary_json(const std::string& mode, const std::ma
     for (const auto& l : h.latency()) {
       const std::string name = l.name().to_string();
       if (name == "e2e_sense_to_actuate") { e2e = &l; continue; }
+      if (name.rfind("probe_", 0) == 0) continue;  // the machine section's
       auto it = per_topic.find(name);
       if (it == per_topic.end() || l.p99_us() > it->second.p99_us()) per_topic[name] = l;
     }
@@ -126,6 +162,7 @@ std::string FlightCollector::summary_json(const std::string& mode, const std::ma
           .value("gap_max_us", r.gap_max_us())
           .value("deadline_missed_gap", static_cast<unsigned long long>(r.deadline_missed_gap()))
           .value("deadline_missed_dds", static_cast<unsigned long long>(r.deadline_missed_dds()))
+          .value("deadline_missed_machine", static_cast<unsigned long long>(r.deadline_missed_gap_machine()))
           .end_object();
     }
     j.end_object();

@@ -10,6 +10,7 @@
 #include "dds/node.hpp"
 #include "dds/periodic_loop.hpp"
 #include "dds/runtime.hpp"
+#include "dds/stall_log.hpp"
 
 using namespace quad;
 using namespace quad::dds;
@@ -222,4 +223,35 @@ TEST_CASE("rate divider: the diagnostic copies go out at rates.diag_hz of the lo
   int all = 0;
   for (int k = 0; k < 50; ++k) all += faster_than_loop.tick();
   CHECK(all == 50);
+}
+
+TEST_CASE("stall log: a miss is machine only when a probe stall covers its excess") {
+  auto memory = std::make_unique<quad::dds::StallLog::Shared>();
+  memory->magic = quad::dds::StallLog::kMagic;
+  quad::dds::StallLog log;
+  log.attach(memory.get());
+  const int64_t ms = 1'000'000;
+  // cpu 0 stalled 100-112 ms, cpu 1 stalled 105-108 ms and 200-201 ms; each
+  // record is credited with up to 1 ms (its own length at most) before it.
+  log.record(0, 100 * ms, 112 * ms);
+  log.record(1, 105 * ms, 108 * ms);
+  log.record(1, 200 * ms, 201 * ms);
+  log.record(1, 300 * ms, 300 * ms + 200'000);  // a 0.2 ms lateness: credited 0.2 ms more
+  CHECK(log.stalled_ns(90 * ms, 120 * ms) == 13 * ms);   // the longest single-CPU stall time inside
+  CHECK(log.stalled_ns(110 * ms, 120 * ms) == 2 * ms);   // partial overlap
+  CHECK(log.stalled_ns(150 * ms, 190 * ms) == 0);
+  CHECK(log.stalled_ns(195 * ms, 205 * ms) == 2 * ms);
+  CHECK(log.stalled_ns(299 * ms, 301 * ms) == 400'000);
+  // A 30 ms gap against a 3 ms deadline (excess 27 ms) is not explained by a 12 ms stall ...
+  CHECK_FALSE(log.machine_caused(95 * ms, 125 * ms, 27 * ms));
+  // ... a 14 ms gap (excess 11 ms) is.
+  CHECK(log.machine_caused(99 * ms, 113 * ms, 11 * ms));
+  // No log (no probe running): never machine.
+  quad::dds::StallLog none;
+  CHECK_FALSE(none.machine_caused(0, 1000 * ms, 1));
+  // The ring keeps the newest kRing records per CPU.
+  for (int i = 0; i < quad::dds::StallLog::kRing + 10; ++i) log.record(2, (1000 + 2 * i) * ms, (1001 + 2 * i) * ms);
+  CHECK(log.stalled_ns(1000 * ms, 1020 * ms) == 0);  // overwritten
+  const int64_t last = 1000 + 2 * (quad::dds::StallLog::kRing + 9);
+  CHECK(log.stalled_ns(last * ms, (last + 1) * ms) == 1 * ms);
 }

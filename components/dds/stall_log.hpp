@@ -1,0 +1,76 @@
+// The machine-stall log (README "Attribution"): quad-probe's highest-priority
+// thread per CPU wakes every 1 ms and writes each late wake-up here as a stall
+// interval [due, woke] (CLOCK_MONOTONIC, the same clock in every process).
+// Every node maps the log read-only and asks, for each deadline miss and loop
+// overrun, how much of the late interval the machine itself was stalled: a
+// miss is `machine` when, without the stall, it would not have been one.
+//
+// A fixed-size ring per CPU in one shared-memory file per DDS domain
+// (/dev/shm/quad_stalls.<domain>); one writer per ring, lock-free readers; no
+// allocation or system call after open().
+#pragma once
+#include <atomic>
+#include <cstdint>
+#include <string>
+
+namespace quad::dds {
+
+class StallLog {
+ public:
+  static constexpr int kMaxCpus = 16;
+  static constexpr int kRing = 1024;  // per CPU; ~10 s of stalls at 100 per second
+  static constexpr uint32_t kMagic = 0x51535431;  // "QST1"
+  static constexpr int64_t kProbePeriodNs = 1'000'000;  // quad-probe wakes every 1 ms
+
+  struct Record {
+    std::atomic<int64_t> start_ns{0};  // when the probe was due
+    std::atomic<int64_t> end_ns{0};    // when it ran
+  };
+  struct Shared {
+    std::atomic<uint32_t> magic{0};
+    std::atomic<uint32_t> cpus{0};
+    std::atomic<uint64_t> count[kMaxCpus];  // records ever written per CPU
+    Record ring[kMaxCpus][kRing];
+  };
+
+  StallLog() = default;
+  ~StallLog();
+  StallLog(const StallLog&) = delete;
+  StallLog& operator=(const StallLog&) = delete;
+
+  static std::string path_for_domain(int domain_id);
+  // The probe: creates (or takes over) the file. False with *why on failure.
+  bool create(const std::string& path, std::string* why);
+  // A node: maps the file read-only if the probe has created it (call again
+  // later when it has not: cheap, from housekeeping).
+  bool open_readonly(const std::string& path);
+  // Over caller-owned memory (unit tests).
+  void attach(Shared* memory) { shared_ = memory; }
+  bool attached() const { return shared_ != nullptr && shared_->magic.load(std::memory_order_acquire) == kMagic; }
+
+  // Probe side: one writer per CPU index.
+  void record(int cpu, int64_t start_ns, int64_t end_ns);
+  // The longest stall time any one CPU's log shows inside [from_ns, to_ns]
+  // (the sum of its records' overlaps with the interval) [ns]. 0 when no log.
+  // A record [due, woke] is credited with up to one probe period before `due`
+  // (as much as its own length at most): the probe slept then and cannot see
+  // when inside that sleep the CPU was taken.
+  int64_t stalled_ns(int64_t from_ns, int64_t to_ns) const;
+  // A late interval [from_ns, to_ns] that exceeded its allowance by
+  // excess_ns: machine when the stall inside it covers the excess.
+  bool machine_caused(int64_t from_ns, int64_t to_ns, int64_t excess_ns) const {
+    return attached() && excess_ns > 0 && stalled_ns(from_ns, to_ns) >= excess_ns;
+  }
+  void unlink_file();
+
+ private:
+  Shared* shared_ = nullptr;
+  bool mapped_ = false;
+  std::string path_;
+};
+
+// This process's view of the log (opened by the Runtime for its domain, again
+// from housekeeping until the probe has created it).
+StallLog& process_stall_log();
+
+}  // namespace quad::dds
