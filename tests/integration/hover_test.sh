@@ -20,6 +20,7 @@ for f in "$run"/pids/*.pid; do alive "$(cat "$f")" || fail "$(basename "$f" .pid
 last_cpu=$(( $(nproc) - 1 ))
 for f in "$run"/pids/*.pid; do
   name=$(basename "$f" .pid)
+  [ "$name" = probe ] && continue  # places its own threads, below
   case "$name" in position*|trajectory|recorder) want=0 ;; *) want=$last_cpu ;; esac
   allowed=$(cat /proc/"$(cat "$f")"/task/*/status 2>/dev/null | awk '/Cpus_allowed_list/ {print $2}' | sort -u | tr '\n' ' ')
   [ "$allowed" = "$want " ] || fail "$name: threads allowed on CPUs '$allowed', expected '$want'"
@@ -30,10 +31,24 @@ echo "ok   every thread on its placement's CPU (chain on $last_cpu, the rest on 
 for f in "$run"/pids/*.pid; do
   name=$(basename "$f" .pid)
   prios=$(ps -L -o cls=,rtprio= -p "$(cat "$f")" | awk '{print $1 $2}' | sort -u | tr '\n' ' ')
-  case "$name" in recorder) want="FF30 FF40 FF5 " ;; *) want="FF5 FF70 FF80 " ;; esac
+  case "$name" in recorder) want="FF30 FF40 FF5 " ;; probe) want="FF5 FF99 TS- " ;; *) want="FF5 FF70 FF80 " ;; esac
   [ "$prios" = "$want" ] || fail "$name: thread policies '$prios', expected '$want'"
 done
 echo "ok   thread roles: loop, DDS and housekeeping priorities"
+# The machine-stall probe: a FIFO 99 thread pinned to each CPU (its main thread sleeps at 99 too).
+probe_cpus=$(python3 - "$(cat "$run/pids/probe.pid")" <<'PY'
+import glob, os, sys
+cpus = set()
+for t in glob.glob(f"/proc/{sys.argv[1]}/task/*"):
+    tid = int(os.path.basename(t))
+    allowed = os.sched_getaffinity(tid)
+    if os.sched_getscheduler(tid) == os.SCHED_FIFO and os.sched_getparam(tid).sched_priority == 99 and len(allowed) == 1:
+        cpus |= allowed
+print(" ".join(str(c) for c in sorted(cpus)))
+PY
+)
+[ "$probe_cpus" = "$(seq -s ' ' 0 "$last_cpu")" ] || fail "probe: FIFO 99 threads pinned to CPUs '$probe_cpus', expected every CPU"
+echo "ok   probe: a FIFO 99 thread on each CPU ($probe_cpus)"
 "$root/deploy/down.sh" "$run" >/dev/null
 python3 - "$run" <<'PY'
 import json, sys
