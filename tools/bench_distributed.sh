@@ -14,7 +14,8 @@
 # Prints tables, writes JSON (--json FILE, default bench_distributed.json).
 # --repeats N flies each mode N times back to back and adds a roll-up per mode
 # (diverged flights, failsafe entries, medians of per-topic p99, loop p99,
-# stack CPU, penalty; misses by our gap check); --hog runs a SCHED_OTHER busy
+# stack CPU, penalty; misses by our gap check, split software/machine by the
+# probe; loop p99 over the probe's p99); --hog runs a SCHED_OTHER busy
 # loop on every CPU for each whole flight; --set k=v goes to every process.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -28,7 +29,7 @@ while [ $# -gt 0 ]; do
     --set) extra+=(--set "$2"); shift 2 ;;
     --repeats) repeats="$2"; shift 2 ;;
     --hog) hog=1; shift ;;
-    -h|--help) sed -n '2,18p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,19p' "$0"; exit 0 ;;
     *) echo "bench_distributed.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
 done
@@ -94,6 +95,9 @@ for mode in $modes; do
   # Failsafe entries inside the scenario (the shutdown's, after it, do not count).
   grep -a "event: t=.* failsafe hold" "$out/logs/plant.log" | sed -n 's/.*event: t=\([0-9.]*\) .*/\1/p' |
       awk -v end="$seconds" '$1 <= end { n++ } END { print n + 0 }' > "$out/failsafe_entries.txt" || true
+  # Of those, the holds the probe shows inside a machine stall longer than the command timeout.
+  grep -a "event: t=.* failsafe hold (machine stall" "$out/logs/plant.log" | sed -n 's/.*event: t=\([0-9.]*\) .*/\1/p' |
+      awk -v end="$seconds" '$1 <= end { n++ } END { print n + 0 }' > "$out/failsafe_machine.txt" || true
   "$bin/quadsim" --profile "$profile" --duration "$seconds" --set "scenario.window_s=[10,$seconds]" --set "runtime.trigger=$([ "$mode" = timer ] && echo timer || echo input)" \
       --out "$out/inprocess" >/dev/null || true
  done
@@ -119,7 +123,11 @@ for mode in modes:
                  "stack_cpu_windows_percent": [round(t, 1) for t, _ in totals],
                  "rmse_distributed_m": norm(d), "rmse_inprocess_m": norm(q), "distributed_penalty": norm(d) / norm(q),
                  "verdict": d["verdict"], "recorder": d.get("recorder", {}), "inputs": d.get("inputs", {}),
-                 "failsafe_entries": int(open(f"{work}/{mode}/failsafe_entries.txt").read().strip() or 0)}
+                 "failsafe_entries": int(open(f"{work}/{mode}/failsafe_entries.txt").read().strip() or 0),
+                 "failsafe_entries_machine": int(open(f"{work}/{mode}/failsafe_machine.txt").read().strip() or 0),
+                 "machine": d.get("machine", {}),
+                 "deadline_missed_software": sum(t.get("deadline_missed_software", 0) for t in d.get("timing", {}).values()),
+                 "deadline_missed_machine": sum(t.get("deadline_missed_machine", 0) for t in d.get("timing", {}).values())}
 # Roll-up per mode over its repeats.
 rollup = {}
 for key, r in res.items():
@@ -133,6 +141,7 @@ for mode, rs in rollup.items():
         "diverged": sum(r["verdict"] == "diverged" for r in rs),
         "not_ok": sum(r["verdict"] != "ok" for r in rs),
         "failsafe_entries": sum(r["failsafe_entries"] for r in rs),
+        "failsafe_entries_machine": sum(r["failsafe_entries_machine"] for r in rs),
         "topic_p99_us_median": {t: med([r["latency_us"][t]["p99"] for r in rs if t in r["latency_us"]]) for t in topics},
         "e2e_p99_us_median": med([(r["e2e_latency_us"] or {}).get("p99", 0) for r in rs]),
         "loop_p99_us_median": {c: med([r["timing"][c]["period_error_us"]["p99"] for r in rs if c in r["timing"]])
@@ -141,6 +150,16 @@ for mode, rs in rollup.items():
         "deadline_missed_dds_total": sum(v["deadline_missed_dds"] for r in rs for inst in r["inputs"].values() for v in inst.values()),
         "stack_cpu_percent_median": med([r["stack_cpu_percent_of_one_core"] for r in rs]),
         "penalty_median": med([r["distributed_penalty"] for r in rs]),
+        # The machine-stall probe (README "Attribution"): misses split, and each
+        # loop's period-error p99 over the probe's p99 in the same flight.
+        "deadline_missed_software_total": sum(r["deadline_missed_software"] for r in rs),
+        "deadline_missed_machine_total": sum(r["deadline_missed_machine"] for r in rs),
+        "probe_p99_us_median": med([r["machine"].get("stall_p99_us", 0) for r in rs]),
+        "probe_stalls_over_2ms_total": sum(r["machine"].get("stalls_over_2ms", 0) for r in rs),
+        "loop_p99_over_probe_p99_median": {c: med([r["timing"][c]["period_error_us"]["p99"] / r["machine"]["stall_p99_us"]
+                                                   for r in rs if c in r["timing"] and r["machine"].get("stall_p99_us")])
+                                           for c in sorted({c for r in rs for c in r["timing"]})
+                                           if any(r["machine"].get("stall_p99_us") for r in rs)},
     }
 json.dump({"flights": res, "rollup": summary}, open(out, "w"), indent=2)
 for mode, r in res.items():
@@ -159,10 +178,14 @@ for mode, r in res.items():
     print("e2e sense->actuate: p50 %.0f us, p99 %.0f us, max %.0f us" % (e.get("p50", 0), e.get("p99", 0), e.get("max", 0)))
 for mode, s in summary.items():
     print(f"\n=== roll-up {mode}: {s['flights']} flights{' with a busy loop per CPU' if hog else ''}: "
-          f"{s['flights'] - s['not_ok']} ok, {s['diverged']} diverged, {s['failsafe_entries']} failsafe entries; "
+          f"{s['flights'] - s['not_ok']} ok, {s['diverged']} diverged, {s['failsafe_entries']} failsafe entries "
+          f"({s['failsafe_entries_machine']} inside machine stalls); "
           f"penalty median {s['penalty_median']:.2f}, stack CPU median {s['stack_cpu_percent_median']:.0f} %, "
           f"e2e p99 median {s['e2e_p99_us_median']:.0f} us; misses: ours {s['deadline_missed_gap_total']}, DDS {s['deadline_missed_dds_total']}")
     print("  topic p99 medians [us]: " + ", ".join(f"{t.split('/')[-1]} {v:.0f}" for t, v in s["topic_p99_us_median"].items()))
     print("  loop p99 medians [us]: " + ", ".join(f"{c} {v:.0f}" for c, v in s["loop_p99_us_median"].items()))
+    print(f"  machine: probe p99 median {s['probe_p99_us_median']:.0f} us, {s['probe_stalls_over_2ms_total']} stalls >= 2 ms; "
+          f"gap-check misses software {s['deadline_missed_software_total']}, machine {s['deadline_missed_machine_total']}")
+    print("  loop p99 / probe p99: " + ", ".join(f"{c} {v:.2f}" for c, v in s["loop_p99_over_probe_p99_median"].items()))
 print("wrote " + out)
 PY

@@ -235,6 +235,10 @@ void Node::housekeeping() {
       if (inputs_live || monotonic_ns() >= pin_by_ns) {
         pin_to_cpus();
         pinned = true;
+        // The gap check starts 1 s after the placement: start-up (every process
+        // matching at once, threads moving CPU) is not the flight's deadline contract.
+        const int64_t from = monotonic_ns() + 1'000'000'000LL;
+        for (auto& in : inputs_) in.check_gaps_from(from);
       }
     }
     for (size_t i = 0; i < inputs_.size(); ++i) {

@@ -7,6 +7,7 @@
 #include <array>
 #include <atomic>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <functional>
 #include <memory>
@@ -59,6 +60,7 @@ struct InputStats {
   std::function<HistogramStats()> gaps;
   std::function<uint64_t()> gap_missed;
   std::function<uint64_t()> gap_missed_machine;
+  std::function<void(int64_t)> check_gaps_from;
   double deadline_us = 0.0;
 };
 
@@ -76,11 +78,13 @@ class Node {
   // `rejected` (optional) counts the samples of this input the node rejected
   // as invalid (non-finite, out of range): summary.json `rejected`.
   template <typename T> void add_input(Reader<T>* reader, std::function<uint64_t()> rejected = {}) {
+    reader->check_gaps_from(INT64_MAX);  // armed by housekeeping once the node is placed (start-up is not checked)
     inputs_.push_back({reader->topic_name(), [reader] { return reader->latency(); },
                        [reader] { return reader->requested_deadline_missed(); }, [reader] { return reader->received(); },
                        std::move(rejected), [reader] { return reader->gaps(); },
                        [reader] { return reader->gap_deadline_missed(); },
-                       [reader] { return reader->gap_deadline_missed_machine(); }, reader->deadline_ns() * 1e-3});
+                       [reader] { return reader->gap_deadline_missed_machine(); },
+                       [reader](int64_t t) { reader->check_gaps_from(t); }, reader->deadline_ns() * 1e-3});
   }
   template <typename T> void add_output(Writer<T>* writer) {
     offered_.push_back([writer] { return writer->offered_deadline_missed(); });

@@ -165,6 +165,9 @@ class Reader : public fdds::DataReaderListener {
     return gaps_.stats();
   }
   uint64_t gap_deadline_missed() const { return gap_missed_.load(std::memory_order_relaxed); }
+  // Gaps that begin before t_ns are not checked (the node's start-up: discovery,
+  // matching, CPU placement; the deadline contract is the flight's).
+  void check_gaps_from(int64_t t_ns) { gap_check_from_ns_.store(t_ns, std::memory_order_relaxed); }
   // Of those, the ones the machine-stall probe explains (the rest are software's).
   uint64_t gap_deadline_missed_machine() const { return gap_missed_machine_.load(std::memory_order_relaxed); }
   int64_t deadline_ns() const { return deadline_ns_; }  // documented (effective) deadline; 0: none
@@ -210,7 +213,7 @@ class Reader : public fdds::DataReaderListener {
         has_sample_ = true;
         fresh_ = true;
         latency_.add((now - incoming_.hdr().stamp_ns()) * 1e-3);
-        if (prev_arrival_ns_ > 0) {
+        if (prev_arrival_ns_ > 0 && prev_arrival_ns_ >= gap_check_from_ns_.load(std::memory_order_relaxed)) {
           const int64_t gap = now - prev_arrival_ns_;
           gaps_.add(gap * 1e-3);
           if (deadline_ns_ > 0 && gap > deadline_ns_) {
@@ -263,6 +266,7 @@ class Reader : public fdds::DataReaderListener {
   LatencyHistogram latency_, gaps_;
   int64_t prev_arrival_ns_ = 0, deadline_ns_ = 0;
   std::atomic<uint64_t> gap_missed_{0}, gap_missed_machine_{0};
+  std::atomic<int64_t> gap_check_from_ns_{0};
   fdds::InstanceHandle_t last_writer_;
   uint64_t last_seq_ = 0;
   std::atomic<uint64_t> lost_{0}, received_{0}, requested_missed_{0}, queue_dropped_{0};

@@ -88,8 +88,16 @@ int main(int argc, char** argv) {
       if (applied.fault == CommandFault::kNone) rejected_reported = plant.rejected();
       if (plant.flying()) {
         if (applied.mode_changed) {
-          char text[80];
-          std::snprintf(text, sizeof text, "failsafe %s", plant::to_string(applied.mode));
+          char text[96];
+          // A hold the machine alone explains: the probe saw the machine stalled for at
+          // least the command timeout since the last command (README "Attribution").
+          const int64_t now_ns = monotonic_ns(), last_ns = cmd_reader->last_arrival_ns();
+          const int64_t stalled = process_stall_log().stalled_ns(last_ns, now_ns);
+          if (applied.mode == plant::FailsafeMode::kHold && last_ns > 0 &&
+              stalled >= static_cast<int64_t>(p.failsafe.cmd_timeout_ms * 1e6))
+            std::snprintf(text, sizeof text, "failsafe hold (machine stall %.0f ms)", stalled * 1e-6);
+          else
+            std::snprintf(text, sizeof text, "failsafe %s", plant::to_string(applied.mode));
           node.events().push(sim_time, text);
         }
         const plant::EnvironmentSample env = plant.environment(sim_time);

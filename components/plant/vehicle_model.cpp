@@ -68,6 +68,14 @@ void VehicleModel::step(double dt_s, const Vector6& dist, const Vector6& drag) {
   if (state_.position.z() < 0.0) {  // ground contact: the vehicle rests on z = 0
     state_.position.z() = 0.0;
     if (state_.velocity.z() < 0.0) state_.velocity.setZero();
+    // Thrust below the weight: it sits on its legs, level and still (the ground's
+    // reaction and friction). Without this a vehicle that touched down with a
+    // small angular rate kept spinning on the ground with its motors off.
+    if (wrench()[0] < params_.mass_kg * params_.g) {
+      state_.velocity.setZero();
+      state_.attitude[0] = state_.attitude[1] = 0.0;
+      state_.euler_rates.setZero();
+    }
     on_ground_ = true;
   } else {
     on_ground_ = false;

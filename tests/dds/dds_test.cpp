@@ -251,7 +251,7 @@ TEST_CASE("stall log: a miss is machine only when a probe stall covers its exces
   CHECK_FALSE(none.machine_caused(0, 1000 * ms, 1));
   // The ring keeps the newest kRing records per CPU.
   for (int i = 0; i < quad::dds::StallLog::kRing + 10; ++i) log.record(2, (1000 + 2 * i) * ms, (1001 + 2 * i) * ms);
-  CHECK(log.stalled_ns(1000 * ms, 1020 * ms) == 0);  // overwritten
+  CHECK(log.stalled_ns(1000 * ms, 1018 * ms) == 0);  // overwritten (the oldest kept, 1020 ms, credits from 1019)
   const int64_t last = 1000 + 2 * (quad::dds::StallLog::kRing + 9);
   CHECK(log.stalled_ns(last * ms, (last + 1) * ms) == 1 * ms);
 }

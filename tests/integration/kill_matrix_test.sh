@@ -1,21 +1,29 @@
 #!/usr/bin/env bash
-# Every single fault, one hover flight each (real processes): kill -9 of each
-# component at a random moment of steady hover (attitude also with a standby
-# pair), and bad actuator commands (NaN, out of range) from a second, stronger
-# writer. Asserts per fault, from the recording's true_state:
+# Every single fault, one flight each (real processes): kill -9 of each
+# component at a random moment of a steady hover and of a figure8 (attitude
+# also with a standby pair), and bad actuator commands (NaN, out of range)
+# from a second, stronger writer. Asserts per fault, from the recording's true_state:
 #   - no other process died (nor exited with the library-fault code);
 #   - no non-finite state; tilt < 45 deg throughout;
-#   - the vehicle either keeps flying (back within 0.3 m of (0,0,5)) or lands
+#   - the vehicle either keeps flying (back within 0.3 m of (0,0,5), in the
+#     figure8 of its reference; without a trajectory: holding still) or lands
 #     within 2 m of where the fault happened at < 0.5 m/s;
 #   - the recording is readable (quad-report reads it).
 # The supervisors restart nothing here (--restart never): this is what the
 # failsafe and the controllers' own degradation do alone; supervise_test has
 # the restarts. The failsafe descends at 1 m/s here (failsafe.descent_rate_m_s) so a landing
 # from 5 m fits a short flight; the timeline is the profile's otherwise.
-# KILL_MATRIX="sensors plant" chooses the cases (default: all of them).
+# KILL_MATRIX="sensors plant" chooses the cases (default: all of them);
+# KILL_MATRIX_SCENARIOS="hover figure8" the flights (default both), and
+# KILL_MATRIX_FIGURE8 the cases also flown in the figure8 (default: sensors
+# trajectory position attitude attitude_standby). inject_nan in the figure8
+# is not in it: the plant rejects every sample and flies level over the spot,
+# but when the writer leaves after 2 s the reference is ~2 m away and the
+# recovery swings to 40-50 deg of tilt (README "Not done yet").
 source "$(dirname "$0")/lib.sh"
 cases="${KILL_MATRIX:-sensors observer trajectory position attitude attitude_standby plant recorder inject_nan inject_range}"
-flight_s=21
+scenarios="${KILL_MATRIX_SCENARIOS:-hover figure8}"
+figure8_cases="${KILL_MATRIX_FIGURE8:-sensors trajectory position attitude attitude_standby}"
 summary="$run/matrix.txt"
 : > "$summary"
 # Stop every case's processes too when the test fails half-way.
@@ -26,14 +34,25 @@ stop_cases() {
   keep_on_failure
 }
 trap stop_cases EXIT
-for c in $cases; do
-  out="$run/$c"
+for scen in $scenarios; do
+ for c in $cases; do
+  # In the figure8 only the cases of figure8_cases (the plant, recorder and
+  # observer kills do not depend on the flight; the suite's time stays in bounds).
+  [ "$scen" = figure8 ] && [[ " $figure8_cases " != *" $c "* ]] && continue
+  key="$c"; [ "$scen" = figure8 ] && key="figure8_$c"
+  out="$run/$key"
   dom=$(( domain + 100 ))
   standby=()
   [ "$c" = attitude_standby ] && standby=(--standby)
-  "$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$out" --domain "$dom" --duration "$flight_s" \
+  if [ "$scen" = hover ]; then
+    flight_s=21 profile="$root/deploy/profiles/hover.yaml"
+    at_ms=$(( 8000 + RANDOM % 2000 ))  # a random moment of the steady hover (the flight starts ~0.5 s after up)
+  else
+    flight_s=25 profile="$root/deploy/profiles/default.yaml"
+    at_ms=$(( 12000 + RANDOM % 3000 ))  # a random moment of the figure8, after its t = 10 s velocity jump
+  fi
+  "$root/deploy/up.sh" --profile "$profile" --out "$out" --domain "$dom" --duration "$flight_s" \
       --set failsafe.descent_rate_m_s=1.0 --restart never "${standby[@]}" >/dev/null
-  at_ms=$(( 8000 + RANDOM % 2000 ))  # a random moment of the steady hover (the flight starts ~0.5 s after up)
   sleep "$(printf '%d.%03d' $((at_ms / 1000)) $((at_ms % 1000)))"
   victim=""
   case "$c" in
@@ -48,26 +67,26 @@ for c in $cases; do
   for f in "$out"/pids/*.pid; do
     name=$(basename "$f" .pid)
     [ "$name" = "$victim" ] && continue
-    alive "$(cat "$f")" || { cat "$out/logs/$name.log" | tail -5; fail "$c: $name died after the fault"; }
+    alive "$(cat "$f")" || { cat "$out/logs/$name.log" | tail -5; fail "$key: $name died after the fault"; }
   done
   "$root/deploy/down.sh" "$out" >/dev/null 2>&1 || true
   if grep -q '"event": "restart"' "$out/supervisor.jsonl"; then
-    grep '"restart"' "$out/supervisor.jsonl"; fail "$c: a process was restarted"
+    grep '"restart"' "$out/supervisor.jsonl"; fail "$key: a process was restarted"
   fi
   for f in "$out"/logs/*.log; do
-    grep -q "fatal: uncaught exception" "$f" && fail "$c: $(basename "$f" .log) hit a library fault"
+    grep -q "fatal: uncaught exception" "$f" && fail "$key: $(basename "$f" .log) hit a library fault"
   done
   if [ "$c" = recorder ]; then
     # No summary or index from a killed recorder: the file must still read up to its last chunk.
     "$bin/quad-report" "$out/recording.mcap" --csv "$out/csv" --no-plots >"$out/report.txt" 2>&1 ||
-      { cat "$out/report.txt"; fail "$c: the killed recorder's file is not readable"; }
+      { cat "$out/report.txt"; fail "$key: the killed recorder's file is not readable"; }
   else
     "$bin/quad-report" "$out" --csv "$out/csv" --no-plots >"$out/report.txt" 2>&1 ||
-      { cat "$out/report.txt"; fail "$c: quad-report cannot read the recording"; }
+      { cat "$out/report.txt"; fail "$key: quad-report cannot read the recording"; }
   fi
-  python3 - "$out" "$c" "$at_ms" >>"$summary" <<'PY' || { cat "$summary"; fail "$c: see above"; }
-import csv, math, sys
-out, case, at_ms = sys.argv[1], sys.argv[2], int(sys.argv[3])
+  python3 - "$out" "$c" "$at_ms" "$scen" >>"$summary" <<'PY' || { cat "$summary"; fail "$key: see above"; }
+import bisect, csv, math, sys
+out, case, at_ms, scen = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4]
 rows = [r for r in csv.DictReader(open(f"{out}/csv/true_state.csv"))]
 assert rows, f"{case}: no true_state in the recording"
 t = [float(r["sim_time"]) for r in rows]
@@ -84,7 +103,18 @@ t_fault = next((t[i] for i in range(len(t)) if fs[i] != 0 and t[i] > 6.0), at_ms
 i_fault = min(range(len(t)), key=lambda i: abs(t[i] - t_fault))
 if max(tilt) >= 45.0: problems.append(f"tilt {max(tilt):.1f} deg")
 end = p[-1]
-kept_flying = math.dist(end, (0.0, 0.0, 5.0)) < 0.3 and t[-1] > t_fault + 5.0
+if scen == "hover":
+    kept_flying = math.dist(end, (0.0, 0.0, 5.0)) < 0.3 and t[-1] > t_fault + 5.0
+else:
+    # figure8: back on the reference at the end (the reference sample at the last state's time) ...
+    ref = list(csv.DictReader(open(f"{out}/csv/reference.csv")))
+    rt = [float(r["sim_time"]) for r in ref]
+    rr = ref[max(0, bisect.bisect_right(rt, t[-1]) - 1)]
+    on_ref = math.dist(end, (float(rr["x"]), float(rr["y"]), float(rr["z"]))) < 0.3
+    # ... or, without a trajectory, holding still where the position controller held it.
+    vx, vy = float(rows[-1]["vx"]), float(rows[-1]["vy"])
+    holding = case == "trajectory" and math.hypot(vx, vy) < 0.2 and abs(v[-1]) < 0.2 and end[2] > 1.0
+    kept_flying = (on_ref or holding) and t[-1] > t_fault + 5.0
 landed = [i for i in range(i_fault, len(p)) if p[i][2] <= 1e-6]
 outcome = ""
 if case == "plant":
@@ -104,7 +134,7 @@ elif landed:
 else:
     problems.append(f"neither flying on nor landed: end {end}")
 levels = [t[i] - t_fault for i in range(i_fault, len(t)) if tilt[i] < 2.0]
-line = (f"{case:16s} fault t={t_fault:6.2f}  tilt max {max(tilt[i_fault:] or [0]):5.1f} deg  {outcome}"
+line = (f"{scen + ' ' + case:24s} fault t={t_fault:6.2f}  tilt max {max(tilt[i_fault:] or [0]):5.1f} deg  {outcome}"
         + ("" if not levels else f"  level after {levels[0]*1e3:.0f} ms"))
 print(line + ("  PROBLEMS: " + "; ".join(problems) if problems else ""))
 sys.exit(1 if problems else 0)
@@ -112,6 +142,7 @@ PY
   tail -1 "$summary"
   # This case's processes are gone: free its shared-memory files before the next.
   command -v fastdds >/dev/null 2>&1 && fastdds shm clean >/dev/null 2>&1 || true
+ done
 done
 if [[ " $cases " == *" attitude_standby "* ]]; then
   # The hand-over: the plant's owner event names the standby and the gap.

@@ -47,6 +47,31 @@ TEST_CASE("free fall matches g t^2 / 2; the ground stops it") {
   CHECK(m.on_ground());
 }
 
+TEST_CASE("on the ground below the weight's thrust the vehicle rests level and still; it lifts off above") {
+  VehicleParams v;
+  plant::VehicleModel m;
+  m.configure(v, 4);
+  RigidState s;
+  s.position = {0, 0, 0.001};
+  s.velocity = {0.3, -0.2, -0.3};
+  s.attitude = {0.2, -0.1, 0.5};
+  s.euler_rates = {2.0, -1.5, 0.7};  // what a touch-down from a figure8 left spinning before the fix
+  m.reset(s);
+  m.set_rotor_command(Vector4::Zero());  // motors off
+  for (int i = 0; i < 1000; ++i) m.step(1e-3, Vector6::Zero(), nominal_drag(v));
+  CHECK(m.on_ground());
+  CHECK(m.state().attitude[0] == 0.0);
+  CHECK(m.state().attitude[1] == 0.0);
+  CHECK(m.state().attitude[2] == Approx(0.5).margin(0.01));  // heading kept
+  CHECK(m.state().euler_rates.norm() == 0.0);
+  CHECK(m.state().velocity.norm() == 0.0);
+  const double trim = std::sqrt(v.mass_kg * v.g / (4 * v.b_thrust));
+  m.set_rotor_command(Vector4::Constant(1.1 * trim));
+  for (int i = 0; i < 1000; ++i) m.step(1e-3, Vector6::Zero(), nominal_drag(v));
+  CHECK_FALSE(m.on_ground());
+  CHECK(m.state().position.z() > 0.05);
+}
+
 TEST_CASE("a pure roll torque gives U_phi / Jx angular acceleration") {
   VehicleParams v;
   auto m = make_model(v);
