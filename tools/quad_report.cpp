@@ -157,13 +157,15 @@ int main(int argc, char** argv) {
       flight.on(h);
       if (h.instance() == "probe") return;  // no sim clock: summary.json `machine` has it
       FILE* f = csv.get("health", "sim_time,instance,rate_hz,period_error_p50_us,period_error_p99_us,period_error_max_us,"
-                                  "deadline_missed,deadline_missed_software,deadline_missed_machine,overruns,overruns_machine\n");
-      std::fprintf(f, "%.3f,%s,%.2f,%.1f,%.1f,%.1f,%llu,%llu,%llu,%llu,%llu\n", h.hdr().sim_time(), h.instance().c_str(),
+                                  "deadline_missed,deadline_missed_software,deadline_missed_machine,overruns,overruns_machine,"
+                                  "excess_ms_software,excess_ms_machine\n");
+      std::fprintf(f, "%.3f,%s,%.2f,%.1f,%.1f,%.1f,%llu,%llu,%llu,%llu,%llu,%.3f,%.3f\n", h.hdr().sim_time(), h.instance().c_str(),
                    h.rate_hz(), h.period_error().p50_us(), h.period_error().p99_us(), h.period_error().max_us(),
                    static_cast<unsigned long long>(h.deadline_requested_missed()),
                    static_cast<unsigned long long>(h.deadline_missed_gap() - h.deadline_missed_gap_machine()),
                    static_cast<unsigned long long>(h.deadline_missed_gap_machine()),
-                   static_cast<unsigned long long>(h.overruns()), static_cast<unsigned long long>(h.overruns_machine()));
+                   static_cast<unsigned long long>(h.overruns()), static_cast<unsigned long long>(h.overruns_machine()),
+                   h.excess_ms_software(), h.excess_ms_machine());
     }
   });
   csv_files.reset();  // flush and close before anyone reads them

@@ -321,15 +321,22 @@ void Node::publish_health() {
     r.deadline_missed_dds(in.deadline_missed());
     r.rejected(in.rejected ? static_cast<long long>(in.rejected()) : -1);
     r.deadline_missed_gap_machine(in.gap_missed_machine());
+    r.excess_ms_software(in.excess_software_ns() * 1e-6);
+    r.excess_ms_machine(in.excess_machine_ns() * 1e-6);
     h.inputs().push_back(r);
   }
   uint64_t gap_missed = 0, gap_missed_machine = 0;
+  int64_t excess_sw = 0, excess_machine = 0;
   for (auto& in : inputs_) {
     gap_missed += in.gap_missed();
     gap_missed_machine += in.gap_missed_machine();
+    excess_sw += in.excess_software_ns();
+    excess_machine += in.excess_machine_ns();
   }
   h.deadline_missed_gap(gap_missed);
   h.deadline_missed_gap_machine(gap_missed_machine);
+  h.excess_ms_software(excess_sw * 1e-6);
+  h.excess_ms_machine(excess_machine * 1e-6);
   health_writer_->publish(h, sim_time_.load(std::memory_order_relaxed));
 }
 

@@ -61,6 +61,7 @@ struct InputStats {
   std::function<uint64_t()> gap_missed;
   std::function<uint64_t()> gap_missed_machine;
   std::function<void(int64_t)> check_gaps_from;
+  std::function<int64_t()> excess_machine_ns, excess_software_ns;
   double deadline_us = 0.0;
 };
 
@@ -84,7 +85,9 @@ class Node {
                        std::move(rejected), [reader] { return reader->gaps(); },
                        [reader] { return reader->gap_deadline_missed(); },
                        [reader] { return reader->gap_deadline_missed_machine(); },
-                       [reader](int64_t t) { reader->check_gaps_from(t); }, reader->deadline_ns() * 1e-3});
+                       [reader](int64_t t) { reader->check_gaps_from(t); },
+                       [reader] { return reader->gap_excess_machine_ns(); },
+                       [reader] { return reader->gap_excess_software_ns(); }, reader->deadline_ns() * 1e-3});
   }
   template <typename T> void add_output(Writer<T>* writer) {
     offered_.push_back([writer] { return writer->offered_deadline_missed(); });

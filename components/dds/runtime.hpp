@@ -170,6 +170,10 @@ class Reader : public fdds::DataReaderListener {
   void check_gaps_from(int64_t t_ns) { gap_check_from_ns_.store(t_ns, std::memory_order_relaxed); }
   // Of those, the ones the machine-stall probe explains (the rest are software's).
   uint64_t gap_deadline_missed_machine() const { return gap_missed_machine_.load(std::memory_order_relaxed); }
+  // The time past the deadline those misses add up to, by class [ns]: a count
+  // weighs a 4 ms gap as much as a 200 ms one; this does not.
+  int64_t gap_excess_machine_ns() const { return excess_machine_ns_.load(std::memory_order_relaxed); }
+  int64_t gap_excess_software_ns() const { return excess_software_ns_.load(std::memory_order_relaxed); }
   int64_t deadline_ns() const { return deadline_ns_; }  // documented (effective) deadline; 0: none
   fdds::DataReader* raw() { return reader_; }
   const char* topic_name() const { return topic_name_; }
@@ -219,8 +223,12 @@ class Reader : public fdds::DataReaderListener {
           if (deadline_ns_ > 0 && gap > deadline_ns_) {
             gap_missed_.fetch_add(1, std::memory_order_relaxed);
             // machine: the probe saw the machine stalled for at least the excess (stall_log.hpp)
-            if (process_stall_log().machine_caused(prev_arrival_ns_, now, gap - deadline_ns_))
+            if (process_stall_log().machine_caused(prev_arrival_ns_, now, gap - deadline_ns_)) {
               gap_missed_machine_.fetch_add(1, std::memory_order_relaxed);
+              excess_machine_ns_.fetch_add(gap - deadline_ns_, std::memory_order_relaxed);
+            } else {
+              excess_software_ns_.fetch_add(gap - deadline_ns_, std::memory_order_relaxed);
+            }
           }
         }
         prev_arrival_ns_ = now;
@@ -267,6 +275,7 @@ class Reader : public fdds::DataReaderListener {
   int64_t prev_arrival_ns_ = 0, deadline_ns_ = 0;
   std::atomic<uint64_t> gap_missed_{0}, gap_missed_machine_{0};
   std::atomic<int64_t> gap_check_from_ns_{0};
+  std::atomic<int64_t> excess_machine_ns_{0}, excess_software_ns_{0};
   fdds::InstanceHandle_t last_writer_;
   uint64_t last_seq_ = 0;
   std::atomic<uint64_t> lost_{0}, received_{0}, requested_missed_{0}, queue_dropped_{0};

@@ -86,6 +86,8 @@ std::string FlightCollector::summary_json(const std::string& mode, const std::ma
         .value("deadline_missed_machine", static_cast<unsigned long long>(h.deadline_missed_gap_machine()))
         .value("overruns_software", static_cast<unsigned long long>(h.overruns() - h.overruns_machine()))
         .value("overruns_machine", static_cast<unsigned long long>(h.overruns_machine()))
+        .value("deadline_excess_ms_software", h.excess_ms_software())
+        .value("deadline_excess_ms_machine", h.excess_ms_machine())
         .end_object();
   }
   j.end_object();
