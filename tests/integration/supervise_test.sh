@@ -61,8 +61,15 @@ echo "ok: quad-supervise alone (exit 2, back-off and limit, SIGTERM)"
 "$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$run" --domain "$domain" --duration 32 \
     --set supervisor.restart_limit=2 --set supervisor.policy.observer=always >/dev/null
 kill_now() {  # name: kill -9 its current process, wait for the supervisor to note the exit
-  local pid; pid=$(cat "$run/pids/$1.pid")
-  kill -KILL "$pid"
+  local pid="" i
+  # Its current process: a restart under load may still be on its way (back-off, start-up).
+  for i in $(seq 1 300); do
+    pid=$(cat "$run/pids/$1.pid" 2>/dev/null || true)
+    [ -n "$pid" ] && alive "$pid" && ! grep -q "\"pid\": $pid, " <(grep '"exit"' "$run/supervisor.jsonl") && break
+    sleep 0.01
+  done
+  alive "$pid" || fail "$1: no running process to kill"
+  kill -KILL "$pid" || true
   for i in $(seq 1 100); do grep -q "\"pid\": $pid, \"restarts\": [0-9]*}" <(grep '"exit"' "$run/supervisor.jsonl") && break; sleep 0.01; done
 }
 sleep 8.5
@@ -109,9 +116,11 @@ for name in ("attitude", "sensors"):
         f"no restart event of {name} in summary.json: {summary_events}"
 # Outages from the plant's failsafe events: hold (20 ms after the last command) -> normal.
 fs = [(float(re.search(r"t=([0-9.]+)", e)[1]), e) for e in summary_events if e.startswith("plant:") and "failsafe" in e]
-outages = []
-for (t0, e0), (t1, e1) in zip(fs, fs[1:]):
-    if "failsafe hold" in e0 and "failsafe normal" in e1: outages.append(1e3 * (t1 - t0) + 20.0)
+outages = []  # each hold to the next normal (a slow restart passes through descent)
+for i, (t0, e0) in enumerate(fs):
+    if "failsafe hold" not in e0: continue
+    back = next((t1 for t1, e1 in fs[i + 1:] if "failsafe normal" in e1), None)
+    if back is not None: outages.append(1e3 * (back - t0) + 20.0)
 print("supervisor spawn after the exit [ms]:", ", ".join(f"{m:.1f}" for m in spawn_ms))
 print("command outages, kill to flying again [ms]:", ", ".join(f"{m:.0f}" for m in outages))
 assert len(outages) >= 2, f"expected the attitude and sensors outages in the plant's events: {fs}"
