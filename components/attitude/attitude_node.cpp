@@ -67,11 +67,8 @@ int main(int argc, char** argv) {
         ready = true;
       }
       attitude::AttitudeInput in;
+      in.measured = rigid_state_from(meas);
       for (int i = 0; i < 3; ++i) {
-        in.measured.position[i] = meas.position()[i];
-        in.measured.velocity[i] = meas.velocity()[i];
-        in.measured.attitude[i] = meas.attitude()[i];
-        in.measured.euler_rates[i] = meas.euler_rates()[i];
         in.setpoint.attitude[i] = sp.attitude()[i];
         in.setpoint.rate[i] = sp.rate()[i];
         in.setpoint.acceleration[i] = sp.acceleration()[i];

@@ -59,13 +59,7 @@ int main(int argc, char** argv) {
       // Without a valid command for the plant's command timeout the applied
       // wrench is unknown (the plant's failsafe flies): hold the estimate.
       const bool has_cmd = has_valid && (sim - valid_cmd_sim) * 1e3 <= p.failsafe.cmd_timeout_ms;
-      RigidState measured;
-      for (int i = 0; i < 3; ++i) {
-        measured.position[i] = meas.position()[i];
-        measured.velocity[i] = meas.velocity()[i];
-        measured.attitude[i] = meas.attitude()[i];
-        measured.euler_rates[i] = meas.euler_rates()[i];
-      }
+      const RigidState measured = rigid_state_from(meas);
       if (has_cmd && sim > interval.last()) {
         if (!running) { spdlog::info("plant clock running: observer active"); running = true; }
         observer::ObserverInput in;

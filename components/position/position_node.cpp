@@ -58,11 +58,8 @@ int main(int argc, char** argv) {
       }
       if (!(has_meas && has_ref && has_est)) return;
       position::PositionInput in;
+      in.measured = rigid_state_from(meas);
       for (int i = 0; i < 3; ++i) {
-        in.measured.position[i] = meas.position()[i];
-        in.measured.velocity[i] = meas.velocity()[i];
-        in.measured.attitude[i] = meas.attitude()[i];
-        in.measured.euler_rates[i] = meas.euler_rates()[i];
         in.reference.position[i] = ref.position()[i];
         in.reference.velocity[i] = ref.velocity()[i];
         in.reference.acceleration[i] = ref.acceleration()[i];

@@ -33,13 +33,7 @@ int main(int argc, char** argv) {
     // One measurement per plant sample.
     auto process = [&](const TrueState& truth) {
       if (!announced) { spdlog::info("true_state arriving: publishing measurements"); announced = true; }
-      RigidState s;
-      for (int i = 0; i < 3; ++i) {
-        s.position[i] = truth.position()[i];
-        s.velocity[i] = truth.velocity()[i];
-        s.attitude[i] = truth.attitude()[i];
-        s.euler_rates[i] = truth.euler_rates()[i];
-      }
+      const RigidState s = rigid_state_from(truth);
       const Vector3 acc(truth.acceleration()[0], truth.acceleration()[1], truth.acceleration()[2]);
       const double sim = truth.hdr().sim_time();
       const auto m = model.sample(s, acc, dt);
