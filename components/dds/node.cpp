@@ -154,8 +154,7 @@ Node::Node(const char* component, const NodeOptions& options)
   rc.participant_name = instance_;
   // Thread roles (README "Scheduling"): this thread takes the DDS priority
   // before the participant exists, so every thread Fast DDS starts (event,
-  // transport receive, and the data-sharing listeners of the readers the node
-  // creates next) inherits it; start() gives the loop (this thread) and
+  // UDP receive) inherits it; start() gives the loop (this thread) and
   // housekeeping their own.
   const RuntimeParams& rp = options.profile.runtime;
   const std::string warning = apply_realtime({rp.realtime, rp.dds_priority, rp.wake_latency_us});

@@ -48,11 +48,9 @@ class RawType : public fdds::TopicDataType {
   void* createData() override { auto* s = new RawSample; s->bytes.resize(m_typeSize); return s; }
   void deleteData(void* data) override { delete static_cast<RawSample*>(data); }
   bool getKey(void*, eprosima::fastrtps::rtps::InstanceHandle_t*, bool) override { return false; }
-  // Not declared bounded on purpose: that would let the recorder receive by
-  // data-sharing (cheaper than one UDP datagram per sample), but a writer
-  // killed with -9 while holding its segment's lock made the recorder's
-  // data-sharing thread throw boost's "owner died" mutex timeout and abort
-  // (seen in failsafe_test). The recorder must survive any writer's death.
+  // Not declared bounded: data-sharing is off for every topic anyway
+  // (deploy/qos/quad_qos.xml: a writer killed inside a shared segment's lock
+  // aborts its data-sharing readers in Fast DDS 2.9.1).
 };
 
 // The header fields every sample starts with, read from the CDR bytes

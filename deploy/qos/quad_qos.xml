@@ -4,20 +4,24 @@
   by hand from a table; edit here, code only picks profiles by name
   (components/dds/topics.hpp).
 
-  Network: every participant uses loopback UDP (whitelist 127.0.0.1) plus
-  shared memory, and discovers peers by unicast on 127.0.0.1: nothing
-  multicasts on other interfaces. quad_participant_udp_only is the same
-  without shared memory (benchmarks, transport comparisons).
+  Network: every participant uses loopback UDP only (whitelist 127.0.0.1) and
+  discovers peers by unicast on 127.0.0.1: nothing multicasts on other
+  interfaces, and no two processes share memory through Fast DDS.
+  quad_participant_shm adds the shared-memory transport (transport
+  comparisons only).
 
-  Data-sharing is OFF for every topic a process that may die on purpose
-  writes: the controllers (failover kills them), quadctl, and every health
-  writer. Fast DDS 2.9.1's data-sharing readers abort the whole reading
-  process (boost interprocess "owner died" mutex timeout, uncaught in the
-  library's thread) when a writer is killed while it holds the reader's
-  notification lock: failover_test lost the plant that way. Those topics go
-  by the transports instead. The 1 kHz sensor/plant/observer streams keep
-  data-sharing (~40 % of the stack's CPU without it; a stream writer's death
-  ends the flight anyway).
+  Data-sharing is OFF for every topic and the default participant has no SHM
+  transport: in Fast DDS 2.9.1 a writer killed with -9 while it holds a lock
+  inside a reader's shared segment leaves that lock held for good. A
+  data-sharing reader's listener then throws boost's "owner died" mutex
+  timeout 10 s later, uncaught in the library's thread: the reading process
+  dies (failover_test lost the plant that way; the kill matrix lost sensors
+  when the plant was killed). An SHM transport port survives it but delivers
+  nothing, from any writer, for those 10 s, and blocks every writer pushing to
+  it. Loopback UDP keeps nothing of a writer's in a reader. Measured
+  (tools/bench_distributed.sh, pinned, 30 s figure8, one session): data-sharing
+  103 % stack CPU, e2e p99 904 us; SHM transport 125 %, 2650 us; UDP only
+  98 %, 870 us (README "Crash containment").
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
@@ -48,10 +52,7 @@
             <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
           </initialPeersList>
         </builtin>
-        <userTransports>
-          <transport_id>quad_shm</transport_id>
-          <transport_id>quad_udp_loopback</transport_id>
-        </userTransports>
+        <userTransports><transport_id>quad_udp_loopback</transport_id></userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>
       </rtps>
     </participant>
@@ -62,8 +63,7 @@
          assertion, kept on in Debian's build) when that check races the removal of a
          participant that just left. With a 5 s lease, a 5 s `quadctl status` left exactly
          then, and quad-attitude aborted in hover_test. A tool lives seconds, so its clean
-         exit never meets the check. UDP only: a tool killed inside a shared-memory lock
-         cannot take a reader down with it (README "Crash containment"). -->
+         exit never meets the check. UDP only, like every participant. -->
     <participant profile_name="quad_participant_tool">
       <rtps>
         <builtin>
@@ -83,9 +83,15 @@
       </rtps>
     </participant>
 
-    <participant profile_name="quad_participant_udp_only">
+    <!-- The default plus the shared-memory transport, preferred by Fast DDS 2.9.1 for
+         same-host peers (cost 0 against UDP 1): for transport comparisons only. -->
+    <participant profile_name="quad_participant_shm">
       <rtps>
         <builtin>
+          <discovery_config>
+            <leaseDuration><sec>5</sec></leaseDuration>
+            <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+          </discovery_config>
           <metatrafficUnicastLocatorList>
             <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
           </metatrafficUnicastLocatorList>
@@ -93,7 +99,10 @@
             <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
           </initialPeersList>
         </builtin>
-        <userTransports><transport_id>quad_udp_loopback</transport_id></userTransports>
+        <userTransports>
+          <transport_id>quad_shm</transport_id>
+          <transport_id>quad_udp_loopback</transport_id>
+        </userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>
       </rtps>
     </participant>
@@ -102,6 +111,7 @@
     <data_writer profile_name="stream_writer">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
       <qos>
+        <data_sharing><kind>OFF</kind></data_sharing>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
         <deadline><period><sec>0</sec><nanosec>3900000</nanosec></period></deadline>
@@ -113,6 +123,7 @@
     <data_reader profile_name="stream_reader">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>32</depth></historyQos></topic>
       <qos>
+        <data_sharing><kind>OFF</kind></data_sharing>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
         <deadline><period><sec>0</sec><nanosec>3900000</nanosec></period></deadline>
@@ -124,6 +135,7 @@
     <data_writer profile_name="reference_writer">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
       <qos>
+        <data_sharing><kind>OFF</kind></data_sharing>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
         <deadline><period><sec>0</sec><nanosec>20900000</nanosec></period></deadline>
@@ -135,6 +147,7 @@
     <data_reader profile_name="reference_reader">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
       <qos>
+        <data_sharing><kind>OFF</kind></data_sharing>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
         <deadline><period><sec>0</sec><nanosec>20900000</nanosec></period></deadline>

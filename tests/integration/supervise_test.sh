@@ -97,13 +97,13 @@ run = sys.argv[1]
 ev = [json.loads(l) for l in open(f"{run}/supervisor.jsonl") if l.strip()]
 def events(name, kind): return [e for e in ev if e["component"] == name and e["event"] == kind]
 for name in ("attitude", "sensors"):
-    # One restart per kill; a second may follow when the new process hits the
-    # lock the killed one left in a shared-memory segment (Fast DDS 2.9.1,
-    # README "Not done yet"): the supervisor restarts that too.
+    # One restart per kill: no process shares memory with another through
+    # Fast DDS any more, so the new one cannot meet a lock the killed one left
+    # (README "Crash containment").
     n = len(events(name, "restart"))
     exits = [e["detail"] for e in events(name, "exit")]
     print(f"{name}: {n} restart(s); exits: {exits}")
-    assert 1 <= n <= 3, f"{name}: {n} restarts"
+    assert n == 1, f"{name}: {n} restarts"
 assert len(events("trajectory", "restart")) == 2, f"trajectory restarts: {len(events('trajectory', 'restart'))}"
 assert events("trajectory", "gave_up"), "trajectory: not given up after the limit"
 assert not events("plant", "restart"), "the plant (policy never) was restarted"
