@@ -5,12 +5,8 @@
 # failsafe, and the failover time (last command of the dead owner to the first
 # applied from the standby) is reported.
 source "$(dirname "$0")/lib.sh"
-# The killed controller stays down here: its supervisor's restart (a new
-# process's start-up beside the standby on a 2-core VM) once cost a 2 ms
-# failsafe hold 0.2 s after the hand-over (README "Not done yet"); this test
-# is the hand-over itself.
-"$root/deploy/up.sh" --profile "$root/deploy/profiles/default.yaml" --out "$run" --domain "$domain" --duration 40 --standby \
-    --set supervisor.policy.attitude=never
+expect_restarts=1  # the killed controller comes back (as a standby, strength 0)
+"$root/deploy/up.sh" --profile "$root/deploy/profiles/default.yaml" --out "$run" --domain "$domain" --duration 40 --standby
 sleep 14
 kill -KILL "$(cat "$run/pids/attitude.pid")"
 sleep 4
