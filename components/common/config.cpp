@@ -244,6 +244,12 @@ const Registry& registry() {
     add_double(r, "failsafe.attitude_wn_rad_s", [](P& p) -> double& { return p.failsafe.attitude_wn_rad_s; }, 1, 100, "rad/s");
     add_double(r, "failsafe.position_wn_rad_s", [](P& p) -> double& { return p.failsafe.position_wn_rad_s; }, 0, 10, "rad/s");
     add_double(r, "failsafe.setpoint_timeout_ms", [](P& p) -> double& { return p.failsafe.setpoint_timeout_ms; }, 1, 1e5, "ms");
+    // position controller's reference governor after an outage (README "Failsafe")
+    add_double(r, "recovery.error_m", [](P& p) -> double& { return p.recovery.error_m; }, 0, 1e3, "m");
+    add_double(r, "recovery.leash_m", [](P& p) -> double& { return p.recovery.leash_m; }, 0.01, 100, "m");
+    add_double(r, "recovery.closing_speed_m_s", [](P& p) -> double& { return p.recovery.closing_speed_m_s; }, 0.01, 100, "m/s");
+    add_double(r, "recovery.closing_gain_1_s", [](P& p) -> double& { return p.recovery.closing_gain_1_s; }, 0.01, 100, "1/s");
+    add_double(r, "recovery.accel_m_s2", [](P& p) -> double& { return p.recovery.accel_m_s2; }, 0.01, 100, "m/s^2");
     add_double(r, "failsafe.vertical_gain_1_s", [](P& p) -> double& { return p.failsafe.vertical_gain_1_s; }, 0.1, 20, "1/s");
     // runtime
     add_int(r, "runtime.domain_id", [](P& p) -> int& { return p.runtime.domain_id; }, 0, 232, "-");

@@ -91,6 +91,20 @@ struct LimitParams {
   double cmd_filter_acc_max = 500.0;   // [rad/s^2]
 };
 
+// Reference governor of the position controller (README "Failsafe"): after an
+// outage the vehicle can be metres behind a moving reference; once tracking
+// has been established, an error beyond error_m makes the controller track a
+// point that starts at the vehicle, stays within leash_m of it, and closes on
+// the reference at up to closing_speed_m_s (faster than the reference moves)
+// with at most accel_m_s2. error_m = 0: off.
+struct RecoveryParams {
+  double error_m = 0.5;            // position error that starts a recovery [m]
+  double leash_m = 0.1;            // the governed point never leads the vehicle by more [m]
+  double closing_speed_m_s = 1.0;  // approach speed relative to the reference [m/s]
+  double closing_gain_1_s = 1.0;   // approach slows as gain * distance near the reference [1/s]
+  double accel_m_s2 = 2.0;         // the governed point's acceleration bound [m/s^2]
+};
+
 struct RateParams {
   double plant_hz = 1000.0;
   int plant_substeps = 1;        // RK4 substeps per plant period (1, 2 and 4 agree to 0.1 mm on figure8)
@@ -216,6 +230,7 @@ struct Profile {
   ScenarioParams scenario;
   ControllerParams controller;
   FailsafeParams failsafe;
+  RecoveryParams recovery;
   RuntimeParams runtime;
   SupervisorParams supervisor;
   unsigned long seed = 1;

@@ -98,6 +98,7 @@ void PositionController::configure(const Profile& profile) {
   if (active_ < 0) throw ConfigError("controller.position: unknown law '" + profile.controller.position + "'");
   form_ = profile.controller.form == "paper" ? LawForm::kPaper : LawForm::kPractical;
   use_observer_ = profile.controller.observer;
+  governor_.configure(profile.recovery);
   const auto& l = profile.limits;
   for (auto& f : filter_) f.configure(l.cmd_filter_wn, l.cmd_filter_zeta, l.cmd_filter_rate_max, l.cmd_filter_acc_max);
   configure_laws();
@@ -145,7 +146,50 @@ bool PositionController::set_gain(const std::string& key, double value, std::str
   return true;
 }
 
+ReferenceData ReferenceGovernor::step(const ReferenceData& reference, const RigidState& measured, double dt_s) {
+  leashed_ = false;
+  if (params_.error_m <= 0.0) return reference;
+  const double error = (reference.position - measured.position).norm();
+  if (!governing_) {
+    if (error < 0.5 * params_.error_m) tracking_ = true;
+    if (!tracking_ || error <= params_.error_m) return reference;
+    governing_ = true;  // start from where the vehicle is, moving as it moves
+    ++recoveries_;
+    position_ = measured.position;
+    velocity_ = measured.velocity;
+  }
+  // Close on the reference: its own velocity plus an approach speed that
+  // tapers near it (no velocity step at the hand-back).
+  const Vector3 gap = reference.position - position_;
+  const double distance = gap.norm();
+  const double closing = std::min(params_.closing_speed_m_s, params_.closing_gain_1_s * distance);
+  const Vector3 wanted = reference.velocity + (distance > 1e-9 ? Vector3(gap / distance * closing) : Vector3::Zero());
+  Vector3 accel = (wanted - velocity_) / std::max(dt_s, 1e-6);
+  if (accel.norm() > params_.accel_m_s2) accel *= params_.accel_m_s2 / accel.norm();
+  velocity_ += accel * dt_s;
+  position_ += velocity_ * dt_s;
+  // The leash: while the vehicle does not follow (the plant's failsafe, a
+  // stalled controller) the point waits for it instead of running ahead.
+  const Vector3 lead = position_ - measured.position;
+  if (lead.norm() > params_.leash_m) {
+    position_ = measured.position + lead * (params_.leash_m / lead.norm());
+    velocity_ = measured.velocity;
+    accel.setZero();
+    leashed_ = true;
+  }
+  if ((reference.position - position_).norm() < 0.05 && (reference.velocity - velocity_).norm() < 0.1) {
+    governing_ = false;  // caught up: the reference itself from here on
+    return reference;
+  }
+  ReferenceData governed = reference;
+  governed.position = position_;
+  governed.velocity = velocity_;
+  governed.acceleration = accel;
+  return governed;
+}
+
 void PositionController::reset(const RigidState& now) {
+  governor_.reset();
   for (auto& law : laws_) law->reset();
   filter_[0].reset(now.attitude[0]);
   filter_[1].reset(now.attitude[1]);
@@ -162,6 +206,10 @@ PositionOutput PositionController::step(const PositionInput& in_raw, double dt_s
   in.reference.position += in.reference.velocity * age + 0.5 * in.reference.acceleration * age * age;
   in.reference.velocity += in.reference.acceleration * age;
   in.reference.yaw += in.reference.yaw_rate * age;
+  in.reference = governor_.step(in.reference, in.measured, dt_s);
+  // While the vehicle does not follow (an outage) the law integrates nothing:
+  // what it would wind up must not come out as the first command after it.
+  if (governor_.leashed()) laws_[active_]->reset();
   const double tau = profile_.gains.practical.bumpless_tau_s;
   bumpless_offset_ = tau > 0.0 ? Vector3(bumpless_offset_ * std::exp(-dt_s / tau)) : Vector3::Zero();
   if (pending_ >= 0) {

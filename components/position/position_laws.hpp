@@ -76,6 +76,27 @@ struct PositionOutput {
   bool input_fault = false;
 };
 
+// Reference governor (RecoveryParams): pure, one step per controller step.
+class ReferenceGovernor {
+ public:
+  void configure(const RecoveryParams& params) { params_ = params; reset(); }
+  void reset() { tracking_ = governing_ = false; }
+  // The reference the laws should track now: `reference` itself, or, during a
+  // recovery, the governed point (position, velocity, acceleration replaced).
+  ReferenceData step(const ReferenceData& reference, const RigidState& measured, double dt_s);
+  bool governing() const { return governing_; }
+  // The last step held the point on its leash: the vehicle is not following.
+  bool leashed() const { return leashed_; }
+  uint64_t recoveries() const { return recoveries_; }
+
+ private:
+  RecoveryParams params_;
+  bool tracking_ = false;   // the error has been small once (take-off is not a recovery)
+  bool governing_ = false, leashed_ = false;
+  Vector3 position_ = Vector3::Zero(), velocity_ = Vector3::Zero();
+  uint64_t recoveries_ = 0;
+};
+
 class PositionController {
  public:
   void configure(const Profile& profile);
@@ -87,9 +108,11 @@ class PositionController {
   const char* active_law() const { return laws_[active_]->name(); }
   LawForm form() const { return form_; }
   const Profile& profile() const { return profile_; }
+  const ReferenceGovernor& governor() const { return governor_; }
 
  private:
   void configure_laws();
+  ReferenceGovernor governor_;
   Profile profile_;
   std::array<std::unique_ptr<PositionLaw>, kPositionLawNames.size()> laws_;
   int active_ = 0, pending_ = -1;

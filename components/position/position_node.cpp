@@ -46,6 +46,7 @@ int main(int argc, char** argv) {
     AttitudeSetpoint out;
     out.instance(node.instance());
     bool ready = false;
+    uint64_t recoveries_reported = 0;
     spdlog::info("waiting for {}, {}, {}", topics::kMeasuredState.name, topics::kReference.name, topics::kDisturbanceEstimate.name);
     node.start();
     loop.run(g_stop, [&](int64_t) {
@@ -76,6 +77,13 @@ int main(int argc, char** argv) {
         ready = true;
       }
       const position::PositionOutput o = ctrl.step(in, interval.next(sim));
+      if (ctrl.governor().recoveries() > recoveries_reported) {  // README "Failsafe": the reference governor
+        recoveries_reported = ctrl.governor().recoveries();
+        char text[96];
+        std::snprintf(text, sizeof text, "recovery: closing on the reference from %.2f m",
+                      (in.reference.position - in.measured.position).norm());
+        node.events().push(sim, text);
+      }
       copy_into(out.attitude(), o.attitude);
       copy_into(out.rate(), o.rate);
       copy_into(out.acceleration(), o.acceleration);

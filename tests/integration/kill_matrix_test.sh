@@ -16,14 +16,13 @@
 # KILL_MATRIX="sensors plant" chooses the cases (default: all of them);
 # KILL_MATRIX_SCENARIOS="hover figure8" the flights (default both), and
 # KILL_MATRIX_FIGURE8 the cases also flown in the figure8 (default: sensors
-# trajectory position attitude attitude_standby). inject_nan in the figure8
-# is not in it: the plant rejects every sample and flies level over the spot,
-# but when the writer leaves after 2 s the reference is ~2 m away and the
-# recovery swings to 40-50 deg of tilt (README "Not done yet").
+# trajectory position attitude attitude_standby inject_nan). In the figure8's
+# inject_nan the reference is ~2 m away when the writer leaves: the position
+# controller's reference governor closes the gap (README "Failsafe").
 source "$(dirname "$0")/lib.sh"
 cases="${KILL_MATRIX:-sensors observer trajectory position attitude attitude_standby plant recorder inject_nan inject_range}"
 scenarios="${KILL_MATRIX_SCENARIOS:-hover figure8}"
-figure8_cases="${KILL_MATRIX_FIGURE8:-sensors trajectory position attitude attitude_standby}"
+figure8_cases="${KILL_MATRIX_FIGURE8:-sensors trajectory position attitude attitude_standby inject_nan}"
 summary="$run/matrix.txt"
 : > "$summary"
 # Stop every case's processes too when the test fails half-way.
@@ -149,14 +148,19 @@ if [[ " $cases " == *" attitude_standby "* ]]; then
   grep -ah "owner attitude -> attitude_b" "$run/attitude_standby/logs/plant.log" | head -1 ||
     fail "attitude_standby: no hand-over to the standby in the plant's log"
 fi
-if [[ " $cases " == *" inject_nan "* ]]; then
-  python3 - "$run/inject_nan/summary.json" <<'PY' || fail "inject_nan: rejections not counted in summary.json"
+for key in inject_nan figure8_inject_nan; do
+  [ -d "$run/$key" ] || continue
+  python3 - "$run/$key/summary.json" "$key" <<'PY' || fail "$key: rejections not counted in summary.json"
 import json, sys
 s = json.load(open(sys.argv[1]))
 n = s["rejected"]["plant"]["quad/attitude/actuator_cmd"]
-print("inject_nan: plant rejected", n, "actuator_cmd samples")
+print(sys.argv[2] + ": plant rejected", n, "actuator_cmd samples")
 assert n > 500, n
 PY
-fi
+  if [ "$key" = figure8_inject_nan ]; then  # the recovery after it went through the reference governor
+    grep -q "recovery: closing on the reference" "$run/$key/summary.json" ||
+      fail "$key: no recovery event from the position controller"
+  fi
+done
 echo "kill matrix:"
 cat "$summary"

@@ -151,3 +151,50 @@ TEST_CASE("command filter: its acceleration output is the derivative of its rate
   CHECK(f.value() == Approx(1.0).margin(1e-3));
   CHECK(std::abs(f.rate()) < 1e-2);
 }
+
+TEST_CASE("reference governor: idle at take-off and while tracking, then a bounded, leashed catch-up") {
+  RecoveryParams rp;  // defaults: starts beyond 1 m, leash 0.3 m, 2 m/s^2, closing 1 m/s
+  position::ReferenceGovernor g;
+  g.configure(rp);
+  const double dt = 0.005;
+  ReferenceData ref;
+  ref.position = {0, 0, 5};
+  RigidState vehicle;  // on the ground, 5 m below: take-off, not a recovery
+  CHECK(g.step(ref, vehicle, dt).position == ref.position);
+  CHECK_FALSE(g.governing());
+  vehicle.position = {0, 0, 4.9};  // tracking established
+  CHECK(g.step(ref, vehicle, dt).position == ref.position);
+  // The reference runs away at 1 m/s along x while the vehicle stays (an outage).
+  ref.velocity = {1, 0, 0};
+  double lead_max = 0.0, accel_max = 0.0;
+  for (int i = 0; i < 600; ++i) {
+    ref.position.x() += ref.velocity.x() * dt;
+    const ReferenceData out = g.step(ref, vehicle, dt);
+    if (!g.governing()) continue;  // the first metre is ordinary tracking
+    lead_max = std::max(lead_max, (out.position - vehicle.position).norm());
+    accel_max = std::max(accel_max, out.acceleration.norm());
+  }
+  CHECK(g.governing());
+  CHECK(g.recoveries() == 1);
+  CHECK(lead_max <= rp.leash_m + 1e-9);  // it waits for a vehicle that does not follow
+  CHECK(accel_max <= rp.accel_m_s2 + 1e-9);
+  // The vehicle follows the governed point perfectly: it catches the reference up and hands back.
+  ReferenceData out = g.step(ref, vehicle, dt);
+  int steps = 0;
+  for (; g.governing() && steps < 20000; ++steps) {
+    vehicle.position = out.position;
+    vehicle.velocity = out.velocity;
+    ref.position.x() += ref.velocity.x() * dt;
+    out = g.step(ref, vehicle, dt);
+    accel_max = std::max(accel_max, out.acceleration.norm());
+  }
+  INFO("caught up after " << steps * dt << " s");
+  CHECK_FALSE(g.governing());
+  CHECK(accel_max <= rp.accel_m_s2 + 1e-9);
+  CHECK(out.position == ref.position);
+  rp.error_m = 0.0;  // off
+  g.configure(rp);
+  vehicle.position = {0, 0, 4.9};
+  g.step(ref, vehicle, dt);
+  CHECK(g.step(ref, vehicle, dt).position == ref.position);
+}

@@ -210,3 +210,30 @@ TEST_CASE("after a long outage the recovery never climbs away") {
     CHECK(std::abs(z_end - 5.0) < 0.1);
   }
 }
+
+// The recovery after an outage (README "Failsafe"): the vehicle comes back
+// metres behind figure8's moving reference. Tracking that error at once swung
+// it between the per-axis tilt limits (40-50 deg); the position controller's
+// reference governor closes the gap with a bounded acceleration instead.
+TEST_CASE("after an outage at figure8 the recovery stays moderate and catches the reference up") {
+  for (double ms : {1000.0, 2000.0}) {
+    sim::FlightEvents ev;
+    const double t0 = 12.0, t1 = t0 + 1e-3 * ms;
+    ev.stalls.push_back({t0, "attitude", ms});
+    double tilt_after = 0.0, error_at_return = 0.0, error_end = 0.0;
+    const auto m = fly("figure8", "stntsmc", true, true, "practical", {"scenario.duration_s=32", "scenario.window_s=[5,32]"},
+                       ev, [&](const sim::TickRecord& r) {
+                         if (r.t < t1) return;
+                         const double tilt = std::acos(std::cos(r.truth.attitude[0]) * std::cos(r.truth.attitude[1])) * 57.29578;
+                         tilt_after = std::max(tilt_after, tilt);
+                         const double e = (r.reference.position - r.truth.position).norm();
+                         if (error_at_return == 0.0) error_at_return = e;
+                         error_end = e;
+                       });
+    INFO(ms << " ms outage: error " << error_at_return << " m at the return, tilt max after it " << tilt_after
+            << " deg, error at the end " << error_end << " m, verdict " << m.verdict);
+    CHECK(error_at_return > 0.4);  // a real recovery, not a blip
+    CHECK(tilt_after < 30.0);
+    CHECK(error_end < 0.05);       // back on the figure8
+  }
+}
