@@ -103,6 +103,7 @@ int main(int argc, char** argv) {
   std::vector<Item> order;
   std::map<std::string, TopicCounts> counts;
   std::map<std::string, uint64_t> last_seq;
+  recorder::FlightCollector owners;  // which setpoints and commands the flight used (every writer is recorded)
   auto csv_files = std::make_unique<CsvSet>(data_dir);
   CsvSet& csv = *csv_files;
   channels.clear();
@@ -131,6 +132,7 @@ int main(int argc, char** argv) {
     } else if (t == "quad/position/attitude_setpoint") {
       AttitudeSetpoint x;
       if (!decode(m, &x)) return;
+      if (!owners.owner_sample(x)) return;
       order.push_back({x.hdr().sim_time(), 1, sps.size()});
       sps.push_back(x);
       std::fprintf(csv.get("attitude_setpoint", "sim_time,phi_d,theta_d,psi_d,u1,law,instance\n"), "%.4f,%.6g,%.6g,%.6g,%.6g,%s,%s\n",
@@ -138,6 +140,7 @@ int main(int argc, char** argv) {
     } else if (t == "quad/attitude/actuator_cmd") {
       ActuatorCmd x;
       if (!decode(m, &x)) return;
+      if (!owners.owner_sample(x)) return;
       order.push_back({x.hdr().sim_time(), 2, cmds.size()});
       cmds.push_back(x);
       std::fprintf(csv.get("actuator_cmd", "sim_time,u1,uphi,utheta,upsi,w1,w2,w3,w4,law,instance\n"),

@@ -153,7 +153,7 @@ bool parse_assignment(const std::string& a, Parameter* p) {
 }
 
 // Fault injection: a second, stronger writer of actuator_cmd with bad rotor
-// speeds. It takes the EXCLUSIVE ownership, so the plant sees only it: every
+// speeds. Stronger than the controllers, so the readers apply only it: every
 // sample must be rejected and the failsafe must run (README "Failsafe").
 int inject(Runtime& rt, const std::string& kind, long strength, double seconds) {
   auto writer = rt.make_writer<ActuatorCmd>(topics::kActuatorCmd, {static_cast<int>(strength)});

@@ -1,6 +1,6 @@
 // quad-attitude: the attitude controller (law table + mixer) at
 // rates.attitude_hz, triggered by each measurement (runtime.trigger=input) or
-// its timer. Publishes rotor speeds and the achieved wrench on the EXCLUSIVE
+// its timer. Publishes rotor speeds and the achieved wrench on the exclusive
 // actuator_cmd topic (strength runtime.ownership_strength) and on the SHARED
 // diagnostic topic. Swaps laws on quad/control/select.
 #include <spdlog/spdlog.h>

@@ -116,7 +116,7 @@ struct RateParams {
   double health_hz = 2.0;
   // The controllers' SHARED diagnostic copies (quad/*/..._all): every
   // instance's output, standbys included, for the recorder. The active
-  // instance's full-rate output is on the EXCLUSIVE topic already; at 1 kHz
+  // instance's full-rate output is on the exclusive topic already; at 1 kHz
   // the copy cost ~4 % of a core in deliveries for no new information.
   double diag_hz = 100.0;
 };

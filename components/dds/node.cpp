@@ -40,7 +40,7 @@ NodeOptions parse_node_args(int argc, char** argv, const char* node, const char*
           "  --profile FILE   YAML profile (deploy/profiles/); --set overrides any key (--help-keys)\n"
           "  --domain N       DDS domain id (default: runtime.domain_id, or $QUAD_DOMAIN_ID)\n"
           "  --instance NAME  instance name in health/status (default: the component name)\n"
-          "  --strength N     ownership strength of EXCLUSIVE outputs (controllers)\n"
+          "  --strength N     ownership strength of exclusive outputs (controllers)\n"
           "  --standby        run as hot standby (lower strength: 1 unless --strength)\n"
           "  --duration S     stop by itself after S seconds of wall time\n"
           "  --realtime       SCHED_FIFO + mlockall (falls back with a warning)\n"

@@ -9,6 +9,8 @@
 #include <mutex>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
@@ -26,6 +28,7 @@
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
 #include "../common/histogram.hpp"
+#include "../common/owner_arbiter.hpp"
 #include "clock.hpp"
 #include "stall_log.hpp"
 #include "topics.hpp"
@@ -51,9 +54,23 @@ std::string default_qos_file();
 // Domain id: QUAD_DOMAIN_ID when set (validated), else `fallback`.
 int domain_id_from_env(int fallback);
 
+// Types whose samples carry the writer's ownership strength (IDL
+// `ownership_strength`): the Writer stamps it, exclusive topics' Readers
+// choose the owner from it (README "Ownership").
+template <typename T, typename = void> struct CarriesStrength : std::false_type {};
+template <typename T>
+struct CarriesStrength<T, std::void_t<decltype(std::declval<T&>().ownership_strength(uint32_t{}))>> : std::true_type {};
+
+// A stable 64-bit id of the writer of a sample (FNV-1a of its instance handle, the writer's GUID).
+inline uint64_t writer_id(const fdds::InstanceHandle_t& handle) {
+  uint64_t h = 1469598103934665603ULL;
+  for (size_t i = 0; i < 16; ++i) h = (h ^ static_cast<uint8_t>(handle.value[i])) * 1099511628211ULL;
+  return h;
+}
+
 // Options an endpoint may need beyond its XML profile (failover, section 5).
 struct EndpointOptions {
-  int ownership_strength = -1;  // >= 0: set on the writer (EXCLUSIVE topics)
+  int ownership_strength = -1;  // >= 0: the writer's strength (exclusive topics: stamped on its samples)
 };
 
 class Runtime;
@@ -75,6 +92,7 @@ class Writer : public fdds::DataWriterListener {
     h.seq(++seq_);
     h.stamp_ns(monotonic_ns());
     h.sim_time(sim_time);
+    if constexpr (CarriesStrength<T>::value) sample.ownership_strength(strength_.load(std::memory_order_relaxed));
     return writer_->write(&sample);
   }
   uint64_t offered_deadline_missed() const { return offered_missed_.load(std::memory_order_relaxed); }
@@ -82,9 +100,10 @@ class Writer : public fdds::DataWriterListener {
   bool set_ownership_strength(uint32_t strength) {
     fdds::DataWriterQos q = writer_->get_qos();
     q.ownership_strength().value = strength;
+    strength_.store(strength, std::memory_order_relaxed);  // what the samples declare from now on
     return writer_->set_qos(q) == ReturnOk();
   }
-  uint32_t ownership_strength() const { return writer_->get_qos().ownership_strength().value; }
+  uint32_t ownership_strength() const { return strength_.load(std::memory_order_relaxed); }
   fdds::DataWriter* raw() { return writer_; }
   const char* topic_name() const { return topic_name_; }
 
@@ -102,6 +121,7 @@ class Writer : public fdds::DataWriterListener {
   fdds::DataWriter* writer_ = nullptr;
   const char* topic_name_ = "";
   uint64_t seq_ = 0;
+  std::atomic<uint32_t> strength_{0};
   std::atomic<uint64_t> offered_missed_{0};
   std::atomic<int> matched_{0};
 };
@@ -175,6 +195,12 @@ class Reader : public fdds::DataReaderListener {
   int64_t gap_excess_machine_ns() const { return excess_machine_ns_.load(std::memory_order_relaxed); }
   int64_t gap_excess_software_ns() const { return excess_software_ns_.load(std::memory_order_relaxed); }
   int64_t deadline_ns() const { return deadline_ns_; }  // documented (effective) deadline; 0: none
+  // Exclusive topics: samples of writers other than the owner (ignored), and owner changes.
+  uint64_t not_owner() const { return not_owner_.load(std::memory_order_relaxed); }
+  uint64_t owner_changes() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return arbiter_.changes();
+  }
   fdds::DataReader* raw() { return reader_; }
   const char* topic_name() const { return topic_name_; }
 
@@ -213,6 +239,14 @@ class Reader : public fdds::DataReaderListener {
       const uint64_t seq = incoming_.hdr().seq();
       {
         std::lock_guard<std::mutex> lock(mutex_);
+        if constexpr (CarriesStrength<T>::value) {
+          // An exclusive topic: only the owner's samples count (README "Ownership").
+          if (exclusive_ && !arbiter_.offer(writer_id(info.publication_handle), incoming_.ownership_strength(), now,
+                                            [](int64_t from, int64_t to) { return process_stall_log().stalled_ns(from, to); })) {
+            not_owner_.fetch_add(1, std::memory_order_relaxed);
+            continue;
+          }
+        }
         slot_ = incoming_;
         has_sample_ = true;
         fresh_ = true;
@@ -286,6 +320,9 @@ class Reader : public fdds::DataReaderListener {
   T drained_{};
   int64_t drained_arrival_ = 0;
   std::atomic<int64_t> last_arrival_ns_{0};
+  bool exclusive_ = false;
+  OwnerArbiter arbiter_;  // under mutex_
+  std::atomic<uint64_t> not_owner_{0};
 };
 
 class Runtime {
@@ -334,6 +371,7 @@ std::unique_ptr<Writer<T>> Runtime::make_writer(const TopicSpec& spec, EndpointO
   w->writer_ = publisher_->create_datawriter(topic, qos, w.get(), fdds::StatusMask::all());
   if (!w->writer_) throw RuntimeError(std::string("cannot create writer on '") + spec.name + "' with profile '" + spec.writer_profile + "'");
   w->topic_name_ = spec.name;
+  w->strength_.store(qos.ownership_strength().value, std::memory_order_relaxed);
   return w;
 }
 
@@ -344,6 +382,10 @@ std::unique_ptr<Reader<T>> Runtime::make_reader(const TopicSpec& spec) {
   fdds::Topic* topic = topic_for(spec.name, fdds::TypeSupport(new typename TypeSupportOf<T>::type()));
   r->topic_name_ = spec.name;
   r->deadline_ns_ = effective_deadline_ns(qos.deadline().period);
+  r->exclusive_ = spec.exclusive;
+  r->arbiter_.set_handover_ns(spec.handover_ns);
+  if (spec.exclusive && (!CarriesStrength<T>::value || spec.handover_ns <= 0))
+    throw RuntimeError(std::string("'") + spec.name + "' is exclusive but its type carries no ownership_strength or it has no hand-over time");
   r->subscriber_ = subscriber_;
   r->reader_ = subscriber_->create_datareader(topic, qos, r.get(), fdds::StatusMask::all());
   if (!r->reader_) throw RuntimeError(std::string("cannot create reader on '") + spec.name + "' with profile '" + spec.reader_profile + "'");

@@ -3,6 +3,7 @@
 // the recorder and quadctl take them from here.
 #pragma once
 #include "quadPubSubTypes.h"
+#include "../common/owner_arbiter.hpp"
 
 namespace quad::dds {
 
@@ -10,6 +11,11 @@ struct TopicSpec {
   const char* name;
   const char* writer_profile;  // <data_writer profile_name=...> in deploy/qos/quad_qos.xml
   const char* reader_profile;  // <data_reader profile_name=...>
+  // One owner at a time among the writers, chosen by each typed reader
+  // (common/owner_arbiter.hpp, README "Ownership"); the samples carry the
+  // writer's strength.
+  bool exclusive = false;
+  int64_t handover_ns = 0;  // exclusive: the owner's silence that hands over
 };
 
 namespace topics {
@@ -18,8 +24,10 @@ inline constexpr TopicSpec kImu{"quad/sensors/imu", "stream_writer", "stream_rea
 inline constexpr TopicSpec kMeasuredState{"quad/sensors/measured_state", "stream_writer", "stream_reader"};
 inline constexpr TopicSpec kDisturbanceEstimate{"quad/observer/disturbance_estimate", "stream_writer", "stream_reader"};
 inline constexpr TopicSpec kReference{"quad/trajectory/reference", "reference_writer", "reference_reader"};
-inline constexpr TopicSpec kAttitudeSetpoint{"quad/position/attitude_setpoint", "setpoint_writer", "setpoint_reader"};
-inline constexpr TopicSpec kActuatorCmd{"quad/attitude/actuator_cmd", "actuator_writer", "actuator_reader"};
+inline constexpr TopicSpec kAttitudeSetpoint{"quad/position/attitude_setpoint", "setpoint_writer", "setpoint_reader", true,
+                                            kAttitudeSetpointHandoverNs};
+inline constexpr TopicSpec kActuatorCmd{"quad/attitude/actuator_cmd", "actuator_writer", "actuator_reader", true,
+                                       kActuatorCmdHandoverNs};
 // Every controller instance also publishes its output here (SHARED), so the
 // recorder sees standby laws too.
 inline constexpr TopicSpec kActuatorCmdDiag{"quad/attitude/actuator_cmd_all", "diag_writer", "diag_reader"};

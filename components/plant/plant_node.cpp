@@ -40,7 +40,7 @@ int main(int argc, char** argv) {
     ActuatorCmd cmd;
     TrueState out;
     unsigned long rejected_reported = 0;  // rejections already reported as an event
-    std::string owner;          // instance whose commands the plant applies (EXCLUSIVE ownership)
+    std::string owner;          // instance whose commands the plant applies (the reader's owner, README "Ownership")
     int64_t owner_last_ns = 0;  // arrival of the owner's last command
     double sim_time = 0.0;
     uint64_t ticks = 0;

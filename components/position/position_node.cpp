@@ -1,6 +1,6 @@
 // quad-position: the position controller (law table + eq. 5 + command filter)
 // at rates.position_hz on its own timer. Publishes the attitude setpoint on the
-// EXCLUSIVE topic (strength runtime.ownership_strength) and the SHARED
+// exclusive topic (strength runtime.ownership_strength) and the SHARED
 // diagnostic topic. Swaps laws on quad/control/select.
 #include <spdlog/spdlog.h>
 

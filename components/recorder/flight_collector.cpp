@@ -17,6 +17,23 @@ void FlightCollector::on(const ::quad::Reference& r) {
   metrics_.on_reference(d);
 }
 
+namespace {
+uint64_t instance_id(const char* name) {  // FNV-1a: the writer's identity in a recording is its instance name
+  uint64_t h = 1469598103934665603ULL;
+  for (; *name; ++name) h = (h ^ static_cast<uint8_t>(*name)) * 1099511628211ULL;
+  return h;
+}
+int64_t no_probe(int64_t, int64_t) { return 0; }
+}  // namespace
+
+bool FlightCollector::owner_sample(const ::quad::AttitudeSetpoint& s) {
+  return setpoint_owner_.offer(instance_id(s.instance().c_str()), s.ownership_strength(), s.hdr().stamp_ns(), no_probe);
+}
+
+bool FlightCollector::owner_sample(const ::quad::ActuatorCmd& c) {
+  return command_owner_.offer(instance_id(c.instance().c_str()), c.ownership_strength(), c.hdr().stamp_ns(), no_probe);
+}
+
 void FlightCollector::on(const ::quad::AttitudeSetpoint& s) {
   metrics_.on_setpoint(s.hdr().sim_time(), {s.attitude()[0], s.attitude()[1], s.attitude()[2]}, {s.rate()[0], s.rate()[1], s.rate()[2]});
 }

@@ -9,6 +9,7 @@
 
 #include "../../tools/sim/run_io.hpp"
 #include "../common/flight_metrics.hpp"
+#include "../common/owner_arbiter.hpp"
 #include "quad.h"
 
 namespace quad::recorder {
@@ -24,6 +25,13 @@ class FlightCollector {
   void on(const ::quad::TrueState& s);
   void on(const ::quad::DisturbanceEstimate& e);
   void on(const ::quad::Health& h);
+  // A recording (or a raw subscription) holds every writer of the exclusive
+  // topics (standby pairs, injectors): true for the owner's samples, the ones
+  // the flight used. The readers' arbiter (README "Ownership") replayed on the
+  // writers' send stamps; a silence all writers share (a machine stall) is
+  // excused. Call once per sample, in arrival order.
+  bool owner_sample(const ::quad::AttitudeSetpoint& s);
+  bool owner_sample(const ::quad::ActuatorCmd& c);
 
   double sim_time() const { return sim_now_; }
   double position_error() const { return err_now_; }
@@ -42,6 +50,7 @@ class FlightCollector {
   std::set<std::string> seen_events_;
   double sim_now_ = 0.0, err_now_ = 0.0;
   int failsafe_mode_ = 0;
+  OwnerArbiter setpoint_owner_{kAttitudeSetpointHandoverNs}, command_owner_{kActuatorCmdHandoverNs};
 };
 
 }  // namespace quad::recorder

@@ -142,8 +142,8 @@ int main(int argc, char** argv) {
     auto feed = [&](const TopicSpec* spec, const uint8_t* bytes, uint32_t size) {
       bool ok = true;
       if (spec == &topics::kReference) { Reference x; if ((ok = decode_cdr(bytes, size, &x))) flight.on(x); }
-      else if (spec == &topics::kAttitudeSetpoint) { AttitudeSetpoint x; if ((ok = decode_cdr(bytes, size, &x))) flight.on(x); }
-      else if (spec == &topics::kActuatorCmd) { ActuatorCmd x; if ((ok = decode_cdr(bytes, size, &x))) flight.on(x); }
+      else if (spec == &topics::kAttitudeSetpoint) { AttitudeSetpoint x; if ((ok = decode_cdr(bytes, size, &x)) && flight.owner_sample(x)) flight.on(x); }
+      else if (spec == &topics::kActuatorCmd) { ActuatorCmd x; if ((ok = decode_cdr(bytes, size, &x)) && flight.owner_sample(x)) flight.on(x); }
       else if (spec == &topics::kTrueState) { TrueState x; if ((ok = decode_cdr(bytes, size, &x))) flight.on(x); }
       else if (spec == &topics::kDisturbanceEstimate) { DisturbanceEstimate x; if ((ok = decode_cdr(bytes, size, &x))) flight.on(x); }
       else if (spec == &topics::kHealth) { Health x; if ((ok = decode_cdr(bytes, size, &x))) flight.on(x); }

@@ -155,7 +155,7 @@
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
-    <!-- attitude setpoint, 200 Hz: best effort, EXCLUSIVE ownership (hot standby), 10 ms deadline, MANUAL_BY_TOPIC liveliness 100 ms (AUTOMATIC fails over only after ~2 s on 2.9.x) -->
+    <!-- attitude setpoint, 200 Hz: best effort, one owner chosen by the readers (hot standby; README "Ownership"), 10 ms deadline, MANUAL_BY_TOPIC liveliness 100 ms (AUTOMATIC fails over only after ~2 s on 2.9.x) -->
     <data_writer profile_name="setpoint_writer">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
       <qos>
@@ -163,13 +163,13 @@
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
         <deadline><period><sec>0</sec><nanosec>10900000</nanosec></period></deadline>
-        <ownership><kind>EXCLUSIVE</kind></ownership>
+        <ownership><kind>SHARED</kind></ownership>
         <ownershipStrength><value>10</value></ownershipStrength>
         <liveliness><kind>MANUAL_BY_TOPIC</kind><lease_duration><sec>0</sec><nanosec>100000000</nanosec></lease_duration><announcement_period><sec>0</sec><nanosec>50000000</nanosec></announcement_period></liveliness>
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
-    <!-- attitude setpoint, 200 Hz: best effort, EXCLUSIVE ownership (hot standby), 10 ms deadline, MANUAL_BY_TOPIC liveliness 100 ms (AUTOMATIC fails over only after ~2 s on 2.9.x) -->
+    <!-- attitude setpoint, 200 Hz: best effort, one owner chosen by the readers (hot standby; README "Ownership"), 10 ms deadline, MANUAL_BY_TOPIC liveliness 100 ms (AUTOMATIC fails over only after ~2 s on 2.9.x) -->
     <data_reader profile_name="setpoint_reader">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
       <qos>
@@ -177,12 +177,12 @@
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
         <deadline><period><sec>0</sec><nanosec>10900000</nanosec></period></deadline>
-        <ownership><kind>EXCLUSIVE</kind></ownership>
+        <ownership><kind>SHARED</kind></ownership>
         <liveliness><kind>MANUAL_BY_TOPIC</kind><lease_duration><sec>0</sec><nanosec>100000000</nanosec></lease_duration></liveliness>
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
-    <!-- actuator commands, 1 kHz: best effort, EXCLUSIVE ownership, 3 ms deadline, MANUAL_BY_TOPIC liveliness 100 ms -->
+    <!-- actuator commands, 1 kHz: best effort, one owner chosen by the readers (README "Ownership"), 3 ms deadline, MANUAL_BY_TOPIC liveliness 100 ms -->
     <data_writer profile_name="actuator_writer">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
       <qos>
@@ -190,13 +190,13 @@
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
         <deadline><period><sec>0</sec><nanosec>3900000</nanosec></period></deadline>
-        <ownership><kind>EXCLUSIVE</kind></ownership>
+        <ownership><kind>SHARED</kind></ownership>
         <ownershipStrength><value>10</value></ownershipStrength>
         <liveliness><kind>MANUAL_BY_TOPIC</kind><lease_duration><sec>0</sec><nanosec>100000000</nanosec></lease_duration><announcement_period><sec>0</sec><nanosec>50000000</nanosec></announcement_period></liveliness>
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
-    <!-- actuator commands, 1 kHz: best effort, EXCLUSIVE ownership, 3 ms deadline, MANUAL_BY_TOPIC liveliness 100 ms -->
+    <!-- actuator commands, 1 kHz: best effort, one owner chosen by the readers (README "Ownership"), 3 ms deadline, MANUAL_BY_TOPIC liveliness 100 ms -->
     <data_reader profile_name="actuator_reader">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
       <qos>
@@ -204,7 +204,7 @@
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
         <deadline><period><sec>0</sec><nanosec>3900000</nanosec></period></deadline>
-        <ownership><kind>EXCLUSIVE</kind></ownership>
+        <ownership><kind>SHARED</kind></ownership>
         <liveliness><kind>MANUAL_BY_TOPIC</kind><lease_duration><sec>0</sec><nanosec>100000000</nanosec></lease_duration></liveliness>
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>

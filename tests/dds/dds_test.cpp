@@ -48,12 +48,54 @@ TEST_CASE("the XML profile is the one loaded: QoS read back from the entities") 
   CHECK(ref->deadline_ns() == 20000000);
   CHECK(ref->raw()->get_qos().durability().kind == fdds::TRANSIENT_LOCAL_DURABILITY_QOS);
   const auto cq = cmd_r->raw()->get_qos();
-  CHECK(cq.ownership().kind == fdds::EXCLUSIVE_OWNERSHIP_QOS);
+  CHECK(cq.ownership().kind == fdds::SHARED_OWNERSHIP_QOS);  // the readers choose the owner (README "Ownership")
   CHECK(cq.liveliness().kind == fdds::MANUAL_BY_TOPIC_LIVELINESS_QOS);
   CHECK(cmd_w->ownership_strength() == 42u);
   CHECK(cmd_w->set_ownership_strength(7));
   CHECK(cmd_w->ownership_strength() == 7u);
   rt.destroy(stream); rt.destroy(ref); rt.destroy(cmd_w); rt.destroy(cmd_r);
+}
+
+TEST_CASE("exclusive topic: the reader applies the strongest live writer only, and hands over on its silence") {
+  Runtime active_rt(config(7)), standby_rt(config(7)), plant_rt(config(7));
+  auto active = active_rt.make_writer<ActuatorCmd>(topics::kActuatorCmd, {10});
+  auto standby = standby_rt.make_writer<ActuatorCmd>(topics::kActuatorCmd, {1});
+  auto reader = plant_rt.make_reader<ActuatorCmd>(topics::kActuatorCmd);
+  REQUIRE(wait_until([&] { return reader->matched() == 2 && active->matched() > 0 && standby->matched() > 0; }, 5000));
+  ActuatorCmd a, b, got;
+  a.instance("active");
+  b.instance("standby");
+  std::atomic<bool> active_on{true}, stop{false};
+  std::thread pub([&] {
+    PeriodicLoop loop(1000.0);
+    loop.run(stop, [&](int64_t) {
+      if (active_on) active->publish(a, 0.0);
+      standby->publish(b, 0.0);
+    });
+  });
+  sleep_ms(500);
+  uint64_t from_standby = 0, samples = 0;
+  for (int i = 0; i < 200; ++i) {  // what the plant's loop sees
+    bool fresh = false;
+    if (reader->latest(got, &fresh) && fresh) { ++samples; from_standby += std::string(got.instance().c_str()) == "standby"; }
+    sleep_ms(1);
+  }
+  const uint64_t changes_before = reader->owner_changes();
+  active_on = false;  // the active dies
+  sleep_ms(100);
+  reader->latest(got);
+  const std::string after = got.instance().c_str();
+  stop = true;
+  pub.join();
+  INFO("samples seen " << samples << ", of them the standby's " << from_standby << "; ignored " << reader->not_owner());
+  CHECK(samples > 50);
+  CHECK(from_standby == 0);              // the weaker writer's samples never reach the loop
+  CHECK(reader->not_owner() > 300);      // though they arrive
+  CHECK(changes_before == 0);
+  CHECK(after == "standby");             // the hand-over on the active's silence
+  CHECK(reader->owner_changes() == 1);
+  CHECK(got.ownership_strength() == 1u); // stamped by the writer
+  active_rt.destroy(active); standby_rt.destroy(standby); plant_rt.destroy(reader);
 }
 
 TEST_CASE("1 kHz writer, 3 ms reader deadline: misses only while the writer pauses") {

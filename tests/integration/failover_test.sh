@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Hot standby: kill -9 the active attitude controller with a standby running.
-# The flight continues on the standby's commands (EXCLUSIVE ownership; the
-# readers' 3 ms deadline drops the dead owner), the plant never enters its
+# The flight continues on the standby's commands (the readers' arbiter hands
+# over after the owner's silence, README "Swapping and failover"), the plant never enters its
 # failsafe, and the failover time (last command of the dead owner to the first
 # applied from the standby) is reported.
 source "$(dirname "$0")/lib.sh"
@@ -24,16 +24,23 @@ ev = s.get("events", [])
 print("\n".join(ev))
 fo = [e for e in ev if "owner attitude -> attitude_b" in e]
 assert fo, "no failover to the standby recorded"
-# The kill is the last hand-over (earlier ones are stalls of this shared VM
-# making the owner miss its 3 ms deadline for a moment: ownership flaps back).
-last = fo[-1]
-t_kill = float(re.search(r"t=([0-9.]+)", last).group(1))
+def t_of(e): return float(re.search(r"t=([0-9.]+)", e).group(1))
+# The kill is the last hand-over before the supervisor's restart of the killed
+# controller (its event carries the sim time); the restarted process rejoins
+# at strength 0.
+restart = [e for e in ev if e.startswith("attitude:") and "restart #1 by the supervisor" in e]
+assert restart, "the killed controller was not restarted"
+t_restart = t_of(restart[0])
+before = [e for e in fo if t_of(e) < t_restart]
+assert before, f"no hand-over before the restart at t={t_restart}"
+last = before[-1]
+t_kill = t_of(last)
 ms = float(re.search(r"after ([0-9.]+) ms", last).group(1))
-flaps = len(fo) - 1
+flaps = len(before) - 1
 print(f"failover time {ms:.1f} ms (target 10 ms); earlier momentary hand-overs {flaps}; verdict {s['verdict']}")
 late_failsafe = [e for e in ev if "failsafe" in e and float(re.search(r"t=([0-9.]+)", e).group(1)) >= t_kill - 0.05]
 assert not late_failsafe, f"the plant entered its failsafe at the failover: {late_failsafe}"
-assert not any("owner attitude_b -> attitude" in e and float(re.search(r"t=([0-9.]+)", e).group(1)) > t_kill for e in ev), "killed owner came back"
+assert not any("owner attitude_b -> attitude" in e and t_kill < t_of(e) < t_restart for e in ev), "killed owner came back"
 # Position excursion caused by the hand-over: max error over 2 s after it,
 # against the max over the 2 s before it (figure8 is moving throughout).
 d = f"{sys.argv[1]}/report/data"
