@@ -54,9 +54,9 @@ std::string default_qos_file();
 // Domain id: QUAD_DOMAIN_ID when set (validated), else `fallback`.
 int domain_id_from_env(int fallback);
 
-// Types whose samples carry the writer's ownership strength (IDL
-// `ownership_strength`): the Writer stamps it, exclusive topics' Readers
-// choose the owner from it (README "Ownership").
+// Types with an `ownership_strength` field: on exclusive topics the Writer
+// stamps its strength there and the Readers choose the owner from it
+// (README "Swapping and failover").
 template <typename T, typename = void> struct CarriesStrength : std::false_type {};
 template <typename T>
 struct CarriesStrength<T, std::void_t<decltype(std::declval<T&>().ownership_strength(uint32_t{}))>> : std::true_type {};
@@ -92,7 +92,8 @@ class Writer : public fdds::DataWriterListener {
     h.seq(++seq_);
     h.stamp_ns(monotonic_ns());
     h.sim_time(sim_time);
-    if constexpr (CarriesStrength<T>::value) sample.ownership_strength(strength_.load(std::memory_order_relaxed));
+    if constexpr (CarriesStrength<T>::value)  // exclusive topics only (control/select carries a requested strength)
+      if (exclusive_) sample.ownership_strength(strength_.load(std::memory_order_relaxed));
     return writer_->write(&sample);
   }
   uint64_t offered_deadline_missed() const { return offered_missed_.load(std::memory_order_relaxed); }
@@ -122,6 +123,7 @@ class Writer : public fdds::DataWriterListener {
   const char* topic_name_ = "";
   uint64_t seq_ = 0;
   std::atomic<uint32_t> strength_{0};
+  bool exclusive_ = false;
   std::atomic<uint64_t> offered_missed_{0};
   std::atomic<int> matched_{0};
 };
@@ -372,6 +374,7 @@ std::unique_ptr<Writer<T>> Runtime::make_writer(const TopicSpec& spec, EndpointO
   if (!w->writer_) throw RuntimeError(std::string("cannot create writer on '") + spec.name + "' with profile '" + spec.writer_profile + "'");
   w->topic_name_ = spec.name;
   w->strength_.store(qos.ownership_strength().value, std::memory_order_relaxed);
+  w->exclusive_ = spec.exclusive;
   return w;
 }
 
