@@ -4,8 +4,8 @@
 // handed a standby pair over and back. Here the owner keeps the topic until
 // it has been silent for longer than the hand-over time *beyond what the
 // machine itself stalled* (the probe's log) and beyond what the challenger
-// was silent too, or until a stronger writer speaks. Pure: the caller passes arrival times and the machine's stalled
-// time; no clock, no DDS.
+// was silent too, or until a stronger writer speaks. Pure: the caller passes
+// arrival times and the machine's stalled time; no clock, no DDS.
 #pragma once
 #include <algorithm>
 #include <array>
@@ -20,6 +20,14 @@ namespace quad {
 // (a momentary hand-over); still under the 10 ms failover target.
 inline constexpr int64_t kActuatorCmdHandoverNs = 5'000'000;
 inline constexpr int64_t kAttitudeSetpointHandoverNs = 10'000'000;  // its deadline
+
+// A writer's id for the arbiter: FNV-1a over its identity bytes (the DDS
+// writer GUID live, the instance name in a recording).
+inline uint64_t writer_key(const uint8_t* bytes, size_t size) {
+  uint64_t h = 1469598103934665603ULL;
+  for (size_t i = 0; i < size; ++i) h = (h ^ bytes[i]) * 1099511628211ULL;
+  return h;
+}
 
 class OwnerArbiter {
  public:

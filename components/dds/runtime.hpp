@@ -61,11 +61,11 @@ template <typename T, typename = void> struct CarriesStrength : std::false_type 
 template <typename T>
 struct CarriesStrength<T, std::void_t<decltype(std::declval<T&>().ownership_strength(uint32_t{}))>> : std::true_type {};
 
-// A stable 64-bit id of the writer of a sample (FNV-1a of its instance handle, the writer's GUID).
+// A stable 64-bit id of the writer of a sample (its instance handle is the writer's GUID).
 inline uint64_t writer_id(const fdds::InstanceHandle_t& handle) {
-  uint64_t h = 1469598103934665603ULL;
-  for (size_t i = 0; i < 16; ++i) h = (h ^ static_cast<uint8_t>(handle.value[i])) * 1099511628211ULL;
-  return h;
+  uint8_t guid[16];
+  for (size_t i = 0; i < 16; ++i) guid[i] = static_cast<uint8_t>(handle.value[i]);
+  return writer_key(guid, sizeof guid);
 }
 
 // Options an endpoint may need beyond its XML profile (failover, section 5).

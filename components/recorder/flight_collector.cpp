@@ -1,5 +1,7 @@
 #include "flight_collector.hpp"
 
+#include <cstring>
+
 namespace quad::recorder {
 
 void FlightCollector::configure(const Profile& p) {
@@ -18,10 +20,8 @@ void FlightCollector::on(const ::quad::Reference& r) {
 }
 
 namespace {
-uint64_t instance_id(const char* name) {  // FNV-1a: the writer's identity in a recording is its instance name
-  uint64_t h = 1469598103934665603ULL;
-  for (; *name; ++name) h = (h ^ static_cast<uint8_t>(*name)) * 1099511628211ULL;
-  return h;
+uint64_t instance_id(const char* name) {  // a writer's identity in a recording is its instance name
+  return writer_key(reinterpret_cast<const uint8_t*>(name), std::strlen(name));
 }
 int64_t no_probe(int64_t, int64_t) { return 0; }
 }  // namespace
