@@ -19,6 +19,7 @@ find_package(spdlog REQUIRED)
 find_package(fastcdr REQUIRED)
 find_package(fastrtps 2.9 REQUIRED)
 find_package(Catch2 2 REQUIRED)
+find_package(OpenSSL REQUIRED)  # DDS-Security pre-flight checks (components/dds/security.cpp)
 find_program(FASTDDSGEN fastddsgen REQUIRED)
 
 # ---- IDL: generated at build time, in the build tree only -------------------
@@ -105,10 +106,11 @@ catch_discover_tests(scenario_tests TEST_PREFIX "scenario: ")
 # ---- DDS runtime layer and the distributed nodes --------------------------------
 add_library(quad_dds STATIC
   components/dds/runtime.cpp
+  components/dds/security.cpp
   components/dds/periodic_loop.cpp
   components/dds/node.cpp
   components/dds/stall_log.cpp)
-target_link_libraries(quad_dds PUBLIC quad_idl quad_common spdlog::spdlog fastrtps fastcdr pthread)
+target_link_libraries(quad_dds PUBLIC quad_idl quad_common spdlog::spdlog fastrtps fastcdr pthread PRIVATE OpenSSL::Crypto)
 target_compile_definitions(quad_dds PUBLIC QUAD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 add_executable(quad-plant components/plant/plant_node.cpp)

@@ -25,4 +25,6 @@ for e in lines:
         print(f"{e['component']:<12} {e['event']:<8} {e['detail']}")
 PY
 fi
-exec "${BUILD_DIR:-$root/build}/quadctl" status --domain "$(cat "$run/domain")"
+secure=()
+[ -f "$run/security_dir" ] && secure=(--security-dir "$(cat "$run/security_dir")")
+exec "${BUILD_DIR:-$root/build}/quadctl" status --domain "$(cat "$run/domain")" "${secure[@]}"

@@ -3,6 +3,9 @@
 #   deploy/up.sh [--profile FILE] [--out RUN_DIR] [--domain N] [--standby]
 #                [--scenario NAME] [--controller LAW] [--duration S] [--set key=value]...
 #                [--restart always|on-failure|never]   (every component's supervisor.policy)
+#                [--secure [--security-dir DIR]]   DDS-Security (README "Security"); the profile
+#                key runtime.security.enabled does the same. Certificates: deploy/security/make_certs.sh,
+#                made on first use into DIR (default $QUAD_SECURITY_DIR or runs/security).
 # Logs go to RUN_DIR/logs/, pid files to RUN_DIR/pids/; runs/current points at
 # the newest run folder (deploy/status.sh and deploy/down.sh default to it).
 set -euo pipefail
@@ -10,19 +13,21 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$root/deploy/lib.sh"
 bin="${BUILD_DIR:-$root/build}"
 profile="$root/deploy/profiles/default.yaml"
-out="" domain="${QUAD_DOMAIN_ID:-}" standby=0 sets=()
+out="" domain="${QUAD_DOMAIN_ID:-}" standby=0 sets=() secure=0 security_dir="${QUAD_SECURITY_DIR:-$root/runs/security}"
 while [ $# -gt 0 ]; do
   case "$1" in
     --profile) profile="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
     --domain) domain="$2"; shift 2 ;;
     --standby) standby=1; shift ;;
+    --secure) secure=1; shift ;;
+    --security-dir) secure=1; security_dir="$2"; shift 2 ;;
     --scenario) sets+=(--set "scenario.name=$2"); shift 2 ;;
     --controller) sets+=(--set "controller.attitude=$2" --set "controller.position=$2"); shift 2 ;;
     --duration) sets+=(--set "scenario.duration_s=$2"); shift 2 ;;
     --set) sets+=(--set "$2"); shift 2 ;;
     --restart) for c in plant sensors observer trajectory position attitude recorder probe; do sets+=(--set "supervisor.policy.$c=$2"); done; shift 2 ;;
-    -h|--help) sed -n '2,7p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,10p' "$0"; exit 0 ;;
     *) echo "up.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
 done
@@ -35,6 +40,17 @@ out="${out:-$root/runs/$(date +%Y%m%d-%H%M%S)}"
 mkdir -p "$out/logs" "$out/pids"
 # Validate the profile once, with a clear message, before starting anything.
 "$bin/quadsim" --profile "$profile" "${sets[@]}" --dump-profile > "$out/profile.yaml" 2>"$out/logs/validate.log" || { cat "$out/logs/validate.log" >&2; exit 2; }
+# runtime.security.enabled in the profile means --secure.
+[ "$(awk '/^  security:/ {s = 1; next} s && /^    enabled:/ {print $2; exit} s && !/^    / {exit}' "$out/profile.yaml")" = true ] && secure=1
+if [ "$secure" = 1 ]; then
+  # Certificates for every identity of deploy/security/access.table, made on
+  # first use (outside git); each component checks its own files at start-up.
+  "$root/deploy/security/make_certs.sh" --dir "$security_dir" >"$out/logs/make_certs.log" 2>&1 || { cat "$out/logs/make_certs.log" >&2; exit 2; }
+  security_dir="$(cd "$security_dir" && pwd)"
+  sets+=(--set runtime.security.enabled=true --set "runtime.security.dir=$security_dir" --set "runtime.security.log_dir=$out/logs")
+  "$bin/quadsim" --profile "$profile" "${sets[@]}" --dump-profile > "$out/profile.yaml" 2>"$out/logs/validate.log" || { cat "$out/logs/validate.log" >&2; exit 2; }
+  echo "$security_dir" > "$out/security_dir"  # quadctl and deploy/status.sh use it: quadctl --security-dir "$(cat RUN/security_dir)"
+fi
 echo "$domain" > "$out/domain"
 common=(--profile "$out/profile.yaml" --domain "$domain" --realtime)
 mkdir -p "$out/cmd" "$out/supervisors"
@@ -85,4 +101,4 @@ for f in "$out"/supervisors/*.pid; do
     exit 1
   fi
 done
-echo "up: $(ls "$out"/pids | wc -l) components on domain $domain, run folder $out"
+echo "up: $(ls "$out"/pids | wc -l) components on domain $domain$([ "$secure" = 1 ] && echo ", DDS-Security ($security_dir)"), run folder $out"

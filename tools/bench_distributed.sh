@@ -17,10 +17,13 @@
 # stack CPU, penalty; misses by our gap check, split software/machine by the
 # probe; loop p99 over the probe's p99); --hog runs a SCHED_OTHER busy
 # loop on every CPU for each whole flight; --set k=v goes to every process.
+# --secure flies every mode twice, plain then with DDS-Security (mode
+# "M+secure", README "Security"), certificates made for the run with
+# --protection mixed|encrypt|sign (default mixed).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$root/deploy/lib.sh"
-seconds=60 json="bench_distributed.json" modes="pinned timer unpinned" extra=() repeats=1 hog=0
+seconds=60 json="bench_distributed.json" modes="pinned timer unpinned" extra=() repeats=1 hog=0 secure=0 protection=mixed
 while [ $# -gt 0 ]; do
   case "$1" in
     --seconds) seconds="$2"; shift 2 ;;
@@ -29,7 +32,9 @@ while [ $# -gt 0 ]; do
     --set) extra+=(--set "$2"); shift 2 ;;
     --repeats) repeats="$2"; shift 2 ;;
     --hog) hog=1; shift ;;
-    -h|--help) sed -n '2,19p' "$0"; exit 0 ;;
+    --secure) secure=1; shift ;;
+    --protection) protection="$2"; shift 2 ;;
+    -h|--help) sed -n '2,22p' "$0"; exit 0 ;;
     *) echo "bench_distributed.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
 done
@@ -43,6 +48,10 @@ stop_hogs() { for h in "${hogs[@]}"; do kill "$h" 2>/dev/null || true; done; hog
 trap 'stop_hogs; for d in "$work"/*/; do "$root/deploy/down.sh" "$d" >/dev/null 2>&1 || true; done' EXIT
 runs=()
 profile="$root/deploy/profiles/default.yaml"
+if [ "$secure" = 1 ]; then
+  "$root/deploy/security/make_certs.sh" --dir "$work/security" --protection "$protection" >/dev/null
+  modes="$(for m in $modes; do printf '%s %s+secure ' "$m" "$m"; done)"
+fi
 # Sum of on-CPU ns of every thread of every process of a run folder.
 cpu_ns() {
   local total=0 f t v
@@ -62,7 +71,9 @@ for mode in $modes; do
   if [ "$hog" = 1 ]; then
     for cpu in $(seq 0 $(( $(nproc) - 1 ))); do taskset -c "$cpu" bash -c 'while :; do :; done' & hogs+=($!); done
   fi
-  case "$mode" in
+  secure_args=()
+  [ "${mode%+secure}" != "$mode" ] && secure_args=(--security-dir "$work/security")
+  case "${mode%+secure}" in
     pinned) sets=(--set runtime.trigger=input --set runtime.cpus=last) ;;
     timer) sets=(--set runtime.trigger=timer --set runtime.cpus=last) ;;
     unpinned) sets=(--set runtime.trigger=input --set runtime.cpus=none --set placement.position=none
@@ -71,7 +82,7 @@ for mode in $modes; do
                   --set placement.trajectory=last --set placement.recorder=last) ;;
     *) echo "bench_distributed.sh: unknown mode '$mode' (pinned, timer, unpinned)" >&2; exit 2 ;;
   esac
-  "$root/deploy/up.sh" --profile "$profile" --out "$out" --duration "$seconds" "${sets[@]}" "${extra[@]}" \
+  "$root/deploy/up.sh" --profile "$profile" --out "$out" --duration "$seconds" "${sets[@]}" "${extra[@]}" "${secure_args[@]}" \
       --set "scenario.window_s=[10,$seconds]" >/dev/null
   started=$(date +%s)
   sleep 10  # start-up and take-off
@@ -98,7 +109,7 @@ for mode in $modes; do
   # Of those, the holds the probe shows inside a machine stall longer than the command timeout.
   grep -a "event: t=.* failsafe hold (machine stall" "$out/logs/plant.log" | sed -n 's/.*event: t=\([0-9.]*\) .*/\1/p' |
       awk -v end="$seconds" '$1 <= end { n++ } END { print n + 0 }' > "$out/failsafe_machine.txt" || true
-  "$bin/quadsim" --profile "$profile" --duration "$seconds" --set "scenario.window_s=[10,$seconds]" --set "runtime.trigger=$([ "$mode" = timer ] && echo timer || echo input)" \
+  "$bin/quadsim" --profile "$profile" --duration "$seconds" --set "scenario.window_s=[10,$seconds]" --set "runtime.trigger=$([ "${mode%+secure}" = timer ] && echo timer || echo input)" \
       --out "$out/inprocess" >/dev/null || true
  done
 done

@@ -3,9 +3,10 @@
 //   quadctl swap attitude|position LAW [--form F] [--set gain=value]... [--instance NAME]
 //   quadctl set attitude|position gain=value...   (gains only)
 //   quadctl promote INSTANCE [--strength N]   make a controller instance the owner
-//   quadctl inject nan|range [--strength N] [--seconds S]   fault injection: bad actuator_cmd
-//                                             from a stronger writer (the plant must reject it)
-// Common: --domain N (or $QUAD_DOMAIN_ID), --qos FILE.
+//   quadctl inject nan|range|zero [--strength N] [--seconds S]   fault injection: a stronger
+//                                             actuator_cmd writer (nan, range: the plant must reject
+//                                             them; zero: valid and fatal, what security must stop)
+// Common: --domain N (or $QUAD_DOMAIN_ID), --qos FILE, --secure [--security-dir DIR] [--identity NAME].
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -27,10 +28,13 @@ const char* kUsage =
     "       quadctl swap attitude|position LAW [--form paper|practical] [--set gain=value]... [--instance NAME]\n"
     "       quadctl set attitude|position gain=value... [--instance NAME]\n"
     "       quadctl promote INSTANCE [--strength N] [--controller attitude|position]\n"
-    "       quadctl inject nan|range [--strength N (default 1000)] [--seconds S (default 2)]\n"
-    "         fault injection: publishes actuator_cmd at 1 kHz with non-finite (nan) or out-of-range\n"
-    "         (range: 10000 rad/s) rotor speeds, as instance 'inject', stronger than the controllers\n"
+    "       quadctl inject nan|range|zero [--strength N (default 1000)] [--seconds S (default 2)]\n"
+    "         fault injection: publishes actuator_cmd at 1 kHz with non-finite (nan), out-of-range\n"
+    "         (range: 10000 rad/s) or zero rotor speeds, as instance 'inject', stronger than the\n"
+    "         controllers, and counts the true_state samples it can read meanwhile\n"
     "options: --domain N (default $QUAD_DOMAIN_ID or 0), --qos FILE, --timeout S (default 3)\n"
+    "         --secure: DDS-Security with the identity --identity NAME (default quadctl) from\n"
+    "         --security-dir DIR (default $QUAD_SECURITY_DIR or runs/security; deploy/security/make_certs.sh)\n"
     "exit codes: 0 ok, 1 rejected or no answer, 2 bad arguments\n";
 
 [[noreturn]] void usage_error(const std::string& m) {
@@ -155,19 +159,29 @@ bool parse_assignment(const std::string& a, Parameter* p) {
 // Fault injection: a second, stronger writer of actuator_cmd with bad rotor
 // speeds. Stronger than the controllers, so the readers apply only it: every
 // sample must be rejected and the failsafe must run (README "Failsafe").
+// It also reads true_state meanwhile: what an eavesdropper gets (security tests).
 int inject(Runtime& rt, const std::string& kind, long strength, double seconds) {
+  std::unique_ptr<Reader<TrueState>> spy;
+  try {
+    spy = rt.make_reader<TrueState>(topics::kTrueState);
+  } catch (const RuntimeError& e) {
+    std::printf("quadctl: inject: %s\n", e.what());
+  }
+  auto received = [&] { return spy ? static_cast<unsigned long long>(spy->received()) : 0ULL; };
   auto writer = rt.make_writer<ActuatorCmd>(topics::kActuatorCmd, {static_cast<int>(strength)});
   const int64_t match_end = monotonic_ns() + 5'000'000'000LL;
   while (writer->matched() == 0 && monotonic_ns() < match_end) sleep_s(0.01);
   if (writer->matched() == 0) {
-    std::printf("quadctl: inject: no reader of %s within 5 s\n", topics::kActuatorCmd.name);
+    std::printf("quadctl: inject: no reader of %s within 5 s; received %llu true_state samples\n",
+                topics::kActuatorCmd.name, received());
     rt.destroy(writer);
+    if (spy) rt.destroy(spy);
     return 1;
   }
   ActuatorCmd cmd;
   cmd.instance("inject");
   cmd.law(kind);
-  const double w = kind == "nan" ? std::nan("") : 1e4;
+  const double w = kind == "nan" ? std::nan("") : kind == "zero" ? 0.0 : 1e4;
   for (int i = 0; i < 4; ++i) cmd.rotor_speed()[i] = w;
   const int64_t start = monotonic_ns(), end = start + static_cast<int64_t>(seconds * 1e9);
   int64_t next = start;
@@ -179,9 +193,11 @@ int inject(Runtime& rt, const std::string& kind, long strength, double seconds) 
     const timespec ts = to_timespec(next);
     clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
   }
-  std::printf("quadctl: injected %llu %s actuator_cmd samples at strength %ld over %.1f s\n",
-              static_cast<unsigned long long>(sent), kind.c_str(), strength, seconds);
+  std::printf("quadctl: injected %llu %s actuator_cmd samples at strength %ld over %.1f s to %d readers; "
+              "received %llu true_state samples\n",
+              static_cast<unsigned long long>(sent), kind.c_str(), strength, seconds, writer->matched(), received());
   rt.destroy(writer);
+  if (spy) rt.destroy(spy);
   return 0;
 }
 
@@ -196,6 +212,8 @@ int main(int argc, char** argv) {
   double seconds = 2.5, timeout = 3.0;
   bool json = false;
   std::string qos, form, instance, controller = "attitude";
+  SecurityConfig security;
+  security.identity = "quadctl";
   long strength = 100;
   bool strength_given = false;
   ControlSelect req;
@@ -204,6 +222,9 @@ int main(int argc, char** argv) {
     auto next = [&]() -> std::string { if (i + 1 >= argc) usage_error(a + " needs a value"); return argv[++i]; };
     if (a == "--domain") { const std::string v = next(); char* e; domain = (int)std::strtol(v.c_str(), &e, 10); if (*e || domain < 0 || domain > 232) usage_error("--domain expects [0, 232]"); }
     else if (a == "--qos") qos = next();
+    else if (a == "--secure") security.enabled = true;
+    else if (a == "--security-dir") { security.enabled = true; security.dir = next(); }
+    else if (a == "--identity") { security.enabled = true; security.identity = next(); }
     else if (a == "--seconds") seconds = std::atof(next().c_str());
     else if (a == "--timeout") timeout = std::atof(next().c_str());
     else if (a == "--json") json = true;
@@ -221,6 +242,7 @@ int main(int argc, char** argv) {
     rc.domain_id = domain >= 0 ? domain : domain_id_from_env(0);
     rc.participant_name = "quadctl";
     rc.participant_profile = "quad_participant_tool";  // long lease, UDP only (deploy/qos/quad_qos.xml)
+    rc.security = security;
     if (cmd == "status") {
       if (!pos.empty()) usage_error("status takes no arguments");
       Runtime rt(rc);
@@ -251,7 +273,7 @@ int main(int argc, char** argv) {
       return send(rt, req, timeout);
     }
     if (cmd == "inject") {
-      if (pos.size() != 1 || (pos[0] != "nan" && pos[0] != "range")) usage_error("inject: nan or range?");
+      if (pos.size() != 1 || (pos[0] != "nan" && pos[0] != "range" && pos[0] != "zero")) usage_error("inject: nan, range or zero?");
       if (!(seconds > 0.0)) usage_error("--seconds must be > 0");
       // A steady 1 kHz writer, as a real rogue one would be: SCHED_FIFO where
       // permitted, set before the participant so its threads inherit it. A

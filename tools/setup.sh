@@ -8,7 +8,7 @@ PACKAGES=(
   build-essential cmake ninja-build ccache pkg-config
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
   libeigen3-dev libspdlog-dev libfmt-dev catch2 libyaml-cpp-dev
-  libzstd-dev liblz4-dev
+  libzstd-dev liblz4-dev libssl-dev openssl
   python3 python3-matplotlib python3-numpy
   iproute2 procps
 )

@@ -301,6 +301,10 @@ const Registry& registry() {
     add_string(r, "supervisor.rejoin", [](P& p) -> std::string& { return p.supervisor.rejoin; }, {"standby", "active"});
     add_string(r, "runtime.instance", [](P& p) -> std::string& { return p.runtime.instance; }, {});
     add_int(r, "runtime.ownership_strength", [](P& p) -> int& { return p.runtime.ownership_strength; }, 0, 1000000, "-");
+    add_bool(r, "runtime.security.enabled", [](P& p) -> bool& { return p.runtime.security_enabled; });
+    add_string(r, "runtime.security.dir", [](P& p) -> std::string& { return p.runtime.security_dir; }, {});
+    add_string(r, "runtime.security.identity", [](P& p) -> std::string& { return p.runtime.security_identity; }, {});
+    add_string(r, "runtime.security.log_dir", [](P& p) -> std::string& { return p.runtime.security_log_dir; }, {});
     r["seed"] = KeyBinding{"-", "[0, 2^32)",
                            [](P& p, const YAML::Node& n, const std::string& k) {
                              const double v = as_double(n, k);

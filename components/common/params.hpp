@@ -194,6 +194,12 @@ struct RuntimeParams {
   std::string trigger = "input";      // input | timer: how the 1 kHz chain after the plant is paced
   std::string instance;               // controller instance name
   int ownership_strength = 10;
+  // DDS-Security (README "Security", runtime.security.*): certificates and
+  // permissions made by deploy/security/make_certs.sh.
+  bool security_enabled = false;
+  std::string security_dir;           // "": $QUAD_SECURITY_DIR, else runs/security of the source tree
+  std::string security_identity;      // "": the instance name (a row of deploy/security/access.table)
+  std::string security_log_dir;       // Fast DDS's security log files; "": none
 };
 
 // The deploy supervisor (tools/supervise.cpp, README "Supervisor"): how

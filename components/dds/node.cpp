@@ -152,6 +152,7 @@ Node::Node(const char* component, const NodeOptions& options)
   rc.participant_profile = options.profile.runtime.participant_profile;
   rc.domain_id = options.profile.runtime.domain_id;
   rc.participant_name = instance_;
+  rc.security = security_config();
   // Thread roles (README "Scheduling"): this thread takes the DDS priority
   // before the participant exists, so every thread Fast DDS starts (event,
   // UDP receive) inherits it; start() gives the loop (this thread) and
@@ -171,6 +172,16 @@ Node::Node(const char* component, const NodeOptions& options)
                     (colon == std::string::npos ? std::string("?") : r.substr(colon + 1)) + ")";
     spdlog::warn("{}", restart_note_);
   }
+}
+
+SecurityConfig Node::security_config() const {
+  const RuntimeParams& rp = options_.profile.runtime;
+  SecurityConfig sc;
+  sc.enabled = rp.security_enabled;
+  sc.dir = rp.security_dir;
+  sc.identity = rp.security_identity.empty() ? instance_ : rp.security_identity;
+  sc.log_dir = rp.security_log_dir;
+  return sc;
 }
 
 Node::~Node() {

@@ -73,6 +73,8 @@ class Node {
 
   Runtime& runtime() { return *runtime_; }
   const Profile& profile() const { return options_.profile; }
+  // runtime.security.* of the profile, identity defaulting to the instance name.
+  SecurityConfig security_config() const;
   const NodeOptions& options() const { return options_; }
   const std::string& instance() const { return instance_; }
   EventLog& events() { return events_; }

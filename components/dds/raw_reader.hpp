@@ -68,9 +68,10 @@ class RawReader : public fdds::DataReaderListener {
  public:
   struct Entry { RawSample sample; int64_t receive_ns = 0; int64_t source_ns = 0; uint64_t writer = 0; };
 
-  RawReader(fdds::DomainParticipant* participant, fdds::Subscriber* subscriber, const std::string& topic,
-            const std::string& type_name, uint32_t max_size, const fdds::DataReaderQos& qos, size_t capacity)
-      : subscriber_(subscriber), topic_name_(topic), ring_(capacity) {
+  RawReader(Runtime& rt, const std::string& topic, const std::string& type_name, uint32_t max_size,
+            const fdds::DataReaderQos& qos, size_t capacity)
+      : subscriber_(rt.subscriber()), topic_name_(topic), ring_(capacity) {
+    fdds::DomainParticipant* participant = rt.participant();
     for (auto& e : ring_) e.sample.bytes.resize(max_size);
     incoming_.bytes.resize(max_size);
     scratch_.sample.bytes.resize(max_size);
@@ -80,8 +81,8 @@ class RawReader : public fdds::DataReaderListener {
     if (!t) throw RuntimeError("recorder: cannot create topic '" + topic + "'");
     topic_ = t;
     participant_ = participant;
-    reader_ = subscriber->create_datareader(t, qos, this, fdds::StatusMask::data_available());
-    if (!reader_) throw RuntimeError("recorder: cannot create a reader on '" + topic + "'");
+    reader_ = subscriber_->create_datareader(t, qos, this, fdds::StatusMask::data_available());
+    if (!reader_) throw RuntimeError("recorder: " + rt.endpoint_error(topic.c_str(), false, "raw"));
   }
   ~RawReader() override {
     if (reader_) { reader_->set_listener(nullptr); subscriber_->delete_datareader(reader_); }

@@ -56,8 +56,23 @@ Runtime::Runtime(const RuntimeConfig& config) : qos_file_(config.qos_file.empty(
   if (factory->get_participant_qos_from_profile(config.participant_profile, pqos) != RC::RETCODE_OK)
     throw RuntimeError("participant profile '" + config.participant_profile + "' not found in '" + qos_file_ + "'");
   pqos.name(config.participant_name);
+  if (config.security.enabled) {
+    // Checked here first: Fast DDS would only return no participant.
+    security_ = config.security;
+    grant_ = check_security(security_);
+    watch_security_log();
+    add_security_properties(security_, config.participant_name, pqos.properties());
+    secure_ = true;
+  }
   participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(domain_id_), pqos);
-  if (!participant_) throw RuntimeError("cannot create a participant on domain " + std::to_string(domain_id_));
+  if (!participant_) {
+    std::string why = "cannot create a participant on domain " + std::to_string(domain_id_);
+    if (secure_) {
+      const std::string sec = last_security_error();
+      why += " with DDS-Security identity '" + security_.identity + "'" + (sec.empty() ? "" : ": " + sec);
+    }
+    throw RuntimeError(why);
+  }
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   if (!publisher_ || !subscriber_) throw RuntimeError("cannot create publisher/subscriber");
@@ -80,6 +95,21 @@ fdds::Topic* Runtime::topic_for(const char* name, fdds::TypeSupport type) {
   if (!t) throw RuntimeError(std::string("cannot create topic '") + name + "'");
   topics_[name] = t;
   return t;
+}
+
+std::string Runtime::endpoint_error(const char* topic, bool publish, const char* profile) const {
+  const char* verb = publish ? "publish" : "subscribe to";
+  if (secure_) {
+    const bool granted = publish ? grant_.may_publish(topic) : grant_.may_subscribe(topic);
+    const std::string permissions = security_files(security_).permissions;
+    if (!granted)
+      return "DDS-Security: identity '" + security_.identity + "' may not " + verb + " '" + topic + "' (permissions '" +
+             permissions + "'; deploy/security/access.table grants it)";
+    const std::string sec = last_security_error();
+    return std::string("cannot ") + verb + " '" + topic + "' with profile '" + profile + "' as DDS-Security identity '" +
+           security_.identity + "'" + (sec.empty() ? "" : ": " + sec);
+  }
+  return std::string("cannot ") + verb + " '" + topic + "' with profile '" + profile + "'";
 }
 
 fdds::DataWriterQos Runtime::writer_qos(const char* profile) const {

@@ -30,6 +30,7 @@
 #include "../common/histogram.hpp"
 #include "../common/owner_arbiter.hpp"
 #include "clock.hpp"
+#include "security.hpp"
 #include "stall_log.hpp"
 #include "topics.hpp"
 
@@ -47,6 +48,7 @@ struct RuntimeConfig {
   std::string participant_profile = "quad_participant";
   int domain_id = 0;                                   // QUAD_DOMAIN_ID overrides when domain_from_env
   std::string participant_name = "quad";
+  SecurityConfig security;                             // DDS-Security (README "Security")
 };
 
 // Default XML path: $QUAD_QOS_FILE, else deploy/qos/quad_qos.xml of the source tree.
@@ -350,12 +352,20 @@ class Runtime {
   fdds::DataReaderQos reader_qos(const char* profile) const;
   int domain_id() const { return domain_id_; }
   const std::string& qos_file() const { return qos_file_; }
+  bool secure() const { return secure_; }
+
+  // Why an endpoint could not be created: with DDS-Security, a topic the
+  // identity's permissions do not grant (the usual cause) is named as such.
+  std::string endpoint_error(const char* topic, bool publish, const char* profile) const;
 
  private:
   fdds::Topic* topic_for(const char* name, fdds::TypeSupport type);
 
   std::string qos_file_;
   int domain_id_ = 0;
+  bool secure_ = false;
+  SecurityConfig security_;
+  SecurityGrant grant_;
   fdds::DomainParticipant* participant_ = nullptr;
   fdds::Publisher* publisher_ = nullptr;
   fdds::Subscriber* subscriber_ = nullptr;
@@ -371,7 +381,7 @@ std::unique_ptr<Writer<T>> Runtime::make_writer(const TopicSpec& spec, EndpointO
   fdds::Topic* topic = topic_for(spec.name, fdds::TypeSupport(new typename TypeSupportOf<T>::type()));
   w->publisher_ = publisher_;
   w->writer_ = publisher_->create_datawriter(topic, qos, w.get(), fdds::StatusMask::all());
-  if (!w->writer_) throw RuntimeError(std::string("cannot create writer on '") + spec.name + "' with profile '" + spec.writer_profile + "'");
+  if (!w->writer_) throw RuntimeError(endpoint_error(spec.name, true, spec.writer_profile));
   w->topic_name_ = spec.name;
   w->strength_.store(qos.ownership_strength().value, std::memory_order_relaxed);
   w->exclusive_ = spec.exclusive;
@@ -391,7 +401,7 @@ std::unique_ptr<Reader<T>> Runtime::make_reader(const TopicSpec& spec) {
     throw RuntimeError(std::string("'") + spec.name + "' is exclusive but its type carries no ownership_strength or it has no hand-over time");
   r->subscriber_ = subscriber_;
   r->reader_ = subscriber_->create_datareader(topic, qos, r.get(), fdds::StatusMask::all());
-  if (!r->reader_) throw RuntimeError(std::string("cannot create reader on '") + spec.name + "' with profile '" + spec.reader_profile + "'");
+  if (!r->reader_) throw RuntimeError(endpoint_error(spec.name, false, spec.reader_profile));
   return r;
 }
 

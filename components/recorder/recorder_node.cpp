@@ -103,6 +103,7 @@ int main(int argc, char** argv) {
     raw_config.participant_profile = p.runtime.participant_profile;
     raw_config.domain_id = p.runtime.domain_id;
     raw_config.participant_name = "recorder_raw";
+    raw_config.security = node.security_config();  // the recorder's identity for both participants
     auto raw_rt = std::make_unique<Runtime>(raw_config);
     const std::vector<RecordedTopic> topics_all = all_topics();
     std::vector<std::unique_ptr<RawReader>> raw_readers;
@@ -131,7 +132,7 @@ int main(int argc, char** argv) {
         if (!schema_ids.count(t.type_name)) schema_ids[t.type_name] = writer.add_schema(t.type_name, "omgidl", kIdlText);
         counts[i].channel = writer.add_channel(schema_ids[t.type_name], t.spec->name, "cdr", {{"qos_profile", t.spec->reader_profile}});
       }
-      raw_readers.push_back(std::make_unique<RawReader>(raw_rt->participant(), raw_rt->subscriber(), t.spec->name, t.type_name,
+      raw_readers.push_back(std::make_unique<RawReader>(*raw_rt, t.spec->name, t.type_name,
                                                         t.max_size, raw_rt->reader_qos(t.spec->reader_profile), 8192));
     }
     if (mcap) spdlog::info("recording {} topics to {}/recording.mcap", wanted.size(), out_dir);
