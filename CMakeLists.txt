@@ -143,7 +143,8 @@ target_link_libraries(dds_tests PRIVATE quad_dds quad_catch_main)
 catch_discover_tests(dds_tests TEST_PREFIX "dds: ")
 
 # ---- integration tests: the real processes ------------------------------------
-foreach(t hover_test failsafe_test figure8_test load_test stall_test swap_test failover_test promote_test report_test bad_input_test supervise_test attribution_test)
+foreach(t hover_test failsafe_test figure8_test load_test stall_test swap_test failover_test promote_test report_test bad_input_test supervise_test attribution_test
+        security_startup_test security_flight_test)
   add_test(NAME integration.${t} COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/${t}.sh)
   set_tests_properties(integration.${t} PROPERTIES TIMEOUT 180 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 endforeach()

@@ -13,7 +13,7 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$root/deploy/lib.sh"
 bin="${BUILD_DIR:-$root/build}"
 profile="$root/deploy/profiles/default.yaml"
-out="" domain="${QUAD_DOMAIN_ID:-}" standby=0 sets=() secure=0 security_dir="${QUAD_SECURITY_DIR:-$root/runs/security}"
+out="" domain="${QUAD_DOMAIN_ID:-}" standby=0 sets=() secure=0 security_dir="${QUAD_SECURITY_DIR:-$root/runs/security}" own_dir=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --profile) profile="$2"; shift 2 ;;
@@ -21,7 +21,7 @@ while [ $# -gt 0 ]; do
     --domain) domain="$2"; shift 2 ;;
     --standby) standby=1; shift ;;
     --secure) secure=1; shift ;;
-    --security-dir) secure=1; security_dir="$2"; shift 2 ;;
+    --security-dir) secure=1; security_dir="$2"; own_dir=1; shift 2 ;;
     --scenario) sets+=(--set "scenario.name=$2"); shift 2 ;;
     --controller) sets+=(--set "controller.attitude=$2" --set "controller.position=$2"); shift 2 ;;
     --duration) sets+=(--set "scenario.duration_s=$2"); shift 2 ;;
@@ -44,10 +44,19 @@ mkdir -p "$out/logs" "$out/pids"
 [ "$(awk '/^  security:/ {s = 1; next} s && /^    enabled:/ {print $2; exit} s && !/^    / {exit}' "$out/profile.yaml")" = true ] && secure=1
 if [ "$secure" = 1 ]; then
   # Certificates for every identity of deploy/security/access.table, made on
-  # first use (outside git); each component checks its own files at start-up.
-  "$root/deploy/security/make_certs.sh" --dir "$security_dir" >"$out/logs/make_certs.log" 2>&1 || { cat "$out/logs/make_certs.log" >&2; exit 2; }
+  # first use (outside git) and remade when the table changed or they near
+  # expiry; a folder given with --security-dir is used as made (its own table),
+  # and made only when empty. Each component checks its own files at start-up.
+  if [ "$own_dir" = 0 ] || [ ! -f "$security_dir/made_from" ]; then
+    "$root/deploy/security/make_certs.sh" --dir "$security_dir" >"$out/logs/make_certs.log" 2>&1 || { cat "$out/logs/make_certs.log" >&2; exit 2; }
+  fi
   security_dir="$(cd "$security_dir" && pwd)"
-  sets+=(--set runtime.security.enabled=true --set "runtime.security.dir=$security_dir" --set "runtime.security.log_dir=$out/logs")
+  # Security costs every process CPU (README "Security": +50-70 % of a core in
+  # all, data protection or not): the observer moves to CPU 0 so the 1 kHz
+  # chain's CPU keeps headroom (measured: e2e p99 0.95 ms against 2-2.7 ms
+  # with the observer on the chain's CPU). A --set placement.observer wins.
+  sets=(--set placement.observer=0 "${sets[@]}" --set runtime.security.enabled=true --set "runtime.security.dir=$security_dir"
+        --set "runtime.security.log_dir=$out/logs")
   "$bin/quadsim" --profile "$profile" "${sets[@]}" --dump-profile > "$out/profile.yaml" 2>"$out/logs/validate.log" || { cat "$out/logs/validate.log" >&2; exit 2; }
   echo "$security_dir" > "$out/security_dir"  # quadctl and deploy/status.sh use it: quadctl --security-dir "$(cat RUN/security_dir)"
 fi

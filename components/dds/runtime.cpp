@@ -104,7 +104,7 @@ std::string Runtime::endpoint_error(const char* topic, bool publish, const char*
     const std::string permissions = security_files(security_).permissions;
     if (!granted)
       return "DDS-Security: identity '" + security_.identity + "' may not " + verb + " '" + topic + "' (permissions '" +
-             permissions + "'; deploy/security/access.table grants it)";
+             permissions + "'; grants come from deploy/security/access.table)";
     const std::string sec = last_security_error();
     return std::string("cannot ") + verb + " '" + topic + "' with profile '" + profile + "' as DDS-Security identity '" +
            security_.identity + "'" + (sec.empty() ? "" : ": " + sec);

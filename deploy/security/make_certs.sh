@@ -2,7 +2,7 @@
 # DDS-Security artefacts for every identity of deploy/security/access.table
 # (README "Security"), made with openssl into a folder outside git:
 #   deploy/security/make_certs.sh [--dir DIR] [--table FILE] [--days N]
-#       [--protection mixed|encrypt|sign] [--org NAME] [--expired IDENTITY]... [--force]
+#       [--protection mixed|encrypt|sign|none] [--org NAME] [--expired IDENTITY]... [--force]
 #   DIR (default runs/security, or $QUAD_SECURITY_DIR) gets
 #     identity_ca.pem        the CA that signs identity certificates (PKI-DH)
 #     permissions_ca.pem     a separate CA that signs governance and permissions
@@ -36,7 +36,7 @@ done
 command -v openssl >/dev/null || { echo "make_certs.sh: openssl not found (apt-get install openssl)" >&2; exit 2; }
 [ -f "$table" ] || { echo "make_certs.sh: access table '$table' not found" >&2; exit 2; }
 [[ "$days" =~ ^[1-9][0-9]*$ ]] || { echo "make_certs.sh: --days '$days': expected a positive integer" >&2; exit 2; }
-case "$protection" in mixed|encrypt|sign) ;; *) echo "make_certs.sh: --protection '$protection': expected mixed, encrypt or sign" >&2; exit 2 ;; esac
+case "$protection" in mixed|encrypt|sign|none) ;; *) echo "make_certs.sh: --protection '$protection': expected mixed, encrypt, sign or none" >&2; exit 2 ;; esac
 [[ "$org" =~ ^[A-Za-z0-9._-]+$ ]] || { echo "make_certs.sh: --org '$org': letters, digits, . _ - only" >&2; exit 2; }
 
 # The table: identity, publishes, subscribes (comma lists, "-" for none).
@@ -132,10 +132,13 @@ iso() { date -u -d "$1" +%Y-%m-%dT%H:%M:%S; }
 #   mixed   (default) commands and setpoints ENCRYPT (AES-GCM), 1 kHz streams,
 #           reference and diagnostics SIGN (AES-GMAC: authenticated, not secret)
 #   encrypt every topic ENCRYPT;  sign  every topic SIGN
+#   none    no topic data protected (join, discovery, liveliness and the
+#           permissions still enforced): for measuring the per-sample cost
 # README "Security" has the measured cost of each.
 command_kind=ENCRYPT stream_kind=SIGN
 [ "$protection" = encrypt ] && stream_kind=ENCRYPT
 [ "$protection" = sign ] && command_kind=SIGN
+[ "$protection" = none ] && command_kind=NONE stream_kind=NONE
 topic_rule() {  # EXPRESSION KIND
   cat <<EOF
         <topic_rule>

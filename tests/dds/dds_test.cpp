@@ -1,10 +1,13 @@
 // The DDS runtime layer against a real Fast DDS: deadlines, the XML profile
 // being the one loaded, latency, the periodic loop, and bad input.
+#include <fnmatch.h>
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
 #include <cstdio>
+#include <algorithm>
 #include <fstream>
+#include <sstream>
 #include <thread>
 
 #include "dds/node.hpp"
@@ -296,4 +299,55 @@ TEST_CASE("stall log: a miss is machine only when a probe stall covers its exces
   CHECK(log.stalled_ns(1000 * ms, 1018 * ms) == 0);  // overwritten (the oldest kept, 1020 ms, credits from 1019)
   const int64_t last = 1000 + 2 * (quad::dds::StallLog::kRing + 9);
   CHECK(log.stalled_ns(last * ms, (last + 1) * ms) == 1 * ms);
+}
+
+TEST_CASE("security access table: every topic has a publisher and every named topic exists") {
+  // deploy/security/access.table is the one source of the permissions
+  // (make_certs.sh): a topic missing here would be denied to its writer at
+  // start-up; a misspelt one would grant nothing.
+  const std::vector<const TopicSpec*> all{&topics::kTrueState,        &topics::kImu,
+                                          &topics::kMeasuredState,    &topics::kDisturbanceEstimate,
+                                          &topics::kReference,        &topics::kAttitudeSetpoint,
+                                          &topics::kActuatorCmd,      &topics::kActuatorCmdDiag,
+                                          &topics::kAttitudeSetpointDiag, &topics::kControlSelect,
+                                          &topics::kControlStatus,    &topics::kHealth};
+  std::ifstream in(std::string(QUAD_SOURCE_DIR) + "/deploy/security/access.table");
+  REQUIRE(in.good());
+  SecurityGrant everyone;  // the union of every row
+  std::string line;
+  int rows = 0;
+  auto split = [](const std::string& list, std::vector<std::string>* out) {
+    if (list == "-") return;
+    size_t from = 0;
+    while (from <= list.size()) {
+      const size_t comma = list.find(',', from);
+      out->push_back(list.substr(from, comma == std::string::npos ? std::string::npos : comma - from));
+      if (comma == std::string::npos) break;
+      from = comma + 1;
+    }
+  };
+  while (std::getline(in, line)) {
+    line = line.substr(0, line.find('#'));
+    std::istringstream fields(line);
+    std::string identity, pub, sub;
+    if (!(fields >> identity)) continue;
+    REQUIRE((fields >> pub >> sub));
+    ++rows;
+    split(pub, &everyone.publish);
+    split(sub, &everyone.subscribe);
+  }
+  CHECK(rows >= 11);
+  for (const TopicSpec* t : all) {
+    INFO(t->name);
+    CHECK(everyone.may_publish(t->name));
+    CHECK(everyone.may_subscribe(t->name));
+  }
+  for (const auto& named : everyone.publish) {
+    INFO(named);
+    CHECK(std::any_of(all.begin(), all.end(), [&](const TopicSpec* t) { return fnmatch(named.c_str(), t->name, 0) == 0; }));
+  }
+  for (const auto& named : everyone.subscribe) {
+    INFO(named);
+    CHECK(std::any_of(all.begin(), all.end(), [&](const TopicSpec* t) { return fnmatch(named.c_str(), t->name, 0) == 0; }));
+  }
 }

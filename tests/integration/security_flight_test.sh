@@ -1,0 +1,79 @@
+#!/usr/bin/env bash
+# A DDS-Security flight (README "Security"): the whole stack with its own
+# certificates hovers at 5 m, quadctl with its identity swaps a law, and four
+# intruders each try to take the motors with zero rotor speeds at ownership
+# strength 1000 (the attack that dropped the plain stack's vehicle) while
+# reading true_state:
+#   - a participant without credentials,
+#   - one whose identity and permissions come from another CA,
+#   - one with a valid identity whose permissions grant only health,
+#   - one with a valid identity and a self-signed permissions document granting everything.
+# Each must match no reader of actuator_cmd, receive 0 true_state samples and
+# leave the vehicle at 5 m with no rejected command. A positive control then
+# shows the channel the intruders were denied: a permitted identity
+# (attitude_b) injecting NaN reaches the plant's reader, which rejects it.
+source "$(dirname "$0")/lib.sh"
+make_certs="$root/deploy/security/make_certs.sh"
+# This test's own table: the project's identities plus 'intruder', granted only health.
+cp "$root/deploy/security/access.table" "$run/access.table"
+echo "intruder  quad/health  quad/health" >> "$run/access.table"
+"$make_certs" --dir "$run/sec" --table "$run/access.table" >/dev/null
+printf 'intruder  quad/*  quad/*\n' > "$run/other.table"
+"$make_certs" --dir "$run/other" --table "$run/other.table" >/dev/null
+# Forged: our identity CA and the intruder's real certificate, but a permissions
+# CA of its own that signed a grant for everything.
+mkdir -p "$run/forged/intruder"
+cp "$run/sec/identity_ca.pem" "$run/forged/"
+cp "$run/other/permissions_ca.pem" "$run/other/governance.smime" "$run/forged/"
+cp "$run/sec/intruder/cert.pem" "$run/sec/intruder/key.pem" "$run/forged/intruder/"
+cp "$run/other/intruder/permissions.smime" "$run/forged/intruder/"
+
+"$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$run" --domain "$domain" --duration 75 \
+  --secure --security-dir "$run/sec"
+sleep 12
+ctl() { "$bin/quadctl" "$@" --domain "$domain"; }
+out=$(ctl swap attitude ntsmc --timeout 10 --security-dir "$run/sec") || fail "secure swap: $out"
+echo "$out"; grep -q "accepted" <<<"$out" || fail "secure swap not confirmed: $out"
+
+# z of the plant's status lines (one per second) logged since line $1.
+altitudes_since() { tail -n +"$1" "$run/logs/plant.log" | sed -n 's/.*\] sim [0-9.]* s, z \([-0-9.]*\) m.*/\1/p'; }
+intrude() {  # WHAT quadctl-options...
+  local what="$1" mark rc=0 out
+  shift
+  mark=$(wc -l < "$run/logs/plant.log")
+  out=$(ctl inject zero --seconds 2 "$@" 2>&1) || rc=$?
+  echo "$what: rc $rc: $out"
+  printf '%s\n' "$out" > "$run/intruder.out"
+  grep -q "injected" <<<"$out" && fail "$what: reached a reader of actuator_cmd: $out"
+  grep -qE "received [1-9]" <<<"$out" && fail "$what: read true_state: $out"
+  sleep 1
+  altitudes_since "$mark" | awk -v w="$what" '{ if ($1 < 4.9 || $1 > 5.1) { print "FAIL: " w ": altitude " $1 " m"; bad = 1 } } END { exit bad }' ||
+    fail "$what moved the vehicle"
+  for f in "$run"/pids/*.pid; do alive "$(cat "$f")" || fail "$(basename "$f" .pid) died after: $what"; done
+}
+intrude "no credentials"
+intrude "another CA" --security-dir "$run/other" --identity intruder
+intrude "valid identity, health only" --security-dir "$run/sec" --identity intruder
+grep -q "DDS-Security: identity 'intruder' may not publish 'quad/attitude/actuator_cmd'" "$run/intruder.out" ||
+  fail "the health-only intruder was not told why"
+intrude "self-signed permissions" --security-dir "$run/forged" --identity intruder
+
+# Positive control: a permitted writer reaches the plant (which rejects NaN).
+out=$(ctl inject nan --seconds 1 --security-dir "$run/sec" --identity attitude_b 2>&1) || fail "permitted injection: $out"
+echo "control (attitude_b): $out"
+grep -qE "injected [0-9]+ nan actuator_cmd samples at strength 1000 over 1.0 s to [1-9]" <<<"$out" ||
+  fail "the permitted writer matched no reader: the intruder checks above prove nothing"
+wait_flight_end 70
+for f in "$run"/pids/*.pid; do alive "$(cat "$f")" || fail "$(basename "$f" .pid) died"; done
+"$root/deploy/down.sh" "$run" >/dev/null
+python3 - "$run" <<'PY'
+import json, sys
+s = json.load(open(f"{sys.argv[1]}/summary.json"))
+ev = s.get("events", [])
+print("verdict", s["verdict"], "rmse", s["tracking"]["rmse_m"])
+rej = s["rejected"]["plant"]["quad/attitude/actuator_cmd"]
+print("plant rejected", rej)
+assert s["verdict"] == "ok", s["verdict"]
+assert rej > 0, "the positive control's NaN commands never reached the plant"
+assert any("accepted" in e and e.startswith("attitude") for e in ev), "the secure swap is not an event"
+PY
