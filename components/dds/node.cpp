@@ -158,7 +158,11 @@ Node::Node(const char* component, const NodeOptions& options)
   // UDP receive) inherits it; start() gives the loop (this thread) and
   // housekeeping their own.
   const RuntimeParams& rp = options.profile.runtime;
-  const std::string warning = apply_realtime({rp.realtime, rp.dds_priority, rp.wake_latency_us});
+  priorities_ = thread_priorities(rp);
+  if (rp.security_enabled && rp.realtime)
+    spdlog::info("DDS-Security: loop, DDS and housekeeping threads at one priority ({}; README \"Security\")",
+                 priorities_.dds == 0 ? std::string("SCHED_OTHER but the loop") : "FIFO " + std::to_string(priorities_.dds));
+  const std::string warning = apply_realtime({rp.realtime, priorities_.dds, rp.wake_latency_us});
   if (!warning.empty()) spdlog::warn("{}", warning);
   runtime_ = std::make_unique<Runtime>(rc);
   health_writer_ = runtime_->make_writer<::quad::Health>(topics::kHealth);
@@ -172,6 +176,15 @@ Node::Node(const char* component, const NodeOptions& options)
                     (colon == std::string::npos ? std::string("?") : r.substr(colon + 1)) + ")";
     spdlog::warn("{}", restart_note_);
   }
+}
+
+ThreadPriorities thread_priorities(const RuntimeParams& rp) {
+  ThreadPriorities p{rp.rt_priority, rp.dds_priority, rp.housekeeping_priority};
+  if (rp.security_enabled) {
+    p.dds = rp.dds_priority == 0 ? 0 : rp.rt_priority;
+    p.housekeeping = p.dds;
+  }
+  return p;
 }
 
 SecurityConfig Node::security_config() const {
@@ -198,7 +211,7 @@ bool Node::stop_requested() const {
 
 void Node::start() {
   const RuntimeParams& rp = options_.profile.runtime;
-  housekeeping_ = std::thread([this, realtime = rp.realtime, prio = rp.housekeeping_priority] {
+  housekeeping_ = std::thread([this, realtime = rp.realtime, prio = priorities_.housekeeping] {
     // Logging and health never compete with the loop or the DDS delivery threads.
     if (realtime) {
       const std::string w = set_thread_priority(prio);
@@ -207,7 +220,7 @@ void Node::start() {
     housekeeping();
   });
   if (rp.realtime) {  // the loop runs on this thread from here on
-    const std::string w = set_thread_priority(rp.rt_priority);
+    const std::string w = set_thread_priority(priorities_.loop);
     if (!w.empty()) spdlog::warn("loop: {}", w);
   }
 }

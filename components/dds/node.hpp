@@ -66,6 +66,21 @@ struct InputStats {
   double deadline_us = 0.0;
 };
 
+// SCHED_FIFO priority of each thread role of a node (README "Scheduling").
+struct ThreadPriorities {
+  int loop = 0, dds = 0, housekeeping = 0;  // 0: SCHED_OTHER
+};
+// The profile's priorities, except under DDS-Security: there every thread
+// that may enter Fast DDS runs at one priority, the loop's (or all at
+// SCHED_OTHER with runtime.dds_priority 0, whose loop must then not publish,
+// like the probe's). Fast DDS 2.9.1 derives a session key for every protected
+// sample (AESGCMGMAC_Transform::compute_sessionkey -> EVP_PKEY_new_mac_key) and
+// OpenSSL 3.0 takes a process-wide lock there, on which glibc's rwlock spins: a
+// thread spinning at a higher priority starved the holder on its CPU for good
+// (caught: the plant's loop at FIFO 80 spinning, its housekeeping or receive
+// thread holding the lock below it; the vehicle's CPU lost for minutes).
+ThreadPriorities thread_priorities(const RuntimeParams& rp);
+
 class Node {
  public:
   Node(const char* component, const NodeOptions& options);
@@ -75,6 +90,7 @@ class Node {
   const Profile& profile() const { return options_.profile; }
   // runtime.security.* of the profile, identity defaulting to the instance name.
   SecurityConfig security_config() const;
+  const ThreadPriorities& priorities() const { return priorities_; }
   const NodeOptions& options() const { return options_; }
   const std::string& instance() const { return instance_; }
   EventLog& events() { return events_; }
@@ -116,6 +132,7 @@ class Node {
 
   std::string component_, instance_;
   NodeOptions options_;
+  ThreadPriorities priorities_;
   std::unique_ptr<Runtime> runtime_;
   std::unique_ptr<Writer<::quad::Health>> health_writer_;
   std::vector<InputStats> inputs_;
