@@ -4,10 +4,11 @@
 # in real time, stop, print the summary and write runs/<id>/.
 #   deploy/demo.sh [--scenario NAME] [--controller LAW] [--duration S] [--out DIR]
 #                  [--inprocess]   (quadsim only, no DDS)
+#                  [--secure]      DDS-Security (README "Security"; certificates made on first use)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$root/deploy/lib.sh"
-scenario=figure8 controller=stntsmc duration=50 out="" inprocess=0
+scenario=figure8 controller=stntsmc duration=50 out="" inprocess=0 secure=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --scenario) scenario="$2"; shift 2 ;;
@@ -15,7 +16,8 @@ while [ $# -gt 0 ]; do
     --duration) duration="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
     --inprocess) inprocess=1; shift ;;
-    -h|--help) sed -n '2,7p' "$0"; exit 0 ;;
+    --secure) secure=(--secure); shift ;;
+    -h|--help) sed -n '2,8p' "$0"; exit 0 ;;
     *) echo "demo.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -33,10 +35,10 @@ if [ "$inprocess" = 1 ]; then
 fi
 
 "$bin/quadsim" --profile "$profile" "${sets[@]}" --dump-profile >/dev/null  # clear error on bad input
-"$root/deploy/up.sh" --profile "$profile" --out "$out" "${sets[@]}"
+"$root/deploy/up.sh" --profile "$profile" --out "$out" "${sets[@]}" "${secure[@]}"
 cleanup() { "$root/deploy/down.sh" "$out" >/dev/null 2>&1 || true; }
 trap cleanup EXIT INT TERM
-echo "flying $scenario with $controller for $duration s of sim time (live status every second):"
+echo "flying $scenario with $controller for $duration s of sim time$([ ${#secure[@]} -gt 0 ] && echo " with DDS-Security") (live status every second):"
 deadline=$(( $(date +%s) + duration + 30 ))
 sim=0
 while :; do

@@ -51,12 +51,7 @@ if [ "$secure" = 1 ]; then
     "$root/deploy/security/make_certs.sh" --dir "$security_dir" >"$out/logs/make_certs.log" 2>&1 || { cat "$out/logs/make_certs.log" >&2; exit 2; }
   fi
   security_dir="$(cd "$security_dir" && pwd)"
-  # Security costs every process CPU (README "Security": +50-70 % of a core in
-  # all, data protection or not): the observer moves to CPU 0 so the 1 kHz
-  # chain's CPU keeps headroom (measured: e2e p99 0.95 ms against 2-2.7 ms
-  # with the observer on the chain's CPU). A --set placement.observer wins.
-  sets=(--set placement.observer=0 "${sets[@]}" --set runtime.security.enabled=true --set "runtime.security.dir=$security_dir"
-        --set "runtime.security.log_dir=$out/logs")
+  sets+=(--set runtime.security.enabled=true --set "runtime.security.dir=$security_dir" --set "runtime.security.log_dir=$out/logs")
   "$bin/quadsim" --profile "$profile" "${sets[@]}" --dump-profile > "$out/profile.yaml" 2>"$out/logs/validate.log" || { cat "$out/logs/validate.log" >&2; exit 2; }
   echo "$security_dir" > "$out/security_dir"  # quadctl and deploy/status.sh use it: quadctl --security-dir "$(cat RUN/security_dir)"
 fi
