@@ -41,7 +41,10 @@ mkdir -p "$out/logs" "$out/pids"
 # Validate the profile once, with a clear message, before starting anything.
 "$bin/quadsim" --profile "$profile" "${sets[@]}" --dump-profile > "$out/profile.yaml" 2>"$out/logs/validate.log" || { cat "$out/logs/validate.log" >&2; exit 2; }
 # runtime.security.enabled in the profile means --secure.
-[ "$(awk '/^  security:/ {s = 1; next} s && /^    enabled:/ {print $2; exit} s && !/^    / {exit}' "$out/profile.yaml")" = true ] && secure=1
+security_key() { awk -v k="$1" '/^  security:/ {s = 1; next} s && $1 == k ":" {print $2; exit} s && !/^    / {exit}' "$out/profile.yaml" | tr -d '"'; }
+[ "$(security_key enabled)" = true ] && secure=1
+# A folder named by the profile (runtime.security.dir) is used as made, like --security-dir.
+if [ "$own_dir" = 0 ] && [ -n "$(security_key dir)" ]; then security_dir="$(security_key dir)"; own_dir=1; fi
 if [ "$secure" = 1 ]; then
   # Certificates for every identity of deploy/security/access.table, made on
   # first use (outside git) and remade when the table changed or they near
