@@ -10,10 +10,12 @@ namespace quad::dds {
 #define QUAD_SOURCE_DIR "."
 #endif
 
-std::string default_qos_file() {
-  if (const char* env = std::getenv("QUAD_QOS_FILE"); env && *env) return env;
-  return std::string(QUAD_SOURCE_DIR) + "/deploy/qos/quad_qos.xml";
+std::string env_or_source_path(const char* env, const char* relative) {
+  if (const char* value = std::getenv(env); value && *value) return value;
+  return std::string(QUAD_SOURCE_DIR) + "/" + relative;
 }
+
+std::string default_qos_file() { return env_or_source_path("QUAD_QOS_FILE", "deploy/qos/quad_qos.xml"); }
 
 int domain_id_from_env(int fallback) {
   const char* env = std::getenv("QUAD_DOMAIN_ID");
@@ -58,16 +60,15 @@ Runtime::Runtime(const RuntimeConfig& config) : qos_file_(config.qos_file.empty(
   pqos.name(config.participant_name);
   if (config.security.enabled) {
     // Checked here first: Fast DDS would only return no participant.
-    security_ = config.security;
-    grant_ = check_security(security_);
+    grant_ = check_security(config.security);
     watch_security_log();
-    add_security_properties(security_, config.participant_name, pqos.properties());
-    secure_ = true;
+    add_security_properties(config.security, config.participant_name, pqos.properties());
+    security_ = config.security;
   }
   participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(domain_id_), pqos);
   if (!participant_) {
     std::string why = "cannot create a participant on domain " + std::to_string(domain_id_);
-    if (secure_) {
+    if (security_.enabled) {
       const std::string sec = last_security_error();
       why += " with DDS-Security identity '" + security_.identity + "'" + (sec.empty() ? "" : ": " + sec);
     }
@@ -99,7 +100,7 @@ fdds::Topic* Runtime::topic_for(const char* name, fdds::TypeSupport type) {
 
 std::string Runtime::endpoint_error(const char* topic, bool publish, const char* profile) const {
   const char* verb = publish ? "publish" : "subscribe to";
-  if (secure_) {
+  if (security_.enabled) {
     const bool granted = publish ? grant_.may_publish(topic) : grant_.may_subscribe(topic);
     const std::string permissions = security_files(security_).permissions;
     if (!granted)

@@ -51,6 +51,8 @@ struct RuntimeConfig {
   SecurityConfig security;                             // DDS-Security (README "Security")
 };
 
+// $ENV when set, else RELATIVE inside the source tree (default files and folders).
+std::string env_or_source_path(const char* env, const char* relative);
 // Default XML path: $QUAD_QOS_FILE, else deploy/qos/quad_qos.xml of the source tree.
 std::string default_qos_file();
 // Domain id: QUAD_DOMAIN_ID when set (validated), else `fallback`.
@@ -352,7 +354,7 @@ class Runtime {
   fdds::DataReaderQos reader_qos(const char* profile) const;
   int domain_id() const { return domain_id_; }
   const std::string& qos_file() const { return qos_file_; }
-  bool secure() const { return secure_; }
+  bool secure() const { return security_.enabled; }
 
   // Why an endpoint could not be created: with DDS-Security, a topic the
   // identity's permissions do not grant (the usual cause) is named as such.
@@ -363,8 +365,7 @@ class Runtime {
 
   std::string qos_file_;
   int domain_id_ = 0;
-  bool secure_ = false;
-  SecurityConfig security_;
+  SecurityConfig security_;  // enabled only once checked
   SecurityGrant grant_;
   fdds::DomainParticipant* participant_ = nullptr;
   fdds::Publisher* publisher_ = nullptr;

@@ -8,7 +8,6 @@
 #include <openssl/x509.h>
 #include <openssl/x509_vfy.h>
 
-#include <cstdlib>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -24,14 +23,7 @@
 
 namespace quad::dds {
 
-#ifndef QUAD_SOURCE_DIR
-#define QUAD_SOURCE_DIR "."
-#endif
-
-std::string default_security_dir() {
-  if (const char* env = std::getenv("QUAD_SECURITY_DIR"); env && *env) return env;
-  return std::string(QUAD_SOURCE_DIR) + "/runs/security";
-}
+std::string default_security_dir() { return env_or_source_path("QUAD_SECURITY_DIR", "runs/security"); }
 
 SecurityFiles security_files(const SecurityConfig& config) {
   std::string dir = config.dir.empty() ? default_security_dir() : config.dir;
@@ -44,17 +36,16 @@ SecurityFiles security_files(const SecurityConfig& config) {
           id + "cert.pem",          id + "key.pem",                id + "permissions.smime"};
 }
 
-bool SecurityGrant::may_publish(const std::string& topic) const {
-  for (const auto& p : publish)
+namespace {
+bool any_matches(const std::vector<std::string>& patterns, const std::string& topic) {
+  for (const auto& p : patterns)
     if (fnmatch(p.c_str(), topic.c_str(), 0) == 0) return true;
   return false;
 }
+}  // namespace
 
-bool SecurityGrant::may_subscribe(const std::string& topic) const {
-  for (const auto& p : subscribe)
-    if (fnmatch(p.c_str(), topic.c_str(), 0) == 0) return true;
-  return false;
-}
+bool SecurityGrant::may_publish(const std::string& topic) const { return any_matches(publish, topic); }
+bool SecurityGrant::may_subscribe(const std::string& topic) const { return any_matches(subscribe, topic); }
 
 namespace {
 

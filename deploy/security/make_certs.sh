@@ -40,7 +40,7 @@ case "$protection" in mixed|encrypt|sign|none) ;; *) echo "make_certs.sh: --prot
 [[ "$org" =~ ^[A-Za-z0-9._-]+$ ]] || { echo "make_certs.sh: --org '$org': letters, digits, . _ - only" >&2; exit 2; }
 
 # The table: identity, publishes, subscribes (comma lists, "-" for none).
-names=() declare_pub=() declare_sub=()
+names=() publishes=() subscribes=()
 lineno=0
 while IFS= read -r line || [ -n "$line" ]; do
   lineno=$((lineno + 1))
@@ -54,7 +54,7 @@ while IFS= read -r line || [ -n "$line" ]; do
     [ "$list" = "-" ] || [[ "$list" =~ ^[A-Za-z0-9_/*?.-]+(,[A-Za-z0-9_/*?.-]+)*$ ]] || {
       echo "make_certs.sh: $table:$lineno: bad topic list '$list'" >&2; exit 2; }
   done
-  names+=("$name") declare_pub+=("$pub") declare_sub+=("$sub")
+  names+=("$name") publishes+=("$pub") subscribes+=("$sub")
 done < "$table"
 [ "${#names[@]}" -gt 0 ] || { echo "make_certs.sh: $table has no identity" >&2; exit 2; }
 for e in "${expired[@]}"; do
@@ -213,11 +213,11 @@ for i in "${!names[@]}"; do
       <allow_rule>
         <domains><id_range><min>0</min><max>232</max></id_range></domains>
 EOF
-    if [ "${declare_pub[$i]}" != "-" ]; then
-      printf '        <publish>\n          <topics>\n'; topics_xml "${declare_pub[$i]}"; printf '          </topics>\n        </publish>\n'
+    if [ "${publishes[$i]}" != "-" ]; then
+      printf '        <publish>\n          <topics>\n'; topics_xml "${publishes[$i]}"; printf '          </topics>\n        </publish>\n'
     fi
-    if [ "${declare_sub[$i]}" != "-" ]; then
-      printf '        <subscribe>\n          <topics>\n'; topics_xml "${declare_sub[$i]}"; printf '          </topics>\n        </subscribe>\n'
+    if [ "${subscribes[$i]}" != "-" ]; then
+      printf '        <subscribe>\n          <topics>\n'; topics_xml "${subscribes[$i]}"; printf '          </topics>\n        </subscribe>\n'
     fi
     cat <<EOF
       </allow_rule>

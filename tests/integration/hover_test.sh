@@ -13,7 +13,7 @@ sleep 5
 "$bin/quadctl" status --domain "$domain" --json --seconds 5 > "$run/s1.json"
 sleep 3
 "$bin/quadctl" status --domain "$domain" --json --seconds 5 > "$run/s2.json"
-for f in "$run"/pids/*.pid; do alive "$(cat "$f")" || fail "$(basename "$f" .pid) died"; done
+all_alive
 # The profile's placement: the 1 kHz chain on the last CPU, the position
 # controller, trajectory and recorder on CPU 0; every thread of each process,
 # the DDS library's included, is allowed on its CPU only.

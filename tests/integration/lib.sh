@@ -32,13 +32,18 @@ keep_on_failure() {
 }
 trap keep_on_failure EXIT
 fail() { echo "FAIL: $*"; exit 1; }
+# Fails unless every component of the run is still running ("NAME died[ WHEN]").
+all_alive() {
+  local f
+  for f in "$run"/pids/*.pid; do alive "$(cat "$f")" || fail "$(basename "$f" .pid) died${1:+ $1}"; done
+}
 # Waits (at most 60 s) until the recorder's status line reports sim time
 # $1 s, failing as soon as any process of the run has died.
 wait_flight_end() {
   local end_s="$1" i f line sim
   for i in $(seq 1 60); do
     sleep 1
-    for f in "$run"/pids/*.pid; do alive "$(cat "$f")" || fail "$(basename "$f" .pid) crashed"; done
+    all_alive
     line=$(grep -a "sim " "$run/logs/recorder.log" | tail -n 1 || true)
     sim=$(printf '%s' "$line" | sed -n 's/.*sim *\([0-9.]*\) s.*/\1/p')
     awk -v s="${sim:-0}" -v e="$end_s" 'BEGIN { exit !(s >= e) }' && return 0

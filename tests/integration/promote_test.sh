@@ -13,7 +13,7 @@ sleep 4
 "$bin/quadctl" promote attitude --controller attitude --strength 200 --domain "$domain" > "$run/promote2.txt" 2>&1 \
   || { cat "$run/promote2.txt"; fail "quadctl promote attitude failed"; }
 sleep 4
-for f in "$run"/pids/*.pid; do alive "$(cat "$f")" || fail "$(basename "$f" .pid) died"; done
+all_alive
 "$bin/quadctl" promote nobody --controller attitude --domain "$domain" --timeout 2 > "$run/promote3.txt" 2>&1 && fail "promoting an unknown instance succeeded"
 "$root/deploy/down.sh" "$run" >/dev/null
 cat "$run/promote1.txt" "$run/promote2.txt" "$run/promote3.txt"

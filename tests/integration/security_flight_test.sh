@@ -49,7 +49,7 @@ intrude() {  # WHAT quadctl-options...
   sleep 1
   altitudes_since "$mark" | awk -v w="$what" '{ if ($1 < 4.9 || $1 > 5.1) { print "FAIL: " w ": altitude " $1 " m"; bad = 1 } } END { exit bad }' ||
     fail "$what moved the vehicle"
-  for f in "$run"/pids/*.pid; do alive "$(cat "$f")" || fail "$(basename "$f" .pid) died after: $what"; done
+  all_alive "after: $what"
 }
 intrude "no credentials"
 intrude "another CA" --security-dir "$run/other" --identity intruder
@@ -64,7 +64,7 @@ echo "control (attitude_b): $out"
 grep -qE "injected [0-9]+ nan actuator_cmd samples at strength 1000 over 1.0 s to [1-9]" <<<"$out" ||
   fail "the permitted writer matched no reader: the intruder checks above prove nothing"
 wait_flight_end 70
-for f in "$run"/pids/*.pid; do alive "$(cat "$f")" || fail "$(basename "$f" .pid) died"; done
+all_alive
 "$root/deploy/down.sh" "$run" >/dev/null
 python3 - "$run" <<'PY'
 import json, sys

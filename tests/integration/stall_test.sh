@@ -34,7 +34,7 @@ print(f"attitude stopped for 60 ms at {time.time() - start - 0.06:.3f} s after t
 PY
 for i in $(seq 1 40); do
   sleep 1
-  for f in "$run"/pids/*.pid; do alive "$(cat "$f")" || fail "$(basename "$f" .pid) crashed"; done
+  all_alive
   sim=$(grep -a "sim " "$run/logs/recorder.log" | tail -n 1 | sed -n 's/.*sim *\([0-9.]*\) s.*/\1/p')
   awk -v s="${sim:-0}" 'BEGIN { exit !(s >= 25.5) }' && break
 done

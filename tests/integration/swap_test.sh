@@ -31,7 +31,7 @@ set -e
 echo "$out"
 status=$(ctl status)
 grep -E "^attitude .*stntsmc \(practical\)" <<<"$status" >/dev/null || fail "active law after the rejects is not stntsmc: $status"
-for f in "$run"/pids/*.pid; do alive "$(cat "$f")" || fail "$(basename "$f" .pid) died"; done
+all_alive
 "$root/deploy/down.sh" "$run" >/dev/null
 python3 - "$run" <<'PY'
 import json, sys
