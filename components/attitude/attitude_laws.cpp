@@ -138,19 +138,7 @@ bool AttitudeController::request(const std::string& law, const std::string& form
 }
 
 bool AttitudeController::set_gain(const std::string& key, double value, std::string* reason) {
-  if (!std::isfinite(value)) {
-    if (reason) *reason = "gain '" + key + "' must be finite";
-    return false;
-  }
-  Profile candidate = profile_;
-  try {
-    set_key(candidate, key.find('.') == std::string::npos ? "gains.attitude." + key : key,
-            std::to_string(value));
-  } catch (const ConfigError& e) {
-    if (reason) *reason = e.what();
-    return false;
-  }
-  profile_ = candidate;
+  if (!set_gain_key(profile_, "gains.attitude.", key, value, reason)) return false;
   pending_ = active_;  // reconfigure at the next tick, bumpless
   pending_form_ = form_;
   return true;

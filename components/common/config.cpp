@@ -20,6 +20,8 @@ struct KeyBinding {
   std::string range;
   std::function<void(Profile&, const YAML::Node&, const std::string& key)> set;
   std::function<void(const Profile&, YAML::Emitter&)> emit;
+  // Numeric keys only: the value itself, checked as set() checks it (no text round-trip).
+  std::function<void(Profile&, double, const std::string& key)> set_number = nullptr;
 };
 
 using Registry = std::map<std::string, KeyBinding>;
@@ -46,35 +48,37 @@ void add_double(Registry& r, const std::string& key, std::function<double&(Profi
                 double lo, double hi, const std::string& unit) {
   std::ostringstream range;
   range << "[" << lo << ", " << hi << "]";
+  auto set_number = [ref, lo, hi, range = range.str()](Profile& p, double v, const std::string& k) {
+    if (!std::isfinite(v)) fail(k, "value must be finite");
+    if (v < lo || v > hi) {
+      std::ostringstream m;
+      m << "value " << v << " out of range " << range;
+      fail(k, m.str());
+    }
+    ref(p) = v;
+  };
   r[key] = KeyBinding{
       unit, range.str(),
-      [ref, lo, hi, range = range.str()](Profile& p, const YAML::Node& n, const std::string& k) {
-        const double v = as_double(n, k);
-        if (v < lo || v > hi) {
-          std::ostringstream m;
-          m << "value " << v << " out of range " << range;
-          fail(k, m.str());
-        }
-        ref(p) = v;
-      },
-      [ref](const Profile& p, YAML::Emitter& e) { e << ref(const_cast<Profile&>(p)); }};
+      [set_number](Profile& p, const YAML::Node& n, const std::string& k) { set_number(p, as_double(n, k), k); },
+      [ref](const Profile& p, YAML::Emitter& e) { e << ref(const_cast<Profile&>(p)); }, set_number};
 }
 
 void add_int(Registry& r, const std::string& key, std::function<int&(Profile&)> ref, int lo,
              int hi, const std::string& unit) {
   std::ostringstream range;
   range << "[" << lo << ", " << hi << "]";
+  auto set_number = [ref, lo, hi, range = range.str()](Profile& p, double v, const std::string& k) {
+    if (!std::isfinite(v)) fail(k, "value must be finite");
+    if (v != std::floor(v)) fail(k, "expected an integer");
+    if (v < lo || v > hi) fail(k, "value out of range " + range);
+    ref(p) = static_cast<int>(v);
+  };
   r[key] = KeyBinding{unit, range.str(),
-                      [ref, lo, hi, range = range.str()](Profile& p, const YAML::Node& n,
-                                                         const std::string& k) {
-                        const double v = as_double(n, k);
-                        if (v != std::floor(v)) fail(k, "expected an integer");
-                        if (v < lo || v > hi) fail(k, "value out of range " + range);
-                        ref(p) = static_cast<int>(v);
-                      },
+                      [set_number](Profile& p, const YAML::Node& n, const std::string& k) { set_number(p, as_double(n, k), k); },
                       [ref](const Profile& p, YAML::Emitter& e) {
                         e << ref(const_cast<Profile&>(p));
-                      }};
+                      },
+                      set_number};
 }
 
 void add_bool(Registry& r, const std::string& key, std::function<bool&(Profile&)> ref) {
@@ -351,6 +355,30 @@ void set_key(Profile& profile, const std::string& key, const std::string& value_
   }
   if (!node.IsDefined() || node.IsNull()) fail(key, "missing value");
   it->second.set(profile, node, key);
+}
+
+void set_number(Profile& profile, const std::string& key, double value) {
+  const Registry& reg = registry();
+  auto it = reg.find(key);
+  if (it == reg.end()) fail(key, "unknown key (see --help-keys)");
+  if (!it->second.set_number) fail(key, "not a numeric key");
+  it->second.set_number(profile, value, key);
+}
+
+bool set_gain_key(Profile& profile, const std::string& prefix, const std::string& key, double value, std::string* reason) {
+  if (!std::isfinite(value)) {
+    if (reason) *reason = "gain '" + key + "' must be finite";
+    return false;
+  }
+  Profile candidate = profile;
+  try {
+    set_number(candidate, key.find('.') == std::string::npos ? prefix + key : key, value);
+  } catch (const ConfigError& e) {
+    if (reason) *reason = e.what();
+    return false;
+  }
+  profile = candidate;
+  return true;
 }
 
 void apply_override(Profile& profile, const std::string& assignment) {

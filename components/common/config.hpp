@@ -28,6 +28,15 @@ void apply_override(Profile& profile, const std::string& assignment);
 // Sets one key from its text value (YAML scalar or flow list like "[1,2,3]").
 void set_key(Profile& profile, const std::string& key, const std::string& value_text);
 
+// Sets one numeric key to `value` exactly (no text round-trip), with the same
+// range checks; throws ConfigError for an unknown or non-numeric key.
+void set_number(Profile& profile, const std::string& key, double value);
+
+// A controller's gain: `key` is short ("tau1", under `prefix`, e.g.
+// "gains.attitude.") or a full key. Sets it exactly (set_number); false and
+// the reason (unknown key, out of range, not finite) with `profile` unchanged.
+bool set_gain_key(Profile& profile, const std::string& prefix, const std::string& key, double value, std::string* reason);
+
 // The whole profile as YAML (the copy a run folder keeps).
 std::string profile_to_yaml(const Profile& profile);
 

@@ -94,19 +94,12 @@ bool apply_select(Controller& ctrl, const char* gains_prefix, const ::quad::Cont
                   uint32_t& strength, std::string* reason) {
   std::string why;
   const std::string law = req.law().to_string(), form = req.form().to_string();
-  for (const auto& prm : req.parameters()) {
-    const std::string name = prm.key().to_string();
-    if (!std::isfinite(prm.value())) { *reason = "parameter '" + name + "' must be finite"; return false; }
-    Profile probe = ctrl.profile();
-    try {
-      set_key(probe, name.find('.') == std::string::npos ? gains_prefix + name : name, std::to_string(prm.value()));
-    } catch (const ConfigError& e) {
-      *reason = e.what();
-      return false;
-    }
-  }
+  Profile probe = ctrl.profile();  // every gain checked together before any is applied
+  for (const auto& prm : req.parameters())
+    if (!set_gain_key(probe, gains_prefix, prm.key().to_string(), prm.value(), reason)) return false;
   if ((!law.empty() || !form.empty()) && !ctrl.request(law, form, &why)) { *reason = why; return false; }
-  for (const auto& prm : req.parameters()) ctrl.set_gain(prm.key().to_string(), prm.value(), &why);
+  for (const auto& prm : req.parameters())
+    if (!ctrl.set_gain(prm.key().to_string(), prm.value(), &why)) { *reason = why; return false; }
   if (req.ownership_strength() > 0) {
     strength = req.ownership_strength();
     writer.set_ownership_strength(strength);

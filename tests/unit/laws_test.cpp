@@ -113,6 +113,16 @@ TEST_CASE("controller swap: validated, applied at the next tick, bumpless") {
   CHECK_THAT(reason, Catch::Contains("lqr"));
   CHECK_FALSE(ctrl.set_gain("tau1", NAN, &reason));
   CHECK_FALSE(ctrl.set_gain("tau9", 1.0, &reason));
+  // Gains are set as numbers, not through text: 6-decimal printing would make
+  // 5.567e-5 0.000056 and 3e-7 zero.
+  REQUIRE(ctrl.set_gain("kappa", 5.567e-5, &reason));
+  CHECK(ctrl.profile().gains.attitude.kappa == 5.567e-5);
+  REQUIRE(ctrl.set_gain("gains.practical.eps_sigma_attitude", 3e-7, &reason));
+  CHECK(ctrl.profile().gains.practical.eps_sigma_attitude == 3e-7);
+  CHECK_FALSE(ctrl.set_gain("kappa", 1e9, &reason));  // out of range: rejected, unchanged
+  CHECK_THAT(reason, Catch::Contains("out of range"));
+  CHECK(ctrl.profile().gains.attitude.kappa == 5.567e-5);
+  ctrl.configure(p);
   CHECK(std::string(ctrl.active_law()) == "stntsmc");
   attitude::AttitudeInput in;
   in.measured.attitude = {0.05, 0, 0};
