@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.16)
-project(quad_dds_testbed CXX)
+project(quad_dds_testbed VERSION 0.21.0 LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -33,10 +33,17 @@ add_custom_command(
   DEPENDS ${IDL_FILE}
   COMMENT "fastddsgen idl/quad.idl"
   VERBATIM)
-add_library(quad_idl STATIC ${IDL_SOURCES})
-target_include_directories(quad_idl PUBLIC ${IDL_OUT})
-target_link_libraries(quad_idl PUBLIC fastrtps fastcdr)
-set_target_properties(quad_idl PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# The types alone need fastcdr (quad.h's bounded strings are a header-only
+# template of Fast DDS): quadsim, quad-report and the recorder's collector
+# serialize with them and link no Fast DDS. The PubSubTypes (the DDS type
+# support) are the DDS layer's.
+add_library(quad_idl_types STATIC ${IDL_OUT}/quad.cxx)
+target_include_directories(quad_idl_types PUBLIC ${IDL_OUT})
+target_link_libraries(quad_idl_types PUBLIC fastcdr)
+add_library(quad_idl STATIC ${IDL_OUT}/quadPubSubTypes.cxx)
+target_link_libraries(quad_idl PUBLIC quad_idl_types fastrtps fastcdr)
+set_target_properties(quad_idl_types quad_idl PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_compile_options(quad_idl_types PRIVATE -w)
 target_compile_options(quad_idl PRIVATE -w)
 # The IDL text is embedded for the recorder's omgidl schema.
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${IDL_FILE})
@@ -50,6 +57,7 @@ add_library(quad_common STATIC
   components/common/flight_metrics.cpp)
 target_include_directories(quad_common PUBLIC ${CMAKE_SOURCE_DIR}/components)
 target_link_libraries(quad_common PUBLIC Eigen3::Eigen yaml-cpp)
+target_compile_definitions(quad_common PUBLIC QUAD_VERSION="${PROJECT_VERSION}")  # --version (common/cli.hpp)
 
 # The mixer is the vehicle's allocation: the attitude controller and the
 # plant's failsafe (which flies the vehicle itself) both mix through it.
@@ -68,16 +76,25 @@ target_link_libraries(quad_position PUBLIC quad_common)
 add_library(quad_trajectory STATIC components/trajectory/trajectory.cpp)
 target_link_libraries(quad_trajectory PUBLIC quad_common)
 
+# ---- libraries the tools and the recorder share (no DDS) ------------------------
+# IDL <-> core conversions (msgs/convert.hpp) and CDR encoding (msgs/cdr.hpp).
+add_library(quad_msgs INTERFACE)
+target_link_libraries(quad_msgs INTERFACE quad_idl_types quad_common)
 find_library(ZSTD_LIBRARY zstd REQUIRED)
-add_library(quad_mcap STATIC components/recorder/mcap_writer.cpp components/recorder/mcap_reader.cpp)
+add_library(quad_mcap STATIC components/mcap/mcap_writer.cpp components/mcap/mcap_reader.cpp)
+target_include_directories(quad_mcap PUBLIC ${CMAKE_SOURCE_DIR}/components)
 target_link_libraries(quad_mcap PUBLIC ${ZSTD_LIBRARY})
-add_library(quad_sim STATIC tools/sim/simulation.cpp tools/sim/run_io.cpp tools/sim/mcap_sink.cpp)
+add_library(quad_summary STATIC components/summary/summary_io.cpp)
+target_link_libraries(quad_summary PUBLIC quad_common)
+
+# ---- quadsim: the whole loop in one process (a tool: uses the components) -------
+add_library(quad_sim STATIC tools/sim/simulation.cpp tools/sim/mcap_sink.cpp)
 target_include_directories(quad_sim PUBLIC ${CMAKE_SOURCE_DIR}/tools)
 target_link_libraries(quad_sim PUBLIC quad_plant quad_sensors quad_observer quad_attitude quad_position quad_trajectory
-  quad_idl quad_mcap)
+  quad_msgs quad_mcap quad_summary)
 
 add_executable(quadsim tools/quadsim.cpp)
-target_link_libraries(quadsim PRIVATE quad_sim)
+target_link_libraries(quadsim PRIVATE quad_sim quad_summary)
 
 # ---- tests -----------------------------------------------------------------------
 enable_testing()
@@ -130,9 +147,9 @@ target_link_libraries(quad-probe PRIVATE quad_dds)
 add_executable(quadctl tools/quadctl.cpp)
 target_link_libraries(quadctl PRIVATE quad_dds)
 add_library(quad_recorder STATIC components/recorder/flight_collector.cpp)
-target_link_libraries(quad_recorder PUBLIC quad_common quad_idl quad_sim quad_mcap)
+target_link_libraries(quad_recorder PUBLIC quad_common quad_msgs quad_summary)
 add_executable(quad-recorder components/recorder/recorder_node.cpp)
-target_link_libraries(quad-recorder PRIVATE quad_dds quad_recorder quad_sim)
+target_link_libraries(quad-recorder PRIVATE quad_dds quad_recorder quad_mcap)
 
 # ---- benchmarks (print figures, write JSON; not timed tests) --------------------
 add_executable(bench_pingpong bench/bench_pingpong.cpp)
@@ -141,6 +158,12 @@ target_link_libraries(bench_pingpong PRIVATE quad_dds)
 add_executable(dds_tests tests/dds/dds_test.cpp)
 target_link_libraries(dds_tests PRIVATE quad_dds quad_catch_main)
 catch_discover_tests(dds_tests TEST_PREFIX "dds: ")
+
+# ---- static checks ------------------------------------------------------------------
+add_test(NAME static.layers_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/static/layers_test.sh)
+set_tests_properties(static.layers_test PROPERTIES ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
+add_test(NAME static.cli_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/static/cli_test.sh)
+set_tests_properties(static.cli_test PROPERTIES ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 
 # ---- integration tests: the real processes ------------------------------------
 foreach(t hover_test failsafe_test figure8_test load_test stall_test swap_test failover_test promote_test report_test bad_input_test supervise_test attribution_test
@@ -158,7 +181,7 @@ add_test(NAME integration.mcap_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/mcap/
 set_tests_properties(integration.mcap_test PROPERTIES TIMEOUT 400 SKIP_RETURN_CODE 77 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 
 add_executable(quad-report tools/quad_report.cpp)
-target_link_libraries(quad-report PRIVATE quad_recorder quad_idl)
+target_link_libraries(quad-report PRIVATE quad_recorder quad_mcap)
 target_include_directories(quad-report PRIVATE ${CMAKE_SOURCE_DIR}/components ${CMAKE_SOURCE_DIR}/tools)
 target_compile_definitions(quad-report PRIVATE QUAD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 

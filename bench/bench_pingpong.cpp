@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "common/json.hpp"
+#include "common/cli.hpp"
 #include "dds/periodic_loop.hpp"
 #include "dds/runtime.hpp"
 
@@ -174,7 +175,13 @@ int run_loop(const Args& a) {
 }
 }  // namespace
 
+const char* kUsage =
+    "usage: bench_pingpong --role ping|pong [--mode raw|runtime] [--domain N] [--seconds S] [--json FILE] [--realtime]\n"
+    "       bench_pingpong --loop [--seconds S] [--json FILE] [--realtime]\n"
+    "  one-way latency between two processes (tools/bench_latency.sh runs the pair), or the 1 kHz loop alone\n";
+
 int main(int argc, char** argv) {
+  quad::cli::standard_flags(argc, argv, "bench_pingpong", kUsage);
   Args a;
   for (int i = 1; i < argc; ++i) {
     const std::string s = argv[i];
@@ -186,7 +193,7 @@ int main(int argc, char** argv) {
     else if (s == "--json") a.json = next();
     else if (s == "--loop") a.loop = true;
     else if (s == "--realtime") a.realtime = true;
-    else { std::fprintf(stderr, "bench: unknown option %s\n", s.c_str()); return 2; }
+    else quad::cli::usage_error("bench_pingpong", "unknown option " + s, kUsage);
   }
   if (a.realtime && !a.loop) apply_realtime({true, 80});
   if (a.loop) return run_loop(a);

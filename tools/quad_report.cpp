@@ -13,15 +13,16 @@
 #include <vector>
 #include <string>
 
+#include "common/cli.hpp"
 #include "common/config.hpp"
-#include "dds/cdr.hpp"
-#include "quadPubSubTypes.h"
+#include "mcap/mcap_reader.hpp"
+#include "msgs/cdr.hpp"
 #include "recorder/flight_collector.hpp"
-#include "recorder/mcap_reader.hpp"
-#include "sim/run_io.hpp"
+#include "summary/summary_io.hpp"
 
 using namespace quad;
 using namespace quad::recorder;
+using namespace quad::mcap;
 
 namespace {
 
@@ -30,12 +31,12 @@ namespace {
   std::exit(code);
 }
 
-template <typename T> bool decode(const McapMessage& m, T* out) { return dds::decode_cdr(m.data, m.size, out); }
+template <typename T> bool decode(const McapMessage& m, T* out) { return msgs::decode_cdr(m.data, m.size, out); }
 
 // One CSV per topic with the columns plots and users need.
 class CsvSet {
  public:
-  explicit CsvSet(const std::string& dir) : dir_(dir) { sim::make_directories(dir); }
+  explicit CsvSet(const std::string& dir) : dir_(dir) { summary::make_directories(dir); }
   ~CsvSet() { for (auto& [k, f] : files_) std::fclose(f); }
   FILE* get(const std::string& name, const char* header) {
     auto it = files_.find(name);
@@ -57,18 +58,21 @@ class CsvSet {
 int main(int argc, char** argv) {
   std::string input, out_dir, csv_dir;
   bool plots = true;
+  const char* usage =
+      "usage: quad-report RUN_DIR|recording.mcap [--out DIR] [--csv DIR] [--no-plots]\n"
+      "  rebuilds summary.json (and report.md, plots/, CSVs) from a recording\n"
+      "exit codes: 0 ok, 1 unreadable or empty recording, 2 bad arguments\n";
+  cli::standard_flags(argc, argv, "quad-report", usage);
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--help" || a == "-h") {
-      std::printf("usage: quad-report RUN_DIR|recording.mcap [--out DIR] [--csv DIR] [--no-plots]\n");
-      return 0;
-    } else if (a == "--out" && i + 1 < argc) out_dir = argv[++i];
-    else if (a == "--csv" && i + 1 < argc) csv_dir = argv[++i];
+    if ((a == "--out" || a == "--csv") && i + 1 >= argc) cli::usage_error("quad-report", a + " needs a value", usage);
+    if (a == "--out") out_dir = argv[++i];
+    else if (a == "--csv") csv_dir = argv[++i];
     else if (a == "--no-plots") plots = false;
-    else if (!a.empty() && a[0] == '-') die("unknown option '" + a + "'");
+    else if (!a.empty() && a[0] == '-') cli::usage_error("quad-report", "unknown option '" + a + "'", usage);
     else input = a;
   }
-  if (input.empty()) die("which recording? (a run folder or a .mcap file)");
+  if (input.empty()) cli::usage_error("quad-report", "which recording? (a run folder or a .mcap file)", usage);
   std::string mcap = input;
   if (std::filesystem::is_directory(input)) mcap = input + "/recording.mcap";
   if (!std::filesystem::exists(mcap)) die("'" + mcap + "' not found");
@@ -192,10 +196,10 @@ int main(int argc, char** argv) {
       if (lost != it->second.end()) c.lost = std::strtoull(lost->second.c_str(), nullptr, 10);
     }
   }
-  sim::make_directories(out_dir);
+  summary::make_directories(out_dir);
   std::string mode = "distributed";
   if (auto it = meta.metadata.find("run"); it != meta.metadata.end() && it->second.count("mode")) mode = it->second.at("mode");
-  sim::write_text_file(out_dir + "/summary.json", flight.summary_json(mode, counts));
+  summary::write_text_file(out_dir + "/summary.json", flight.summary_json(mode, counts));
   {
     FILE* f = std::fopen((data_dir + "/events.csv").c_str(), "w");
     if (f) {

@@ -15,6 +15,7 @@
 #include <thread>
 #include <vector>
 
+#include "common/cli.hpp"
 #include "dds/periodic_loop.hpp"
 #include "dds/runtime.hpp"
 
@@ -37,10 +38,7 @@ const char* kUsage =
     "         --security-dir DIR (default $QUAD_SECURITY_DIR or runs/security; deploy/security/make_certs.sh)\n"
     "exit codes: 0 ok, 1 rejected or no answer, 2 bad arguments\n";
 
-[[noreturn]] void usage_error(const std::string& m) {
-  std::fprintf(stderr, "quadctl: %s\n%s", m.c_str(), kUsage);
-  std::exit(2);
-}
+[[noreturn]] void usage_error(const std::string& m) { cli::usage_error("quadctl", m, kUsage); }
 
 void sleep_s(double s) { std::this_thread::sleep_for(std::chrono::duration<double>(s)); }
 
@@ -204,9 +202,10 @@ int inject(Runtime& rt, const std::string& kind, long strength, double seconds) 
 }  // namespace
 
 int main(int argc, char** argv) {
+  cli::standard_flags(argc, argv, "quadctl", kUsage);  // also "quadctl swap --help"
   if (argc < 2) usage_error("missing command");
   const std::string cmd = argv[1];
-  if (cmd == "--help" || cmd == "-h" || cmd == "help") { std::fputs(kUsage, stdout); return 0; }
+  if (cmd == "help") { std::fputs(kUsage, stdout); return 0; }
   std::vector<std::string> pos;
   int domain = -1;
   double seconds = 2.5, timeout = 3.0;

@@ -9,10 +9,11 @@
 #include <string>
 #include <vector>
 
+#include "common/cli.hpp"
 #include "common/config.hpp"
 #include "sim/mcap_sink.hpp"
-#include "sim/run_io.hpp"
 #include "sim/simulation.hpp"
+#include "summary/summary_io.hpp"
 
 using namespace quad;
 
@@ -53,10 +54,7 @@ struct Options {
   double trace_hz = 100.0;
 };
 
-[[noreturn]] void usage_error(const std::string& msg) {
-  std::fprintf(stderr, "quadsim: %s\n(run quadsim --help for usage)\n", msg.c_str());
-  std::exit(2);
-}
+[[noreturn]] void usage_error(const std::string& msg) { cli::usage_error("quadsim", msg, kUsage); }
 
 std::string onoff(const std::string& flag, const std::string& v) {
   if (v != "on" && v != "off") usage_error(flag + " expects on or off, got '" + v + "'");
@@ -86,9 +84,9 @@ RunOutcome run_one(Profile p, const std::string& law, unsigned long seed, const 
     if (tick++ % every) return;
     std::fprintf(f, "%.3f", r.t);
     auto put = [&](const auto& v, int n) { for (int i = 0; i < n; ++i) std::fprintf(f, ",%.6g", v[i]); };
-    put(r.truth.position, 3); put(r.truth.attitude, 3); put(r.reference.position, 3); put(r.setpoint.attitude, 3);
-    put(r.command.mix.achieved, 4); put(r.disturbance_lumped, 6); put(r.disturbance_hat, 6); put(r.rotor_speed, 4);
-    put(r.command.desired, 4); std::fprintf(f, ",%d", static_cast<int>(r.failsafe));
+    put(r.truth.state.position, 3); put(r.truth.state.attitude, 3); put(r.reference.position, 3); put(r.setpoint.attitude, 3);
+    put(r.command.mix.achieved, 4); put(r.truth.environment.lumped, 6); put(r.disturbance_hat, 6); put(r.truth.rotor_speed, 4);
+    put(r.command.desired, 4); std::fprintf(f, ",%d", static_cast<int>(r.truth.failsafe));
     std::fputc('\n', f);
   }, events);
   std::fclose(f);
@@ -119,16 +117,16 @@ void print_summary(const Profile& p, const RunOutcome& r, bool quiet) {
 
 void write_outputs(const Options& o, const Profile& p, const RunOutcome& r) {
   if (o.out_dir.empty()) return;
-  sim::make_directories(o.out_dir);
+  summary::make_directories(o.out_dir);
   JsonWriter j;
   j.begin_object();
-  sim::RunMeta meta{p.scenario.name, r.law, "inprocess", p.controller.form, p.controller.observer, p.sensors.noise,
+  summary::RunMeta meta{p.scenario.name, r.law, "inprocess", p.controller.form, p.controller.observer, p.sensors.noise,
                     r.seed, p.scenario.duration_s};
-  sim::write_summary_fields(j, meta, r.result.metrics);
+  summary::write_summary_fields(j, meta, r.result.metrics);
   j.begin_object("speed").value("wall_time_s", r.result.wall_time_s).value("realtime_factor", r.result.realtime_factor).end_object();
   j.end_object();
-  sim::write_text_file(o.out_dir + "/summary.json", j.str() + "\n");
-  sim::write_text_file(o.out_dir + "/profile.yaml", profile_to_yaml(p));
+  summary::write_text_file(o.out_dir + "/summary.json", j.str() + "\n");
+  summary::write_text_file(o.out_dir + "/profile.yaml", profile_to_yaml(p));
   std::printf("  wrote             %s/summary.json\n", o.out_dir.c_str());
 }
 
@@ -152,7 +150,7 @@ int swap_matrix(const Options& o, Profile p) {
         *du1 = std::abs(r.command.desired[0] - before[0]);
         *dtorque = (r.command.desired.tail<3>() - before.tail<3>()).cwiseAbs().maxCoeff();
       }
-      if (r.t >= t_swap && r.t <= t_swap + 3.0) *max_err = std::max(*max_err, (r.truth.position - r.reference.position).norm());
+      if (r.t >= t_swap && r.t <= t_swap + 3.0) *max_err = std::max(*max_err, (r.truth.state.position - r.reference.position).norm());
     }, events);
     return res.metrics.verdict;
   };
@@ -179,8 +177,8 @@ int swap_matrix(const Options& o, Profile p) {
   }
   j.end_array().end_object();
   if (!o.out_dir.empty()) {
-    sim::make_directories(o.out_dir);
-    sim::write_text_file(o.out_dir + "/swap_matrix.json", j.str() + "\n");
+    summary::make_directories(o.out_dir);
+    summary::write_text_file(o.out_dir + "/swap_matrix.json", j.str() + "\n");
   }
   return 0;
 }
@@ -188,6 +186,7 @@ int swap_matrix(const Options& o, Profile p) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  cli::standard_flags(argc, argv, "quadsim", kUsage);
   Options o;
   std::vector<std::string> cli_overrides;
   bool profile_given = false;
@@ -197,8 +196,7 @@ int main(int argc, char** argv) {
       if (i + 1 >= argc) usage_error("option " + a + " needs a value");
       return argv[++i];
     };
-    if (a == "--help" || a == "-h") { std::fputs(kUsage, stdout); return 0; }
-    else if (a == "--help-keys") { std::fputs(describe_keys().c_str(), stdout); return 0; }
+    if (a == "--help-keys") { std::fputs(describe_keys().c_str(), stdout); return 0; }
     else if (a == "--scenario") cli_overrides.push_back("scenario.name=" + next());
     else if (a == "--controller") { const auto v = next(); cli_overrides.push_back("controller.attitude=" + v); cli_overrides.push_back("controller.position=" + v); }
     else if (a == "--controllers") o.controllers = next();
@@ -289,7 +287,7 @@ int main(int argc, char** argv) {
       Profile p = profile;
       if (!laws[0].empty()) p.controller.attitude = p.controller.position = laws[0];
       p.seed = seed_lo;
-      sim::make_directories(o.out_dir);
+      summary::make_directories(o.out_dir);
       sim::McapSink sink;
       sink.open(o.out_dir + "/recording.mcap", p);
       sim::Simulation simulation(p);
@@ -355,8 +353,8 @@ int main(int argc, char** argv) {
     }
     j.end_array().end_object();
     if (!o.out_dir.empty()) {
-      sim::make_directories(o.out_dir);
-      sim::write_text_file(o.out_dir + "/comparison.json", j.str() + "\n");
+      summary::make_directories(o.out_dir);
+      summary::write_text_file(o.out_dir + "/comparison.json", j.str() + "\n");
       std::printf("wrote %s/comparison.json\n", o.out_dir.c_str());
     }
   } catch (const std::exception& e) {

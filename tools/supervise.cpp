@@ -27,6 +27,7 @@
 #include <string>
 #include <vector>
 
+#include "common/cli.hpp"
 #include "common/config.hpp"
 
 namespace {
@@ -208,19 +209,17 @@ struct Supervisor {
   }
 };
 
-[[noreturn]] void usage(const char* why) {
-  std::fprintf(stderr,
-               "quad-supervise: %s\n"
-               "usage: quad-supervise --profile FILE --component COMP --name NAME --run-dir DIR -- COMMAND ARGS...\n"
-               "  the restart policy is the profile's supervisor.policy.<COMP> (always | on-failure | never),\n"
-               "  with supervisor.backoff_ms, backoff_max_ms, stable_s, restart_limit, restart_window_s, rejoin\n",
-               why);
-  std::exit(2);
-}
+const char* kUsage =
+    "usage: quad-supervise --profile FILE --component COMP --name NAME --run-dir DIR -- COMMAND ARGS...\n"
+    "  the restart policy is the profile's supervisor.policy.<COMP> (always | on-failure | never),\n"
+    "  with supervisor.backoff_ms, backoff_max_ms, stable_s, restart_limit, restart_window_s, rejoin\n";
+
+[[noreturn]] void usage(const std::string& why) { quad::cli::usage_error("quad-supervise", why, kUsage); }
 
 }  // namespace
 
 int main(int argc, char** argv) {
+  quad::cli::standard_flags(argc, argv, "quad-supervise", kUsage);  // before "--": the child's are its own
   Supervisor s;
   std::string profile_file;
   int i = 1;
@@ -235,7 +234,6 @@ int main(int argc, char** argv) {
     else if (a == "--component") s.component = value();
     else if (a == "--name") s.name = value();
     else if (a == "--run-dir") s.run_dir = value();
-    else if (a == "-h" || a == "--help") usage("help");
     else usage(("unknown option '" + a + "'").c_str());
   }
   for (; i < argc; ++i) s.command.push_back(argv[i]);

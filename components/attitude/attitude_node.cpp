@@ -10,6 +10,7 @@
 #include "attitude_laws.hpp"
 #include "dds/control_link.hpp"
 #include "dds/node.hpp"
+#include "msgs/convert.hpp"
 
 using namespace quad;
 using namespace quad::dds;
@@ -67,19 +68,11 @@ int main(int argc, char** argv) {
         ready = true;
       }
       attitude::AttitudeInput in;
-      in.measured = rigid_state_from(meas);
-      for (int i = 0; i < 3; ++i) {
-        in.setpoint.attitude[i] = sp.attitude()[i];
-        in.setpoint.rate[i] = sp.rate()[i];
-        in.setpoint.acceleration[i] = sp.acceleration()[i];
-        in.disturbance_hat[i] = est.estimate()[3 + i];
-      }
-      in.setpoint.thrust_u1 = sp.thrust_u1();
-      in.setpoint.sim_time = sp.hdr().sim_time();
+      in.measured = msgs::rigid_state_of(meas);
+      in.setpoint = msgs::setpoint_of(sp);
+      in.disturbance_hat = msgs::estimate_of(est).tail<3>();
       in.sim_time = sim;
-      Vector4 w_prev;
-      for (int i = 0; i < 4; ++i) w_prev[i] = out.rotor_speed()[i];
-      in.sigma_bar = sigma_bar_of(w_prev);
+      in.sigma_bar = sigma_bar_of(msgs::rotor_speeds_of(out));  // of the last command, as quadsim
       const attitude::AttitudeOutput o = ctrl.step(in, interval.next(sim));
       if (o.setpoint_rejected && sp_fresh && rejected_setpoints.fetch_add(1) == rejected_reported) {
         node.events().push(sim, "rejected attitude_setpoint (non-finite or beyond the limits)");
@@ -91,9 +84,7 @@ int main(int argc, char** argv) {
         node.events().push(sim, text);
         setpoint_use = o.setpoint_use;
       }
-      copy_into(out.rotor_speed(), o.mix.rotor_speed);
-      copy_into(out.wrench_desired(), o.desired);
-      copy_into(out.wrench_achieved(), o.mix.achieved);
+      msgs::to_msg(o, &out);
       out.source_stamp_ns(meas.source_stamp_ns());
       out.law(ctrl.active_law());
       cmd_writer->publish(out, sim);

@@ -1,4 +1,6 @@
 #include "node.hpp"
+
+#include "common/cli.hpp"
 #include <exception>
 
 #include <signal.h>
@@ -15,25 +17,9 @@ std::atomic<bool> g_stop{false};
 namespace {
 void on_signal(int) { g_stop.store(true); }
 
-[[noreturn]] void usage_error(const char* node, const std::string& msg) {
-  std::fprintf(stderr, "%s: %s\n(run %s --help for usage)\n", node, msg.c_str(), node);
-  std::exit(2);
-}
-}  // namespace
-
-NodeOptions parse_node_args(int argc, char** argv, const char* node, const char* extra_usage) {
-  NodeOptions o;
-  std::vector<std::string> overrides;
-  int domain = -1;
-  std::string instance, strength;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto next = [&]() -> std::string {
-      if (i + 1 >= argc) usage_error(node, "option " + a + " needs a value");
-      return argv[++i];
-    };
-    if (a == "--help" || a == "-h") {
-      std::printf(
+std::string node_usage(const char* node, const char* extra_usage) {
+  char text[2048];
+  std::snprintf(text, sizeof text,
           "usage: %s [--profile FILE] [--set key=value]... [--domain N] [--instance NAME]\n"
           "          [--strength N] [--standby] [--duration S] [--realtime]\n"
           "%s\n"
@@ -44,10 +30,28 @@ NodeOptions parse_node_args(int argc, char** argv, const char* node, const char*
           "  --standby        run as hot standby (lower strength: 1 unless --strength)\n"
           "  --duration S     stop by itself after S seconds of wall time\n"
           "  --realtime       SCHED_FIFO + mlockall (falls back with a warning)\n"
+          "  --version        print the version\n"
           "SIGINT/SIGTERM stop cleanly with a timing summary. Exit codes: 0 ok, 1 runtime failure, 2 bad arguments.\n",
           node, extra_usage);
-      std::exit(0);
-    } else if (a == "--help-keys") {
+  return text;
+}
+}  // namespace
+
+NodeOptions parse_node_args(int argc, char** argv, const char* node, const char* extra_usage) {
+  const std::string usage = node_usage(node, extra_usage);
+  cli::standard_flags(argc, argv, node, usage);
+  auto usage_error = [&](const char*, const std::string& msg) { cli::usage_error(node, msg, usage); };
+  NodeOptions o;
+  std::vector<std::string> overrides;
+  int domain = -1;
+  std::string instance, strength;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&]() -> std::string {
+      if (i + 1 >= argc) usage_error(node, "option " + a + " needs a value");
+      return argv[++i];
+    };
+    if (a == "--help-keys") {
       std::fputs(describe_keys().c_str(), stdout);
       std::exit(0);
     } else if (a == "--profile") o.profile_file = next();

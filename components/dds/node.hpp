@@ -189,24 +189,4 @@ class RateDivider {
   long count_;  // starts at every_ - 1: the first call fires
 };
 
-// Copies an Eigen vector / std::array into a fixed IDL array.
-template <typename Dst, typename Src>
-inline void copy_into(Dst& dst, const Src& src) {
-  for (size_t i = 0; i < dst.size(); ++i) dst[i] = src[static_cast<int>(i)];
-}
-
-// The rigid-body state of an IDL sample with position, velocity, attitude and
-// euler_rates (TrueState, MeasuredState): one conversion for every node.
-template <typename Msg>
-inline ::quad::RigidState rigid_state_from(const Msg& m) {
-  ::quad::RigidState s;
-  for (int i = 0; i < 3; ++i) {
-    s.position[i] = m.position()[i];
-    s.velocity[i] = m.velocity()[i];
-    s.attitude[i] = m.attitude()[i];
-    s.euler_rates[i] = m.euler_rates()[i];
-  }
-  return s;
-}
-
 }  // namespace quad::dds

@@ -8,7 +8,7 @@
 #include <fstream>
 #include <iterator>
 
-namespace quad::recorder {
+namespace quad::mcap {
 
 namespace {
 constexpr uint8_t kMagic[8] = {0x89, 'M', 'C', 'A', 'P', '0', '\r', '\n'};
@@ -135,4 +135,4 @@ McapReadResult read_mcap(const std::string& path, std::map<uint16_t, McapChannel
   return r;
 }
 
-}  // namespace quad::recorder
+}  // namespace quad::mcap

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-namespace quad::recorder {
+namespace quad::mcap {
 
 struct McapChannel { uint16_t id = 0, schema_id = 0; std::string topic, encoding; };
 struct McapMessage {
@@ -32,4 +32,4 @@ struct McapReadResult {
 McapReadResult read_mcap(const std::string& path, std::map<uint16_t, McapChannel>* channels,
                          const std::function<void(const McapChannel&, const McapMessage&)>& on_message);
 
-}  // namespace quad::recorder
+}  // namespace quad::mcap

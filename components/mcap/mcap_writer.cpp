@@ -6,7 +6,7 @@
 #include <cerrno>
 #include <cstring>
 
-namespace quad::recorder {
+namespace quad::mcap {
 
 namespace {
 constexpr uint8_t kMagic[8] = {0x89, 'M', 'C', 'A', 'P', '0', '\r', '\n'};
@@ -332,4 +332,4 @@ bool McapWriter::close() {
   return error_.empty();
 }
 
-}  // namespace quad::recorder
+}  // namespace quad::mcap

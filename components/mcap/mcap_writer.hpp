@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-namespace quad::recorder {
+namespace quad::mcap {
 
 class McapWriter {
  public:
@@ -73,4 +73,4 @@ class McapWriter {
 
 uint32_t crc32_update(uint32_t crc, const uint8_t* data, size_t size);
 
-}  // namespace quad::recorder
+}  // namespace quad::mcap

@@ -1,6 +1,7 @@
-// Decoding a sample's serialized CDR bytes (encapsulation header included, as
-// recorded in MCAP and as RawReader receives them) into its IDL type, without
-// allocating: one place for the recorder (live) and quad-report (files).
+// A sample's serialized CDR bytes (encapsulation header included, as recorded
+// in MCAP and as RawReader receives them) to and from its IDL type, with
+// fastcdr alone (no Fast DDS): one place for the recorder (live), quad-report
+// (files) and quadsim's recording sink. Neither allocates.
 #pragma once
 #include <cstddef>
 #include <cstdint>
@@ -9,7 +10,7 @@
 #include <fastcdr/FastBuffer.h>
 #include <fastcdr/exceptions/Exception.h>
 
-namespace quad::dds {
+namespace quad::msgs {
 
 // T: a fastddsgen type (has deserialize(Cdr&)). False on short or malformed input.
 template <typename T> bool decode_cdr(const uint8_t* bytes, size_t size, T* out) {
@@ -25,4 +26,18 @@ template <typename T> bool decode_cdr(const uint8_t* bytes, size_t size, T* out)
   return true;
 }
 
-}  // namespace quad::dds
+// The bytes Fast DDS's generated PubSubType::serialize writes (encapsulation
+// + CDR body, host endianness) into `bytes`; their count, 0 when they do not fit.
+template <typename T> size_t encode_cdr(const T& msg, uint8_t* bytes, size_t capacity) {
+  eprosima::fastcdr::FastBuffer buffer(reinterpret_cast<char*>(bytes), capacity);
+  eprosima::fastcdr::Cdr cdr(buffer, eprosima::fastcdr::Cdr::DEFAULT_ENDIAN, eprosima::fastcdr::Cdr::DDS_CDR);
+  try {
+    cdr.serialize_encapsulation();
+    msg.serialize(cdr);
+  } catch (const eprosima::fastcdr::exception::Exception&) {
+    return 0;
+  }
+  return cdr.getSerializedDataLength();
+}
+
+}  // namespace quad::msgs

@@ -8,6 +8,7 @@
 
 #include "common/command_check.hpp"
 #include "dds/node.hpp"
+#include "msgs/convert.hpp"
 #include "disturbance_observer.hpp"
 
 using namespace quad;
@@ -43,11 +44,8 @@ int main(int argc, char** argv) {
       const double sim = meas.hdr().sim_time();
       bool fresh = false;
       if (cmd_reader->latest(cmd, &fresh) && fresh) {
-        Vector4 w;
-        for (int i = 0; i < 4; ++i) w[i] = cmd.rotor_speed()[i];
-        Vector4 u;
-        for (int i = 0; i < 4; ++i) u[i] = cmd.wrench_achieved()[i];
-        if (check_rotor_speeds(p.vehicle, w) == CommandFault::kNone && u.allFinite()) {
+        if (check_rotor_speeds(p.vehicle, msgs::rotor_speeds_of(cmd)) == CommandFault::kNone &&
+            msgs::achieved_wrench_of(cmd).allFinite()) {
           valid_cmd = cmd;
           has_valid = true;
           valid_cmd_sim = sim;
@@ -59,24 +57,20 @@ int main(int argc, char** argv) {
       // Without a valid command for the plant's command timeout the applied
       // wrench is unknown (the plant's failsafe flies): hold the estimate.
       const bool has_cmd = has_valid && (sim - valid_cmd_sim) * 1e3 <= p.failsafe.cmd_timeout_ms;
-      const RigidState measured = rigid_state_from(meas);
+      const RigidState measured = msgs::rigid_state_of(meas);
       if (has_cmd && sim > interval.last()) {
         if (!running) { spdlog::info("plant clock running: observer active"); running = true; }
         observer::ObserverInput in;
         in.measured = measured;
-        Vector4 w;
-        for (int i = 0; i < 4; ++i) {
-          in.applied_wrench[i] = valid_cmd.wrench_achieved()[i];
-          w[i] = valid_cmd.rotor_speed()[i];
-        }
-        in.sigma_bar = sigma_bar_of(w);
+        in.applied_wrench = msgs::achieved_wrench_of(valid_cmd);
+        in.sigma_bar = sigma_bar_of(msgs::rotor_speeds_of(valid_cmd));
         dob.step(in, interval.next(sim));
       } else {
         if (sim <= 0.0) dob.reset();
         else if (has_valid) dob.hold(measured);  // flying, no valid command live: hold, keep the state in step
         interval.note(sim);
       }
-      copy_into(out.estimate(), dob.estimate());
+      msgs::to_msg(dob.estimate(), &out);
       out.source_stamp_ns(meas.source_stamp_ns());
       est_writer->publish(out, sim);
       node.set_sim_time(sim);

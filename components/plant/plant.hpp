@@ -30,6 +30,17 @@ struct EnvironmentSample {
   Vector6 lumped = Vector6::Zero();       // what an observer with Table 1's K sees
 };
 
+// Everything true_state carries at one tick: quad-plant publishes it and
+// quadsim records it, both through msgs/convert.hpp.
+struct TruthSample {
+  RigidState state;
+  Vector3 acceleration = Vector3::Zero();  // world [m/s^2]
+  Vector4 rotor_speed = Vector4::Zero();   // actual [rad/s]
+  EnvironmentSample environment;
+  FailsafeMode failsafe = FailsafeMode::kNormal;
+  unsigned long failsafe_entries = 0;
+};
+
 class Plant {
  public:
   void configure(const Profile& profile);
@@ -45,6 +56,10 @@ class Plant {
   EnvironmentSample environment(double t_s);
   // Integrate eq. (1) over dt_s from t_s with the environment at t_s.
   void advance(double t_s, double dt_s);
+  // The vehicle now, with the environment `env` it flies in.
+  TruthSample truth(const EnvironmentSample& env) const {
+    return {vehicle_.state(), vehicle_.acceleration(), vehicle_.rotor_speed(), env, failsafe_.mode(), failsafe_.entries()};
+  }
 
   bool flying() const { return flying_; }  // since the first valid command
   const VehicleModel& vehicle() const { return vehicle_; }

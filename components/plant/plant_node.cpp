@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include "dds/node.hpp"
+#include "msgs/convert.hpp"
 #include "plant.hpp"
 
 using namespace quad;
@@ -39,6 +40,7 @@ int main(int argc, char** argv) {
     const double dt = 1.0 / p.rates.plant_hz;
     ActuatorCmd cmd;
     TrueState out;
+    plant::EnvironmentSample env;  // of the last step (zero on the ground before the flight)
     unsigned long rejected_reported = 0;  // rejections already reported as an event
     std::string owner;          // instance whose commands the plant applies (the reader's owner, README "Ownership")
     int64_t owner_last_ns = 0;  // arrival of the owner's last command
@@ -56,8 +58,7 @@ int main(int argc, char** argv) {
     loop.run(g_stop, [&](int64_t) {
       bool fresh = false;
       if (cmd_reader->latest(cmd, &fresh) && fresh) {
-        if (!plant.flying() && plant.check(Vector4(cmd.rotor_speed()[0], cmd.rotor_speed()[1], cmd.rotor_speed()[2],
-                                                   cmd.rotor_speed()[3])) == CommandFault::kNone)
+        if (!plant.flying() && plant.check(msgs::rotor_speeds_of(cmd)) == CommandFault::kNone)
           spdlog::info("first actuator command from '{}' ({}): flight starts", cmd.instance(), cmd.law());
         const int64_t arrival = cmd_reader->last_arrival_ns();
         if (owner != cmd.instance().c_str()) {  // failover or promotion: a new owner's commands
@@ -75,9 +76,7 @@ int main(int argc, char** argv) {
           e2e.add((cmd_reader->last_arrival_ns() - cmd.source_stamp_ns()) * 1e-3);
         }
       }
-      Vector4 commanded = Vector4::Zero();
-      for (int i = 0; i < 4; ++i) commanded[i] = cmd.rotor_speed()[i];
-      const plant::CommandResult applied = plant.command(sim_time, dt, fresh, commanded);
+      const plant::CommandResult applied = plant.command(sim_time, dt, fresh, msgs::rotor_speeds_of(cmd));
       if (applied.fault != CommandFault::kNone && plant.rejected() == 1 + rejected_reported) {
         // One event per run of rejections (a bad writer at 1 kHz must not flood the log).
         char text[112];
@@ -100,23 +99,11 @@ int main(int argc, char** argv) {
             std::snprintf(text, sizeof text, "failsafe %s", plant::to_string(applied.mode));
           node.events().push(sim_time, text);
         }
-        const plant::EnvironmentSample env = plant.environment(sim_time);
+        env = plant.environment(sim_time);
         plant.advance(sim_time, dt);
         sim_time += dt;
-        copy_into(out.disturbance(), env.disturbance);
-        copy_into(out.drag(), env.drag);
-        copy_into(out.disturbance_lumped(), env.lumped);
       }
-      const RigidState& s = vehicle.state();
-      copy_into(out.position(), s.position);
-      copy_into(out.velocity(), s.velocity);
-      copy_into(out.attitude(), s.attitude);
-      copy_into(out.euler_rates(), s.euler_rates);
-      copy_into(out.body_rates(), body_rates_from_euler(s.attitude, s.euler_rates));
-      copy_into(out.acceleration(), vehicle.acceleration());
-      copy_into(out.rotor_speed(), vehicle.rotor_speed());
-      out.failsafe(static_cast<uint8_t>(failsafe.mode()));
-      out.failsafe_events(failsafe.entries());
+      msgs::to_msg(plant.truth(env), &out);  // after the step: the state at the new sim_time
       state_writer->publish(out, sim_time);
       if ((++ticks & 63) == 0) node.set_sim_time(sim_time);
     });

@@ -6,6 +6,7 @@
 
 #include "dds/control_link.hpp"
 #include "dds/node.hpp"
+#include "msgs/convert.hpp"
 #include "position_laws.hpp"
 
 using namespace quad;
@@ -59,17 +60,9 @@ int main(int argc, char** argv) {
       }
       if (!(has_meas && has_ref && has_est)) return;
       position::PositionInput in;
-      in.measured = rigid_state_from(meas);
-      for (int i = 0; i < 3; ++i) {
-        in.reference.position[i] = ref.position()[i];
-        in.reference.velocity[i] = ref.velocity()[i];
-        in.reference.acceleration[i] = ref.acceleration()[i];
-        in.disturbance_hat[i] = est.estimate()[i];
-      }
-      in.reference.yaw = ref.yaw();
-      in.reference.yaw_rate = ref.yaw_rate();
-      in.reference.yaw_acceleration = ref.yaw_acceleration();
-      in.reference.sim_time = ref.hdr().sim_time();
+      in.measured = msgs::rigid_state_of(meas);
+      in.reference = msgs::reference_of(ref);
+      in.disturbance_hat = msgs::estimate_of(est).head<3>();
       in.sim_time = sim;
       if (!ready) {
         spdlog::info("inputs complete: {} ({}) active, strength {}", ctrl.active_law(), to_string(ctrl.form()), strength);
@@ -84,11 +77,7 @@ int main(int argc, char** argv) {
                       (in.reference.position - in.measured.position).norm());
         node.events().push(sim, text);
       }
-      copy_into(out.attitude(), o.attitude);
-      copy_into(out.rate(), o.rate);
-      copy_into(out.acceleration(), o.acceleration);
-      copy_into(out.virtual_accel(), o.virtual_accel);
-      out.thrust_u1(o.thrust_u1);
+      msgs::to_msg(o, &out);
       out.source_stamp_ns(meas.source_stamp_ns());
       out.law(ctrl.active_law());
       sp_writer->publish(out, sim);

@@ -2,6 +2,8 @@
 
 #include <cstring>
 
+#include "../msgs/convert.hpp"
+
 namespace quad::recorder {
 
 void FlightCollector::configure(const Profile& p) {
@@ -11,13 +13,7 @@ void FlightCollector::configure(const Profile& p) {
   metrics_.configure(p.scenario.window_s[0], std::min(p.scenario.window_s[1], p.scenario.duration_s), th);
 }
 
-void FlightCollector::on(const ::quad::Reference& r) {
-  ReferenceData d;
-  for (int i = 0; i < 3; ++i) { d.position[i] = r.position()[i]; d.velocity[i] = r.velocity()[i]; d.acceleration[i] = r.acceleration()[i]; }
-  d.yaw = r.yaw();
-  d.sim_time = r.hdr().sim_time();
-  metrics_.on_reference(d);
-}
+void FlightCollector::on(const ::quad::Reference& r) { metrics_.on_reference(msgs::reference_of(r)); }
 
 namespace {
 uint64_t instance_id(const char* name) {  // a writer's identity in a recording is its instance name
@@ -35,29 +31,25 @@ bool FlightCollector::owner_sample(const ::quad::ActuatorCmd& c) {
 }
 
 void FlightCollector::on(const ::quad::AttitudeSetpoint& s) {
-  metrics_.on_setpoint(s.hdr().sim_time(), {s.attitude()[0], s.attitude()[1], s.attitude()[2]}, {s.rate()[0], s.rate()[1], s.rate()[2]});
+  const attitude::AttitudeSetpointData sp = msgs::setpoint_of(s);
+  metrics_.on_setpoint(sp.sim_time, sp.attitude, sp.rate);
 }
 
 void FlightCollector::on(const ::quad::ActuatorCmd& c) {
-  Wrench a, d;
-  for (int i = 0; i < 4; ++i) { a[i] = c.wrench_achieved()[i]; d[i] = c.wrench_desired()[i]; }
+  const Wrench a = msgs::achieved_wrench_of(c), d = msgs::desired_wrench_of(c);
   metrics_.on_command(a, (a - d).cwiseAbs().maxCoeff() > 1e-6 * (1.0 + d.cwiseAbs().maxCoeff()));
 }
 
 void FlightCollector::on(const ::quad::TrueState& s) {
   if (s.hdr().sim_time() <= 0.0) return;  // waiting on the ground
-  Vector6 lumped;
-  for (int i = 0; i < 6; ++i) lumped[i] = s.disturbance_lumped()[i];
+  const RigidState state = msgs::rigid_state_of(s);
   sim_now_ = s.hdr().sim_time();
   failsafe_mode_ = s.failsafe();
-  err_now_ = metrics_.on_true_state(sim_now_, {s.position()[0], s.position()[1], s.position()[2]},
-                                    {s.attitude()[0], s.attitude()[1], s.attitude()[2]}, lumped);
+  err_now_ = metrics_.on_true_state(sim_now_, state.position, state.attitude, msgs::vector_of<6>(s.disturbance_lumped()));
 }
 
 void FlightCollector::on(const ::quad::DisturbanceEstimate& e) {
-  Vector6 v;
-  for (int i = 0; i < 6; ++i) v[i] = e.estimate()[i];
-  metrics_.on_estimate(e.hdr().sim_time(), v);
+  metrics_.on_estimate(e.hdr().sim_time(), msgs::estimate_of(e));
 }
 
 void FlightCollector::on(const ::quad::Health& h) {
@@ -87,9 +79,9 @@ std::string FlightCollector::summary_json(const std::string& mode, const std::ma
   const MetricsSummary m = metrics_.summary();
   JsonWriter j;
   j.begin_object();
-  sim::RunMeta meta{p.scenario.name, p.controller.attitude, mode, p.controller.form, p.controller.observer,
+  summary::RunMeta meta{p.scenario.name, p.controller.attitude, mode, p.controller.form, p.controller.observer,
                     p.sensors.noise, p.seed, metrics_.last_sim_time()};
-  sim::write_summary_fields(j, meta, m);
+  summary::write_summary_fields(j, meta, m);
   j.begin_object("timing");
   for (const auto& [inst, h] : healths_) {
     if (inst == "probe") continue;  // no loop of the stack: the `machine` section below

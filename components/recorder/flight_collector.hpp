@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "../../tools/sim/run_io.hpp"
+#include "../summary/summary_io.hpp"
 #include "../common/flight_metrics.hpp"
 #include "../common/owner_arbiter.hpp"
 #include "quad.h"

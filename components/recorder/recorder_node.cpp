@@ -10,16 +10,17 @@
 #include <set>
 #include <sstream>
 
-#include "../../tools/sim/run_io.hpp"
-#include "dds/cdr.hpp"
 #include "dds/node.hpp"
 #include "dds/raw_reader.hpp"
 #include "flight_collector.hpp"
 #include "idl_text.hpp"
-#include "mcap_writer.hpp"
+#include "mcap/mcap_writer.hpp"
+#include "msgs/cdr.hpp"
+#include "summary/summary_io.hpp"
 
 using namespace quad;
 using namespace quad::dds;
+using quad::msgs::decode_cdr;
 
 // What the recorder stores: every topic of ARCHITECTURE.md section 3 plus the
 // controllers' SHARED diagnostic copies. The order is the drain order within
@@ -109,12 +110,12 @@ int main(int argc, char** argv) {
     std::vector<std::unique_ptr<RawReader>> raw_readers;
     std::vector<TopicCount> counts(topics_all.size());
     std::vector<bool> recorded_here(topics_all.size(), false);
-    recorder::McapWriter writer;
+    mcap::McapWriter writer;
     bool writer_failed = false;
     if (mcap) {
       std::string error;
       try {
-        sim::make_directories(out_dir);
+        summary::make_directories(out_dir);
       } catch (const std::exception& e) {
         spdlog::error("recording: {}", e.what());
         return 2;
@@ -214,8 +215,8 @@ int main(int argc, char** argv) {
     for (size_t i = 0; i < topics_all.size(); ++i) topic_counts[topics_all[i].spec->name] = {counts[i].received, counts[i].lost};
     if (undecodable) spdlog::warn("{} samples could not be decoded for the live metrics", undecodable);
     raw_readers.clear();
-    sim::make_directories(out_dir);
-    sim::write_text_file(out_dir + "/summary.json", flight.summary_json("distributed", topic_counts));
+    summary::make_directories(out_dir);
+    summary::write_text_file(out_dir + "/summary.json", flight.summary_json("distributed", topic_counts));
     spdlog::info("wrote {}/summary.json (verdict {})", out_dir, flight.metrics().verdict);
     return 0;
   });

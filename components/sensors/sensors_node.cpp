@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include "dds/node.hpp"
+#include "msgs/convert.hpp"
 #include "sensors.hpp"
 
 using namespace quad;
@@ -33,18 +34,12 @@ int main(int argc, char** argv) {
     // One measurement per plant sample.
     auto process = [&](const TrueState& truth) {
       if (!announced) { spdlog::info("true_state arriving: publishing measurements"); announced = true; }
-      const RigidState s = rigid_state_from(truth);
-      const Vector3 acc(truth.acceleration()[0], truth.acceleration()[1], truth.acceleration()[2]);
       const double sim = truth.hdr().sim_time();
-      const auto m = model.sample(s, acc, dt);
-      copy_into(meas.position(), m.state.position);
-      copy_into(meas.velocity(), m.state.velocity);
-      copy_into(meas.attitude(), m.state.attitude);
-      copy_into(meas.euler_rates(), m.state.euler_rates);
+      const auto m = model.sample(msgs::rigid_state_of(truth), msgs::vector_of<3>(truth.acceleration()), dt);
+      msgs::to_msg(m, &meas);
       meas.source_stamp_ns(truth.hdr().stamp_ns());
       meas_writer->publish(meas, sim);
-      copy_into(imu.gyro(), m.gyro);
-      copy_into(imu.accel(), m.accel);
+      msgs::to_msg(m, &imu);
       imu.source_stamp_ns(truth.hdr().stamp_ns());
       imu_writer->publish(imu, sim);
       node.set_sim_time(sim);

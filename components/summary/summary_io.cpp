@@ -1,4 +1,4 @@
-#include "run_io.hpp"
+#include "summary_io.hpp"
 
 #include <cerrno>
 #include <cstring>
@@ -6,7 +6,7 @@
 #include <fstream>
 #include <stdexcept>
 
-namespace quad::sim {
+namespace quad::summary {
 
 void write_summary_fields(JsonWriter& j, const RunMeta& meta, const MetricsSummary& m) {
   static const char* axes[] = {"x", "y", "z"};
@@ -48,4 +48,4 @@ void write_text_file(const std::string& path, const std::string& text) {
   if (!out) throw std::runtime_error("write failed for '" + path + "': " + std::strerror(errno));
 }
 
-}  // namespace quad::sim
+}  // namespace quad::summary

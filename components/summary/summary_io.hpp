@@ -2,10 +2,10 @@
 #pragma once
 #include <string>
 
-#include "../../components/common/json.hpp"
-#include "../../components/common/metrics.hpp"
+#include "../common/json.hpp"
+#include "../common/metrics.hpp"
 
-namespace quad::sim {
+namespace quad::summary {
 
 struct RunMeta {
   std::string scenario, controller, mode = "inprocess", form;
@@ -22,4 +22,4 @@ void write_summary_fields(JsonWriter& json, const RunMeta& meta, const MetricsSu
 void write_text_file(const std::string& path, const std::string& text);
 void make_directories(const std::string& path);
 
-}  // namespace quad::sim
+}  // namespace quad::summary

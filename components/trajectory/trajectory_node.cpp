@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include "dds/node.hpp"
+#include "msgs/convert.hpp"
 #include "trajectory.hpp"
 
 using namespace quad;
@@ -34,12 +35,7 @@ int main(int argc, char** argv) {
     loop.run(g_stop, [&](int64_t) {
       const double sim = meas_reader->latest(meas) ? meas.hdr().sim_time() : 0.0;
       const ReferenceData r = traj.sample(sim);
-      copy_into(out.position(), r.position);
-      copy_into(out.velocity(), r.velocity);
-      copy_into(out.acceleration(), r.acceleration);
-      out.yaw(r.yaw);
-      out.yaw_rate(r.yaw_rate);
-      out.yaw_acceleration(r.yaw_acceleration);
+      msgs::to_msg(r, &out);
       ref_writer->publish(out, sim);
       node.set_sim_time(sim);
     });

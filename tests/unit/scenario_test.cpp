@@ -127,9 +127,9 @@ TEST_CASE("stall injection: the plant's failsafe sees the commands stop, input-t
   double hold_from = -1, descent_from = -1, normal_again = -1;
   fly("hover", "stntsmc", true, false, "practical", {"scenario.duration_s=10", "scenario.window_s=[5,10]"}, ev,
       [&](const sim::TickRecord& r) {
-        if (r.failsafe == FailsafeMode::kHold && hold_from < 0) hold_from = r.t;
-        if (r.failsafe == FailsafeMode::kDescent && descent_from < 0) descent_from = r.t;
-        if (descent_from > 0 && r.failsafe == FailsafeMode::kNormal && normal_again < 0) normal_again = r.t;
+        if (r.truth.failsafe == FailsafeMode::kHold && hold_from < 0) hold_from = r.t;
+        if (r.truth.failsafe == FailsafeMode::kDescent && descent_from < 0) descent_from = r.t;
+        if (descent_from > 0 && r.truth.failsafe == FailsafeMode::kNormal && normal_again < 0) normal_again = r.t;
       });
   CHECK(hold_from == Approx(8.021).margin(2e-3));
   CHECK(descent_from == Approx(8.221).margin(2e-3));
@@ -168,18 +168,18 @@ TEST_CASE("outages that tumbled the vehicle before: 1 s attitude, 3 s sensors, 2
     Vector3 fault = Vector3::Zero();
     fly("figure8", "stntsmc", true, true, "practical", {"scenario.duration_s=32", "scenario.window_s=[5,32]"}, ev,
         [&](const sim::TickRecord& r) {
-          finite = finite && r.truth.position.allFinite() && r.truth.attitude.allFinite();
-          if (r.t < t0) { fault = r.truth.position; return; }
-          const double tilt = std::acos(std::cos(r.truth.attitude[0]) * std::cos(r.truth.attitude[1])) * 57.29578;
+          finite = finite && r.truth.state.position.allFinite() && r.truth.state.attitude.allFinite();
+          if (r.t < t0) { fault = r.truth.state.position; return; }
+          const double tilt = std::acos(std::cos(r.truth.state.attitude[0]) * std::cos(r.truth.state.attitude[1])) * 57.29578;
           if (r.t < t1) {
             tilt_during = std::max(tilt_during, tilt);
-            drift_max = std::max(drift_max, (r.truth.position - fault).head<2>().norm());
-            z_min = std::min(z_min, r.truth.position.z());
+            drift_max = std::max(drift_max, (r.truth.state.position - fault).head<2>().norm());
+            z_min = std::min(z_min, r.truth.state.position.z());
           } else {
             tilt_after = std::max(tilt_after, tilt);
           }
-          if (!landed && r.truth.position.z() <= 0.0) { landed = true; vz_at_ground = prev_vz; }
-          prev_vz = r.truth.velocity.z();
+          if (!landed && r.truth.state.position.z() <= 0.0) { landed = true; vz_at_ground = prev_vz; }
+          prev_vz = r.truth.state.velocity.z();
         });
     INFO(c.component << " " << c.ms << " ms: tilt max " << tilt_during << " deg during, " << tilt_after << " after; drift "
                      << drift_max << " m, z min " << z_min << ", landed " << landed << " at " << vz_at_ground << " m/s");
@@ -202,8 +202,8 @@ TEST_CASE("after a long outage the recovery never climbs away") {
     double z_max_after = 0.0, z_end = 0.0;
     const double t_back = 10.0 + 1e-3 * ms;
     fly("hover", "stntsmc", true, true, "practical", {"scenario.duration_s=30"}, ev, [&](const sim::TickRecord& r) {
-      if (r.t > t_back) z_max_after = std::max(z_max_after, r.truth.position.z());
-      z_end = r.truth.position.z();
+      if (r.t > t_back) z_max_after = std::max(z_max_after, r.truth.state.position.z());
+      z_end = r.truth.state.position.z();
     });
     INFO(ms << " ms outage: z max after it " << z_max_after << " m, z at the end " << z_end << " m");
     CHECK(z_max_after < 5.5);  // the hover is at 5 m
@@ -224,9 +224,9 @@ TEST_CASE("after an outage at figure8 the recovery stays moderate and catches th
     const auto m = fly("figure8", "stntsmc", true, true, "practical", {"scenario.duration_s=32", "scenario.window_s=[5,32]"},
                        ev, [&](const sim::TickRecord& r) {
                          if (r.t < t1) return;
-                         const double tilt = std::acos(std::cos(r.truth.attitude[0]) * std::cos(r.truth.attitude[1])) * 57.29578;
+                         const double tilt = std::acos(std::cos(r.truth.state.attitude[0]) * std::cos(r.truth.state.attitude[1])) * 57.29578;
                          tilt_after = std::max(tilt_after, tilt);
-                         const double e = (r.reference.position - r.truth.position).norm();
+                         const double e = (r.reference.position - r.truth.state.position).norm();
                          if (error_at_return == 0.0) error_at_return = e;
                          error_end = e;
                        });

@@ -3,24 +3,19 @@
 #include <stdexcept>
 
 #include "../../components/common/config.hpp"
-#include "../../components/recorder/mcap_writer.hpp"
+#include "../../components/mcap/mcap_writer.hpp"
+#include "../../components/msgs/cdr.hpp"
+#include "../../components/msgs/convert.hpp"
 #include "idl_text.hpp"
-#include "quadPubSubTypes.h"
 
 namespace quad::sim {
 
-namespace {
-template <typename Dst, typename Src> void copy_into(Dst& dst, const Src& src) {
-  for (size_t i = 0; i < dst.size(); ++i) dst[i] = src[static_cast<int>(i)];
-}
-}  // namespace
-
 struct McapSink::Impl {
-  recorder::McapWriter writer;
+  mcap::McapWriter writer;
   Profile profile;
   uint16_t ch_truth = 0, ch_meas = 0, ch_est = 0, ch_ref = 0, ch_sp = 0, ch_cmd = 0;
   uint64_t seq[8] = {};
-  eprosima::fastrtps::rtps::SerializedPayload_t payload{64 * 1024};
+  std::vector<uint8_t> payload = std::vector<uint8_t>(64 * 1024);
   TrueState truth;
   MeasuredState meas;
   DisturbanceEstimate est;
@@ -28,17 +23,15 @@ struct McapSink::Impl {
   AttitudeSetpoint sp;
   ActuatorCmd cmd;
 
-  template <typename PubSub, typename T> void put(uint16_t ch, int slot, T& msg, double sim_time) {
-    PubSub type;
+  template <typename T> void put(uint16_t ch, int slot, T& msg, double sim_time) {
     msg.hdr().seq(++seq[slot]);
     const auto ns = static_cast<int64_t>(sim_time * 1e9 + 0.5);
     msg.hdr().stamp_ns(ns);
     msg.hdr().sim_time(sim_time);
-    payload.length = 0;
-    payload.pos = 0;
-    if (!type.serialize(&msg, &payload)) throw std::runtime_error("recording: cannot serialize a sample");
+    const size_t length = msgs::encode_cdr(msg, payload.data(), payload.size());
+    if (length == 0) throw std::runtime_error("recording: cannot serialize a sample");
     if (!writer.write_message(ch, static_cast<uint32_t>(seq[slot]), static_cast<uint64_t>(ns) + 1, static_cast<uint64_t>(ns) + 1,
-                              payload.data, payload.length))
+                              payload.data(), static_cast<uint32_t>(length)))
       throw std::runtime_error("recording: " + writer.error());
   }
 };
@@ -71,46 +64,24 @@ void McapSink::write(const TickRecord& r) {
   // The order the metrics are fed in (Simulation::run): reference, setpoint,
   // command, true state, estimate; then the measurement.
   if (r.fresh_reference) {
-    copy_into(m.ref.position(), r.reference.position);
-    copy_into(m.ref.velocity(), r.reference.velocity);
-    copy_into(m.ref.acceleration(), r.reference.acceleration);
-    m.ref.yaw(r.reference.yaw);
-    m.ref.yaw_rate(r.reference.yaw_rate);
-    m.ref.yaw_acceleration(r.reference.yaw_acceleration);
-    m.put<ReferencePubSubType>(m.ch_ref, 0, m.ref, r.reference.sim_time);
+    msgs::to_msg(r.reference, &m.ref);
+    m.put(m.ch_ref, 0, m.ref, r.reference.sim_time);
   }
   if (r.fresh_setpoint) {
-    copy_into(m.sp.attitude(), r.setpoint.attitude);
-    copy_into(m.sp.rate(), r.setpoint.rate);
-    copy_into(m.sp.acceleration(), r.setpoint.acceleration);
-    copy_into(m.sp.virtual_accel(), r.setpoint.virtual_accel);
-    m.sp.thrust_u1(r.setpoint.thrust_u1);
-    m.put<AttitudeSetpointPubSubType>(m.ch_sp, 1, m.sp, r.setpoint_time);
+    msgs::to_msg(r.setpoint, &m.sp);
+    m.put(m.ch_sp, 1, m.sp, r.setpoint_time);
   }
-  copy_into(m.cmd.rotor_speed(), r.command.mix.rotor_speed);
-  copy_into(m.cmd.wrench_desired(), r.command.desired);
-  copy_into(m.cmd.wrench_achieved(), r.command.mix.achieved);
-  m.put<ActuatorCmdPubSubType>(m.ch_cmd, 2, m.cmd, r.t);
-  copy_into(m.truth.position(), r.truth.position);
-  copy_into(m.truth.velocity(), r.truth.velocity);
-  copy_into(m.truth.attitude(), r.truth.attitude);
-  copy_into(m.truth.euler_rates(), r.truth.euler_rates);
-  copy_into(m.truth.body_rates(), body_rates_from_euler(r.truth.attitude, r.truth.euler_rates));
-  copy_into(m.truth.rotor_speed(), r.rotor_speed);
-  copy_into(m.truth.disturbance(), r.disturbance);
-  copy_into(m.truth.disturbance_lumped(), r.disturbance_lumped);
-  copy_into(m.truth.drag(), r.drag);
-  m.put<TrueStatePubSubType>(m.ch_truth, 3, m.truth, r.t);
+  msgs::to_msg(r.command, &m.cmd);
+  m.put(m.ch_cmd, 2, m.cmd, r.t);
+  msgs::to_msg(r.truth, &m.truth);
+  m.put(m.ch_truth, 3, m.truth, r.t);
   if (r.fresh_estimate) {
-    copy_into(m.est.estimate(), r.disturbance_hat);
-    m.put<DisturbanceEstimatePubSubType>(m.ch_est, 4, m.est, r.t);
+    msgs::to_msg(r.disturbance_hat, &m.est);
+    m.put(m.ch_est, 4, m.est, r.t);
   }
   if (r.fresh_measurement) {
-    copy_into(m.meas.position(), r.measured.state.position);
-    copy_into(m.meas.velocity(), r.measured.state.velocity);
-    copy_into(m.meas.attitude(), r.measured.state.attitude);
-    copy_into(m.meas.euler_rates(), r.measured.state.euler_rates);
-    m.put<MeasuredStatePubSubType>(m.ch_meas, 5, m.meas, r.t);
+    msgs::to_msg(r.measured, &m.meas);
+    m.put(m.ch_meas, 5, m.meas, r.t);
   }
 }
 

@@ -74,11 +74,8 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
   for (long k = 0; k < ticks; ++k) {
     const double t = k * dt;
     rec.t = t;
-    rec.truth = vehicle.state();
+    const RigidState truth = vehicle.state();
     const plant::EnvironmentSample env = plant.environment(t);
-    rec.disturbance = env.disturbance;
-    rec.drag = env.drag;
-    rec.disturbance_lumped = env.lumped;
 
     rec.fresh_measurement = k % sens_every == 0 && !stalled("sensors", t);
     // Input-triggered, the observer and the attitude controller run on each measurement.
@@ -125,25 +122,25 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
     delay_line[k % delay_line.size()] = {latest, fresh_command};
     const Command& arriving = delay_line[(k + 1) % delay_line.size()];
     rec.command = arriving.out;
-    rec.failsafe = plant.command(t, dt, arriving.fresh, rec.command.mix.rotor_speed).mode;
+    plant.command(t, dt, arriving.fresh, rec.command.mix.rotor_speed);
     if (arriving.fresh) {
       last_command_t = t;
       flying_since_command = true;
     }
     // What the observer knows was applied: the last command it saw (as quad-observer).
     applied = rec.command.mix.achieved;
-    rec.rotor_speed = vehicle.rotor_speed();
+    rec.truth = plant.truth(env);  // the state before this tick's step, the command's rotor speeds and mode
 
     if (rec.fresh_reference) metrics.on_reference(rec.reference);
     if (rec.fresh_setpoint) metrics.on_setpoint(rec.setpoint_time, rec.setpoint.attitude, rec.setpoint.rate);
     metrics.on_command(rec.command.mix.achieved, rec.command.mix.saturated);
-    if (t > 0.0) metrics.on_true_state(t, rec.truth.position, rec.truth.attitude, rec.disturbance_lumped);
+    if (t > 0.0) metrics.on_true_state(t, truth.position, truth.attitude, env.lumped);
     if (rec.fresh_estimate) metrics.on_estimate(t, rec.disturbance_hat);
     if (on_tick) on_tick(rec);
 
     plant.advance(t, dt);
     if (!vehicle.state().position.allFinite() || vehicle.state().position.norm() > 1e4) {
-      metrics.on_true_state(t + dt, Vector3::Constant(NAN), Vector3::Constant(NAN), rec.disturbance_lumped);
+      metrics.on_true_state(t + dt, Vector3::Constant(NAN), Vector3::Constant(NAN), env.lumped);
       break;  // diverged: stop integrating garbage
     }
   }

@@ -23,15 +23,13 @@ namespace quad::sim {
 // Everything one plant tick produced (for recording and tests).
 struct TickRecord {
   double t = 0.0;
-  RigidState truth;
+  plant::TruthSample truth;  // what true_state carries (state, environment, failsafe)
   sensors::Measurement measured;
   ReferenceData reference;
   position::PositionOutput setpoint;
   double setpoint_time = 0.0;     // sim time the setpoint was computed [s]
   attitude::AttitudeOutput command;
-  plant::FailsafeMode failsafe = plant::FailsafeMode::kNormal;
-  Vector6 disturbance, disturbance_lumped, disturbance_hat, drag;
-  Vector4 rotor_speed;
+  Vector6 disturbance_hat = Vector6::Zero();
   // Which topics would have published a new sample this tick (the rates).
   bool fresh_measurement = false, fresh_estimate = false, fresh_reference = false, fresh_setpoint = false;
 };
