@@ -61,7 +61,7 @@ int main(int argc, char** argv) {
   const char* usage =
       "usage: quad-report RUN_DIR|recording.mcap [--out DIR] [--csv DIR] [--no-plots]\n"
       "  rebuilds summary.json (and report.md, plots/, CSVs) from a recording\n"
-      "exit codes: 0 ok, 1 unreadable or empty recording, 2 bad arguments\n";
+      "exit codes: 0 ok (also verdict no_data: no state in the window), 1 no readable message, 2 bad arguments or file\n";
   cli::standard_flags(argc, argv, "quad-report", usage);
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -212,6 +212,13 @@ int main(int argc, char** argv) {
   std::printf("quad-report: %s: %llu messages%s; verdict %s, position RMSE x %.2f y %.2f z %.2f mm\n", mcap.c_str(),
               static_cast<unsigned long long>(r.messages), r.truncated ? " (file truncated: the recorder did not finish; read up to the last complete chunk)" : "",
               m.verdict.c_str(), 1e3 * m.rmse_m[0], 1e3 * m.rmse_m[1], 1e3 * m.rmse_m[2]);
+  if (m.verdict == "no_data")
+    std::fprintf(stderr, "quad-report: %s: no data to judge: no true_state sample in the window %.1f-%.1f s "
+                 "(summary.json verdict no_data)\n", mcap.c_str(), m.window_s[0], m.window_s[1]);
+  if (r.messages == 0) {
+    std::fprintf(stderr, "quad-report: %s: no readable messages (summary.json written, verdict no_data)\n", mcap.c_str());
+    return 1;
+  }
   if (plots) {
     const char* py = std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";  // Debian's, with matplotlib
     const std::string cmd = std::string(py) + " '" + std::string(QUAD_SOURCE_DIR) + "/tools/plot_report.py' '" + out_dir + "' '" + data_dir + "'";

@@ -189,7 +189,6 @@ int main(int argc, char** argv) {
   cli::standard_flags(argc, argv, "quadsim", kUsage);
   Options o;
   std::vector<std::string> cli_overrides;
-  bool profile_given = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
@@ -209,7 +208,7 @@ int main(int argc, char** argv) {
     else if (a == "--duration") cli_overrides.push_back("scenario.duration_s=" + next());
     else if (a == "--seed") cli_overrides.push_back("seed=" + next());
     else if (a == "--seeds") o.seeds = next();
-    else if (a == "--profile") { o.profile_file = next(); profile_given = true; }
+    else if (a == "--profile") o.profile_file = next();
     else if (a == "--set") cli_overrides.push_back(next());
     else if (a == "--out") o.out_dir = next();
     else if (a == "--quiet") o.quiet = true;
@@ -256,7 +255,6 @@ int main(int argc, char** argv) {
   } catch (const ConfigError& e) {
     usage_error(e.what());
   }
-  (void)profile_given;
   if (o.dump) { std::fputs(profile_to_yaml(profile).c_str(), stdout); return 0; }
   if (o.swap_matrix) return swap_matrix(o, profile);
 

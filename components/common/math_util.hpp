@@ -18,12 +18,6 @@ inline double sig_pow(double v, double p) { return std::pow(std::abs(v), p) * si
 
 inline double clamp_abs(double v, double limit) { return std::clamp(v, -limit, limit); }
 
-inline bool all_finite(const double* v, int n) {
-  for (int i = 0; i < n; ++i)
-    if (!std::isfinite(v[i])) return false;
-  return true;
-}
-
 constexpr double kDegToRad = M_PI / 180.0;
 
 // Discrete first-order low-pass filter, exact for a zero-order-hold input.
@@ -51,9 +45,6 @@ class LowPass {
   bool initialised_ = false;
 };
 
-// 2nd-order command filter with rate and acceleration limits (ERRATA #8):
-// gives a smooth command and its first two derivatives without finite
-// differences. Integrated with substeps <= 0.2 ms (wn h <= 0.02 at wn = 100 rad/s).
 // The interval a component steps over, from the plant's clock (the sim_time
 // of its input): the nominal period until the clock has moved, then the time
 // since the last sample, clamped to [0.2, max_periods] periods (as PX4 clamps
@@ -74,6 +65,9 @@ class StepInterval {
   double last_ = 0.0;
 };
 
+// 2nd-order command filter with rate and acceleration limits (ERRATA #8):
+// gives a smooth command and its first two derivatives without finite
+// differences. Integrated with substeps <= 0.2 ms (wn h <= 0.02 at wn = 100 rad/s).
 class CommandFilter2 {
  public:
   void configure(double wn_rad_s, double zeta, double rate_limit, double acc_limit) {

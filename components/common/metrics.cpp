@@ -50,7 +50,9 @@ MetricsSummary MetricsAccumulator::summary() const {
   bool finite = !non_finite_;
   for (double v : out.rmse_m) finite &= std::isfinite(v);
   const double max_err = std::max({out.max_m[0], out.max_m[1], out.max_m[2]});
-  if (!finite || n_ == 0 || max_err > th_.max_position_error_m || max_tilt_ > th_.max_tilt_rad) {
+  if (n_ == 0 && !non_finite_) {
+    out.verdict = "no_data";  // no state in the window: nothing to judge (an empty or cut recording)
+  } else if (!finite || n_ == 0 || max_err > th_.max_position_error_m || max_tilt_ > th_.max_tilt_rad) {
     out.verdict = "diverged";
   } else {
     bool chattering = false;

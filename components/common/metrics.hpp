@@ -27,6 +27,7 @@ struct MetricSample {
 //                the paper form reaches ~100/s with perfect sensing, the
 //                practical form ~65/s from sensor noise)
 //   ok           otherwise
+//   no_data      no state sample in the window (an empty or truncated recording)
 struct VerdictThresholds {
   double max_position_error_m = 2.0;
   double max_tilt_rad = 60.0 * M_PI / 180.0;

@@ -46,7 +46,7 @@ struct RuntimeError : std::runtime_error {
 struct RuntimeConfig {
   std::string qos_file;                                // XML profiles file
   std::string participant_profile = "quad_participant";
-  int domain_id = 0;                                   // QUAD_DOMAIN_ID overrides when domain_from_env
+  int domain_id = 0;                                   // callers resolve QUAD_DOMAIN_ID first (domain_id_from_env)
   std::string participant_name = "quad";
   SecurityConfig security;                             // DDS-Security (README "Security")
 };
@@ -177,7 +177,6 @@ class Reader : public fdds::DataReaderListener {
   uint64_t received() const { return received_.load(std::memory_order_relaxed); }
   uint64_t lost() const { return lost_.load(std::memory_order_relaxed); }
   uint64_t requested_deadline_missed() const { return requested_missed_.load(std::memory_order_relaxed); }
-  int alive_writers() const { return alive_.load(std::memory_order_relaxed); }
   int matched() const { return matched_.load(std::memory_order_relaxed); }
   int64_t last_arrival_ns() const { return last_arrival_ns_.load(std::memory_order_relaxed); }
   HistogramStats latency() {
@@ -295,9 +294,6 @@ class Reader : public fdds::DataReaderListener {
   void on_requested_deadline_missed(fdds::DataReader*, const fdds::RequestedDeadlineMissedStatus& s) override {
     requested_missed_.store(s.total_count, std::memory_order_relaxed);
   }
-  void on_liveliness_changed(fdds::DataReader*, const fdds::LivelinessChangedStatus& s) override {
-    alive_.store(s.alive_count, std::memory_order_relaxed);
-  }
   void on_subscription_matched(fdds::DataReader*, const fdds::SubscriptionMatchedStatus& s) override {
     matched_.store(s.current_count, std::memory_order_relaxed);
   }
@@ -319,7 +315,7 @@ class Reader : public fdds::DataReaderListener {
   fdds::InstanceHandle_t last_writer_;
   uint64_t last_seq_ = 0;
   std::atomic<uint64_t> lost_{0}, received_{0}, requested_missed_{0}, queue_dropped_{0};
-  std::atomic<int> alive_{0}, matched_{0};
+  std::atomic<int> matched_{0};
   std::vector<T> queue_;
   std::vector<int64_t> arrival_;
   uint64_t head_ = 0, tail_ = 0;

@@ -22,6 +22,8 @@ d = json.load(open(f"{run}/summary.json")); q = json.load(open(f"{run}/inprocess
 norm = lambda s: math.sqrt(sum(v * v for v in s["tracking"]["rmse_m"].values()))
 penalty = norm(d) / norm(q)
 print(f"distributed RMSE {1e3*norm(d):.2f} mm, quadsim {1e3*norm(q):.2f} mm, penalty {penalty:.2f}, verdicts {d['verdict']} / {q['verdict']}")
+if d["verdict"] == "no_data":
+    print("no state in the window"); sys.exit(1)
 if d["verdict"] == "diverged":
     print("distributed flight diverged"); sys.exit(3)
 assert penalty < 3.0, f"distributed penalty {penalty:.2f} >= 3"

@@ -29,6 +29,6 @@ assert to_b, "the plant never applied attitude_b's commands after the promote"
 assert back and max(back) > max(to_b), "the plant did not hand back to attitude after the second promote"
 fs = [e for e in ev if "failsafe" in e and t(e) > 10.0]
 assert not fs, f"failsafe during the hand-overs: {fs}"
-assert s["verdict"] != "diverged", "the flight diverged"
+assert s["verdict"] not in ("diverged", "no_data"), "the flight diverged"
 print(f"ok: promoted to attitude_b at t={max(to_b):.2f} s, back to attitude at t={max(back):.2f} s, verdict {s['verdict']}")
 PY

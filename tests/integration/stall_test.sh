@@ -47,7 +47,7 @@ run = sys.argv[1]
 s = json.load(open(f"{run}/summary.json"))
 print("verdict", s["verdict"], "rmse [mm]", {k: round(1e3 * v, 1) for k, v in s["tracking"]["rmse_m"].items()})
 print("events", s.get("events", []))
-assert s["verdict"] != "diverged", "the flight diverged after the stall"
+assert s["verdict"] not in ("diverged", "no_data"), "the flight diverged after the stall"
 assert any("failsafe normal" in e for e in s.get("events", [])), "control did not resume after the stall"
 truth = [(float(r["sim_time"]), float(r["x"]), float(r["y"]), float(r["z"])) for r in csv.DictReader(open(f"{run}/csv/true_state.csv"))]
 times = [t[0] for t in truth]

@@ -43,6 +43,6 @@ rejected = [e for e in ev if "rejected" in e]
 print("\n".join(ev))
 assert len([e for e in accepted if e.startswith("attitude")]) >= 3, "swaps not recorded as events"
 assert rejected, "rejections not recorded"
-assert s["verdict"] != "diverged", "diverged during the swaps"
+assert s["verdict"] not in ("diverged", "no_data"), "diverged during the swaps"
 assert max(s["tracking"]["max_m"].values()) < 0.5, "excursion above 0.5 m"
 PY

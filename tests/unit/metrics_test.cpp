@@ -53,4 +53,9 @@ TEST_CASE("verdicts: diverged on NaN or a large error, limit_cycle on chattering
   CHECK(run([&](int k) { auto s = base(k); s.wrench[1] = (k % 2) ? 0.03 : -0.03; return s; }) == "ok");
   CHECK(run([&](int k) { auto s = base(k); s.rotor_saturated = k % 3 == 0; return s; }) == "limit_cycle");
   CHECK(run(base) == "ok");
+  // Nothing in the window is no data, not a divergence.
+  MetricsAccumulator empty;
+  empty.configure(10.0, 20.0);
+  for (int k = 0; k <= 1000; ++k) empty.add(base(k));  // all before the window
+  CHECK(empty.summary().verdict == "no_data");
 }
