@@ -264,9 +264,12 @@
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
-    <!-- control/status, 10 Hz: reliable, transient local, newest per writer -->
+    <!-- control/status, 10 Hz: reliable, transient local, newest per writer. The topic
+         is keyless with one writer per controller instance (up to four with standbys):
+         depth 1 would let one writer's sample overwrite another's before the reader
+         takes it (the recorder counted ~200 "lost" per flight); 8 holds them all. -->
     <data_reader profile_name="status_reader">
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>8</depth></historyQos></topic>
       <qos>
         <data_sharing><kind>OFF</kind></data_sharing>
         <reliability><kind>RELIABLE</kind></reliability>

@@ -78,5 +78,8 @@ check(max(mx.values()) < 0.05, f"max position error {mx} < 5 cm")
 check(s["mode"] == "distributed", "mode distributed")
 lost = s["recorder"]["quad/plant/true_state"]["lost"]; rec = s["recorder"]["quad/plant/true_state"]["received"]
 check(rec > 10000 and lost <= 0.01 * rec, f"recorder: true_state received {rec}, lost {lost}")
+# control/status: reliable, two writers on one keyless topic; every sample reaches the recorder.
+st = s["recorder"]["quad/control/status"]
+check(st["received"] > 100 and st["lost"] == 0, f"recorder: control/status received {st['received']}, lost {st['lost']}")
 sys.exit(0 if ok else 1)
 PY
