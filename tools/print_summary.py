@@ -42,7 +42,10 @@ def main(path):
         print("\nsense -> actuate (plant)                 p50 %.0f us  p99 %.0f us  max %.0f us" % (e2e["p50"], e2e["p99"], e2e["max"]))
     rec = s.get("recorder", {})
     if rec:
-        print("\nrecorded: " + ", ".join(f"{k.split('/')[-1]} {v['received']} (lost {v['lost']})" for k, v in rec.items()))
+        def counts(v):
+            early = v.get("missed_at_start", 0)
+            return f"{v['received']} (lost {v['lost']}" + (f", {early} before the recorder matched)" if early else ")")
+        print("\nrecorded: " + ", ".join(f"{k.split('/')[-1]} {counts(v)}" for k, v in rec.items()))
     for e in s.get("events", []):
         print("event: " + e)
     return 0

@@ -194,6 +194,8 @@ int main(int argc, char** argv) {
     for (auto& [topic, c] : counts) {
       auto lost = it->second.find(topic + ".lost");
       if (lost != it->second.end()) c.lost = std::strtoull(lost->second.c_str(), nullptr, 10);
+      auto missed = it->second.find(topic + ".missed_at_start");
+      if (missed != it->second.end()) c.missed_at_start = std::strtoull(missed->second.c_str(), nullptr, 10);
     }
   }
   summary::make_directories(out_dir);

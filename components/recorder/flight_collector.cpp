@@ -147,7 +147,8 @@ std::string FlightCollector::summary_json(const std::string& mode, const std::ma
   j.begin_object("recorder");
   for (const auto& [topic, c] : counts)
     j.begin_object(topic.c_str()).value("received", static_cast<unsigned long long>(c.received))
-        .value("lost", static_cast<unsigned long long>(c.lost)).end_object();
+        .value("lost", static_cast<unsigned long long>(c.lost))
+        .value("missed_at_start", static_cast<unsigned long long>(c.missed_at_start)).end_object();
   j.end_object();
   // Inputs rejected as invalid, per component instance and checked input topic.
   j.begin_object("rejected");

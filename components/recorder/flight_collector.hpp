@@ -14,7 +14,8 @@
 
 namespace quad::recorder {
 
-struct TopicCounts { uint64_t received = 0, lost = 0; };
+// Per topic: received, lost in gaps, and sent before the recorder matched the writer.
+struct TopicCounts { uint64_t received = 0, lost = 0, missed_at_start = 0; };
 
 class FlightCollector {
  public:

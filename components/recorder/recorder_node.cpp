@@ -52,9 +52,10 @@ std::vector<RecordedTopic> all_topics() {
           recorded<ControlStatusPubSubType>(topics::kControlStatus)};
 }
 
-// Per topic: samples received and lost (seq gaps, per writer).
+// Per topic: samples received and lost (seq gaps, per writer), and those a
+// writer sent before the recorder matched it (its first seq - 1).
 struct TopicCount {
-  uint64_t received = 0, lost = 0;
+  uint64_t received = 0, lost = 0, missed_at_start = 0;
   std::map<uint64_t, uint64_t> last_seq;  // writer -> seq
   uint16_t channel = 0;
 };
@@ -159,7 +160,9 @@ int main(int argc, char** argv) {
           RawHeader h;
           if (parse_header(e.sample.bytes.data(), e.sample.size, &h)) {
             auto [it, first] = c.last_seq.emplace(e.writer, h.seq);
-            if (!first) {
+            if (first) {
+              c.missed_at_start += h.seq > 1 ? h.seq - 1 : 0;
+            } else {
               if (h.seq > it->second + 1) c.lost += h.seq - it->second - 1;
               it->second = h.seq;
             }
@@ -200,6 +203,7 @@ int main(int argc, char** argv) {
         if (!recorded_here[i]) continue;
         md[std::string(topics_all[i].spec->name) + ".received"] = std::to_string(counts[i].received);
         md[std::string(topics_all[i].spec->name) + ".lost"] = std::to_string(counts[i].lost);
+        md[std::string(topics_all[i].spec->name) + ".missed_at_start"] = std::to_string(counts[i].missed_at_start);
         md[std::string(topics_all[i].spec->name) + ".dropped_by_recorder"] = std::to_string(raw_readers[i]->dropped());
       }
       writer.add_metadata("recorder_counts", md);
@@ -212,7 +216,7 @@ int main(int argc, char** argv) {
 
     // ---- summary.json -------------------------------------------------------------
     std::map<std::string, recorder::TopicCounts> topic_counts;
-    for (size_t i = 0; i < topics_all.size(); ++i) topic_counts[topics_all[i].spec->name] = {counts[i].received, counts[i].lost};
+    for (size_t i = 0; i < topics_all.size(); ++i) topic_counts[topics_all[i].spec->name] = {counts[i].received, counts[i].lost, counts[i].missed_at_start};
     if (undecodable) spdlog::warn("{} samples could not be decoded for the live metrics", undecodable);
     raw_readers.clear();
     summary::make_directories(out_dir);
