@@ -12,6 +12,7 @@
 
 #include <fastdds/dds/topic/TopicDataType.hpp>
 
+#include "common/owner_arbiter.hpp"  // writer_key
 #include "runtime.hpp"
 
 namespace quad::dds {
@@ -103,9 +104,11 @@ class RawReader : public fdds::DataReaderListener {
       e.sample.size = incoming_.size;
       e.receive_ns = static_cast<int64_t>(ts.tv_sec) * 1000000000LL + ts.tv_nsec;
       e.source_ns = static_cast<int64_t>(info.source_timestamp.seconds()) * 1000000000LL + info.source_timestamp.nanosec();
-      fdds::InstanceHandle_t writer_handle = info.publication_handle;
-      const eprosima::fastrtps::rtps::octet* id = writer_handle.value;
-      std::memcpy(&e.writer, id + 8, 8);  // writer identity (end of prefix + entity id)
+      // The writer's whole GUID (16 bytes): its last 8 alone (participant
+      // counter + entity id) are the same for the same writer of two processes
+      // (the prefix's process id is in bytes 4-7), which mixed two controllers'
+      // status sequences into one and counted their offsets as loss.
+      e.writer = writer_key(info.publication_handle.value, 16);
       ++head_;
     }
   }
