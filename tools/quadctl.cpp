@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "common/cli.hpp"
+#include "common/law_table.hpp"
 #include "dds/periodic_loop.hpp"
 #include "dds/runtime.hpp"
 
@@ -256,7 +257,7 @@ int main(int argc, char** argv) {
       req.target(pos[0]);
       size_t first_gain = 1;
       if (cmd == "swap") {
-        if (pos.size() < 2) usage_error("swap: which law? (stntsmc, ntsmc, pid)");
+        if (pos.size() < 2) usage_error("swap: which law? (" + law_names_text() + ")");
         req.law(pos[1]);
         first_gain = 2;
       }

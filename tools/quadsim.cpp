@@ -11,6 +11,7 @@
 
 #include "common/cli.hpp"
 #include "common/config.hpp"
+#include "common/law_table.hpp"
 #include "sim/mcap_sink.hpp"
 #include "sim/simulation.hpp"
 #include "summary/summary_io.hpp"
@@ -135,7 +136,7 @@ void write_outputs(const Options& o, const Profile& p, const RunOutcome& r) {
 // position error excursion over the next 3 s beyond the no-swap flight's.
 int swap_matrix(const Options& o, Profile p) {
   const double t_swap = 25.0;
-  const char* laws[] = {"stntsmc", "ntsmc", "pid"};
+  const auto& laws = kLawNames;
   auto fly = [&](const char* from, const char* to, double* du1, double* dtorque, double* max_err) {
     Profile q = p;
     q.controller.attitude = q.controller.position = from;
@@ -223,7 +224,7 @@ int main(int argc, char** argv) {
       r.component = v.substr(c1 + 1, c2 - c1 - 1);
       r.law = v.substr(c2 + 1);
       if (r.component != "attitude" && r.component != "position") usage_error("--swap: no component '" + r.component + "' (attitude, position)");
-      if (r.law != "stntsmc" && r.law != "ntsmc" && r.law != "pid") usage_error("--swap: unknown law '" + r.law + "' (stntsmc, ntsmc, pid)");
+      if (!is_law_name(r.law)) usage_error("--swap: unknown law '" + r.law + "' (" + law_names_text() + ")");
       o.events.swaps.push_back(r);
     }
     else if (a == "--stall") {
@@ -263,7 +264,7 @@ int main(int argc, char** argv) {
     std::stringstream ss(o.controllers);
     std::string law;
     while (std::getline(ss, law, ',')) {
-      if (law != "stntsmc" && law != "ntsmc" && law != "pid") usage_error("--controllers: unknown law '" + law + "' (stntsmc, ntsmc, pid)");
+      if (!is_law_name(law)) usage_error("--controllers: unknown law '" + law + "' (" + law_names_text() + ")");
       laws.push_back(law);
     }
   } else {

@@ -84,72 +84,46 @@ Vector3 PidAttitudeLaw::step(const AttitudeInput& in, double dt_s) {
 
 // ---- registry ---------------------------------------------------------------
 
-std::unique_ptr<AttitudeLaw> make_attitude_law(const std::string& name) {
-  if (name == "stntsmc") return std::make_unique<SmcAttitudeLaw>(true);
-  if (name == "ntsmc") return std::make_unique<SmcAttitudeLaw>(false);
-  if (name == "pid") return std::make_unique<PidAttitudeLaw>();
-  return nullptr;
+const LawTable<AttitudeLaw>& attitude_law_table() {
+  static const LawTable<AttitudeLaw> table{{
+      {"stntsmc", "supertwisting NTSMC, eq. (24)",
+       []() -> std::unique_ptr<AttitudeLaw> { return std::make_unique<SmcAttitudeLaw>(true); }},
+      {"ntsmc", "nonsingular terminal SMC, eq. (17)",
+       []() -> std::unique_ptr<AttitudeLaw> { return std::make_unique<SmcAttitudeLaw>(false); }},
+      {"pid", "PX4-style P on attitude, PID on rate",
+       []() -> std::unique_ptr<AttitudeLaw> { return std::make_unique<PidAttitudeLaw>(); }},
+  }};
+  return table;
 }
 
-namespace {
-int law_index(const std::string& name) {
-  for (size_t i = 0; i < kAttitudeLawNames.size(); ++i)
-    if (name == kAttitudeLawNames[i]) return static_cast<int>(i);
-  return -1;
+std::unique_ptr<AttitudeLaw> make_attitude_law(const std::string& name) {
+  for (const auto& e : attitude_law_table())
+    if (name == e.name) return e.make();
+  return nullptr;
 }
-}  // namespace
 
 // ---- controller -------------------------------------------------------------
 
 void AttitudeController::configure(const Profile& profile) {
-  profile_ = profile;
+  laws_.configure(profile, profile.controller.attitude);
   guidance_.configure(profile.failsafe, profile.vehicle);
-  for (size_t i = 0; i < laws_.size(); ++i) laws_[i] = make_attitude_law(kAttitudeLawNames[i]);
-  active_ = law_index(profile.controller.attitude);
-  if (active_ < 0) throw ConfigError("controller.attitude: unknown law '" + profile.controller.attitude + "'");
-  form_ = profile.controller.form == "paper" ? LawForm::kPaper : LawForm::kPractical;
-  use_observer_ = profile.controller.observer;
   mixer_.configure(profile.vehicle, profile.limits.mixer_raise_ceiling_g);
-  configure_laws();
   reset();
 }
 
-void AttitudeController::configure_laws() {
-  for (auto& law : laws_) law->configure(profile_, form_, use_observer_);
-}
-
 bool AttitudeController::request(const std::string& law, const std::string& form, std::string* reason) {
-  const int idx = law.empty() ? active_ : law_index(law);
-  if (idx < 0) {
-    if (reason) *reason = "unknown attitude law '" + law + "' (stntsmc, ntsmc, pid)";
-    return false;
-  }
-  LawForm f = form_;
-  if (form == "paper") f = LawForm::kPaper;
-  else if (form == "practical") f = LawForm::kPractical;
-  else if (!form.empty()) {
-    if (reason) *reason = "unknown form '" + form + "' (paper, practical)";
-    return false;
-  }
-  pending_ = idx;
-  pending_form_ = f;
-  if (reason) *reason = std::string("switching to ") + kAttitudeLawNames[idx] + " (" + to_string(f) + ")";
-  return true;
+  return laws_.request(law, form, reason);
 }
 
 bool AttitudeController::set_gain(const std::string& key, double value, std::string* reason) {
-  if (!set_gain_key(profile_, "gains.attitude.", key, value, reason)) return false;
-  pending_ = active_;  // reconfigure at the next tick, bumpless
-  pending_form_ = form_;
-  return true;
+  return laws_.set_gain(key, value, reason);
 }
 
 void AttitudeController::reset() {
-  for (auto& law : laws_) law->reset();
+  laws_.reset_all();
   bumpless_offset_.setZero();
   last_torque_.setZero();
   started_ = false;
-  pending_ = -1;
 }
 
 const char* to_string(SetpointUse u) {
@@ -165,8 +139,8 @@ bool AttitudeController::setpoint_valid(const AttitudeSetpointData& sp) const {
   if (!sp.attitude.allFinite() || !sp.rate.allFinite() || !sp.acceleration.allFinite() || !std::isfinite(sp.thrust_u1) ||
       !std::isfinite(sp.sim_time))
     return false;
-  const double tilt_max = (profile_.limits.tilt_max_deg + 1.0) * kDegToRad;
-  const VehicleParams& v = profile_.vehicle;
+  const double tilt_max = (profile().limits.tilt_max_deg + 1.0) * kDegToRad;
+  const VehicleParams& v = profile().vehicle;
   const double u1_max = 4.0 * v.b_thrust * v.rotor_max_rad_s * v.rotor_max_rad_s;
   return std::abs(sp.attitude[0]) <= tilt_max && std::abs(sp.attitude[1]) <= tilt_max && sp.thrust_u1 >= 0.0 &&
          sp.thrust_u1 <= 1.01 * u1_max;
@@ -183,7 +157,7 @@ AttitudeOutput AttitudeController::step(const AttitudeInput& in_raw, double dt_s
     valid_setpoint_ = in.setpoint;
     has_valid_setpoint_ = true;
   }
-  const FailsafeParams& fs = profile_.failsafe;
+  const FailsafeParams& fs = profile().failsafe;
   const bool fresh = has_valid_setpoint_ && (in.sim_time - valid_setpoint_.sim_time) * 1e3 <= fs.setpoint_timeout_ms;
   if (fresh) {
     use_ = SetpointUse::kSetpoint;
@@ -211,29 +185,23 @@ AttitudeOutput AttitudeController::step(const AttitudeInput& in_raw, double dt_s
   in.setpoint.rate += in.setpoint.acceleration * age;
 
   // The hand-over offset decays from the tick after the swap on.
-  const double tau = profile_.gains.practical.bumpless_tau_s;
+  const double tau = profile().gains.practical.bumpless_tau_s;
   bumpless_offset_ = tau > 0.0 ? Vector3(bumpless_offset_ * std::exp(-dt_s / tau)) : Vector3::Zero();
-  if (pending_ >= 0) {  // swap at the start of the tick (Crazyflie, ros2_control)
-    const bool reconfigure = form_ != pending_form_ || pending_ == active_;
-    form_ = pending_form_;
-    if (reconfigure) configure_laws();
-    active_ = pending_;
-    laws_[active_]->reset();
-    pending_ = -1;
-    if (started_) {
-      const Vector3 fresh = laws_[active_]->step(in, dt_s);
-      laws_[active_]->reset();
-      bumpless_offset_ = last_torque_ - fresh;
-    }
+  // A swap at the start of the tick (Crazyflie, ros2_control), seeded so the
+  // torque does not step.
+  if (laws_.apply_pending() && started_) {
+    const Vector3 fresh = laws_.active().step(in, dt_s);
+    laws_.active().reset();
+    bumpless_offset_ = last_torque_ - fresh;
   }
-  Vector3 torque = laws_[active_]->step(in, dt_s) + bumpless_offset_;
+  Vector3 torque = laws_.active().step(in, dt_s) + bumpless_offset_;
 
   AttitudeOutput out;
   out.desired << in.setpoint.thrust_u1, torque;
   if (!out.desired.allFinite()) {  // a NaN never reaches the plant
     out.input_fault = true;
     out.desired = last_good_;
-    laws_[active_]->reset();
+    laws_.active().reset();
   } else {
     last_good_ = out.desired;
     last_torque_ = torque;

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "../common/dynamics.hpp"
+#include "../common/law_table.hpp"
 #include "../common/params.hpp"
 #include "../common/sliding_mode.hpp"
 #include "../common/descent_guidance.hpp"
@@ -77,8 +78,8 @@ class PidAttitudeLaw final : public AttitudeLaw {
   LowPass derivative_filter_[3];
 };
 
-// Names of the registered laws (the registry).
-constexpr std::array<const char*, 3> kAttitudeLawNames{"stntsmc", "ntsmc", "pid"};
+// The attitude loop's controller table (kLawNames order).
+const LawTable<AttitudeLaw>& attitude_law_table();
 std::unique_ptr<AttitudeLaw> make_attitude_law(const std::string& name);  // nullptr if unknown
 
 // What the controller flew this tick (its own degradation, README "Failsafe").
@@ -113,17 +114,12 @@ class AttitudeController {
   // (+1 deg), thrust within [0, the rotors' maximum].
   bool setpoint_valid(const AttitudeSetpointData& sp) const;
 
-  const char* active_law() const { return laws_[active_]->name(); }
-  LawForm form() const { return form_; }
-  const Profile& profile() const { return profile_; }
+  const char* active_law() const { return laws_.active_law(); }
+  LawForm form() const { return laws_.form(); }
+  const Profile& profile() const { return laws_.profile(); }
 
  private:
-  void configure_laws();
-  Profile profile_;
-  std::array<std::unique_ptr<AttitudeLaw>, kAttitudeLawNames.size()> laws_;
-  int active_ = 0, pending_ = -1;
-  LawForm form_ = LawForm::kPractical, pending_form_ = LawForm::kPractical;
-  bool use_observer_ = true;
+  LawSwitch<AttitudeLaw> laws_{attitude_law_table(), "attitude", "gains.attitude."};
   Mixer mixer_;
   Vector3 last_torque_ = Vector3::Zero();
   Vector3 bumpless_offset_ = Vector3::Zero();

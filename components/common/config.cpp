@@ -1,6 +1,7 @@
 #include "config.hpp"
 
 #include "cpu_list.hpp"
+#include "law_table.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -233,8 +234,9 @@ const Registry& registry() {
     add_double(r, "scenario.takeoff_height_m", [](P& p) -> double& { return p.scenario.takeoff_height_m; }, 0, 1000, "m");
     add_double(r, "scenario.takeoff_time_s", [](P& p) -> double& { return p.scenario.takeoff_time_s; }, 0.1, 1000, "s");
     // controller
-    add_string(r, "controller.attitude", [](P& p) -> std::string& { return p.controller.attitude; }, {"stntsmc", "ntsmc", "pid"});
-    add_string(r, "controller.position", [](P& p) -> std::string& { return p.controller.position; }, {"stntsmc", "ntsmc", "pid"});
+    const std::vector<std::string> laws(kLawNames.begin(), kLawNames.end());
+    add_string(r, "controller.attitude", [](P& p) -> std::string& { return p.controller.attitude; }, laws);
+    add_string(r, "controller.position", [](P& p) -> std::string& { return p.controller.position; }, laws);
     add_string(r, "controller.form", [](P& p) -> std::string& { return p.controller.form; }, {"paper", "practical"});
     add_bool(r, "controller.observer", [](P& p) -> bool& { return p.controller.observer; });
     add_double(r, "controller.latency_ms", [](P& p) -> double& { return p.controller.latency_ms; }, 0, 1000, "ms");

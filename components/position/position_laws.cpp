@@ -74,65 +74,40 @@ Vector3 PidPositionLaw::step(const PositionInput& in, double dt_s) {
   return out;
 }
 
-std::unique_ptr<PositionLaw> make_position_law(const std::string& name) {
-  if (name == "stntsmc") return std::make_unique<SmcPositionLaw>(true);
-  if (name == "ntsmc") return std::make_unique<SmcPositionLaw>(false);
-  if (name == "pid") return std::make_unique<PidPositionLaw>();
-  return nullptr;
+const LawTable<PositionLaw>& position_law_table() {
+  static const LawTable<PositionLaw> table{{
+      {"stntsmc", "supertwisting NTSMC, eq. (24)",
+       []() -> std::unique_ptr<PositionLaw> { return std::make_unique<SmcPositionLaw>(true); }},
+      {"ntsmc", "nonsingular terminal SMC, eq. (18)",
+       []() -> std::unique_ptr<PositionLaw> { return std::make_unique<SmcPositionLaw>(false); }},
+      {"pid", "PID on position with velocity damping",
+       []() -> std::unique_ptr<PositionLaw> { return std::make_unique<PidPositionLaw>(); }},
+  }};
+  return table;
 }
 
-namespace {
-int law_index(const std::string& name) {
-  for (size_t i = 0; i < kPositionLawNames.size(); ++i)
-    if (name == kPositionLawNames[i]) return static_cast<int>(i);
-  return -1;
+std::unique_ptr<PositionLaw> make_position_law(const std::string& name) {
+  for (const auto& e : position_law_table())
+    if (name == e.name) return e.make();
+  return nullptr;
 }
-}  // namespace
 
 // ---- controller ---------------------------------------------------------------
 
 void PositionController::configure(const Profile& profile) {
-  profile_ = profile;
-  for (size_t i = 0; i < laws_.size(); ++i) laws_[i] = make_position_law(kPositionLawNames[i]);
-  active_ = law_index(profile.controller.position);
-  if (active_ < 0) throw ConfigError("controller.position: unknown law '" + profile.controller.position + "'");
-  form_ = profile.controller.form == "paper" ? LawForm::kPaper : LawForm::kPractical;
-  use_observer_ = profile.controller.observer;
+  laws_.configure(profile, profile.controller.position);
   governor_.configure(profile.recovery);
   const auto& l = profile.limits;
   for (auto& f : filter_) f.configure(l.cmd_filter_wn, l.cmd_filter_zeta, l.cmd_filter_rate_max, l.cmd_filter_acc_max);
-  configure_laws();
   reset(RigidState{});
 }
 
-void PositionController::configure_laws() {
-  for (auto& law : laws_) law->configure(profile_, form_, use_observer_);
-}
-
 bool PositionController::request(const std::string& law, const std::string& form, std::string* reason) {
-  const int idx = law.empty() ? active_ : law_index(law);
-  if (idx < 0) {
-    if (reason) *reason = "unknown position law '" + law + "' (stntsmc, ntsmc, pid)";
-    return false;
-  }
-  LawForm f = form_;
-  if (form == "paper") f = LawForm::kPaper;
-  else if (form == "practical") f = LawForm::kPractical;
-  else if (!form.empty()) {
-    if (reason) *reason = "unknown form '" + form + "' (paper, practical)";
-    return false;
-  }
-  pending_ = idx;
-  pending_form_ = f;
-  if (reason) *reason = std::string("switching to ") + kPositionLawNames[idx] + " (" + to_string(f) + ")";
-  return true;
+  return laws_.request(law, form, reason);
 }
 
 bool PositionController::set_gain(const std::string& key, double value, std::string* reason) {
-  if (!set_gain_key(profile_, "gains.position.", key, value, reason)) return false;
-  pending_ = active_;
-  pending_form_ = form_;
-  return true;
+  return laws_.set_gain(key, value, reason);
 }
 
 ReferenceData ReferenceGovernor::step(const ReferenceData& reference, const RigidState& measured, double dt_s) {
@@ -179,12 +154,11 @@ ReferenceData ReferenceGovernor::step(const ReferenceData& reference, const Rigi
 
 void PositionController::reset(const RigidState& now) {
   governor_.reset();
-  for (auto& law : laws_) law->reset();
+  laws_.reset_all();
   filter_[0].reset(now.attitude[0]);
   filter_[1].reset(now.attitude[1]);
   bumpless_offset_.setZero();
   started_ = false;
-  pending_ = -1;
 }
 
 PositionOutput PositionController::step(const PositionInput& in_raw, double dt_s) {
@@ -198,39 +172,31 @@ PositionOutput PositionController::step(const PositionInput& in_raw, double dt_s
   in.reference = governor_.step(in.reference, in.measured, dt_s);
   // While the vehicle does not follow (an outage) the law integrates nothing:
   // what it would wind up must not come out as the first command after it.
-  if (governor_.leashed()) laws_[active_]->reset();
-  const double tau = profile_.gains.practical.bumpless_tau_s;
+  if (governor_.leashed()) laws_.active().reset();
+  const double tau = profile().gains.practical.bumpless_tau_s;
   bumpless_offset_ = tau > 0.0 ? Vector3(bumpless_offset_ * std::exp(-dt_s / tau)) : Vector3::Zero();
-  if (pending_ >= 0) {
-    const bool reconfigure = form_ != pending_form_ || pending_ == active_;
-    form_ = pending_form_;
-    if (reconfigure) configure_laws();
-    active_ = pending_;
-    laws_[active_]->reset();
-    pending_ = -1;
-    if (started_) {
-      const Vector3 fresh = laws_[active_]->step(in, dt_s);
-      laws_[active_]->reset();
-      bumpless_offset_ = last_virtual_ - fresh;
-    }
+  if (laws_.apply_pending() && started_) {  // a swap, seeded so nu does not step
+    const Vector3 fresh = laws_.active().step(in, dt_s);
+    laws_.active().reset();
+    bumpless_offset_ = last_virtual_ - fresh;
   }
-  const Vector3 nu = laws_[active_]->step(in, dt_s) + bumpless_offset_;
+  const Vector3 nu = laws_.active().step(in, dt_s) + bumpless_offset_;
 
   PositionOutput out;
   if (!nu.allFinite() || !in.measured.attitude.allFinite()) {  // never pass a NaN on
     out = last_good_;
     out.input_fault = true;
-    laws_[active_]->reset();
+    laws_.active().reset();
     return out;
   }
   last_virtual_ = nu;
   started_ = true;
-  const VehicleParams& v = profile_.vehicle;
+  const VehicleParams& v = profile().vehicle;
   // ERRATA #7: U_z is the z bracket, floored so eq. (5) stays defined.
-  const double uz = std::max(nu[2], profile_.limits.uz_floor_g * v.g);
+  const double uz = std::max(nu[2], profile().limits.uz_floor_g * v.g);
   const double psi_d = in.reference.yaw;
   const double cpsi = std::cos(psi_d), spsi = std::sin(psi_d);
-  const double tilt_max = profile_.limits.tilt_max_deg * kDegToRad;
+  const double tilt_max = profile().limits.tilt_max_deg * kDegToRad;
   // eq. (5)
   const double theta_d = clamp_abs(std::atan((nu[0] * cpsi + nu[1] * spsi) / uz), tilt_max);
   const double phi_d = clamp_abs(std::atan(std::cos(theta_d) * (nu[0] * spsi - nu[1] * cpsi) / uz), tilt_max);

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "../common/dynamics.hpp"
+#include "../common/law_table.hpp"
 #include "../common/math_util.hpp"
 #include "../common/params.hpp"
 #include "../common/sliding_mode.hpp"
@@ -64,8 +65,9 @@ class PidPositionLaw final : public PositionLaw {
   LowPass derivative_filter_[3];
 };
 
-constexpr std::array<const char*, 3> kPositionLawNames{"stntsmc", "ntsmc", "pid"};
-std::unique_ptr<PositionLaw> make_position_law(const std::string& name);
+// The position loop's controller table (kLawNames order).
+const LawTable<PositionLaw>& position_law_table();
+std::unique_ptr<PositionLaw> make_position_law(const std::string& name);  // nullptr if unknown
 
 struct PositionOutput {
   Vector3 attitude = Vector3::Zero();      // filtered phi_d, theta_d, psi_d [rad]
@@ -105,19 +107,14 @@ class PositionController {
   void reset(const RigidState& now);
   PositionOutput step(const PositionInput& in, double dt_s);
 
-  const char* active_law() const { return laws_[active_]->name(); }
-  LawForm form() const { return form_; }
-  const Profile& profile() const { return profile_; }
+  const char* active_law() const { return laws_.active_law(); }
+  LawForm form() const { return laws_.form(); }
+  const Profile& profile() const { return laws_.profile(); }
   const ReferenceGovernor& governor() const { return governor_; }
 
  private:
-  void configure_laws();
   ReferenceGovernor governor_;
-  Profile profile_;
-  std::array<std::unique_ptr<PositionLaw>, kPositionLawNames.size()> laws_;
-  int active_ = 0, pending_ = -1;
-  LawForm form_ = LawForm::kPractical, pending_form_ = LawForm::kPractical;
-  bool use_observer_ = true;
+  LawSwitch<PositionLaw> laws_{position_law_table(), "position", "gains.position."};
   CommandFilter2 filter_[2];  // phi_d, theta_d
   Vector3 last_virtual_ = Vector3::Zero();
   Vector3 bumpless_offset_ = Vector3::Zero();

@@ -10,26 +10,34 @@
 
 using namespace quad;
 
-TEST_CASE("the registries construct every law under its name") {
-  for (const char* name : attitude::kAttitudeLawNames) {
-    auto law = attitude::make_attitude_law(name);
-    REQUIRE(law);
-    CHECK(std::string(law->name()) == name);
-  }
-  for (const char* name : position::kPositionLawNames) {
-    auto law = position::make_position_law(name);
-    REQUIRE(law);
-    CHECK(std::string(law->name()) == name);
+TEST_CASE("the controller tables: every law of kLawNames, in order, built under its name, described") {
+  for (size_t i = 0; i < kLawNames.size(); ++i) {
+    const auto& a = attitude::attitude_law_table()[i];
+    const auto& p = position::position_law_table()[i];
+    CHECK(std::string(a.name) == kLawNames[i]);
+    CHECK(std::string(p.name) == kLawNames[i]);
+    CHECK(std::string(a.description).size() > 3);
+    CHECK(std::string(p.description).size() > 3);
+    auto al = attitude::make_attitude_law(kLawNames[i]);
+    auto pl = position::make_position_law(kLawNames[i]);
+    REQUIRE(al);
+    REQUIRE(pl);
+    CHECK(std::string(al->name()) == kLawNames[i]);
+    CHECK(std::string(pl->name()) == kLawNames[i]);
   }
   CHECK_FALSE(attitude::make_attitude_law("lqr"));
   CHECK_FALSE(position::make_position_law(""));
+  // The profile accepts exactly the table's laws.
+  Profile prof = load_profile("", {});
+  for (const char* name : kLawNames) CHECK_NOTHROW(set_key(prof, "controller.attitude", name));
+  CHECK_THROWS_AS(set_key(prof, "controller.position", "lqr"), ConfigError);
 }
 
 TEST_CASE("zero error and zero reference give zero correction") {
   Profile p = load_profile("", {});
   for (const char* form : {"paper", "practical"}) {
     p.controller.form = form;
-    for (const char* name : attitude::kAttitudeLawNames) {
+    for (const char* name : kLawNames) {
       auto law = attitude::make_attitude_law(name);
       law->configure(p, p.controller.form == "paper" ? LawForm::kPaper : LawForm::kPractical, true);
       attitude::AttitudeInput in;  // all zero: on the setpoint, at rest
@@ -39,7 +47,7 @@ TEST_CASE("zero error and zero reference give zero correction") {
         CHECK(torque.norm() < 1e-12);
       }
     }
-    for (const char* name : position::kPositionLawNames) {
+    for (const char* name : kLawNames) {
       auto law = position::make_position_law(name);
       law->configure(p, p.controller.form == "paper" ? LawForm::kPaper : LawForm::kPractical, true);
       position::PositionInput in;
@@ -68,7 +76,7 @@ TEST_CASE("the estimated disturbance is cancelled only when the observer is on")
 TEST_CASE("closed attitude loop converges from an offset, every law and form") {
   Profile p = load_profile("", {});
   for (const char* form : {"paper", "practical"}) {
-    for (const char* name : attitude::kAttitudeLawNames) {
+    for (const char* name : kLawNames) {
       p.controller.form = form;
       p.controller.attitude = name;
       attitude::AttitudeController ctrl;
