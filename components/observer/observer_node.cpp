@@ -6,10 +6,10 @@
 
 #include <atomic>
 
-#include "common/command_check.hpp"
 #include "dds/node.hpp"
 #include "msgs/convert.hpp"
 #include "disturbance_observer.hpp"
+#include "observer_feed.hpp"
 
 using namespace quad;
 using namespace quad::dds;
@@ -29,46 +29,29 @@ int main(int argc, char** argv) {
     node.add_input(cmd_reader.get(), [&rejected_cmds] { return rejected_cmds.load(); });
     node.add_output(est_writer.get());
     observer::DisturbanceObserver dob;
-    ObserverParams op = p.observer;
-    if (p.controller.form == "paper") op.output_lpf_hz = 0.0;  // the law as printed: no filtering
-    dob.configure(p.vehicle, op);
+    dob.configure(p.vehicle, observer::observer_params(p));
+    observer::ObserverFeed feed;  // the input rule quadsim shares (observer_feed.hpp)
+    feed.configure(p.vehicle, p.failsafe.cmd_timeout_ms);
     StepInterval interval(1.0 / p.rates.observer_hz, 20.0);
     PeriodicLoop loop(p.rates.observer_hz);
     node.set_loop(&loop);
-    ActuatorCmd cmd, valid_cmd;
+    ActuatorCmd cmd;
     DisturbanceEstimate out;
-    bool running = false, has_valid = false;
-    double valid_cmd_sim = 0.0;  // sim time of the newest valid command
+    bool running = false;
     uint64_t rejected_reported = 0;
     auto process = [&](const MeasuredState& meas) {
       const double sim = meas.hdr().sim_time();
       bool fresh = false;
       if (cmd_reader->latest(cmd, &fresh) && fresh) {
-        if (check_rotor_speeds(p.vehicle, msgs::rotor_speeds_of(cmd)) == CommandFault::kNone &&
-            msgs::achieved_wrench_of(cmd).allFinite()) {
-          valid_cmd = cmd;
-          has_valid = true;
-          valid_cmd_sim = sim;
-          rejected_reported = rejected_cmds.load();
-        } else if (rejected_cmds.fetch_add(1) == rejected_reported) {
+        if (feed.offer(sim, msgs::rotor_speeds_of(cmd), msgs::achieved_wrench_of(cmd)))
+          rejected_reported = feed.rejected();
+        else if (feed.rejected() == rejected_reported + 1)  // one event per run of rejections
           node.events().push(sim, "rejected actuator_cmd (non-finite or out-of-range rotor speeds)");
-        }
+        rejected_cmds.store(feed.rejected());
       }
-      // Without a valid command for the plant's command timeout the applied
-      // wrench is unknown (the plant's failsafe flies): hold the estimate.
-      const bool has_cmd = has_valid && (sim - valid_cmd_sim) * 1e3 <= p.failsafe.cmd_timeout_ms;
-      const RigidState measured = msgs::rigid_state_of(meas);
-      if (has_cmd && sim > interval.last()) {
-        if (!running) { spdlog::info("plant clock running: observer active"); running = true; }
-        observer::ObserverInput in;
-        in.measured = measured;
-        in.applied_wrench = msgs::achieved_wrench_of(valid_cmd);
-        in.sigma_bar = sigma_bar_of(msgs::rotor_speeds_of(valid_cmd));
-        dob.step(in, interval.next(sim));
-      } else {
-        if (sim <= 0.0) dob.reset();
-        else if (has_valid) dob.hold(measured);  // flying, no valid command live: hold, keep the state in step
-        interval.note(sim);
+      if (feed.tick(dob, interval, msgs::rigid_state_of(meas), sim) && !running) {
+        spdlog::info("plant clock running: observer active");
+        running = true;
       }
       msgs::to_msg(dob.estimate(), &out);
       out.source_stamp_ns(meas.source_stamp_ns());

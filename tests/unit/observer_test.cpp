@@ -1,7 +1,9 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 
+#include "common/config.hpp"
 #include "observer/disturbance_observer.hpp"
+#include "observer/observer_feed.hpp"
 #include "plant/vehicle_model.hpp"
 
 using namespace quad;
@@ -114,4 +116,52 @@ TEST_CASE("hold: a 2 s gap with the state moving does not spike the estimate whe
   INFO("with hold " << held.transpose() << "; without " << spiked.transpose());
   CHECK(held.norm() < 0.05);
   CHECK(std::abs(spiked[2]) > 1.0);  // the spike the hold removes (-1 m/s over 20 ms, filtered by L)
+}
+
+TEST_CASE("observer feed: the newest valid command, rejected ones count as missing, hold after the timeout") {
+  VehicleParams v;
+  ObserverParams op;
+  observer::DisturbanceObserver dob;
+  dob.configure(v, op);
+  observer::ObserverFeed feed;
+  feed.configure(v, 20.0);
+  StepInterval interval(1e-3, 20.0);
+  RigidState s;
+  s.position = {0, 0, 5};
+  const double trim = std::sqrt(v.mass_kg * v.g / (4 * v.b_thrust));
+  const Vector4 w = Vector4::Constant(trim);
+  const Wrench u = wrench_from_rotor_speeds(v, w);
+  // On the ground before the clock moves: reset, even with a command.
+  CHECK(feed.offer(0.0, w, u));
+  CHECK_FALSE(feed.tick(dob, interval, s, 0.0));
+  CHECK(dob.estimate().isZero());
+  // Flying: steps on each new sim time, never twice on one.
+  CHECK(feed.tick(dob, interval, s, 0.001));
+  CHECK_FALSE(feed.tick(dob, interval, s, 0.001));
+  // NaN and out-of-range commands are rejected, counted, and refresh nothing.
+  CHECK(feed.offer(0.002, w, u));
+  CHECK_FALSE(feed.offer(0.010, Vector4::Constant(NAN), u));
+  CHECK_FALSE(feed.offer(0.015, Vector4::Constant(1e4), u));
+  CHECK_FALSE(feed.offer(0.016, w, Wrench::Constant(INFINITY)));
+  CHECK(feed.rejected() == 3);
+  CHECK(feed.live(0.0215));
+  CHECK_FALSE(feed.live(0.0225));  // 20 ms after the last *valid* one (0.002 s)
+  // Without a live command: hold (the estimate does not move while the state does).
+  for (int k = 2; k <= 22; ++k) feed.tick(dob, interval, s, k * 1e-3);
+  const Vector6 held = dob.estimate();
+  s.velocity = {3, 0, 0};
+  for (int k = 23; k < 100; ++k) CHECK_FALSE(feed.tick(dob, interval, s, k * 1e-3));
+  CHECK(dob.estimate() == held);
+  // A valid command resumes stepping.
+  CHECK(feed.offer(0.1, w, u));
+  CHECK(feed.tick(dob, interval, s, 0.1));
+}
+
+TEST_CASE("observer parameters: the paper form is the law as printed, without the output low-pass") {
+  Profile p = load_profile("", {});
+  p.observer.output_lpf_hz = 40.0;
+  p.controller.form = "practical";
+  CHECK(observer::observer_params(p).output_lpf_hz == 40.0);
+  p.controller.form = "paper";
+  CHECK(observer::observer_params(p).output_lpf_hz == 0.0);
 }

@@ -19,7 +19,6 @@ MetricsSummary fly(const std::string& scenario, const std::string& law, bool obs
                                 std::string("sensors.noise=") + (noise ? "true" : "false"), "controller.form=" + form};
   o.insert(o.end(), extra.begin(), extra.end());
   Profile p = load_profile("", o);
-  if (form == "paper") p.observer.output_lpf_hz = 0;
   return sim::Simulation(p).run(on_tick, events).metrics;
 }
 double rmse_xyz(const MetricsSummary& m) { return std::sqrt(m.rmse_m[0] * m.rmse_m[0] + m.rmse_m[1] * m.rmse_m[1] + m.rmse_m[2] * m.rmse_m[2]); }

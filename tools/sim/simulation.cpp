@@ -31,7 +31,9 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
   sensors::SensorModel sensor;
   sensor.configure(p.sensors, p.vehicle.g, p.seed);
   observer::DisturbanceObserver dob;
-  dob.configure(p.vehicle, p.observer);
+  dob.configure(p.vehicle, observer::observer_params(p));
+  observer::ObserverFeed feed;  // as quad-observer: the newest valid command, held without one
+  feed.configure(p.vehicle, p.failsafe.cmd_timeout_ms);
   trajectory::Trajectory traj;
   traj.configure(p.scenario);
   position::PositionController pos_ctrl;
@@ -65,10 +67,7 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
 
   TickRecord rec;
   rec.command = idle;
-  double last_command_t = 0.0;        // plant time of the newest command to arrive
-  bool flying_since_command = false;  // a command has arrived
   attitude::AttitudeOutput latest = idle;
-  Wrench applied = Wrench::Zero();
   size_t next_swap = 0;
   const auto wall_start = std::chrono::steady_clock::now();
   for (long k = 0; k < ticks; ++k) {
@@ -85,15 +84,9 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
     rec.fresh_setpoint = k % pos_every == 0 && !stalled("position", t);
     const bool fresh_command = k % att_every == 0 && measured && !stalled("attitude", t);
     if (rec.fresh_measurement) rec.measured = sensor.sample(vehicle.state(), vehicle.acceleration(), dt * sens_every);
-    // As quad-observer: without a command for the plant's command timeout the
-    // applied wrench is unknown (the failsafe flies), so the estimate is held.
-    const bool command_live = flying_since_command && (t - last_command_t) * 1e3 <= p.failsafe.cmd_timeout_ms;
-    if (rec.fresh_estimate && (command_live || !flying_since_command)) {
-      observer::ObserverInput oin{rec.measured.state, applied, sigma_bar_of(vehicle.rotor_speed())};
-      rec.disturbance_hat = dob.step(oin, obs_interval.next(t));
-    } else if (rec.fresh_estimate) {
-      dob.hold(rec.measured.state);
-      obs_interval.note(t);
+    if (rec.fresh_estimate) {
+      feed.tick(dob, obs_interval, rec.measured.state, t);
+      rec.disturbance_hat = dob.estimate();
     }
     if (rec.fresh_reference) rec.reference = traj.sample(t);
     while (next_swap < swaps.size() && swaps[next_swap].t_s <= t) {
@@ -123,12 +116,8 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
     const Command& arriving = delay_line[(k + 1) % delay_line.size()];
     rec.command = arriving.out;
     plant.command(t, dt, arriving.fresh, rec.command.mix.rotor_speed);
-    if (arriving.fresh) {
-      last_command_t = t;
-      flying_since_command = true;
-    }
-    // What the observer knows was applied: the last command it saw (as quad-observer).
-    applied = rec.command.mix.achieved;
+    // What the observer knows was applied: the commands it sees (as quad-observer).
+    if (arriving.fresh) feed.offer(t, rec.command.mix.rotor_speed, rec.command.mix.achieved);
     rec.truth = plant.truth(env);  // the state before this tick's step, the command's rotor speeds and mode
 
     if (rec.fresh_reference) metrics.on_reference(rec.reference);

@@ -13,6 +13,7 @@
 #include "../../components/common/metrics.hpp"
 #include "../../components/common/params.hpp"
 #include "../../components/observer/disturbance_observer.hpp"
+#include "../../components/observer/observer_feed.hpp"
 #include "../../components/plant/plant.hpp"
 #include "../../components/position/position_laws.hpp"
 #include "../../components/sensors/sensors.hpp"
