@@ -53,51 +53,60 @@ class CsvSet {
   std::map<std::string, FILE*> files_;
 };
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  std::string input, out_dir, csv_dir;
+struct Options {
+  std::string mcap, out_dir, data_dir;
   bool plots = true;
-  const char* usage =
-      "usage: quad-report RUN_DIR|recording.mcap [--out DIR] [--csv DIR] [--no-plots]\n"
-      "  rebuilds summary.json (and report.md, plots/, CSVs) from a recording\n"
-      "exit codes: 0 ok (also verdict no_data: no state in the window), 1 no readable message, 2 bad arguments or file\n";
-  cli::standard_flags(argc, argv, "quad-report", usage);
+};
+
+const char* kUsage =
+    "usage: quad-report RUN_DIR|recording.mcap [--out DIR] [--csv DIR] [--no-plots]\n"
+    "  rebuilds summary.json (and report.md, plots/, CSVs) from a recording\n"
+    "exit codes: 0 ok (also verdict no_data: no state in the window), 1 no readable message, 2 bad arguments or file\n";
+
+Options parse_args(int argc, char** argv) {
+  cli::standard_flags(argc, argv, "quad-report", kUsage);
+  Options o;
+  std::string input, csv_dir;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if ((a == "--out" || a == "--csv") && i + 1 >= argc) cli::usage_error("quad-report", a + " needs a value", usage);
-    if (a == "--out") out_dir = argv[++i];
+    if ((a == "--out" || a == "--csv") && i + 1 >= argc) cli::usage_error("quad-report", a + " needs a value", kUsage);
+    if (a == "--out") o.out_dir = argv[++i];
     else if (a == "--csv") csv_dir = argv[++i];
-    else if (a == "--no-plots") plots = false;
-    else if (!a.empty() && a[0] == '-') cli::usage_error("quad-report", "unknown option '" + a + "'", usage);
+    else if (a == "--no-plots") o.plots = false;
+    else if (!a.empty() && a[0] == '-') cli::usage_error("quad-report", "unknown option '" + a + "'", kUsage);
     else input = a;
   }
-  if (input.empty()) cli::usage_error("quad-report", "which recording? (a run folder or a .mcap file)", usage);
-  std::string mcap = input;
-  if (std::filesystem::is_directory(input)) mcap = input + "/recording.mcap";
-  if (!std::filesystem::exists(mcap)) die("'" + mcap + "' not found");
-  if (out_dir.empty()) out_dir = std::filesystem::path(mcap).parent_path().string();
-  if (out_dir.empty()) out_dir = ".";
-  const std::string data_dir = csv_dir.empty() ? out_dir + "/data" : csv_dir;
+  if (input.empty()) cli::usage_error("quad-report", "which recording? (a run folder or a .mcap file)", kUsage);
+  o.mcap = std::filesystem::is_directory(input) ? input + "/recording.mcap" : input;
+  if (!std::filesystem::exists(o.mcap)) die("'" + o.mcap + "' not found");
+  if (o.out_dir.empty()) o.out_dir = std::filesystem::path(o.mcap).parent_path().string();
+  if (o.out_dir.empty()) o.out_dir = ".";
+  o.data_dir = csv_dir.empty() ? o.out_dir + "/data" : csv_dir;
+  return o;
+}
 
-  // First pass: metadata (the profile the flight ran with).
+// First pass: the metadata, and the profile the flight ran with (the
+// defaults for a recording without one).
+Profile recording_profile(const std::string& mcap, McapReadResult* meta) {
   std::map<uint16_t, McapChannel> channels;
-  McapReadResult meta = read_mcap(mcap, &channels, [](const McapChannel&, const McapMessage&) {});
-  if (!meta.ok) die(meta.error);
-  Profile profile;
+  *meta = read_mcap(mcap, &channels, [](const McapChannel&, const McapMessage&) {});
+  if (!meta->ok) die(meta->error);
   try {
-    auto it = meta.metadata.find("run");
-    profile = it != meta.metadata.end() && it->second.count("profile") ? load_profile_text(it->second.at("profile"), mcap + " (run metadata)")
-                                                                       : load_profile("", {});
+    auto it = meta->metadata.find("run");
+    return it != meta->metadata.end() && it->second.count("profile")
+               ? load_profile_text(it->second.at("profile"), mcap + " (run metadata)")
+               : load_profile("", {});
   } catch (const ConfigError& e) {
     die(e.what());
   }
-  FlightCollector flight;
-  flight.configure(profile);
-  // Samples are fed by (sim_time, topic priority), not in file order: the
-  // live recorder writes in arrival order, which depends on the machine; this
-  // order is the one quadsim feeds its own metrics in (reference, setpoint,
-  // command, true state, estimate), so quad-report reproduces quadsim exactly.
+}
+
+// The flight's samples, decoded: the owner's setpoints and commands only
+// (every writer is recorded). Fed by (sim_time, topic priority), not in file
+// order: the live recorder writes in arrival order, which depends on the
+// machine; this order is the one quadsim feeds its own metrics in (reference,
+// setpoint, command, true state, estimate), so quad-report reproduces quadsim exactly.
+struct Recording {
   std::vector<Reference> refs;
   std::vector<AttitudeSetpoint> sps;
   std::vector<ActuatorCmd> cmds;
@@ -106,12 +115,22 @@ int main(int argc, char** argv) {
   struct Item { double t; int priority; size_t index; };
   std::vector<Item> order;
   std::map<std::string, TopicCounts> counts;
-  std::map<std::string, uint64_t> last_seq;
-  recorder::FlightCollector owners;  // which setpoints and commands the flight used (every writer is recorded)
-  auto csv_files = std::make_unique<CsvSet>(data_dir);
-  CsvSet& csv = *csv_files;
-  channels.clear();
-  const McapReadResult r = read_mcap(mcap, &channels, [&](const McapChannel& ch, const McapMessage& m) {
+};
+
+// Second pass: decodes every message into `rec` (health straight into
+// `flight`) and writes one CSV per topic into data_dir.
+McapReadResult read_recording(const std::string& mcap, const std::string& data_dir, FlightCollector& flight, Recording* rec) {
+  auto& refs = rec->refs;
+  auto& sps = rec->sps;
+  auto& cmds = rec->cmds;
+  auto& truths = rec->truths;
+  auto& ests = rec->ests;
+  auto& order = rec->order;
+  auto& counts = rec->counts;
+  FlightCollector owners;  // which setpoints and commands the flight used
+  CsvSet csv(data_dir);    // flushed and closed on return, before anyone reads them
+  std::map<uint16_t, McapChannel> channels;
+  return read_mcap(mcap, &channels, [&](const McapChannel& ch, const McapMessage& m) {
     auto& c = counts[ch.topic];
     ++c.received;
     const std::string& t = ch.topic;
@@ -175,41 +194,62 @@ int main(int argc, char** argv) {
                    h.excess_ms_software(), h.excess_ms_machine());
     }
   });
-  csv_files.reset();  // flush and close before anyone reads them
-  if (!r.ok) die(r.error);
-  std::stable_sort(order.begin(), order.end(), [](const Item& a, const Item& b) {
+}
+
+void feed_in_order(Recording& rec, FlightCollector& flight) {
+  using Item = Recording::Item;
+  std::stable_sort(rec.order.begin(), rec.order.end(), [](const Item& a, const Item& b) {
     return a.t != b.t ? a.t < b.t : a.priority < b.priority;
   });
-  for (const Item& it : order) {
+  for (const Item& it : rec.order) {
     switch (it.priority) {
-      case 0: flight.on(refs[it.index]); break;
-      case 1: flight.on(sps[it.index]); break;
-      case 2: flight.on(cmds[it.index]); break;
-      case 3: flight.on(truths[it.index]); break;
-      default: flight.on(ests[it.index]); break;
+      case 0: flight.on(rec.refs[it.index]); break;
+      case 1: flight.on(rec.sps[it.index]); break;
+      case 2: flight.on(rec.cmds[it.index]); break;
+      case 3: flight.on(rec.truths[it.index]); break;
+      default: flight.on(rec.ests[it.index]); break;
     }
   }
-  // Recorder counts: the recorder's own figures when present (loss from seq gaps at record time).
-  if (auto it = meta.metadata.find("recorder_counts"); it != meta.metadata.end()) {
-    for (auto& [topic, c] : counts) {
-      auto lost = it->second.find(topic + ".lost");
-      if (lost != it->second.end()) c.lost = std::strtoull(lost->second.c_str(), nullptr, 10);
-      auto missed = it->second.find(topic + ".missed_at_start");
-      if (missed != it->second.end()) c.missed_at_start = std::strtoull(missed->second.c_str(), nullptr, 10);
-    }
+}
+
+// The recorder's own counts when present (loss from seq gaps at record time).
+void apply_recorder_counts(const McapReadResult& meta, std::map<std::string, TopicCounts>* counts) {
+  auto it = meta.metadata.find("recorder_counts");
+  if (it == meta.metadata.end()) return;
+  for (auto& [topic, c] : *counts) {
+    auto lost = it->second.find(topic + ".lost");
+    if (lost != it->second.end()) c.lost = std::strtoull(lost->second.c_str(), nullptr, 10);
+    auto missed = it->second.find(topic + ".missed_at_start");
+    if (missed != it->second.end()) c.missed_at_start = std::strtoull(missed->second.c_str(), nullptr, 10);
   }
-  summary::make_directories(out_dir);
+}
+
+void write_events(const std::string& data_dir, const FlightCollector& flight) {
+  FILE* f = std::fopen((data_dir + "/events.csv").c_str(), "w");
+  if (!f) return;
+  std::fputs("event\n", f);
+  for (const auto& e : flight.events()) std::fprintf(f, "\"%s\"\n", e.c_str());
+  std::fclose(f);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options o = parse_args(argc, argv);
+  const std::string& mcap = o.mcap;
+  McapReadResult meta;
+  FlightCollector flight;
+  flight.configure(recording_profile(mcap, &meta));
+  Recording rec;
+  const McapReadResult r = read_recording(mcap, o.data_dir, flight, &rec);
+  if (!r.ok) die(r.error);
+  feed_in_order(rec, flight);
+  apply_recorder_counts(meta, &rec.counts);
   std::string mode = "distributed";
   if (auto it = meta.metadata.find("run"); it != meta.metadata.end() && it->second.count("mode")) mode = it->second.at("mode");
-  summary::write_text_file(out_dir + "/summary.json", flight.summary_json(mode, counts));
-  {
-    FILE* f = std::fopen((data_dir + "/events.csv").c_str(), "w");
-    if (f) {
-      std::fputs("event\n", f);
-      for (const auto& e : flight.events()) std::fprintf(f, "\"%s\"\n", e.c_str());
-      std::fclose(f);
-    }
-  }
+  summary::make_directories(o.out_dir);
+  summary::write_text_file(o.out_dir + "/summary.json", flight.summary_json(mode, rec.counts));
+  write_events(o.data_dir, flight);
   const auto m = flight.metrics();
   std::printf("quad-report: %s: %llu messages%s; verdict %s, position RMSE x %.2f y %.2f z %.2f mm\n", mcap.c_str(),
               static_cast<unsigned long long>(r.messages), r.truncated ? " (file truncated: the recorder did not finish; read up to the last complete chunk)" : "",
@@ -221,9 +261,9 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "quad-report: %s: no readable messages (summary.json written, verdict no_data)\n", mcap.c_str());
     return 1;
   }
-  if (plots) {
+  if (o.plots) {
     const char* py = std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";  // Debian's, with matplotlib
-    const std::string cmd = std::string(py) + " '" + std::string(QUAD_SOURCE_DIR) + "/tools/plot_report.py' '" + out_dir + "' '" + data_dir + "'";
+    const std::string cmd = std::string(py) + " '" + std::string(QUAD_SOURCE_DIR) + "/tools/plot_report.py' '" + o.out_dir + "' '" + o.data_dir + "'";
     if (std::system(cmd.c_str()) != 0) die("plotting failed (python3-matplotlib installed? tools/setup.sh installs it)", 1);
   }
   return 0;
