@@ -246,8 +246,6 @@ int main(int argc, char** argv) {
   Profile profile;
   try {
     profile = load_profile(o.profile_file, cli_overrides);
-    // The paper form is the law as printed: no filtering anywhere, also not on Delta-hat.
-    if (profile.controller.form == "paper") profile.observer.output_lpf_hz = 0.0;
     // A scenario shorter than the metrics window: shrink the window to fit.
     if (profile.scenario.window_s[0] >= profile.scenario.duration_s) {
       profile.scenario.window_s[0] = 0.5 * profile.scenario.duration_s;
