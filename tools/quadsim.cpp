@@ -184,176 +184,203 @@ int swap_matrix(const Options& o, Profile p) {
   return 0;
 }
 
-}  // namespace
+// --swap T:COMP:LAW
+sim::SwapRequest parse_swap(const std::string& v) {
+  const auto c1 = v.find(':'), c2 = v.find(':', c1 == std::string::npos ? 0 : c1 + 1);
+  if (c1 == std::string::npos || c2 == std::string::npos) usage_error("--swap expects T:attitude|position:LAW, got '" + v + "'");
+  sim::SwapRequest r;
+  try { r.t_s = std::stod(v.substr(0, c1)); } catch (...) { usage_error("--swap: bad time in '" + v + "'"); }
+  r.component = v.substr(c1 + 1, c2 - c1 - 1);
+  r.law = v.substr(c2 + 1);
+  if (r.component != "attitude" && r.component != "position") usage_error("--swap: no component '" + r.component + "' (attitude, position)");
+  if (!is_law_name(r.law)) usage_error("--swap: unknown law '" + r.law + "' (" + law_names_text() + ")");
+  return r;
+}
 
-int main(int argc, char** argv) {
+// --stall T:COMP:MS
+sim::StallRequest parse_stall(const std::string& v) {
+  const auto c1 = v.find(':'), c2 = v.find(':', c1 == std::string::npos ? 0 : c1 + 1);
+  if (c1 == std::string::npos || c2 == std::string::npos) usage_error("--stall expects T:COMPONENT:MS, got '" + v + "'");
+  sim::StallRequest r;
+  try { r.t_s = std::stod(v.substr(0, c1)); r.duration_ms = std::stod(v.substr(c2 + 1)); }
+  catch (...) { usage_error("--stall: bad time or duration in '" + v + "'"); }
+  r.component = v.substr(c1 + 1, c2 - c1 - 1);
+  if (!sim::is_stallable(r.component)) usage_error("--stall: no component '" + r.component + "' (sensors, observer, trajectory, position, attitude)");
+  if (!(r.t_s >= 0.0) || !(r.duration_ms >= 0.0) || r.duration_ms > 1e6) usage_error("--stall: time and duration must be >= 0 (duration <= 1e6 ms), got '" + v + "'");
+  return r;
+}
+
+Options parse_args(int argc, char** argv) {
   cli::standard_flags(argc, argv, "quadsim", kUsage);
   Options o;
-  std::vector<std::string> cli_overrides;
+  std::vector<std::string>& set = o.overrides;  // every flag that is a profile key
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
       if (i + 1 >= argc) usage_error("option " + a + " needs a value");
       return argv[++i];
     };
-    if (a == "--help-keys") { std::fputs(describe_keys().c_str(), stdout); return 0; }
-    else if (a == "--scenario") cli_overrides.push_back("scenario.name=" + next());
-    else if (a == "--controller") { const auto v = next(); cli_overrides.push_back("controller.attitude=" + v); cli_overrides.push_back("controller.position=" + v); }
+    if (a == "--help-keys") { std::fputs(describe_keys().c_str(), stdout); std::exit(0); }
+    else if (a == "--scenario") set.push_back("scenario.name=" + next());
+    else if (a == "--controller") { const auto v = next(); set.push_back("controller.attitude=" + v); set.push_back("controller.position=" + v); }
     else if (a == "--controllers") o.controllers = next();
-    else if (a == "--form") cli_overrides.push_back("controller.form=" + next());
-    else if (a == "--observer") cli_overrides.push_back("controller.observer=" + onoff(a, next()));
-    else if (a == "--noise") cli_overrides.push_back("sensors.noise=" + onoff(a, next()));
-    else if (a == "--att-hz") cli_overrides.push_back("rates.attitude_hz=" + next());
-    else if (a == "--pos-hz") cli_overrides.push_back("rates.position_hz=" + next());
-    else if (a == "--latency-ms") cli_overrides.push_back("controller.latency_ms=" + next());
-    else if (a == "--duration") cli_overrides.push_back("scenario.duration_s=" + next());
-    else if (a == "--seed") cli_overrides.push_back("seed=" + next());
+    else if (a == "--form") set.push_back("controller.form=" + next());
+    else if (a == "--observer") set.push_back("controller.observer=" + onoff(a, next()));
+    else if (a == "--noise") set.push_back("sensors.noise=" + onoff(a, next()));
+    else if (a == "--att-hz") set.push_back("rates.attitude_hz=" + next());
+    else if (a == "--pos-hz") set.push_back("rates.position_hz=" + next());
+    else if (a == "--latency-ms") set.push_back("controller.latency_ms=" + next());
+    else if (a == "--duration") set.push_back("scenario.duration_s=" + next());
+    else if (a == "--seed") set.push_back("seed=" + next());
     else if (a == "--seeds") o.seeds = next();
     else if (a == "--profile") o.profile_file = next();
-    else if (a == "--set") cli_overrides.push_back(next());
+    else if (a == "--set") set.push_back(next());
     else if (a == "--out") o.out_dir = next();
     else if (a == "--quiet") o.quiet = true;
     else if (a == "--dump-profile") o.dump = true;
     else if (a == "--swap-matrix") o.swap_matrix = true;
-    else if (a == "--swap") {
-      const std::string v = next();
-      const auto c1 = v.find(':'), c2 = v.find(':', c1 == std::string::npos ? 0 : c1 + 1);
-      if (c1 == std::string::npos || c2 == std::string::npos) usage_error("--swap expects T:attitude|position:LAW, got '" + v + "'");
-      sim::SwapRequest r;
-      try { r.t_s = std::stod(v.substr(0, c1)); } catch (...) { usage_error("--swap: bad time in '" + v + "'"); }
-      r.component = v.substr(c1 + 1, c2 - c1 - 1);
-      r.law = v.substr(c2 + 1);
-      if (r.component != "attitude" && r.component != "position") usage_error("--swap: no component '" + r.component + "' (attitude, position)");
-      if (!is_law_name(r.law)) usage_error("--swap: unknown law '" + r.law + "' (" + law_names_text() + ")");
-      o.events.swaps.push_back(r);
-    }
-    else if (a == "--stall") {
-      const std::string v = next();
-      const auto c1 = v.find(':'), c2 = v.find(':', c1 == std::string::npos ? 0 : c1 + 1);
-      if (c1 == std::string::npos || c2 == std::string::npos) usage_error("--stall expects T:COMPONENT:MS, got '" + v + "'");
-      sim::StallRequest r;
-      try { r.t_s = std::stod(v.substr(0, c1)); r.duration_ms = std::stod(v.substr(c2 + 1)); }
-      catch (...) { usage_error("--stall: bad time or duration in '" + v + "'"); }
-      r.component = v.substr(c1 + 1, c2 - c1 - 1);
-      if (!sim::is_stallable(r.component)) usage_error("--stall: no component '" + r.component + "' (sensors, observer, trajectory, position, attitude)");
-      if (!(r.t_s >= 0.0) || !(r.duration_ms >= 0.0) || r.duration_ms > 1e6) usage_error("--stall: time and duration must be >= 0 (duration <= 1e6 ms), got '" + v + "'");
-      o.events.stalls.push_back(r);
-    }
+    else if (a == "--swap") o.events.swaps.push_back(parse_swap(next()));
+    else if (a == "--stall") o.events.stalls.push_back(parse_stall(next()));
     else if (a == "--trace") o.trace = next();
     else if (a == "--trace-hz") { try { o.trace_hz = std::stod(next()); } catch (...) { usage_error("--trace-hz expects a number"); } if (!(o.trace_hz > 0)) usage_error("--trace-hz must be > 0"); }
     else usage_error("unknown option '" + a + "'");
   }
-  Profile profile;
+  return o;
+}
+
+Profile load(const Options& o) {
   try {
-    profile = load_profile(o.profile_file, cli_overrides);
+    Profile profile = load_profile(o.profile_file, o.overrides);
     // A scenario shorter than the metrics window: shrink the window to fit.
     if (profile.scenario.window_s[0] >= profile.scenario.duration_s) {
       profile.scenario.window_s[0] = 0.5 * profile.scenario.duration_s;
     }
     validate(profile);
+    return profile;
   } catch (const ConfigError& e) {
     usage_error(e.what());
   }
+}
+
+// --controllers A,B,..: the laws to compare ("" alone: the profile's).
+std::vector<std::string> parse_laws(const std::string& controllers) {
+  if (controllers.empty()) return {""};
+  std::vector<std::string> laws;
+  std::stringstream ss(controllers);
+  std::string law;
+  while (std::getline(ss, law, ',')) {
+    if (!is_law_name(law)) usage_error("--controllers: unknown law '" + law + "' (" + law_names_text() + ")");
+    laws.push_back(law);
+  }
+  return laws;
+}
+
+// --seeds A..B (empty: the profile's seed alone).
+void parse_seeds(const std::string& seeds, unsigned long* lo, unsigned long* hi) {
+  if (seeds.empty()) return;
+  unsigned long a = 0, b = 0;
+  char dots[3] = {};
+  if (std::sscanf(seeds.c_str(), "%lu%2[.]%lu", &a, dots, &b) != 3 || std::string(dots) != ".." || b < a || b - a > 100000)
+    usage_error("--seeds expects A..B with A <= B, got '" + seeds + "'");
+  *lo = a;
+  *hi = b;
+}
+
+// One flight with --out and no trace: also recording.mcap (the recorder's
+// layout; quad-report reads both modes).
+int run_recorded(const Options& o, const Profile& profile, const std::string& law, unsigned long seed) {
+  Profile p = profile;
+  if (!law.empty()) p.controller.attitude = p.controller.position = law;
+  p.seed = seed;
+  summary::make_directories(o.out_dir);
+  sim::McapSink sink;
+  sink.open(o.out_dir + "/recording.mcap", p);
+  sim::Simulation simulation(p);
+  const RunOutcome r{p.controller.attitude, seed, simulation.run([&](const sim::TickRecord& t) { sink.write(t); }, o.events)};
+  sink.close(r.result.metrics);
+  print_summary(profile, r, o.quiet);
+  write_outputs(o, profile, r);
+  if (!o.quiet) std::printf("  wrote             %s/recording.mcap\n", o.out_dir.c_str());
+  return r.result.metrics.verdict == "diverged" ? 1 : 0;
+}
+
+// Comparison table and/or Monte Carlo: every law over every seed.
+void run_comparison(const Options& o, const Profile& profile, const std::vector<std::string>& laws, unsigned long seed_lo,
+                    unsigned long seed_hi) {
+  std::printf("quadsim: %s, form %s, observer %s, noise %s, seeds %lu..%lu\n", profile.scenario.name.c_str(),
+              profile.controller.form.c_str(), profile.controller.observer ? "on" : "off",
+              profile.sensors.noise ? "on" : "off", seed_lo, seed_hi);
+  std::printf("%-8s %-5s | %9s %9s %9s | %9s %9s | %8s %8s %8s | %8s %8s | %s\n", "law", "stat", "rmse_x", "rmse_y",
+              "rmse_z", "att_phi", "att_th", "obs_x", "obs_z", "obs_phi", "tv_u1", "tv_uphi", "verdict");
+  JsonWriter j;
+  j.begin_object().value("scenario", profile.scenario.name).value("form", profile.controller.form);
+  j.begin_array("results");
+  for (const auto& law : laws) {
+    std::vector<RunOutcome> runs;
+    for (unsigned long s = seed_lo; s <= seed_hi; ++s) runs.push_back(run_one(profile, law, s));
+    auto metric_row = [](const MetricsSummary& m) {
+      return std::vector<double>{m.rmse_m[0], m.rmse_m[1], m.rmse_m[2], m.rmse_rad[0], m.rmse_rad[1],
+                                 m.observer_rmse[0], m.observer_rmse[2], m.observer_rmse[3], m.tv_per_s[0], m.tv_per_s[1]};
+    };
+    const size_t k = metric_row(runs[0].result.metrics).size();
+    std::vector<double> mean(k, 0), sq(k, 0), worst(k, 0);
+    std::map<std::string, int> verdicts;
+    for (const auto& r : runs) {
+      const auto row = metric_row(r.result.metrics);
+      for (size_t i = 0; i < k; ++i) { mean[i] += row[i]; sq[i] += row[i] * row[i]; worst[i] = std::max(worst[i], row[i]); }
+      verdicts[r.result.metrics.verdict]++;
+    }
+    const double n = runs.size();
+    std::vector<double> stdev(k);
+    for (size_t i = 0; i < k; ++i) { mean[i] /= n; stdev[i] = std::sqrt(std::max(0.0, sq[i] / n - mean[i] * mean[i])); }
+    std::string vtext;
+    for (auto& [v, c] : verdicts) vtext += (vtext.empty() ? "" : " ") + v + (n > 1 ? "x" + std::to_string(c) : "");
+    auto print_row = [&](const char* stat, const std::vector<double>& v) {
+      std::printf("%-8s %-5s | %9.5f %9.5f %9.5f | %9.6f %9.6f | %8.4f %8.4f %8.4f | %8.3f %8.4f | %s\n",
+                  law.c_str(), stat, v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8], v[9], vtext.c_str());
+    };
+    print_row(n > 1 ? "mean" : "", mean);
+    if (n > 1) { print_row("std", stdev); print_row("worst", worst); }
+    j.begin_object().value("controller", law).value("runs", static_cast<long>(n));
+    static const char* names[] = {"rmse_x_m", "rmse_y_m", "rmse_z_m", "rmse_phi_rad", "rmse_theta_rad",
+                                  "observer_rmse_x", "observer_rmse_z", "observer_rmse_phi", "tv_u1_per_s", "tv_uphi_per_s"};
+    for (const auto& [label, vec] : {std::pair<const char*, std::vector<double>*>{"mean", &mean}, {"std", &stdev}, {"worst", &worst}}) {
+      j.begin_object(label);
+      for (size_t i = 0; i < k; ++i) j.value(names[i], (*vec)[i]);
+      j.end_object();
+    }
+    j.begin_object("verdicts");
+    for (auto& [v, c] : verdicts) j.value(v.c_str(), c);
+    j.end_object().end_object();
+  }
+  j.end_array().end_object();
+  if (!o.out_dir.empty()) {
+    summary::make_directories(o.out_dir);
+    summary::write_text_file(o.out_dir + "/comparison.json", j.str() + "\n");
+    std::printf("wrote %s/comparison.json\n", o.out_dir.c_str());
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options o = parse_args(argc, argv);
+  const Profile profile = load(o);
   if (o.dump) { std::fputs(profile_to_yaml(profile).c_str(), stdout); return 0; }
   if (o.swap_matrix) return swap_matrix(o, profile);
-
-  std::vector<std::string> laws;
-  if (!o.controllers.empty()) {
-    std::stringstream ss(o.controllers);
-    std::string law;
-    while (std::getline(ss, law, ',')) {
-      if (!is_law_name(law)) usage_error("--controllers: unknown law '" + law + "' (" + law_names_text() + ")");
-      laws.push_back(law);
-    }
-  } else {
-    laws.push_back("");
-  }
+  const std::vector<std::string> laws = parse_laws(o.controllers);
   unsigned long seed_lo = profile.seed, seed_hi = profile.seed;
-  if (!o.seeds.empty()) {
-    unsigned long a = 0, b = 0;
-    char dots[3] = {};
-    if (std::sscanf(o.seeds.c_str(), "%lu%2[.]%lu", &a, dots, &b) != 3 || std::string(dots) != ".." || b < a || b - a > 100000)
-      usage_error("--seeds expects A..B with A <= B, got '" + o.seeds + "'");
-    seed_lo = a;
-    seed_hi = b;
-  }
-
+  parse_seeds(o.seeds, &seed_lo, &seed_hi);
   try {
-    if (laws.size() == 1 && seed_lo == seed_hi && !o.out_dir.empty() && o.trace.empty()) {
-      // --out: also write recording.mcap (the recorder's layout; quad-report reads both modes).
-      Profile p = profile;
-      if (!laws[0].empty()) p.controller.attitude = p.controller.position = laws[0];
-      p.seed = seed_lo;
-      summary::make_directories(o.out_dir);
-      sim::McapSink sink;
-      sink.open(o.out_dir + "/recording.mcap", p);
-      sim::Simulation simulation(p);
-      const RunOutcome r{p.controller.attitude, seed_lo, simulation.run([&](const sim::TickRecord& t) { sink.write(t); }, o.events)};
-      sink.close(r.result.metrics);
-      print_summary(profile, r, o.quiet);
-      write_outputs(o, profile, r);
-      if (!o.quiet) std::printf("  wrote             %s/recording.mcap\n", o.out_dir.c_str());
-      return r.result.metrics.verdict == "diverged" ? 1 : 0;
-    }
-    if (laws.size() == 1 && seed_lo == seed_hi) {
+    const bool single = laws.size() == 1 && seed_lo == seed_hi;
+    if (single && !o.out_dir.empty() && o.trace.empty()) return run_recorded(o, profile, laws[0], seed_lo);
+    if (single) {
       const RunOutcome r = run_one(profile, laws[0], seed_lo, o.trace, o.trace_hz, o.events);
       print_summary(profile, r, o.quiet);
       write_outputs(o, profile, r);
       return r.result.metrics.verdict == "diverged" ? 1 : 0;
     }
-    // Comparison table and/or Monte Carlo.
-    std::printf("quadsim: %s, form %s, observer %s, noise %s, seeds %lu..%lu\n", profile.scenario.name.c_str(),
-                profile.controller.form.c_str(), profile.controller.observer ? "on" : "off",
-                profile.sensors.noise ? "on" : "off", seed_lo, seed_hi);
-    std::printf("%-8s %-5s | %9s %9s %9s | %9s %9s | %8s %8s %8s | %8s %8s | %s\n", "law", "stat", "rmse_x", "rmse_y",
-                "rmse_z", "att_phi", "att_th", "obs_x", "obs_z", "obs_phi", "tv_u1", "tv_uphi", "verdict");
-    JsonWriter j;
-    j.begin_object().value("scenario", profile.scenario.name).value("form", profile.controller.form);
-    j.begin_array("results");
-    for (const auto& law : laws) {
-      std::vector<RunOutcome> runs;
-      for (unsigned long s = seed_lo; s <= seed_hi; ++s) runs.push_back(run_one(profile, law, s));
-      auto metric_row = [](const MetricsSummary& m) {
-        return std::vector<double>{m.rmse_m[0], m.rmse_m[1], m.rmse_m[2], m.rmse_rad[0], m.rmse_rad[1],
-                                   m.observer_rmse[0], m.observer_rmse[2], m.observer_rmse[3], m.tv_per_s[0], m.tv_per_s[1]};
-      };
-      const size_t k = metric_row(runs[0].result.metrics).size();
-      std::vector<double> mean(k, 0), sq(k, 0), worst(k, 0);
-      std::map<std::string, int> verdicts;
-      for (const auto& r : runs) {
-        const auto row = metric_row(r.result.metrics);
-        for (size_t i = 0; i < k; ++i) { mean[i] += row[i]; sq[i] += row[i] * row[i]; worst[i] = std::max(worst[i], row[i]); }
-        verdicts[r.result.metrics.verdict]++;
-      }
-      const double n = runs.size();
-      std::vector<double> stdev(k);
-      for (size_t i = 0; i < k; ++i) { mean[i] /= n; stdev[i] = std::sqrt(std::max(0.0, sq[i] / n - mean[i] * mean[i])); }
-      std::string vtext;
-      for (auto& [v, c] : verdicts) vtext += (vtext.empty() ? "" : " ") + v + (n > 1 ? "x" + std::to_string(c) : "");
-      auto print_row = [&](const char* stat, const std::vector<double>& v) {
-        std::printf("%-8s %-5s | %9.5f %9.5f %9.5f | %9.6f %9.6f | %8.4f %8.4f %8.4f | %8.3f %8.4f | %s\n",
-                    law.c_str(), stat, v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8], v[9], vtext.c_str());
-      };
-      print_row(n > 1 ? "mean" : "", mean);
-      if (n > 1) { print_row("std", stdev); print_row("worst", worst); }
-      j.begin_object().value("controller", law).value("runs", static_cast<long>(n));
-      static const char* names[] = {"rmse_x_m", "rmse_y_m", "rmse_z_m", "rmse_phi_rad", "rmse_theta_rad",
-                                    "observer_rmse_x", "observer_rmse_z", "observer_rmse_phi", "tv_u1_per_s", "tv_uphi_per_s"};
-      for (const auto& [label, vec] : {std::pair<const char*, std::vector<double>*>{"mean", &mean}, {"std", &stdev}, {"worst", &worst}}) {
-        j.begin_object(label);
-        for (size_t i = 0; i < k; ++i) j.value(names[i], (*vec)[i]);
-        j.end_object();
-      }
-      j.begin_object("verdicts");
-      for (auto& [v, c] : verdicts) j.value(v.c_str(), c);
-      j.end_object().end_object();
-    }
-    j.end_array().end_object();
-    if (!o.out_dir.empty()) {
-      summary::make_directories(o.out_dir);
-      summary::write_text_file(o.out_dir + "/comparison.json", j.str() + "\n");
-      std::printf("wrote %s/comparison.json\n", o.out_dir.c_str());
-    }
+    run_comparison(o, profile, laws, seed_lo, seed_hi);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "quadsim: %s\n", e.what());
     return 2;
