@@ -151,174 +151,221 @@ void add_smc(Registry& r, const std::string& prefix, std::function<SmcGains&(Pro
   add_double(r, prefix + ".beta2", [g](Profile& p) -> double& { return g(p).beta2; }, 0, 1e4, "-");
 }
 
+// Vehicle (Table 1).
+void add_vehicle_keys(Registry& r) {
+  using P = Profile;
+  // vehicle (Table 1)
+  add_double(r, "vehicle.mass_kg", [](P& p) -> double& { return p.vehicle.mass_kg; }, 0.01, 100, "kg");
+  add_double(r, "vehicle.jx", [](P& p) -> double& { return p.vehicle.jx; }, 1e-6, 10, "kg m^2");
+  add_double(r, "vehicle.jy", [](P& p) -> double& { return p.vehicle.jy; }, 1e-6, 10, "kg m^2");
+  add_double(r, "vehicle.jz", [](P& p) -> double& { return p.vehicle.jz; }, 1e-6, 10, "kg m^2");
+  add_double(r, "vehicle.arm_m", [](P& p) -> double& { return p.vehicle.arm_m; }, 0.01, 5, "m");
+  add_double(r, "vehicle.g", [](P& p) -> double& { return p.vehicle.g; }, 0, 30, "m/s^2");
+  add_array<3>(r, "vehicle.k_trans", [](P& p) -> std::array<double, 3>& { return p.vehicle.k_trans; }, 0, 10, "N s/m");
+  add_array<3>(r, "vehicle.k_rot", [](P& p) -> std::array<double, 3>& { return p.vehicle.k_rot; }, 0, 1, "N m s^2");
+  add_double(r, "vehicle.b_thrust", [](P& p) -> double& { return p.vehicle.b_thrust; }, 1e-9, 1, "N s^2");
+  add_double(r, "vehicle.d_drag", [](P& p) -> double& { return p.vehicle.d_drag; }, 1e-10, 1, "N m s^2");
+  add_double(r, "vehicle.jr", [](P& p) -> double& { return p.vehicle.jr; }, 0, 1, "kg m^2");
+  add_double(r, "vehicle.rotor_min_rad_s", [](P& p) -> double& { return p.vehicle.rotor_min_rad_s; }, 0, 1e4, "rad/s");
+  add_double(r, "vehicle.rotor_max_rad_s", [](P& p) -> double& { return p.vehicle.rotor_max_rad_s; }, 1, 1e4, "rad/s");
+  add_double(r, "vehicle.motor_tau_s", [](P& p) -> double& { return p.vehicle.motor_tau_s; }, 0, 1, "s");
+}
+
+// Gains (Table 2, ERRATA #15).
+void add_gain_keys(Registry& r) {
+  using P = Profile;
+  // gains (Table 2, ERRATA #15)
+  add_smc(r, "gains.position", [](P& p) -> SmcGains& { return p.gains.position; });
+  add_smc(r, "gains.attitude", [](P& p) -> SmcGains& { return p.gains.attitude; });
+  add_double(r, "gains.practical.eps_edot_attitude", [](P& p) -> double& { return p.gains.practical.eps_edot_attitude; }, 1e-9, 100, "rad/s");
+  add_double(r, "gains.practical.eps_edot_position", [](P& p) -> double& { return p.gains.practical.eps_edot_position; }, 1e-9, 100, "m/s");
+  add_double(r, "gains.practical.eps_sigma_attitude", [](P& p) -> double& { return p.gains.practical.eps_sigma_attitude; }, 1e-9, 10, "rad");
+  add_double(r, "gains.practical.eps_sigma_position", [](P& p) -> double& { return p.gains.practical.eps_sigma_position; }, 1e-9, 10, "m");
+  add_double(r, "gains.practical.gyro_lpf_hz", [](P& p) -> double& { return p.gains.practical.gyro_lpf_hz; }, 0, 1e4, "Hz");
+  add_double(r, "gains.practical.vel_lpf_hz", [](P& p) -> double& { return p.gains.practical.vel_lpf_hz; }, 0, 1e4, "Hz");
+  add_double(r, "gains.practical.st_integral_limit", [](P& p) -> double& { return p.gains.practical.st_integral_limit; }, 0, 1e4, "acc");
+  add_double(r, "gains.practical.bumpless_tau_s", [](P& p) -> double& { return p.gains.practical.bumpless_tau_s; }, 0, 100, "s");
+  using A3 = std::array<double, 3>;
+  add_array<3>(r, "gains.pid.pos_p", [](P& p) -> A3& { return p.gains.pid.pos_p; }, 0, 1e3, "1/s");
+  add_array<3>(r, "gains.pid.vel_p", [](P& p) -> A3& { return p.gains.pid.vel_p; }, 0, 1e3, "1/s");
+  add_array<3>(r, "gains.pid.vel_i", [](P& p) -> A3& { return p.gains.pid.vel_i; }, 0, 1e3, "1/s^2");
+  add_array<3>(r, "gains.pid.vel_d", [](P& p) -> A3& { return p.gains.pid.vel_d; }, 0, 1e3, "-");
+  add_array<3>(r, "gains.pid.att_p", [](P& p) -> A3& { return p.gains.pid.att_p; }, 0, 1e3, "1/s");
+  add_array<3>(r, "gains.pid.rate_p", [](P& p) -> A3& { return p.gains.pid.rate_p; }, 0, 1e4, "1/s");
+  add_array<3>(r, "gains.pid.rate_i", [](P& p) -> A3& { return p.gains.pid.rate_i; }, 0, 1e4, "1/s^2");
+  add_array<3>(r, "gains.pid.rate_d", [](P& p) -> A3& { return p.gains.pid.rate_d; }, 0, 1e3, "-");
+  add_double(r, "gains.pid.integrator_limit", [](P& p) -> double& { return p.gains.pid.integrator_limit; }, 0, 1e3, "acc");
+}
+
+// Observer, limits, loop rates, sensors.
+void add_loop_keys(Registry& r) {
+  using P = Profile;
+  // observer (eq. 6)
+  add_array<6>(r, "observer.gain_l", [](P& p) -> Vec6& { return p.observer.gain_l; }, 1e-3, 1e4, "1/s");
+  add_double(r, "observer.output_lpf_hz", [](P& p) -> double& { return p.observer.output_lpf_hz; }, 0, 1e4, "Hz");
+  // limits
+  add_double(r, "limits.tilt_max_deg", [](P& p) -> double& { return p.limits.tilt_max_deg; }, 1, 80, "deg");
+  add_double(r, "limits.uz_floor_g", [](P& p) -> double& { return p.limits.uz_floor_g; }, 0.01, 1, "g");
+  add_double(r, "limits.mixer_raise_ceiling_g", [](P& p) -> double& { return p.limits.mixer_raise_ceiling_g; }, 0, 1.5, "g");
+  add_double(r, "limits.cmd_filter_wn", [](P& p) -> double& { return p.limits.cmd_filter_wn; }, 1, 1e4, "rad/s");
+  add_double(r, "limits.cmd_filter_zeta", [](P& p) -> double& { return p.limits.cmd_filter_zeta; }, 0.1, 5, "-");
+  add_double(r, "limits.cmd_filter_rate_max", [](P& p) -> double& { return p.limits.cmd_filter_rate_max; }, 0.01, 1e4, "rad/s");
+  add_double(r, "limits.cmd_filter_acc_max", [](P& p) -> double& { return p.limits.cmd_filter_acc_max; }, 0.01, 1e6, "rad/s^2");
+  // rates
+  add_double(r, "rates.plant_hz", [](P& p) -> double& { return p.rates.plant_hz; }, 10, 10000, "Hz");
+  add_int(r, "rates.plant_substeps", [](P& p) -> int& { return p.rates.plant_substeps; }, 1, 100, "-");
+  add_double(r, "rates.sensors_hz", [](P& p) -> double& { return p.rates.sensors_hz; }, 1, 10000, "Hz");
+  add_double(r, "rates.observer_hz", [](P& p) -> double& { return p.rates.observer_hz; }, 1, 10000, "Hz");
+  add_double(r, "rates.attitude_hz", [](P& p) -> double& { return p.rates.attitude_hz; }, 1, 10000, "Hz");
+  add_double(r, "rates.position_hz", [](P& p) -> double& { return p.rates.position_hz; }, 1, 10000, "Hz");
+  add_double(r, "rates.trajectory_hz", [](P& p) -> double& { return p.rates.trajectory_hz; }, 1, 10000, "Hz");
+  add_double(r, "rates.health_hz", [](P& p) -> double& { return p.rates.health_hz; }, 0.1, 100, "Hz");
+  add_double(r, "rates.diag_hz", [](P& p) -> double& { return p.rates.diag_hz; }, 1, 10000, "Hz");
+  // sensors
+  add_bool(r, "sensors.noise", [](P& p) -> bool& { return p.sensors.noise; });
+  add_double(r, "sensors.position_std_m", [](P& p) -> double& { return p.sensors.position_std_m; }, 0, 10, "m");
+  add_double(r, "sensors.velocity_std_m_s", [](P& p) -> double& { return p.sensors.velocity_std_m_s; }, 0, 10, "m/s");
+  add_double(r, "sensors.attitude_std_rad", [](P& p) -> double& { return p.sensors.attitude_std_rad; }, 0, 1, "rad");
+  add_double(r, "sensors.rate_std_rad_s", [](P& p) -> double& { return p.sensors.rate_std_rad_s; }, 0, 10, "rad/s");
+  add_double(r, "sensors.accel_std_m_s2", [](P& p) -> double& { return p.sensors.accel_std_m_s2; }, 0, 100, "m/s^2");
+  add_double(r, "sensors.gyro_bias_walk", [](P& p) -> double& { return p.sensors.gyro_bias_walk; }, 0, 1, "rad/s/sqrt(s)");
+}
+
+// Scenario and controller choice.
+void add_flight_keys(Registry& r) {
+  using P = Profile;
+  // scenario
+  add_string(r, "scenario.name", [](P& p) -> std::string& { return p.scenario.name; }, {"hover", "square", "figure8", "waypoints"});
+  add_string(r, "scenario.extra_disturbance", [](P& p) -> std::string& { return p.scenario.extra_disturbance; }, {});
+  add_string(r, "scenario.waypoint_file", [](P& p) -> std::string& { return p.scenario.waypoint_file; }, {});
+  add_double(r, "scenario.duration_s", [](P& p) -> double& { return p.scenario.duration_s; }, 0.1, 86400, "s");
+  add_array<2>(r, "scenario.window_s", [](P& p) -> std::array<double, 2>& { return p.scenario.window_s; }, 0, 86400, "s");
+  add_bool(r, "scenario.disturbance", [](P& p) -> bool& { return p.scenario.disturbance; });
+  add_string(r, "scenario.random_drag", [](P& p) -> std::string& { return p.scenario.random_drag; }, {"auto", "on", "off"});
+  add_double(r, "scenario.drag_redraw_s", [](P& p) -> double& { return p.scenario.drag_redraw_s; }, 0.001, 1e4, "s");
+  add_double(r, "scenario.kmax_trans", [](P& p) -> double& { return p.scenario.kmax_trans; }, 0, 100, "N s/m");
+  add_double(r, "scenario.kmax_rot", [](P& p) -> double& { return p.scenario.kmax_rot; }, 0, 1, "N m s^2");
+  add_double(r, "scenario.takeoff_height_m", [](P& p) -> double& { return p.scenario.takeoff_height_m; }, 0, 1000, "m");
+  add_double(r, "scenario.takeoff_time_s", [](P& p) -> double& { return p.scenario.takeoff_time_s; }, 0.1, 1000, "s");
+  // controller
+  const std::vector<std::string> laws(kLawNames.begin(), kLawNames.end());
+  add_string(r, "controller.attitude", [](P& p) -> std::string& { return p.controller.attitude; }, laws);
+  add_string(r, "controller.position", [](P& p) -> std::string& { return p.controller.position; }, laws);
+  add_string(r, "controller.form", [](P& p) -> std::string& { return p.controller.form; }, {"paper", "practical"});
+  add_bool(r, "controller.observer", [](P& p) -> bool& { return p.controller.observer; });
+  add_double(r, "controller.latency_ms", [](P& p) -> double& { return p.controller.latency_ms; }, 0, 1000, "ms");
+}
+
+// Failsafe and the reference governor.
+void add_failsafe_keys(Registry& r) {
+  using P = Profile;
+  // failsafe
+  add_double(r, "failsafe.cmd_timeout_ms", [](P& p) -> double& { return p.failsafe.cmd_timeout_ms; }, 1, 1e5, "ms");
+  add_double(r, "failsafe.hold_ms", [](P& p) -> double& { return p.failsafe.hold_ms; }, 0, 1e5, "ms");
+  add_double(r, "failsafe.descent_rate_m_s", [](P& p) -> double& { return p.failsafe.descent_rate_m_s; }, 0.01, 10, "m/s");
+  add_double(r, "failsafe.land_rate_m_s", [](P& p) -> double& { return p.failsafe.land_rate_m_s; }, 0.01, 10, "m/s");
+  add_double(r, "failsafe.land_height_m", [](P& p) -> double& { return p.failsafe.land_height_m; }, 0, 100, "m");
+  add_double(r, "failsafe.tilt_max_deg", [](P& p) -> double& { return p.failsafe.tilt_max_deg; }, 1, 45, "deg");
+  add_double(r, "failsafe.attitude_wn_rad_s", [](P& p) -> double& { return p.failsafe.attitude_wn_rad_s; }, 1, 100, "rad/s");
+  add_double(r, "failsafe.position_wn_rad_s", [](P& p) -> double& { return p.failsafe.position_wn_rad_s; }, 0, 10, "rad/s");
+  add_double(r, "failsafe.setpoint_timeout_ms", [](P& p) -> double& { return p.failsafe.setpoint_timeout_ms; }, 1, 1e5, "ms");
+  // position controller's reference governor after an outage (README "Failsafe")
+  add_double(r, "recovery.error_m", [](P& p) -> double& { return p.recovery.error_m; }, 0, 1e3, "m");
+  add_double(r, "recovery.leash_m", [](P& p) -> double& { return p.recovery.leash_m; }, 0.01, 100, "m");
+  add_double(r, "recovery.closing_speed_m_s", [](P& p) -> double& { return p.recovery.closing_speed_m_s; }, 0.01, 100, "m/s");
+  add_double(r, "recovery.closing_gain_1_s", [](P& p) -> double& { return p.recovery.closing_gain_1_s; }, 0.01, 100, "1/s");
+  add_double(r, "recovery.accel_m_s2", [](P& p) -> double& { return p.recovery.accel_m_s2; }, 0.01, 100, "m/s^2");
+  add_double(r, "failsafe.vertical_gain_1_s", [](P& p) -> double& { return p.failsafe.vertical_gain_1_s; }, 0.1, 20, "1/s");
+}
+
+// Runtime: DDS, real-time set-up, CPUs, ownership, security, seed.
+void add_runtime_keys(Registry& r) {
+  using P = Profile;
+  // runtime
+  add_int(r, "runtime.domain_id", [](P& p) -> int& { return p.runtime.domain_id; }, 0, 232, "-");
+  add_string(r, "runtime.qos_file", [](P& p) -> std::string& { return p.runtime.qos_file; }, {});
+  add_string(r, "runtime.participant_profile", [](P& p) -> std::string& { return p.runtime.participant_profile; }, {});
+  add_bool(r, "runtime.realtime", [](P& p) -> bool& { return p.runtime.realtime; });
+  add_int(r, "runtime.rt_priority", [](P& p) -> int& { return p.runtime.rt_priority; }, 1, 99, "-");
+  add_int(r, "runtime.dds_priority", [](P& p) -> int& { return p.runtime.dds_priority; }, 0, 99, "-");
+  add_int(r, "runtime.housekeeping_priority", [](P& p) -> int& { return p.runtime.housekeeping_priority; }, 0, 99, "-");
+  add_int(r, "runtime.wake_latency_us", [](P& p) -> int& { return p.runtime.wake_latency_us; }, -1, 100000, "us");
+  add_string(r, "runtime.trigger", [](P& p) -> std::string& { return p.runtime.trigger; }, {"timer", "input"});
+  r["runtime.cpus"] = KeyBinding{"-", "none | last | CPU list (0,2-3)",
+                                 [](P& p, const YAML::Node& n, const std::string& k) {
+                                   if (!n.IsScalar()) fail(k, "expected a CPU list");
+                                   const std::string s = n.as<std::string>();
+                                   CpuSpec spec;
+                                   std::string why;
+                                   if (!parse_cpu_spec(s, &spec, &why)) fail(k, why);
+                                   p.runtime.cpus = s;
+                                 },
+                                 [](const P& p, YAML::Emitter& e) { e << p.runtime.cpus; }};
+  add_string(r, "runtime.instance", [](P& p) -> std::string& { return p.runtime.instance; }, {});
+  add_int(r, "runtime.ownership_strength", [](P& p) -> int& { return p.runtime.ownership_strength; }, 0, 1000000, "-");
+  add_bool(r, "runtime.security.enabled", [](P& p) -> bool& { return p.runtime.security_enabled; });
+  add_string(r, "runtime.security.dir", [](P& p) -> std::string& { return p.runtime.security_dir; }, {});
+  add_string(r, "runtime.security.identity", [](P& p) -> std::string& { return p.runtime.security_identity; }, {});
+  add_string(r, "runtime.security.log_dir", [](P& p) -> std::string& { return p.runtime.security_log_dir; }, {});
+  r["seed"] = KeyBinding{"-", "[0, 2^32)",
+                         [](P& p, const YAML::Node& n, const std::string& k) {
+                           const double v = as_double(n, k);
+                           if (v < 0 || v >= 4294967296.0 || v != std::floor(v))
+                             fail(k, "expected a non-negative integer");
+                           p.seed = static_cast<unsigned long>(v);
+                         },
+                         [](const P& p, YAML::Emitter& e) { e << p.seed; }};
+}
+
+// Placement per component (README "Scheduling").
+void add_placement_keys(Registry& r) {
+  using P = Profile;
+  // placement.<component>: where that component's process runs (README "Scheduling").
+  for (const char* c : {"plant", "sensors", "observer", "attitude", "position", "trajectory", "recorder"}) {
+    const std::string comp = c;
+    r["placement." + comp] = KeyBinding{"-", "none | last | CPU list (0,2-3); empty: runtime.cpus",
+                                        [comp](P& p, const YAML::Node& n, const std::string& k) {
+                                          if (!n.IsScalar() && !n.IsNull()) fail(k, "expected a CPU list");
+                                          const std::string s = n.IsNull() ? std::string() : n.as<std::string>();
+                                          CpuSpec spec;
+                                          std::string why;
+                                          if (!s.empty() && !parse_cpu_spec(s, &spec, &why)) fail(k, why);
+                                          p.runtime.placement[comp] = s;
+                                        },
+                                        [comp](const P& p, YAML::Emitter& e) {
+                                          const auto it = p.runtime.placement.find(comp);
+                                          e << (it == p.runtime.placement.end() ? std::string() : it->second);
+                                        }};
+  }
+}
+
+// Supervisor (README "Supervisor").
+void add_supervisor_keys(Registry& r) {
+  using P = Profile;
+  for (const char* c : {"plant", "sensors", "observer", "attitude", "position", "trajectory", "recorder", "probe"}) {
+    const std::string comp = c;
+    add_string(r, "supervisor.policy." + comp, [comp](P& p) -> std::string& { return p.supervisor.policy[comp]; },
+               {"always", "on-failure", "never"});
+  }
+  add_int(r, "supervisor.backoff_ms", [](P& p) -> int& { return p.supervisor.backoff_ms; }, 0, 600000, "ms");
+  add_int(r, "supervisor.backoff_max_ms", [](P& p) -> int& { return p.supervisor.backoff_max_ms; }, 0, 600000, "ms");
+  add_double(r, "supervisor.stable_s", [](P& p) -> double& { return p.supervisor.stable_s; }, 0, 86400, "s");
+  add_int(r, "supervisor.restart_limit", [](P& p) -> int& { return p.supervisor.restart_limit; }, 0, 1000000, "-");
+  add_double(r, "supervisor.restart_window_s", [](P& p) -> double& { return p.supervisor.restart_window_s; }, 0.001, 86400, "s");
+  add_string(r, "supervisor.rejoin", [](P& p) -> std::string& { return p.supervisor.rejoin; }, {"standby", "active"});
+}
+
 const Registry& registry() {
   static const Registry reg = [] {
     Registry r;
-    using P = Profile;
-    // vehicle (Table 1)
-    add_double(r, "vehicle.mass_kg", [](P& p) -> double& { return p.vehicle.mass_kg; }, 0.01, 100, "kg");
-    add_double(r, "vehicle.jx", [](P& p) -> double& { return p.vehicle.jx; }, 1e-6, 10, "kg m^2");
-    add_double(r, "vehicle.jy", [](P& p) -> double& { return p.vehicle.jy; }, 1e-6, 10, "kg m^2");
-    add_double(r, "vehicle.jz", [](P& p) -> double& { return p.vehicle.jz; }, 1e-6, 10, "kg m^2");
-    add_double(r, "vehicle.arm_m", [](P& p) -> double& { return p.vehicle.arm_m; }, 0.01, 5, "m");
-    add_double(r, "vehicle.g", [](P& p) -> double& { return p.vehicle.g; }, 0, 30, "m/s^2");
-    add_array<3>(r, "vehicle.k_trans", [](P& p) -> std::array<double, 3>& { return p.vehicle.k_trans; }, 0, 10, "N s/m");
-    add_array<3>(r, "vehicle.k_rot", [](P& p) -> std::array<double, 3>& { return p.vehicle.k_rot; }, 0, 1, "N m s^2");
-    add_double(r, "vehicle.b_thrust", [](P& p) -> double& { return p.vehicle.b_thrust; }, 1e-9, 1, "N s^2");
-    add_double(r, "vehicle.d_drag", [](P& p) -> double& { return p.vehicle.d_drag; }, 1e-10, 1, "N m s^2");
-    add_double(r, "vehicle.jr", [](P& p) -> double& { return p.vehicle.jr; }, 0, 1, "kg m^2");
-    add_double(r, "vehicle.rotor_min_rad_s", [](P& p) -> double& { return p.vehicle.rotor_min_rad_s; }, 0, 1e4, "rad/s");
-    add_double(r, "vehicle.rotor_max_rad_s", [](P& p) -> double& { return p.vehicle.rotor_max_rad_s; }, 1, 1e4, "rad/s");
-    add_double(r, "vehicle.motor_tau_s", [](P& p) -> double& { return p.vehicle.motor_tau_s; }, 0, 1, "s");
-    // gains (Table 2, ERRATA #15)
-    add_smc(r, "gains.position", [](P& p) -> SmcGains& { return p.gains.position; });
-    add_smc(r, "gains.attitude", [](P& p) -> SmcGains& { return p.gains.attitude; });
-    add_double(r, "gains.practical.eps_edot_attitude", [](P& p) -> double& { return p.gains.practical.eps_edot_attitude; }, 1e-9, 100, "rad/s");
-    add_double(r, "gains.practical.eps_edot_position", [](P& p) -> double& { return p.gains.practical.eps_edot_position; }, 1e-9, 100, "m/s");
-    add_double(r, "gains.practical.eps_sigma_attitude", [](P& p) -> double& { return p.gains.practical.eps_sigma_attitude; }, 1e-9, 10, "rad");
-    add_double(r, "gains.practical.eps_sigma_position", [](P& p) -> double& { return p.gains.practical.eps_sigma_position; }, 1e-9, 10, "m");
-    add_double(r, "gains.practical.gyro_lpf_hz", [](P& p) -> double& { return p.gains.practical.gyro_lpf_hz; }, 0, 1e4, "Hz");
-    add_double(r, "gains.practical.vel_lpf_hz", [](P& p) -> double& { return p.gains.practical.vel_lpf_hz; }, 0, 1e4, "Hz");
-    add_double(r, "gains.practical.st_integral_limit", [](P& p) -> double& { return p.gains.practical.st_integral_limit; }, 0, 1e4, "acc");
-    add_double(r, "gains.practical.bumpless_tau_s", [](P& p) -> double& { return p.gains.practical.bumpless_tau_s; }, 0, 100, "s");
-    using A3 = std::array<double, 3>;
-    add_array<3>(r, "gains.pid.pos_p", [](P& p) -> A3& { return p.gains.pid.pos_p; }, 0, 1e3, "1/s");
-    add_array<3>(r, "gains.pid.vel_p", [](P& p) -> A3& { return p.gains.pid.vel_p; }, 0, 1e3, "1/s");
-    add_array<3>(r, "gains.pid.vel_i", [](P& p) -> A3& { return p.gains.pid.vel_i; }, 0, 1e3, "1/s^2");
-    add_array<3>(r, "gains.pid.vel_d", [](P& p) -> A3& { return p.gains.pid.vel_d; }, 0, 1e3, "-");
-    add_array<3>(r, "gains.pid.att_p", [](P& p) -> A3& { return p.gains.pid.att_p; }, 0, 1e3, "1/s");
-    add_array<3>(r, "gains.pid.rate_p", [](P& p) -> A3& { return p.gains.pid.rate_p; }, 0, 1e4, "1/s");
-    add_array<3>(r, "gains.pid.rate_i", [](P& p) -> A3& { return p.gains.pid.rate_i; }, 0, 1e4, "1/s^2");
-    add_array<3>(r, "gains.pid.rate_d", [](P& p) -> A3& { return p.gains.pid.rate_d; }, 0, 1e3, "-");
-    add_double(r, "gains.pid.integrator_limit", [](P& p) -> double& { return p.gains.pid.integrator_limit; }, 0, 1e3, "acc");
-    // observer (eq. 6)
-    add_array<6>(r, "observer.gain_l", [](P& p) -> Vec6& { return p.observer.gain_l; }, 1e-3, 1e4, "1/s");
-    add_double(r, "observer.output_lpf_hz", [](P& p) -> double& { return p.observer.output_lpf_hz; }, 0, 1e4, "Hz");
-    // limits
-    add_double(r, "limits.tilt_max_deg", [](P& p) -> double& { return p.limits.tilt_max_deg; }, 1, 80, "deg");
-    add_double(r, "limits.uz_floor_g", [](P& p) -> double& { return p.limits.uz_floor_g; }, 0.01, 1, "g");
-    add_double(r, "limits.mixer_raise_ceiling_g", [](P& p) -> double& { return p.limits.mixer_raise_ceiling_g; }, 0, 1.5, "g");
-    add_double(r, "limits.cmd_filter_wn", [](P& p) -> double& { return p.limits.cmd_filter_wn; }, 1, 1e4, "rad/s");
-    add_double(r, "limits.cmd_filter_zeta", [](P& p) -> double& { return p.limits.cmd_filter_zeta; }, 0.1, 5, "-");
-    add_double(r, "limits.cmd_filter_rate_max", [](P& p) -> double& { return p.limits.cmd_filter_rate_max; }, 0.01, 1e4, "rad/s");
-    add_double(r, "limits.cmd_filter_acc_max", [](P& p) -> double& { return p.limits.cmd_filter_acc_max; }, 0.01, 1e6, "rad/s^2");
-    // rates
-    add_double(r, "rates.plant_hz", [](P& p) -> double& { return p.rates.plant_hz; }, 10, 10000, "Hz");
-    add_int(r, "rates.plant_substeps", [](P& p) -> int& { return p.rates.plant_substeps; }, 1, 100, "-");
-    add_double(r, "rates.sensors_hz", [](P& p) -> double& { return p.rates.sensors_hz; }, 1, 10000, "Hz");
-    add_double(r, "rates.observer_hz", [](P& p) -> double& { return p.rates.observer_hz; }, 1, 10000, "Hz");
-    add_double(r, "rates.attitude_hz", [](P& p) -> double& { return p.rates.attitude_hz; }, 1, 10000, "Hz");
-    add_double(r, "rates.position_hz", [](P& p) -> double& { return p.rates.position_hz; }, 1, 10000, "Hz");
-    add_double(r, "rates.trajectory_hz", [](P& p) -> double& { return p.rates.trajectory_hz; }, 1, 10000, "Hz");
-    add_double(r, "rates.health_hz", [](P& p) -> double& { return p.rates.health_hz; }, 0.1, 100, "Hz");
-    add_double(r, "rates.diag_hz", [](P& p) -> double& { return p.rates.diag_hz; }, 1, 10000, "Hz");
-    // sensors
-    add_bool(r, "sensors.noise", [](P& p) -> bool& { return p.sensors.noise; });
-    add_double(r, "sensors.position_std_m", [](P& p) -> double& { return p.sensors.position_std_m; }, 0, 10, "m");
-    add_double(r, "sensors.velocity_std_m_s", [](P& p) -> double& { return p.sensors.velocity_std_m_s; }, 0, 10, "m/s");
-    add_double(r, "sensors.attitude_std_rad", [](P& p) -> double& { return p.sensors.attitude_std_rad; }, 0, 1, "rad");
-    add_double(r, "sensors.rate_std_rad_s", [](P& p) -> double& { return p.sensors.rate_std_rad_s; }, 0, 10, "rad/s");
-    add_double(r, "sensors.accel_std_m_s2", [](P& p) -> double& { return p.sensors.accel_std_m_s2; }, 0, 100, "m/s^2");
-    add_double(r, "sensors.gyro_bias_walk", [](P& p) -> double& { return p.sensors.gyro_bias_walk; }, 0, 1, "rad/s/sqrt(s)");
-    // scenario
-    add_string(r, "scenario.name", [](P& p) -> std::string& { return p.scenario.name; }, {"hover", "square", "figure8", "waypoints"});
-    add_string(r, "scenario.extra_disturbance", [](P& p) -> std::string& { return p.scenario.extra_disturbance; }, {});
-    add_string(r, "scenario.waypoint_file", [](P& p) -> std::string& { return p.scenario.waypoint_file; }, {});
-    add_double(r, "scenario.duration_s", [](P& p) -> double& { return p.scenario.duration_s; }, 0.1, 86400, "s");
-    add_array<2>(r, "scenario.window_s", [](P& p) -> std::array<double, 2>& { return p.scenario.window_s; }, 0, 86400, "s");
-    add_bool(r, "scenario.disturbance", [](P& p) -> bool& { return p.scenario.disturbance; });
-    add_string(r, "scenario.random_drag", [](P& p) -> std::string& { return p.scenario.random_drag; }, {"auto", "on", "off"});
-    add_double(r, "scenario.drag_redraw_s", [](P& p) -> double& { return p.scenario.drag_redraw_s; }, 0.001, 1e4, "s");
-    add_double(r, "scenario.kmax_trans", [](P& p) -> double& { return p.scenario.kmax_trans; }, 0, 100, "N s/m");
-    add_double(r, "scenario.kmax_rot", [](P& p) -> double& { return p.scenario.kmax_rot; }, 0, 1, "N m s^2");
-    add_double(r, "scenario.takeoff_height_m", [](P& p) -> double& { return p.scenario.takeoff_height_m; }, 0, 1000, "m");
-    add_double(r, "scenario.takeoff_time_s", [](P& p) -> double& { return p.scenario.takeoff_time_s; }, 0.1, 1000, "s");
-    // controller
-    const std::vector<std::string> laws(kLawNames.begin(), kLawNames.end());
-    add_string(r, "controller.attitude", [](P& p) -> std::string& { return p.controller.attitude; }, laws);
-    add_string(r, "controller.position", [](P& p) -> std::string& { return p.controller.position; }, laws);
-    add_string(r, "controller.form", [](P& p) -> std::string& { return p.controller.form; }, {"paper", "practical"});
-    add_bool(r, "controller.observer", [](P& p) -> bool& { return p.controller.observer; });
-    add_double(r, "controller.latency_ms", [](P& p) -> double& { return p.controller.latency_ms; }, 0, 1000, "ms");
-    // failsafe
-    add_double(r, "failsafe.cmd_timeout_ms", [](P& p) -> double& { return p.failsafe.cmd_timeout_ms; }, 1, 1e5, "ms");
-    add_double(r, "failsafe.hold_ms", [](P& p) -> double& { return p.failsafe.hold_ms; }, 0, 1e5, "ms");
-    add_double(r, "failsafe.descent_rate_m_s", [](P& p) -> double& { return p.failsafe.descent_rate_m_s; }, 0.01, 10, "m/s");
-    add_double(r, "failsafe.land_rate_m_s", [](P& p) -> double& { return p.failsafe.land_rate_m_s; }, 0.01, 10, "m/s");
-    add_double(r, "failsafe.land_height_m", [](P& p) -> double& { return p.failsafe.land_height_m; }, 0, 100, "m");
-    add_double(r, "failsafe.tilt_max_deg", [](P& p) -> double& { return p.failsafe.tilt_max_deg; }, 1, 45, "deg");
-    add_double(r, "failsafe.attitude_wn_rad_s", [](P& p) -> double& { return p.failsafe.attitude_wn_rad_s; }, 1, 100, "rad/s");
-    add_double(r, "failsafe.position_wn_rad_s", [](P& p) -> double& { return p.failsafe.position_wn_rad_s; }, 0, 10, "rad/s");
-    add_double(r, "failsafe.setpoint_timeout_ms", [](P& p) -> double& { return p.failsafe.setpoint_timeout_ms; }, 1, 1e5, "ms");
-    // position controller's reference governor after an outage (README "Failsafe")
-    add_double(r, "recovery.error_m", [](P& p) -> double& { return p.recovery.error_m; }, 0, 1e3, "m");
-    add_double(r, "recovery.leash_m", [](P& p) -> double& { return p.recovery.leash_m; }, 0.01, 100, "m");
-    add_double(r, "recovery.closing_speed_m_s", [](P& p) -> double& { return p.recovery.closing_speed_m_s; }, 0.01, 100, "m/s");
-    add_double(r, "recovery.closing_gain_1_s", [](P& p) -> double& { return p.recovery.closing_gain_1_s; }, 0.01, 100, "1/s");
-    add_double(r, "recovery.accel_m_s2", [](P& p) -> double& { return p.recovery.accel_m_s2; }, 0.01, 100, "m/s^2");
-    add_double(r, "failsafe.vertical_gain_1_s", [](P& p) -> double& { return p.failsafe.vertical_gain_1_s; }, 0.1, 20, "1/s");
-    // runtime
-    add_int(r, "runtime.domain_id", [](P& p) -> int& { return p.runtime.domain_id; }, 0, 232, "-");
-    add_string(r, "runtime.qos_file", [](P& p) -> std::string& { return p.runtime.qos_file; }, {});
-    add_string(r, "runtime.participant_profile", [](P& p) -> std::string& { return p.runtime.participant_profile; }, {});
-    add_bool(r, "runtime.realtime", [](P& p) -> bool& { return p.runtime.realtime; });
-    add_int(r, "runtime.rt_priority", [](P& p) -> int& { return p.runtime.rt_priority; }, 1, 99, "-");
-    add_int(r, "runtime.dds_priority", [](P& p) -> int& { return p.runtime.dds_priority; }, 0, 99, "-");
-    add_int(r, "runtime.housekeeping_priority", [](P& p) -> int& { return p.runtime.housekeeping_priority; }, 0, 99, "-");
-    add_int(r, "runtime.wake_latency_us", [](P& p) -> int& { return p.runtime.wake_latency_us; }, -1, 100000, "us");
-    add_string(r, "runtime.trigger", [](P& p) -> std::string& { return p.runtime.trigger; }, {"timer", "input"});
-    r["runtime.cpus"] = KeyBinding{"-", "none | last | CPU list (0,2-3)",
-                                   [](P& p, const YAML::Node& n, const std::string& k) {
-                                     if (!n.IsScalar()) fail(k, "expected a CPU list");
-                                     const std::string s = n.as<std::string>();
-                                     CpuSpec spec;
-                                     std::string why;
-                                     if (!parse_cpu_spec(s, &spec, &why)) fail(k, why);
-                                     p.runtime.cpus = s;
-                                   },
-                                   [](const P& p, YAML::Emitter& e) { e << p.runtime.cpus; }};
-    // placement.<component>: where that component's process runs (README "Scheduling").
-    for (const char* c : {"plant", "sensors", "observer", "attitude", "position", "trajectory", "recorder"}) {
-      const std::string comp = c;
-      r["placement." + comp] = KeyBinding{"-", "none | last | CPU list (0,2-3); empty: runtime.cpus",
-                                          [comp](P& p, const YAML::Node& n, const std::string& k) {
-                                            if (!n.IsScalar() && !n.IsNull()) fail(k, "expected a CPU list");
-                                            const std::string s = n.IsNull() ? std::string() : n.as<std::string>();
-                                            CpuSpec spec;
-                                            std::string why;
-                                            if (!s.empty() && !parse_cpu_spec(s, &spec, &why)) fail(k, why);
-                                            p.runtime.placement[comp] = s;
-                                          },
-                                          [comp](const P& p, YAML::Emitter& e) {
-                                            const auto it = p.runtime.placement.find(comp);
-                                            e << (it == p.runtime.placement.end() ? std::string() : it->second);
-                                          }};
-    }
-    for (const char* c : {"plant", "sensors", "observer", "attitude", "position", "trajectory", "recorder", "probe"}) {
-      const std::string comp = c;
-      add_string(r, "supervisor.policy." + comp, [comp](P& p) -> std::string& { return p.supervisor.policy[comp]; },
-                 {"always", "on-failure", "never"});
-    }
-    add_int(r, "supervisor.backoff_ms", [](P& p) -> int& { return p.supervisor.backoff_ms; }, 0, 600000, "ms");
-    add_int(r, "supervisor.backoff_max_ms", [](P& p) -> int& { return p.supervisor.backoff_max_ms; }, 0, 600000, "ms");
-    add_double(r, "supervisor.stable_s", [](P& p) -> double& { return p.supervisor.stable_s; }, 0, 86400, "s");
-    add_int(r, "supervisor.restart_limit", [](P& p) -> int& { return p.supervisor.restart_limit; }, 0, 1000000, "-");
-    add_double(r, "supervisor.restart_window_s", [](P& p) -> double& { return p.supervisor.restart_window_s; }, 0.001, 86400, "s");
-    add_string(r, "supervisor.rejoin", [](P& p) -> std::string& { return p.supervisor.rejoin; }, {"standby", "active"});
-    add_string(r, "runtime.instance", [](P& p) -> std::string& { return p.runtime.instance; }, {});
-    add_int(r, "runtime.ownership_strength", [](P& p) -> int& { return p.runtime.ownership_strength; }, 0, 1000000, "-");
-    add_bool(r, "runtime.security.enabled", [](P& p) -> bool& { return p.runtime.security_enabled; });
-    add_string(r, "runtime.security.dir", [](P& p) -> std::string& { return p.runtime.security_dir; }, {});
-    add_string(r, "runtime.security.identity", [](P& p) -> std::string& { return p.runtime.security_identity; }, {});
-    add_string(r, "runtime.security.log_dir", [](P& p) -> std::string& { return p.runtime.security_log_dir; }, {});
-    r["seed"] = KeyBinding{"-", "[0, 2^32)",
-                           [](P& p, const YAML::Node& n, const std::string& k) {
-                             const double v = as_double(n, k);
-                             if (v < 0 || v >= 4294967296.0 || v != std::floor(v))
-                               fail(k, "expected a non-negative integer");
-                             p.seed = static_cast<unsigned long>(v);
-                           },
-                           [](const P& p, YAML::Emitter& e) { e << p.seed; }};
+    add_vehicle_keys(r);
+    add_gain_keys(r);
+    add_loop_keys(r);
+    add_flight_keys(r);
+    add_failsafe_keys(r);
+    add_runtime_keys(r);
+    add_placement_keys(r);
+    add_supervisor_keys(r);
     return r;
   }();
   return reg;
