@@ -58,7 +58,71 @@ struct TopicCount {
   uint64_t received = 0, lost = 0, missed_at_start = 0;
   std::map<uint64_t, uint64_t> last_seq;  // writer -> seq
   uint16_t channel = 0;
+
+  // One sample of `writer` with sequence number `seq`.
+  void count(uint64_t writer, uint64_t seq) {
+    ++received;
+    auto [it, first] = last_seq.emplace(writer, seq);
+    if (first) {
+      missed_at_start += seq > 1 ? seq - 1 : 0;
+    } else {
+      if (seq > it->second + 1) lost += seq - it->second - 1;
+      it->second = seq;
+    }
+  }
 };
+
+// --topics A,B: the chosen subset of all_topics(); exits 2 on an unknown name.
+std::vector<RecordedTopic> choose_topics(const std::string& topic_list) {
+  std::vector<RecordedTopic> all = all_topics();
+  if (topic_list.empty()) return all;
+  std::vector<RecordedTopic> chosen;
+  std::stringstream ss(topic_list);
+  std::string name;
+  while (std::getline(ss, name, ',')) {
+    auto it = std::find_if(all.begin(), all.end(), [&](const RecordedTopic& t) { return name == t.spec->name; });
+    if (it == all.end()) {
+      std::fprintf(stderr, "quad-recorder: --topics: unknown topic '%s'\n", name.c_str());
+      std::exit(2);
+    }
+    chosen.push_back(*it);
+  }
+  return chosen;
+}
+
+// Decodes the topics the flight collector aligns into it (the live metrics);
+// false on a sample that does not decode.
+bool feed_live(recorder::FlightCollector& flight, const TopicSpec* spec, const uint8_t* bytes, uint32_t size) {
+  bool ok = true;
+  if (spec == &topics::kReference) { Reference x; if ((ok = decode_cdr(bytes, size, &x))) flight.on(x); }
+  else if (spec == &topics::kAttitudeSetpoint) { AttitudeSetpoint x; if ((ok = decode_cdr(bytes, size, &x)) && flight.owner_sample(x)) flight.on(x); }
+  else if (spec == &topics::kActuatorCmd) { ActuatorCmd x; if ((ok = decode_cdr(bytes, size, &x)) && flight.owner_sample(x)) flight.on(x); }
+  else if (spec == &topics::kTrueState) { TrueState x; if ((ok = decode_cdr(bytes, size, &x))) flight.on(x); }
+  else if (spec == &topics::kDisturbanceEstimate) { DisturbanceEstimate x; if ((ok = decode_cdr(bytes, size, &x))) flight.on(x); }
+  else if (spec == &topics::kHealth) { Health x; if ((ok = decode_cdr(bytes, size, &x))) flight.on(x); }
+  return ok;
+}
+
+// The recording's metadata (counts per topic, the run's profile) and its close.
+void close_recording(mcap::McapWriter& writer, const Profile& p, const std::vector<RecordedTopic>& topics_all,
+                     const std::vector<TopicCount>& counts, const std::vector<bool>& recorded_here,
+                     const std::vector<std::unique_ptr<RawReader>>& raw_readers, const std::string& out_dir) {
+  std::map<std::string, std::string> md;
+  for (size_t i = 0; i < topics_all.size(); ++i) {
+    if (!recorded_here[i]) continue;
+    const std::string name = topics_all[i].spec->name;
+    md[name + ".received"] = std::to_string(counts[i].received);
+    md[name + ".lost"] = std::to_string(counts[i].lost);
+    md[name + ".missed_at_start"] = std::to_string(counts[i].missed_at_start);
+    md[name + ".dropped_by_recorder"] = std::to_string(raw_readers[i]->dropped());
+  }
+  writer.add_metadata("recorder_counts", md);
+  writer.add_metadata("run", {{"scenario", p.scenario.name}, {"controller", p.controller.attitude},
+                              {"form", p.controller.form}, {"mode", "distributed"},
+                              {"profile", profile_to_yaml(p)}});
+  if (!writer.close()) spdlog::error("recording.mcap: {}", writer.error());
+  else spdlog::info("wrote {}/recording.mcap: {} messages, {:.1f} MB", out_dir, writer.message_count(), writer.bytes_written() / 1e6);
+}
 
 int main(int argc, char** argv) {
   std::string out_dir = ".", topic_list;
@@ -78,21 +142,7 @@ int main(int argc, char** argv) {
       "  --no-mcap        metrics and summary only\n"
       "Records every topic's CDR payload as received into MCAP (omgidl schemas, zstd chunks,\n"
       "index, summary), prints a live status line, writes DIR/summary.json at exit.");
-  std::vector<RecordedTopic> wanted = all_topics();
-  if (!topic_list.empty()) {
-    std::vector<RecordedTopic> chosen;
-    std::stringstream ss(topic_list);
-    std::string name;
-    while (std::getline(ss, name, ',')) {
-      auto it = std::find_if(wanted.begin(), wanted.end(), [&](const RecordedTopic& t) { return name == t.spec->name; });
-      if (it == wanted.end()) {
-        std::fprintf(stderr, "quad-recorder: --topics: unknown topic '%s'\n", name.c_str());
-        return 2;
-      }
-      chosen.push_back(*it);
-    }
-    wanted = chosen;
-  }
+  const std::vector<RecordedTopic> wanted = choose_topics(topic_list);
   return run_guarded([&]() -> int {
     Node node("recorder", opts);
     const Profile& p = node.profile();
@@ -141,34 +191,15 @@ int main(int argc, char** argv) {
 
     recorder::FlightCollector flight;
     flight.configure(p);
-    // Decoded for the live metrics: the topics the collector aligns.
-    auto feed = [&](const TopicSpec* spec, const uint8_t* bytes, uint32_t size) {
-      bool ok = true;
-      if (spec == &topics::kReference) { Reference x; if ((ok = decode_cdr(bytes, size, &x))) flight.on(x); }
-      else if (spec == &topics::kAttitudeSetpoint) { AttitudeSetpoint x; if ((ok = decode_cdr(bytes, size, &x)) && flight.owner_sample(x)) flight.on(x); }
-      else if (spec == &topics::kActuatorCmd) { ActuatorCmd x; if ((ok = decode_cdr(bytes, size, &x)) && flight.owner_sample(x)) flight.on(x); }
-      else if (spec == &topics::kTrueState) { TrueState x; if ((ok = decode_cdr(bytes, size, &x))) flight.on(x); }
-      else if (spec == &topics::kDisturbanceEstimate) { DisturbanceEstimate x; if ((ok = decode_cdr(bytes, size, &x))) flight.on(x); }
-      else if (spec == &topics::kHealth) { Health x; if ((ok = decode_cdr(bytes, size, &x))) flight.on(x); }
-      return ok;
-    };
     uint64_t undecodable = 0;
     auto drain_raw = [&] {
       for (size_t i = 0; i < raw_readers.size(); ++i) {
         raw_readers[i]->drain([&](const RawReader::Entry& e) {
           TopicCount& c = counts[i];
           RawHeader h;
-          if (parse_header(e.sample.bytes.data(), e.sample.size, &h)) {
-            auto [it, first] = c.last_seq.emplace(e.writer, h.seq);
-            if (first) {
-              c.missed_at_start += h.seq > 1 ? h.seq - 1 : 0;
-            } else {
-              if (h.seq > it->second + 1) c.lost += h.seq - it->second - 1;
-              it->second = h.seq;
-            }
-          }
-          ++c.received;
-          if (!feed(topics_all[i].spec, e.sample.bytes.data(), e.sample.size)) ++undecodable;
+          if (parse_header(e.sample.bytes.data(), e.sample.size, &h)) c.count(e.writer, h.seq);
+          else ++c.received;
+          if (!feed_live(flight, topics_all[i].spec, e.sample.bytes.data(), e.sample.size)) ++undecodable;
           if (recorded_here[i] && !writer_failed &&
               !writer.write_message(c.channel, static_cast<uint32_t>(h.seq), e.receive_ns, e.source_ns, e.sample.bytes.data(),
                                     e.sample.size)) {
@@ -197,22 +228,7 @@ int main(int argc, char** argv) {
     });
     node.finish();
     drain_raw();
-    if (mcap) {
-      std::map<std::string, std::string> md;
-      for (size_t i = 0; i < topics_all.size(); ++i) {
-        if (!recorded_here[i]) continue;
-        md[std::string(topics_all[i].spec->name) + ".received"] = std::to_string(counts[i].received);
-        md[std::string(topics_all[i].spec->name) + ".lost"] = std::to_string(counts[i].lost);
-        md[std::string(topics_all[i].spec->name) + ".missed_at_start"] = std::to_string(counts[i].missed_at_start);
-        md[std::string(topics_all[i].spec->name) + ".dropped_by_recorder"] = std::to_string(raw_readers[i]->dropped());
-      }
-      writer.add_metadata("recorder_counts", md);
-      writer.add_metadata("run", {{"scenario", p.scenario.name}, {"controller", p.controller.attitude},
-                                  {"form", p.controller.form}, {"mode", "distributed"},
-                                  {"profile", profile_to_yaml(p)}});
-      if (!writer.close()) spdlog::error("recording.mcap: {}", writer.error());
-      else spdlog::info("wrote {}/recording.mcap: {} messages, {:.1f} MB", out_dir, writer.message_count(), writer.bytes_written() / 1e6);
-    }
+    if (mcap) close_recording(writer, p, topics_all, counts, recorded_here, raw_readers, out_dir);
 
     // ---- summary.json -------------------------------------------------------------
     std::map<std::string, recorder::TopicCounts> topic_counts;
