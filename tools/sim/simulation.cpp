@@ -9,17 +9,52 @@
 
 namespace quad::sim {
 
-Simulation::Simulation(const Profile& profile) : profile_(profile) { validate(profile_); }
+namespace {
 
-SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick, const FlightEvents& events) {
-  const std::vector<SwapRequest>& swaps = events.swaps;
-  for (const StallRequest& s : events.stalls) {
+void check_stalls(const std::vector<StallRequest>& stalls) {
+  for (const StallRequest& s : stalls) {
     if (!is_stallable(s.component)) throw std::invalid_argument("stall: no component '" + s.component + "'");
     if (!(s.duration_ms >= 0.0) || !std::isfinite(s.t_s)) throw std::invalid_argument("stall: bad time or duration");
   }
+}
+
+// Is `component` stopped at t? The intervals the components step over are the
+// nodes' (StepInterval: one clamped step over a stall, 20 periods at most; the
+// position node 4).
+bool stalled(const std::vector<StallRequest>& stalls, const char* component, double t) {
+  for (const StallRequest& s : stalls)
+    if (s.component == component && t >= s.t_s && t < s.t_s + 1e-3 * s.duration_ms) return true;
+  return false;
+}
+
+// The swaps due by t, in order (as quad-control's requests arrive).
+void apply_swaps(const std::vector<SwapRequest>& swaps, size_t* next, double t, attitude::AttitudeController& att,
+                 position::PositionController& pos) {
+  while (*next < swaps.size() && swaps[*next].t_s <= t) {
+    const auto& s = swaps[(*next)++];
+    std::string reason;
+    const bool ok = s.component == "attitude" ? att.request(s.law, "", &reason) : pos.request(s.law, "", &reason);
+    if (!ok) throw std::invalid_argument("swap at t=" + std::to_string(s.t_s) + ": " + reason);
+  }
+}
+
+// The same alignment by sim_time as the recorder and quad-report (fed in the
+// order a recording holds the samples), so all three agree on one flight.
+void configure_metrics(const Profile& p, FlightMetrics* metrics) {
+  VerdictThresholds thresholds;
+  thresholds.torque_authority_nm = torque_authority(p.vehicle);
+  metrics->configure(p.scenario.window_s[0], std::min(p.scenario.window_s[1], p.scenario.duration_s), thresholds);
+}
+
+}  // namespace
+
+Simulation::Simulation(const Profile& profile) : profile_(profile) { validate(profile_); }
+
+SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick, const FlightEvents& events) {
+  check_stalls(events.stalls);
   const Profile& p = profile_;
   const double dt = 1.0 / p.rates.plant_hz;
-  const auto every = [&](double hz) { return std::max(1L, std::lround(p.rates.plant_hz / hz)); };
+  const auto every = [&](double hz) { return std::max(1L, std::lround(p.rates.plant_hz / hz)); };  // plant ticks per step
   const long att_every = every(p.rates.attitude_hz), pos_every = every(p.rates.position_hz);
   const long traj_every = every(p.rates.trajectory_hz), obs_every = every(p.rates.observer_hz);
   const long sens_every = every(p.rates.sensors_hz);
@@ -40,12 +75,8 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
   pos_ctrl.configure(p);
   attitude::AttitudeController att_ctrl;
   att_ctrl.configure(p);
-  // The same alignment by sim_time as the recorder and quad-report (fed in the
-  // order a recording holds the samples), so all three agree on one flight.
   FlightMetrics metrics;
-  VerdictThresholds thresholds;
-  thresholds.torque_authority_nm = torque_authority(p.vehicle);
-  metrics.configure(p.scenario.window_s[0], std::min(p.scenario.window_s[1], p.scenario.duration_s), thresholds);
+  configure_metrics(p, &metrics);
 
   // Modelled actuator-path latency: a delay line of whole plant ticks.
   const long delay_ticks = std::lround(p.controller.latency_ms * 1e-3 * p.rates.plant_hz);
@@ -54,14 +85,7 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
   attitude::AttitudeOutput idle;  // motors off until the first command
   for (auto& d : delay_line) d.out = idle;
 
-  // Stalls (FlightEvents): is `component` stopped at t? The intervals the
-  // components step over are the nodes' (StepInterval: one clamped step over a
-  // stall, 20 periods at most; the position node 4).
-  const auto stalled = [&](const char* component, double t) {
-    for (const StallRequest& s : events.stalls)
-      if (s.component == component && t >= s.t_s && t < s.t_s + 1e-3 * s.duration_ms) return true;
-    return false;
-  };
+  const auto stalled = [&](const char* component, double t) { return sim::stalled(events.stalls, component, t); };
   StepInterval obs_interval(dt * obs_every, 20.0), pos_interval(dt * pos_every, 4.0), att_interval(dt * att_every, 20.0);
   const bool input_triggered = p.runtime.trigger == "input";
 
@@ -89,12 +113,7 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
       rec.disturbance_hat = dob.estimate();
     }
     if (rec.fresh_reference) rec.reference = traj.sample(t);
-    while (next_swap < swaps.size() && swaps[next_swap].t_s <= t) {
-      const auto& s = swaps[next_swap++];
-      std::string reason;
-      bool ok = s.component == "attitude" ? att_ctrl.request(s.law, "", &reason) : pos_ctrl.request(s.law, "", &reason);
-      if (!ok) throw std::invalid_argument("swap at t=" + std::to_string(s.t_s) + ": " + reason);
-    }
+    apply_swaps(events.swaps, &next_swap, t, att_ctrl, pos_ctrl);
     if (rec.fresh_setpoint) {
       position::PositionInput pin{rec.measured.state, rec.reference, rec.disturbance_hat.head<3>(), t};
       rec.setpoint = pos_ctrl.step(pin, pos_interval.next(t));
