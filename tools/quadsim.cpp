@@ -257,8 +257,9 @@ Profile load(const Options& o) {
     }
     validate(profile);
     return profile;
-  } catch (const ConfigError& e) {
-    usage_error(e.what());
+  } catch (const ConfigError& e) {  // a profile error, not a command-line one: the key's message alone
+    std::fprintf(stderr, "quadsim: %s\n(quadsim --help-keys lists every key with its range)\n", e.what());
+    std::exit(2);
   }
 }
 

@@ -320,8 +320,9 @@ void add_runtime_keys(Registry& r) {
 // Placement per component (README "Scheduling").
 void add_placement_keys(Registry& r) {
   using P = Profile;
-  // placement.<component>: where that component's process runs (README "Scheduling").
-  for (const char* c : {"plant", "sensors", "observer", "attitude", "position", "trajectory", "recorder"}) {
+  // placement.<component>: where that component's process runs (README "Scheduling");
+  // placement.standby: where instances started with --standby run (empty: their component's).
+  for (const char* c : {"plant", "sensors", "observer", "attitude", "position", "trajectory", "recorder", "standby"}) {
     const std::string comp = c;
     r["placement." + comp] = KeyBinding{"-", "none | last | CPU list (0,2-3); empty: runtime.cpus",
                                         [comp](P& p, const YAML::Node& n, const std::string& k) {

@@ -232,7 +232,9 @@ void Node::start() {
 void Node::pin_to_cpus() {
   std::string pinned;
   const RuntimeParams& rp = options_.profile.runtime;
-  const auto placed = rp.placement.find(component_);
+  // A standby runs where placement.standby says, when it says (README "Scheduling").
+  auto placed = rp.placement.find("standby");
+  if (!options_.standby || placed == rp.placement.end() || placed->second.empty()) placed = rp.placement.find(component_);
   const std::string& cpus = placed != rp.placement.end() && !placed->second.empty() ? placed->second : rp.cpus;
   const std::string warning = apply_cpu_affinity(cpus, &pinned);
   if (!warning.empty()) spdlog::warn("{}", warning);

@@ -10,6 +10,45 @@
 using namespace quad;
 using namespace quad::dds;
 
+namespace {
+
+// Tracks whose commands the plant applies (the reader's owner, README
+// "Ownership") and reports every change of owner as an event.
+class OwnerLog {
+ public:
+  void on_command(Node& node, double sim_time, const char* instance, int64_t arrival_ns) {
+    if (owner_ != instance) {  // failover or promotion: a new owner's commands
+      if (!owner_.empty()) {
+        char text[96];
+        std::snprintf(text, sizeof text, "owner %s -> %s after %.1f ms", owner_.c_str(), instance, (arrival_ns - last_ns_) * 1e-6);
+        node.events().push(sim_time, text);
+      }
+      owner_ = instance;
+    }
+    last_ns_ = arrival_ns;
+  }
+
+ private:
+  std::string owner_;
+  int64_t last_ns_ = 0;  // arrival of the owner's last command
+};
+
+// The failsafe's new mode as an event; a hold the machine alone explains
+// (the probe saw the machine stalled for at least the command timeout since
+// the last command, README "Attribution") says so.
+void report_mode(Node& node, double sim_time, plant::FailsafeMode mode, int64_t last_arrival_ns, double cmd_timeout_ms) {
+  char text[96];
+  const int64_t now_ns = monotonic_ns();
+  const int64_t stalled = process_stall_log().stalled_ns(last_arrival_ns, now_ns);
+  if (mode == plant::FailsafeMode::kHold && last_arrival_ns > 0 && stalled >= static_cast<int64_t>(cmd_timeout_ms * 1e6))
+    std::snprintf(text, sizeof text, "failsafe hold (machine stall %.0f ms)", stalled * 1e-6);
+  else
+    std::snprintf(text, sizeof text, "failsafe %s", plant::to_string(mode));
+  node.events().push(sim_time, text);
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   const NodeOptions opts = parse_node_args(argc, argv, "quad-plant",
       "Integrates the quadrotor (eq. 1, Table 1) with the scenario's disturbances and publishes\n"
@@ -42,8 +81,7 @@ int main(int argc, char** argv) {
     TrueState out;
     plant::EnvironmentSample env;  // of the last step (zero on the ground before the flight)
     unsigned long rejected_reported = 0;  // rejections already reported as an event
-    std::string owner;          // instance whose commands the plant applies (the reader's owner, README "Ownership")
-    int64_t owner_last_ns = 0;  // arrival of the owner's last command
+    OwnerLog owner;
     double sim_time = 0.0;
     uint64_t ticks = 0;
     node.set_status_line([&] {
@@ -60,17 +98,7 @@ int main(int argc, char** argv) {
       if (cmd_reader->latest(cmd, &fresh) && fresh) {
         if (!plant.flying() && plant.check(msgs::rotor_speeds_of(cmd)) == CommandFault::kNone)
           spdlog::info("first actuator command from '{}' ({}): flight starts", cmd.instance(), cmd.law());
-        const int64_t arrival = cmd_reader->last_arrival_ns();
-        if (owner != cmd.instance().c_str()) {  // failover or promotion: a new owner's commands
-          if (!owner.empty()) {
-            char text[96];
-            std::snprintf(text, sizeof text, "owner %s -> %s after %.1f ms", owner.c_str(), cmd.instance().c_str(),
-                          (arrival - owner_last_ns) * 1e-6);
-            node.events().push(sim_time, text);
-          }
-          owner = cmd.instance().c_str();
-        }
-        owner_last_ns = arrival;
+        owner.on_command(node, sim_time, cmd.instance().c_str(), cmd_reader->last_arrival_ns());
         {  // arrival (taken by the listener) minus the true_state stamp the command came from
           std::lock_guard<std::mutex> l(e2e_mutex);
           e2e.add((cmd_reader->last_arrival_ns() - cmd.source_stamp_ns()) * 1e-3);
@@ -86,19 +114,8 @@ int main(int argc, char** argv) {
       }
       if (applied.fault == CommandFault::kNone) rejected_reported = plant.rejected();
       if (plant.flying()) {
-        if (applied.mode_changed) {
-          char text[96];
-          // A hold the machine alone explains: the probe saw the machine stalled for at
-          // least the command timeout since the last command (README "Attribution").
-          const int64_t now_ns = monotonic_ns(), last_ns = cmd_reader->last_arrival_ns();
-          const int64_t stalled = process_stall_log().stalled_ns(last_ns, now_ns);
-          if (applied.mode == plant::FailsafeMode::kHold && last_ns > 0 &&
-              stalled >= static_cast<int64_t>(p.failsafe.cmd_timeout_ms * 1e6))
-            std::snprintf(text, sizeof text, "failsafe hold (machine stall %.0f ms)", stalled * 1e-6);
-          else
-            std::snprintf(text, sizeof text, "failsafe %s", plant::to_string(applied.mode));
-          node.events().push(sim_time, text);
-        }
+        if (applied.mode_changed)
+          report_mode(node, sim_time, applied.mode, cmd_reader->last_arrival_ns(), p.failsafe.cmd_timeout_ms);
         env = plant.environment(sim_time);
         plant.advance(sim_time, dt);
         sim_time += dt;

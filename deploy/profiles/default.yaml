@@ -30,3 +30,7 @@ placement:
   position: "0"
   trajectory: "0"
   recorder: "0"
+  # Hot standbys (--standby) on CPU 0 too: beside the active chain they pushed
+  # its CPU into saturation (README "Scheduling": e2e p99 halved, software
+  # deadline misses ~25x fewer in 30 s standby figure8s).
+  standby: "0"
