@@ -72,18 +72,11 @@ void write_stats(JsonWriter& j, const char* key, double p50, double p99, double 
   if (with_count) j.value("count", count);
   j.end_object();
 }
-}  // namespace
 
-std::string FlightCollector::summary_json(const std::string& mode, const std::map<std::string, TopicCounts>& counts) const {
-  const Profile& p = profile_;
-  const MetricsSummary m = metrics_.summary();
-  JsonWriter j;
-  j.begin_object();
-  summary::RunMeta meta{p.scenario.name, p.controller.attitude, mode, p.controller.form, p.controller.observer,
-                    p.sensors.noise, p.seed, metrics_.last_sim_time()};
-  summary::write_summary_fields(j, meta, m);
+// Per component: loop timing, deadline misses by Fast DDS and by our gap check (split machine / software).
+void write_timing(JsonWriter& j, const std::map<std::string, ::quad::Health>& healths) {
   j.begin_object("timing");
-  for (const auto& [inst, h] : healths_) {
+  for (const auto& [inst, h] : healths) {
     if (inst == "probe") continue;  // no loop of the stack: the `machine` section below
     j.begin_object(inst.c_str()).value("rate_hz", h.rate_hz());
     write_stats(j, "period_error_us", h.period_error().p50_us(), h.period_error().p99_us(), h.period_error().max_us(), 0, false);
@@ -100,8 +93,11 @@ std::string FlightCollector::summary_json(const std::string& mode, const std::ma
         .end_object();
   }
   j.end_object();
-  // The machine itself, from quad-probe's lateness per CPU.
-  if (const auto probe = healths_.find("probe"); probe != healths_.end()) {
+}
+
+// The machine itself, from quad-probe's lateness per CPU.
+void write_machine(JsonWriter& j, const std::map<std::string, ::quad::Health>& healths) {
+  if (const auto probe = healths.find("probe"); probe != healths.end()) {
     double p50 = 0, p99 = 0, max = 0;
     unsigned long long over_2ms = 0, samples = 0;
     for (const auto& l : probe->second.latency()) {
@@ -129,10 +125,13 @@ std::string FlightCollector::summary_json(const std::string& mode, const std::ma
     }
     j.end_object().end_object();
   }
-  // Per topic, the worst consumer (highest p99) among the components reading it.
+}
+
+// Per topic, the worst consumer (highest p99); and sense -> actuate.
+void write_latency(JsonWriter& j, const std::map<std::string, ::quad::Health>& healths) {
   std::map<std::string, ::quad::LatencyStats> per_topic;
   const ::quad::LatencyStats* e2e = nullptr;
-  for (const auto& [inst, h] : healths_)
+  for (const auto& [inst, h] : healths)
     for (const auto& l : h.latency()) {
       const std::string name = l.name().to_string();
       if (name == "e2e_sense_to_actuate") { e2e = &l; continue; }
@@ -144,15 +143,12 @@ std::string FlightCollector::summary_json(const std::string& mode, const std::ma
   for (const auto& [name, l] : per_topic) write_stats(j, name.c_str(), l.p50_us(), l.p99_us(), l.max_us(), l.count(), true);
   j.end_object();
   if (e2e) write_stats(j, "e2e_latency_us", e2e->p50_us(), e2e->p99_us(), e2e->max_us(), e2e->count(), true);
-  j.begin_object("recorder");
-  for (const auto& [topic, c] : counts)
-    j.begin_object(topic.c_str()).value("received", static_cast<unsigned long long>(c.received))
-        .value("lost", static_cast<unsigned long long>(c.lost))
-        .value("missed_at_start", static_cast<unsigned long long>(c.missed_at_start)).end_object();
-  j.end_object();
-  // Inputs rejected as invalid, per component instance and checked input topic.
+}
+
+// Inputs rejected as invalid, per component instance and checked input topic.
+void write_rejected(JsonWriter& j, const std::map<std::string, ::quad::Health>& healths) {
   j.begin_object("rejected");
-  for (const auto& [inst, h] : healths_) {
+  for (const auto& [inst, h] : healths) {
     bool any = false;
     for (const auto& r : h.inputs()) any = any || r.rejected() >= 0;
     if (!any) continue;
@@ -162,9 +158,12 @@ std::string FlightCollector::summary_json(const std::string& mode, const std::ma
     j.end_object();
   }
   j.end_object();
-  // Per input: our gap check against the documented deadline, and Fast DDS's count.
+}
+
+// Per input: our gap check against the documented deadline, and Fast DDS's count.
+void write_inputs(JsonWriter& j, const std::map<std::string, ::quad::Health>& healths) {
   j.begin_object("inputs");
-  for (const auto& [inst, h] : healths_) {
+  for (const auto& [inst, h] : healths) {
     if (h.inputs().empty()) continue;
     j.begin_object(inst.c_str());
     for (const auto& r : h.inputs()) {
@@ -180,6 +179,29 @@ std::string FlightCollector::summary_json(const std::string& mode, const std::ma
     j.end_object();
   }
   j.end_object();
+}
+
+}  // namespace
+
+std::string FlightCollector::summary_json(const std::string& mode, const std::map<std::string, TopicCounts>& counts) const {
+  const Profile& p = profile_;
+  const MetricsSummary m = metrics_.summary();
+  JsonWriter j;
+  j.begin_object();
+  summary::RunMeta meta{p.scenario.name, p.controller.attitude, mode, p.controller.form, p.controller.observer,
+                    p.sensors.noise, p.seed, metrics_.last_sim_time()};
+  summary::write_summary_fields(j, meta, m);
+  write_timing(j, healths_);
+  write_machine(j, healths_);
+  write_latency(j, healths_);
+  j.begin_object("recorder");
+  for (const auto& [topic, c] : counts)
+    j.begin_object(topic.c_str()).value("received", static_cast<unsigned long long>(c.received))
+        .value("lost", static_cast<unsigned long long>(c.lost))
+        .value("missed_at_start", static_cast<unsigned long long>(c.missed_at_start)).end_object();
+  j.end_object();
+  write_rejected(j, healths_);
+  write_inputs(j, healths_);
   j.begin_array("events");
   for (const auto& e : events_) j.value(nullptr, e);
   j.end_array();

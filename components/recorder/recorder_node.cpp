@@ -103,6 +103,28 @@ bool feed_live(recorder::FlightCollector& flight, const TopicSpec* spec, const u
   return ok;
 }
 
+// DIR/recording.mcap opened for writing; false (logged) when it cannot be.
+bool open_writer(mcap::McapWriter* writer, const std::string& out_dir) {
+  std::string error;
+  try {
+    summary::make_directories(out_dir);
+  } catch (const std::exception& e) {
+    spdlog::error("recording: {}", e.what());
+    return false;
+  }
+  if (!writer->open(out_dir + "/recording.mcap", "zstd", 1 << 20, &error)) {
+    spdlog::error("recording: {}", error);
+    return false;
+  }
+  return true;
+}
+
+// A topic's channel (its omgidl schema added once per type).
+uint16_t add_channel(mcap::McapWriter* writer, std::map<std::string, uint16_t>* schema_ids, const RecordedTopic& t) {
+  if (!schema_ids->count(t.type_name)) (*schema_ids)[t.type_name] = writer->add_schema(t.type_name, "omgidl", kIdlText);
+  return writer->add_channel(schema_ids->at(t.type_name), t.spec->name, "cdr", {{"qos_profile", t.spec->reader_profile}});
+}
+
 // The recording's metadata (counts per topic, the run's profile) and its close.
 void close_recording(mcap::McapWriter& writer, const Profile& p, const std::vector<RecordedTopic>& topics_all,
                      const std::vector<TopicCount>& counts, const std::vector<bool>& recorded_here,
@@ -163,27 +185,12 @@ int main(int argc, char** argv) {
     std::vector<bool> recorded_here(topics_all.size(), false);
     mcap::McapWriter writer;
     bool writer_failed = false;
-    if (mcap) {
-      std::string error;
-      try {
-        summary::make_directories(out_dir);
-      } catch (const std::exception& e) {
-        spdlog::error("recording: {}", e.what());
-        return 2;
-      }
-      if (!writer.open(out_dir + "/recording.mcap", "zstd", 1 << 20, &error)) {
-        spdlog::error("recording: {}", error);
-        return 2;
-      }
-    }
+    if (mcap && !open_writer(&writer, out_dir)) return 2;
     std::map<std::string, uint16_t> schema_ids;
     for (size_t i = 0; i < topics_all.size(); ++i) {
       const auto& t = topics_all[i];
       recorded_here[i] = mcap && std::any_of(wanted.begin(), wanted.end(), [&](const RecordedTopic& w) { return w.spec == t.spec; });
-      if (recorded_here[i]) {
-        if (!schema_ids.count(t.type_name)) schema_ids[t.type_name] = writer.add_schema(t.type_name, "omgidl", kIdlText);
-        counts[i].channel = writer.add_channel(schema_ids[t.type_name], t.spec->name, "cdr", {{"qos_profile", t.spec->reader_profile}});
-      }
+      if (recorded_here[i]) counts[i].channel = add_channel(&writer, &schema_ids, t);
       raw_readers.push_back(std::make_unique<RawReader>(*raw_rt, t.spec->name, t.type_name,
                                                         t.max_size, raw_rt->reader_qos(t.spec->reader_profile), 8192));
     }
