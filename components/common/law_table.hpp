@@ -18,7 +18,11 @@ namespace quad {
 // The laws every loop offers, in table order (profile keys controller.attitude
 // and controller.position, quadsim, quadctl and the error messages use these).
 constexpr std::array<const char*, 3> kLawNames{"stntsmc", "ntsmc", "pid"};
-inline std::string law_names_text() { return "stntsmc, ntsmc, pid"; }
+inline std::string law_names_text() {  // "stntsmc, ntsmc, pid", for messages
+  std::string text;
+  for (const char* n : kLawNames) text += (text.empty() ? "" : ", ") + std::string(n);
+  return text;
+}
 inline bool is_law_name(const std::string& name) {
   for (const char* n : kLawNames)
     if (name == n) return true;

@@ -40,7 +40,7 @@ std::string node_usage(const char* node, const char* extra_usage) {
 NodeOptions parse_node_args(int argc, char** argv, const char* node, const char* extra_usage) {
   const std::string usage = node_usage(node, extra_usage);
   cli::standard_flags(argc, argv, node, usage);
-  auto usage_error = [&](const char*, const std::string& msg) { cli::usage_error(node, msg, usage); };
+  auto usage_error = [&](const std::string& msg) { cli::usage_error(node, msg, usage); };
   NodeOptions o;
   std::vector<std::string> overrides;
   int domain = -1;
@@ -48,7 +48,7 @@ NodeOptions parse_node_args(int argc, char** argv, const char* node, const char*
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
-      if (i + 1 >= argc) usage_error(node, "option " + a + " needs a value");
+      if (i + 1 >= argc) usage_error("option " + a + " needs a value");
       return argv[++i];
     };
     if (a == "--help-keys") {
@@ -60,7 +60,7 @@ NodeOptions parse_node_args(int argc, char** argv, const char* node, const char*
       const std::string v = next();
       char* end = nullptr;
       const long d = std::strtol(v.c_str(), &end, 10);
-      if (v.empty() || *end || d < 0 || d > 232) usage_error(node, "--domain expects an integer in [0, 232], got '" + v + "'");
+      if (v.empty() || *end || d < 0 || d > 232) usage_error("--domain expects an integer in [0, 232], got '" + v + "'");
       domain = static_cast<int>(d);
     } else if (a == "--instance") instance = next();
     else if (a == "--strength") strength = next();
@@ -70,23 +70,23 @@ NodeOptions parse_node_args(int argc, char** argv, const char* node, const char*
       const std::string v = next();
       char* end = nullptr;
       o.duration_s = std::strtod(v.c_str(), &end);
-      if (v.empty() || *end || !(o.duration_s > 0)) usage_error(node, "--duration expects seconds > 0, got '" + v + "'");
-    } else usage_error(node, "unknown option '" + a + "'");
+      if (v.empty() || *end || !(o.duration_s > 0)) usage_error("--duration expects seconds > 0, got '" + v + "'");
+    } else usage_error("unknown option '" + a + "'");
   }
   try {
     o.profile = load_profile(o.profile_file, overrides);
     if (domain >= 0) o.profile.runtime.domain_id = domain;
     else o.profile.runtime.domain_id = domain_id_from_env(o.profile.runtime.domain_id);
     if (!instance.empty()) {
-      if (instance.size() > 31) usage_error(node, "--instance: at most 31 characters");
+      if (instance.size() > 31) usage_error("--instance: at most 31 characters");
       o.profile.runtime.instance = instance;
     }
     if (!strength.empty()) set_key(o.profile, "runtime.ownership_strength", strength);
     else if (o.standby) o.profile.runtime.ownership_strength = 1;
   } catch (const ConfigError& e) {
-    usage_error(node, e.what());
+    usage_error(e.what());
   } catch (const RuntimeError& e) {
-    usage_error(node, e.what());
+    usage_error(e.what());
   }
   return o;
 }
