@@ -254,6 +254,10 @@ void add_flight_keys(Registry& r) {
   add_string(r, "controller.form", [](P& p) -> std::string& { return p.controller.form; }, {"paper", "practical"});
   add_bool(r, "controller.observer", [](P& p) -> bool& { return p.controller.observer; });
   add_double(r, "controller.latency_ms", [](P& p) -> double& { return p.controller.latency_ms; }, 0, 1000, "ms");
+  // the vehicle-ground link (quadsim; README "Links")
+  add_double(r, "link.delay_ms", [](P& p) -> double& { return p.link.delay_ms; }, 0, 1000, "ms");
+  add_double(r, "link.jitter_ms", [](P& p) -> double& { return p.link.jitter_ms; }, 0, 1000, "ms");
+  add_double(r, "link.loss_percent", [](P& p) -> double& { return p.link.loss_percent; }, 0, 100, "%");
 }
 
 // Failsafe and the reference governor.
@@ -303,6 +307,7 @@ void add_runtime_keys(Registry& r) {
                                  [](const P& p, YAML::Emitter& e) { e << p.runtime.cpus; }};
   add_string(r, "runtime.instance", [](P& p) -> std::string& { return p.runtime.instance; }, {});
   add_int(r, "runtime.ownership_strength", [](P& p) -> int& { return p.runtime.ownership_strength; }, 0, 1000000, "-");
+  add_int(r, "runtime.standby_grace_ms", [](P& p) -> int& { return p.runtime.standby_grace_ms; }, 0, 60000, "ms");
   add_bool(r, "runtime.security.enabled", [](P& p) -> bool& { return p.runtime.security_enabled; });
   add_string(r, "runtime.security.dir", [](P& p) -> std::string& { return p.runtime.security_dir; }, {});
   add_string(r, "runtime.security.identity", [](P& p) -> std::string& { return p.runtime.security_identity; }, {});

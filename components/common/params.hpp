@@ -154,6 +154,17 @@ struct ControllerParams {
   double latency_ms = 0.0;            // quadsim: modelled actuator-path latency
 };
 
+// The vehicle-ground link (ARCHITECTURE.md section 12; link.* in a profile,
+// netem's syntax on the command line, components/common/link_model.hpp):
+// what quadsim puts on measured_state and disturbance_estimate to the
+// ground, and on attitude_setpoint back to the vehicle.
+struct LinkParams {
+  double delay_ms = 0.0;      // one-way, each direction [ms]
+  double jitter_ms = 0.0;     // uniform in [-jitter, +jitter] around the delay [ms]
+  double loss_percent = 0.0;  // each sample independently [%]
+  bool active() const { return delay_ms > 0.0 || jitter_ms > 0.0 || loss_percent > 0.0; }
+};
+
 struct FailsafeParams {
   double cmd_timeout_ms = 20.0;       // no valid actuator_cmd for this long: failsafe
   double hold_ms = 200.0;             // level and hold position this long, then descend
@@ -194,6 +205,13 @@ struct RuntimeParams {
   std::string trigger = "input";      // input | timer: how the 1 kHz chain after the plant is paced
   std::string instance;               // controller instance name
   int ownership_strength = 10;
+  // A --standby instance launched by the deploy script publishes nothing on
+  // the exclusive topics until its inputs have been complete for this long
+  // [ms] (it steps its law all the while): the active's commands come first,
+  // so a standby never owns a topic that the active is about to take (README
+  // "Swapping and failover"). Not after a supervisor restart: rejoining as
+  // standby, it may be the only controller left.
+  int standby_grace_ms = 1000;
   // DDS-Security (README "Security", runtime.security.*): certificates and
   // permissions made by deploy/security/make_certs.sh.
   bool security_enabled = false;
@@ -235,6 +253,7 @@ struct Profile {
   SensorParams sensors;
   ScenarioParams scenario;
   ControllerParams controller;
+  LinkParams link;
   FailsafeParams failsafe;
   RecoveryParams recovery;
   RuntimeParams runtime;

@@ -144,7 +144,7 @@ std::vector<std::string> EventLog::recent() const {
 
 Node::Node(const char* component, const NodeOptions& options)
     : component_(component), instance_(options.profile.runtime.instance.empty() ? component : options.profile.runtime.instance),
-      options_(options) {
+      options_(options), created_ns_(monotonic_ns()) {
   struct sigaction sa {};
   sa.sa_handler = on_signal;
   sigemptyset(&sa.sa_mask);
@@ -174,6 +174,7 @@ Node::Node(const char* component, const NodeOptions& options)
   start_ns_ = monotonic_ns();
   // Started again by quad-supervise (tools/supervise.cpp): "N:how the previous run ended".
   if (const char* restart = std::getenv("QUAD_RESTART")) {
+    restarted_ = true;
     const std::string r = restart;
     const auto colon = r.find(':');
     restart_note_ = "restart #" + r.substr(0, colon) + " by the supervisor (" +
@@ -332,7 +333,14 @@ void Node::publish_health() {
     h.latency().push_back(s);
   }
   if (!restart_note_.empty() && sim_time_.load(std::memory_order_relaxed) > 0.0) {
-    events_.push(sim_time_.load(std::memory_order_relaxed), restart_note_.c_str());
+    const double sim = sim_time_.load(std::memory_order_relaxed);
+    events_.push(sim, restart_note_.c_str());
+    // Where a restart's time goes: the participant, then discovery and matching
+    // until every input has a sample (the node steps at once then).
+    char text[96];
+    std::snprintf(text, sizeof text, "restarted: participant %.1f ms, inputs complete %.1f ms after start",
+                  (start_ns_ - created_ns_) * 1e-6, (first_step_ns_.load(std::memory_order_relaxed) - created_ns_) * 1e-6);
+    events_.push(sim, text);
     restart_note_.clear();
   }
   h.events().clear();

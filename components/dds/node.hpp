@@ -94,6 +94,8 @@ class Node {
   const NodeOptions& options() const { return options_; }
   const std::string& instance() const { return instance_; }
   EventLog& events() { return events_; }
+  // Started again by the supervisor (QUAD_RESTART), not by the deploy script.
+  bool restarted() const { return restarted_; }
 
   // `rejected` (optional) counts the samples of this input the node rejected
   // as invalid (non-finite, out of range): summary.json `rejected`.
@@ -122,7 +124,12 @@ class Node {
   // Stops housekeeping, publishes a last health sample, logs the timing summary.
   void finish();
   bool stop_requested() const;
-  void set_sim_time(double t) { sim_time_.store(t, std::memory_order_relaxed); }
+  // Each loop step's plant time; the first call also marks when the node first
+  // had its inputs (its start-up time after a supervisor restart, README "Supervisor").
+  void set_sim_time(double t) {
+    if (first_step_ns_.load(std::memory_order_relaxed) == 0) first_step_ns_.store(monotonic_ns(), std::memory_order_relaxed);
+    sim_time_.store(t, std::memory_order_relaxed);
+  }
 
  private:
   void housekeeping();
@@ -143,8 +150,11 @@ class Node {
   EventLog events_;
   std::thread housekeeping_;
   std::atomic<bool> housekeeping_stop_{false};
-  int64_t start_ns_ = 0;
+  int64_t created_ns_ = 0;  // entry of the constructor, before the participant
+  int64_t start_ns_ = 0;    // participant created
+  std::atomic<int64_t> first_step_ns_{0};
   std::atomic<double> sim_time_{0.0};
+  bool restarted_ = false;
   std::string restart_note_;  // a supervisor restart, reported once the sim time is known
   ::quad::Health health_msg_;
 };

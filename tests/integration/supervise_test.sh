@@ -120,6 +120,14 @@ summary_events = s.get("events", [])
 for name in ("attitude", "sensors"):
     assert any(e.startswith(name + ":") and "restart #1 by the supervisor (killed by signal 9" in e for e in summary_events), \
         f"no restart event of {name} in summary.json: {summary_events}"
+# Where each restart's time went (the restarted node's own event): the
+# participant, then discovery until every input had a sample.
+for name in ("attitude", "sensors"):
+    st = [e for e in summary_events if e.startswith(name + ":") and "restarted: participant" in e]
+    assert st, f"{name}: no start-up timing event: {summary_events}"
+    part, live = (float(x) for x in re.search(r"participant ([0-9.]+) ms, inputs complete ([0-9.]+) ms", st[0]).groups())
+    print(f"{name} restart: participant {part:.1f} ms, inputs complete {live:.1f} ms after the process started")
+    assert 0 < part <= live < 1000, f"{name}: start-up timing {part} / {live} ms"
 # Outages from the plant's failsafe events: hold (20 ms after the last command) -> normal.
 fs = [(float(re.search(r"t=([0-9.]+)", e)[1]), e) for e in summary_events if e.startswith("plant:") and "failsafe" in e]
 outages = []  # each hold to the next normal (a slow restart passes through descent)

@@ -6,6 +6,7 @@
 #include <algorithm>
 
 using quad::OwnerArbiter;
+using quad::StandbyGrace;
 
 namespace {
 constexpr int64_t kMs = 1'000'000;
@@ -79,4 +80,37 @@ TEST_CASE("owner arbiter: a stronger writer takes over at once; promotion and de
   CHECK(a.offer(kActive, 10, 7 * kMs + 10, no_stall));
   CHECK(a.owner() == kActive);
   CHECK(a.changes() == 4);
+}
+
+TEST_CASE("standby grace: a standby that is ready first publishes nothing, so the active owns the topic from its first sample") {
+  StandbyGrace standby(true, 1000, 1), active(false, 1000, 10);
+  OwnerArbiter a(5 * kMs);
+  // The standby's inputs are complete 200 ms before the active's: during its
+  // grace it publishes nothing, and the arbiter never hears it.
+  int64_t t = 0;
+  for (; t < 200 * kMs; t += kMs) CHECK(standby.holding(t, 1));
+  for (; t < 1000 * kMs; t += kMs) {
+    CHECK(standby.holding(t, 1));
+    CHECK_FALSE(active.holding(t, 10));
+    CHECK(a.offer(kActive, 10, t, no_stall));
+  }
+  // Its grace over, the standby's samples go out and lose to the active's.
+  CHECK_FALSE(standby.holding(t, 1));
+  CHECK_FALSE(a.offer(kStandby, 1, t, no_stall));
+  CHECK(a.changes() == 0);
+  // Without the grace the standby would have owned the topic first: one change.
+  OwnerArbiter b(5 * kMs);
+  CHECK(b.offer(kStandby, 1, 0, no_stall));
+  CHECK(b.offer(kActive, 10, 200 * kMs, no_stall));
+  CHECK(b.changes() == 1);
+}
+
+TEST_CASE("standby grace: promotion ends it at once; zero grace never holds") {
+  StandbyGrace g(true, 1000, 1);
+  CHECK(g.holding(0, 1));
+  CHECK(g.holding(10 * kMs, 1));
+  CHECK_FALSE(g.holding(11 * kMs, 100));  // quadctl promote during the grace
+  CHECK_FALSE(g.holding(12 * kMs, 1));    // over for good
+  StandbyGrace none(true, 0, 1);
+  CHECK_FALSE(none.holding(0, 1));
 }
