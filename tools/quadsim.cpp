@@ -12,6 +12,7 @@
 #include "common/cli.hpp"
 #include "common/config.hpp"
 #include "common/law_table.hpp"
+#include "common/link_model.hpp"
 #include "sim/mcap_sink.hpp"
 #include "sim/simulation.hpp"
 #include "summary/summary_io.hpp"
@@ -28,7 +29,14 @@ const char* kUsage = R"(usage: quadsim [options]
   --observer on|off      use the disturbance observer's estimate in the laws (default on)
   --noise on|off         sensor noise (default on)
   --att-hz N --pos-hz N  loop rates (must divide the plant rate, 1000 Hz)
-  --latency-ms X         modelled actuator-path latency
+  --latency-ms X         modelled actuator-path latency (attitude -> plant, on the vehicle)
+  --netem "SPEC"         the vehicle-ground link in netem's syntax, e.g. "delay 5ms 1ms loss 1%"
+                         (one-way delay, uniform jitter, loss; README "Links"; link.* keys)
+  --link-delay-ms X      one-way delay of the vehicle-ground link, each direction
+  --jitter-ms X          its jitter (uniform in [-X, +X] around the delay)
+  --loss PCT             its loss, percent of samples
+  --link-at T:"SPEC"     change the link at sim time T to SPEC (netem syntax; "loss 100%" cuts it,
+                         "" restores a clean link; repeatable, in time order)
   --duration S           scenario length [s]
   --seed N               random seed (noise, random drag)
   --seeds A..B           Monte Carlo over seeds A..B: mean, std, worst per metric
@@ -43,6 +51,7 @@ const char* kUsage = R"(usage: quadsim [options]
                          observer|trajectory|position|attitude; the plant's failsafe acts; repeatable)
   --swap-matrix          mid-figure8 swap (t = 25 s) for every pair of laws: command step and
                          position excursion against the same flight without a swap
+  --link-margins         each law's largest link delay, jitter and loss with verdict ok (README "Links")
   --quiet                only the summary line
 exit codes: 0 ok, 1 run failed (diverged in a single run), 2 bad arguments
 )";
@@ -50,7 +59,7 @@ exit codes: 0 ok, 1 run failed (diverged in a single run), 2 bad arguments
 struct Options {
   std::string profile_file, out_dir, controllers, seeds, trace;
   std::vector<std::string> overrides;
-  bool quiet = false, dump = false, swap_matrix = false;
+  bool quiet = false, dump = false, swap_matrix = false, link_margins = false;
   sim::FlightEvents events;  // --swap, --stall
   double trace_hz = 100.0;
 };
@@ -111,6 +120,10 @@ void print_summary(const Profile& p, const RunOutcome& r, bool quiet) {
               m.observer_rmse[1], m.observer_rmse[2], m.observer_rmse[3], m.observer_rmse[4], m.observer_rmse[5]);
   std::printf("  input TV /s       U1 %.3f N  Uphi %.4f  Utheta %.4f  Upsi %.5f N m   saturated %.1f %%\n",
               m.tv_per_s[0], m.tv_per_s[1], m.tv_per_s[2], m.tv_per_s[3], 100 * m.saturation_fraction);
+  if (r.result.link_active)
+    std::printf("  link              delay %.2f ms, jitter %.2f ms, loss %.2f %%: %llu samples sent, %llu lost\n",
+                p.link.delay_ms, p.link.jitter_ms, p.link.loss_percent,
+                static_cast<unsigned long long>(r.result.link_sent), static_cast<unsigned long long>(r.result.link_lost));
   std::printf("  speed             %.1f s simulated in %.3f s wall: %.0fx real time\n", r.result.sim_time_s,
               r.result.wall_time_s, r.result.realtime_factor);
   std::printf("  verdict           %s\n", m.verdict.c_str());
@@ -125,6 +138,11 @@ void write_outputs(const Options& o, const Profile& p, const RunOutcome& r) {
                     r.seed, p.scenario.duration_s};
   summary::write_summary_fields(j, meta, r.result.metrics);
   j.begin_object("speed").value("wall_time_s", r.result.wall_time_s).value("realtime_factor", r.result.realtime_factor).end_object();
+  if (r.result.link_active) {
+    j.begin_object("link").value("delay_ms", p.link.delay_ms).value("jitter_ms", p.link.jitter_ms)
+        .value("loss_percent", p.link.loss_percent).value("sent", static_cast<unsigned long long>(r.result.link_sent))
+        .value("lost", static_cast<unsigned long long>(r.result.link_lost)).end_object();
+  }
   j.end_object();
   summary::write_text_file(o.out_dir + "/summary.json", j.str() + "\n");
   summary::write_text_file(o.out_dir + "/profile.yaml", profile_to_yaml(p));
@@ -184,6 +202,79 @@ int swap_matrix(const Options& o, Profile p) {
   return 0;
 }
 
+// The robustness margins of each law on the vehicle-ground link (README
+// "Links"): the largest one-way delay, jitter and loss at which the flight
+// keeps verdict ok, each alone (jitter around a delay equal to it, so every
+// sample's delay is uniform in [0, 2 J]). Found by doubling to the first
+// failure, then bisection to `resolution` of the axis; assumes one
+// threshold per axis (checked: the flights just below it are ok).
+struct MarginAxis {
+  const char* name;
+  const char* unit;
+  double first, resolution, limit;
+  LinkParams (*link)(double);
+};
+int link_margins(const Options& o, const Profile& p) {
+  const MarginAxis axes[] = {
+      {"delay", "ms", 1.0, 0.25, 1000.0, [](double x) { return LinkParams{x, 0.0, 0.0}; }},
+      {"jitter", "ms", 1.0, 0.25, 500.0, [](double x) { return LinkParams{x, x, 0.0}; }},
+      {"loss", "%", 5.0, 0.5, 99.0, [](double x) { return LinkParams{0.0, 0.0, x}; }},
+  };
+  struct Flight { std::string verdict; double rmse_mm; };
+  auto fly = [&](const char* law, const LinkParams& l) {
+    Profile q = p;
+    q.controller.attitude = q.controller.position = law;
+    q.link = l;
+    const sim::SimResult r = sim::Simulation(q).run();
+    const MetricsSummary& m = r.metrics;
+    // Behind a (nearly) cut link the ground never sees the clock move: nothing
+    // flew, and a vehicle on the ground under a reference that never left it is no "ok".
+    if (r.ground_clock_s < p.scenario.duration_s - 1.0) return Flight{"no_flight", 0.0};
+    return Flight{m.verdict, 1e3 * std::sqrt(m.rmse_m[0] * m.rmse_m[0] + m.rmse_m[1] * m.rmse_m[1] + m.rmse_m[2] * m.rmse_m[2])};
+  };
+  std::printf("quadsim: link margins, %s, %s form, noise %s, seed %lu (largest setting with verdict ok)\n",
+              p.scenario.name.c_str(), p.controller.form.c_str(), p.sensors.noise ? "on" : "off", p.seed);
+  std::printf("%-8s | %-6s | %10s %12s | %12s %s\n", "law", "axis", "margin", "rmse_mm_at", "first_fail", "verdict_there");
+  JsonWriter j;
+  j.begin_object().value("scenario", p.scenario.name).value("form", p.controller.form).value("seed", p.seed).begin_array("margins");
+  for (const char* law : kLawNames) {
+    const Flight clean = fly(law, {});
+    for (const MarginAxis& a : axes) {
+      double ok = 0.0, bad = a.first;
+      Flight at_ok = clean, at_bad{"", 0.0};
+      if (clean.verdict == "ok") {
+        for (;; bad = std::min(2.0 * bad, a.limit)) {  // doubling to the first failure
+          at_bad = fly(law, a.link(bad));
+          if (at_bad.verdict != "ok") break;
+          ok = bad, at_ok = at_bad;
+          if (bad >= a.limit) break;
+        }
+        while (at_bad.verdict != "ok" && bad - ok > a.resolution) {  // bisection
+          const double mid = 0.5 * (ok + bad);
+          const Flight f = fly(law, a.link(mid));
+          if (f.verdict == "ok") ok = mid, at_ok = f;
+          else bad = mid, at_bad = f;
+        }
+      }
+      const bool limited = at_bad.verdict == "ok";  // ok up to the axis' limit
+      std::printf("%-8s | %-6s | %8.2f %-2s %11.2f | %10s %s %s\n", law, a.name, ok, a.unit, at_ok.rmse_mm,
+                  limited ? "-" : (std::to_string(bad).substr(0, 6) + " " + a.unit).c_str(),
+                  limited ? "(ok up to the limit)" : at_bad.verdict.c_str(), clean.verdict == "ok" ? "" : "(no margin: not ok without the link)");
+      j.begin_object().value("law", law).value("axis", a.name).value("unit", a.unit).value("margin", ok)
+          .value("rmse_mm_at_margin", at_ok.rmse_mm).value("rmse_mm_clean", clean.rmse_mm)
+          .value("first_failure", limited ? -1.0 : bad).value("verdict_at_failure", limited ? std::string("-") : at_bad.verdict)
+          .end_object();
+    }
+  }
+  j.end_array().end_object();
+  if (!o.out_dir.empty()) {
+    summary::make_directories(o.out_dir);
+    summary::write_text_file(o.out_dir + "/link_margins.json", j.str() + "\n");
+    std::printf("wrote %s/link_margins.json\n", o.out_dir.c_str());
+  }
+  return 0;
+}
+
 // --swap T:COMP:LAW
 sim::SwapRequest parse_swap(const std::string& v) {
   const auto c1 = v.find(':'), c2 = v.find(':', c1 == std::string::npos ? 0 : c1 + 1);
@@ -210,6 +301,17 @@ sim::StallRequest parse_stall(const std::string& v) {
   return r;
 }
 
+// --link-at T:SPEC
+sim::LinkChange parse_link_at(const std::string& v) {
+  const auto c = v.find(':');
+  if (c == std::string::npos) usage_error("--link-at expects T:SPEC (netem syntax), got '" + v + "'");
+  sim::LinkChange r;
+  try { r.t_s = std::stod(v.substr(0, c)); } catch (...) { usage_error("--link-at: bad time in '" + v + "'"); }
+  if (!(r.t_s >= 0.0)) usage_error("--link-at: the time must be >= 0, got '" + v + "'");
+  try { r.link = parse_netem(v.substr(c + 1)); } catch (const std::invalid_argument& e) { usage_error(std::string("--link-at: ") + e.what()); }
+  return r;
+}
+
 Options parse_args(int argc, char** argv) {
   cli::standard_flags(argc, argv, "quadsim", kUsage);
   Options o;
@@ -230,6 +332,17 @@ Options parse_args(int argc, char** argv) {
     else if (a == "--att-hz") set.push_back("rates.attitude_hz=" + next());
     else if (a == "--pos-hz") set.push_back("rates.position_hz=" + next());
     else if (a == "--latency-ms") set.push_back("controller.latency_ms=" + next());
+    else if (a == "--netem") {
+      LinkParams l;
+      try { l = parse_netem(next()); } catch (const std::invalid_argument& e) { usage_error(e.what()); }
+      const auto exact = [](double v) { char b[32]; std::snprintf(b, sizeof b, "%.17g", v); return std::string(b); };
+      set.push_back("link.delay_ms=" + exact(l.delay_ms));
+      set.push_back("link.jitter_ms=" + exact(l.jitter_ms));
+      set.push_back("link.loss_percent=" + exact(l.loss_percent));
+    }
+    else if (a == "--link-delay-ms") set.push_back("link.delay_ms=" + next());
+    else if (a == "--jitter-ms") set.push_back("link.jitter_ms=" + next());
+    else if (a == "--loss") set.push_back("link.loss_percent=" + next());
     else if (a == "--duration") set.push_back("scenario.duration_s=" + next());
     else if (a == "--seed") set.push_back("seed=" + next());
     else if (a == "--seeds") o.seeds = next();
@@ -239,8 +352,14 @@ Options parse_args(int argc, char** argv) {
     else if (a == "--quiet") o.quiet = true;
     else if (a == "--dump-profile") o.dump = true;
     else if (a == "--swap-matrix") o.swap_matrix = true;
+    else if (a == "--link-margins") o.link_margins = true;
     else if (a == "--swap") o.events.swaps.push_back(parse_swap(next()));
     else if (a == "--stall") o.events.stalls.push_back(parse_stall(next()));
+    else if (a == "--link-at") {
+      o.events.links.push_back(parse_link_at(next()));
+      if (o.events.links.size() > 1 && o.events.links.back().t_s < o.events.links[o.events.links.size() - 2].t_s)
+        usage_error("--link-at: changes must be given in time order");
+    }
     else if (a == "--trace") o.trace = next();
     else if (a == "--trace-hz") { try { o.trace_hz = std::stod(next()); } catch (...) { usage_error("--trace-hz expects a number"); } if (!(o.trace_hz > 0)) usage_error("--trace-hz must be > 0"); }
     else usage_error("unknown option '" + a + "'");
@@ -369,6 +488,7 @@ int main(int argc, char** argv) {
   const Profile profile = load(o);
   if (o.dump) { std::fputs(profile_to_yaml(profile).c_str(), stdout); return 0; }
   if (o.swap_matrix) return swap_matrix(o, profile);
+  if (o.link_margins) return link_margins(o, profile);
   const std::vector<std::string> laws = parse_laws(o.controllers);
   unsigned long seed_lo = profile.seed, seed_hi = profile.seed;
   parse_seeds(o.seeds, &seed_lo, &seed_hi);

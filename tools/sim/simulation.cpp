@@ -6,10 +6,88 @@
 #include <stdexcept>
 
 #include "../../components/common/config.hpp"
+#include "../../components/common/link_model.hpp"
 
 namespace quad::sim {
 
 namespace {
+
+// quadsim's vehicle-ground link (README "Links"): measured_state and
+// disturbance_estimate go down to the ground side (position controller,
+// trajectory), attitude_setpoint comes back up, each through its own
+// LinkChannel. The ground's clock is the sim time of the newest measurement it
+// has, as the nodes' is. Inactive (no link.* set), every sample is there on
+// the tick it was made: the figures stay those of a run without the link.
+class GroundLink {
+ public:
+  struct Setpoint {
+    position::PositionOutput out;
+    double time = 0.0;  // sim time the position controller stamped [s]
+  };
+  // changes: the link's changes in flight (a link that starts clean but
+  // changes is active from the start, with a capacity for its worst setting).
+  void configure(const Profile& p, const std::vector<LinkChange>& changes) {
+    active_ = p.link.active() || !changes.empty();
+    if (!active_) return;
+    double in_flight_s = (p.link.delay_ms + p.link.jitter_ms) * 1e-3;
+    for (const LinkChange& c : changes) in_flight_s = std::max(in_flight_s, (c.link.delay_ms + c.link.jitter_ms) * 1e-3);
+    const auto capacity = [&](double hz) { return static_cast<size_t>(std::ceil(in_flight_s * hz)) + 4; };
+    meas_.configure(p.link, capacity(p.rates.sensors_hz), p.seed * 7 + 1);
+    est_.configure(p.link, capacity(p.rates.observer_hz), p.seed * 7 + 2);
+    sp_.configure(p.link, capacity(p.rates.position_hz), p.seed * 7 + 3);
+  }
+  bool active() const { return active_; }
+  // The changes due by t, in order.
+  void apply_changes(const std::vector<LinkChange>& changes, size_t* next, double t) {
+    while (*next < changes.size() && changes[*next].t_s <= t) {
+      const LinkParams& l = changes[(*next)++].link;
+      meas_.set_params(l);
+      est_.set_params(l);
+      sp_.set_params(l);
+    }
+  }
+  // This tick's vehicle-side samples go out; what has arrived is taken in.
+  void to_ground(double t, const TickRecord& rec) {
+    if (!active_) return;
+    if (rec.fresh_measurement) meas_.send(t, {rec.measured.state, t});
+    if (rec.fresh_estimate) est_.send(t, {rec.disturbance_hat, t});
+    has_meas_ |= meas_.receive(t, &ground_meas_);
+    has_est_ |= est_.receive(t, &ground_est_);
+  }
+  bool ground_has_inputs() const { return !active_ || (has_meas_ && has_est_); }
+  double ground_time(double t) const { return active_ ? ground_meas_.time : t; }
+  const RigidState& ground_measured(const TickRecord& rec) const { return active_ ? ground_meas_.value : rec.measured.state; }
+  const Vector6& ground_estimate(const TickRecord& rec) const { return active_ ? ground_est_.value : rec.disturbance_hat; }
+  void setpoint_sent(double t, const position::PositionOutput& out, double time) {
+    if (active_) sp_.send(t, {out, time});
+  }
+  // The setpoint the attitude controller has on the vehicle at t.
+  const Setpoint& vehicle_setpoint(double t, const TickRecord& rec) {
+    if (!active_) {
+      vehicle_sp_ = {rec.setpoint, rec.setpoint_time};
+    } else {
+      has_sp_ |= sp_.receive(t, &vehicle_sp_);
+    }
+    return vehicle_sp_;
+  }
+  // The attitude controller steps once it has a setpoint, as the node does.
+  bool vehicle_has_setpoint() const { return !active_ || has_sp_; }
+  uint64_t sent() const { return meas_.sent() + est_.sent() + sp_.sent(); }
+  uint64_t lost() const { return meas_.lost() + est_.lost() + sp_.lost(); }
+
+ private:
+  template <typename T> struct Stamped {
+    T value{};
+    double time = 0.0;
+  };
+  bool active_ = false, has_meas_ = false, has_est_ = false, has_sp_ = false;
+  LinkChannel<Stamped<RigidState>> meas_;
+  LinkChannel<Stamped<Vector6>> est_;
+  LinkChannel<Setpoint> sp_;
+  Stamped<RigidState> ground_meas_;
+  Stamped<Vector6> ground_est_;
+  Setpoint vehicle_sp_;
+};
 
 void check_stalls(const std::vector<StallRequest>& stalls) {
   for (const StallRequest& s : stalls) {
@@ -85,6 +163,13 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
   attitude::AttitudeOutput idle;  // motors off until the first command
   for (auto& d : delay_line) d.out = idle;
 
+  // The vehicle-ground link (README "Links"): position and trajectory fly on
+  // the ground side, the rest on the vehicle. Off (the default), every sample
+  // is there on the tick it was made, as before.
+  GroundLink link;
+  link.configure(p, events.links);
+  size_t next_link_change = 0;
+
   const auto stalled = [&](const char* component, double t) { return sim::stalled(events.stalls, component, t); };
   StepInterval obs_interval(dt * obs_every, 20.0), pos_interval(dt * pos_every, 4.0), att_interval(dt * att_every, 20.0);
   const bool input_triggered = p.runtime.trigger == "input";
@@ -106,24 +191,29 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
     rec.fresh_estimate = k % obs_every == 0 && measured && !stalled("observer", t);
     rec.fresh_reference = k % traj_every == 0 && !stalled("trajectory", t);
     rec.fresh_setpoint = k % pos_every == 0 && !stalled("position", t);
-    const bool fresh_command = k % att_every == 0 && measured && !stalled("attitude", t);
+    bool fresh_command = k % att_every == 0 && measured && !stalled("attitude", t);
     if (rec.fresh_measurement) rec.measured = sensor.sample(vehicle.state(), vehicle.acceleration(), dt * sens_every);
     if (rec.fresh_estimate) {
       feed.tick(dob, obs_interval, rec.measured.state, t);
       rec.disturbance_hat = dob.estimate();
     }
-    if (rec.fresh_reference) rec.reference = traj.sample(t);
+    link.apply_changes(events.links, &next_link_change, t);
+    link.to_ground(t, rec);
+    if (rec.fresh_reference) rec.reference = traj.sample(link.ground_time(t));
     apply_swaps(events.swaps, &next_swap, t, att_ctrl, pos_ctrl);
-    if (rec.fresh_setpoint) {
-      position::PositionInput pin{rec.measured.state, rec.reference, rec.disturbance_hat.head<3>(), t};
-      rec.setpoint = pos_ctrl.step(pin, pos_interval.next(t));
-      rec.setpoint_time = t;
+    if (rec.fresh_setpoint && link.ground_has_inputs()) {
+      const double t_ground = link.ground_time(t);
+      position::PositionInput pin{link.ground_measured(rec), rec.reference, link.ground_estimate(rec).head<3>(), t_ground};
+      rec.setpoint = pos_ctrl.step(pin, pos_interval.next(t_ground));
+      rec.setpoint_time = t_ground;
+      link.setpoint_sent(t, rec.setpoint, rec.setpoint_time);
     }
+    const GroundLink::Setpoint& sp = link.vehicle_setpoint(t, rec);
+    fresh_command = fresh_command && link.vehicle_has_setpoint();
     if (fresh_command) {
       attitude::AttitudeInput ain;
       ain.measured = rec.measured.state;
-      ain.setpoint = {rec.setpoint.attitude, rec.setpoint.rate, rec.setpoint.acceleration, rec.setpoint.thrust_u1,
-                      rec.setpoint_time};
+      ain.setpoint = {sp.out.attitude, sp.out.rate, sp.out.acceleration, sp.out.thrust_u1, sp.time};
       ain.disturbance_hat = rec.disturbance_hat.tail<3>();
       ain.sigma_bar = sigma_bar_of(rec.command.mix.rotor_speed);
       ain.sim_time = t;
@@ -157,6 +247,10 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
   out.sim_time_s = p.scenario.duration_s;
   out.realtime_factor = out.sim_time_s / std::max(out.wall_time_s, 1e-9);
   out.metrics = metrics.summary();
+  out.link_active = link.active();
+  out.link_sent = link.sent();
+  out.link_lost = link.lost();
+  out.ground_clock_s = link.ground_time(out.sim_time_s);
   return out;
 }
 

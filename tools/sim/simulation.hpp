@@ -40,6 +40,10 @@ struct SimResult {
   double sim_time_s = 0.0;
   double wall_time_s = 0.0;
   double realtime_factor = 0.0;
+  // The vehicle-ground link (when active): samples sent across it, and lost.
+  bool link_active = false;
+  uint64_t link_sent = 0, link_lost = 0;
+  double ground_clock_s = 0.0;  // the ground side's last sim time (behind a cut link it stops)
 };
 
 struct SwapRequest {
@@ -63,10 +67,19 @@ inline bool is_stallable(const std::string& c) {
   return c == "sensors" || c == "observer" || c == "trajectory" || c == "position" || c == "attitude";
 }
 
+// The vehicle-ground link changes at t_s (degrade, cut with loss 100 %,
+// restore with all zero): quadsim --link-at, README "Links". Samples already
+// in flight keep the delay they were sent with.
+struct LinkChange {
+  double t_s;
+  LinkParams link;
+};
+
 // What happens during a flight besides the scenario itself.
 struct FlightEvents {
   std::vector<SwapRequest> swaps;
   std::vector<StallRequest> stalls;
+  std::vector<LinkChange> links;  // in time order
 };
 
 class Simulation {
