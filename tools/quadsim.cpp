@@ -221,7 +221,7 @@ int link_margins(const Options& o, const Profile& p) {
       {"loss", "%", 5.0, 0.5, 99.0, [](double x) { return LinkParams{0.0, 0.0, x}; }},
   };
   struct Flight { std::string verdict; double rmse_mm; };
-  auto fly = [&](const char* law, const LinkParams& l) {
+  auto fly_once = [&](const char* law, const LinkParams& l) {
     Profile q = p;
     q.controller.attitude = q.controller.position = law;
     q.link = l;
@@ -232,14 +232,26 @@ int link_margins(const Options& o, const Profile& p) {
     if (r.ground_clock_s < p.scenario.duration_s - 1.0) return Flight{"no_flight", 0.0};
     return Flight{m.verdict, 1e3 * std::sqrt(m.rmse_m[0] * m.rmse_m[0] + m.rmse_m[1] * m.rmse_m[1] + m.rmse_m[2] * m.rmse_m[2])};
   };
+  // Every flight the search made, for the plot (tools/plot_link_margins.py).
+  struct Visited { const char* law; std::string axis; double x; Flight flight; };
+  std::vector<Visited> visited;
+  std::string axis_now;
+  auto fly = [&](const char* law, const LinkParams& l) {
+    const Flight f = fly_once(law, l);
+    const double x = axis_now == "loss" ? l.loss_percent : axis_now == "jitter" ? l.jitter_ms : l.delay_ms;
+    visited.push_back({law, axis_now, x, f});
+    return f;
+  };
   std::printf("quadsim: link margins, %s, %s form, noise %s, seed %lu (largest setting with verdict ok)\n",
               p.scenario.name.c_str(), p.controller.form.c_str(), p.sensors.noise ? "on" : "off", p.seed);
   std::printf("%-8s | %-6s | %10s %12s | %12s %s\n", "law", "axis", "margin", "rmse_mm_at", "first_fail", "verdict_there");
   JsonWriter j;
   j.begin_object().value("scenario", p.scenario.name).value("form", p.controller.form).value("seed", p.seed).begin_array("margins");
   for (const char* law : kLawNames) {
+    axis_now = "none";
     const Flight clean = fly(law, {});
     for (const MarginAxis& a : axes) {
+      axis_now = a.name;
       double ok = 0.0, bad = a.first;
       Flight at_ok = clean, at_bad{"", 0.0};
       if (clean.verdict == "ok") {
@@ -266,6 +278,10 @@ int link_margins(const Options& o, const Profile& p) {
           .end_object();
     }
   }
+  j.end_array().begin_array("flights");
+  for (const Visited& v : visited)
+    j.begin_object().value("law", v.law).value("axis", v.axis).value("x", v.x).value("verdict", v.flight.verdict)
+        .value("rmse_mm", v.flight.rmse_mm).end_object();
   j.end_array().end_object();
   if (!o.out_dir.empty()) {
     summary::make_directories(o.out_dir);

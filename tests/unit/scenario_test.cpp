@@ -236,3 +236,36 @@ TEST_CASE("after an outage at figure8 the recovery stays moderate and catches th
     CHECK(error_end < 0.05);       // back on the figure8
   }
 }
+
+// The vehicle-ground link (README "Links", components/common/link_model.hpp).
+TEST_CASE("link: a clean link is no link; a short delay flies; a cut descends level on the spot and a restore flies again") {
+  const MetricsSummary plain = fly("figure8", "stntsmc", true, true);
+  const MetricsSummary zero = fly("figure8", "stntsmc", true, true, "practical", {"link.delay_ms=0"});
+  CHECK(zero.rmse_m == plain.rmse_m);  // the model off: to the digit
+  const MetricsSummary slow = fly("figure8", "stntsmc", true, true, "practical", {"link.delay_ms=5", "link.jitter_ms=1", "link.loss_percent=1"});
+  INFO("delay 5 ms 1 ms loss 1 %: rmse " << rmse_xyz(slow) << " m, verdict " << slow.verdict);
+  CHECK(slow.verdict == "ok");
+  CHECK(rmse_xyz(slow) < 2.0 * rmse_xyz(plain));
+
+  // Hover at 5 m; the link is cut at 10 s for 4 s, then restored.
+  sim::FlightEvents ev;
+  ev.links = {{10.0, LinkParams{0.0, 0.0, 100.0}}, {14.0, LinkParams{}}};
+  double z_at_cut = 0.0, z_min = 10.0, tilt_max = 0.0, drift = 0.0, z_end = 0.0;
+  Vector3 at_cut = Vector3::Zero();
+  fly("hover", "stntsmc", true, true, "practical", {"scenario.duration_s=24", "scenario.window_s=[5,24]"}, ev,
+      [&](const sim::TickRecord& r) {
+        if (r.t < 10.0) { at_cut = r.truth.state.position; z_at_cut = at_cut.z(); return; }
+        const double tilt = std::acos(std::cos(r.truth.state.attitude[0]) * std::cos(r.truth.state.attitude[1])) * 57.29578;
+        tilt_max = std::max(tilt_max, tilt);
+        if (r.t < 14.0) {
+          z_min = std::min(z_min, r.truth.state.position.z());
+          drift = std::max(drift, (r.truth.state.position - at_cut).head<2>().norm());
+        }
+        z_end = r.truth.state.position.z();
+      });
+  INFO("cut at z " << z_at_cut << ": z min " << z_min << " during, drift " << drift << " m, tilt max " << tilt_max << " deg, z at the end " << z_end);
+  CHECK(z_min < z_at_cut - 0.5);      // the attitude controller's own descent after its setpoint timeout
+  CHECK(drift < 0.3);                 // over the spot
+  CHECK(tilt_max < 20.0);             // level
+  CHECK(std::abs(z_end - 5.0) < 0.2); // the restored link flies the hover again
+}
