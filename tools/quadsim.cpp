@@ -269,8 +269,9 @@ int link_margins(const Options& o, const Profile& p) {
         }
       }
       const bool limited = at_bad.verdict == "ok";  // ok up to the axis' limit
-      std::printf("%-8s | %-6s | %8.2f %-2s %11.2f | %10s %s %s\n", law, a.name, ok, a.unit, at_ok.rmse_mm,
-                  limited ? "-" : (std::to_string(bad).substr(0, 6) + " " + a.unit).c_str(),
+      char first_fail[32] = "-";
+      if (!limited) std::snprintf(first_fail, sizeof first_fail, "%.2f %s", bad, a.unit);
+      std::printf("%-8s | %-6s | %8.2f %-2s %11.2f | %10s %s %s\n", law, a.name, ok, a.unit, at_ok.rmse_mm, first_fail,
                   limited ? "(ok up to the limit)" : at_bad.verdict.c_str(), clean.verdict == "ok" ? "" : "(no margin: not ok without the link)");
       j.begin_object().value("law", law).value("axis", a.name).value("unit", a.unit).value("margin", ok)
           .value("rmse_mm_at_margin", at_ok.rmse_mm).value("rmse_mm_clean", clean.rmse_mm)
