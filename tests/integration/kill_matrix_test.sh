@@ -96,9 +96,27 @@ fs = [int(r["failsafe"]) for r in rows]
 bad = [i for i, r in enumerate(rows) if not all(math.isfinite(float(r[k])) for k in ("x", "y", "z", "phi", "theta", "psi"))]
 problems = []
 if bad: problems.append(f"non-finite state at t={t[bad[0]]:.3f}")
-# The fault's moment in sim time: the first failsafe entry, else the kill's
-# wall time mapped by the flight's start (sim time runs with wall time).
-t_fault = next((t[i] for i in range(len(t)) if fs[i] != 0 and t[i] > 6.0), at_ms / 1000.0 - 0.5)
+# The kill's moment in sim time: the victim's last sample in the recording
+# (sensors: the observer's last estimate, it runs on each measurement). A
+# machine stall on a bad day can put a failsafe hold of its own before the
+# kill (seen: 17 ms at t=9.36, the kill at 13.3): it is not the fault.
+victim_topic = {"sensors": ("disturbance_estimate", None), "observer": ("disturbance_estimate", None),
+                "trajectory": ("reference", None), "position": ("attitude_setpoint", "position"),
+                "attitude": ("actuator_cmd", "attitude")}.get(case)
+t_kill = None
+if victim_topic:
+    topic, instance = victim_topic
+    tk = [float(r["sim_time"]) for r in csv.DictReader(open(f"{out}/csv/{topic}.csv"))
+          if instance is None or r.get("instance", instance) == instance]
+    if tk and tk[-1] < t[-1] - 1.0: t_kill = tk[-1]
+# The fault's moment: the first failsafe entry within 0.5 s of the kill, else
+# the kill; without a victim's topic (inject_*, plant, recorder, a standby's
+# hand-over) the first entry after the kill's wall time mapped by the
+# flight's start (sim time runs with wall time, behind it by the start-up and
+# the stalls the plant's clock pauses for), else that moment.
+t_from, t_to = (t_kill - 0.05, t_kill + 0.5) if t_kill is not None else (at_ms / 1000.0 - 1.5, math.inf)
+t_fault = next((t[i] for i in range(len(t)) if fs[i] != 0 and t_from <= t[i] <= t_to),
+               t_kill if t_kill is not None else at_ms / 1000.0 - 0.5)
 i_fault = min(range(len(t)), key=lambda i: abs(t[i] - t_fault))
 if max(tilt) >= 45.0: problems.append(f"tilt {max(tilt):.1f} deg")
 end = p[-1]
