@@ -70,10 +70,12 @@ int status(Runtime& rt, double seconds, bool json) {
     std::printf("{\"components\": [");
     bool first = true;
     for (auto& [inst, x] : by_instance) {
-      std::printf("%s{\"instance\": \"%s\", \"component\": \"%s\", \"rate_hz\": %.2f, \"period_error_us\": {\"p50\": %.1f, \"p99\": %.1f, \"max\": %.1f}, \"overruns\": %llu, \"deadline_missed\": %llu, \"sim_time\": %.3f}",
+      std::printf("%s{\"instance\": \"%s\", \"component\": \"%s\", \"rate_hz\": %.2f, \"period_error_us\": {\"p50\": %.1f, \"p99\": %.1f, \"max\": %.1f}, \"overruns\": %llu, \"deadline_missed\": %llu, \"deadline_missed_gap\": %llu, \"deadline_missed_gap_machine\": %llu, \"sim_time\": %.3f}",
                   first ? "" : ", ", inst.c_str(), x.component_name().c_str(), x.rate_hz(), x.period_error().p50_us(),
                   x.period_error().p99_us(), x.period_error().max_us(), static_cast<unsigned long long>(x.overruns()),
-                  static_cast<unsigned long long>(x.deadline_requested_missed()), x.hdr().sim_time());
+                  static_cast<unsigned long long>(x.deadline_requested_missed()),
+                  static_cast<unsigned long long>(x.deadline_missed_gap()),
+                  static_cast<unsigned long long>(x.deadline_missed_gap_machine()), x.hdr().sim_time());
       first = false;
     }
     std::printf("]}\n");
