@@ -35,8 +35,7 @@ int main(int argc, char** argv) {
     node.add_input(est_reader.get());
     node.add_output(cmd_writer.get());
     uint32_t strength = static_cast<uint32_t>(p.runtime.ownership_strength);
-    // Only at launch: a restart rejoining as standby may be the only controller left.
-    StandbyGrace grace(opts.standby && !node.restarted(), p.runtime.standby_grace_ms, strength);
+    StandbyGrace grace = node.standby_grace(strength);
 
     ControlLink link(node, "attitude", [&](const ControlSelect& req, std::string* reason) {
       return apply_select(ctrl, "gains.attitude.", req, *cmd_writer, strength, reason);
@@ -89,7 +88,7 @@ int main(int argc, char** argv) {
       msgs::to_msg(o, &out);
       out.source_stamp_ns(meas.source_stamp_ns());
       out.law(ctrl.active_law());
-      if (!grace.holding(monotonic_ns(), strength)) cmd_writer->publish(out, sim);
+      if (!grace.holding(monotonic_ns, strength)) cmd_writer->publish(out, sim);
       if (diag_rate.tick()) diag_writer->publish(out, sim);
       node.set_sim_time(sim);
     };

@@ -96,20 +96,21 @@ class OwnerArbiter {
 
 // A --standby instance's hold-off on the exclusive topics
 // (runtime.standby_grace_ms): the readers' arbiter gives a topic with no owner
-// to the first writer it hears, so a standby that spoke first at start-up (or
-// after a supervisor restart) owned it until the active instance took it: an
-// owner change with no fault. Counts from the first call, which a controller
-// makes once its inputs are complete; a promotion above the start-up strength
-// ends it. Loop thread only, no clock of its own (the caller passes now).
+// to the first writer it hears, so a standby that spoke first at launch owned
+// it until the active instance took it: an owner change with no fault. Counts
+// from the first call, which a controller makes once its inputs are complete;
+// a promotion above the start-up strength ends it. Loop thread only; `now_ns`
+// (the caller's clock) is read only while the grace lasts.
 class StandbyGrace {
  public:
   StandbyGrace(bool standby, int grace_ms, uint32_t strength)
-      : grace_ns_(standby ? static_cast<int64_t>(grace_ms) * 1'000'000 : 0), start_strength_(strength) {}
+      : grace_ns_(standby ? static_cast<int64_t>(grace_ms) * 1'000'000 : 0), start_strength_(strength), done_(!standby) {}
   // True: step the law but publish nothing on the exclusive topic.
-  bool holding(int64_t now_ns, uint32_t strength) {
+  template <typename NowFn> bool holding(NowFn&& now_ns, uint32_t strength) {
     if (done_) return false;
-    if (since_ns_ < 0) since_ns_ = now_ns;
-    done_ = now_ns - since_ns_ >= grace_ns_ || strength > start_strength_;
+    const int64_t now = now_ns();
+    if (since_ns_ < 0) since_ns_ = now;
+    done_ = now - since_ns_ >= grace_ns_ || strength > start_strength_;
     return !done_;
   }
 
@@ -117,7 +118,7 @@ class StandbyGrace {
   int64_t grace_ns_;
   uint32_t start_strength_;
   int64_t since_ns_ = -1;
-  bool done_ = false;
+  bool done_;
 };
 
 }  // namespace quad

@@ -96,6 +96,12 @@ class Node {
   EventLog& events() { return events_; }
   // Started again by the supervisor (QUAD_RESTART), not by the deploy script.
   bool restarted() const { return restarted_; }
+  // A controller's hold-off as a --standby launched by the deploy script
+  // (runtime.standby_grace_ms); none after a restart: rejoining as standby,
+  // it may be the only controller left.
+  StandbyGrace standby_grace(uint32_t strength) const {
+    return StandbyGrace(options_.standby && !restarted_, options_.profile.runtime.standby_grace_ms, strength);
+  }
 
   // `rejected` (optional) counts the samples of this input the node rejected
   // as invalid (non-finite, out of range): summary.json `rejected`.

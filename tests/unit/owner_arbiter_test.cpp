@@ -88,14 +88,14 @@ TEST_CASE("standby grace: a standby that is ready first publishes nothing, so th
   // The standby's inputs are complete 200 ms before the active's: during its
   // grace it publishes nothing, and the arbiter never hears it.
   int64_t t = 0;
-  for (; t < 200 * kMs; t += kMs) CHECK(standby.holding(t, 1));
+  for (; t < 200 * kMs; t += kMs) CHECK(standby.holding([&] { return static_cast<int64_t>(t); }, 1));
   for (; t < 1000 * kMs; t += kMs) {
-    CHECK(standby.holding(t, 1));
-    CHECK_FALSE(active.holding(t, 10));
+    CHECK(standby.holding([&] { return static_cast<int64_t>(t); }, 1));
+    CHECK_FALSE(active.holding([&] { return static_cast<int64_t>(t); }, 10));
     CHECK(a.offer(kActive, 10, t, no_stall));
   }
   // Its grace over, the standby's samples go out and lose to the active's.
-  CHECK_FALSE(standby.holding(t, 1));
+  CHECK_FALSE(standby.holding([&] { return static_cast<int64_t>(t); }, 1));
   CHECK_FALSE(a.offer(kStandby, 1, t, no_stall));
   CHECK(a.changes() == 0);
   // Without the grace the standby would have owned the topic first: one change.
@@ -107,10 +107,10 @@ TEST_CASE("standby grace: a standby that is ready first publishes nothing, so th
 
 TEST_CASE("standby grace: promotion ends it at once; zero grace never holds") {
   StandbyGrace g(true, 1000, 1);
-  CHECK(g.holding(0, 1));
-  CHECK(g.holding(10 * kMs, 1));
-  CHECK_FALSE(g.holding(11 * kMs, 100));  // quadctl promote during the grace
-  CHECK_FALSE(g.holding(12 * kMs, 1));    // over for good
+  CHECK(g.holding([&] { return static_cast<int64_t>(0); }, 1));
+  CHECK(g.holding([&] { return static_cast<int64_t>(10 * kMs); }, 1));
+  CHECK_FALSE(g.holding([&] { return static_cast<int64_t>(11 * kMs); }, 100));  // quadctl promote during the grace
+  CHECK_FALSE(g.holding([&] { return static_cast<int64_t>(12 * kMs); }, 1));    // over for good
   StandbyGrace none(true, 0, 1);
-  CHECK_FALSE(none.holding(0, 1));
+  CHECK_FALSE(none.holding([&] { return static_cast<int64_t>(0); }, 1));
 }
