@@ -27,7 +27,8 @@ int main(int argc, char** argv) {
     auto sp_writer = node.runtime().make_writer<AttitudeSetpoint>(topics::kAttitudeSetpoint, {p.runtime.ownership_strength});
     auto diag_writer = node.runtime().make_writer<AttitudeSetpoint>(topics::kAttitudeSetpointDiag);
     node.add_input(meas_reader.get());
-    node.add_input(ref_reader.get());
+    std::atomic<uint64_t> rejected_refs{0};
+    node.add_input(ref_reader.get(), [&rejected_refs] { return rejected_refs.load(); });
     node.add_input(est_reader.get());
     node.add_output(sp_writer.get());
     uint32_t strength = static_cast<uint32_t>(p.runtime.ownership_strength);
@@ -43,7 +44,9 @@ int main(int argc, char** argv) {
     PeriodicLoop loop(p.rates.position_hz);
     node.set_loop(&loop);
     MeasuredState meas;
-    Reference ref;
+    Reference ref, ref_in;
+    bool has_ref = false;
+    uint64_t rejected_reported = 0;  // one event per run of rejected references
     DisturbanceEstimate est;
     AttitudeSetpoint out;
     out.instance(node.instance());
@@ -52,8 +55,22 @@ int main(int argc, char** argv) {
     spdlog::info("waiting for {}, {}, {}", topics::kMeasuredState.name, topics::kReference.name, topics::kDisturbanceEstimate.name);
     node.start();
     loop.run(g_stop, [&](int64_t) {
-      const bool has_meas = meas_reader->latest(meas), has_ref = ref_reader->latest(ref), has_est = est_reader->latest(est);
+      const bool has_meas = meas_reader->latest(meas), has_est = est_reader->latest(est);
       const double sim = meas.hdr().sim_time();
+      // A reference older than the one in use is stale (a writer without the
+      // plant's clock, a replay): keep the newer one.
+      if (ref_reader->latest(ref_in)) {
+        if (!has_ref || ref_in.hdr().sim_time() >= ref.hdr().sim_time()) {
+          ref = ref_in;
+          has_ref = true;
+          rejected_reported = rejected_refs.load();
+        } else if (rejected_refs.fetch_add(1) == rejected_reported) {
+          char text[96];
+          std::snprintf(text, sizeof text, "rejected reference of t=%.3f (older than the one in use, t=%.3f)",
+                        ref_in.hdr().sim_time(), ref.hdr().sim_time());
+          node.events().push(sim, text);
+        }
+      }
       link.poll(sim);
       if (status_rate.tick()) {
         link.set_state(ctrl.active_law(), to_string(ctrl.form()), strength, ready);

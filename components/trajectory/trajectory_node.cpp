@@ -33,7 +33,12 @@ int main(int argc, char** argv) {
     node.start();
     spdlog::info("scenario {}: waiting for {} (the plant's clock)", p.scenario.name, topics::kMeasuredState.name);
     loop.run(g_stop, [&](int64_t) {
-      const double sim = meas_reader->latest(meas) ? meas.hdr().sim_time() : 0.0;
+      // Nothing before the plant's clock: a restarted trajectory would otherwise
+      // publish the mission's t = 0 (the ground, 5 m below a hover) until
+      // discovery delivered measured_state, and a position controller that had
+      // only that to go on flew the vehicle to it.
+      if (!meas_reader->latest(meas)) return;
+      const double sim = meas.hdr().sim_time();
       const ReferenceData r = traj.sample(sim);
       msgs::to_msg(r, &out);
       ref_writer->publish(out, sim);
