@@ -32,6 +32,9 @@ while [ $# -gt 0 ]; do
   esac
 done
 [ -f "$profile" ] || { echo "up.sh: profile '$profile' not found" >&2; exit 2; }
+# A standby pair: a restarted controller rejoins beside its live partner, its
+# start-up below the flying stack (runtime.standby_pair, README "Supervisor").
+[ "$standby" = 1 ] && sets+=(--set runtime.standby_pair=true)
 for exe in quad-supervise quad-probe quad-plant quad-sensors quad-observer quad-trajectory quad-position quad-attitude quad-recorder quadctl; do
   [ -x "$bin/$exe" ] || { echo "up.sh: $bin/$exe missing: build first (tools/build.sh)" >&2; exit 2; }
 done

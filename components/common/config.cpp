@@ -307,6 +307,8 @@ void add_runtime_keys(Registry& r) {
                                  [](const P& p, YAML::Emitter& e) { e << p.runtime.cpus; }};
   add_string(r, "runtime.instance", [](P& p) -> std::string& { return p.runtime.instance; }, {});
   add_int(r, "runtime.ownership_strength", [](P& p) -> int& { return p.runtime.ownership_strength; }, 0, 1000000, "-");
+  add_bool(r, "runtime.standby_pair", [](P& p) -> bool& { return p.runtime.standby_pair; });
+  add_int(r, "runtime.rejoin_dds_priority", [](P& p) -> int& { return p.runtime.rejoin_dds_priority; }, 0, 99, "-");
   add_int(r, "runtime.standby_grace_ms", [](P& p) -> int& { return p.runtime.standby_grace_ms; }, 0, 60000, "ms");
   add_bool(r, "runtime.security.enabled", [](P& p) -> bool& { return p.runtime.security_enabled; });
   add_string(r, "runtime.security.dir", [](P& p) -> std::string& { return p.runtime.security_dir; }, {});

@@ -212,6 +212,15 @@ struct RuntimeParams {
   // "Swapping and failover"). Not after a supervisor restart: rejoining as
   // standby, it may be the only controller left.
   int standby_grace_ms = 1000;
+  // deploy/up.sh --standby sets standby_pair: every controller has a hot
+  // partner, so a restarted controller (rejoining as standby) is not on the
+  // recovery path. Its start-up (participant, discovery, matching) then runs
+  // with its DDS threads at rejoin_dds_priority, below every flying thread, and
+  // is raised to dds_priority once its inputs are live: at dds_priority it
+  // delayed the new owner's deliveries by 15-24 ms (a failsafe hold 0.1 s after
+  // a failover). Without a partner the restart is the recovery: full priority.
+  bool standby_pair = false;
+  int rejoin_dds_priority = 20;      // below the recorder (40, its DDS threads 30) too
   // DDS-Security (README "Security", runtime.security.*): certificates and
   // permissions made by deploy/security/make_certs.sh.
   bool security_enabled = false;

@@ -4,6 +4,7 @@
 #include <exception>
 
 #include <signal.h>
+#include <unistd.h>
 #include <spdlog/spdlog.h>
 
 #include <chrono>
@@ -166,12 +167,6 @@ Node::Node(const char* component, const NodeOptions& options)
   if (rp.security_enabled && rp.realtime)
     spdlog::info("DDS-Security: loop, DDS and housekeeping threads at one priority ({}; README \"Security\")",
                  priorities_.dds == 0 ? std::string("SCHED_OTHER but the loop") : "FIFO " + std::to_string(priorities_.dds));
-  const std::string warning = apply_realtime({rp.realtime, priorities_.dds, rp.wake_latency_us});
-  if (!warning.empty()) spdlog::warn("{}", warning);
-  runtime_ = std::make_unique<Runtime>(rc);
-  health_writer_ = runtime_->make_writer<::quad::Health>(topics::kHealth);
-  spdlog::info("domain {}, QoS {}", runtime_->domain_id(), runtime_->qos_file());
-  start_ns_ = monotonic_ns();
   // Started again by quad-supervise (tools/supervise.cpp): "N:how the previous run ended".
   if (const char* restart = std::getenv("QUAD_RESTART")) {
     restarted_ = true;
@@ -180,7 +175,25 @@ Node::Node(const char* component, const NodeOptions& options)
     restart_note_ = "restart #" + r.substr(0, colon) + " by the supervisor (" +
                     (colon == std::string::npos ? std::string("?") : r.substr(colon + 1)) + ")";
     spdlog::warn("{}", restart_note_);
+    // The stack is flying: this process's start-up stays on its own CPUs from
+    // the first thread on (unpinned, its participant and discovery ran on the
+    // chain's CPU at the chain's DDS priority).
+    pin_to_cpus();
+    pinned_ = true;
+    // Beside a live partner it is not on the recovery path (runtime.standby_pair).
+    quiet_start_ = options_.standby && rp.standby_pair && rp.realtime && !rp.security_enabled &&
+                   priorities_.dds > 0 && rp.rejoin_dds_priority < priorities_.dds;
+    if (quiet_start_)
+      spdlog::info("rejoining beside a partner: DDS threads at FIFO {} until the inputs are live, then {}",
+                   rp.rejoin_dds_priority, priorities_.dds);
   }
+  const std::string warning =
+      apply_realtime({rp.realtime, quiet_start_ ? rp.rejoin_dds_priority : priorities_.dds, rp.wake_latency_us});
+  if (!warning.empty()) spdlog::warn("{}", warning);
+  runtime_ = std::make_unique<Runtime>(rc);
+  health_writer_ = runtime_->make_writer<::quad::Health>(topics::kHealth);
+  spdlog::info("domain {}, QoS {}", runtime_->domain_id(), runtime_->qos_file());
+  start_ns_ = monotonic_ns();
 }
 
 ThreadPriorities thread_priorities(const RuntimeParams& rp) {
@@ -250,7 +263,7 @@ void Node::housekeeping() {
   // runtime.cpus is applied once every input has delivered (or after 3 s):
   // start-up of all processes at once (participants, discovery, matching,
   // shared-memory segments) squeezed onto one CPU stalled every loop for ~1 s.
-  bool pinned = false;  // for runtime.cpus=none pinning is a no-op
+  bool live = false;  // for runtime.cpus=none pinning is a no-op
   const int64_t pin_by_ns = monotonic_ns() + 3'000'000'000LL;
   while (!housekeeping_stop_.load()) {
     const timespec ts = to_timespec(next);
@@ -259,12 +272,17 @@ void Node::housekeeping() {
     if (stop_requested()) g_stop.store(true);  // --duration elapsed
     if (!process_stall_log().attached())  // the probe may start after this node
       process_stall_log().open_readonly(StallLog::path_for_domain(runtime_->domain_id()));
-    if (!pinned) {
+    if (!live) {
       bool inputs_live = true;
       for (const auto& in : inputs_) inputs_live = inputs_live && in.received() > 0;
       if (inputs_live || monotonic_ns() >= pin_by_ns) {
-        pin_to_cpus();
-        pinned = true;
+        if (!pinned_) pin_to_cpus();  // a restart is pinned from its start
+        pinned_ = live = true;
+        if (quiet_start_) {  // the library's threads to their role (the loop and this one have theirs)
+          const std::string w = set_other_threads_priority(priorities_.dds, {getpid(), static_cast<pid_t>(gettid())});
+          if (!w.empty()) spdlog::warn("DDS threads: {}", w);
+          else spdlog::info("inputs live: DDS threads at FIFO {}", priorities_.dds);
+        }
         // The gap check starts 1 s after the placement: start-up (every process
         // matching at once, threads moving CPU) is not the flight's deadline contract.
         const int64_t from = monotonic_ns() + 1'000'000'000LL;

@@ -161,6 +161,8 @@ class Node {
   std::atomic<int64_t> first_step_ns_{0};
   std::atomic<double> sim_time_{0.0};
   bool restarted_ = false;
+  bool pinned_ = false;       // placed on its CPUs (a restart: before the participant)
+  bool quiet_start_ = false;  // a rejoin beside a partner: DDS threads below the stack's until live
   std::string restart_note_;  // a supervisor restart, reported once the sim time is known
   ::quad::Health health_msg_;
 };

@@ -91,6 +91,26 @@ std::string apply_cpu_affinity(const std::string& spec_text, std::string* applie
   return "";
 }
 
+std::string set_other_threads_priority(int priority, const std::vector<pid_t>& except) {
+  sched_param sp{};
+  sp.sched_priority = priority > 0 ? priority : 0;
+  int failed = 0, first_errno = 0;
+  if (DIR* tasks = opendir("/proc/self/task")) {
+    while (dirent* e = readdir(tasks)) {
+      if (e->d_name[0] < '0' || e->d_name[0] > '9') continue;
+      const pid_t tid = static_cast<pid_t>(std::atol(e->d_name));
+      bool skip = false;
+      for (pid_t x : except) skip = skip || x == tid;
+      if (skip) continue;
+      if (sched_setscheduler(tid, priority > 0 ? SCHED_FIFO : SCHED_OTHER, &sp) != 0 && !failed++) first_errno = errno;
+    }
+    closedir(tasks);
+  }
+  if (failed)
+    return std::to_string(failed) + " thread(s) kept their priority (" + std::strerror(first_errno) + ")";
+  return "";
+}
+
 void PeriodicLoop::record(int64_t start_ns, int64_t end_ns, uint64_t ticks) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (ticks_ == 0) first_ns_ = start_ns;

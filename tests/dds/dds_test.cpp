@@ -1,11 +1,13 @@
 // The DDS runtime layer against a real Fast DDS: deadlines, the XML profile
 // being the one loaded, latency, the periodic loop, and bad input.
 #include <fnmatch.h>
+#include <sched.h>
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
 #include <cstdio>
 #include <algorithm>
+#include <atomic>
 #include <fstream>
 #include <sstream>
 #include <thread>
@@ -350,4 +352,28 @@ TEST_CASE("security access table: every topic has a publisher and every named to
     INFO(named);
     CHECK(std::any_of(all.begin(), all.end(), [&](const TopicSpec* t) { return fnmatch(named.c_str(), t->name, 0) == 0; }));
   }
+}
+
+TEST_CASE("thread roles: a quiet start raises every other thread, not the ones excepted") {
+  // The rejoin of a restarted standby (README "Supervisor"): its library's
+  // threads start low and are raised once its inputs are live.
+  std::atomic<pid_t> worker_tid{0};
+  std::atomic<bool> done{false};
+  std::thread worker([&] {
+    worker_tid = static_cast<pid_t>(gettid());
+    while (!done) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  });
+  while (worker_tid == 0) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  const pid_t self = static_cast<pid_t>(gettid());
+  const std::string w = set_other_threads_priority(1, {self});
+  if (!w.empty()) {
+    WARN("SCHED_FIFO not permitted here (" << w << "): the raise is not checked");
+  } else {
+    CHECK(sched_getscheduler(worker_tid) == SCHED_FIFO);
+    CHECK(sched_getscheduler(self) == SCHED_OTHER);  // excepted: left alone
+    CHECK(set_other_threads_priority(0, {self}).empty());
+    CHECK(sched_getscheduler(worker_tid) == SCHED_OTHER);
+  }
+  done = true;
+  worker.join();
 }
