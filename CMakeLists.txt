@@ -189,3 +189,17 @@ target_compile_definitions(quad-report PRIVATE QUAD_SOURCE_DIR="${CMAKE_SOURCE_D
 # The deploy supervisor (no DDS: it must not share its children's failure modes).
 add_executable(quad-supervise tools/supervise.cpp)
 target_link_libraries(quad-supervise PRIVATE quad_common)
+
+# The netns deployment's link emulator (NFQUEUE: this kernel has no netem qdisc).
+find_package(PkgConfig QUIET)
+if(PkgConfig_FOUND)
+  pkg_check_modules(NFQ QUIET IMPORTED_TARGET libnetfilter_queue)
+endif()
+if(NFQ_FOUND)
+  add_executable(quad-link tools/link/quad_link.cpp)
+  target_link_libraries(quad-link PRIVATE quad_common PkgConfig::NFQ)
+else()
+  message(STATUS "libnetfilter_queue not found: quad-link (the netns link emulator) not built")
+endif()
+add_test(NAME integration.netns_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/netns_test.sh)
+set_tests_properties(integration.netns_test PROPERTIES TIMEOUT 240 SKIP_RETURN_CODE 77 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")

@@ -56,6 +56,15 @@ for f in "$run"/supervisors/*.pid; do
   fi
   rm -f "$f" "$run/pids/$(basename "$f")"
 done
+# The netns deployment's hosts (up.sh --netns): removing a namespace removes
+# its end of the veth pair (and so the pair) and its iptables rules.
+if [ -f "$run/netns" ]; then
+  while read -r host ns addr dev; do
+    ip netns del "$ns" 2>/dev/null || true
+    ip link del "$dev" 2>/dev/null || true  # an end that never moved into its namespace
+  done < "$run/netns"
+  rm -f "$run/netns"
+fi
 command -v fastdds >/dev/null 2>&1 && fastdds shm clean >/dev/null 2>&1 || true
 clean_shm_files "$run/domain"  # up.sh wrote it before starting anything
 rm -f "/dev/shm/quad_stalls.$(cat "$run/domain" 2>/dev/null)"  # the probe's, if it was killed

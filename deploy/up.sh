@@ -6,6 +6,10 @@
 #                [--secure [--security-dir DIR]]   DDS-Security (README "Security"); the profile
 #                key runtime.security.enabled does the same. Certificates: deploy/security/make_certs.sh,
 #                made on first use into DIR (default $QUAD_SECURITY_DIR or runs/security).
+#                [--netns [--netem "delay 5ms 1ms loss 1%"]]   (root) two hosts, vehicle and
+#                ground, in network namespaces joined by a veth pair; each component on the host
+#                of the profile's hosts.<component>; the link impaired in each direction
+#                (deploy/link.sh changes it in flight; README "Hosts and links").
 # Logs go to RUN_DIR/logs/, pid files to RUN_DIR/pids/; runs/current points at
 # the newest run folder (deploy/status.sh and deploy/down.sh default to it).
 set -euo pipefail
@@ -13,6 +17,7 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$root/deploy/lib.sh"
 bin="${BUILD_DIR:-$root/build}"
 profile="$root/deploy/profiles/default.yaml"
+netns=0 netem="" netem_given=0
 out="" domain="${QUAD_DOMAIN_ID:-}" standby=0 sets=() secure=0 security_dir="${QUAD_SECURITY_DIR:-$root/runs/security}" own_dir=0
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -20,6 +25,8 @@ while [ $# -gt 0 ]; do
     --out) out="$2"; shift 2 ;;
     --domain) domain="$2"; shift 2 ;;
     --standby) standby=1; shift ;;
+    --netns) netns=1; shift ;;
+    --netem) netem="$2"; netem_given=1; shift 2 ;;
     --secure) secure=1; shift ;;
     --security-dir) secure=1; security_dir="$2"; own_dir=1; shift 2 ;;
     --scenario) sets+=(--set "scenario.name=$2"); shift 2 ;;
@@ -32,6 +39,14 @@ while [ $# -gt 0 ]; do
   esac
 done
 [ -f "$profile" ] || { echo "up.sh: profile '$profile' not found" >&2; exit 2; }
+[ "$netem_given" = 1 ] && [ "$netns" = 0 ] && { echo "up.sh: --netem needs --netns (one host has no link to impair)" >&2; exit 2; }
+if [ "$netns" = 1 ]; then
+  [ "$(id -u)" = 0 ] || { echo "up.sh: --netns needs root (network namespaces)" >&2; exit 2; }
+  [ -x "$bin/quad-link" ] || { echo "up.sh: --netns needs $bin/quad-link (libnetfilter-queue-dev; tools/setup.sh)" >&2; exit 2; }
+  command -v iptables >/dev/null || { echo "up.sh: --netns needs iptables (tools/setup.sh)" >&2; exit 2; }
+  # The link's syntax is checked before anything starts.
+  "$bin/quad-link" --netem "$netem" --check >/dev/null || exit 2
+fi
 # A standby pair: a restarted controller rejoins beside its live partner, its
 # start-up below the flying stack (runtime.standby_pair, README "Supervisor").
 [ "$standby" = 1 ] && sets+=(--set runtime.standby_pair=true)
@@ -63,6 +78,72 @@ if [ "$secure" = 1 ]; then
 fi
 echo "$domain" > "$out/domain"
 common=(--profile "$out/profile.yaml" --domain "$domain" --realtime)
+# Hosts (--netns): a namespace per host, a veth pair between them, addresses
+# 10.201.<domain>.1 (vehicle) and .2 (ground). Each host's participants use
+# UDP on its own address only, with both hosts as initial peers (its QoS file
+# RUN_DIR/qos/<host>.xml: deploy/qos/quad_qos.xml with the addresses put in).
+# The packets leaving each veth go through NFQUEUE to that host's quad-link.
+host_prefix=()  # the command prefix that runs a component on its host
+host_qos=()
+if [ "$netns" = 1 ]; then
+  mkdir -p "$out/qos" "$out/link"
+  printf '%s\n' "$netem" > "$out/link/spec"
+  hosts_key() { awk -v k="$1" '/^hosts:/ {s = 1; next} s && $1 == k ":" {print $2; exit} s && !/^  / {exit}' "$out/profile.yaml"; }
+  : > "$out/netns"
+  declare -A ns_of addr_of
+  for h in vehicle ground; do
+    ns_of[$h]="quad${domain}_$h"
+    [ $h = vehicle ] && addr_of[$h]="10.201.$domain.1" || addr_of[$h]="10.201.$domain.2"
+    echo "$h ${ns_of[$h]} ${addr_of[$h]} q${domain}${h:0:1}" >> "$out/netns"  # down.sh removes these
+  done
+  fail_netns() { echo "up.sh: $1" >&2; "$root/deploy/down.sh" "$out" >/dev/null 2>&1 || true; exit 1; }
+  mkdir -p "$out/pids"
+  for h in vehicle ground; do
+    ip netns add "${ns_of[$h]}" 2>"$out/logs/netns.log" || fail_netns "cannot create network namespace ${ns_of[$h]}: $(cat "$out/logs/netns.log")"
+    ip -n "${ns_of[$h]}" link set lo up
+  done
+  ip link add "q${domain}v" type veth peer name "q${domain}g" || fail_netns "cannot create the veth pair"
+  for h in vehicle ground; do
+    dev="q${domain}${h:0:1}"
+    ip link set "$dev" netns "${ns_of[$h]}"
+    ip -n "${ns_of[$h]}" addr add "${addr_of[$h]}/24" dev "$dev"
+    ip -n "${ns_of[$h]}" link set "$dev" up
+    # Through the link emulator only while the link is impaired (deploy/link.sh
+    # adds and removes the rule): an unimpaired link costs nothing.
+    if [ -n "$netem" ]; then
+      ip netns exec "${ns_of[$h]}" iptables -A OUTPUT -o "$dev" -j NFQUEUE --queue-num 0 --queue-bypass ||
+        fail_netns "iptables NFQUEUE refused in ${ns_of[$h]}"
+    fi
+    [ $h = vehicle ] && peer="${addr_of[ground]}" || peer="${addr_of[vehicle]}"
+    sed -e "s#127\.0\.0\.1#${addr_of[$h]}#g" \
+        -e "s#<initialPeersList>#<initialPeersList><locator><udpv4><address>$peer</address></udpv4></locator>#" \
+        "$root/deploy/qos/quad_qos.xml" > "$out/qos/$h.xml"
+    # One direction of the link each: this host's outgoing packets.
+    # FIFO 90: the wire is not one of the hosts' threads (above the stack, below the probe).
+    ip netns exec "${ns_of[$h]}" "$bin/quad-link" --queue 0 --priority 90 --name "$h->$([ $h = vehicle ] && echo ground || echo vehicle)" \
+        --spec-file "$out/link/spec" --stats "$out/link/$h.json" --seed "$domain" \
+        >"$out/logs/link_$h.log" 2>&1 &
+    echo $! > "$out/pids/link_$h.pid"
+  done
+  host_for() { local h; h=$(hosts_key "$1"); echo "${h:-vehicle}"; }
+  # summary.json "deployment" (the recorder adds this file at its exit).
+  {
+    printf '{"hosts": {"vehicle": {"namespace": "%s", "address": "%s"}, "ground": {"namespace": "%s", "address": "%s"}},\n' \
+      "${ns_of[vehicle]}" "${addr_of[vehicle]}" "${ns_of[ground]}" "${addr_of[ground]}"
+    printf '   "placement": {'
+    sep=""
+    for c in plant sensors observer attitude probe trajectory position recorder; do printf '%s"%s": "%s"' "$sep" "$c" "$(host_for $c)"; sep=", "; done
+    printf '},\n   "transport": "UDPv4 only: between hosts over the veth pair, within a host on its own address (no shared memory)",\n'
+    printf '   "link": {"netem": "%s", "emulator": "quad-link (iptables NFQUEUE on each veth, one direction each)"}}\n' "$netem"
+  } > "$out/deployment.json"
+fi
+on_host() {  # component: the prefix and QoS flag that put it on its host (nothing without --netns)
+  host_prefix=() host_qos=()
+  [ "$netns" = 1 ] || return 0
+  local h; h=$(host_for "$1")
+  host_prefix=(ip netns exec "${ns_of[$h]}")
+  host_qos=(--set "runtime.qos_file=$out/qos/$h.xml")
+}
 mkdir -p "$out/cmd" "$out/supervisors"
 # Every component runs under quad-supervise (README "Supervisor"): its restart
 # policy is the profile's supervisor.policy.<component>. pids/NAME.pid names
@@ -71,7 +152,8 @@ mkdir -p "$out/cmd" "$out/supervisors"
 # and restarts.
 start() {  # name component executable args...   (deploy/restart.sh NAME replays RUN_DIR/cmd/NAME)
   local name="$1" component="$2"; shift 2
-  local cmd=("$bin/quad-supervise" --profile "$out/profile.yaml" --component "$component" --name "$name" --run-dir "$out" -- "$@")
+  on_host "$component"
+  local cmd=("${host_prefix[@]}" "$bin/quad-supervise" --profile "$out/profile.yaml" --component "$component" --name "$name" --run-dir "$out" -- "$@" "${host_qos[@]}")
   printf '%q ' "${cmd[@]}" > "$out/cmd/$name"
   "${cmd[@]}" >"$out/logs/$name.log" 2>&1 &
   echo $! > "$out/supervisors/$name.pid"

@@ -10,7 +10,7 @@ PACKAGES=(
   libeigen3-dev libspdlog-dev libfmt-dev catch2 libyaml-cpp-dev
   libzstd-dev liblz4-dev libssl-dev openssl
   python3 python3-matplotlib python3-numpy
-  iproute2 procps
+  iproute2 procps iptables libnetfilter-queue-dev
 )
 
 missing=()

@@ -363,6 +363,15 @@ void add_supervisor_keys(Registry& r) {
   add_string(r, "supervisor.rejoin", [](P& p) -> std::string& { return p.supervisor.rejoin; }, {"standby", "active"});
 }
 
+// Hosts of the netns deployment (README "Hosts and links").
+void add_deployment_keys(Registry& r) {
+  using P = Profile;
+  for (const char* c : {"plant", "sensors", "observer", "attitude", "position", "trajectory", "recorder", "probe"}) {
+    const std::string comp = c;
+    add_string(r, "hosts." + comp, [comp](P& p) -> std::string& { return p.deployment.host[comp]; }, {"vehicle", "ground"});
+  }
+}
+
 const Registry& registry() {
   static const Registry reg = [] {
     Registry r;
@@ -374,6 +383,7 @@ const Registry& registry() {
     add_runtime_keys(r);
     add_placement_keys(r);
     add_supervisor_keys(r);
+    add_deployment_keys(r);
     return r;
   }();
   return reg;

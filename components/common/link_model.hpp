@@ -142,4 +142,43 @@ template <typename T> class LinkChannel {
   uint64_t sent_ = 0, lost_ = 0, stale_ = 0;
 };
 
+// One direction of a real link, per packet (the netns deployment's link
+// emulator, tools/link/quad_link.cpp, README "Hosts and links"): each packet is
+// dropped with the loss probability, or while the link is cut, else released
+// after the delay plus a uniform jitter in [-jitter, +jitter] (netem's default;
+// jitter reorders), never before it came. Pure: the caller passes the times.
+class PacketLink {
+ public:
+  struct Verdict {
+    bool drop = false;
+    int64_t release_ns = 0;  // when to let it through (monotonic) [ns]
+  };
+  explicit PacketLink(uint64_t seed = 1) : rng_(seed) {}
+  void set_params(const LinkParams& params) { params_ = params; }
+  void set_cut(bool cut) { cut_ = cut; }
+  const LinkParams& params() const { return params_; }
+  bool cut() const { return cut_; }
+  Verdict decide(int64_t now_ns) {
+    ++seen_;
+    Verdict v;
+    if (cut_ || (params_.loss_percent > 0.0 && rng_.uniform01() * 100.0 < params_.loss_percent)) {
+      ++dropped_;
+      v.drop = true;
+      return v;
+    }
+    double delay_ms = params_.delay_ms;
+    if (params_.jitter_ms > 0.0) delay_ms += (2.0 * rng_.uniform01() - 1.0) * params_.jitter_ms;
+    v.release_ns = now_ns + static_cast<int64_t>(std::max(0.0, delay_ms) * 1e6);
+    return v;
+  }
+  uint64_t seen() const { return seen_; }
+  uint64_t dropped() const { return dropped_; }
+
+ private:
+  LinkParams params_;
+  Random rng_;
+  bool cut_ = false;
+  uint64_t seen_ = 0, dropped_ = 0;
+};
+
 }  // namespace quad

@@ -253,6 +253,14 @@ struct SupervisorParams {
   std::string rejoin = "standby";
 };
 
+// The netns deployment (deploy/up.sh --netns, README "Hosts and links"):
+// the host each component's process runs on.
+struct DeploymentParams {
+  std::map<std::string, std::string> host{{"plant", "vehicle"},     {"sensors", "vehicle"},  {"observer", "vehicle"},
+                                          {"attitude", "vehicle"},  {"probe", "vehicle"},    {"position", "ground"},
+                                          {"trajectory", "ground"}, {"recorder", "ground"}};
+};
+
 struct Profile {
   VehicleParams vehicle;
   Gains gains;
@@ -267,6 +275,7 @@ struct Profile {
   RecoveryParams recovery;
   RuntimeParams runtime;
   SupervisorParams supervisor;
+  DeploymentParams deployment;
   unsigned long seed = 1;
 };
 

@@ -159,9 +159,21 @@ void PositionController::reset(const RigidState& now) {
   filter_[1].reset(now.attitude[1]);
   bumpless_offset_.setZero();
   started_ = false;
+  last_step_sim_time_ = -1.0;
 }
 
 PositionOutput PositionController::step(const PositionInput& in_raw, double dt_s) {
+  // A measurement no newer than the one last stepped on (the link cut, the
+  // sensors silent) holds the output: stepping the same error again wound the
+  // supertwisting integral up (a 1 s cut of the netns link: 27 deg of tilt at
+  // the restore). The setpoint then ages, and the attitude controller's
+  // setpoint timeout takes over (README "Hosts and links").
+  if (started_ && in_raw.sim_time <= last_step_sim_time_) {
+    PositionOutput held = last_good_;
+    held.measurement_stale = true;
+    return held;
+  }
+  last_step_sim_time_ = in_raw.sim_time;
   // The reference arrives at the trajectory rate: extrapolate it to now with
   // its own derivatives, or the held sample makes the error a sawtooth.
   PositionInput in = in_raw;

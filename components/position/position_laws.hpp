@@ -76,6 +76,7 @@ struct PositionOutput {
   double thrust_u1 = 0.0;                  // [N]
   Vector3 virtual_accel = Vector3::Zero(); // nu_x, nu_y, U_z [m/s^2]
   bool input_fault = false;
+  bool measurement_stale = false;  // held: no measurement newer than the last step's
 };
 
 // Reference governor (RecoveryParams): pure, one step per controller step.
@@ -120,6 +121,7 @@ class PositionController {
   Vector3 bumpless_offset_ = Vector3::Zero();
   PositionOutput last_good_;
   bool started_ = false;
+  double last_step_sim_time_ = -1.0;  // sim time of the measurement last stepped on [s]
 };
 
 }  // namespace quad::position

@@ -40,6 +40,17 @@ void make_directories(const std::string& path) {
   if (ec) throw std::runtime_error("cannot create directory '" + path + "': " + ec.message());
 }
 
+std::string with_member(const std::string& object, const std::string& key, const std::string& value_json) {
+  const size_t close = object.find_last_not_of(" \n\r\t");
+  const size_t v0 = value_json.find_first_not_of(" \n\r\t");
+  if (close == std::string::npos || close == 0 || object[close] != '}' || v0 == std::string::npos) return object;
+  const size_t v1 = value_json.find_last_not_of(" \n\r\t");
+  const size_t last = object.find_last_not_of(" \n\r\t", close - 1);
+  const bool empty = object[last] == '{';
+  return object.substr(0, last + 1) + (empty ? "\n" : ",\n") + "  \"" + key + "\": " +
+         value_json.substr(v0, v1 - v0 + 1) + "\n" + object.substr(close);
+}
+
 void write_text_file(const std::string& path, const std::string& text) {
   std::ofstream out(path, std::ios::trunc);
   if (!out) throw std::runtime_error("cannot write '" + path + "': " + std::strerror(errno));

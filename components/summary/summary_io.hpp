@@ -21,5 +21,8 @@ void write_summary_fields(JsonWriter& json, const RunMeta& meta, const MetricsSu
 // Writes `text` to `path`; throws std::runtime_error with the path on failure.
 void write_text_file(const std::string& path, const std::string& text);
 void make_directories(const std::string& path);
+// `object` (a JSON object's text) with `key: value_json` added as its last
+// member; `object` unchanged when it does not end in '}' or value_json is empty.
+std::string with_member(const std::string& object, const std::string& key, const std::string& value_json);
 
 }  // namespace quad::summary

@@ -28,7 +28,7 @@ check() {  # check NAME ARGS... : the conventions for one command line
 }
 
 for t in quadsim quad-report quad-supervise bench_pingpong quad-plant quad-sensors quad-observer quad-attitude \
-         quad-position quad-trajectory quad-recorder quad-probe; do
+         quad-position quad-trajectory quad-recorder quad-probe quad-link; do
   check "$t"
 done
 check quadctl

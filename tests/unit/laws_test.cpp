@@ -216,3 +216,36 @@ TEST_CASE("reference governor: idle at take-off and while tracking, then a bound
   g.step(ref, vehicle, dt);
   CHECK(g.step(ref, vehicle, dt).position == ref.position);
 }
+
+TEST_CASE("position controller: a measurement no newer than the last step's holds the output (no wind-up)") {
+  Profile p = load_profile("", {});
+  for (const char* name : kLawNames) {
+    INFO(name);
+    position::PositionController held, fresh;
+    held.configure(p);
+    fresh.configure(p);
+    REQUIRE(held.request(name, "practical", nullptr));
+    REQUIRE(fresh.request(name, "practical", nullptr));
+    position::PositionInput in;
+    in.measured.position = {0.0, 0.0, 4.9};  // 0.1 m below a 5 m hover reference
+    in.measured.attitude = Vector3::Zero();
+    in.reference.position = {0.2, 0.0, 5.0};
+    held.reset(in.measured);
+    fresh.reset(in.measured);
+    in.sim_time = 0.005;
+    const position::PositionOutput first = held.step(in, 5e-3);
+    fresh.step(in, 5e-3);
+    CHECK_FALSE(first.measurement_stale);
+    for (int k = 0; k < 200; ++k) {  // 1 s of ticks on the same measurement (a cut link)
+      const position::PositionOutput o = held.step(in, 5e-3);
+      CHECK(o.measurement_stale);
+      CHECK(o.thrust_u1 == first.thrust_u1);
+      CHECK(o.virtual_accel == first.virtual_accel);
+    }
+    // The next measurement steps both alike: nothing was integrated meanwhile.
+    in.sim_time = 0.010;
+    const position::PositionOutput a = held.step(in, 5e-3), b = fresh.step(in, 5e-3);
+    CHECK_FALSE(a.measurement_stale);
+    CHECK(a.virtual_accel.isApprox(b.virtual_accel, 1e-12));
+  }
+}

@@ -53,7 +53,7 @@ TEST_CASE("link: loss drops the configured share; jitter reorders and a reader k
     lossy.send(k * 1e-3, k);
     delivered += lossy.receive(k * 1e-3, &got);
   }
-  CHECK(lossy.lost() == 20000 - delivered);
+  CHECK(lossy.lost() == static_cast<uint64_t>(20000 - delivered));
   CHECK(std::abs(lossy.lost() / 20000.0 - 0.10) < 0.01);
 
   LinkChannel<int> jittery;
@@ -94,4 +94,39 @@ TEST_CASE("link: a cut (100 % loss) delivers nothing; the same seed gives the sa
     CHECK(a.receive(k * 1e-3, &x) == b.receive(k * 1e-3, &y));
     CHECK(x == y);
   }
+}
+
+TEST_CASE("packet link: loss rate, delay within [delay - jitter, delay + jitter], never early, a cut drops all") {
+  quad::PacketLink link(5);
+  link.set_params({4.0, 1.5, 2.0});
+  int64_t now = 1'000'000'000;
+  uint64_t dropped = 0;
+  double lo = 1e9, hi = -1e9, sum = 0.0;
+  int passed = 0;
+  for (int k = 0; k < 50000; ++k, now += 100'000) {
+    const quad::PacketLink::Verdict v = link.decide(now);
+    if (v.drop) { ++dropped; continue; }
+    const double d_ms = (v.release_ns - now) * 1e-6;
+    lo = std::min(lo, d_ms);
+    hi = std::max(hi, d_ms);
+    sum += d_ms;
+    ++passed;
+  }
+  CHECK(link.seen() == 50000);
+  CHECK(link.dropped() == dropped);
+  CHECK(std::abs(dropped / 50000.0 - 0.02) < 0.003);
+  CHECK(lo >= 2.5 - 1e-6);
+  CHECK(hi <= 5.5 + 1e-6);
+  CHECK(hi - lo > 2.9);                          // the jitter spreads over its whole range
+  CHECK(std::abs(sum / passed - 4.0) < 0.02);   // centred on the delay
+  quad::PacketLink early(1);
+  early.set_params({0.5, 2.0, 0.0});  // jitter larger than the delay: clamped at "now"
+  for (int k = 0; k < 1000; ++k) CHECK(early.decide(now).release_ns >= now);
+  link.set_cut(true);
+  for (int k = 0; k < 100; ++k) CHECK(link.decide(now).drop);
+  link.set_cut(false);
+  link.set_params({});
+  const quad::PacketLink::Verdict v = link.decide(now);
+  CHECK_FALSE(v.drop);
+  CHECK(v.release_ns == now);
 }

@@ -1,4 +1,6 @@
 #include <catch2/catch.hpp>
+
+#include "summary/summary_io.hpp"
 #include <cmath>
 
 #include "common/metrics.hpp"
@@ -58,4 +60,13 @@ TEST_CASE("verdicts: diverged on NaN or a large error, limit_cycle on chattering
   empty.configure(10.0, 20.0);
   for (int k = 0; k <= 1000; ++k) empty.add(base(k));  // all before the window
   CHECK(empty.summary().verdict == "no_data");
+}
+
+TEST_CASE("summary: a section added to the summary's object (the netns deployment's)") {
+  using quad::summary::with_member;
+  CHECK(with_member("{\n  \"a\": 1\n}\n", "deployment", "{\"hosts\": 2}\n") ==
+        "{\n  \"a\": 1,\n  \"deployment\": {\"hosts\": 2}\n}\n");
+  CHECK(with_member("{}", "k", " [1] ") == "{\n  \"k\": [1]\n}");
+  CHECK(with_member("{\"a\": 1}", "k", "  \n") == "{\"a\": 1}");  // nothing to add
+  CHECK(with_member("not json", "k", "1") == "not json");
 }
