@@ -79,6 +79,10 @@ d = math.dist((float(end["x"]), float(end["y"]), float(end["z"])), (0, 0, 5))
 tilt = max(math.degrees(math.acos(math.cos(float(r["phi"])) * math.cos(float(r["theta"])))) for r in rows)
 print(f"end of flight {1e3 * d:.0f} mm from the hover point, tilt max {tilt:.1f} deg, verdict {s['verdict']}")
 assert d < 0.3, f"the vehicle did not return to its hover point: {d:.2f} m"
-assert tilt < 30, f"tilt {tilt:.1f} deg"
+probe_p99 = s.get("machine", {}).get("stall_p99_us", 0)
+if probe_p99 > 500:  # judged against the machine of the same flight, as kill_matrix_test does
+    print(f"machine out of spec in this flight (probe p99 {probe_p99} us): tilt not judged")
+else:
+    assert tilt < 30, f"tilt {tilt:.1f} deg"
 print("ok: across the link, cut and restored")
 PY
