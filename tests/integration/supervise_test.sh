@@ -129,19 +129,27 @@ for name in ("attitude", "sensors"):
     print(f"{name} restart: participant {part:.1f} ms, inputs complete {live:.1f} ms after the process started")
     assert 0 < part <= live < 1000, f"{name}: start-up timing {part} / {live} ms"
 # Outages from the plant's failsafe events: hold (20 ms after the last command) -> normal.
-fs = [(float(re.search(r"t=([0-9.]+)", e)[1]), e) for e in summary_events if e.startswith("plant:") and "failsafe" in e]
-outages = []  # each hold to the next normal (a slow restart passes through descent)
-for i, (t0, e0) in enumerate(fs):
-    if "failsafe hold" not in e0: continue
-    back = next((t1 for t1, e1 in fs[i + 1:] if "failsafe normal" in e1), None)
-    if back is not None: outages.append(1e3 * (back - t0) + 20.0)
+# Each kill's outage is the last hold before that component's restart event
+# (a machine stall can put holds of its own anywhere, the take-off included).
+t_of = lambda e: float(re.search(r"t=([0-9.]+)", e)[1])
+fs = [(t_of(e), e) for e in summary_events if e.startswith("plant:") and "failsafe" in e]
+outages, kills = [], []
+for name in ("attitude", "sensors"):
+    t_back = min(t_of(e) for e in summary_events if e.startswith(name + ":") and "restart #1 by the supervisor" in e)
+    holds = [i for i, (t0, e0) in enumerate(fs) if "failsafe hold" in e0 and t0 <= t_back]
+    assert holds, f"{name}: no failsafe hold before its restart at t={t_back}: {fs}"
+    t0 = fs[holds[-1]][0]
+    back = next((t1 for t1, e1 in fs[holds[-1] + 1:] if "failsafe normal" in e1), None)
+    assert back is not None, f"{name}: the plant never flew normal again after t={t0}"
+    outages.append(1e3 * (back - t0) + 20.0)
+    kills.append(t0 - 0.02)
 print("supervisor spawn after the exit [ms]:", ", ".join(f"{m:.1f}" for m in spawn_ms))
-print("command outages, kill to flying again [ms]:", ", ".join(f"{m:.0f}" for m in outages))
-assert len(outages) >= 2, f"expected the attitude and sensors outages in the plant's events: {fs}"
-assert max(outages[:2]) < 1000, f"restart to flying took {max(outages[:2]):.0f} ms"
-# Kept flying through both restarts and without the trajectory: near (0,0,5) until the plant's kill.
+print("command outages, kill to flying again [ms]: attitude {:.0f}, sensors {:.0f}".format(*outages))
+assert max(outages) < 1000, f"restart to flying took {max(outages):.0f} ms"
+# Kept flying through both restarts and without the trajectory: near (0,0,5)
+# from the first kill (the hover is reached by then) until the plant's kill.
 rows = list(csv.DictReader(open(f"{run}/csv/true_state.csv")))
-t_restart = fs[0][0] - 0.5
+t_restart = kills[0] - 0.5
 worst = max(math.dist((float(r["x"]), float(r["y"]), float(r["z"])), (0, 0, 5)) for r in rows
             if float(r["sim_time"]) > t_restart)
 tilt = max(math.degrees(math.acos(math.cos(float(r["phi"])) * math.cos(float(r["theta"])))) for r in rows
