@@ -97,12 +97,14 @@ bad = [i for i, r in enumerate(rows) if not all(math.isfinite(float(r[k])) for k
 problems = []
 if bad: problems.append(f"non-finite state at t={t[bad[0]]:.3f}")
 # The kill's moment in sim time: the victim's last sample in the recording
-# (sensors: the observer's last estimate, it runs on each measurement). A
+# (sensors: the observer's last estimate, it runs on each measurement). The
+# standby case too: without it a machine-stall hold late in the flight was
+# taken for the fault (twice: "neither flying on nor landed", 4 s before the end). A
 # machine stall on a bad day can put a failsafe hold of its own before the
 # kill (seen: 17 ms at t=9.36, the kill at 13.3): it is not the fault.
 victim_topic = {"sensors": ("disturbance_estimate", None), "observer": ("disturbance_estimate", None),
                 "trajectory": ("reference", None), "position": ("attitude_setpoint", "position"),
-                "attitude": ("actuator_cmd", "attitude")}.get(case)
+                "attitude": ("actuator_cmd", "attitude"), "attitude_standby": ("actuator_cmd", "attitude")}.get(case)
 t_kill = None
 if victim_topic:
     topic, instance = victim_topic
