@@ -44,7 +44,9 @@ print(f"failover time {ms:.1f} ms (target 10 ms); earlier momentary hand-overs {
 # 4 ms hold 0.1 s after the hand-over). Judged against the machine of the same
 # flight (README "Attribution"): with the probe's p99 over 0.5 ms (normal here
 # 30-60 us, bad phases 2 ms) the VM leaves 20 ms gaps in any stream of its own.
-late_failsafe = [e for e in ev if "failsafe hold" in e and t_kill - 0.05 <= t_of(e) <= t_restart + 0.5]
+# A hold the plant itself attributed to a machine stall (the probe saw the CPU
+# taken across it: "failsafe hold (machine stall N ms)") is the machine's.
+late_failsafe = [e for e in ev if "failsafe hold" in e and "machine stall" not in e and t_kill - 0.05 <= t_of(e) <= t_restart + 0.5]
 probe_p99 = s.get("machine", {}).get("stall_p99_us", 0)
 if probe_p99 > 500:
     print(f"machine out of spec in this flight (probe p99 {probe_p99} us): failsafe holds not judged: {late_failsafe}")

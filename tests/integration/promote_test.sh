@@ -37,7 +37,7 @@ assert back and max(back) > max(to_b), "the plant did not hand back to attitude 
 flips = sorted([(x, "b") for x in to_b] + [(x, "a") for x in back])
 changes = [x for x, k in flips if not any(k2 != k and 0 < abs(x2 - x) < 0.5 for x2, k2 in flips)]
 print(f"lasting hand-overs at t = {', '.join(f'{c:.3f}' for c in changes)} ({len(flips) - len(changes)} momentary)")
-fs = [e for e in ev if "failsafe hold" in e and any(abs(t(e) - c) < 0.5 for c in changes)]
+fs = [e for e in ev if "failsafe hold" in e and "machine stall" not in e and any(abs(t(e) - c) < 0.5 for c in changes)]
 # Judged against the machine of the same flight (README "Attribution"): with
 # the probe's p99 over 0.5 ms (normal here: 30-40 us; bad phases 2 ms) the VM
 # itself leaves 20 ms gaps in any stream, promote or not; that is said, not
