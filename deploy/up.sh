@@ -97,7 +97,6 @@ if [ "$netns" = 1 ]; then
     echo "$h ${ns_of[$h]} ${addr_of[$h]} q${domain}${h:0:1}" >> "$out/netns"  # down.sh removes these
   done
   fail_netns() { echo "up.sh: $1" >&2; "$root/deploy/down.sh" "$out" >/dev/null 2>&1 || true; exit 1; }
-  mkdir -p "$out/pids"
   for h in vehicle ground; do
     ip netns add "${ns_of[$h]}" 2>"$out/logs/netns.log" || fail_netns "cannot create network namespace ${ns_of[$h]}: $(cat "$out/logs/netns.log")"
     ip -n "${ns_of[$h]}" link set lo up

@@ -260,7 +260,8 @@ void Node::housekeeping() {
   int64_t next = monotonic_ns() + period;
   std::vector<uint64_t> last_missed(inputs_.size(), 0);
   uint64_t last_events = 0, status_ticks = 0;
-  // runtime.cpus is applied once every input has delivered (or after 3 s):
+  // runtime.cpus is applied once every input has delivered (or after 3 s; a
+  // restart is pinned before its participant, in the constructor):
   // start-up of all processes at once (participants, discovery, matching,
   // shared-memory segments) squeezed onto one CPU stalled every loop for ~1 s.
   bool live = false;  // for runtime.cpus=none pinning is a no-op

@@ -83,7 +83,7 @@ struct Emulator {
   // batch verdict lets a whole run through (NFQUEUE's ids grow by arrival).
   int64_t last_pushed_release_ns = 0;
   bool out_of_order = false;
-  double delay_sum_ms = 0.0, delay_max_ms = 0.0;
+  double late_sum_ms = 0.0, late_max_ms = 0.0;  // release after the due time [ms]
 };
 
 int on_packet(nfq_q_handle* qh, nfgenmsg*, nfq_data* nfa, void* data) {
@@ -203,8 +203,8 @@ int main(int argc, char** argv) {
         batch = true;
       }
       const double late_ms = (now - x.release_ns) * 1e-6;
-      em.delay_max_ms = std::max(em.delay_max_ms, late_ms);
-      em.delay_sum_ms += late_ms;
+      em.late_max_ms = std::max(em.late_max_ms, late_ms);
+      em.late_sum_ms += late_ms;
       ++em.released;
     }
     if (batch) {
@@ -247,7 +247,7 @@ int main(int argc, char** argv) {
                 o.name.c_str(), s, static_cast<unsigned long long>(seen), static_cast<unsigned long long>(dropped),
                 static_cast<unsigned long long>(em.overflow), static_cast<unsigned long long>(enobufs),
                 static_cast<unsigned long long>(em.verdicts),
-                em.released ? 1e3 * em.delay_sum_ms / em.released : 0.0, 1e3 * em.delay_max_ms);
+                em.released ? 1e3 * em.late_sum_ms / em.released : 0.0, 1e3 * em.late_max_ms);
   std::fprintf(stderr, "quad-link %s: %s\n", o.name.c_str(), line);
   if (!o.stats_file.empty())
     if (FILE* f = std::fopen(o.stats_file.c_str(), "w")) { std::fprintf(f, "%s\n", line); std::fclose(f); }
