@@ -75,6 +75,8 @@ add_library(quad_position STATIC components/position/position_laws.cpp)
 target_link_libraries(quad_position PUBLIC quad_common)
 add_library(quad_trajectory STATIC components/trajectory/trajectory.cpp)
 target_link_libraries(quad_trajectory PUBLIC quad_common)
+add_library(quad_estimator STATIC components/estimator/ekf.cpp)
+target_link_libraries(quad_estimator PUBLIC quad_common)
 
 # ---- libraries the tools and the recorder share (no DDS) ------------------------
 # IDL <-> core conversions (msgs/convert.hpp) and CDR encoding (msgs/cdr.hpp).
@@ -85,13 +87,13 @@ add_library(quad_mcap STATIC components/mcap/mcap_writer.cpp components/mcap/mca
 target_include_directories(quad_mcap PUBLIC ${CMAKE_SOURCE_DIR}/components)
 target_link_libraries(quad_mcap PUBLIC ${ZSTD_LIBRARY})
 add_library(quad_summary STATIC components/summary/summary_io.cpp)
-target_link_libraries(quad_summary PUBLIC quad_common)
+target_link_libraries(quad_summary PUBLIC quad_common quad_estimator)
 
 # ---- quadsim: the whole loop in one process (a tool: uses the components) -------
 add_library(quad_sim STATIC tools/sim/simulation.cpp tools/sim/mcap_sink.cpp)
 target_include_directories(quad_sim PUBLIC ${CMAKE_SOURCE_DIR}/tools)
 target_link_libraries(quad_sim PUBLIC quad_plant quad_sensors quad_observer quad_attitude quad_position quad_trajectory
-  quad_msgs quad_mcap quad_summary)
+  quad_estimator quad_msgs quad_mcap quad_summary)
 
 add_executable(quadsim tools/quadsim.cpp)
 target_link_libraries(quadsim PRIVATE quad_sim quad_summary)
@@ -113,7 +115,8 @@ add_executable(core_tests
   tests/unit/metrics_test.cpp
   tests/unit/histogram_test.cpp
   tests/unit/owner_arbiter_test.cpp
-  tests/unit/link_model_test.cpp)
+  tests/unit/link_model_test.cpp
+  tests/unit/estimator_test.cpp)
 target_link_libraries(core_tests PRIVATE quad_sim quad_catch_main)
 catch_discover_tests(core_tests TEST_PREFIX "core: ")
 

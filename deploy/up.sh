@@ -58,6 +58,12 @@ out="${out:-$root/runs/$(date +%Y%m%d-%H%M%S)}"
 mkdir -p "$out/logs" "$out/pids"
 # Validate the profile once, with a clear message, before starting anything.
 "$bin/quadsim" --profile "$profile" "${sets[@]}" --dump-profile > "$out/profile.yaml" 2>"$out/logs/validate.log" || { cat "$out/logs/validate.log" >&2; exit 2; }
+# The estimator flies in quadsim only so far (README "Estimation"): refuse
+# rather than fly the profile on full-state noise while it asks for the EKF.
+if awk '/^estimator:/ {s = 1; next} s && $1 == "kind:" {print $2; exit} s && !/^  / {exit}' "$out/profile.yaml" | grep -qx ekf; then
+  echo "up.sh: estimator.kind ekf runs in quadsim only (quadsim --estimator ekf); the distributed stack has no estimator node yet" >&2
+  exit 2
+fi
 # runtime.security.enabled in the profile means --secure.
 security_key() { awk -v k="$1" '/^  security:/ {s = 1; next} s && $1 == k ":" {print $2; exit} s && !/^    / {exit}' "$out/profile.yaml" | tr -d '"'; }
 [ "$(security_key enabled)" = true ] && secure=1

@@ -28,6 +28,8 @@ const char* kUsage = R"(usage: quadsim [options]
   --form paper|practical the law as printed (with errata) or regularised (default practical)
   --observer on|off      use the disturbance observer's estimate in the laws (default on)
   --noise on|off         sensor noise (default on)
+  --estimator ekf|none   ekf: the controllers fly on the EKF's estimate from the IMU and motion capture
+                         (estimator.* keys, README "Estimation"); none: on full-state noise (the paper)
   --att-hz N --pos-hz N  loop rates (must divide the plant rate, 1000 Hz)
   --latency-ms X         modelled actuator-path latency (attitude -> plant, on the vehicle)
   --netem "SPEC"         the vehicle-ground link in netem's syntax, e.g. "delay 5ms 1ms loss 1%"
@@ -124,6 +126,13 @@ void print_summary(const Profile& p, const RunOutcome& r, bool quiet) {
     std::printf("  link              delay %.2f ms, jitter %.2f ms, loss %.2f %%: %llu samples sent, %llu lost\n",
                 p.link.delay_ms, p.link.jitter_ms, p.link.loss_percent,
                 static_cast<unsigned long long>(r.result.link_sent), static_cast<unsigned long long>(r.result.link_lost));
+  if (r.result.estimator.kind != "none") {
+    const auto& e = r.result.estimator;
+    std::printf("  estimator         %s: RMSE position %.4f m, velocity %.4f m/s, attitude %.5f rad, gyro bias %.5f rad/s;"
+                " NEES %.1f (15 if consistent); mocap fused %lu, gated %lu\n",
+                e.kind.c_str(), e.rmse_position_m, e.rmse_velocity_mps, e.rmse_attitude_rad, e.rmse_gyro_bias_radps,
+                e.nees_mean, e.counters.mocap_fused, e.counters.mocap_gated);
+  }
   std::printf("  speed             %.1f s simulated in %.3f s wall: %.0fx real time\n", r.result.sim_time_s,
               r.result.wall_time_s, r.result.realtime_factor);
   std::printf("  verdict           %s\n", m.verdict.c_str());
@@ -143,6 +152,7 @@ void write_outputs(const Options& o, const Profile& p, const RunOutcome& r) {
         .value("loss_percent", p.link.loss_percent).value("sent", static_cast<unsigned long long>(r.result.link_sent))
         .value("lost", static_cast<unsigned long long>(r.result.link_lost)).end_object();
   }
+  summary::write_estimator(j, r.result.estimator);
   j.end_object();
   summary::write_text_file(o.out_dir + "/summary.json", j.str() + "\n");
   summary::write_text_file(o.out_dir + "/profile.yaml", profile_to_yaml(p));
@@ -346,6 +356,7 @@ Options parse_args(int argc, char** argv) {
     else if (a == "--form") set.push_back("controller.form=" + next());
     else if (a == "--observer") set.push_back("controller.observer=" + onoff(a, next()));
     else if (a == "--noise") set.push_back("sensors.noise=" + onoff(a, next()));
+    else if (a == "--estimator") set.push_back("estimator.kind=" + next());
     else if (a == "--att-hz") set.push_back("rates.attitude_hz=" + next());
     else if (a == "--pos-hz") set.push_back("rates.position_hz=" + next());
     else if (a == "--latency-ms") set.push_back("controller.latency_ms=" + next());

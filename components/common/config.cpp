@@ -2,6 +2,7 @@
 
 #include "cpu_list.hpp"
 #include "law_table.hpp"
+#include "time_windows.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -229,6 +230,7 @@ void add_loop_keys(Registry& r) {
   add_double(r, "sensors.rate_std_rad_s", [](P& p) -> double& { return p.sensors.rate_std_rad_s; }, 0, 10, "rad/s");
   add_double(r, "sensors.accel_std_m_s2", [](P& p) -> double& { return p.sensors.accel_std_m_s2; }, 0, 100, "m/s^2");
   add_double(r, "sensors.gyro_bias_walk", [](P& p) -> double& { return p.sensors.gyro_bias_walk; }, 0, 1, "rad/s/sqrt(s)");
+  add_double(r, "sensors.accel_bias_walk", [](P& p) -> double& { return p.sensors.accel_bias_walk; }, 0, 10, "m/s^2/sqrt(s)");
 }
 
 // Scenario and controller choice.
@@ -363,6 +365,35 @@ void add_supervisor_keys(Registry& r) {
   add_string(r, "supervisor.rejoin", [](P& p) -> std::string& { return p.supervisor.rejoin; }, {"standby", "active"});
 }
 
+// The estimator and its motion-capture sensor (README "Estimation").
+void add_estimator_keys(Registry& r) {
+  using P = Profile;
+  using E = EstimatorParams;
+  const auto d = [&r](const char* key, double E::*m, double lo, double hi, const char* unit) {
+    add_double(r, std::string("estimator.") + key, [m](P& p) -> double& { return p.estimator.*m; }, lo, hi, unit);
+  };
+  add_string(r, "estimator.kind", [](P& p) -> std::string& { return p.estimator.kind; }, {"none", "ekf"});
+  d("mocap_hz", &E::mocap_hz, 1, 1000, "Hz");
+  d("mocap_latency_ms", &E::mocap_latency_ms, 0, 100, "ms");
+  d("mocap_position_std_m", &E::mocap_position_std_m, 1e-6, 10, "m");
+  d("mocap_yaw_std_rad", &E::mocap_yaw_std_rad, 1e-6, 1, "rad");
+  d("mocap_loss_pct", &E::mocap_loss_pct, 0, 100, "%");
+  add_string(r, "estimator.mocap_dropouts", [](P& p) -> std::string& { return p.estimator.mocap_dropouts; }, {});
+  d("horizon_ms", &E::horizon_ms, 0, 100, "ms");
+  d("gyro_std_rad_s", &E::gyro_std_rad_s, 1e-6, 10, "rad/s");
+  d("accel_std_m_s2", &E::accel_std_m_s2, 1e-6, 100, "m/s^2");
+  d("gyro_bias_walk", &E::gyro_bias_walk, 1e-9, 1, "rad/s/sqrt(s)");
+  d("accel_bias_walk", &E::accel_bias_walk, 1e-9, 10, "m/s^2/sqrt(s)");
+  d("init_position_std_m", &E::init_position_std_m, 1e-6, 100, "m");
+  d("init_velocity_std_m_s", &E::init_velocity_std_m_s, 1e-6, 100, "m/s");
+  d("init_tilt_std_rad", &E::init_tilt_std_rad, 1e-6, 1.5, "rad");
+  d("init_yaw_std_rad", &E::init_yaw_std_rad, 1e-6, 3.2, "rad");
+  d("init_gyro_bias_std_rad_s", &E::init_gyro_bias_std_rad_s, 1e-9, 1, "rad/s");
+  d("init_accel_bias_std_m_s2", &E::init_accel_bias_std_m_s2, 1e-9, 10, "m/s^2");
+  d("gate_nis", &E::gate_nis, 1, 1e9, "-");
+  add_int(r, "estimator.gate_limit", [](P& p) -> int& { return p.estimator.gate_limit; }, 0, 1000000, "samples");
+}
+
 // Hosts of the netns deployment (README "Hosts and links").
 void add_deployment_keys(Registry& r) {
   using P = Profile;
@@ -384,6 +415,7 @@ const Registry& registry() {
     add_placement_keys(r);
     add_supervisor_keys(r);
     add_deployment_keys(r);
+    add_estimator_keys(r);
     return r;
   }();
   return reg;
@@ -476,6 +508,18 @@ void validate(const Profile& p) {
   const double max_thrust = 4 * p.vehicle.b_thrust * p.vehicle.rotor_max_rad_s * p.vehicle.rotor_max_rad_s;
   if (max_thrust <= hover_thrust)
     fail("vehicle.rotor_max_rad_s", "the rotors cannot lift the vehicle (max thrust <= m g)");
+  try {
+    parse_time_windows(p.estimator.mocap_dropouts);
+  } catch (const std::invalid_argument& e) {
+    fail("estimator.mocap_dropouts", e.what());
+  }
+  if (p.estimator.kind == "ekf") {
+    // The filter's IMU buffer holds the horizon (estimator/ekf.hpp).
+    if (p.estimator.horizon_ms * 1e-3 * p.rates.sensors_hz > 100.0)
+      fail("estimator.horizon_ms", "holds more than 100 IMU samples at rates.sensors_hz");
+    if (p.estimator.mocap_latency_ms > p.estimator.horizon_ms)
+      fail("estimator.mocap_latency_ms", "must not exceed estimator.horizon_ms (later samples could never be fused)");
+  }
 }
 
 Profile load_profile(const std::string& file, const std::vector<std::string>& overrides) {

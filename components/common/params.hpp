@@ -129,6 +129,42 @@ struct SensorParams {
   double rate_std_rad_s = 0.002;
   double accel_std_m_s2 = 0.09;
   double gyro_bias_walk = 1e-4;  // [rad/s/sqrt(s)]
+  double accel_bias_walk = 0.0;  // [m/s^2/sqrt(s)]; 0 = no accelerometer bias (and no extra draws)
+};
+
+// The state estimator (components/estimator) and the motion-capture sensor it
+// fuses with the IMU (README "Estimation"). kind none: the controllers fly on
+// the full-state noise of SensorParams, as the paper does.
+struct EstimatorParams {
+  std::string kind = "none";          // ekf | none
+  // Motion capture: position and yaw, sampled at mocap_hz, delivered
+  // mocap_latency_ms later; lost at random (mocap_loss_pct) and in dropout
+  // windows ("T:MS; T:MS": from sim time T [s] for MS [ms]).
+  double mocap_hz = 100.0;
+  double mocap_latency_ms = 10.0;
+  double mocap_position_std_m = 0.001;
+  double mocap_yaw_std_rad = 0.005;
+  double mocap_loss_pct = 0.0;
+  std::string mocap_dropouts;
+  // The filter: it fuses at horizon_ms behind the newest IMU sample (>= the
+  // latency) and predicts to the present on the buffered IMU samples.
+  double horizon_ms = 25.0;
+  // What the filter assumes of its IMU (per 1 kHz sample, as SensorParams).
+  double gyro_std_rad_s = 0.002;
+  double accel_std_m_s2 = 0.09;
+  double gyro_bias_walk = 1e-4;       // [rad/s/sqrt(s)]
+  double accel_bias_walk = 1e-3;      // [m/s^2/sqrt(s)]
+  // Initial 1-sigma uncertainty of the guess it starts from.
+  double init_position_std_m = 0.5;
+  double init_velocity_std_m_s = 0.5;
+  double init_tilt_std_rad = 0.1;
+  double init_yaw_std_rad = 0.3;
+  double init_gyro_bias_std_rad_s = 0.01;
+  double init_accel_bias_std_m_s2 = 0.2;
+  // Innovation gate: a motion-capture sample whose NIS (4 dof) exceeds it is
+  // not fused (counted); after gate_limit gated samples in a row the next one is.
+  double gate_nis = 30.0;
+  int gate_limit = 20;
 };
 
 struct ScenarioParams {
@@ -276,6 +312,7 @@ struct Profile {
   RuntimeParams runtime;
   SupervisorParams supervisor;
   DeploymentParams deployment;
+  EstimatorParams estimator;
   unsigned long seed = 1;
 };
 

@@ -8,6 +8,7 @@ void SensorModel::configure(const SensorParams& params, double gravity, unsigned
   params_ = params;
   gravity_ = gravity;
   gyro_bias_.setZero();
+  accel_bias_.setZero();
   rng_.seed_with(seed * 0xD1B54A32D192ED03ull + 5);
 }
 
@@ -31,9 +32,14 @@ Measurement SensorModel::sample(const RigidState& truth, const Vector3& true_acc
     m.gyro[i] = body_rates[i] + gyro_bias_[i] + params_.rate_std_rad_s * noise();
     m.accel[i] = specific_force[i] + params_.accel_std_m_s2 * noise();
   }
+  if (params_.accel_bias_walk > 0.0) {  // drawn only when asked: the paper's noise sequence stays as it was
+    for (int i = 0; i < 3; ++i) accel_bias_[i] += params_.accel_bias_walk * std::sqrt(dt_s) * noise();
+    m.accel += accel_bias_;
+  }
   // The measured Euler rates come from the gyro, as on a flight controller.
   m.state.euler_rates = euler_rates_from_body(m.state.attitude, m.gyro);
   m.gyro_bias = gyro_bias_;
+  m.accel_bias = accel_bias_;
   return m;
 }
 

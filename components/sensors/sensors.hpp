@@ -1,5 +1,6 @@
 // Sensor emulation: full-state measurement (as the paper assumes) and an IMU
-// (gyro with white noise and bias random walk, accelerometer), seeded.
+// (gyro and accelerometer with white noise and bias random walks), seeded.
+// The motion-capture sensor the estimator fuses is mocap.hpp.
 // Pure core: the caller passes the true state and the sample period.
 #pragma once
 
@@ -14,6 +15,7 @@ struct Measurement {
   Vector3 gyro = Vector3::Zero();      // body rates + bias + noise [rad/s]
   Vector3 accel = Vector3::Zero();     // specific force, body frame [m/s^2]
   Vector3 gyro_bias = Vector3::Zero(); // current bias (for tests and recording) [rad/s]
+  Vector3 accel_bias = Vector3::Zero(); // current bias [m/s^2] (zero unless sensors.accel_bias_walk > 0)
 };
 
 class SensorModel {
@@ -27,6 +29,7 @@ class SensorModel {
   SensorParams params_;
   double gravity_ = 9.81;
   Vector3 gyro_bias_ = Vector3::Zero();
+  Vector3 accel_bias_ = Vector3::Zero();
   Random rng_;
 };
 

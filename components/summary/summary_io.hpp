@@ -4,6 +4,7 @@
 
 #include "../common/json.hpp"
 #include "../common/metrics.hpp"
+#include "../estimator/estimator_score.hpp"
 
 namespace quad::summary {
 
@@ -17,6 +18,9 @@ struct RunMeta {
 // Writes scenario/controller/mode/duration/window, tracking, observer, effort
 // and verdict into an open JSON object (the caller may add timing keys).
 void write_summary_fields(JsonWriter& json, const RunMeta& meta, const MetricsSummary& m);
+
+// summary.json `estimator` (README "Estimation"): nothing for kind none.
+void write_estimator(JsonWriter& json, const estimator::EstimatorSummary& e);
 
 // Writes `text` to `path`; throws std::runtime_error with the path on failure.
 void write_text_file(const std::string& path, const std::string& text);

@@ -25,4 +25,7 @@ expect "unknown law 'lqr'" "$bin/quadsim" --controllers stntsmc,lqr
 expect "range" "$bin/quadsim" --set gains.attitude.gamma=3
 expect "unknown command" "$bin/quadctl" frobnicate
 expect "unknown value 'circle'" "$root/deploy/up.sh" --out "$run/x" --scenario circle
+expect "no estimator node yet" "$root/deploy/up.sh" --out "$run/y" --set estimator.kind=ekf
+expect "estimator.horizon_ms" "$bin/quadsim" --estimator ekf --set estimator.mocap_latency_ms=40
+expect "estimator.mocap_dropouts" "$bin/quadsim" --set estimator.mocap_dropouts=soon
 expect "unknown option" "$root/deploy/demo.sh" --bogus

@@ -81,3 +81,21 @@ TEST_CASE("runtime.cpus: none, last, lists and ranges; malformed lists name the 
     CHECK_THAT(std::string(e.what()), Catch::Contains("runtime.cpus"));
   }
 }
+
+TEST_CASE("estimator keys: kind, dropout windows and the latency within the horizon") {
+  auto error_of = [](std::vector<std::string> o) -> std::string {
+    try { load_profile("", o); } catch (const ConfigError& e) { return std::string(e.what()); }
+    return "";
+  };
+  CHECK(load_profile("", {}).estimator.kind == "none");
+  const Profile p = load_profile("", {"estimator.kind=ekf", "estimator.mocap_dropouts=12:1000; 30.5:250"});
+  CHECK(p.estimator.kind == "ekf");
+  CHECK(error_of({"estimator.kind=ukf"}).find("estimator.kind") != std::string::npos);
+  CHECK(error_of({"estimator.mocap_dropouts=12-1000"}).find("estimator.mocap_dropouts") != std::string::npos);
+  CHECK(error_of({"estimator.mocap_dropouts=12:abc"}).find("expected numbers") != std::string::npos);
+  CHECK(error_of({"estimator.mocap_dropouts=-1:100"}).find(">= 0") != std::string::npos);
+  CHECK(error_of({"estimator.kind=ekf", "estimator.mocap_latency_ms=30"}).find("estimator.horizon_ms") != std::string::npos);
+  CHECK(error_of({"estimator.mocap_latency_ms=30"}).empty());  // kind none: the estimator's keys are not in use
+  CHECK(error_of({"estimator.kind=ekf", "estimator.horizon_ms=100", "rates.sensors_hz=1000"}).find("100 IMU samples") == std::string::npos);
+  CHECK(error_of({"estimator.kind=ekf", "estimator.horizon_ms=101"}).find("estimator.horizon_ms") != std::string::npos);
+}

@@ -269,3 +269,29 @@ TEST_CASE("link: a clean link is no link; a short delay flies; a cut descends le
   CHECK(tilt_max < 20.0);             // level
   CHECK(std::abs(z_end - 5.0) < 0.2); // the restored link flies the hover again
 }
+
+TEST_CASE("estimator in the loop: every law flies figure8 on the EKF's estimate; a 1 s mocap dropout does not lose it") {
+  for (const char* law : {"stntsmc", "ntsmc", "pid"}) {
+    Profile p = load_profile("", {"scenario.name=figure8", std::string("controller.attitude=") + law,
+                                  std::string("controller.position=") + law, "estimator.kind=ekf"});
+    const sim::SimResult r = sim::Simulation(p).run();
+    INFO(law << ": RMSE " << rmse_xyz(r.metrics) << " m, estimate position RMSE " << r.estimator.rmse_position_m
+              << " m, NEES " << r.estimator.nees_mean);
+    CHECK(r.metrics.verdict == "ok");
+    CHECK(r.estimator.kind == "ekf");
+    CHECK(r.estimator.rmse_position_m < 0.003);   // ~1 mm motion capture, fused
+    CHECK(r.estimator.rmse_attitude_rad < 0.01);
+    CHECK(r.estimator.nees_mean > 5.0);           // neither blind nor wildly over-confident
+    CHECK(r.estimator.nees_mean < 45.0);
+    CHECK(r.estimator.counters.mocap_fused > 3500);
+  }
+  Profile p = load_profile("", {"scenario.name=figure8", "estimator.kind=ekf", "estimator.mocap_dropouts=20:1000"});
+  double worst = 0;
+  const sim::SimResult r = sim::Simulation(p).run([&](const sim::TickRecord& t) {
+    if (t.t >= 20.0 && t.t < 21.5 && t.fresh_measurement)
+      worst = std::max(worst, (t.measured.state.position - t.truth.state.position).norm());
+  });
+  INFO("worst estimate error in the dropout " << worst << " m");
+  CHECK(r.metrics.verdict == "ok");
+  CHECK(worst < 0.3);
+}

@@ -7,6 +7,7 @@
 
 #include "../../components/common/config.hpp"
 #include "../../components/common/link_model.hpp"
+#include "../../components/sensors/mocap.hpp"
 
 namespace quad::sim {
 
@@ -155,6 +156,20 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
   att_ctrl.configure(p);
   FlightMetrics metrics;
   configure_metrics(p, &metrics);
+  // estimator.kind ekf: the controllers fly on the estimator's output (IMU +
+  // motion capture) instead of the full-state noise (README "Estimation").
+  const bool use_ekf = p.estimator.kind == "ekf";
+  estimator::Ekf ekf;
+  sensors::MocapSensor mocap;
+  estimator::EstimatorScore ekf_score;
+  // The truth of the last ticks: the filter's horizon lies behind the present.
+  std::vector<RigidState> truth_history(static_cast<size_t>(std::lround(p.estimator.horizon_ms * 1e-3 * p.rates.plant_hz)) + 2);
+  if (use_ekf) {
+    ekf.configure(p.estimator, p.vehicle.g);
+    ekf.reset(vehicle.state(), 0.0);
+    mocap.configure(p.estimator, p.seed);
+    ekf_score.configure(p.scenario.window_s[0], std::min(p.scenario.window_s[1], p.scenario.duration_s));
+  }
 
   // Modelled actuator-path latency: a delay line of whole plant ticks.
   const long delay_ticks = std::lround(p.controller.latency_ms * 1e-3 * p.rates.plant_hz);
@@ -193,6 +208,20 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
     rec.fresh_setpoint = k % pos_every == 0 && !stalled("position", t);
     bool fresh_command = k % att_every == 0 && measured && !stalled("attitude", t);
     if (rec.fresh_measurement) rec.measured = sensor.sample(vehicle.state(), vehicle.acceleration(), dt * sens_every);
+    if (use_ekf) {
+      truth_history[k % truth_history.size()] = truth;
+      mocap.step(t, truth);
+      sensors::MocapSample ms;
+      while (mocap.deliver(t, &ms)) ekf.mocap({ms.t_s, ms.position, ms.yaw_rad});
+      if (rec.fresh_measurement) {
+        ekf.imu({t, rec.measured.gyro, rec.measured.accel});
+        rec.measured.state = ekf.output();
+        ekf_score.add_output(t, rec.measured.state, truth);
+        const long kh = std::lround(ekf.horizon_time() * p.rates.plant_hz);
+        if (k % 10 == 0 && ekf.running() && k - kh < static_cast<long>(truth_history.size()))
+          ekf_score.add_horizon(t, ekf, truth_history[kh % truth_history.size()], rec.measured.gyro_bias, rec.measured.accel_bias);
+      }
+    }
     if (rec.fresh_estimate) {
       feed.tick(dob, obs_interval, rec.measured.state, t);
       rec.disturbance_hat = dob.estimate();
@@ -251,6 +280,7 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
   out.link_sent = link.sent();
   out.link_lost = link.lost();
   out.ground_clock_s = link.ground_time(out.sim_time_s);
+  if (use_ekf) out.estimator = ekf_score.summary(ekf);
   return out;
 }
 

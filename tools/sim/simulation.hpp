@@ -12,6 +12,7 @@
 #include "../../components/common/flight_metrics.hpp"
 #include "../../components/common/metrics.hpp"
 #include "../../components/common/params.hpp"
+#include "../../components/estimator/estimator_score.hpp"
 #include "../../components/observer/disturbance_observer.hpp"
 #include "../../components/observer/observer_feed.hpp"
 #include "../../components/plant/plant.hpp"
@@ -44,6 +45,8 @@ struct SimResult {
   bool link_active = false;
   uint64_t link_sent = 0, link_lost = 0;
   double ground_clock_s = 0.0;  // the ground side's last sim time (behind a cut link it stops)
+  // estimator.kind ekf: how its estimate followed the truth in the window.
+  estimator::EstimatorSummary estimator;
 };
 
 struct SwapRequest {
