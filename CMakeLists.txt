@@ -81,7 +81,7 @@ target_link_libraries(quad_estimator PUBLIC quad_common)
 # ---- libraries the tools and the recorder share (no DDS) ------------------------
 # IDL <-> core conversions (msgs/convert.hpp) and CDR encoding (msgs/cdr.hpp).
 add_library(quad_msgs INTERFACE)
-target_link_libraries(quad_msgs INTERFACE quad_idl_types quad_common)
+target_link_libraries(quad_msgs INTERFACE quad_idl_types quad_common quad_estimator)
 find_library(ZSTD_LIBRARY zstd REQUIRED)
 add_library(quad_mcap STATIC components/mcap/mcap_writer.cpp components/mcap/mcap_reader.cpp)
 target_include_directories(quad_mcap PUBLIC ${CMAKE_SOURCE_DIR}/components)
@@ -138,6 +138,8 @@ add_executable(quad-plant components/plant/plant_node.cpp)
 target_link_libraries(quad-plant PRIVATE quad_dds quad_plant)
 add_executable(quad-sensors components/sensors/sensors_node.cpp)
 target_link_libraries(quad-sensors PRIVATE quad_dds quad_sensors)
+add_executable(quad-estimator components/estimator/estimator_node.cpp)
+target_link_libraries(quad-estimator PRIVATE quad_dds quad_estimator)
 add_executable(quad-observer components/observer/observer_node.cpp)
 target_link_libraries(quad-observer PRIVATE quad_dds quad_observer)
 add_executable(quad-attitude components/attitude/attitude_node.cpp)
@@ -171,7 +173,7 @@ set_tests_properties(static.cli_test PROPERTIES ENVIRONMENT "BUILD_DIR=${CMAKE_B
 
 # ---- integration tests: the real processes ------------------------------------
 foreach(t hover_test failsafe_test figure8_test load_test stall_test swap_test failover_test promote_test report_test bad_input_test supervise_test attribution_test
-        security_startup_test security_flight_test)
+        security_startup_test security_flight_test estimator_test)
   add_test(NAME integration.${t} COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/${t}.sh)
   set_tests_properties(integration.${t} PROPERTIES TIMEOUT 180 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 endforeach()

@@ -33,7 +33,7 @@ while [ $# -gt 0 ]; do
     --controller) sets+=(--set "controller.attitude=$2" --set "controller.position=$2"); shift 2 ;;
     --duration) sets+=(--set "scenario.duration_s=$2"); shift 2 ;;
     --set) sets+=(--set "$2"); shift 2 ;;
-    --restart) for c in plant sensors observer trajectory position attitude recorder probe; do sets+=(--set "supervisor.policy.$c=$2"); done; shift 2 ;;
+    --restart) for c in plant sensors estimator observer trajectory position attitude recorder probe; do sets+=(--set "supervisor.policy.$c=$2"); done; shift 2 ;;
     -h|--help) sed -n '2,10p' "$0"; exit 0 ;;
     *) echo "up.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
@@ -50,7 +50,7 @@ fi
 # A standby pair: a restarted controller rejoins beside its live partner, its
 # start-up below the flying stack (runtime.standby_pair, README "Supervisor").
 [ "$standby" = 1 ] && sets+=(--set runtime.standby_pair=true)
-for exe in quad-supervise quad-probe quad-plant quad-sensors quad-observer quad-trajectory quad-position quad-attitude quad-recorder quadctl; do
+for exe in quad-supervise quad-probe quad-plant quad-sensors quad-estimator quad-observer quad-trajectory quad-position quad-attitude quad-recorder quadctl; do
   [ -x "$bin/$exe" ] || { echo "up.sh: $bin/$exe missing: build first (tools/build.sh)" >&2; exit 2; }
 done
 domain="${domain:-$(( ($$ % 200) + 20 ))}"
@@ -58,12 +58,10 @@ out="${out:-$root/runs/$(date +%Y%m%d-%H%M%S)}"
 mkdir -p "$out/logs" "$out/pids"
 # Validate the profile once, with a clear message, before starting anything.
 "$bin/quadsim" --profile "$profile" "${sets[@]}" --dump-profile > "$out/profile.yaml" 2>"$out/logs/validate.log" || { cat "$out/logs/validate.log" >&2; exit 2; }
-# The estimator flies in quadsim only so far (README "Estimation"): refuse
-# rather than fly the profile on full-state noise while it asks for the EKF.
-if awk '/^estimator:/ {s = 1; next} s && $1 == "kind:" {print $2; exit} s && !/^  / {exit}' "$out/profile.yaml" | grep -qx ekf; then
-  echo "up.sh: estimator.kind ekf runs in quadsim only (quadsim --estimator ekf); the distributed stack has no estimator node yet" >&2
-  exit 2
-fi
+# estimator.kind ekf: quad-estimator makes measured_state from the IMU and
+# the motion capture (README "Estimation"); without it the sensors do.
+estimated=0
+awk '/^estimator:/ {s = 1; next} s && $1 == "kind:" {print $2; exit} s && !/^  / {exit}' "$out/profile.yaml" | grep -qx ekf && estimated=1
 # runtime.security.enabled in the profile means --secure.
 security_key() { awk -v k="$1" '/^  security:/ {s = 1; next} s && $1 == k ":" {print $2; exit} s && !/^    / {exit}' "$out/profile.yaml" | tr -d '"'; }
 [ "$(security_key enabled)" = true ] && secure=1
@@ -137,7 +135,7 @@ if [ "$netns" = 1 ]; then
       "${ns_of[vehicle]}" "${addr_of[vehicle]}" "${ns_of[ground]}" "${addr_of[ground]}"
     printf '   "placement": {'
     sep=""
-    for c in plant sensors observer attitude probe trajectory position recorder; do printf '%s"%s": "%s"' "$sep" "$c" "$(host_for $c)"; sep=", "; done
+    for c in plant sensors $([ "$estimated" = 1 ] && echo estimator) observer attitude probe trajectory position recorder; do printf '%s"%s": "%s"' "$sep" "$c" "$(host_for $c)"; sep=", "; done
     printf '},\n   "transport": "UDPv4 only: between hosts over the veth pair, within a host on its own address (no shared memory)",\n'
     printf '   "link": {"netem": "%s", "emulator": "quad-link (iptables NFQUEUE on each veth, one direction each)"}}\n' "$netem"
   } > "$out/deployment.json"
@@ -172,6 +170,7 @@ start probe probe "$bin/quad-probe" "${common[@]}" --set runtime.rt_priority=99 
 start recorder recorder "$bin/quad-recorder" "${common[@]}" --set runtime.rt_priority=40 --set runtime.dds_priority=30 --out "$out"
 start plant plant "$bin/quad-plant" "${common[@]}"
 start sensors sensors "$bin/quad-sensors" "${common[@]}"
+[ "$estimated" = 1 ] && start estimator estimator "$bin/quad-estimator" "${common[@]}"
 start observer observer "$bin/quad-observer" "${common[@]}"
 start trajectory trajectory "$bin/quad-trajectory" "${common[@]}"
 start position position "$bin/quad-position" "${common[@]}" --instance position

@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <algorithm>
+#include <cmath>
 #include <map>
 #include <memory>
 #include <vector>
@@ -112,6 +113,7 @@ struct Recording {
   std::vector<ActuatorCmd> cmds;
   std::vector<TrueState> truths;
   std::vector<DisturbanceEstimate> ests;
+  std::vector<MeasuredState> estimates;  // estimator.kind ekf: the EKF's output
   struct Item { double t; int priority; size_t index; };
   std::vector<Item> order;
   std::map<std::string, TopicCounts> counts;
@@ -177,6 +179,26 @@ McapReadResult read_recording(const std::string& mcap, const std::string& data_d
       ests.push_back(x);
       std::fprintf(csv.get("disturbance_estimate", "sim_time,x,y,z,phi,theta,psi\n"), "%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g\n",
                    x.hdr().sim_time(), x.estimate()[0], x.estimate()[1], x.estimate()[2], x.estimate()[3], x.estimate()[4], x.estimate()[5]);
+    } else if (t == "quad/sensors/measured_state" && flight.estimated()) {
+      MeasuredState x;
+      if (!decode(m, &x)) return;
+      order.push_back({x.hdr().sim_time(), 5, rec->estimates.size()});
+      rec->estimates.push_back(x);
+      std::fprintf(csv.get("estimate", "sim_time,x,y,z,vx,vy,vz,phi,theta,psi\n"), "%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g\n",
+                   x.hdr().sim_time(), x.position()[0], x.position()[1], x.position()[2], x.velocity()[0], x.velocity()[1],
+                   x.velocity()[2], x.attitude()[0], x.attitude()[1], x.attitude()[2]);
+    } else if (t == "quad/estimator/status") {
+      EstimatorStatus x;
+      if (!decode(m, &x)) return;
+      flight.on(x);
+      // The filter at its horizon with its 1-sigma (the report's 3-sigma band).
+      const auto& c = x.covariance_diag();
+      std::fprintf(csv.get("estimator_status", "sim_time,horizon_time,x,y,z,sx,sy,sz,phi,theta,psi,sphi,stheta,spsi,nis,fused,gated,too_old,rejected\n"),
+                   "%.4f,%.4f,%.6g,%.6g,%.6g,%.4g,%.4g,%.4g,%.6g,%.6g,%.6g,%.4g,%.4g,%.4g,%.4g,%llu,%llu,%llu,%llu\n", x.hdr().sim_time(),
+                   x.horizon_time(), x.position()[0], x.position()[1], x.position()[2], std::sqrt(c[0]), std::sqrt(c[1]), std::sqrt(c[2]),
+                   x.attitude()[0], x.attitude()[1], x.attitude()[2], std::sqrt(c[6]), std::sqrt(c[7]), std::sqrt(c[8]), x.nis(),
+                   static_cast<unsigned long long>(x.mocap_fused()), static_cast<unsigned long long>(x.mocap_gated()),
+                   static_cast<unsigned long long>(x.mocap_too_old()), static_cast<unsigned long long>(x.rejected()));
     } else if (t == "quad/health") {
       Health h;
       if (!decode(m, &h)) return;
@@ -207,6 +229,7 @@ void feed_in_order(Recording& rec, FlightCollector& flight) {
       case 1: flight.on(rec.sps[it.index]); break;
       case 2: flight.on(rec.cmds[it.index]); break;
       case 3: flight.on(rec.truths[it.index]); break;
+      case 5: flight.on(rec.estimates[it.index]); break;
       default: flight.on(rec.ests[it.index]); break;
     }
   }

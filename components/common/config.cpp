@@ -331,7 +331,7 @@ void add_placement_keys(Registry& r) {
   using P = Profile;
   // placement.<component>: where that component's process runs (README "Scheduling");
   // placement.standby: where instances started with --standby run (empty: their component's).
-  for (const char* c : {"plant", "sensors", "observer", "attitude", "position", "trajectory", "recorder", "standby"}) {
+  for (const char* c : {"plant", "sensors", "estimator", "observer", "attitude", "position", "trajectory", "recorder", "standby"}) {
     const std::string comp = c;
     r["placement." + comp] = KeyBinding{"-", "none | last | CPU list (0,2-3); empty: runtime.cpus",
                                         [comp](P& p, const YAML::Node& n, const std::string& k) {
@@ -352,7 +352,7 @@ void add_placement_keys(Registry& r) {
 // Supervisor (README "Supervisor").
 void add_supervisor_keys(Registry& r) {
   using P = Profile;
-  for (const char* c : {"plant", "sensors", "observer", "attitude", "position", "trajectory", "recorder", "probe"}) {
+  for (const char* c : {"plant", "sensors", "estimator", "observer", "attitude", "position", "trajectory", "recorder", "probe"}) {
     const std::string comp = c;
     add_string(r, "supervisor.policy." + comp, [comp](P& p) -> std::string& { return p.supervisor.policy[comp]; },
                {"always", "on-failure", "never"});
@@ -397,7 +397,7 @@ void add_estimator_keys(Registry& r) {
 // Hosts of the netns deployment (README "Hosts and links").
 void add_deployment_keys(Registry& r) {
   using P = Profile;
-  for (const char* c : {"plant", "sensors", "observer", "attitude", "position", "trajectory", "recorder", "probe"}) {
+  for (const char* c : {"plant", "sensors", "estimator", "observer", "attitude", "position", "trajectory", "recorder", "probe"}) {
     const std::string comp = c;
     add_string(r, "hosts." + comp, [comp](P& p) -> std::string& { return p.deployment.host[comp]; }, {"vehicle", "ground"});
   }
@@ -421,8 +421,13 @@ const Registry& registry() {
   return reg;
 }
 
-void apply_node(Profile& p, const YAML::Node& node, const std::string& prefix) {
+// A section that a scalar names as a whole: `estimator: ekf` (ARCHITECTURE.md
+// section 13) is `estimator.kind: ekf`.
+std::string scalar_alias(const std::string& key) { return key == "estimator" ? "estimator.kind" : key; }
+
+void apply_node(Profile& p, const YAML::Node& node, const std::string& prefix_in) {
   const Registry& reg = registry();
+  const std::string prefix = node.IsScalar() ? scalar_alias(prefix_in) : prefix_in;
   if (!prefix.empty()) {
     auto it = reg.find(prefix);
     if (it != reg.end()) {
@@ -442,8 +447,9 @@ void apply_node(Profile& p, const YAML::Node& node, const std::string& prefix) {
 
 }  // namespace
 
-void set_key(Profile& profile, const std::string& key, const std::string& value_text) {
+void set_key(Profile& profile, const std::string& key_in, const std::string& value_text) {
   const Registry& reg = registry();
+  const std::string key = scalar_alias(key_in);
   auto it = reg.find(key);
   if (it == reg.end()) fail(key, "unknown key (see --help-keys)");
   YAML::Node node;

@@ -273,7 +273,7 @@ struct SupervisorParams {
   // profile: a restart would fail the same way). The plant stays down (a new
   // plant would be a new vehicle on the ground) and so does the recorder (a new
   // one would start a new file over the old).
-  std::map<std::string, std::string> policy{{"plant", "never"},       {"sensors", "on-failure"},
+  std::map<std::string, std::string> policy{{"plant", "never"},       {"sensors", "on-failure"}, {"estimator", "on-failure"},
                                             {"observer", "on-failure"}, {"attitude", "on-failure"},
                                             {"position", "on-failure"}, {"trajectory", "on-failure"},
                                             {"recorder", "never"},        {"probe", "on-failure"}};
@@ -292,7 +292,7 @@ struct SupervisorParams {
 // The netns deployment (deploy/up.sh --netns, README "Hosts and links"):
 // the host each component's process runs on.
 struct DeploymentParams {
-  std::map<std::string, std::string> host{{"plant", "vehicle"},     {"sensors", "vehicle"},  {"observer", "vehicle"},
+  std::map<std::string, std::string> host{{"plant", "vehicle"},     {"sensors", "vehicle"},  {"estimator", "vehicle"}, {"observer", "vehicle"},
                                           {"attitude", "vehicle"},  {"probe", "vehicle"},    {"position", "ground"},
                                           {"trajectory", "ground"}, {"recorder", "ground"}};
 };

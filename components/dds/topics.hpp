@@ -22,6 +22,10 @@ namespace topics {
 inline constexpr TopicSpec kTrueState{"quad/plant/true_state", "stream_writer", "stream_reader"};
 inline constexpr TopicSpec kImu{"quad/sensors/imu", "stream_writer", "stream_reader"};
 inline constexpr TopicSpec kMeasuredState{"quad/sensors/measured_state", "stream_writer", "stream_reader"};
+// estimator.kind ekf: quad-sensors publishes the motion capture (100 Hz: the
+// reference's 20 ms deadline), quad-estimator publishes measured_state and its status.
+inline constexpr TopicSpec kMocap{"quad/sensors/mocap", "reference_writer", "reference_reader"};
+inline constexpr TopicSpec kEstimatorStatus{"quad/estimator/status", "diag_writer", "diag_reader"};
 inline constexpr TopicSpec kDisturbanceEstimate{"quad/observer/disturbance_estimate", "stream_writer", "stream_reader"};
 inline constexpr TopicSpec kReference{"quad/trajectory/reference", "reference_writer", "reference_reader"};
 inline constexpr TopicSpec kAttitudeSetpoint{"quad/position/attitude_setpoint", "setpoint_writer", "setpoint_reader", true,
@@ -47,6 +51,8 @@ template <typename T> struct TypeSupportOf;
 QUAD_TYPE_SUPPORT(TrueState)
 QUAD_TYPE_SUPPORT(Imu)
 QUAD_TYPE_SUPPORT(MeasuredState)
+QUAD_TYPE_SUPPORT(MocapPose)
+QUAD_TYPE_SUPPORT(EstimatorStatus)
 QUAD_TYPE_SUPPORT(DisturbanceEstimate)
 QUAD_TYPE_SUPPORT(Reference)
 QUAD_TYPE_SUPPORT(AttitudeSetpoint)

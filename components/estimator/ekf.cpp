@@ -98,10 +98,13 @@ void Ekf::reset(const RigidState& guess, double t_s) {
 }
 
 bool Ekf::imu(const ImuSample& s) {
-  if (!finite(s) || (imu_tail_ != imu_head_ && s.t_s <= imu_ring_[(imu_tail_ - 1) % imu_ring_.size()].t_s)) {
-    ++counters_.imu_rejected;  // non-finite, or not newer than the last one
+  const bool have_last = imu_tail_ != imu_head_ || filter_started_;
+  const double last_t = imu_tail_ != imu_head_ ? imu_ring_[(imu_tail_ - 1) % imu_ring_.size()].t_s : filter_t_;
+  if (!finite(s) || (have_last && s.t_s < last_t)) {
+    ++counters_.imu_rejected;  // non-finite, or older than the last one
     return false;
   }
+  if (have_last && s.t_s == last_t) return true;  // the plant's clock stands (before the flight): nothing to step
   if (imu_tail_ - imu_head_ == imu_ring_.size()) ++imu_head_;  // beyond the validated horizon: drop the oldest
   imu_ring_[imu_tail_++ % imu_ring_.size()] = s;
   const double horizon_s = 1e-3 * p_.horizon_ms;

@@ -68,7 +68,9 @@ class Ekf {
   // Start (again) from a guess at time t_s, with the profile's initial uncertainty.
   void reset(const RigidState& guess, double t_s);
   // The newest IMU sample (in time order). Steps the filter up to the horizon
-  // and predicts the present. False: non-finite, rejected (nothing changes).
+  // and predicts the present. False: non-finite or older than the last one,
+  // rejected (nothing changes); one of the same time changes nothing either
+  // (the plant's clock stands still before the flight) but is no fault.
   bool imu(const ImuSample& s);
   // A motion-capture measurement as it arrives; fused once the horizon reaches it.
   MocapResult mocap(const MocapMeasurement& m);

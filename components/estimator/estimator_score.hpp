@@ -37,7 +37,8 @@ class EstimatorScore {
     bias_ += e.segment<3>(9).squaredNorm();
     ++m_;
   }
-  EstimatorSummary summary(const Ekf& ekf) const {
+  // counters: the filter's (quadsim: its own; the recorder: the last status sample's).
+  EstimatorSummary summary(const EkfCounters& counters) const {
     EstimatorSummary s;
     s.kind = "ekf";
     const auto rms = [](double sum, long n) { return n > 0 ? std::sqrt(sum / n) : 0.0; };
@@ -48,7 +49,7 @@ class EstimatorScore {
     s.nees_mean = m_ > 0 ? nees_ / m_ : 0.0;
     s.samples = n_;
     s.nees_samples = m_;
-    s.counters = ekf.counters();
+    s.counters = counters;
     return s;
   }
 

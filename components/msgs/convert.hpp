@@ -6,8 +6,10 @@
 #pragma once
 #include "../attitude/attitude_laws.hpp"
 #include "../common/dynamics.hpp"
+#include "../estimator/ekf.hpp"
 #include "../plant/plant.hpp"
 #include "../position/position_laws.hpp"
+#include "../sensors/mocap.hpp"
 #include "../sensors/sensors.hpp"
 #include "quad.h"
 
@@ -54,6 +56,43 @@ inline void to_msg(const sensors::Measurement& s, ::quad::MeasuredState* m) {
 inline void to_msg(const sensors::Measurement& s, ::quad::Imu* m) {
   copy_into(m->gyro(), s.gyro);
   copy_into(m->accel(), s.accel);
+}
+
+inline void to_msg(const RigidState& s, ::quad::MeasuredState* m) {
+  copy_into(m->position(), s.position);
+  copy_into(m->velocity(), s.velocity);
+  copy_into(m->attitude(), s.attitude);
+  copy_into(m->euler_rates(), s.euler_rates);
+}
+inline estimator::ImuSample imu_sample_of(const ::quad::Imu& m) {
+  return {m.hdr().sim_time(), vector_of<3>(m.gyro()), vector_of<3>(m.accel())};
+}
+
+// ---- mocap: motion capture, and the estimator's status --------------------------------
+inline void to_msg(const sensors::MocapSample& s, ::quad::MocapPose* m) {
+  m->measured_time(s.t_s);
+  copy_into(m->position(), s.position);
+  m->yaw(s.yaw_rad);
+}
+inline estimator::MocapMeasurement mocap_of(const ::quad::MocapPose& m) {
+  return {m.measured_time(), vector_of<3>(m.position()), m.yaw()};
+}
+inline void to_msg(const estimator::Ekf& f, ::quad::EstimatorStatus* m) {
+  const estimator::NavState& x = f.horizon_state();
+  m->horizon_time(f.horizon_time());
+  copy_into(m->position(), x.position);
+  copy_into(m->velocity(), x.velocity);
+  copy_into(m->attitude(), estimator::euler_from_quaternion(x.attitude));
+  copy_into(m->gyro_bias(), x.gyro_bias);
+  copy_into(m->accel_bias(), x.accel_bias);
+  copy_into(m->covariance_diag(), f.covariance().diagonal());
+  copy_into(m->innovation(), f.innovation());
+  m->nis(f.nis());
+  const estimator::EkfCounters& c = f.counters();
+  m->mocap_fused(c.mocap_fused);
+  m->mocap_gated(c.mocap_gated);
+  m->mocap_too_old(c.mocap_too_old);
+  m->rejected(c.imu_rejected + c.mocap_nonfinite);
 }
 
 // ---- disturbance_estimate -----------------------------------------------------------

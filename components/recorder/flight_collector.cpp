@@ -11,6 +11,8 @@ void FlightCollector::configure(const Profile& p) {
   VerdictThresholds th;
   th.torque_authority_nm = torque_authority(p.vehicle);
   metrics_.configure(p.scenario.window_s[0], std::min(p.scenario.window_s[1], p.scenario.duration_s), th);
+  estimated_ = p.estimator.kind == "ekf";
+  estimator_score_.configure(p.scenario.window_s[0], std::min(p.scenario.window_s[1], p.scenario.duration_s));
 }
 
 void FlightCollector::on(const ::quad::Reference& r) { metrics_.on_reference(msgs::reference_of(r)); }
@@ -46,6 +48,24 @@ void FlightCollector::on(const ::quad::TrueState& s) {
   sim_now_ = s.hdr().sim_time();
   failsafe_mode_ = s.failsafe();
   err_now_ = metrics_.on_true_state(sim_now_, state.position, state.attitude, msgs::vector_of<6>(s.disturbance_lumped()));
+  if (estimated_) recent_truth_[recent_truth_next_++ % recent_truth_.size()] = {sim_now_, state};
+}
+
+void FlightCollector::on(const ::quad::MeasuredState& m) {
+  if (!estimated_) return;
+  const double t = m.hdr().sim_time();
+  for (const auto& [truth_t, truth] : recent_truth_)
+    if (std::abs(truth_t - t) < 2.5e-4) {  // the true_state of the same plant tick
+      estimator_score_.add_output(t, msgs::rigid_state_of(m), truth);
+      return;
+    }
+}
+
+void FlightCollector::on(const ::quad::EstimatorStatus& s) {
+  estimator_counters_.mocap_fused = s.mocap_fused();
+  estimator_counters_.mocap_gated = s.mocap_gated();
+  estimator_counters_.mocap_too_old = s.mocap_too_old();
+  estimator_counters_.mocap_nonfinite = s.rejected();  // the status carries IMU and pose rejections as one count
 }
 
 void FlightCollector::on(const ::quad::DisturbanceEstimate& e) {
@@ -202,6 +222,7 @@ std::string FlightCollector::summary_json(const std::string& mode, const std::ma
   j.end_object();
   write_rejected(j, healths_);
   write_inputs(j, healths_);
+  if (estimated_) summary::write_estimator(j, estimator_score_.summary(estimator_counters_));
   j.begin_array("events");
   for (const auto& e : events_) j.value(nullptr, e);
   j.end_array();

@@ -2,6 +2,7 @@
 // decoded from recording.mcap in quad-report) into the run's summary.json
 // (ARCHITECTURE.md section 7). One place for both paths.
 #pragma once
+#include <array>
 #include <map>
 #include <set>
 #include <string>
@@ -10,6 +11,7 @@
 #include "../summary/summary_io.hpp"
 #include "../common/flight_metrics.hpp"
 #include "../common/owner_arbiter.hpp"
+#include "../estimator/estimator_score.hpp"
 #include "quad.h"
 
 namespace quad::recorder {
@@ -26,6 +28,11 @@ class FlightCollector {
   void on(const ::quad::TrueState& s);
   void on(const ::quad::DisturbanceEstimate& e);
   void on(const ::quad::Health& h);
+  // estimator.kind ekf: the estimate (measured_state) against the truth of its
+  // tick, and the estimator's counters (summary.json `estimator`).
+  void on(const ::quad::MeasuredState& m);
+  void on(const ::quad::EstimatorStatus& s);
+  bool estimated() const { return estimated_; }
   // A recording (or a raw subscription) holds every writer of the exclusive
   // topics (standby pairs, injectors): true for the owner's samples, the ones
   // the flight used. The readers' arbiter (README "Ownership") replayed on the
@@ -52,6 +59,11 @@ class FlightCollector {
   double sim_now_ = 0.0, err_now_ = 0.0;
   int failsafe_mode_ = 0;
   OwnerArbiter setpoint_owner_{kAttitudeSetpointHandoverNs}, command_owner_{kActuatorCmdHandoverNs};
+  bool estimated_ = false;
+  std::array<std::pair<double, RigidState>, 64> recent_truth_{};  // by sim time; the estimate comes after its truth
+  size_t recent_truth_next_ = 0;
+  estimator::EstimatorScore estimator_score_;
+  estimator::EkfCounters estimator_counters_;
 };
 
 }  // namespace quad::recorder

@@ -38,8 +38,9 @@ template <typename PubSub> RecordedTopic recorded(const TopicSpec& spec) {
   return {&spec, t.getName(), t.m_typeSize};
 }
 
-std::vector<RecordedTopic> all_topics() {
-  return {recorded<ReferencePubSubType>(topics::kReference),
+// with_estimator: estimator.kind ekf adds the motion capture and the estimator's status.
+std::vector<RecordedTopic> all_topics(bool with_estimator) {
+  std::vector<RecordedTopic> all{recorded<ReferencePubSubType>(topics::kReference),
           recorded<AttitudeSetpointPubSubType>(topics::kAttitudeSetpoint),
           recorded<ActuatorCmdPubSubType>(topics::kActuatorCmd),
           recorded<TrueStatePubSubType>(topics::kTrueState),
@@ -51,6 +52,11 @@ std::vector<RecordedTopic> all_topics() {
           recorded<ActuatorCmdPubSubType>(topics::kActuatorCmdDiag),
           recorded<ControlSelectPubSubType>(topics::kControlSelect),
           recorded<ControlStatusPubSubType>(topics::kControlStatus)};
+  if (with_estimator) {
+    all.push_back(recorded<MocapPosePubSubType>(topics::kMocap));
+    all.push_back(recorded<EstimatorStatusPubSubType>(topics::kEstimatorStatus));
+  }
+  return all;
 }
 
 // Per topic: samples received and lost (seq gaps, per writer), and those a
@@ -74,8 +80,8 @@ struct TopicCount {
 };
 
 // --topics A,B: the chosen subset of all_topics(); exits 2 on an unknown name.
-std::vector<RecordedTopic> choose_topics(const std::string& topic_list) {
-  std::vector<RecordedTopic> all = all_topics();
+std::vector<RecordedTopic> choose_topics(const std::string& topic_list, bool with_estimator) {
+  std::vector<RecordedTopic> all = all_topics(with_estimator);
   if (topic_list.empty()) return all;
   std::vector<RecordedTopic> chosen;
   std::stringstream ss(topic_list);
@@ -101,6 +107,8 @@ bool feed_live(recorder::FlightCollector& flight, const TopicSpec* spec, const u
   else if (spec == &topics::kTrueState) { TrueState x; if ((ok = decode_cdr(bytes, size, &x))) flight.on(x); }
   else if (spec == &topics::kDisturbanceEstimate) { DisturbanceEstimate x; if ((ok = decode_cdr(bytes, size, &x))) flight.on(x); }
   else if (spec == &topics::kHealth) { Health x; if ((ok = decode_cdr(bytes, size, &x))) flight.on(x); }
+  else if (spec == &topics::kMeasuredState && flight.estimated()) { MeasuredState x; if ((ok = decode_cdr(bytes, size, &x))) flight.on(x); }
+  else if (spec == &topics::kEstimatorStatus) { EstimatorStatus x; if ((ok = decode_cdr(bytes, size, &x))) flight.on(x); }
   return ok;
 }
 
@@ -165,9 +173,10 @@ int main(int argc, char** argv) {
       "  --no-mcap        metrics and summary only\n"
       "Records every topic's CDR payload as received into MCAP (omgidl schemas, zstd chunks,\n"
       "index, summary), prints a live status line, writes DIR/summary.json at exit.");
-  const std::vector<RecordedTopic> wanted = choose_topics(topic_list);
+  choose_topics(topic_list, true);  // an unknown name exits 2 before anything starts
   return run_guarded([&]() -> int {
     Node node("recorder", opts);
+    const std::vector<RecordedTopic> wanted = choose_topics(topic_list, node.profile().estimator.kind == "ekf");
     const Profile& p = node.profile();
     // One raw subscription per topic (on a participant of its own: the raw
     // types carry the IDL type names, which this process's typed participant
@@ -180,7 +189,7 @@ int main(int argc, char** argv) {
     raw_config.participant_name = "recorder_raw";
     raw_config.security = node.security_config();  // the recorder's identity for both participants
     auto raw_rt = std::make_unique<Runtime>(raw_config);
-    const std::vector<RecordedTopic> topics_all = all_topics();
+    const std::vector<RecordedTopic> topics_all = all_topics(p.estimator.kind == "ekf");
     std::vector<std::unique_ptr<RawReader>> raw_readers;
     std::vector<TopicCount> counts(topics_all.size());
     std::vector<bool> recorded_here(topics_all.size(), false);

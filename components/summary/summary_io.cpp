@@ -64,8 +64,12 @@ void write_estimator(JsonWriter& j, const estimator::EstimatorSummary& e) {
   const auto& c = e.counters;
   j.begin_object("estimator").value("kind", e.kind);
   j.begin_object("rmse").value("position_m", e.rmse_position_m).value("velocity_mps", e.rmse_velocity_mps)
-      .value("attitude_rad", e.rmse_attitude_rad).value("gyro_bias_radps", e.rmse_gyro_bias_radps).end_object();
-  j.value("nees_mean", e.nees_mean).value("nees_dof", 15).value("samples", e.samples).value("nees_samples", e.nees_samples);
+      .value("attitude_rad", e.rmse_attitude_rad);
+  if (e.nees_samples > 0) j.value("gyro_bias_radps", e.rmse_gyro_bias_radps);  // the IMU's true bias: quadsim only
+  j.end_object();
+  // NEES needs the truth at the filter's horizon and the full covariance: quadsim has both.
+  if (e.nees_samples > 0) j.value("nees_mean", e.nees_mean).value("nees_dof", 15).value("nees_samples", e.nees_samples);
+  j.value("samples", e.samples);
   j.begin_object("mocap").value("fused", c.mocap_fused).value("gated", c.mocap_gated).value("forced", c.mocap_forced)
       .value("too_old", c.mocap_too_old).value("rejected", c.mocap_nonfinite).end_object();
   j.value("imu_rejected", c.imu_rejected).value("resets", c.resets);

@@ -312,7 +312,8 @@ TEST_CASE("security access table: every topic has a publisher and every named to
                                           &topics::kReference,        &topics::kAttitudeSetpoint,
                                           &topics::kActuatorCmd,      &topics::kActuatorCmdDiag,
                                           &topics::kAttitudeSetpointDiag, &topics::kControlSelect,
-                                          &topics::kControlStatus,    &topics::kHealth};
+                                          &topics::kControlStatus,    &topics::kHealth,
+                                          &topics::kMocap,            &topics::kEstimatorStatus};
   std::ifstream in(std::string(QUAD_SOURCE_DIR) + "/deploy/security/access.table");
   REQUIRE(in.good());
   SecurityGrant everyone;  // the union of every row

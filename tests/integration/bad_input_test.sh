@@ -10,7 +10,7 @@ expect() {  # expected-text command...
   grep -qi -- "$want" <<<"$out" || fail "'$*' said: $out (want '$want')"
   echo "ok   $(basename "$1") ${*:2} -> $want"
 }
-for exe in quad-plant quad-sensors quad-observer quad-trajectory quad-position quad-attitude quad-recorder; do
+for exe in quad-plant quad-sensors quad-estimator quad-observer quad-trajectory quad-position quad-attitude quad-recorder; do
   expect "cannot open" "$bin/$exe" --profile /nonexistent/profile.yaml
   expect "malformed" "$bin/$exe" --profile "$badyaml"
   expect "unknown value 'circle'" "$bin/$exe" --set scenario.name=circle
@@ -25,7 +25,7 @@ expect "unknown law 'lqr'" "$bin/quadsim" --controllers stntsmc,lqr
 expect "range" "$bin/quadsim" --set gains.attitude.gamma=3
 expect "unknown command" "$bin/quadctl" frobnicate
 expect "unknown value 'circle'" "$root/deploy/up.sh" --out "$run/x" --scenario circle
-expect "no estimator node yet" "$root/deploy/up.sh" --out "$run/y" --set estimator.kind=ekf
+expect "estimator.kind is 'none'" "$bin/quad-estimator" --domain "$domain"
 expect "estimator.horizon_ms" "$bin/quadsim" --estimator ekf --set estimator.mocap_latency_ms=40
 expect "estimator.mocap_dropouts" "$bin/quadsim" --set estimator.mocap_dropouts=soon
 expect "unknown option" "$root/deploy/demo.sh" --bogus

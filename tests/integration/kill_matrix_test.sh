@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Every single fault, one flight each (real processes): kill -9 of each
 # component at a random moment of a steady hover and of a figure8 (attitude
-# also with a standby pair), and bad actuator commands (NaN, out of range)
+# also with a standby pair; the estimator in a hover flown on it), and bad actuator commands (NaN, out of range)
 # from a second, stronger writer. Asserts per fault, from the recording's true_state:
 #   - no other process died (nor exited with the library-fault code);
 #   - no non-finite state; tilt < 45 deg throughout;
@@ -20,7 +20,7 @@
 # inject_nan the reference is ~2 m away when the writer leaves: the position
 # controller's reference governor closes the gap (README "Failsafe").
 source "$(dirname "$0")/lib.sh"
-cases="${KILL_MATRIX:-sensors observer trajectory position attitude attitude_standby plant recorder inject_nan inject_range}"
+cases="${KILL_MATRIX:-sensors estimator observer trajectory position attitude attitude_standby plant recorder inject_nan inject_range}"
 scenarios="${KILL_MATRIX_SCENARIOS:-hover figure8}"
 figure8_cases="${KILL_MATRIX_FIGURE8:-sensors trajectory position attitude attitude_standby inject_nan}"
 summary="$run/matrix.txt"
@@ -41,8 +41,10 @@ for scen in $scenarios; do
   key="$c"; [ "$scen" = figure8 ] && key="figure8_$c"
   out="$run/$key"
   dom=$(( domain + 100 ))
-  standby=()
-  [ "$c" = attitude_standby ] && standby=(--standby)
+  extra=()
+  [ "$c" = attitude_standby ] && extra=(--standby)
+  # The estimator case flies on it (estimator.kind ekf, README "Estimation").
+  [ "$c" = estimator ] && extra=(--set estimator.kind=ekf)
   if [ "$scen" = hover ]; then
     flight_s=21 profile="$root/deploy/profiles/hover.yaml"
     at_ms=$(( 8000 + RANDOM % 2000 ))  # a random moment of the steady hover (the flight starts ~0.5 s after up)
@@ -51,7 +53,7 @@ for scen in $scenarios; do
     at_ms=$(( 12000 + RANDOM % 3000 ))  # a random moment of the figure8, after its t = 10 s velocity jump
   fi
   "$root/deploy/up.sh" --profile "$profile" --out "$out" --domain "$dom" --duration "$flight_s" \
-      --set failsafe.descent_rate_m_s=1.0 --restart never "${standby[@]}" >/dev/null
+      --set failsafe.descent_rate_m_s=1.0 --restart never "${extra[@]}" >/dev/null
   sleep "$(printf '%d.%03d' $((at_ms / 1000)) $((at_ms % 1000)))"
   victim=""
   case "$c" in
@@ -102,7 +104,8 @@ if bad: problems.append(f"non-finite state at t={t[bad[0]]:.3f}")
 # taken for the fault (twice: "neither flying on nor landed", 4 s before the end). A
 # machine stall on a bad day can put a failsafe hold of its own before the
 # kill (seen: 17 ms at t=9.36, the kill at 13.3): it is not the fault.
-victim_topic = {"sensors": ("disturbance_estimate", None), "observer": ("disturbance_estimate", None),
+victim_topic = {"sensors": ("disturbance_estimate", None), "estimator": ("disturbance_estimate", None),
+                "observer": ("disturbance_estimate", None),
                 "trajectory": ("reference", None), "position": ("attitude_setpoint", "position"),
                 "attitude": ("actuator_cmd", "attitude"), "attitude_standby": ("actuator_cmd", "attitude")}.get(case)
 t_kill = None

@@ -27,7 +27,7 @@ check() {  # check NAME ARGS... : the conventions for one command line
   grep -q 'usage:' "$tmp/err" || bad "$name $*: no usage with the error"
 }
 
-for t in quadsim quad-report quad-supervise bench_pingpong quad-plant quad-sensors quad-observer quad-attitude \
+for t in quadsim quad-report quad-supervise bench_pingpong quad-plant quad-sensors quad-estimator quad-observer quad-attitude \
          quad-position quad-trajectory quad-recorder quad-probe quad-link; do
   check "$t"
 done

@@ -163,6 +163,7 @@ TEST_CASE("estimator: non-finite measurements are rejected and counted, the esti
   CHECK(f.ekf.mocap({0.99, Vector3::Zero(), INFINITY}) == estimator::MocapResult::kNonFinite);
   CHECK_FALSE(f.ekf.imu({1.0, Vector3(0, NAN, 0), Vector3::Zero()}));
   CHECK_FALSE(f.ekf.imu({0.5, Vector3::Zero(), Vector3::Zero()}));  // older than the last sample
+  CHECK(f.ekf.imu({999 * 1e-3, Vector3::Zero(), Vector3::Zero()}));   // the same time (a clock standing still): no fault
   CHECK(f.ekf.counters().mocap_nonfinite == 2);
   CHECK(f.ekf.counters().imu_rejected == 2);
   CHECK((f.ekf.output().position - before.position).norm() == 0.0);

@@ -280,7 +280,7 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
   out.link_sent = link.sent();
   out.link_lost = link.lost();
   out.ground_clock_s = link.ground_time(out.sim_time_s);
-  if (use_ekf) out.estimator = ekf_score.summary(ekf);
+  if (use_ekf) out.estimator = ekf_score.summary(ekf.counters());
   return out;
 }
 
