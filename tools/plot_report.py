@@ -114,15 +114,17 @@ def main(run, data):
     ekf, ekf_status = load(os.path.join(data, "estimate.csv")), load(os.path.join(data, "estimator_status.csv"))
     if ts is not None and ekf is not None and ekf_status is not None:
         # The EKF at its horizon (where its covariance holds) against the truth then, with +-3 sigma.
-        th = ekf_status["horizon_time"]
+        # From 1 s on: the initial uncertainty (0.5 m) would set the scale.
+        keep = ekf_status["horizon_time"] > ekf_status["horizon_time"][0] + 1.0
+        th = ekf_status["horizon_time"][keep]
         fig, axs = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
         for ax, k in zip(axs, ("x", "y", "z")):
-            err = 1e3 * (ekf_status[k] - interp(ts["sim_time"], ts[k], th))
-            band = 3e3 * ekf_status[f"s{k}"]
+            err = 1e3 * (ekf_status[k][keep] - interp(ts["sim_time"], ts[k], th))
+            band = 3e3 * ekf_status[f"s{k}"][keep]
             ax.fill_between(th, -band, band, color="tab:blue", alpha=0.2, lw=0, label="+-3 sigma")
             ax.plot(th, err, "tab:blue", lw=0.8, label=f"{k} estimate - truth")
             ax.set_ylabel(f"{k} [mm]"); ax.grid(alpha=0.3); ax.legend(loc="upper left", fontsize=8); mark(ax, marks)
-        axs[-1].set_xlabel("sim time of the filter's horizon [s]")
+        axs[-1].set_xlabel("sim time of the filter's horizon [s] (from 1 s after its start)")
         axs[0].set_title("Estimator: position error at the horizon and its 3-sigma band")
         save(fig, "estimator.png", "The EKF's position error against the truth, with its 3-sigma band")
     if cmd is not None:
