@@ -392,6 +392,8 @@ void add_estimator_keys(Registry& r) {
   d("init_accel_bias_std_m_s2", &E::init_accel_bias_std_m_s2, 1e-9, 10, "m/s^2");
   d("gate_nis", &E::gate_nis, 1, 1e9, "-");
   add_int(r, "estimator.gate_limit", [](P& p) -> int& { return p.estimator.gate_limit; }, 0, 1000000, "samples");
+  d("ready_tilt_std_rad", &E::ready_tilt_std_rad, 1e-6, 1.5, "rad");
+  d("ready_velocity_std_m_s", &E::ready_velocity_std_m_s, 1e-6, 100, "m/s");
 }
 
 // Hosts of the netns deployment (README "Hosts and links").

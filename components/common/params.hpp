@@ -160,11 +160,15 @@ struct EstimatorParams {
   double init_tilt_std_rad = 0.1;
   double init_yaw_std_rad = 0.3;
   double init_gyro_bias_std_rad_s = 0.01;
-  double init_accel_bias_std_m_s2 = 0.2;
+  double init_accel_bias_std_m_s2 = 0.03;  // a calibrated accelerometer; in a hover tilt and bias are one (tilt ~ bias / g)
   // Innovation gate: a motion-capture sample whose NIS (4 dof) exceeds it is
   // not fused (counted); after gate_limit gated samples in a row the next one is.
   double gate_nis = 30.0;
   int gate_limit = 20;
+  // quad-estimator restarted in flight publishes once its 1-sigma tilt and
+  // velocity are below these (README "Estimation").
+  double ready_tilt_std_rad = 0.02;
+  double ready_velocity_std_m_s = 0.05;
 };
 
 struct ScenarioParams {

@@ -6,6 +6,7 @@
 // profile says estimator.kind: ekf.
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 
@@ -41,9 +42,12 @@ int main(int argc, char** argv) {
     estimator::Ekf ekf;
     ekf.configure(p.estimator, p.vehicle.g);
     // Started before the flight (sim time 0), the vehicle rests at the origin:
-    // the filter starts there. Restarted in flight, it starts on the first pose
-    // (and publishes nothing before it: a guess at the origin would be a 5 m step).
-    bool initialised = false;
+    // the filter starts there and publishes at once. Restarted in flight, it
+    // starts on the first pose and publishes nothing until its tilt and
+    // velocity have converged (a level guess of a tilted vehicle, flown, tilts
+    // it: seen 30-48 deg); meanwhile the plant's failsafe flies the vehicle.
+    bool initialised = false, ready = false;
+    double started_s = 0.0;
     PeriodicLoop loop(p.rates.sensors_hz);
     node.set_loop(&loop);
     MeasuredState meas;
@@ -62,7 +66,7 @@ int main(int argc, char** argv) {
       const double sim = imu.hdr().sim_time();
       if (!initialised && sim <= 0.0) {
         ekf.reset(RigidState{}, 0.0);
-        initialised = true;
+        initialised = ready = true;
       }
       mocap_reader->drain([&](const MocapPose& pose, int64_t) {
         const estimator::MocapMeasurement m = msgs::mocap_of(pose);
@@ -72,6 +76,7 @@ int main(int argc, char** argv) {
           guess.attitude = {0.0, 0.0, m.yaw_rad};
           ekf.reset(guess, m.t_s);
           initialised = true;
+          started_s = sim;
           spdlog::info("started in flight: the filter starts on the pose of t = {:.3f} s", m.t_s);
           node.events().push(sim, "estimator started on a motion-capture pose");
         }
@@ -89,6 +94,16 @@ int main(int argc, char** argv) {
           node.events().push(sim, "estimator rejected a non-finite or out-of-order sample");
       }
       if (!stepped) return;
+      if (!ready) {
+        const auto& P = ekf.covariance();
+        ready = std::sqrt(std::max(P(6, 6), P(7, 7))) < p.estimator.ready_tilt_std_rad &&
+                std::sqrt(std::max({P(3, 3), P(4, 4), P(5, 5)})) < p.estimator.ready_velocity_std_m_s;
+        if (!ready) return;
+        char text[96];
+        std::snprintf(text, sizeof text, "estimator converged %.0f ms after its start: publishing", (sim - started_s) * 1e3);
+        node.events().push(sim, text);
+        spdlog::info("{}", text);
+      }
       if (!announced && ekf.running()) { spdlog::info("imu arriving: estimator running"); announced = true; }
       msgs::to_msg(ekf.output(), &meas);
       meas.source_stamp_ns(imu.source_stamp_ns());

@@ -8,8 +8,9 @@
 #     ekf, the estimate within 5 mm of the truth (RMSE), poses fused;
 #   - the recording holds the motion capture and the estimator's status;
 #   - kill -9 of the estimator at ~12 s: its supervisor restarts it, it starts
-#     on the first pose, no other process dies or restarts, and the vehicle
-#     flies on: level (tilt < 30 deg) and within 0.5 m of the hover point.
+#     on the first pose and publishes once converged (the plant's failsafe
+#     flies meanwhile), no other process dies or restarts, and the vehicle
+#     flies on: tilt < 45 deg (the kill matrix's bound) and within 0.5 m of the hover point.
 source "$(dirname "$0")/lib.sh"
 expect_restarts=1
 "$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$run" --domain "$domain" --duration 22 \
@@ -49,13 +50,16 @@ restarts = [x["component"] for x in ev if x["event"] == "restart"]
 assert restarts == ["estimator"], f"restarts: {restarts}"
 # The sensors published no measured_state (one writer: the estimator); its log says how it started again.
 assert "started in flight" in open(f"{run}/logs/estimator.log", errors="replace").read(), "the restarted estimator did not start on a pose"
+converged = [x for x in s.get("events", []) if "estimator converged" in x]
+print("restart:", converged)
+assert converged, "the restarted estimator never converged (published nothing)"
 rows = list(csv.DictReader(open(f"{run}/csv/true_state.csv")))
 t = [float(r["sim_time"]) for r in rows]
 tilt = [math.degrees(math.acos(max(-1.0, min(1.0, math.cos(float(r["phi"])) * math.cos(float(r["theta"])))))) for r in rows]
 after = [i for i, x in enumerate(t) if x > 10.5]
 dist = max(math.dist((float(rows[i]["x"]), float(rows[i]["y"]), float(rows[i]["z"])), (0, 0, 5)) for i in after)
 print(f"after the kill: tilt max {max(tilt[i] for i in after):.1f} deg, farthest {dist:.3f} m from the hover point")
-assert max(tilt[i] for i in after) < 30.0, "tilted over"
+assert max(tilt[i] for i in after) < 45.0, "tilted over"  # the kill matrix's bound (issue 12)
 assert dist < 0.5, f"left the hover point by {dist:.2f} m"
 m = s["tracking"]["rmse_m"]
 assert max(m.values()) < 0.05, f"hover RMSE {m}"
