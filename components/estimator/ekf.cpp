@@ -83,7 +83,6 @@ void Ekf::configure(const EstimatorParams& p, double gravity_m_s2) {
 }
 
 void Ekf::reset(const RigidState& guess, double t_s) {
-  guess_ = guess;
   x_ = NavState{};
   x_.position = guess.position;
   x_.velocity = guess.velocity;

@@ -107,7 +107,6 @@ class Ekf {
   size_t imu_head_ = 0, imu_tail_ = 0;
   std::array<MocapMeasurement, 128> mocap_ring_{};  // 100 ms at 1 kHz, the largest horizon
   size_t mocap_head_ = 0, mocap_tail_ = 0;
-  RigidState guess_;
   RigidState output_;
   Eigen::Vector4d innovation_ = Eigen::Vector4d::Zero();
   double nis_ = 0.0;
