@@ -154,6 +154,7 @@ AttitudeOutput AttitudeController::step(const AttitudeInput& in_raw, double dt_s
   // idle the motors once down. A fresh valid setpoint resumes normal flight.
   const bool rejected = !setpoint_valid(in.setpoint);
   if (!rejected && (!has_valid_setpoint_ || in.setpoint.sim_time >= valid_setpoint_.sim_time)) {
+    if (!has_valid_setpoint_ || in.setpoint.sim_time > valid_setpoint_.sim_time) setpoint_arrived_s_ = in.sim_time;
     valid_setpoint_ = in.setpoint;
     has_valid_setpoint_ = true;
   }
@@ -188,6 +189,16 @@ AttitudeOutput AttitudeController::step(const AttitudeInput& in_raw, double dt_s
   const double age = std::clamp(in.sim_time - in.setpoint.sim_time, 0.0, max_age_s);
   in.setpoint.attitude += in.setpoint.rate * age + 0.5 * in.setpoint.acceleration * age * age;
   in.setpoint.rate += in.setpoint.acceleration * age;
+  // No newer setpoint for 1.5 position periods (the position loop stalled or
+  // its samples are lost; a constant link delay is not this): the setpoint is
+  // held, and a held setpoint does not move. Chasing its last rate and
+  // acceleration for 20-40 ms pulled the attitude off by tens of mrad per
+  // stall, and stalls 60 ms apart made that a 0.2 rad oscillation.
+  const bool held = use_ == SetpointUse::kSetpoint && in.sim_time - setpoint_arrived_s_ > 1.5 * max_age_s;
+  if (held) {
+    in.setpoint.rate.setZero();
+    in.setpoint.acceleration.setZero();
+  }
 
   // The hand-over offset decays from the tick after the swap on.
   const double tau = profile().gains.practical.bumpless_tau_s;
@@ -214,6 +225,7 @@ AttitudeOutput AttitudeController::step(const AttitudeInput& in_raw, double dt_s
   started_ = true;
   out.mix = mixer_.mix(out.desired);
   out.setpoint_rejected = rejected;
+  out.setpoint_held = held;
   out.setpoint_use = use_;
   return out;
 }

@@ -95,6 +95,7 @@ struct AttitudeOutput {
   Wrench desired = Wrench::Zero();
   bool input_fault = false;   // a non-finite value was replaced by the last good command
   bool setpoint_rejected = false;  // this tick's setpoint was invalid (counted as missing)
+  bool setpoint_held = false;      // no newer setpoint for 1.5 position periods: flown at rest
   SetpointUse setpoint_use = SetpointUse::kSetpoint;
 };
 
@@ -128,6 +129,7 @@ class AttitudeController {
   // Setpoint guard: the newest valid setpoint and the level setpoint's yaw.
   AttitudeSetpointData valid_setpoint_;
   bool has_valid_setpoint_ = false;
+  double setpoint_arrived_s_ = 0.0;  // measurement time at which the newest valid setpoint came [s]
   SetpointUse use_ = SetpointUse::kSetpoint;
   double ground_since_s_ = 0.0;  // measured on the ground since [s]
   DescentGuidance guidance_;  // the level descent over the spot where the setpoint was lost

@@ -267,6 +267,7 @@ void add_failsafe_keys(Registry& r) {
   using P = Profile;
   // failsafe
   add_double(r, "failsafe.cmd_timeout_ms", [](P& p) -> double& { return p.failsafe.cmd_timeout_ms; }, 1, 1e5, "ms");
+  add_double(r, "failsafe.bridge_after_ms", [](P& p) -> double& { return p.failsafe.bridge_after_ms; }, 0, 1e5, "ms");
   add_double(r, "failsafe.hold_ms", [](P& p) -> double& { return p.failsafe.hold_ms; }, 0, 1e5, "ms");
   add_double(r, "failsafe.descent_rate_m_s", [](P& p) -> double& { return p.failsafe.descent_rate_m_s; }, 0.01, 10, "m/s");
   add_double(r, "failsafe.land_rate_m_s", [](P& p) -> double& { return p.failsafe.land_rate_m_s; }, 0.01, 10, "m/s");
@@ -516,6 +517,13 @@ void validate(const Profile& p) {
   const double max_thrust = 4 * p.vehicle.b_thrust * p.vehicle.rotor_max_rad_s * p.vehicle.rotor_max_rad_s;
   if (max_thrust <= hover_thrust)
     fail("vehicle.rotor_max_rad_s", "the rotors cannot lift the vehicle (max thrust <= m g)");
+  if (p.failsafe.bridge_after_ms > 0.0) {
+    // The bridge is for missing commands, not for the gap between two on time.
+    if (p.failsafe.bridge_after_ms < 1.5e3 / p.rates.attitude_hz)
+      fail("failsafe.bridge_after_ms", "must be at least 1.5 attitude periods (or 0: off)");
+    if (p.failsafe.bridge_after_ms >= p.failsafe.cmd_timeout_ms)
+      fail("failsafe.bridge_after_ms", "must be below failsafe.cmd_timeout_ms (or 0: off)");
+  }
   try {
     parse_time_windows(p.estimator.mocap_dropouts);
   } catch (const std::invalid_argument& e) {

@@ -207,6 +207,11 @@ struct LinkParams {
 
 struct FailsafeParams {
   double cmd_timeout_ms = 20.0;       // no valid actuator_cmd for this long: failsafe
+  // A shorter silence (a stalled attitude loop, a late command): after this
+  // long the plant keeps the last command's collective thrust but damps the
+  // body rates itself instead of holding its torque, which is one noisy sample
+  // of a high-gain law (README "Failsafe"). 0: hold the last command.
+  double bridge_after_ms = 3.0;
   double hold_ms = 200.0;             // level and hold position this long, then descend
   double descent_rate_m_s = 0.5;      // bounded descent rate above land_height_m
   double land_rate_m_s = 0.25;        // descent rate below land_height_m (touch-down speed)

@@ -1,7 +1,9 @@
 // The vehicle's command-loss failsafe (README.md "Failsafe"), what a flight
 // controller does on losing its commander: it flies the vehicle itself, on the
 // vehicle's own state, never on the last (noisy, possibly bad) command.
-//   normal     valid commands arrive;
+//   normal     valid commands arrive; a silence beyond bridge_after_ms (a
+//              stalled or late commander) is bridged: the last command's
+//              collective, the rates damped on the vehicle's own state;
 //   hold       no valid command for cmd_timeout_ms: level the airframe
 //              (attitude + rate damping to zero tilt), hold the altitude and
 //              the horizontal position where the fault happened, for hold_ms;
@@ -61,6 +63,10 @@ class Failsafe {
         mode_ = FailsafeMode::kHold;
       }
     }
+    const bool was_bridging = bridging_;
+    bridging_ = !fresh && armed_ && mode_ == FailsafeMode::kNormal && p_.bridge_after_ms > 0.0 &&
+                (now_s - last_cmd_s_) * 1e3 > p_.bridge_after_ms;
+    if (bridging_ && !was_bridging) ++bridges_;
     if (before == FailsafeMode::kNormal && mode_ != FailsafeMode::kNormal) {
       ++entries_;
       guidance_.start(s);
@@ -72,7 +78,7 @@ class Failsafe {
   // is the last valid actuator command's.
   Vector4 rotor_command(FailsafeMode mode, const Vector4& commanded, const RigidState& s, double dt_s) {
     switch (mode) {
-      case FailsafeMode::kNormal: return commanded;
+      case FailsafeMode::kNormal: return bridging_ ? bridge(commanded, s) : commanded;
       case FailsafeMode::kHold: return fly(s, true, dt_s);
       case FailsafeMode::kDescent: return fly(s, false, dt_s);
       case FailsafeMode::kMotorsOff: return Vector4::Zero();
@@ -83,6 +89,8 @@ class Failsafe {
 
   FailsafeMode mode() const { return mode_; }
   unsigned long entries() const { return entries_; }
+  bool bridging() const { return bridging_; }
+  unsigned long bridges() const { return bridges_; }  // silences bridged (each shorter than cmd_timeout_ms or not)
   const Vector3& hold_position() const { return guidance_.hold_position(); }
 
  private:
@@ -103,6 +111,20 @@ class Failsafe {
     u[3] = 0.5 * v_.jz * acc[2];  // yaw has the least authority: damp it gently
     return mixer_.mix(u).rotor_speed;
   }
+  // The bridge over a short silence: the commander's collective (its altitude
+  // intent), and rate damping where its torque was; the attitude barely moves
+  // in a few ms, so the commander finds the vehicle where it left it. A held
+  // torque was one sample of a sliding-mode law near its limits: held 20-40 ms
+  // again and again (a VM's stalls), it drove the vehicle into a 0.1-0.2 rad
+  // oscillation (README "Not done yet" had the reproduction).
+  Vector4 bridge(const Vector4& commanded, const RigidState& s) const {
+    Wrench u = wrench_from_rotor_speeds(v_, commanded);
+    const double kd = 2.0 * 0.8 * p_.attitude_wn_rad_s;  // the hold's rate damping [1/s]
+    u[1] = -v_.jx * kd * s.euler_rates[0];
+    u[2] = -v_.jy * kd * s.euler_rates[1];
+    u[3] = -0.5 * v_.jz * kd * s.euler_rates[2];
+    return mixer_.mix(u).rotor_speed;
+  }
   static double wrap_angle(double a) { return std::remainder(a, 2.0 * 3.14159265358979323846); }
 
   FailsafeParams p_;
@@ -112,6 +134,8 @@ class Failsafe {
   double last_cmd_s_ = 0.0;
   bool armed_ = false;  // only after the first command (before it the vehicle waits on the ground)
   unsigned long entries_ = 0;
+  bool bridging_ = false;
+  unsigned long bridges_ = 0;
   DescentGuidance guidance_;
 };
 

@@ -86,8 +86,9 @@ int main(int argc, char** argv) {
     uint64_t ticks = 0;
     node.set_status_line([&] {
       char b[160];
-      std::snprintf(b, sizeof b, "sim %.2f s, z %.3f m, failsafe %s (%lu entries), cmd deadline missed %llu", sim_time,
-                    vehicle.state().position.z(), plant::to_string(failsafe.mode()), failsafe.entries(),
+      std::snprintf(b, sizeof b, "sim %.2f s, z %.3f m, failsafe %s (%lu entries, %lu bridged), cmd deadline missed %llu",
+                    sim_time, vehicle.state().position.z(), plant::to_string(failsafe.mode()), failsafe.entries(),
+                    failsafe.bridges(),
                     static_cast<unsigned long long>(cmd_reader->requested_deadline_missed()));
       return std::string(b);
     });
@@ -126,8 +127,8 @@ int main(int argc, char** argv) {
     });
     node.set_sim_time(sim_time);
     node.finish();
-    spdlog::info("flight ended at sim time {:.3f} s, failsafe entries {}, rejected commands {}", sim_time,
-                 failsafe.entries(), plant.rejected());
+    spdlog::info("flight ended at sim time {:.3f} s, failsafe entries {}, silences bridged {}, rejected commands {}",
+                 sim_time, failsafe.entries(), failsafe.bridges(), plant.rejected());
     node.runtime().destroy(cmd_reader);
     node.runtime().destroy(state_writer);
     return 0;

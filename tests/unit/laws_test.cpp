@@ -143,6 +143,50 @@ TEST_CASE("controller swap: validated, applied at the next tick, bumpless") {
   CHECK((after.desired - before.desired).norm() < 1e-3 * before.desired.tail<3>().norm() + 1e-9);
 }
 
+TEST_CASE("attitude controller: a setpoint no newer one follows for 1.5 position periods is held still") {
+  Profile p = load_profile("", {});
+  const double att_dt = 1.0 / p.rates.attitude_hz, pos_dt = 1.0 / p.rates.position_hz;
+  // Two controllers fed the same ticks: one with a moving setpoint's rate and
+  // acceleration, one with the same setpoint at rest.
+  attitude::AttitudeController moving, still;
+  moving.configure(p);
+  still.configure(p);
+  attitude::AttitudeInput in;
+  in.measured.position = {0, 0, 5};
+  in.setpoint.thrust_u1 = p.vehicle.mass_kg * p.vehicle.g;
+  in.setpoint.attitude = {0.05, -0.02, 0.0};
+  attitude::AttitudeInput at_rest = in;
+  in.setpoint.rate = {0.5, 0.3, 0.0};           // rad/s
+  in.setpoint.acceleration = {2.0, -1.0, 0.0};  // rad/s^2
+  // The setpoint made at t = 1 s arrives then and is the last for 20 ms.
+  in.setpoint.sim_time = at_rest.setpoint.sim_time = 1.0;
+  double diff_fresh = 0.0, diff_held = 0.0;
+  for (int k = 0; k <= 20; ++k) {
+    in.sim_time = at_rest.sim_time = 1.0 + k * att_dt;
+    const attitude::AttitudeOutput a = moving.step(in, att_dt), b = still.step(at_rest, att_dt);
+    const double age = k * att_dt;
+    const Vector3 diff = a.desired.tail<3>() - b.desired.tail<3>();
+    INFO("tick " << k << " age " << age);
+    CHECK(a.setpoint_held == (age > 1.5 * pos_dt + 1e-9));
+    if (age <= pos_dt) diff_fresh = std::max(diff_fresh, diff.norm());  // extrapolated along its rate
+    // Held, both fly a setpoint at rest (the moving one where its
+    // extrapolation stopped, ~3 mrad on): what is left of the difference is
+    // that offset, not the feedforward (0.5 rad/s).
+    if (k > 8) diff_held = std::max(diff_held, diff.norm());
+  }
+  INFO("torque difference fresh " << diff_fresh << " N m, held " << diff_held);
+  CHECK(diff_fresh > 1e-2);  // the feedforward acts while the setpoint is current
+  CHECK(diff_held < 0.1 * diff_fresh);
+  // A constant delay is not a held setpoint: every position period a newer (late) one comes.
+  attitude::AttitudeController delayed;
+  delayed.configure(p);
+  for (int k = 0; k <= 40; ++k) {
+    in.sim_time = 2.0 + k * att_dt;
+    in.setpoint.sim_time = 2.0 + std::floor(k * att_dt / pos_dt + 1e-9) * pos_dt - 0.020;  // 20 ms late
+    CHECK_FALSE(delayed.step(in, att_dt).setpoint_held);
+  }
+}
+
 TEST_CASE("command filter: its acceleration output is the derivative of its rate output, 0 at the rate limit") {
   // 1 rad step at the position rate (200 Hz), the default limits: the rate
   // saturates at 10 rad/s for most of the way.

@@ -156,6 +156,35 @@ TEST_CASE("stall injection: the plant's failsafe sees the commands stop, input-t
   CHECK_THROWS_AS(fly("hover", "stntsmc", true, false, "practical", {}, bad), std::invalid_argument);
 }
 
+TEST_CASE("clustered stalls (a VM's bad phase) no longer drive a noisy hover into oscillation") {
+  // The reproduction of README "Machine stalls": a loop stopped again and
+  // again, each stall shorter than the failsafe's timeout. Before the bridge
+  // and the held setpoint: 0.19 rad (attitude), 0.19 (sensors), 0.23 (position).
+  struct Case { const char* component; double ms, period_s; int count; double bound_rad; };
+  const auto max_tilt = [](const Case& c, std::vector<std::string> extra) {
+    sim::FlightEvents ev;
+    for (int i = 0; i < c.count; ++i) ev.stalls.push_back({8.0 + c.period_s * i, c.component, c.ms});
+    double tilt = 0.0;
+    extra.insert(extra.end(), {"scenario.duration_s=12", "scenario.window_s=[5,12]"});
+    fly("hover", "stntsmc", true, true, "practical", extra, ev, [&](const sim::TickRecord& r) {
+      if (r.t > 7.9) tilt = std::max({tilt, std::abs(r.truth.state.attitude[0]), std::abs(r.truth.state.attitude[1])});
+    });
+    return tilt;
+  };
+  for (const Case& c : {Case{"attitude", 20, 0.04, 25, 0.10}, Case{"sensors", 20, 0.04, 25, 0.10},
+                        Case{"position", 40, 0.06, 25, 0.07}}) {
+    const double tilt = max_tilt(c, {});
+    INFO(c.component << " stalled " << c.ms << " ms every " << c.period_s * 1e3 << " ms: max tilt " << tilt << " rad");
+    CHECK(tilt < c.bound_rad);
+    if (std::string(c.component) != "position") {
+      // Holding the last command's torque instead (no bridge) is what oscillated.
+      const double held = max_tilt(c, {"failsafe.bridge_after_ms=0"});
+      INFO("without the bridge " << held << " rad");
+      CHECK(held > 1.5 * tilt);
+    }
+  }
+}
+
 TEST_CASE("outages that tumbled the vehicle before: 1 s attitude, 3 s sensors, 20 s position; level, no drift, lands") {
   struct Case { const char* component; double ms; };
   for (const Case c : {Case{"attitude", 1000.0}, Case{"sensors", 3000.0}, Case{"position", 20000.0}}) {

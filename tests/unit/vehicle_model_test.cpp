@@ -159,6 +159,51 @@ TEST_CASE("failsafe: timeline normal -> hold -> descent -> motors off, normal on
   CHECK(fs.descent_speed(0.5) == fp.land_rate_m_s);
 }
 
+TEST_CASE("failsafe bridge: a short silence keeps the collective and damps the rates, a command ends it") {
+  VehicleParams v;
+  FailsafeParams fp;  // bridge after 3 ms, failsafe after 20 ms
+  plant::Failsafe fs;
+  fs.configure(fp, v, LimitParams{}.mixer_raise_ceiling_g);
+  RigidState s;
+  s.position = {0, 0, 5};
+  s.euler_rates = {1.0, -0.5, 0.2};  // rad/s
+  const Vector4 last(240, 260, 250, 250);  // a command with roll, pitch and yaw torque
+  const Wrench sent = wrench_from_rotor_speeds(v, last);
+  bool changed = false;
+  fs.update(1.0, true, false, s, &changed);
+  // Within bridge_after_ms the command is applied as sent.
+  CHECK(fs.update(1.002, false, false, s, &changed) == plant::FailsafeMode::kNormal);
+  CHECK_FALSE(fs.bridging());
+  CHECK(fs.rotor_command(plant::FailsafeMode::kNormal, last, s, 1e-3) == last);
+  // Beyond it: still normal (no failsafe entry), the collective of the command,
+  // torques against the rates instead of the command's.
+  CHECK(fs.update(1.004, false, false, s, &changed) == plant::FailsafeMode::kNormal);
+  CHECK(fs.bridging());
+  const Wrench u = wrench_from_rotor_speeds(v, fs.rotor_command(plant::FailsafeMode::kNormal, last, s, 1e-3));
+  CHECK(u[0] == Approx(sent[0]).epsilon(1e-6));
+  for (int i = 0; i < 3; ++i) CHECK(u[1 + i] * s.euler_rates[i] < 0.0);
+  CHECK(u[1] == Approx(-v.jx * 2.0 * 0.8 * fp.attitude_wn_rad_s * s.euler_rates[0]).epsilon(1e-6));
+  CHECK(fs.update(1.010, false, false, s, &changed) == plant::FailsafeMode::kNormal);
+  CHECK(fs.bridges() == 1);  // one silence, one bridge
+  // A command ends it; the next silence is a second bridge, and past
+  // cmd_timeout_ms it is the failsafe's hold.
+  fs.update(1.011, true, false, s, &changed);
+  CHECK_FALSE(fs.bridging());
+  CHECK(fs.update(1.015, false, false, s, &changed) == plant::FailsafeMode::kNormal);
+  CHECK(fs.bridges() == 2);
+  CHECK(fs.update(1.011 + 1e-3 * fp.cmd_timeout_ms + 1e-4, false, false, s, &changed) == plant::FailsafeMode::kHold);
+  CHECK_FALSE(fs.bridging());
+  CHECK(fs.entries() == 1);
+  // bridge_after_ms 0: the last command is held until the timeout, as before.
+  fp.bridge_after_ms = 0.0;
+  plant::Failsafe hold;
+  hold.configure(fp, v, LimitParams{}.mixer_raise_ceiling_g);
+  hold.update(1.0, true, false, s, &changed);
+  CHECK(hold.update(1.010, false, false, s, &changed) == plant::FailsafeMode::kNormal);
+  CHECK_FALSE(hold.bridging());
+  CHECK(hold.rotor_command(plant::FailsafeMode::kNormal, last, s, 1e-3) == last);
+}
+
 namespace {
 // Flies the plant core after one valid command, then silence, from `start`;
 // returns what a flight controller's failsafe must guarantee.
