@@ -25,6 +25,5 @@ for e in lines:
         print(f"{e['component']:<12} {e['event']:<8} {e['detail']}")
 PY
 fi
-secure=()
-[ -f "$run/security_dir" ] && secure=(--security-dir "$(cat "$run/security_dir")")
-exec "${BUILD_DIR:-$root/build}/quadctl" status --domain "$(cat "$run/domain")" "${secure[@]}"
+# quadctl where the operator sits: the run's domain and security, the ground's namespace for a netns run.
+exec "$root/deploy/ctl.sh" "$run" status

@@ -16,6 +16,7 @@ import os
 import re
 import sys
 
+from report_links import link_latency  # noqa: E402  (no plotting: tests import it)
 import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -167,6 +168,23 @@ def main(run, data):
         ax.set_title("Latency per topic (worst reader)" + (f"; sense->actuate p50 {e2e['p50']:.0f} us, p99 {e2e['p99']:.0f} us" if e2e else ""))
         ax.legend(); ax.grid(alpha=0.3, axis="y")
         save(fig, "latency.png", "One-way latency per topic")
+    links = link_latency(s)
+    if links:
+        names = sorted({r[0] for r in links})
+        colour = {n: c for n, c in zip(names, ["tab:red", "tab:blue", "tab:green", "tab:orange"])}
+        fig, ax = plt.subplots(figsize=(10, 0.32 * len(links) + 1.5))
+        ys = np.arange(len(links))
+        for y, (link, topic, reader, st) in zip(ys, links):
+            ax.barh(y, st["p99"], 0.8, color=colour[link], alpha=0.35)
+            ax.barh(y, st["p50"], 0.8, color=colour[link])
+        ax.set_yticks(ys, [f"{t.split('/')[-1]} -> {r}" for _, t, r, _ in links], fontsize=7)
+        ax.set_xscale("log"); ax.set_xlabel("one-way latency [us] (solid p50, light p99)"); ax.grid(alpha=0.3, axis="x")
+        for n in names:
+            ax.barh([], [], color=colour[n], label=n)
+        ax.legend(fontsize=8, loc="lower right")
+        net = s["deployment"].get("link", {}).get("netem", "")
+        ax.set_title("Latency per link" + (f" (link: {net})" if net else " (link unimpaired)"))
+        save(fig, "latency_links.png", "Latency per link")
     if health is not None:
         fig, ax = plt.subplots(figsize=(9, 4))
         inst = health["instance"]
@@ -207,6 +225,13 @@ def main(run, data):
     if s.get("e2e_latency_us"):
         e = s["e2e_latency_us"]
         lines += [f"Sense-to-actuate latency: p50 {e['p50']:.0f} us, p99 {e['p99']:.0f} us, max {e['max']:.0f} us.", ""]
+    if links:
+        lines += ["Latency per link (per reader and topic; the link's median p50 and worst p99):", "",
+                  "| link | streams | p50 median [us] | p99 worst [us] |", "|---|---|---|---|"]
+        for n in sorted({r[0] for r in links}):
+            sel = [r[3] for r in links if r[0] == n]
+            lines.append(f"| {n} | {len(sel)} | {float(np.median([x['p50'] for x in sel])):.0f} | {max(x['p99'] for x in sel):.0f} |")
+        lines.append("")
     if s.get("events"):
         lines += ["Events:", ""] + [f"- {e}" for e in s["events"]] + [""]
     for name, caption in figs:

@@ -271,7 +271,10 @@ int main(int argc, char** argv) {
   std::string mode = "distributed";
   if (auto it = meta.metadata.find("run"); it != meta.metadata.end() && it->second.count("mode")) mode = it->second.at("mode");
   summary::make_directories(o.out_dir);
-  summary::write_text_file(o.out_dir + "/summary.json", flight.summary_json(mode, rec.counts));
+  // The deployment section lives next to the recording (a netns run's folder), not in it.
+  const std::string run_dir = std::filesystem::path(mcap).parent_path().string();
+  summary::write_text_file(o.out_dir + "/summary.json",
+                           summary::with_deployment(flight.summary_json(mode, rec.counts), run_dir.empty() ? "." : run_dir));
   write_events(o.data_dir, flight);
   const auto m = flight.metrics();
   std::printf("quad-report: %s: %llu messages%s; verdict %s, position RMSE x %.2f y %.2f z %.2f mm\n", mcap.c_str(),

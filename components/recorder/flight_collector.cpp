@@ -147,6 +147,24 @@ void write_machine(JsonWriter& j, const std::map<std::string, ::quad::Health>& h
   }
 }
 
+// Per reader instance and topic: what each consumer saw, so a report can
+// group it by link (the writer's host to the reader's, README "Hosts and links").
+void write_latency_by_reader(JsonWriter& j, const std::map<std::string, ::quad::Health>& healths) {
+  j.begin_object("latency_by_reader_us");
+  for (const auto& [inst, h] : healths) {
+    bool any = false;
+    for (const auto& l : h.latency()) {
+      const std::string name = l.name().to_string();
+      if (name == "e2e_sense_to_actuate" || name.rfind("probe_", 0) == 0) continue;
+      if (!any) j.begin_object(inst.c_str());
+      any = true;
+      write_stats(j, name.c_str(), l.p50_us(), l.p99_us(), l.max_us(), l.count(), true);
+    }
+    if (any) j.end_object();
+  }
+  j.end_object();
+}
+
 // Per topic, the worst consumer (highest p99); and sense -> actuate.
 void write_latency(JsonWriter& j, const std::map<std::string, ::quad::Health>& healths) {
   std::map<std::string, ::quad::LatencyStats> per_topic;
@@ -214,6 +232,7 @@ std::string FlightCollector::summary_json(const std::string& mode, const std::ma
   write_timing(j, healths_);
   write_machine(j, healths_);
   write_latency(j, healths_);
+  write_latency_by_reader(j, healths_);
   j.begin_object("recorder");
   for (const auto& [topic, c] : counts)
     j.begin_object(topic.c_str()).value("received", static_cast<unsigned long long>(c.received))

@@ -253,13 +253,8 @@ int main(int argc, char** argv) {
     if (undecodable) spdlog::warn("{} samples could not be decoded for the live metrics", undecodable);
     raw_readers.clear();
     summary::make_directories(out_dir);
-    std::string summary = flight.summary_json("distributed", topic_counts);
-    // The netns deployment's hosts, placement, transport and link (deploy/up.sh --netns).
-    if (std::ifstream dep{out_dir + "/deployment.json"}) {
-      std::stringstream text;
-      text << dep.rdbuf();
-      summary = summary::with_member(summary, "deployment", text.str());
-    }
+    // With the netns deployment's hosts, placement, transport and link (deploy/up.sh --netns).
+    const std::string summary = summary::with_deployment(flight.summary_json("distributed", topic_counts), out_dir);
     summary::write_text_file(out_dir + "/summary.json", summary);
     spdlog::info("wrote {}/summary.json (verdict {})", out_dir, flight.metrics().verdict);
     return 0;

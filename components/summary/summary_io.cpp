@@ -4,6 +4,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <stdexcept>
 
 namespace quad::summary {
@@ -49,6 +50,14 @@ std::string with_member(const std::string& object, const std::string& key, const
   const bool empty = object[last] == '{';
   return object.substr(0, last + 1) + (empty ? "\n" : ",\n") + "  \"" + key + "\": " +
          value_json.substr(v0, v1 - v0 + 1) + "\n" + object.substr(close);
+}
+
+std::string with_deployment(const std::string& summary, const std::string& run_dir) {
+  std::ifstream dep{run_dir + "/deployment.json"};
+  if (!dep) return summary;
+  std::stringstream text;
+  text << dep.rdbuf();
+  return with_member(summary, "deployment", text.str());
 }
 
 void write_text_file(const std::string& path, const std::string& text) {

@@ -28,5 +28,8 @@ void make_directories(const std::string& path);
 // `object` (a JSON object's text) with `key: value_json` added as its last
 // member; `object` unchanged when it does not end in '}' or value_json is empty.
 std::string with_member(const std::string& object, const std::string& key, const std::string& value_json);
+// summary.json with the netns deployment's section (deploy/up.sh --netns
+// writes RUN/deployment.json): the recorder and quad-report both add it.
+std::string with_deployment(const std::string& summary, const std::string& run_dir);
 
 }  // namespace quad::summary

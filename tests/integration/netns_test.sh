@@ -9,6 +9,11 @@
 #   - a 1 s cut (deploy/link.sh cut: a DROP rule on each veth) takes the setpoints from the vehicle: the
 #     attitude controller flies its level descent; the restore returns it to
 #     the setpoints and the vehicle to its hover point;
+#   - quadctl runs on the ground (deploy/ctl.sh: inside the ground's namespace)
+#     and reaches the vehicle: status lists the vehicle's components, a law
+#     swap of the vehicle's attitude controller is acknowledged;
+#   - the report groups latency per link: the vehicle-to-ground streams carry
+#     the delay, the streams within the vehicle do not;
 #   - deploy/down.sh leaves no namespace, veth or process behind.
 # Skipped (exit 77) where network namespaces or NFQUEUE are not available.
 root="$(cd "$(dirname "$0")/../.." && pwd)"
@@ -34,7 +39,18 @@ for c in trajectory position recorder; do
   [ "$(ip netns identify "$(cat "$run/pids/$c.pid")")" = "$ns_g" ] || fail "$c is not in the ground's namespace"
 done
 echo "ok: vehicle components in $ns_v ($addr_v), ground components in $ns_g ($addr_g)"
-sleep 8
+"$root/deploy/ctl.sh" "$run" status --seconds 1.5 --json > "$run/ctl_status.json" || fail "quadctl status from the ground failed"
+python3 - "$run/ctl_status.json" <<'PY'
+import json, sys
+seen = {c["instance"] for c in json.load(open(sys.argv[1]))["components"]}
+missing = {"plant", "sensors", "attitude", "observer"} - seen
+assert not missing, f"quadctl on the ground did not hear the vehicle's {missing} (heard {sorted(seen)})"
+print(f"ok: quadctl status from the ground heard {sorted(seen)}")
+PY
+"$root/deploy/ctl.sh" "$run" swap attitude ntsmc --timeout 5 > "$run/ctl_swap.txt" 2>&1 || fail "quadctl swap from the ground: $(cat "$run/ctl_swap.txt")"
+grep -q accepted "$run/ctl_swap.txt" || fail "the swap from the ground was not confirmed: $(cat "$run/ctl_swap.txt")"
+echo "ok: swap from the ground: $(tail -1 "$run/ctl_swap.txt")"
+sleep 5
 "$root/deploy/link.sh" "$run" cut
 sleep 1
 "$root/deploy/link.sh" "$run" restore
@@ -50,10 +66,12 @@ ip link show "$dev_v" >/dev/null 2>&1 && fail "veth $dev_v left behind"
 for f in "$run"/supervisors/*.pid "$run"/pids/*.pid; do [ -f "$f" ] && alive "$(cat "$f")" && fail "$(basename "$f") still running"; done
 echo "ok: down.sh removed both namespaces and the veth pair"
 "$bin/quad-report" "$run" --csv "$run/csv" --no-plots >/dev/null || fail "quad-report failed"
-python3 - "$run" "$v_tx" "$v_rx" "$g_tx" "$g_rx" <<'PY'
+python3 - "$run" "$v_tx" "$v_rx" "$g_tx" "$g_rx" "$root/tools" <<'PY'
 import csv, json, math, re, sys
 run = sys.argv[1]
 v_tx, v_rx, g_tx, g_rx = (int(x) for x in sys.argv[2:6])
+sys.path.insert(0, sys.argv[6])
+from report_links import link_latency
 # 30 s of 1 kHz topics to the ground (position, trajectory, recorder) and 200 Hz setpoints back.
 assert v_tx > 30000 and g_rx > 30000, f"vehicle -> ground: tx {v_tx}, rx {g_rx} packets"
 assert g_tx > 3000 and v_rx > 3000, f"ground -> vehicle: tx {g_tx}, rx {v_rx} packets"
@@ -66,6 +84,16 @@ s = json.load(open(f"{run}/summary.json"))
 sp = s["latency_us"]["quad/position/attitude_setpoint"]
 print(f"attitude_setpoint across the link: latency p50 {sp['p50']:.0f} us, p99 {sp['p99']:.0f} us (delay 2000 us)")
 assert 1900 <= sp["p50"] < 4000, f"the setpoints did not see the link's 2 ms: {sp}"
+by_link = {}
+for link, topic, reader, st in link_latency(s):
+    by_link.setdefault(link, []).append((topic, reader, st["p50"]))
+for link, rows in sorted(by_link.items()):
+    print(f"link {link}: {len(rows)} streams, p50 {min(r[2] for r in rows):.0f}-{max(r[2] for r in rows):.0f} us")
+for link in ("vehicle -> ground", "ground -> vehicle", "within vehicle"):
+    assert by_link.get(link), f"no {link} streams in the report's grouping: {sorted(by_link)} (keys {sorted(s)}, deployment {s.get('deployment')})"
+crossing = by_link["vehicle -> ground"] + by_link["ground -> vehicle"]
+assert all(p50 >= 1900 for _, _, p50 in crossing), f"a cross-link stream without the delay: {crossing}"
+assert all(p50 < 1900 for _, _, p50 in by_link["within vehicle"]), f"a stream within the vehicle saw the delay: {by_link['within vehicle']}"
 ev = s.get("events", [])
 t = lambda e: float(re.search(r"t=([0-9.]+)", e).group(1))
 level = [t(e) for e in ev if e.startswith("attitude:") and "flying level descent" in e]

@@ -2,6 +2,10 @@
 
 #include "summary/summary_io.hpp"
 #include <cmath>
+#include <filesystem>
+#include <string>
+
+#include <unistd.h>
 
 #include "common/metrics.hpp"
 
@@ -69,4 +73,12 @@ TEST_CASE("summary: a section added to the summary's object (the netns deploymen
   CHECK(with_member("{}", "k", " [1] ") == "{\n  \"k\": [1]\n}");
   CHECK(with_member("{\"a\": 1}", "k", "  \n") == "{\"a\": 1}");  // nothing to add
   CHECK(with_member("not json", "k", "1") == "not json");
+  // A run folder's deployment.json is added; without one the summary is unchanged.
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("quad_dep_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  CHECK(quad::summary::with_deployment("{\"a\": 1}", dir.string()) == "{\"a\": 1}");
+  quad::summary::write_text_file((dir / "deployment.json").string(), "{\"hosts\": 2}\n");
+  CHECK(quad::summary::with_deployment("{\"a\": 1}", dir.string()) == "{\"a\": 1,\n  \"deployment\": {\"hosts\": 2}\n}");
+  fs::remove_all(dir);
 }
