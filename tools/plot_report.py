@@ -179,9 +179,9 @@ def main(run, data):
             ax.barh(y, st["p50"], 0.8, color=colour[link])
         ax.set_yticks(ys, [f"{t.split('/')[-1]} -> {r}" for _, t, r, _ in links], fontsize=7)
         ax.set_xscale("log"); ax.set_xlabel("one-way latency [us] (solid p50, light p99)"); ax.grid(alpha=0.3, axis="x")
-        for n in names:
-            ax.barh([], [], color=colour[n], label=n)
-        ax.legend(fontsize=8, loc="lower right")
+        from matplotlib.patches import Patch
+        ax.legend(handles=[Patch(color=colour[n], label=n) for n in names], fontsize=8,
+                  loc="upper left", bbox_to_anchor=(1.01, 1.0))
         net = s["deployment"].get("link", {}).get("netem", "")
         ax.set_title("Latency per link" + (f" (link: {net})" if net else " (link unimpaired)"))
         save(fig, "latency_links.png", "Latency per link")
