@@ -81,6 +81,19 @@ if [ "$secure" = 1 ]; then
   echo "$security_dir" > "$out/security_dir"  # quadctl and deploy/status.sh use it: quadctl --security-dir "$(cat RUN/security_dir)"
 fi
 echo "$domain" > "$out/domain"
+# The link's impairment from the profile (link.delay_ms, jitter_ms,
+# loss_percent, the keys quadsim's link model reads) unless --netem gave one.
+link_key() { awk -v k="$1" '/^link:/ {s = 1; next} s && $1 == k ":" {print $2; exit} s && !/^  / {exit}' "$out/profile.yaml"; }
+profile_netem=$(awk -v d="$(link_key delay_ms)" -v j="$(link_key jitter_ms)" -v l="$(link_key loss_percent)" 'BEGIN {
+  s = ""; if (d + 0 > 0 || j + 0 > 0) s = "delay " d "ms" (j + 0 > 0 ? " " j "ms" : ""); if (l + 0 > 0) s = s (s == "" ? "" : " ") "loss " l "%"; print s }')
+if [ "$netem_given" = 0 ] && [ -n "$profile_netem" ]; then
+  if [ "$netns" = 1 ]; then
+    netem="$profile_netem"
+    "$bin/quad-link" --netem "$netem" --check >/dev/null || exit 2
+  else
+    echo "up.sh: note: the profile's link (\"$profile_netem\") is a vehicle-ground link; on one host there is none (it applies with --netns, and in quadsim)" >&2
+  fi
+fi
 common=(--profile "$out/profile.yaml" --domain "$domain" --realtime)
 # Hosts (--netns): a namespace per host, a veth pair between them, addresses
 # 10.201.<domain>.1 (vehicle) and .2 (ground). Each host's participants use

@@ -90,7 +90,7 @@ class Failsafe {
   FailsafeMode mode() const { return mode_; }
   unsigned long entries() const { return entries_; }
   bool bridging() const { return bridging_; }
-  unsigned long bridges() const { return bridges_; }  // silences bridged (each shorter than cmd_timeout_ms or not)
+  unsigned long bridges() const { return bridges_; }  // silences bridged (one that went on to the failsafe too)
   const Vector3& hold_position() const { return guidance_.hold_position(); }
 
  private:
@@ -99,16 +99,21 @@ class Failsafe {
   // controller mixes it.
   Vector4 fly(const RigidState& s, bool hold_altitude, double dt_s) {
     const DescentSetpoint sp = guidance_.step(s, hold_altitude, dt_s);
-    const double awn = p_.attitude_wn_rad_s, kzeta = 2.0 * 0.8 * awn;
+    const double awn = p_.attitude_wn_rad_s;
     const Vector3 att_err(sp.phi_d - s.attitude[0], sp.theta_d - s.attitude[1], wrap_angle(sp.psi_d - s.attitude[2]));
-    const Vector3 acc = awn * awn * att_err - kzeta * s.euler_rates;
-    Wrench u;
     // Upside down or far over, thrust only makes it worse: right it first.
     const bool far_over = std::cos(s.attitude[0]) * std::cos(s.attitude[1]) < 0.5;
-    u[0] = far_over ? 0.3 * v_.mass_kg * v_.g : sp.thrust_u1;
-    u[1] = v_.jx * acc[0];
-    u[2] = v_.jy * acc[1];
-    u[3] = 0.5 * v_.jz * acc[2];  // yaw has the least authority: damp it gently
+    return mix(far_over ? 0.3 * v_.mass_kg * v_.g : sp.thrust_u1, awn * awn * att_err - damping_1_s() * s.euler_rates);
+  }
+  // The PD's rate damping [1/s] (zeta 0.8), the hold's and the bridge's.
+  double damping_1_s() const { return 2.0 * 0.8 * p_.attitude_wn_rad_s; }
+  // Collective u1 [N] and angular accelerations [rad/s^2] as rotor speeds.
+  Vector4 mix(double u1, const Vector3& angular_accel) const {
+    Wrench u;
+    u[0] = u1;
+    u[1] = v_.jx * angular_accel[0];
+    u[2] = v_.jy * angular_accel[1];
+    u[3] = 0.5 * v_.jz * angular_accel[2];  // yaw has the least authority: damp it gently
     return mixer_.mix(u).rotor_speed;
   }
   // The bridge over a short silence: the commander's collective (its altitude
@@ -116,14 +121,9 @@ class Failsafe {
   // in a few ms, so the commander finds the vehicle where it left it. A held
   // torque was one sample of a sliding-mode law near its limits: held 20-40 ms
   // again and again (a VM's stalls), it drove the vehicle into a 0.1-0.2 rad
-  // oscillation (README "Not done yet" had the reproduction).
+  // oscillation (README "Failsafe", and the reproduction in "Not done yet").
   Vector4 bridge(const Vector4& commanded, const RigidState& s) const {
-    Wrench u = wrench_from_rotor_speeds(v_, commanded);
-    const double kd = 2.0 * 0.8 * p_.attitude_wn_rad_s;  // the hold's rate damping [1/s]
-    u[1] = -v_.jx * kd * s.euler_rates[0];
-    u[2] = -v_.jy * kd * s.euler_rates[1];
-    u[3] = -0.5 * v_.jz * kd * s.euler_rates[2];
-    return mixer_.mix(u).rotor_speed;
+    return mix(wrench_from_rotor_speeds(v_, commanded)[0], -damping_1_s() * s.euler_rates);
   }
   static double wrap_angle(double a) { return std::remainder(a, 2.0 * 3.14159265358979323846); }
 

@@ -27,8 +27,9 @@ if ! ip netns exec "quadcheck$$" iptables -A OUTPUT -j NFQUEUE --queue-num 0 --q
 fi
 ip netns del "quadcheck$$"
 source "$(dirname "$0")/lib.sh"
+# The link's 2 ms from the profile's link.delay_ms (the key quadsim's link model reads; --netem would override it).
 "$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$run" --domain "$domain" --duration 30 \
-    --netns --netem "delay 2ms"
+    --netns --set link.delay_ms=2
 read -r _ ns_v addr_v dev_v < <(grep '^vehicle ' "$run/netns")
 read -r _ ns_g addr_g dev_g < <(grep '^ground ' "$run/netns")
 sleep 2
@@ -84,6 +85,7 @@ s = json.load(open(f"{run}/summary.json"))
 sp = s["latency_us"]["quad/position/attitude_setpoint"]
 print(f"attitude_setpoint across the link: latency p50 {sp['p50']:.0f} us, p99 {sp['p99']:.0f} us (delay 2000 us)")
 assert 1900 <= sp["p50"] < 4000, f"the setpoints did not see the link's 2 ms: {sp}"
+assert s["deployment"]["link"]["netem"] == "delay 2ms", f"the profile's link.delay_ms did not reach the link: {s['deployment']['link']}"
 by_link = {}
 for link, topic, reader, st in link_latency(s):
     by_link.setdefault(link, []).append((topic, reader, st["p50"]))
