@@ -16,10 +16,11 @@ import os
 import re
 import sys
 
-from report_links import link_latency  # noqa: E402  (no plotting: tests import it)
+from report_links import link_latency  # no plotting there: netns_test imports it
 import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.patches import Patch  # noqa: E402
 import numpy as np  # noqa: E402
 
 
@@ -169,8 +170,9 @@ def main(run, data):
         ax.legend(); ax.grid(alpha=0.3, axis="y")
         save(fig, "latency.png", "One-way latency per topic")
     links = link_latency(s)
+    link_names = sorted({r[0] for r in links})
     if links:
-        names = sorted({r[0] for r in links})
+        names = link_names
         colour = {n: c for n, c in zip(names, ["tab:red", "tab:blue", "tab:green", "tab:orange"])}
         fig, ax = plt.subplots(figsize=(10, 0.32 * len(links) + 1.5))
         ys = np.arange(len(links))
@@ -179,7 +181,6 @@ def main(run, data):
             ax.barh(y, st["p50"], 0.8, color=colour[link])
         ax.set_yticks(ys, [f"{t.split('/')[-1]} -> {r}" for _, t, r, _ in links], fontsize=7)
         ax.set_xscale("log"); ax.set_xlabel("one-way latency [us] (solid p50, light p99)"); ax.grid(alpha=0.3, axis="x")
-        from matplotlib.patches import Patch
         ax.legend(handles=[Patch(color=colour[n], label=n) for n in names], fontsize=8,
                   loc="upper left", bbox_to_anchor=(1.01, 1.0))
         net = s["deployment"].get("link", {}).get("netem", "")
@@ -228,7 +229,7 @@ def main(run, data):
     if links:
         lines += ["Latency per link (per reader and topic; the link's median p50 and worst p99):", "",
                   "| link | streams | p50 median [us] | p99 worst [us] |", "|---|---|---|---|"]
-        for n in sorted({r[0] for r in links}):
+        for n in link_names:
             sel = [r[3] for r in links if r[0] == n]
             lines.append(f"| {n} | {len(sel)} | {float(np.median([x['p50'] for x in sel])):.0f} | {max(x['p99'] for x in sel):.0f} |")
         lines.append("")

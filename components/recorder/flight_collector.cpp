@@ -147,6 +147,10 @@ void write_machine(JsonWriter& j, const std::map<std::string, ::quad::Health>& h
   }
 }
 
+// A health latency entry that is a topic's one-way latency (not the plant's
+// sense -> actuate, not the probe's lateness, which have sections of their own).
+bool is_topic_latency(const std::string& name) { return name != "e2e_sense_to_actuate" && name.rfind("probe_", 0) != 0; }
+
 // Per reader instance and topic: what each consumer saw, so a report can
 // group it by link (the writer's host to the reader's, README "Hosts and links").
 void write_latency_by_reader(JsonWriter& j, const std::map<std::string, ::quad::Health>& healths) {
@@ -155,7 +159,7 @@ void write_latency_by_reader(JsonWriter& j, const std::map<std::string, ::quad::
     bool any = false;
     for (const auto& l : h.latency()) {
       const std::string name = l.name().to_string();
-      if (name == "e2e_sense_to_actuate" || name.rfind("probe_", 0) == 0) continue;
+      if (!is_topic_latency(name)) continue;
       if (!any) j.begin_object(inst.c_str());
       any = true;
       write_stats(j, name.c_str(), l.p50_us(), l.p99_us(), l.max_us(), l.count(), true);
@@ -173,7 +177,7 @@ void write_latency(JsonWriter& j, const std::map<std::string, ::quad::Health>& h
     for (const auto& l : h.latency()) {
       const std::string name = l.name().to_string();
       if (name == "e2e_sense_to_actuate") { e2e = &l; continue; }
-      if (name.rfind("probe_", 0) == 0) continue;  // the machine section's
+      if (!is_topic_latency(name)) continue;  // the probe's: the machine section's
       auto it = per_topic.find(name);
       if (it == per_topic.end() || l.p99_us() > it->second.p99_us()) per_topic[name] = l;
     }
