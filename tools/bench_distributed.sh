@@ -158,7 +158,7 @@ for mode, rs in rollup.items():
         "loop_p99_us_median": {c: med([r["timing"][c]["period_error_us"]["p99"] for r in rs if c in r["timing"]])
                                for c in sorted({c for r in rs for c in r["timing"]})},
         "deadline_missed_gap_total": sum(v["deadline_missed_gap"] for r in rs for inst in r["inputs"].values() for v in inst.values()),
-        "deadline_missed_dds_total": sum(v["deadline_missed_dds"] for r in rs for inst in r["inputs"].values() for v in inst.values()),
+        "deadline_missed_dds_total": sum(v["deadline_missed_dds"] or 0 for r in rs for inst in r["inputs"].values() for v in inst.values()),
         "stack_cpu_percent_median": med([r["stack_cpu_percent_of_one_core"] for r in rs]),
         "penalty_median": med([r["distributed_penalty"] for r in rs]),
         # The machine-stall probe (README "Attribution"): misses split, and each

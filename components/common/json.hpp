@@ -27,6 +27,7 @@ class JsonWriter {
   JsonWriter& value(const char* key, long v) { return value(key, static_cast<long long>(v)); }
   JsonWriter& value(const char* key, unsigned long v) { return value(key, static_cast<unsigned long long>(v)); }
   JsonWriter& value(const char* key, bool v) { prefix(key); out_ += v ? "true" : "false"; return *this; }
+  JsonWriter& null_value(const char* key) { prefix(key); out_ += "null"; return *this; }
   JsonWriter& value(const char* key, const std::string& v) { prefix(key); quote(v); return *this; }
   JsonWriter& value(const char* key, const char* v) { return value(key, std::string(v)); }
   const std::string& str() const { return out_; }

@@ -290,10 +290,11 @@ void Node::housekeeping() {
         for (auto& in : inputs_) in.check_gaps_from(from);
       }
     }
-    for (size_t i = 0; i < inputs_.size(); ++i) {
-      const uint64_t m = inputs_[i].deadline_missed();
+    for (size_t i = 0; i < inputs_.size(); ++i) {  // our gap check: every input, once per gap
+      const uint64_t m = inputs_[i].gap_missed();
       if (m > last_missed[i] && inputs_[i].received() > 0)
-        spdlog::warn("deadline missed on {}: {} (total {})", inputs_[i].topic, m - last_missed[i], m);
+        spdlog::warn("deadline missed on {}: {} (total {}, {} of them machine)", inputs_[i].topic, m - last_missed[i], m,
+                     inputs_[i].gap_missed_machine());
       last_missed[i] = m;
     }
     if (events_.total() > last_events) {
@@ -375,6 +376,7 @@ void Node::publish_health() {
     r.gap_max_us(g.max_us);
     r.deadline_missed_gap(in.gap_missed());
     r.deadline_missed_dds(in.deadline_missed());
+    r.dds_deadline(in.dds_deadline);
     r.rejected(in.rejected ? static_cast<long long>(in.rejected()) : -1);
     r.deadline_missed_gap_machine(in.gap_missed_machine());
     r.excess_ms_software(in.excess_software_ns() * 1e-6);

@@ -64,6 +64,7 @@ struct InputStats {
   std::function<void(int64_t)> check_gaps_from;
   std::function<int64_t()> excess_machine_ns, excess_software_ns;
   double deadline_us = 0.0;
+  bool dds_deadline = false;  // Fast DDS monitors it too (deadline_missed counts); else ours only
 };
 
 // SCHED_FIFO priority of each thread role of a node (README "Scheduling").
@@ -114,7 +115,8 @@ class Node {
                        [reader] { return reader->gap_deadline_missed_machine(); },
                        [reader](int64_t t) { reader->check_gaps_from(t); },
                        [reader] { return reader->gap_excess_machine_ns(); },
-                       [reader] { return reader->gap_excess_software_ns(); }, reader->deadline_ns() * 1e-3});
+                       [reader] { return reader->gap_excess_software_ns(); }, reader->deadline_ns() * 1e-3,
+                       reader->dds_deadline()});
   }
   template <typename T> void add_output(Writer<T>* writer) {
     offered_.push_back([writer] { return writer->offered_deadline_missed(); });

@@ -1,5 +1,6 @@
 #include "runtime.hpp"
 
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -125,6 +126,22 @@ fdds::DataReaderQos Runtime::reader_qos(const char* profile) const {
   if (subscriber_->get_datareader_qos_from_profile(profile, qos) != RC::RETCODE_OK)
     throw RuntimeError(std::string("data_reader profile '") + profile + "' not found in '" + qos_file_ + "'");
   return qos;
+}
+
+}  // namespace quad::dds
+
+namespace quad::dds {
+
+void check_dds_deadline(const TopicSpec& spec, const eprosima::fastrtps::Duration_t& configured, const char* profile) {
+  if (!has_dds_deadline(configured)) return;  // ours only (the 1 kHz streams)
+  if (effective_deadline_ns(configured) == spec.deadline_ns) return;
+  char text[256];
+  std::snprintf(text, sizeof text,
+                "QoS profile '%s' gives '%s' a DDS deadline of %.1f ms, which Fast DDS enforces as %.0f ms; the topic's "
+                "documented deadline is %.0f ms (configure documented + 0.9 ms, components/dds/topics.hpp)",
+                profile, spec.name, (configured.seconds * 1e9 + configured.nanosec) * 1e-6,
+                effective_deadline_ns(configured) * 1e-6, spec.deadline_ns * 1e-6);
+  throw RuntimeError(text);
 }
 
 }  // namespace quad::dds

@@ -80,7 +80,8 @@ struct EndpointOptions {
 class Runtime;
 
 // Typed writer: stamps the header (seq, stamp_ns, sim_time) and counts
-// offered-deadline misses.
+// offered-deadline misses: Fast DDS's where the QoS has a deadline, else our
+// own check of the gaps between writes against the topic's documented one.
 template <typename T>
 class Writer : public fdds::DataWriterListener {
  public:
@@ -93,14 +94,20 @@ class Writer : public fdds::DataWriterListener {
   // Publishes `sample` with a fresh header; returns false if the write failed.
   bool publish(T& sample, double sim_time) {
     auto& h = sample.hdr();
+    const int64_t now = monotonic_ns();
     h.seq(++seq_);
-    h.stamp_ns(monotonic_ns());
+    h.stamp_ns(now);
+    if (deadline_ns_ > 0 && last_write_ns_ > 0 && now - last_write_ns_ > deadline_ns_)
+      write_gap_missed_.fetch_add(1, std::memory_order_relaxed);
+    last_write_ns_ = now;
     h.sim_time(sim_time);
     if constexpr (CarriesStrength<T>::value)  // exclusive topics only (control/select carries a requested strength)
       if (exclusive_) sample.ownership_strength(strength_.load(std::memory_order_relaxed));
     return writer_->write(&sample);
   }
-  uint64_t offered_deadline_missed() const { return offered_missed_.load(std::memory_order_relaxed); }
+  uint64_t offered_deadline_missed() const {
+    return (dds_deadline_ ? offered_missed_ : write_gap_missed_).load(std::memory_order_relaxed);
+  }
   int matched() const { return matched_.load(std::memory_order_relaxed); }
   bool set_ownership_strength(uint32_t strength) {
     fdds::DataWriterQos q = writer_->get_qos();
@@ -128,7 +135,9 @@ class Writer : public fdds::DataWriterListener {
   uint64_t seq_ = 0;
   std::atomic<uint32_t> strength_{0};
   bool exclusive_ = false;
-  std::atomic<uint64_t> offered_missed_{0};
+  bool dds_deadline_ = false;  // the QoS has a DDS deadline
+  int64_t deadline_ns_ = 0, last_write_ns_ = 0;
+  std::atomic<uint64_t> offered_missed_{0}, write_gap_missed_{0};
   std::atomic<int> matched_{0};
 };
 
@@ -140,7 +149,14 @@ class Writer : public fdds::DataWriterListener {
 inline int64_t effective_deadline_ns(const eprosima::fastrtps::Duration_t& configured) {
   if (configured == eprosima::fastrtps::c_TimeInfinite) return 0;
   const int64_t ns = static_cast<int64_t>(configured.seconds) * 1'000'000'000LL + configured.nanosec;
-  return ns / 1'000'000 * 1'000'000;
+  return (ns - 1) / 1'000'000 * 1'000'000;  // the time left, just under the period, cut to whole ms
+}
+// Whether an endpoint's QoS asks Fast DDS to monitor a deadline, and that it
+// stands for the topic's documented one (a profile edited out of step with
+// topics.hpp is an error, not a silently different contract).
+void check_dds_deadline(const TopicSpec& spec, const eprosima::fastrtps::Duration_t& configured, const char* profile);
+inline bool has_dds_deadline(const eprosima::fastrtps::Duration_t& configured) {
+  return !(configured == eprosima::fastrtps::c_TimeInfinite);
 }
 
 // Typed reader: the listener only copies the newest sample into a slot (a
@@ -176,7 +192,9 @@ class Reader : public fdds::DataReaderListener {
   }
   uint64_t received() const { return received_.load(std::memory_order_relaxed); }
   uint64_t lost() const { return lost_.load(std::memory_order_relaxed); }
+  // Fast DDS's count (0 where the QoS has no DDS deadline: dds_deadline()).
   uint64_t requested_deadline_missed() const { return requested_missed_.load(std::memory_order_relaxed); }
+  bool dds_deadline() const { return dds_deadline_; }
   int matched() const { return matched_.load(std::memory_order_relaxed); }
   int64_t last_arrival_ns() const { return last_arrival_ns_.load(std::memory_order_relaxed); }
   HistogramStats latency() {
@@ -199,7 +217,7 @@ class Reader : public fdds::DataReaderListener {
   // weighs a 4 ms gap as much as a 200 ms one; this does not.
   int64_t gap_excess_machine_ns() const { return excess_machine_ns_.load(std::memory_order_relaxed); }
   int64_t gap_excess_software_ns() const { return excess_software_ns_.load(std::memory_order_relaxed); }
-  int64_t deadline_ns() const { return deadline_ns_; }  // documented (effective) deadline; 0: none
+  int64_t deadline_ns() const { return deadline_ns_; }  // the topic's documented deadline; 0: none
   // Exclusive topics: samples of writers other than the owner (ignored), and owner changes.
   uint64_t not_owner() const { return not_owner_.load(std::memory_order_relaxed); }
   uint64_t owner_changes() {
@@ -309,6 +327,7 @@ class Reader : public fdds::DataReaderListener {
   bool has_sample_ = false, fresh_ = false;
   LatencyHistogram latency_, gaps_;
   int64_t prev_arrival_ns_ = 0, deadline_ns_ = 0;
+  bool dds_deadline_ = false;
   std::atomic<uint64_t> gap_missed_{0}, gap_missed_machine_{0};
   std::atomic<int64_t> gap_check_from_ns_{0};
   std::atomic<int64_t> excess_machine_ns_{0}, excess_software_ns_{0};
@@ -380,6 +399,9 @@ std::unique_ptr<Writer<T>> Runtime::make_writer(const TopicSpec& spec, EndpointO
   w->writer_ = publisher_->create_datawriter(topic, qos, w.get(), fdds::StatusMask::all());
   if (!w->writer_) throw RuntimeError(endpoint_error(spec.name, true, spec.writer_profile));
   w->topic_name_ = spec.name;
+  check_dds_deadline(spec, qos.deadline().period, spec.writer_profile);
+  w->dds_deadline_ = has_dds_deadline(qos.deadline().period);
+  w->deadline_ns_ = spec.deadline_ns;
   w->strength_.store(qos.ownership_strength().value, std::memory_order_relaxed);
   w->exclusive_ = spec.exclusive;
   return w;
@@ -391,7 +413,9 @@ std::unique_ptr<Reader<T>> Runtime::make_reader(const TopicSpec& spec) {
   const fdds::DataReaderQos qos = reader_qos(spec.reader_profile);
   fdds::Topic* topic = topic_for(spec.name, fdds::TypeSupport(new typename TypeSupportOf<T>::type()));
   r->topic_name_ = spec.name;
-  r->deadline_ns_ = effective_deadline_ns(qos.deadline().period);
+  check_dds_deadline(spec, qos.deadline().period, spec.reader_profile);
+  r->dds_deadline_ = has_dds_deadline(qos.deadline().period);
+  r->deadline_ns_ = spec.deadline_ns;
   r->exclusive_ = spec.exclusive;
   r->arbiter_.set_handover_ns(spec.handover_ns);
   if (spec.exclusive && (!CarriesStrength<T>::value || spec.handover_ns <= 0))

@@ -16,22 +16,36 @@ struct TopicSpec {
   // writer's strength.
   bool exclusive = false;
   int64_t handover_ns = 0;  // exclusive: the owner's silence that hands over
+  // The documented deadline (ARCHITECTURE.md section 3) our gap check holds
+  // every reader and writer of the topic to, to the microsecond [ns]; 0: none.
+  // Where the QoS profile also has a DDS deadline it must stand for this one
+  // (whole-ms re-arm: configured = documented + 0.9 ms, runtime.hpp). The
+  // 1 kHz streams have no DDS deadline: Fast DDS 2.9.1 re-arms it per sample
+  // by waking its event thread (README "Deadlines").
+  int64_t deadline_ns = 0;
 };
 
 namespace topics {
-inline constexpr TopicSpec kTrueState{"quad/plant/true_state", "stream_writer", "stream_reader"};
-inline constexpr TopicSpec kImu{"quad/sensors/imu", "stream_writer", "stream_reader"};
-inline constexpr TopicSpec kMeasuredState{"quad/sensors/measured_state", "stream_writer", "stream_reader"};
+// Documented deadlines [ns] (ARCHITECTURE.md section 3).
+inline constexpr int64_t kStreamDeadlineNs = 3'000'000;      // 1 kHz streams, actuator_cmd
+inline constexpr int64_t kSetpointDeadlineNs = 10'000'000;   // attitude_setpoint, 200 Hz
+inline constexpr int64_t kReferenceDeadlineNs = 20'000'000;  // reference and mocap, 100 Hz
+inline constexpr TopicSpec kTrueState{"quad/plant/true_state", "stream_writer", "stream_reader", false, 0, kStreamDeadlineNs};
+inline constexpr TopicSpec kImu{"quad/sensors/imu", "stream_writer", "stream_reader", false, 0, kStreamDeadlineNs};
+inline constexpr TopicSpec kMeasuredState{"quad/sensors/measured_state", "stream_writer", "stream_reader", false, 0,
+                                         kStreamDeadlineNs};
 // estimator.kind ekf: quad-sensors publishes the motion capture (100 Hz: the
 // reference's 20 ms deadline), quad-estimator publishes measured_state and its status.
-inline constexpr TopicSpec kMocap{"quad/sensors/mocap", "reference_writer", "reference_reader"};
+inline constexpr TopicSpec kMocap{"quad/sensors/mocap", "reference_writer", "reference_reader", false, 0, kReferenceDeadlineNs};
 inline constexpr TopicSpec kEstimatorStatus{"quad/estimator/status", "diag_writer", "diag_reader"};
-inline constexpr TopicSpec kDisturbanceEstimate{"quad/observer/disturbance_estimate", "stream_writer", "stream_reader"};
-inline constexpr TopicSpec kReference{"quad/trajectory/reference", "reference_writer", "reference_reader"};
+inline constexpr TopicSpec kDisturbanceEstimate{"quad/observer/disturbance_estimate", "stream_writer", "stream_reader",
+                                               false, 0, kStreamDeadlineNs};
+inline constexpr TopicSpec kReference{"quad/trajectory/reference", "reference_writer", "reference_reader", false, 0,
+                                     kReferenceDeadlineNs};
 inline constexpr TopicSpec kAttitudeSetpoint{"quad/position/attitude_setpoint", "setpoint_writer", "setpoint_reader", true,
-                                            kAttitudeSetpointHandoverNs};
+                                            kAttitudeSetpointHandoverNs, kSetpointDeadlineNs};
 inline constexpr TopicSpec kActuatorCmd{"quad/attitude/actuator_cmd", "actuator_writer", "actuator_reader", true,
-                                       kActuatorCmdHandoverNs};
+                                       kActuatorCmdHandoverNs, kStreamDeadlineNs};
 // Every controller instance also publishes its output here (SHARED), so the
 // recorder sees standby laws too.
 inline constexpr TopicSpec kActuatorCmdDiag{"quad/attitude/actuator_cmd_all", "diag_writer", "diag_reader"};

@@ -89,7 +89,7 @@ int main(int argc, char** argv) {
       std::snprintf(b, sizeof b, "sim %.2f s, z %.3f m, failsafe %s (%lu entries, %lu bridged), cmd deadline missed %llu",
                     sim_time, vehicle.state().position.z(), plant::to_string(failsafe.mode()), failsafe.entries(),
                     failsafe.bridges(),
-                    static_cast<unsigned long long>(cmd_reader->requested_deadline_missed()));
+                    static_cast<unsigned long long>(cmd_reader->gap_deadline_missed()));
       return std::string(b);
     });
     spdlog::info("waiting for {} (the flight starts with the first command)", topics::kActuatorCmd.name);

@@ -214,9 +214,11 @@ void write_inputs(JsonWriter& j, const std::map<std::string, ::quad::Health>& he
           .value("gap_p99_us", r.gap_p99_us())
           .value("gap_max_us", r.gap_max_us())
           .value("deadline_missed_gap", static_cast<unsigned long long>(r.deadline_missed_gap()))
-          .value("deadline_missed_dds", static_cast<unsigned long long>(r.deadline_missed_dds()))
-          .value("deadline_missed_machine", static_cast<unsigned long long>(r.deadline_missed_gap_machine()))
-          .end_object();
+          .value("deadline_missed_machine", static_cast<unsigned long long>(r.deadline_missed_gap_machine()));
+      // null: Fast DDS does not monitor this input's deadline (the 1 kHz streams; our gap check does)
+      if (r.dds_deadline()) j.value("deadline_missed_dds", static_cast<unsigned long long>(r.deadline_missed_dds()));
+      else j.null_value("deadline_missed_dds");
+      j.end_object();
     }
     j.end_object();
   }

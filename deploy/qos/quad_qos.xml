@@ -107,14 +107,17 @@
       </rtps>
     </participant>
 
-    <!-- 1 kHz streams (true_state, imu, measured_state, disturbance_estimate): best effort, keep last 1, 3 ms deadline (Fast DDS re-arms deadlines at whole ms: >= 3 ms for 1 kHz) -->
+    <!-- 1 kHz streams (true_state, imu, measured_state, disturbance_estimate): best effort, keep last 1.
+         Their 3 ms deadline (components/dds/topics.hpp) is checked by every reader and writer itself, to the
+         microsecond, and not configured here: Fast DDS 2.9.1 re-arms a DDS deadline on every sample by waking its
+         event thread (DataReaderImpl::on_new_cache_change_added, DataWriterImpl), one wake-up per sample per
+         endpoint, ~12 % of the stack's CPU at 1 kHz (README "Deadlines"). The slower topics keep theirs. -->
     <data_writer profile_name="stream_writer">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
       <qos>
         <data_sharing><kind>OFF</kind></data_sharing>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <deadline><period><sec>0</sec><nanosec>3900000</nanosec></period></deadline>
         <ownership><kind>SHARED</kind></ownership>
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
@@ -126,7 +129,6 @@
         <data_sharing><kind>OFF</kind></data_sharing>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <deadline><period><sec>0</sec><nanosec>3900000</nanosec></period></deadline>
         <ownership><kind>SHARED</kind></ownership>
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
@@ -182,30 +184,26 @@
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
-    <!-- actuator commands, 1 kHz: best effort, one owner chosen by the readers (README "Ownership"), 3 ms deadline, MANUAL_BY_TOPIC liveliness 100 ms -->
+    <!-- actuator commands, 1 kHz: best effort, one owner chosen by the readers (README "Ownership"); its 3 ms deadline checked by our own code (see the streams); AUTOMATIC liveliness: the readers hand over on the owner's silence themselves, and MANUAL_BY_TOPIC re-armed a liveliness timer on every write and every sample -->
     <data_writer profile_name="actuator_writer">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
       <qos>
         <data_sharing><kind>OFF</kind></data_sharing>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <deadline><period><sec>0</sec><nanosec>3900000</nanosec></period></deadline>
         <ownership><kind>SHARED</kind></ownership>
         <ownershipStrength><value>10</value></ownershipStrength>
-        <liveliness><kind>MANUAL_BY_TOPIC</kind><lease_duration><sec>0</sec><nanosec>100000000</nanosec></lease_duration><announcement_period><sec>0</sec><nanosec>50000000</nanosec></announcement_period></liveliness>
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
-    <!-- actuator commands, 1 kHz: best effort, one owner chosen by the readers (README "Ownership"), 3 ms deadline, MANUAL_BY_TOPIC liveliness 100 ms -->
+    <!-- actuator commands, reader side: as the writer -->
     <data_reader profile_name="actuator_reader">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
       <qos>
         <data_sharing><kind>OFF</kind></data_sharing>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <deadline><period><sec>0</sec><nanosec>3900000</nanosec></period></deadline>
         <ownership><kind>SHARED</kind></ownership>
-        <liveliness><kind>MANUAL_BY_TOPIC</kind><lease_duration><sec>0</sec><nanosec>100000000</nanosec></lease_duration></liveliness>
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>

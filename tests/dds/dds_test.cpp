@@ -42,23 +42,48 @@ TEST_CASE("the XML profile is the one loaded: QoS read back from the entities") 
   Runtime rt(config(1));
   auto stream = rt.make_reader<MeasuredState>(topics::kMeasuredState);
   auto ref = rt.make_reader<Reference>(topics::kReference);
+  auto sp = rt.make_reader<AttitudeSetpoint>(topics::kAttitudeSetpoint);
   auto cmd_w = rt.make_writer<ActuatorCmd>(topics::kActuatorCmd, {42});
   auto cmd_r = rt.make_reader<ActuatorCmd>(topics::kActuatorCmd);
   const auto sq = stream->raw()->get_qos();
-  CHECK(sq.deadline().period.seconds == 0);
-  CHECK(sq.deadline().period.nanosec == 3900000u);  // documented 3 ms + 0.9 ms (whole-ms re-arm)
-  CHECK(stream->deadline_ns() == 3000000);           // what our gap check holds it to
+  // The 1 kHz streams: no DDS deadline (its per-sample re-arm wakes Fast DDS's
+  // event thread), our gap check at the documented 3 ms.
+  CHECK(sq.deadline().period == eprosima::fastrtps::c_TimeInfinite);
+  CHECK_FALSE(stream->dds_deadline());
+  CHECK(stream->deadline_ns() == 3000000);
   CHECK(sq.reliability().kind == fdds::BEST_EFFORT_RELIABILITY_QOS);
+  // The slower topics keep a DDS deadline, compensated for the whole-ms re-arm.
   CHECK(ref->raw()->get_qos().deadline().period.nanosec == 20900000u);
+  CHECK(ref->dds_deadline());
   CHECK(ref->deadline_ns() == 20000000);
+  CHECK(sp->raw()->get_qos().deadline().period.nanosec == 10900000u);
+  CHECK(sp->deadline_ns() == 10000000);
   CHECK(ref->raw()->get_qos().durability().kind == fdds::TRANSIENT_LOCAL_DURABILITY_QOS);
   const auto cq = cmd_r->raw()->get_qos();
   CHECK(cq.ownership().kind == fdds::SHARED_OWNERSHIP_QOS);  // the readers choose the owner (README "Ownership")
-  CHECK(cq.liveliness().kind == fdds::MANUAL_BY_TOPIC_LIVELINESS_QOS);
+  CHECK(cq.liveliness().kind == fdds::AUTOMATIC_LIVELINESS_QOS);  // no per-sample liveliness timer
+  CHECK(cq.deadline().period == eprosima::fastrtps::c_TimeInfinite);
+  CHECK(cmd_r->deadline_ns() == 3000000);
   CHECK(cmd_w->ownership_strength() == 42u);
   CHECK(cmd_w->set_ownership_strength(7));
   CHECK(cmd_w->ownership_strength() == 7u);
-  rt.destroy(stream); rt.destroy(ref); rt.destroy(cmd_w); rt.destroy(cmd_r);
+  rt.destroy(stream); rt.destroy(ref); rt.destroy(sp); rt.destroy(cmd_w); rt.destroy(cmd_r);
+}
+
+TEST_CASE("a QoS deadline out of step with the documented one is refused") {
+  // (Fast DDS keeps the first XML file's profiles per process, so the check is
+  // exercised directly: make_writer / make_reader call it with the profile's period.)
+  using eprosima::fastrtps::Duration_t;
+  CHECK_NOTHROW(check_dds_deadline(topics::kReference, Duration_t(0, 20900000u), "reference_writer"));
+  CHECK_NOTHROW(check_dds_deadline(topics::kMeasuredState, eprosima::fastrtps::c_TimeInfinite, "stream_reader"));
+  try {
+    check_dds_deadline(topics::kReference, Duration_t(0, 30900000u), "reference_writer");
+    FAIL("a 30 ms DDS deadline for the 20 ms reference was accepted");
+  } catch (const RuntimeError& e) {
+    CHECK(std::string(e.what()).find("documented deadline is 20 ms") != std::string::npos);
+  }
+  // An uncompensated 3 ms would fire at gaps over ~2 ms: refused too.
+  CHECK_THROWS_AS(check_dds_deadline(topics::kMeasuredState, Duration_t(0, 3000000u), "stream_reader"), RuntimeError);
 }
 
 TEST_CASE("exclusive topic: the reader applies the strongest live writer only, and hands over on its silence") {
@@ -103,16 +128,16 @@ TEST_CASE("exclusive topic: the reader applies the strongest live writer only, a
   active_rt.destroy(active); standby_rt.destroy(standby); plant_rt.destroy(reader);
 }
 
-TEST_CASE("1 kHz writer, 3 ms reader deadline: misses only while the writer pauses") {
+TEST_CASE("DDS deadline (200 Hz setpoint, 10 ms): misses only while the writer pauses") {
   Runtime pub_rt(config(2)), sub_rt(config(2));
-  auto writer = pub_rt.make_writer<MeasuredState>(topics::kMeasuredState);
-  auto reader = sub_rt.make_reader<MeasuredState>(topics::kMeasuredState);
+  auto writer = pub_rt.make_writer<AttitudeSetpoint>(topics::kAttitudeSetpoint, {10});
+  auto reader = sub_rt.make_reader<AttitudeSetpoint>(topics::kAttitudeSetpoint);
   REQUIRE(wait_until([&] { return writer->matched() > 0 && reader->matched() > 0; }, 5000));
   std::atomic<bool> paused{false}, stop{false};
   std::thread pub([&] {
     apply_realtime({true, 70});  // best effort: falls back silently where not permitted
-    PeriodicLoop loop(1000.0);
-    MeasuredState m;
+    PeriodicLoop loop(200.0);
+    AttitudeSetpoint m;
     loop.run(stop, [&](int64_t) { if (!paused) writer->publish(m, 0.0); });
   });
   sleep_ms(500);  // warm-up
@@ -131,17 +156,49 @@ TEST_CASE("1 kHz writer, 3 ms reader deadline: misses only while the writer paus
   stop = true;
   pub.join();
   INFO("misses: running " << m1 - m0 << ", paused " << m2 - m1 << ", resumed " << m4 - m3);
-  CHECK(m1 - m0 <= 40);   // ~2000 samples: at most 2 %, generous for this VM's stalls (26 seen once)
-  CHECK(m2 - m1 >= 50);   // 500 ms without samples: > 100 deadline periods
-  CHECK(m4 - m3 <= 30);   // stops growing after the writer resumes (~1500 samples)
-  // Our gap check counts the 500 ms pause once, as one gap of ~500 ms (DDS
-  // counts every expired period while it lasts).
+  CHECK(m1 - m0 <= 8);    // ~400 samples: at most 2 %, generous for this VM's stalls
+  CHECK(m2 - m1 >= 25);   // 500 ms without samples: 50 deadline periods
+  CHECK(m4 - m3 <= 6);    // stops growing after the writer resumes (~300 samples)
+  // Our gap check counts the pause once, as one gap of ~500 ms (DDS counts
+  // every expired period while it lasts).
   const uint64_t g4 = reader->gap_deadline_missed();
   INFO("gap misses over the pause and after " << g4 - g1);
   CHECK(g4 - g1 >= 1);
-  CHECK(g4 - g1 <= 40);
+  CHECK(g4 - g1 <= 8);
   CHECK(reader->gaps().max_us >= 400000.0);
-  CHECK(reader->received() > 2500);
+  pub_rt.destroy(writer);
+  sub_rt.destroy(reader);
+}
+
+TEST_CASE("1 kHz stream without a DDS deadline: our checks on both sides count a writer's pause once") {
+  Runtime pub_rt(config(3)), sub_rt(config(3));
+  auto writer = pub_rt.make_writer<MeasuredState>(topics::kMeasuredState);
+  auto reader = sub_rt.make_reader<MeasuredState>(topics::kMeasuredState);
+  REQUIRE(wait_until([&] { return writer->matched() > 0 && reader->matched() > 0; }, 5000));
+  std::atomic<bool> paused{false}, stop{false};
+  std::thread pub([&] {
+    apply_realtime({true, 70});
+    PeriodicLoop loop(1000.0);
+    MeasuredState m;
+    loop.run(stop, [&](int64_t) { if (!paused) writer->publish(m, 0.0); });
+  });
+  sleep_ms(500);
+  const uint64_t g0 = reader->gap_deadline_missed(), w0 = writer->offered_deadline_missed();
+  paused = true;
+  sleep_ms(300);
+  paused = false;
+  sleep_ms(1500);
+  const uint64_t g1 = reader->gap_deadline_missed(), w1 = writer->offered_deadline_missed();
+  stop = true;
+  pub.join();
+  INFO("reader gap misses " << g1 - g0 << ", writer's own " << w1 - w0 << ", Fast DDS " << reader->requested_deadline_missed());
+  CHECK(reader->requested_deadline_missed() == 0);  // Fast DDS does not monitor it
+  CHECK(g1 - g0 >= 1);   // the 300 ms pause, once
+  CHECK(g1 - g0 <= 30);  // plus this VM's stalls over ~1800 samples, generously
+  CHECK(w1 - w0 >= 1);   // the writer's own offered-deadline check: the same pause
+  CHECK(w1 - w0 <= 30);
+  CHECK(reader->gaps().max_us >= 250000.0);
+  CHECK(reader->received() > 1200);
   const auto lat = reader->latency();
   CHECK(lat.count == reader->received());
   CHECK(lat.p50_us > 0);
