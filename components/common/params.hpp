@@ -248,6 +248,11 @@ struct RuntimeParams {
   // that overrides `cpus` for that component's process; "" = `cpus`.
   std::map<std::string, std::string> placement;
   std::string trigger = "input";      // input | timer: how the 1 kHz chain after the plant is paced
+  // With trigger input: the position controller and the trajectory take the
+  // 1 kHz streams' samples of one plant tick in 5 (10) only, filtered at the
+  // writer, and run on their arrival (README "Where the CPU goes"); false:
+  // every sample, each on its own timer.
+  bool decimate = true;
   std::string instance;               // controller instance name
   int ownership_strength = 10;
   // A --standby instance launched by the deploy script publishes nothing on

@@ -13,6 +13,7 @@
 #include <fastdds/dds/topic/TopicDataType.hpp>
 
 #include "common/owner_arbiter.hpp"  // writer_key
+#include "msgs/cdr.hpp"               // parse_header
 #include "runtime.hpp"
 
 namespace quad::dds {
@@ -53,17 +54,6 @@ class RawType : public fdds::TopicDataType {
   // (deploy/qos/quad_qos.xml: a writer killed inside a shared segment's lock
   // aborts its data-sharing readers in Fast DDS 2.9.1).
 };
-
-// The header fields every sample starts with, read from the CDR bytes
-// (little-endian CDR; offsets after the 4-byte encapsulation header).
-struct RawHeader { uint64_t seq = 0; int64_t stamp_ns = 0; double sim_time = 0.0; };
-inline bool parse_header(const uint8_t* bytes, uint32_t size, RawHeader* h) {
-  if (size < 4 + 24 || bytes[1] != 0x01) return false;  // CDR_LE only (what fastddsgen writes here)
-  std::memcpy(&h->seq, bytes + 4, 8);
-  std::memcpy(&h->stamp_ns, bytes + 12, 8);
-  std::memcpy(&h->sim_time, bytes + 20, 8);
-  return true;
-}
 
 class RawReader : public fdds::DataReaderListener {
  public:

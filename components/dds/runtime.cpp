@@ -1,4 +1,5 @@
 #include "runtime.hpp"
+#include "tick_filter.hpp"
 
 #include <cstdio>
 #include <cstdlib>
@@ -75,6 +76,10 @@ Runtime::Runtime(const RuntimeConfig& config) : qos_file_(config.qos_file.empty(
     }
     throw RuntimeError(why);
   }
+  // Every participant knows the decimation filter, so that its writers filter
+  // for the readers that use it (tick_filter.hpp).
+  if (participant_->register_content_filter_factory(kTickFilterClass, &tick_filter_factory()) != RC::RETCODE_OK)
+    throw RuntimeError("cannot register the content filter class " + std::string(kTickFilterClass));
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   if (!publisher_ || !subscriber_) throw RuntimeError("cannot create publisher/subscriber");
@@ -97,6 +102,20 @@ fdds::Topic* Runtime::topic_for(const char* name, fdds::TypeSupport type) {
   if (!t) throw RuntimeError(std::string("cannot create topic '") + name + "'");
   topics_[name] = t;
   return t;
+}
+
+fdds::TopicDescription* Runtime::decimated_topic(const char* name, fdds::Topic* topic, const ReaderOptions& options) {
+  const std::string cft_name = std::string(name) + "|every_" + std::to_string(options.take_every) + "_ticks_of_" +
+                               std::to_string(options.tick_us) + "us";
+  std::lock_guard<std::mutex> lock(mutex_);
+  auto it = filtered_.find(cft_name);
+  if (it != filtered_.end()) return it->second;
+  fdds::ContentFilteredTopic* cft = participant_->create_contentfilteredtopic(
+      cft_name, topic, kTickFilterExpression, {std::to_string(options.take_every), std::to_string(options.tick_us)},
+      kTickFilterClass);
+  if (!cft) throw RuntimeError("cannot create the decimated topic '" + cft_name + "'");
+  filtered_[cft_name] = cft;
+  return cft;
 }
 
 std::string Runtime::endpoint_error(const char* topic, bool publish, const char* profile) const {

@@ -2,6 +2,7 @@
 // one participant built from an XML profile file (deploy/qos/quad_qos.xml is
 // the one place QoS is decided) and makes typed writers and readers.
 #pragma once
+#include <algorithm>
 #include <atomic>
 #include <condition_variable>
 #include <map>
@@ -24,6 +25,7 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <fastdds/dds/topic/ContentFilteredTopic.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
@@ -75,6 +77,15 @@ inline uint64_t writer_id(const fdds::InstanceHandle_t& handle) {
 // Options an endpoint may need beyond its XML profile (failover, section 5).
 struct EndpointOptions {
   int ownership_strength = -1;  // >= 0: the writer's strength (exclusive topics: stamped on its samples)
+};
+
+// Options a reader may need beyond its XML profile.
+struct ReaderOptions {
+  // > 1: take the samples of one plant tick in this many only, filtered at the
+  // writer (tick_filter.hpp; a 200 Hz consumer of a 1 kHz stream: 5). The
+  // reader's deadline scales with it (the stream it sees is N times slower).
+  int take_every = 1;
+  int64_t tick_us = 0;  // the plant's tick [us] (1e6 / rates.plant_hz)
 };
 
 class Runtime;
@@ -291,7 +302,8 @@ class Reader : public fdds::DataReaderListener {
         prev_arrival_ns_ = now;
         // Loss from seq gaps, per writer (the last writer seen: exclusive topics
         // have one owner; a change of owner restarts the count).
-        if (info.publication_handle == last_writer_ && seq > last_seq_ + 1) lost_ += seq - last_seq_ - 1;
+        // (A decimated reader skips seqs by design: not counted.)
+        if (!decimated_ && info.publication_handle == last_writer_ && seq > last_seq_ + 1) lost_ += seq - last_seq_ - 1;
         last_writer_ = info.publication_handle;
         last_seq_ = seq;
         if (!queue_.empty()) {
@@ -327,7 +339,7 @@ class Reader : public fdds::DataReaderListener {
   bool has_sample_ = false, fresh_ = false;
   LatencyHistogram latency_, gaps_;
   int64_t prev_arrival_ns_ = 0, deadline_ns_ = 0;
-  bool dds_deadline_ = false;
+  bool dds_deadline_ = false, decimated_ = false;
   std::atomic<uint64_t> gap_missed_{0}, gap_missed_machine_{0};
   std::atomic<int64_t> gap_check_from_ns_{0};
   std::atomic<int64_t> excess_machine_ns_{0}, excess_software_ns_{0};
@@ -358,7 +370,7 @@ class Runtime {
   template <typename T>
   std::unique_ptr<Writer<T>> make_writer(const TopicSpec& spec, EndpointOptions options = {});
   template <typename T>
-  std::unique_ptr<Reader<T>> make_reader(const TopicSpec& spec);
+  std::unique_ptr<Reader<T>> make_reader(const TopicSpec& spec, ReaderOptions options = {});
 
   // Endpoints delete their entities when destroyed; they must not outlive the Runtime.
   template <typename E> void destroy(std::unique_ptr<E>& endpoint);
@@ -377,6 +389,7 @@ class Runtime {
 
  private:
   fdds::Topic* topic_for(const char* name, fdds::TypeSupport type);
+  fdds::TopicDescription* decimated_topic(const char* name, fdds::Topic* topic, const ReaderOptions& options);
 
   std::string qos_file_;
   int domain_id_ = 0;
@@ -386,6 +399,7 @@ class Runtime {
   fdds::Publisher* publisher_ = nullptr;
   fdds::Subscriber* subscriber_ = nullptr;
   std::map<std::string, fdds::Topic*> topics_;
+  std::map<std::string, fdds::ContentFilteredTopic*> filtered_;
   std::mutex mutex_;
 };
 
@@ -408,20 +422,24 @@ std::unique_ptr<Writer<T>> Runtime::make_writer(const TopicSpec& spec, EndpointO
 }
 
 template <typename T>
-std::unique_ptr<Reader<T>> Runtime::make_reader(const TopicSpec& spec) {
+std::unique_ptr<Reader<T>> Runtime::make_reader(const TopicSpec& spec, ReaderOptions options) {
   auto r = std::make_unique<Reader<T>>();
   const fdds::DataReaderQos qos = reader_qos(spec.reader_profile);
   fdds::Topic* topic = topic_for(spec.name, fdds::TypeSupport(new typename TypeSupportOf<T>::type()));
   r->topic_name_ = spec.name;
   check_dds_deadline(spec, qos.deadline().period, spec.reader_profile);
   r->dds_deadline_ = has_dds_deadline(qos.deadline().period);
-  r->deadline_ns_ = spec.deadline_ns;
+  r->deadline_ns_ = spec.deadline_ns * std::max(1, options.take_every);
+  r->decimated_ = options.take_every > 1;
+  if (r->decimated_ && (options.tick_us <= 0 || spec.exclusive))
+    throw RuntimeError(std::string("'") + spec.name + "': a decimated reader needs the plant's tick and a shared topic");
   r->exclusive_ = spec.exclusive;
   r->arbiter_.set_handover_ns(spec.handover_ns);
   if (spec.exclusive && (!CarriesStrength<T>::value || spec.handover_ns <= 0))
     throw RuntimeError(std::string("'") + spec.name + "' is exclusive but its type carries no ownership_strength or it has no hand-over time");
   r->subscriber_ = subscriber_;
-  r->reader_ = subscriber_->create_datareader(topic, qos, r.get(), fdds::StatusMask::all());
+  fdds::TopicDescription* source = r->decimated_ ? decimated_topic(spec.name, topic, options) : topic;
+  r->reader_ = subscriber_->create_datareader(source, qos, r.get(), fdds::StatusMask::all());
   if (!r->reader_) throw RuntimeError(endpoint_error(spec.name, false, spec.reader_profile));
   return r;
 }

@@ -5,12 +5,24 @@
 #pragma once
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 
 #include <fastcdr/Cdr.h>
 #include <fastcdr/FastBuffer.h>
 #include <fastcdr/exceptions/Exception.h>
 
 namespace quad::msgs {
+
+// The header fields every sample starts with (StampHeader), read straight from
+// the CDR bytes: little-endian CDR, offsets after the 4-byte encapsulation.
+struct RawHeader { uint64_t seq = 0; int64_t stamp_ns = 0; double sim_time = 0.0; };
+inline bool parse_header(const uint8_t* bytes, size_t size, RawHeader* h) {
+  if (size < 4 + 24 || bytes[1] != 0x01) return false;  // CDR_LE only (what fastddsgen writes here)
+  std::memcpy(&h->seq, bytes + 4, 8);
+  std::memcpy(&h->stamp_ns, bytes + 12, 8);
+  std::memcpy(&h->sim_time, bytes + 20, 8);
+  return true;
+}
 
 // T: a fastddsgen type (has deserialize(Cdr&)). False on short or malformed input.
 template <typename T> bool decode_cdr(const uint8_t* bytes, size_t size, T* out) {

@@ -21,9 +21,12 @@ int main(int argc, char** argv) {
     const Profile& p = node.profile();
     position::PositionController ctrl;
     ctrl.configure(p);
-    auto meas_reader = node.runtime().make_reader<MeasuredState>(topics::kMeasuredState);
+    // One plant tick in 5 of the 1 kHz streams, filtered at their writers, and
+    // a step on each arrival (runtime.decimate; else every sample, a timer).
+    const ReaderOptions decimation = decimated_for(p, p.rates.position_hz);
+    auto meas_reader = node.runtime().make_reader<MeasuredState>(topics::kMeasuredState, decimation);
     auto ref_reader = node.runtime().make_reader<Reference>(topics::kReference);
-    auto est_reader = node.runtime().make_reader<DisturbanceEstimate>(topics::kDisturbanceEstimate);
+    auto est_reader = node.runtime().make_reader<DisturbanceEstimate>(topics::kDisturbanceEstimate, decimation);
     auto sp_writer = node.runtime().make_writer<AttitudeSetpoint>(topics::kAttitudeSetpoint, {p.runtime.ownership_strength});
     auto diag_writer = node.runtime().make_writer<AttitudeSetpoint>(topics::kAttitudeSetpointDiag);
     node.add_input(meas_reader.get());
@@ -54,8 +57,9 @@ int main(int argc, char** argv) {
     uint64_t recoveries_reported = 0;
     spdlog::info("waiting for {}, {}, {}", topics::kMeasuredState.name, topics::kReference.name, topics::kDisturbanceEstimate.name);
     node.start();
-    loop.run(g_stop, [&](int64_t) {
-      const bool has_meas = meas_reader->latest(meas), has_est = est_reader->latest(est);
+    auto tick = [&](int64_t) -> int {
+      bool fresh = false;
+      const bool has_meas = meas_reader->latest(meas, &fresh), has_est = est_reader->latest(est);
       const double sim = meas.hdr().sim_time();
       // A reference older than the one in use is stale (a writer without the
       // plant's clock, a replay): keep the newer one.
@@ -76,7 +80,7 @@ int main(int argc, char** argv) {
         link.set_state(ctrl.active_law(), to_string(ctrl.form()), strength, ready);
         link.publish(sim);
       }
-      if (!(has_meas && has_ref && has_est)) return;
+      if (!(has_meas && has_ref && has_est)) return 0;
       position::PositionInput in;
       in.measured = msgs::rigid_state_of(meas);
       in.reference = msgs::reference_of(ref);
@@ -101,7 +105,12 @@ int main(int argc, char** argv) {
       if (!grace.holding(monotonic_ns, strength)) sp_writer->publish(out, sim);
       if (diag_rate.tick()) diag_writer->publish(out, sim);
       node.set_sim_time(sim);
-    });
+      return fresh ? 1 : 0;
+    };
+    if (decimation.take_every > 1)  // phase-aligned with the chain: the step right after its sample
+      loop.run_triggered(g_stop, [&](int64_t deadline) { return meas_reader->wait_fresh(deadline); }, tick);
+    else
+      loop.run(g_stop, tick);
     node.finish();
     node.runtime().destroy(meas_reader);
     node.runtime().destroy(ref_reader);

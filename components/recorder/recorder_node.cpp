@@ -212,8 +212,8 @@ int main(int argc, char** argv) {
       for (size_t i = 0; i < raw_readers.size(); ++i) {
         raw_readers[i]->drain([&](const RawReader::Entry& e) {
           TopicCount& c = counts[i];
-          RawHeader h;
-          if (parse_header(e.sample.bytes.data(), e.sample.size, &h)) c.count(e.writer, h.seq);
+          msgs::RawHeader h;
+          if (msgs::parse_header(e.sample.bytes.data(), e.sample.size, &h)) c.count(e.writer, h.seq);
           else ++c.received;
           if (!feed_live(flight, topics_all[i].spec, e.sample.bytes.data(), e.sample.size)) ++undecodable;
           if (recorded_here[i] && !writer_failed &&

@@ -22,7 +22,10 @@ int main(int argc, char** argv) {
       spdlog::error("{}", e.what());
       return 2;
     }
-    auto meas_reader = node.runtime().make_reader<MeasuredState>(topics::kMeasuredState);
+    // The plant's clock from one tick in 10 of measured_state, filtered at the
+    // writer, a reference on each arrival (runtime.decimate; else a timer).
+    const ReaderOptions decimation = decimated_for(p, p.rates.trajectory_hz);
+    auto meas_reader = node.runtime().make_reader<MeasuredState>(topics::kMeasuredState, decimation);
     auto ref_writer = node.runtime().make_writer<Reference>(topics::kReference);
     node.add_input(meas_reader.get());
     node.add_output(ref_writer.get());
@@ -32,18 +35,24 @@ int main(int argc, char** argv) {
     Reference out;
     node.start();
     spdlog::info("scenario {}: waiting for {} (the plant's clock)", p.scenario.name, topics::kMeasuredState.name);
-    loop.run(g_stop, [&](int64_t) {
+    auto tick = [&](int64_t) -> int {
       // Nothing before the plant's clock: a restarted trajectory would otherwise
       // publish the mission's t = 0 (the ground, 5 m below a hover) until
       // discovery delivered measured_state, and a position controller that had
       // only that to go on flew the vehicle to it.
-      if (!meas_reader->latest(meas)) return;
+      bool fresh = false;
+      if (!meas_reader->latest(meas, &fresh)) return 0;
       const double sim = meas.hdr().sim_time();
       const ReferenceData r = traj.sample(sim);
       msgs::to_msg(r, &out);
       ref_writer->publish(out, sim);
       node.set_sim_time(sim);
-    });
+      return fresh ? 1 : 0;
+    };
+    if (decimation.take_every > 1)
+      loop.run_triggered(g_stop, [&](int64_t deadline) { return meas_reader->wait_fresh(deadline); }, tick);
+    else
+      loop.run(g_stop, tick);
     node.finish();
     node.runtime().destroy(meas_reader);
     node.runtime().destroy(ref_writer);

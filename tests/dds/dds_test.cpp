@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <fstream>
 #include <sstream>
 #include <thread>
@@ -16,6 +17,7 @@
 #include "dds/periodic_loop.hpp"
 #include "dds/runtime.hpp"
 #include "dds/stall_log.hpp"
+#include "dds/tick_filter.hpp"
 
 using namespace quad;
 using namespace quad::dds;
@@ -205,6 +207,70 @@ TEST_CASE("1 kHz stream without a DDS deadline: our checks on both sides count a
   CHECK(lat.p50_us < 5000);
   pub_rt.destroy(writer);
   sub_rt.destroy(reader);
+}
+
+TEST_CASE("tick selection: one plant tick in N by plant time, by count before the flight") {
+  CHECK(tick_selected(0.005, 7, 1000, 5));
+  CHECK_FALSE(tick_selected(0.006, 7, 1000, 5));
+  CHECK(tick_selected(0.0100000001, 3, 1000, 5));  // rounding of the plant's double time
+  CHECK(tick_selected(0.0099999999, 3, 1000, 5));
+  CHECK_FALSE(tick_selected(0.011, 10, 1000, 10));
+  CHECK(tick_selected(0.020, 11, 1000, 10));
+  CHECK(tick_selected(0.004, 1, 2000, 2));          // a 500 Hz plant, every 2nd tick: 4 ms
+  CHECK_FALSE(tick_selected(0.002, 1, 2000, 2));
+  CHECK(tick_selected(0.0, 10, 1000, 5));           // before the flight: by seq
+  CHECK_FALSE(tick_selected(0.0, 11, 1000, 5));
+  CHECK(tick_selected(0.123, 1, 1000, 1));          // N = 1: everything
+  CHECK(tick_selected(std::nan(""), 1, 1000, 5));   // not ours to judge (the reader rejects it)
+}
+
+TEST_CASE("decimated reader: the writer sends one plant tick in 5 to it and every sample to the others") {
+  Runtime pub_rt(config(5)), sub_rt(config(5)), full_rt(config(5));
+  auto writer = pub_rt.make_writer<MeasuredState>(topics::kMeasuredState);
+  ReaderOptions every5;
+  every5.take_every = 5;
+  every5.tick_us = 1000;
+  auto decimated = sub_rt.make_reader<MeasuredState>(topics::kMeasuredState, every5);
+  auto full = full_rt.make_reader<MeasuredState>(topics::kMeasuredState);
+  decimated->enable_queue(4096);
+  REQUIRE(wait_until([&] { return writer->matched() == 2 && decimated->matched() > 0 && full->matched() > 0; }, 5000));
+  CHECK(decimated->deadline_ns() == 15000000);  // 3 ms for the 1 kHz stream, 15 ms for the 200 Hz one it sees
+  sleep_ms(300);  // the writer learns the reader's filter with discovery
+  std::atomic<bool> stop{false};
+  std::atomic<uint64_t> written{0}, evaluated_in_write{0};
+  std::thread pub([&] {
+    PeriodicLoop loop(1000.0);
+    MeasuredState m;
+    uint64_t tick = 0;
+    loop.run(stop, [&](int64_t) {
+      if (tick >= 2000) return;
+      ++tick;
+      writer->publish(m, tick * 1e-3);  // the plant's clock: 1 ms a tick
+      written = tick;
+    });
+    evaluated_in_write = tick_filter_evaluations_on_this_thread();
+  });
+  REQUIRE(wait_until([&] { return written.load() >= 2000; }, 10000));
+  sleep_ms(200);
+  stop = true;
+  pub.join();
+  uint64_t got = 0, off_tick = 0;
+  decimated->drain([&](const MeasuredState& s, int64_t) {
+    ++got;
+    if (std::llround(s.hdr().sim_time() * 1000.0) % 5 != 0) ++off_tick;
+  });
+  INFO("decimated got " << got << ", full " << full->received() << ", evaluations in the writer's thread "
+                        << evaluated_in_write.load());
+  CHECK(off_tick == 0);
+  CHECK(got >= 380);  // 400 selected ticks, this VM's loss generously
+  CHECK(got <= 400);
+  CHECK(full->received() >= 1900);
+  // Filtered at the writer: the filter ran inside the writer's write calls.
+  CHECK(evaluated_in_write.load() >= 1900);
+  CHECK(decimated->lost() == 0);  // its seq steps of 5 are by design
+  pub_rt.destroy(writer);
+  sub_rt.destroy(decimated);
+  full_rt.destroy(full);
 }
 
 TEST_CASE("our gap check: a writer with ten known 8 ms gaps at 1 kHz is counted at the documented 3 ms") {
