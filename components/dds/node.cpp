@@ -335,7 +335,9 @@ void Node::publish_health() {
     h.overruns_machine(ls.overruns_machine);
   }
   uint64_t requested = 0, offered = 0;
-  for (auto& in : inputs_) requested += in.deadline_missed();
+  // Per input, the monitor of record: Fast DDS's count where it watches the
+  // deadline, else our gap check's (the 1 kHz streams, README "Deadlines").
+  for (auto& in : inputs_) requested += in.dds_deadline ? in.deadline_missed() : in.gap_missed();
   for (auto& fn : offered_) offered += fn();
   h.deadline_requested_missed(requested);
   h.deadline_offered_missed(offered);

@@ -81,7 +81,7 @@ for name, inputs in (("plant", 1), ("attitude", 3)):
     d = gap(s2) - gap(s1)
     dds = s2[name]["deadline_missed"] - s1[name]["deadline_missed"]
     machine = (s2[name]["deadline_missed_gap_machine"] - s1[name]["deadline_missed_gap_machine"])
-    text = f"{name}: {d} software deadline misses in {span_s:.1f} s of steady flight ({machine} machine; Fast DDS counted {dds})"
+    text = f"{name}: {d} software deadline misses in {span_s:.1f} s of steady flight ({machine} machine; deadline_missed {dds})"
     if probe_p99 > 500: print(f"said {text}: machine out of spec (probe p99 {probe_p99} us), not judged")
     else: check(d <= 0.005 * 1000 * span_s * inputs, text)
 s = json.load(open(f"{run}/summary.json"))
