@@ -253,6 +253,18 @@ struct RuntimeParams {
   // writer, and run on their arrival (README "Where the CPU goes"); false:
   // every sample, each on its own timer.
   bool decimate = true;
+  // The plant ticks they take (tick % N == phase): the trajectory the first
+  // of each 10, the position controller the one after it, so that the
+  // reference of that tick has reached it (the two would otherwise race for
+  // the same sample, and the position step lost half the time used a
+  // reference 10 ms old; 1 kHz ticks).
+  int trajectory_phase_ticks = 0;
+  int position_phase_ticks = 1;
+  // The recorder takes its samples in batches: its receive thread, having
+  // handled a sample younger than a quarter of this, sleeps this long [ms]
+  // while the next ones queue in its socket (README "Where the CPU goes");
+  // 0: a wake-up per sample. Not on any control path.
+  double recorder_batch_ms = 4.0;
   std::string instance;               // controller instance name
   int ownership_strength = 10;
   // A --standby instance launched by the deploy script publishes nothing on

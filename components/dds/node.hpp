@@ -194,14 +194,16 @@ void run_chain(PeriodicLoop& loop, const std::string& trigger, Reader<T>& primar
 
 // How a consumer at consumer_hz reads a 1 kHz stream (runtime.decimate): the
 // samples of every N-th plant tick, N = plant_hz / consumer_hz when that is a
-// whole number > 1 and the chain is input-triggered; else every sample.
-inline ReaderOptions decimated_for(const Profile& p, double consumer_hz) {
+// whole number > 1 and the chain is input-triggered, `phase_ticks` into each
+// group (reduced mod N); else every sample.
+inline ReaderOptions decimated_for(const Profile& p, double consumer_hz, int phase_ticks) {
   ReaderOptions o;
   const double ratio = p.rates.plant_hz / consumer_hz;
   const long every = std::lround(ratio);
   if (!p.runtime.decimate || p.runtime.trigger != "input" || every < 2 || std::fabs(ratio - every) > 1e-9) return o;
   o.take_every = static_cast<int>(every);
   o.tick_us = std::llround(1e6 / p.rates.plant_hz);
+  o.phase = static_cast<int>(((phase_ticks % every) + every) % every);
   return o;
 }
 

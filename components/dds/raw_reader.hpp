@@ -4,10 +4,12 @@
 // into a fixed ring (allocated once) that the recorder's loop drains.
 #pragma once
 #include <atomic>
+#include <chrono>
 #include <cstring>
 #include <memory>
 #include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <fastdds/dds/topic/TopicDataType.hpp>
@@ -55,13 +57,42 @@ class RawType : public fdds::TopicDataType {
   // aborts its data-sharing readers in Fast DDS 2.9.1).
 };
 
+// Batched reception for a participant's raw readers (the recorder's): having
+// handled a sample younger than batch / 4 (the socket's queue is then about
+// empty) the receive thread sleeps `batch`, and the samples published
+// meanwhile wait in its socket; it then reads them back to back, one wake-up
+// for them all. The sample's age tells a backlog (old) from the live edge
+// (young) without access to the socket; and after each sleep the thread stays
+// awake for batch / 4 whatever the ages say, so that a writer's clock off ours
+// can never make it sleep more than 80 % of the time (it drains ~60 samples a
+// millisecond; 6 arrive). Fast DDS's UDP receive thread serves every reader of
+// the participant: one instance serves them all. batch 0: off.
+class ReceiveBatching {
+ public:
+  explicit ReceiveBatching(int64_t batch_ns) : batch_ns_(batch_ns) {}
+  void after_sample(int64_t stamp_ns) {
+    if (batch_ns_ <= 0) return;
+    const int64_t now = monotonic_ns();
+    if (now - stamp_ns >= batch_ns_ / 4 || now - awake_since_ns_.load(std::memory_order_relaxed) < batch_ns_ / 4) return;
+    std::this_thread::sleep_for(std::chrono::nanoseconds(batch_ns_));
+    awake_since_ns_.store(monotonic_ns(), std::memory_order_relaxed);
+    sleeps_.fetch_add(1, std::memory_order_relaxed);
+  }
+  uint64_t sleeps() const { return sleeps_.load(std::memory_order_relaxed); }
+
+ private:
+  int64_t batch_ns_;
+  std::atomic<int64_t> awake_since_ns_{0};
+  std::atomic<uint64_t> sleeps_{0};
+};
+
 class RawReader : public fdds::DataReaderListener {
  public:
   struct Entry { RawSample sample; int64_t receive_ns = 0; int64_t source_ns = 0; uint64_t writer = 0; };
 
   RawReader(Runtime& rt, const std::string& topic, const std::string& type_name, uint32_t max_size,
-            const fdds::DataReaderQos& qos, size_t capacity)
-      : subscriber_(rt.subscriber()), topic_name_(topic), ring_(capacity) {
+            const fdds::DataReaderQos& qos, size_t capacity, ReceiveBatching* batching = nullptr)
+      : subscriber_(rt.subscriber()), topic_name_(topic), ring_(capacity), batching_(batching) {
     fdds::DomainParticipant* participant = rt.participant();
     for (auto& e : ring_) e.sample.bytes.resize(max_size);
     incoming_.bytes.resize(max_size);
@@ -83,8 +114,11 @@ class RawReader : public fdds::DataReaderListener {
   void on_data_available(fdds::DataReader* r) override {
     fdds::SampleInfo info;
     void* data = &incoming_;
+    int64_t newest_stamp_ns = 0;
     while (r->take_next_sample(data, &info) == ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;
+      msgs::RawHeader h;
+      if (msgs::parse_header(incoming_.bytes.data(), incoming_.size, &h)) newest_stamp_ns = h.stamp_ns;
       timespec ts;
       clock_gettime(CLOCK_REALTIME, &ts);
       std::lock_guard<std::mutex> lock(mutex_);
@@ -101,6 +135,7 @@ class RawReader : public fdds::DataReaderListener {
       e.writer = writer_key(info.publication_handle.value, 16);
       ++head_;
     }
+    if (batching_ && newest_stamp_ns > 0) batching_->after_sample(newest_stamp_ns);  // outside our lock
   }
   // fn(const Entry&) for every queued sample, outside the lock.
   template <typename Fn> size_t drain(Fn&& fn) {
@@ -131,6 +166,7 @@ class RawReader : public fdds::DataReaderListener {
   std::vector<Entry> ring_;
   Entry scratch_;
   uint64_t head_ = 0, tail_ = 0, dropped_ = 0;
+  ReceiveBatching* batching_ = nullptr;
 };
 
 }  // namespace quad::dds

@@ -106,13 +106,13 @@ fdds::Topic* Runtime::topic_for(const char* name, fdds::TypeSupport type) {
 
 fdds::TopicDescription* Runtime::decimated_topic(const char* name, fdds::Topic* topic, const ReaderOptions& options) {
   const std::string cft_name = std::string(name) + "|every_" + std::to_string(options.take_every) + "_ticks_of_" +
-                               std::to_string(options.tick_us) + "us";
+                               std::to_string(options.tick_us) + "us_at_" + std::to_string(options.phase);
   std::lock_guard<std::mutex> lock(mutex_);
   auto it = filtered_.find(cft_name);
   if (it != filtered_.end()) return it->second;
   fdds::ContentFilteredTopic* cft = participant_->create_contentfilteredtopic(
-      cft_name, topic, kTickFilterExpression, {std::to_string(options.take_every), std::to_string(options.tick_us)},
-      kTickFilterClass);
+      cft_name, topic, kTickFilterExpression,
+      {std::to_string(options.take_every), std::to_string(options.tick_us), std::to_string(options.phase)}, kTickFilterClass);
   if (!cft) throw RuntimeError("cannot create the decimated topic '" + cft_name + "'");
   filtered_[cft_name] = cft;
   return cft;

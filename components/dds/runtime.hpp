@@ -86,6 +86,7 @@ struct ReaderOptions {
   // reader's deadline scales with it (the stream it sees is N times slower).
   int take_every = 1;
   int64_t tick_us = 0;  // the plant's tick [us] (1e6 / rates.plant_hz)
+  int phase = 0;        // the ticks taken: tick % take_every == phase
 };
 
 class Runtime;

@@ -14,21 +14,21 @@ thread_local uint64_t evaluations = 0;
 
 class TickFilter : public IContentFilter {
  public:
-  int64_t every = 1, tick_us = 1000;
+  int64_t every = 1, tick_us = 1000, phase = 0;
   // Runs at the writer, in its write call, once per matched filtered reader.
   bool evaluate(const SerializedPayload& payload, const FilterSampleInfo&, const GUID_t&) const override {
     ++evaluations;
     msgs::RawHeader h;
     if (!msgs::parse_header(payload.data, payload.length, &h)) return true;  // not ours to drop
-    return tick_selected(h.sim_time, h.seq, tick_us, every);
+    return tick_selected(h.sim_time, h.seq, tick_us, every, phase);
   }
 };
 
-bool parse_positive(const char* text, int64_t* out) {
+bool parse_count(const char* text, int64_t min, int64_t* out) {
   if (!text || !*text) return false;
   char* end = nullptr;
   const long long v = std::strtoll(text, &end, 10);
-  if (*end != '\0' || v <= 0 || v > 1'000'000'000LL) return false;
+  if (*end != '\0' || v < min || v > 1'000'000'000LL) return false;
   *out = v;
   return true;
 }
@@ -41,13 +41,14 @@ RC TickFilterFactory::create_content_filter(const char* filter_class_name, const
   if (std::strcmp(filter_class_name, kTickFilterClass) != 0) return RC::RETCODE_BAD_PARAMETER;
   // nullptr: only the parameters change (an update).
   if (filter_expression && std::strcmp(filter_expression, kTickFilterExpression) != 0) return RC::RETCODE_BAD_PARAMETER;
-  int64_t every = 0, tick_us = 0;
-  if (filter_parameters.length() != 2 || !parse_positive(filter_parameters[0], &every) ||
-      !parse_positive(filter_parameters[1], &tick_us))
+  int64_t every = 0, tick_us = 0, phase = 0;
+  if (filter_parameters.length() != 3 || !parse_count(filter_parameters[0], 1, &every) ||
+      !parse_count(filter_parameters[1], 1, &tick_us) || !parse_count(filter_parameters[2], 0, &phase) || phase >= every)
     return RC::RETCODE_BAD_PARAMETER;
   auto* filter = filter_instance ? static_cast<TickFilter*>(filter_instance) : new TickFilter;
   filter->every = every;
   filter->tick_us = tick_us;
+  filter->phase = phase;
   filter_instance = filter;
   return RC::RETCODE_OK;
 }

@@ -18,17 +18,18 @@
 namespace quad::dds {
 
 inline constexpr const char* kTickFilterClass = "QUAD_PLANT_TICK";
-// The one expression of the class; parameters: N, the plant's tick [us].
+// The one expression of the class; parameters: N, the plant's tick [us], the
+// phase (the selected ticks are those with tick % N == phase).
 inline constexpr const char* kTickFilterExpression = "every_nth_plant_tick";
 
 // Whether a sample of plant time `sim_time_s` is one of every `every`-th plant
-// tick of `tick_us`. Before the flight the plant's clock stands at 0: then one
-// sample in `every` by the writer's count (seq).
-inline bool tick_selected(double sim_time_s, uint64_t seq, int64_t tick_us, int64_t every) {
+// tick of `tick_us`, at `phase` ticks into each group. Before the flight the
+// plant's clock stands at 0: then one sample in `every` by the writer's count (seq).
+inline bool tick_selected(double sim_time_s, uint64_t seq, int64_t tick_us, int64_t every, int64_t phase = 0) {
   if (every <= 1 || tick_us <= 0 || !std::isfinite(sim_time_s)) return true;
   if (sim_time_s <= 0.0) return seq % static_cast<uint64_t>(every) == 0;
   const long long tick = std::llround(sim_time_s * 1e6 / static_cast<double>(tick_us));
-  return tick % every == 0;
+  return tick % every == phase;
 }
 
 class TickFilterFactory : public eprosima::fastdds::dds::IContentFilterFactory {

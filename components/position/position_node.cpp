@@ -23,7 +23,7 @@ int main(int argc, char** argv) {
     ctrl.configure(p);
     // One plant tick in 5 of the 1 kHz streams, filtered at their writers, and
     // a step on each arrival (runtime.decimate; else every sample, a timer).
-    const ReaderOptions decimation = decimated_for(p, p.rates.position_hz);
+    const ReaderOptions decimation = decimated_for(p, p.rates.position_hz, p.runtime.position_phase_ticks);
     auto meas_reader = node.runtime().make_reader<MeasuredState>(topics::kMeasuredState, decimation);
     auto ref_reader = node.runtime().make_reader<Reference>(topics::kReference);
     auto est_reader = node.runtime().make_reader<DisturbanceEstimate>(topics::kDisturbanceEstimate, decimation);

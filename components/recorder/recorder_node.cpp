@@ -188,6 +188,7 @@ int main(int argc, char** argv) {
     raw_config.participant_name = "recorder_raw";
     raw_config.security = node.security_config();  // the recorder's identity for both participants
     auto raw_rt = std::make_unique<Runtime>(raw_config);
+    ReceiveBatching batching(static_cast<int64_t>(p.runtime.recorder_batch_ms * 1e6));
     const std::vector<RecordedTopic> topics_all = all_topics(p.estimator.kind == "ekf");
     std::vector<std::unique_ptr<RawReader>> raw_readers;
     std::vector<TopicCount> counts(topics_all.size());
@@ -201,7 +202,9 @@ int main(int argc, char** argv) {
       recorded_here[i] = mcap && std::any_of(wanted.begin(), wanted.end(), [&](const RecordedTopic& w) { return w.spec == t.spec; });
       if (recorded_here[i]) counts[i].channel = add_channel(&writer, &schema_ids, t);
       raw_readers.push_back(std::make_unique<RawReader>(*raw_rt, t.spec->name, t.type_name,
-                                                        t.max_size, raw_rt->reader_qos(t.spec->reader_profile), 8192));
+                                                        t.max_size, raw_rt->reader_qos(t.spec->reader_profile), 8192,
+                                                        // the 1 kHz topics pace the batches (never a local writer's thread)
+                                                        t.spec->deadline_ns == topics::kStreamDeadlineNs ? &batching : nullptr));
     }
     if (mcap) spdlog::info("recording {} topics to {}/recording.mcap", wanted.size(), out_dir);
 
@@ -244,6 +247,9 @@ int main(int argc, char** argv) {
     });
     node.finish();
     drain_raw();
+    if (batching.sleeps() > 0)
+      spdlog::info("received in batches: {} pauses of {:.1f} ms (runtime.recorder_batch_ms)", batching.sleeps(),
+                   p.runtime.recorder_batch_ms);
     if (mcap) close_recording(writer, p, topics_all, counts, recorded_here, raw_readers, out_dir);
 
     // ---- summary.json -------------------------------------------------------------

@@ -24,7 +24,7 @@ int main(int argc, char** argv) {
     }
     // The plant's clock from one tick in 10 of measured_state, filtered at the
     // writer, a reference on each arrival (runtime.decimate; else a timer).
-    const ReaderOptions decimation = decimated_for(p, p.rates.trajectory_hz);
+    const ReaderOptions decimation = decimated_for(p, p.rates.trajectory_hz, p.runtime.trajectory_phase_ticks);
     auto meas_reader = node.runtime().make_reader<MeasuredState>(topics::kMeasuredState, decimation);
     auto ref_writer = node.runtime().make_writer<Reference>(topics::kReference);
     node.add_input(meas_reader.get());

@@ -13,8 +13,11 @@
 #include <sstream>
 #include <thread>
 
+#include <fastrtps/xmlparser/XMLProfileManager.h>
+
 #include "dds/node.hpp"
 #include "dds/periodic_loop.hpp"
+#include "dds/raw_reader.hpp"
 #include "dds/runtime.hpp"
 #include "dds/stall_log.hpp"
 #include "dds/tick_filter.hpp"
@@ -221,6 +224,8 @@ TEST_CASE("tick selection: one plant tick in N by plant time, by count before th
   CHECK(tick_selected(0.0, 10, 1000, 5));           // before the flight: by seq
   CHECK_FALSE(tick_selected(0.0, 11, 1000, 5));
   CHECK(tick_selected(0.123, 1, 1000, 1));          // N = 1: everything
+  CHECK(tick_selected(0.011, 3, 1000, 5, 1));       // one tick into each group of 5
+  CHECK_FALSE(tick_selected(0.010, 3, 1000, 5, 1));
   CHECK(tick_selected(std::nan(""), 1, 1000, 5));   // not ours to judge (the reader rejects it)
 }
 
@@ -271,6 +276,63 @@ TEST_CASE("decimated reader: the writer sends one plant tick in 5 to it and ever
   pub_rt.destroy(writer);
   sub_rt.destroy(decimated);
   full_rt.destroy(full);
+}
+
+TEST_CASE("batched reception (the recorder's): every sample arrives, a few wake-ups for many samples") {
+  // By UDP, as between processes: within one process Fast DDS would hand the
+  // sample to the reader in the writer's own thread (intraprocess delivery).
+  // (Fast DDS reads the setting when a writer matches a reader.)
+  using eprosima::fastrtps::xmlparser::XMLProfileManager;
+  Runtime pub_rt(config(6)), raw_rt(config(6));
+  eprosima::fastrtps::LibrarySettingsAttributes library = XMLProfileManager::library_settings();
+  const auto intraprocess_before = library.intraprocess_delivery;
+  library.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
+  XMLProfileManager::library_settings(library);
+  auto writer = pub_rt.make_writer<MeasuredState>(topics::kMeasuredState);
+  auto imu_writer = pub_rt.make_writer<Imu>(topics::kImu);
+  ReceiveBatching batching(4'000'000);  // 4 ms, the default
+  RawReader raw(raw_rt, topics::kMeasuredState.name, "quad::MeasuredState", 512,
+                raw_rt.reader_qos(topics::kMeasuredState.reader_profile), 8192, &batching);
+  RawReader raw_imu(raw_rt, topics::kImu.name, "quad::Imu", 512, raw_rt.reader_qos(topics::kImu.reader_profile), 8192,
+                    &batching);
+  REQUIRE(wait_until([&] { return writer->matched() > 0 && imu_writer->matched() > 0; }, 5000));
+  sleep_ms(200);
+  std::atomic<bool> stop{false};
+  std::atomic<uint64_t> written{0};
+  std::thread pub([&] {
+    apply_realtime({true, 70});
+    PeriodicLoop loop(1000.0);
+    MeasuredState m;
+    Imu imu;
+    loop.run(stop, [&](int64_t) {
+      if (written >= 2000) return;
+      writer->publish(m, 0.0);
+      imu_writer->publish(imu, 0.0);
+      ++written;
+    });
+  });
+  REQUIRE(wait_until([&] { return written.load() >= 2000; }, 10000));
+  sleep_ms(100);  // the last batch
+  stop = true;
+  pub.join();
+  uint64_t got = 0, got_imu = 0, batches = 0;
+  int64_t last_receive = 0;
+  raw.drain([&](const RawReader::Entry& e) {
+    ++got;
+    if (e.receive_ns - last_receive > 1'000'000) ++batches;  // receive times cluster: one cluster a batch
+    last_receive = e.receive_ns;
+  });
+  raw_imu.drain([&](const RawReader::Entry&) { ++got_imu; });
+  library.intraprocess_delivery = intraprocess_before;
+  XMLProfileManager::library_settings(library);
+  INFO("received " << got << " + " << got_imu << " of 2000 + 2000, " << batching.sleeps() << " pauses, " << batches
+                   << " receive clusters");
+  CHECK(got >= 1990);  // best effort on loopback: nothing lost to the pauses (the socket holds them)
+  CHECK(got_imu >= 1990);
+  CHECK(raw.dropped() == 0);
+  CHECK(batching.sleeps() >= 200);   // ~2 s / (4 ms + 1 ms awake): ~400
+  CHECK(batching.sleeps() <= 600);
+  CHECK(batches <= 700);              // not one cluster per sample (2000)
 }
 
 TEST_CASE("our gap check: a writer with ten known 8 ms gaps at 1 kHz is counted at the documented 3 ms") {
