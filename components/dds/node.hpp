@@ -203,8 +203,20 @@ inline ReaderOptions decimated_for(const Profile& p, double consumer_hz, int pha
   if (!p.runtime.decimate || p.runtime.trigger != "input" || every < 2 || std::fabs(ratio - every) > 1e-9) return o;
   o.take_every = static_cast<int>(every);
   o.tick_us = std::llround(1e6 / p.rates.plant_hz);
-  o.phase = static_cast<int>(((phase_ticks % every) + every) % every);
+  o.phase = static_cast<int>(phase_ticks % every);  // the profile keeps it >= 0
   return o;
+}
+
+// A slower consumer's loop (position, trajectory): a step on each arrival of
+// its decimated input, phase-aligned with the chain; reading every sample
+// (decimation off), a step on each tick of its own timer. tick returns the
+// fresh samples it stepped on.
+template <typename T, typename Tick>
+void run_on_input_or_timer(PeriodicLoop& loop, const ReaderOptions& input, Reader<T>& reader, Tick&& tick) {
+  if (input.take_every > 1)
+    loop.run_triggered(g_stop, [&](int64_t deadline) { return reader.wait_fresh(deadline); }, tick);
+  else
+    loop.run(g_stop, tick);
 }
 
 // Every n-th call of a loop at loop_hz returns true, for an output at out_hz

@@ -15,7 +15,6 @@
 #include <fastdds/dds/topic/TopicDataType.hpp>
 
 #include "common/owner_arbiter.hpp"  // writer_key
-#include "msgs/cdr.hpp"               // parse_header
 #include "runtime.hpp"
 
 namespace quad::dds {
@@ -61,8 +60,8 @@ class RawType : public fdds::TopicDataType {
 // handled a sample younger than batch / 4 (the socket's queue is then about
 // empty) the receive thread sleeps `batch`, and the samples published
 // meanwhile wait in its socket; it then reads them back to back, one wake-up
-// for them all. The sample's age tells a backlog (old) from the live edge
-// (young) without access to the socket; and after each sleep the thread stays
+// for them all. The sample's age (receive time - its DDS source time) tells a
+// backlog (old) from the live edge (young) without access to the socket; and after each sleep the thread stays
 // awake for batch / 4 whatever the ages say, so that a writer's clock off ours
 // can never make it sleep more than 80 % of the time (it drains ~60 samples a
 // millisecond; 6 arrive). Fast DDS's UDP receive thread serves every reader of
@@ -70,10 +69,10 @@ class RawType : public fdds::TopicDataType {
 class ReceiveBatching {
  public:
   explicit ReceiveBatching(int64_t batch_ns) : batch_ns_(batch_ns) {}
-  void after_sample(int64_t stamp_ns) {
+  void after_sample(int64_t age_ns) {
     if (batch_ns_ <= 0) return;
     const int64_t now = monotonic_ns();
-    if (now - stamp_ns >= batch_ns_ / 4 || now - awake_since_ns_.load(std::memory_order_relaxed) < batch_ns_ / 4) return;
+    if (age_ns >= batch_ns_ / 4 || now - awake_since_ns_.load(std::memory_order_relaxed) < batch_ns_ / 4) return;
     std::this_thread::sleep_for(std::chrono::nanoseconds(batch_ns_));
     awake_since_ns_.store(monotonic_ns(), std::memory_order_relaxed);
     sleeps_.fetch_add(1, std::memory_order_relaxed);
@@ -114,11 +113,9 @@ class RawReader : public fdds::DataReaderListener {
   void on_data_available(fdds::DataReader* r) override {
     fdds::SampleInfo info;
     void* data = &incoming_;
-    int64_t newest_stamp_ns = 0;
+    int64_t newest_age_ns = -1;
     while (r->take_next_sample(data, &info) == ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;
-      msgs::RawHeader h;
-      if (msgs::parse_header(incoming_.bytes.data(), incoming_.size, &h)) newest_stamp_ns = h.stamp_ns;
       timespec ts;
       clock_gettime(CLOCK_REALTIME, &ts);
       std::lock_guard<std::mutex> lock(mutex_);
@@ -134,8 +131,9 @@ class RawReader : public fdds::DataReaderListener {
       // status sequences into one and counted their offsets as loss.
       e.writer = writer_key(info.publication_handle.value, 16);
       ++head_;
+      newest_age_ns = e.receive_ns - e.source_ns;
     }
-    if (batching_ && newest_stamp_ns > 0) batching_->after_sample(newest_stamp_ns);  // outside our lock
+    if (batching_ && newest_age_ns >= 0) batching_->after_sample(newest_age_ns);  // outside our lock
   }
   // fn(const Entry&) for every queued sample, outside the lock.
   template <typename Fn> size_t drain(Fn&& fn) {

@@ -49,10 +49,7 @@ int main(int argc, char** argv) {
       node.set_sim_time(sim);
       return fresh ? 1 : 0;
     };
-    if (decimation.take_every > 1)
-      loop.run_triggered(g_stop, [&](int64_t deadline) { return meas_reader->wait_fresh(deadline); }, tick);
-    else
-      loop.run(g_stop, tick);
+    run_on_input_or_timer(loop, decimation, *meas_reader, tick);
     node.finish();
     node.runtime().destroy(meas_reader);
     node.runtime().destroy(ref_writer);
