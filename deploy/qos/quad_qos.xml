@@ -251,9 +251,12 @@
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
-    <!-- control/status, 10 Hz: reliable, transient local, newest per writer -->
+    <!-- control/status, 10 Hz: reliable, transient local. Depth 8 (0.8 s): a sample
+         the reader's socket dropped (a stalled recorder: the hover_test of a fresh CI
+         clone lost 1) is still in the history when the repair asks for it; with depth 1
+         the next write replaced it first. A late joiner gets up to 8, newest last. -->
     <data_writer profile_name="status_writer">
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>8</depth></historyQos></topic>
       <qos>
         <data_sharing><kind>OFF</kind></data_sharing>
         <reliability><kind>RELIABLE</kind></reliability>

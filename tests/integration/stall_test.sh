@@ -9,7 +9,7 @@ source "$(dirname "$0")/lib.sh"
 for i in $(seq 1 200); do grep -qa "flight starts" "$run/logs/plant.log" && break; sleep 0.05; done
 grep -qa "flight starts" "$run/logs/plant.log" || fail "the flight did not start"
 # The stall, timed from the plant's own log stamp of the flight start (its clock is sim time).
-python3 - "$run/logs/plant.log" "$(cat "$run/pids/attitude.pid")" <<'PY'
+python3 - "$run/logs/plant.log" "$(cat "$run/pids/attitude.pid")" "$(cat "$run/pids/recorder.pid")" <<'PY'
 import datetime, os, re, signal, sys, time
 line = next(l for l in open(sys.argv[1], errors="replace") if "flight starts" in l)
 hms = re.match(r"\[(\d+):(\d+):(\d+\.\d+)\]", line)
@@ -31,6 +31,14 @@ time.sleep(max(0.0, start + 9.99 + lag - time.time()))
 pid = int(sys.argv[2])
 os.kill(pid, signal.SIGSTOP); time.sleep(0.060); os.kill(pid, signal.SIGCONT)
 print(f"attitude stopped for 60 ms at {time.time() - start - 0.06:.3f} s after the flight start (sim lagging {1e3 * lag:.0f} ms)")
+# Then the recorder, 0.4 s (a VM stall of the recording process): its socket
+# overflows (the best-effort streams lose ~400 samples each), while the
+# reliable control/status must lose none: its writers keep 8 samples
+# (0.8 s at 10 Hz), which the repair resends (deploy/qos/quad_qos.xml).
+time.sleep(max(0.0, start + 14.0 + lag - time.time()))
+recorder = int(sys.argv[3])
+os.kill(recorder, signal.SIGSTOP); time.sleep(0.400); os.kill(recorder, signal.SIGCONT)
+print(f"recorder stopped for 400 ms at {time.time() - start - 0.4:.3f} s after the flight start")
 PY
 for i in $(seq 1 40); do
   sleep 1
@@ -63,4 +71,9 @@ rms = math.sqrt(err2 / n)
 print(f"position error RMS over 18-25 s: {1e3 * rms:.1f} mm ({n} samples)")
 assert rms < 0.03, f"not back on the figure8: {1e3 * rms:.1f} mm RMS over 18-25 s"
 print("ok: the failsafe held through the stall, control resumed, the flight recovered")
+rec = s["recorder"]
+st, ts = rec["quad/control/status"], rec["quad/plant/true_state"]
+print(f"recorder stall: true_state lost {ts['lost']} (best effort), control/status received {st['received']}, lost {st['lost']}")
+if ts["lost"] < 100: print("said: the recorder's socket held the 0.4 s stall (a larger receive buffer): the status repair was not exercised")
+assert st["received"] > 100 and st["lost"] == 0, f"control/status lost {st['lost']} samples across a 0.4 s recorder stall"
 PY
