@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Distributed-stack benchmark (issue: the distributed system). For each
-# variant -- pinned: input-triggered 1 kHz chain, the whole stack on one CPU
+# variant -- phased: the profiles' default, every loop on its own timer released
+# at its offset inside the period (runtime.trigger=phased, README "1 kHz chain
+# pacing"), placed as the profile says; pinned: input-triggered 1 kHz chain, the whole stack on one CPU
 # (runtime.cpus=last; the profiles' default), timer: timer-triggered chain,
 # pinned, unpinned: input-triggered, the scheduler's choice of CPU
 # (runtime.cpus=none) -- it flies figure8 across all processes for --seconds (default 60,
@@ -23,7 +25,7 @@
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$root/deploy/lib.sh"
-seconds=60 json="bench_distributed.json" modes="pinned timer unpinned" extra=() repeats=1 hog=0 secure=0 protection=mixed
+seconds=60 json="bench_distributed.json" modes="phased pinned timer unpinned" extra=() repeats=1 hog=0 secure=0 protection=mixed
 while [ $# -gt 0 ]; do
   case "$1" in
     --seconds) seconds="$2"; shift 2 ;;
@@ -75,6 +77,7 @@ for mode in $modes; do
   [ "${mode%+secure}" != "$mode" ] && secure_args=(--security-dir "$work/security")
   case "${mode%+secure}" in
     pinned) sets=(--set runtime.trigger=input --set runtime.cpus=last) ;;
+    phased) sets=(--set runtime.trigger=phased --set runtime.cpus=last) ;;
     timer) sets=(--set runtime.trigger=timer --set runtime.cpus=last) ;;
     unpinned) sets=(--set runtime.trigger=input --set runtime.cpus=none --set placement.position=none
                     --set placement.trajectory=none --set placement.recorder=none) ;;

@@ -45,6 +45,7 @@ int main(int argc, char** argv) {
     RateDivider diag_rate(p.rates.attitude_hz, p.rates.diag_hz);
     RateDivider status_rate(p.rates.attitude_hz, 10.0);
     PeriodicLoop loop(p.rates.attitude_hz);
+    release_phased(loop, p, p.runtime.attitude_release_us);
     node.set_loop(&loop);
     AttitudeSetpoint sp;
     DisturbanceEstimate est;

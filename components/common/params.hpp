@@ -247,7 +247,20 @@ struct RuntimeParams {
   // Per-component placement (placement.<component> in a profile): a CPU spec
   // that overrides `cpus` for that component's process; "" = `cpus`.
   std::map<std::string, std::string> placement;
-  std::string trigger = "input";      // input | timer: how the 1 kHz chain after the plant is paced
+  std::string trigger = "phased";     // phased | input | timer: how the 1 kHz chain after the plant is paced
+  // trigger phased: every 1 kHz loop on its own timer, released at a fixed
+  // offset inside the period of CLOCK_MONOTONIC (the plant at 0, the clock
+  // every process shares), so the chain's hand-overs are scheduled, not
+  // triggered (README "1 kHz chain pacing"). [us after the plant's release]
+  int sensors_release_us = 200;
+  int observer_release_us = 500;   // also the estimator's (it reads the IMU)
+  int attitude_release_us = 500;   // with the observer: it takes the previous tick's estimate
+  // The slower loops inside their own periods (5 ms, 10 ms), after the
+  // samples of their plant tick (*_phase_ticks) have arrived: the trajectory
+  // after tick 0's measurement, the position controller after tick 1's
+  // measurement and estimate and tick 0's reference.
+  int trajectory_release_us = 500;
+  int position_release_us = 1800;
   // With trigger input: the position controller and the trajectory take the
   // 1 kHz streams' samples of one plant tick in 5 (10) only, filtered at the
   // writer, and run on their arrival (README "Where the CPU goes"); false:

@@ -177,9 +177,15 @@ constexpr int kExitLibraryFault = 70;
 // exception escaping any thread (std::terminate) kExitLibraryFault.
 int run_guarded(const std::function<int()>& body);
 
+// runtime.trigger=phased: the loop's ticks at release_us after the plant's
+// in every period (PeriodicLoop::set_release_offset); else nothing.
+inline void release_phased(PeriodicLoop& loop, const Profile& p, int release_us) {
+  if (p.runtime.trigger == "phased") loop.set_release_offset(static_cast<int64_t>(release_us) * 1000);
+}
+
 // Paces a 1 kHz chain component (runtime.trigger): "input" processes every
-// sample of its primary input in arrival order as it comes; "timer" the
-// newest one on each tick of the loop.
+// sample of its primary input in arrival order as it comes; "timer" and
+// "phased" the newest one on each tick of the loop.
 template <typename T, typename Process>
 void run_chain(PeriodicLoop& loop, const std::string& trigger, Reader<T>& primary, Process&& process) {
   if (trigger == "input") {
@@ -187,8 +193,14 @@ void run_chain(PeriodicLoop& loop, const std::string& trigger, Reader<T>& primar
     loop.run_triggered(g_stop, [&](int64_t deadline) { return primary.wait_fresh(deadline); },
                        [&](int64_t) { return static_cast<int>(primary.drain([&](const T& s, int64_t) { process(s); })); });
   } else {
+    // phased: a tick without a fresh sample passes (a dead input is silence
+    // downstream, as with "input"); timer: the newest sample again.
+    const bool fresh_only = trigger == "phased";
     T latest;
-    loop.run(g_stop, [&](int64_t) { if (primary.latest(latest)) process(latest); });
+    loop.run(g_stop, [&](int64_t) {
+      bool fresh = false;
+      if (primary.latest(latest, &fresh) && (fresh || !fresh_only)) process(latest);
+    });
   }
 }
 
@@ -200,7 +212,7 @@ inline ReaderOptions decimated_for(const Profile& p, double consumer_hz, int pha
   ReaderOptions o;
   const double ratio = p.rates.plant_hz / consumer_hz;
   const long every = std::lround(ratio);
-  if (!p.runtime.decimate || p.runtime.trigger != "input" || every < 2 || std::fabs(ratio - every) > 1e-9) return o;
+  if (!p.runtime.decimate || p.runtime.trigger == "timer" || every < 2 || std::fabs(ratio - every) > 1e-9) return o;
   o.take_every = static_cast<int>(every);
   o.tick_us = std::llround(1e6 / p.rates.plant_hz);
   o.phase = static_cast<int>(phase_ticks % every);  // the profile keeps it >= 0
@@ -209,11 +221,11 @@ inline ReaderOptions decimated_for(const Profile& p, double consumer_hz, int pha
 
 // A slower consumer's loop (position, trajectory): a step on each arrival of
 // its decimated input, phase-aligned with the chain; reading every sample
-// (decimation off), a step on each tick of its own timer. tick returns the
-// fresh samples it stepped on.
+// (decimation off) or released at an offset (runtime.trigger=phased), a step
+// on each tick of its own timer. tick returns the fresh samples it stepped on.
 template <typename T, typename Tick>
 void run_on_input_or_timer(PeriodicLoop& loop, const ReaderOptions& input, Reader<T>& reader, Tick&& tick) {
-  if (input.take_every > 1)
+  if (input.take_every > 1 && !loop.aligned())
     loop.run_triggered(g_stop, [&](int64_t deadline) { return reader.wait_fresh(deadline); }, tick);
   else
     loop.run(g_stop, tick);

@@ -53,6 +53,18 @@ class PeriodicLoop {
   // of skipping them (the plant: its clock must keep up with wall time).
   void set_catch_up(int periods) { catch_up_ = periods; }
   int64_t period_ns() const { return period_ns_; }
+  // Releases run()'s ticks at k * period + offset of CLOCK_MONOTONIC (the
+  // clock every process of the host shares): loops of several processes at
+  // the same rate keep fixed phases to each other (runtime.trigger=phased).
+  void set_release_offset(int64_t offset_ns) { aligned_ = true; offset_ns_ = offset_ns % period_ns_; }
+  bool aligned() const { return aligned_; }
+  // The first release of an aligned loop after now_ns + period (else now_ns + period).
+  int64_t first_release(int64_t now_ns) const {
+    int64_t next = now_ns + period_ns_;
+    if (!aligned_) return next;
+    const int64_t r = ((next - offset_ns_) % period_ns_ + period_ns_) % period_ns_;
+    return r == 0 ? next : next + (period_ns_ - r);
+  }
 
   // Calls body(tick_start_ns) every period until `stop` is set. An overrun
   // (a tick ending after the next one was due) skips the missed wake-ups,
@@ -74,6 +86,8 @@ class PeriodicLoop {
   void record(int64_t start_ns, int64_t end_ns, uint64_t ticks = 1);
   int64_t period_ns_;
   int catch_up_ = 0;
+  bool aligned_ = false;
+  int64_t offset_ns_ = 0;
   mutable std::mutex mutex_;  // stats are read by the health publisher at 2 Hz
   LatencyHistogram period_error_, exec_time_;
   uint64_t ticks_ = 0, overruns_ = 0, overruns_machine_ = 0;

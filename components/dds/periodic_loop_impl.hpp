@@ -8,7 +8,7 @@ namespace quad::dds {
 
 template <typename Body>
 void PeriodicLoop::run(const std::atomic<bool>& stop, Body&& body) {
-  int64_t next = monotonic_ns() + period_ns_;
+  int64_t next = first_release(monotonic_ns());
   while (!stop.load(std::memory_order_relaxed)) {
     const timespec ts = to_timespec(next);
     while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {

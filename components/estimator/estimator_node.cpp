@@ -49,6 +49,7 @@ int main(int argc, char** argv) {
     bool initialised = false, ready = false;
     double started_s = 0.0;
     PeriodicLoop loop(p.rates.sensors_hz);
+    release_phased(loop, p, p.runtime.observer_release_us);
     node.set_loop(&loop);
     MeasuredState meas;
     EstimatorStatus status;

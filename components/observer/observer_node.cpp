@@ -34,6 +34,7 @@ int main(int argc, char** argv) {
     feed.configure(p.vehicle, p.failsafe.cmd_timeout_ms);
     StepInterval interval(1.0 / p.rates.observer_hz, 20.0);
     PeriodicLoop loop(p.rates.observer_hz);
+    release_phased(loop, p, p.runtime.observer_release_us);
     node.set_loop(&loop);
     ActuatorCmd cmd;
     DisturbanceEstimate out;

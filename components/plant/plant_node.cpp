@@ -71,6 +71,7 @@ int main(int argc, char** argv) {
     node.add_measure("e2e_sense_to_actuate", [&] { std::lock_guard<std::mutex> l(e2e_mutex); return e2e.stats(); });
 
     PeriodicLoop loop(p.rates.plant_hz);
+    release_phased(loop, p, 0);  // the chain's reference phase
     // Catch up stalls of up to 5 ms (the loops tolerate that much actuation
     // latency); longer ones pause the clock: integrating them back to back
     // would fly the vehicle without its controllers for that long.

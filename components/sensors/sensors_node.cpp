@@ -37,6 +37,7 @@ int main(int argc, char** argv) {
     MocapPose pose;
     const double dt = 1.0 / p.rates.sensors_hz;
     PeriodicLoop loop(p.rates.sensors_hz);
+    release_phased(loop, p, p.runtime.sensors_release_us);
     node.set_loop(&loop);
     MeasuredState meas;
     Imu imu;

@@ -406,6 +406,31 @@ TEST_CASE("periodic loop: 1 kHz within bounds, absolute-time (no drift)") {
   CHECK(s.period_error.p50_us < 200);
 }
 
+TEST_CASE("periodic loop with a release offset: ticks at k * period + offset of the monotonic clock") {
+  PeriodicLoop loop(1000.0);
+  CHECK(loop.first_release(5'000'123) == 6'000'123);  // not aligned: now + period
+  loop.set_release_offset(300'000);
+  CHECK(loop.first_release(5'000'123) == 6'300'000);
+  CHECK(loop.first_release(5'300'000) == 6'300'000);  // exactly on a release: one period on
+  CHECK(loop.first_release(5'300'001) == 7'300'000);
+  loop.set_release_offset(1'200'000);                 // reduced mod the period
+  CHECK(loop.first_release(0) == 1'200'000);
+  // Real ticks: most wake-ups land just after the offset inside their ms (a
+  // shared VM wakes late now and then; the schedule itself never drifts).
+  std::atomic<bool> stop{false};
+  std::vector<int64_t> phases;
+  phases.reserve(400);
+  loop.set_release_offset(300'000);
+  loop.run(stop, [&](int64_t now) {
+    phases.push_back(now % 1'000'000);
+    if (phases.size() >= 300) stop = true;
+  });
+  std::sort(phases.begin(), phases.end());
+  const int64_t median_phase = phases[phases.size() / 2];
+  CHECK(median_phase >= 300'000);
+  CHECK(median_phase < 300'000 + 200'000);
+}
+
 TEST_CASE("periodic loop with catch-up: a stall is made up, the tick count stays exact") {
   PeriodicLoop loop(1000.0);
   loop.set_catch_up(50);

@@ -187,7 +187,8 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
 
   const auto stalled = [&](const char* component, double t) { return sim::stalled(events.stalls, component, t); };
   StepInterval obs_interval(dt * obs_every, 20.0), pos_interval(dt * pos_every, 4.0), att_interval(dt * att_every, 20.0);
-  const bool input_triggered = p.runtime.trigger == "input";
+  // phased runs only on a fresh sample too: a stalled input stops the loops after it, as with input.
+  const bool input_triggered = p.runtime.trigger != "timer";
 
   TickRecord rec;
   rec.command = idle;
