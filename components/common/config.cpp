@@ -305,8 +305,6 @@ void add_runtime_keys(Registry& r) {
   add_int(r, "runtime.sensors_release_us", [](P& p) -> int& { return p.runtime.sensors_release_us; }, 0, 999, "us");
   add_int(r, "runtime.observer_release_us", [](P& p) -> int& { return p.runtime.observer_release_us; }, 0, 999, "us");
   add_int(r, "runtime.attitude_release_us", [](P& p) -> int& { return p.runtime.attitude_release_us; }, 0, 999, "us");
-  add_int(r, "runtime.trajectory_release_us", [](P& p) -> int& { return p.runtime.trajectory_release_us; }, 0, 99999, "us");
-  add_int(r, "runtime.position_release_us", [](P& p) -> int& { return p.runtime.position_release_us; }, 0, 99999, "us");
   r["runtime.cpus"] = KeyBinding{"-", "none | last | CPU list (0,2-3)",
                                  [](P& p, const YAML::Node& n, const std::string& k) {
                                    if (!n.IsScalar()) fail(k, "expected a CPU list");

@@ -255,12 +255,9 @@ struct RuntimeParams {
   int sensors_release_us = 200;
   int observer_release_us = 500;   // also the estimator's (it reads the IMU)
   int attitude_release_us = 500;   // with the observer: it takes the previous tick's estimate
-  // The slower loops inside their own periods (5 ms, 10 ms), after the
-  // samples of their plant tick (*_phase_ticks) have arrived: the trajectory
-  // after tick 0's measurement, the position controller after tick 1's
-  // measurement and estimate and tick 0's reference.
-  int trajectory_release_us = 500;
-  int position_release_us = 1800;
+  // (The position controller and the trajectory step on the arrival of their
+  // decimated sample with phased as with input: a timer of theirs would need
+  // the plant's tick grid, which another host's clock does not give.)
   // With trigger input: the position controller and the trajectory take the
   // 1 kHz streams' samples of one plant tick in 5 (10) only, filtered at the
   // writer, and run on their arrival (README "Where the CPU goes"); false:

@@ -221,11 +221,11 @@ inline ReaderOptions decimated_for(const Profile& p, double consumer_hz, int pha
 
 // A slower consumer's loop (position, trajectory): a step on each arrival of
 // its decimated input, phase-aligned with the chain; reading every sample
-// (decimation off) or released at an offset (runtime.trigger=phased), a step
-// on each tick of its own timer. tick returns the fresh samples it stepped on.
+// (decimation off), a step on each tick of its own timer. tick returns the
+// fresh samples it stepped on.
 template <typename T, typename Tick>
 void run_on_input_or_timer(PeriodicLoop& loop, const ReaderOptions& input, Reader<T>& reader, Tick&& tick) {
-  if (input.take_every > 1 && !loop.aligned())
+  if (input.take_every > 1)
     loop.run_triggered(g_stop, [&](int64_t deadline) { return reader.wait_fresh(deadline); }, tick);
   else
     loop.run(g_stop, tick);

@@ -57,7 +57,6 @@ class PeriodicLoop {
   // clock every process of the host shares): loops of several processes at
   // the same rate keep fixed phases to each other (runtime.trigger=phased).
   void set_release_offset(int64_t offset_ns) { aligned_ = true; offset_ns_ = offset_ns % period_ns_; }
-  bool aligned() const { return aligned_; }
   // The first release of an aligned loop after now_ns + period (else now_ns + period).
   int64_t first_release(int64_t now_ns) const {
     int64_t next = now_ns + period_ns_;

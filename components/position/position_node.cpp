@@ -45,7 +45,6 @@ int main(int argc, char** argv) {
     RateDivider diag_rate(p.rates.position_hz, p.rates.diag_hz);
     RateDivider status_rate(p.rates.position_hz, 10.0);
     PeriodicLoop loop(p.rates.position_hz);
-    release_phased(loop, p, p.runtime.position_release_us);
     node.set_loop(&loop);
     MeasuredState meas;
     Reference ref, ref_in;

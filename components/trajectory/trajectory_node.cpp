@@ -30,7 +30,6 @@ int main(int argc, char** argv) {
     node.add_input(meas_reader.get());
     node.add_output(ref_writer.get());
     PeriodicLoop loop(p.rates.trajectory_hz);
-    release_phased(loop, p, p.runtime.trajectory_release_us);
     node.set_loop(&loop);
     MeasuredState meas;
     Reference out;
