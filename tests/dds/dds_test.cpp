@@ -281,13 +281,20 @@ TEST_CASE("decimated reader: the writer sends one plant tick in 5 to it and ever
 TEST_CASE("batched reception (the recorder's): every sample arrives, a few wake-ups for many samples") {
   // By UDP, as between processes: within one process Fast DDS would hand the
   // sample to the reader in the writer's own thread (intraprocess delivery).
-  // (Fast DDS reads the setting when a writer matches a reader.)
+  // Off before the participants exist: switched after them (while their
+  // discovery ran, which Fast DDS also delivers intraprocess), the two
+  // endpoints did not match within 5 s in 2 runs of ~25, most likely
+  // discovery endpoints matched as local whose delivery the switch then cut.
   using eprosima::fastrtps::xmlparser::XMLProfileManager;
-  Runtime pub_rt(config(6)), raw_rt(config(6));
   eprosima::fastrtps::LibrarySettingsAttributes library = XMLProfileManager::library_settings();
   const auto intraprocess_before = library.intraprocess_delivery;
   library.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
   XMLProfileManager::library_settings(library);
+  struct RestoreIntraprocess {  // also when a REQUIRE ends the test early
+    eprosima::fastrtps::LibrarySettingsAttributes settings;
+    ~RestoreIntraprocess() { XMLProfileManager::library_settings(settings); }
+  } restore{[&] { auto l = library; l.intraprocess_delivery = intraprocess_before; return l; }()};
+  Runtime pub_rt(config(6)), raw_rt(config(6));
   auto writer = pub_rt.make_writer<MeasuredState>(topics::kMeasuredState);
   auto imu_writer = pub_rt.make_writer<Imu>(topics::kImu);
   ReceiveBatching batching(4'000'000);  // 4 ms, the default
@@ -323,8 +330,6 @@ TEST_CASE("batched reception (the recorder's): every sample arrives, a few wake-
     last_receive = e.receive_ns;
   });
   raw_imu.drain([&](const RawReader::Entry&) { ++got_imu; });
-  library.intraprocess_delivery = intraprocess_before;
-  XMLProfileManager::library_settings(library);
   INFO("received " << got << " + " << got_imu << " of 2000 + 2000, " << batching.sleeps() << " pauses, " << batches
                    << " receive clusters");
   CHECK(got >= 1990);  // best effort on loopback: nothing lost to the pauses (the socket holds them)
