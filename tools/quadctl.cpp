@@ -7,6 +7,7 @@
 //                                             actuator_cmd writer (nan, range: the plant must reject
 //                                             them; zero: valid and fatal, what security must stop)
 // Common: --domain N (or $QUAD_DOMAIN_ID), --qos FILE, --secure [--security-dir DIR] [--identity NAME].
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -172,6 +173,15 @@ int inject(Runtime& rt, const std::string& kind, long strength, double seconds) 
   auto writer = rt.make_writer<ActuatorCmd>(topics::kActuatorCmd, {static_cast<int>(strength)});
   const int64_t match_end = monotonic_ns() + 5'000'000'000LL;
   while (writer->matched() == 0 && monotonic_ns() < match_end) sleep_s(0.01);
+  // Then every reader that is matching: under DDS-Security each pair's
+  // handshake comes in its own time, and a fault that starts at the first
+  // match (the recorder's) could end before the plant's (security_flight_test).
+  int readers = writer->matched();
+  int64_t settled_at = monotonic_ns() + 500'000'000LL;
+  while (readers > 0 && monotonic_ns() < std::min(settled_at, match_end)) {
+    sleep_s(0.01);
+    if (writer->matched() != readers) { readers = writer->matched(); settled_at = monotonic_ns() + 500'000'000LL; }
+  }
   if (writer->matched() == 0) {
     std::printf("quadctl: inject: no reader of %s within 5 s; received %llu true_state samples\n",
                 topics::kActuatorCmd.name, received());
