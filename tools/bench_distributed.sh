@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Distributed-stack benchmark (issue: the distributed system). For each
-# variant -- phased: the profiles' default, every loop on its own timer released
+# variant -- phased: opt-in (runtime.trigger=phased), every loop on its own timer released
 # at its offset inside the period (runtime.trigger=phased, README "1 kHz chain
 # pacing"), placed as the profile says; pinned: input-triggered 1 kHz chain, the whole stack on one CPU
 # (runtime.cpus=last; the profiles' default), timer: timer-triggered chain,

@@ -192,15 +192,17 @@ void run_chain(PeriodicLoop& loop, const std::string& trigger, Reader<T>& primar
     primary.enable_queue(256);
     loop.run_triggered(g_stop, [&](int64_t deadline) { return primary.wait_fresh(deadline); },
                        [&](int64_t) { return static_cast<int>(primary.drain([&](const T& s, int64_t) { process(s); })); });
-  } else {
-    // phased: a tick without a fresh sample passes (a dead input is silence
-    // downstream, as with "input"); timer: the newest sample again.
-    const bool fresh_only = trigger == "phased";
+  } else if (trigger == "phased") {
+    // Every sample that arrived since the last release, in order: none at all
+    // (a dead input) is silence downstream, as with "input"; a late one is
+    // processed at the next release instead of being skipped for the newest
+    // (which cost the decimated consumers their plant tick: hover_test saw
+    // the trajectory at 98.2 Hz).
+    primary.enable_queue(256);
+    loop.run(g_stop, [&](int64_t) { primary.drain([&](const T& s, int64_t) { process(s); }); });
+  } else {  // timer: the newest sample again when none is fresh
     T latest;
-    loop.run(g_stop, [&](int64_t) {
-      bool fresh = false;
-      if (primary.latest(latest, &fresh) && (fresh || !fresh_only)) process(latest);
-    });
+    loop.run(g_stop, [&](int64_t) { if (primary.latest(latest)) process(latest); });
   }
 }
 
