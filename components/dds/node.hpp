@@ -184,8 +184,9 @@ inline void release_phased(PeriodicLoop& loop, const Profile& p, int release_us)
 }
 
 // Paces a 1 kHz chain component (runtime.trigger): "input" processes every
-// sample of its primary input in arrival order as it comes; "timer" and
-// "phased" the newest one on each tick of the loop.
+// sample of its primary input in arrival order as it comes; "phased" every
+// sample that arrived since its last release, at each release; "timer" the
+// newest one on each tick of the loop.
 template <typename T, typename Process>
 void run_chain(PeriodicLoop& loop, const std::string& trigger, Reader<T>& primary, Process&& process) {
   if (trigger == "input") {
