@@ -247,7 +247,7 @@ struct RuntimeParams {
   // Per-component placement (placement.<component> in a profile): a CPU spec
   // that overrides `cpus` for that component's process; "" = `cpus`.
   std::map<std::string, std::string> placement;
-  std::string trigger = "input";      // input | phased | timer: how the 1 kHz chain after the plant is paced
+  std::string trigger = "phased";     // phased | input | timer: how the 1 kHz chain after the plant is paced
   // trigger phased: every 1 kHz loop on its own timer, released at a fixed
   // offset inside the period of CLOCK_MONOTONIC (the plant at 0, the clock
   // every process shares), so the chain's hand-overs are scheduled, not
