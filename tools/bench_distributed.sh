@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Distributed-stack benchmark (issue: the distributed system). For each
-# variant -- phased: opt-in (runtime.trigger=phased), every loop on its own timer released
-# at its offset inside the period (runtime.trigger=phased, README "1 kHz chain
+# variant -- phased: the profiles' default (runtime.trigger=phased), every loop on its own timer released
+# at its offset inside the period, a late input taken on arrival (README "1 kHz chain
 # pacing"), placed as the profile says; pinned: input-triggered 1 kHz chain, the whole stack on one CPU
-# (runtime.cpus=last; the profiles' default), timer: timer-triggered chain,
+# (runtime.cpus=last; the profiles' placement), timer: timer-triggered chain,
 # pinned, unpinned: input-triggered, the scheduler's choice of CPU
 # (runtime.cpus=none) -- it flies figure8 across all processes for --seconds (default 60,
 # the scenario is stretched to that length) and reports per component:

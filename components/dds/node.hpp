@@ -18,6 +18,7 @@
 
 #include "../common/config.hpp"
 #include "../common/dynamics.hpp"
+#include "../common/release_aligner.hpp"
 #include "periodic_loop.hpp"
 #include "runtime.hpp"
 
@@ -185,31 +186,34 @@ inline void release_phased(PeriodicLoop& loop, const Profile& p, int release_us)
 
 // Paces a 1 kHz chain component (runtime.trigger): "input" processes every
 // sample of its primary input in arrival order as it comes; "phased" every
-// sample that arrived since its last release, at each release; "timer" the
-// newest one on each tick of the loop.
+// sample that arrived since its last release, at each release, and a late one
+// on its arrival; "timer" the newest one on each tick of the loop.
 template <typename T, typename Process>
 void run_chain(PeriodicLoop& loop, const std::string& trigger, Reader<T>& primary, Process&& process) {
-  if (trigger == "input") {
-    primary.enable_queue(256);
-    loop.run_triggered(g_stop, [&](int64_t deadline) { return primary.wait_fresh(deadline); },
-                       [&](int64_t) { return static_cast<int>(primary.drain([&](const T& s, int64_t) { process(s); })); });
-  } else if (trigger == "phased") {
-    // Every sample that arrived since the last release, in order: none at all
-    // (a dead input) is silence downstream, as with "input"; a late one is
-    // processed at the next release instead of being skipped for the newest
-    // (which cost the decimated consumers their plant tick: hover_test saw
-    // the trajectory at 98.2 Hz).
-    primary.enable_queue(256);
-    loop.run(g_stop, [&](int64_t) { primary.drain([&](const T& s, int64_t) { process(s); }); });
-  } else {  // timer: the newest sample again when none is fresh
+  if (trigger == "timer") {  // the newest sample again when none is fresh
     T latest;
     loop.run(g_stop, [&](int64_t) { if (primary.latest(latest)) process(latest); });
+    return;
+  }
+  primary.enable_queue(256);
+  auto wait = [&](int64_t until_ns) { return primary.wait_fresh(until_ns); };
+  auto process_queued = [&](int64_t) { return static_cast<int>(primary.drain([&](const T& s, int64_t) { process(s); })); };
+  if (trigger == "input") {
+    loop.run_triggered(g_stop, wait, process_queued);
+  } else {
+    // phased: every sample that arrived since the last release, in order; none
+    // at all (a dead input) is silence downstream, as with "input"; one that
+    // comes after the release is taken on arrival (until a tenth of a period
+    // before the next release), so a late hop adds its lateness, not a period:
+    // with the wait quantised to releases, a 2.6 ms gap upstream became a
+    // 3.03 ms one at the plant, a deadline miss no machine stall explained.
+    loop.run_released(g_stop, loop.period_ns() / 10, wait, process_queued);
   }
 }
 
 // How a consumer at consumer_hz reads a 1 kHz stream (runtime.decimate): the
 // samples of every N-th plant tick, N = plant_hz / consumer_hz when that is a
-// whole number > 1 and the chain is input-triggered, `phase_ticks` into each
+// whole number > 1 and the chain is not timer-triggered, `phase_ticks` into each
 // group (reduced mod N); else every sample.
 inline ReaderOptions decimated_for(const Profile& p, double consumer_hz, int phase_ticks) {
   ReaderOptions o;
@@ -222,16 +226,38 @@ inline ReaderOptions decimated_for(const Profile& p, double consumer_hz, int pha
   return o;
 }
 
-// A slower consumer's loop (position, trajectory): a step on each arrival of
-// its decimated input, phase-aligned with the chain; reading every sample
-// (decimation off), a step on each tick of its own timer. tick returns the
-// fresh samples it stepped on.
+// A slower consumer's loop (position, trajectory). On its decimated input:
+// with runtime.trigger=phased, on its own timer, released just after where its
+// sample arrives on this host's clock (learned from the arrivals, a window at
+// a time: common/release_aligner.hpp), a later sample taken on arrival; else
+// a step on each arrival. Reading every sample (decimation off), a step on
+// each tick of its own timer. tick returns the fresh samples it stepped on.
 template <typename T, typename Tick>
-void run_on_input_or_timer(PeriodicLoop& loop, const ReaderOptions& input, Reader<T>& reader, Tick&& tick) {
-  if (input.take_every > 1)
-    loop.run_triggered(g_stop, [&](int64_t deadline) { return reader.wait_fresh(deadline); }, tick);
-  else
+void run_on_input_or_timer(PeriodicLoop& loop, const std::string& trigger, const ReaderOptions& input, Reader<T>& reader,
+                           Tick&& tick) {
+  auto wait = [&](int64_t until_ns) { return reader.wait_fresh(until_ns); };
+  if (input.take_every <= 1) {
     loop.run(g_stop, tick);
+  } else if (trigger != "phased") {
+    loop.run_triggered(g_stop, wait, tick);
+  } else {
+    ReleaseAligner aligner(loop.period_ns());
+    const int64_t silent_ns = loop.period_ns() + loop.period_ns() / 2;  // run_triggered's fallback tick
+    // Until the first sample, run_triggered's fallback ticks (the control
+    // link, the status); that sample places the first release.
+    while (!g_stop.load(std::memory_order_relaxed) && !reader.wait_fresh(monotonic_ns() + silent_ns)) tick(monotonic_ns());
+    aligner.add(reader.last_arrival_ns());
+    loop.set_release_offset(aligner.offset_ns());
+    loop.run_released(g_stop, loop.period_ns() / 10, wait, [&](int64_t now) {
+      // A release before its sample does nothing (run_released then takes the
+      // sample on arrival), but after the fallback time of silence it ticks
+      // without one, as run_triggered does.
+      if (!reader.has_fresh() && now - reader.last_arrival_ns() < silent_ns) return 0;
+      const int stepped = tick(now);
+      if (stepped > 0 && aligner.add(reader.last_arrival_ns())) loop.retime(aligner.offset_ns());
+      return stepped;
+    });
+  }
 }
 
 // Every n-th call of a loop at loop_hz returns true, for an output at out_hz

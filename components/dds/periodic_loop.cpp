@@ -111,11 +111,33 @@ std::string set_other_threads_priority(int priority, const std::vector<pid_t>& e
   return "";
 }
 
-void PeriodicLoop::record(int64_t start_ns, int64_t end_ns, uint64_t ticks) {
+void PeriodicLoop::advance(int64_t& next_ns, int64_t end_ns) {
+  next_ns += period_ns_;
+  if (end_ns <= next_ns) return;
+  std::lock_guard<std::mutex> lock(mutex_);
+  ++overruns_;
+  // The tick was due at next - period: machine when the probe saw a stall covering the excess.
+  if (process_stall_log().machine_caused(next_ns - period_ns_, end_ns, end_ns - next_ns)) ++overruns_machine_;
+  const int64_t behind = (end_ns - next_ns) / period_ns_ + 1;
+  if (behind > catch_up_) next_ns += behind * period_ns_;  // skip, keep the phase
+}
+
+void PeriodicLoop::apply_retime(int64_t& next_ns, int64_t now_ns) {
+  retime_pending_ = false;
+  // The shift from the due release's phase to the new offset, in [-period/2, period/2).
+  int64_t shift = ((pending_offset_ns_ - next_ns % period_ns_) % period_ns_ + period_ns_) % period_ns_;
+  if (shift >= period_ns_ / 2) shift -= period_ns_;
+  aligned_ = true;
+  offset_ns_ = pending_offset_ns_;
+  next_ns += shift;
+  while (next_ns <= now_ns) next_ns += period_ns_;
+}
+
+void PeriodicLoop::record(int64_t start_ns, int64_t exec_ns, uint64_t ticks) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (ticks_ == 0) first_ns_ = start_ns;
   else period_error_.add(std::abs(static_cast<double>(start_ns - last_start_ns_ - period_ns_)) * 1e-3);
-  exec_time_.add((end_ns - start_ns) * 1e-3 / static_cast<double>(ticks));
+  exec_time_.add(exec_ns * 1e-3 / static_cast<double>(ticks));
   last_start_ns_ = start_ns;
   ticks_ += ticks;
 }
@@ -128,6 +150,7 @@ LoopStats PeriodicLoop::stats() const {
   s.ticks = ticks_;
   s.overruns = overruns_;
   s.overruns_machine = overruns_machine_;
+  s.late = late_;
   if (ticks_ > 1 && last_start_ns_ > first_ns_) s.rate_hz = (ticks_ - 1) * 1e9 / (last_start_ns_ - first_ns_);
   return s;
 }

@@ -43,6 +43,7 @@ struct LoopStats {
   HistogramStats exec_time;     // body execution time [us]
   uint64_t ticks = 0, overruns = 0;
   uint64_t overruns_machine = 0;  // of the overruns, those a machine stall explains (stall_log.hpp)
+  uint64_t late = 0;              // run_released: releases that took their input on its late arrival
   double rate_hz = 0.0;         // achieved, over the whole run
 };
 
@@ -57,6 +58,13 @@ class PeriodicLoop {
   // clock every process of the host shares): loops of several processes at
   // the same rate keep fixed phases to each other (runtime.trigger=phased).
   void set_release_offset(int64_t offset_ns) { aligned_ = true; offset_ns_ = offset_ns % period_ns_; }
+  // Moves a running loop's releases to offset_ns (from its body; run_released
+  // applies it after the tick): the next release is the one at the new offset
+  // nearest to the one due, or the first after now when that has passed.
+  void retime(int64_t offset_ns) {
+    pending_offset_ns_ = offset_ns % period_ns_;
+    retime_pending_ = true;
+  }
   // The first release of an aligned loop after now_ns + period (else now_ns + period).
   int64_t first_release(int64_t now_ns) const {
     int64_t next = now_ns + period_ns_;
@@ -79,17 +87,34 @@ class PeriodicLoop {
   template <typename Wait, typename Body>
   void run_triggered(const std::atomic<bool>& stop, Wait&& wait, Body&& body);
 
+  // Timer-released with a late-input fallback (runtime.trigger=phased): on
+  // each release body(now) returns how many input samples it processed; when
+  // none had come, wait(until_ns) blocks until one arrives or until_ns (the
+  // next release less late_guard_ns) passes, and on an arrival body runs again
+  // at once: a sample later than its release is taken when it comes, not a
+  // period later (a late hop then adds its lateness to the chain, not a whole
+  // period). The execution time excludes the wait; stats().late counts them.
+  template <typename Wait, typename Body>
+  void run_released(const std::atomic<bool>& stop, int64_t late_guard_ns, Wait&& wait, Body&& body);
+
   LoopStats stats() const;
 
  private:
-  void record(int64_t start_ns, int64_t end_ns, uint64_t ticks = 1);
+  void record(int64_t start_ns, int64_t exec_ns, uint64_t ticks = 1);
+  // After a timer tick that ended at end_ns: the next release, an overrun counted
+  // (and skipped past unless catch-up covers it).
+  void advance(int64_t& next_ns, int64_t end_ns);
+  // A pending retime() applied to the release next_ns (now_ns: the time).
+  void apply_retime(int64_t& next_ns, int64_t now_ns);
   int64_t period_ns_;
   int catch_up_ = 0;
   bool aligned_ = false;
   int64_t offset_ns_ = 0;
+  bool retime_pending_ = false;
+  int64_t pending_offset_ns_ = 0;
   mutable std::mutex mutex_;  // stats are read by the health publisher at 2 Hz
   LatencyHistogram period_error_, exec_time_;
-  uint64_t ticks_ = 0, overruns_ = 0, overruns_machine_ = 0;
+  uint64_t ticks_ = 0, overruns_ = 0, overruns_machine_ = 0, late_ = 0;
   int64_t first_ns_ = 0, last_start_ns_ = 0;
 };
 

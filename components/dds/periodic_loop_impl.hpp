@@ -17,16 +17,36 @@ void PeriodicLoop::run(const std::atomic<bool>& stop, Body&& body) {
     const int64_t start = monotonic_ns();
     body(start);
     const int64_t end = monotonic_ns();
-    record(start, end);
-    next += period_ns_;
-    if (end > next) {  // overrun
-      std::lock_guard<std::mutex> lock(mutex_);
-      ++overruns_;
-      // The tick was due at next - period: machine when the probe saw a stall covering the excess.
-      if (process_stall_log().machine_caused(next - period_ns_, end, end - next)) ++overruns_machine_;
-      const int64_t behind = (end - next) / period_ns_ + 1;
-      if (behind > catch_up_) next += behind * period_ns_;  // skip, keep the phase
+    record(start, end - start);
+    advance(next, end);
+  }
+}
+
+template <typename Wait, typename Body>
+void PeriodicLoop::run_released(const std::atomic<bool>& stop, int64_t late_guard_ns, Wait&& wait, Body&& body) {
+  int64_t next = first_release(monotonic_ns());
+  while (!stop.load(std::memory_order_relaxed)) {
+    const timespec ts = to_timespec(next);
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+      if (stop.load(std::memory_order_relaxed)) return;
     }
+    const int64_t start = monotonic_ns();
+    const int processed = body(start);
+    int64_t end = monotonic_ns();
+    int64_t exec = end - start;
+    const int64_t until = next + period_ns_ - late_guard_ns;
+    if (processed == 0 && end < until && wait(until) && !stop.load(std::memory_order_relaxed)) {
+      const int64_t late_start = monotonic_ns();
+      if (body(late_start) > 0) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        ++late_;
+      }
+      end = monotonic_ns();
+      exec += end - late_start;
+    }
+    record(start, exec);
+    advance(next, end);
+    if (retime_pending_) apply_retime(next, monotonic_ns());
   }
 }
 
@@ -39,7 +59,7 @@ void PeriodicLoop::run_triggered(const std::atomic<bool>& stop, Wait&& wait, Bod
     if (stop.load(std::memory_order_relaxed)) return;
     const int64_t start = monotonic_ns();
     const int processed = body(start);
-    if (processed > 0) record(start, monotonic_ns(), static_cast<uint64_t>(processed));
+    if (processed > 0) record(start, monotonic_ns() - start, static_cast<uint64_t>(processed));
   }
 }
 

@@ -192,6 +192,11 @@ class Reader : public fdds::DataReaderListener {
     out = slot_;
     return true;
   }
+  // Whether a sample came since the last latest() / drain(), without taking it.
+  bool has_fresh() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return fresh_;
+  }
   // Waits until a new sample arrives or the absolute monotonic deadline passes.
   bool wait_fresh(int64_t deadline_ns) {
     std::unique_lock<std::mutex> lock(mutex_);

@@ -108,6 +108,8 @@ void write_timing(JsonWriter& j, const std::map<std::string, ::quad::Health>& he
         .value("deadline_missed_machine", static_cast<unsigned long long>(h.deadline_missed_gap_machine()))
         .value("overruns_software", static_cast<unsigned long long>(h.overruns() - h.overruns_machine()))
         .value("overruns_machine", static_cast<unsigned long long>(h.overruns_machine()))
+        // runtime.trigger=phased: releases whose input came after them, taken on arrival.
+        .value("late_inputs", static_cast<unsigned long long>(h.late_inputs()))
         .value("deadline_excess_ms_software", h.excess_ms_software())
         .value("deadline_excess_ms_machine", h.excess_ms_machine())
         .end_object();

@@ -49,7 +49,7 @@ int main(int argc, char** argv) {
       node.set_sim_time(sim);
       return fresh ? 1 : 0;
     };
-    run_on_input_or_timer(loop, decimation, *meas_reader, tick);
+    run_on_input_or_timer(loop, p.runtime.trigger, decimation, *meas_reader, tick);
     node.finish();
     node.runtime().destroy(meas_reader);
     node.runtime().destroy(ref_writer);

@@ -8,10 +8,12 @@
 #include <cstdio>
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <fstream>
 #include <sstream>
 #include <thread>
+#include <vector>
 
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 
@@ -434,6 +436,90 @@ TEST_CASE("periodic loop with a release offset: ticks at k * period + offset of 
   const int64_t median_phase = phases[phases.size() / 2];
   CHECK(median_phase >= 300'000);
   CHECK(median_phase < 300'000 + 200'000);
+}
+
+TEST_CASE("periodic loop released with a late-input fallback: a late sample is taken on arrival, a dead input passes") {
+  // Releases at 500 us of each ms. Of every four: the input is there at the
+  // release (two), arrives 200 us after it (one), never comes (one).
+  PeriodicLoop loop(1000.0);
+  loop.set_release_offset(500'000);
+  std::atomic<bool> stop{false};
+  int releases = 0, pending = 0, processed = 0, waits = 0, wrong_until = 0, late_expected = 0;
+  bool arrival = false;
+  std::vector<int64_t> late_delay_ns;
+  late_delay_ns.reserve(200);
+  int64_t release_ns = 0;
+  auto body = [&](int64_t now) {
+    if (!arrival) {
+      ++releases;
+      release_ns = now;
+      pending = releases % 4 >= 2 ? 1 : 0;
+      if (releases >= 401) stop = true;  // a dead one last: the loop then takes no late sample
+    } else {
+      late_delay_ns.push_back(now - release_ns);
+    }
+    arrival = false;
+    const int n = pending;
+    pending = 0;
+    processed += n;
+    return n;
+  };
+  auto wait = [&](int64_t until) {
+    ++waits;
+    // Until a tenth of a period before the next release (500 us + 1 ms - 100 us).
+    if (until % 1'000'000 != 400'000) ++wrong_until;
+    if (releases % 4 == 0) {  // the late one: comes 200 us after the release
+      ++late_expected;
+      std::this_thread::sleep_until(std::chrono::steady_clock::time_point(std::chrono::nanoseconds(release_ns + 200'000)));
+      pending = 1;
+      arrival = true;
+      return true;
+    }
+    std::this_thread::sleep_until(std::chrono::steady_clock::time_point(std::chrono::nanoseconds(until)));
+    return false;  // dead: nothing until the next release
+  };
+  loop.run_released(stop, 100'000, wait, body);
+  const LoopStats s = loop.stats();
+  CHECK(wrong_until == 0);
+  // A release whose body ran late past the wait's end takes no wait: allow a few on a shared VM.
+  CHECK(waits >= releases / 2 - 5);
+  CHECK(waits <= releases / 2 + 1);
+  CHECK(s.late == static_cast<uint64_t>(late_expected));
+  CHECK(processed == releases / 2 + late_expected);
+  REQUIRE(late_delay_ns.size() == static_cast<size_t>(late_expected));
+  std::sort(late_delay_ns.begin(), late_delay_ns.end());
+  CHECK(late_delay_ns.front() >= 200'000);  // on the arrival, not before
+  CHECK(late_delay_ns[late_delay_ns.size() / 2] < 600'000);  // not at the next release (1 ms)
+  // The wait is not execution time: 2 of every 4 releases waited 200-900 us.
+  CHECK(s.exec_time.p99_us < 150);
+  CHECK(s.ticks == static_cast<uint64_t>(releases));
+}
+
+TEST_CASE("periodic loop retimed while it runs: the releases move to the new offset") {
+  PeriodicLoop loop(1000.0);
+  loop.set_release_offset(300'000);
+  std::atomic<bool> stop{false};
+  std::vector<int64_t> before, after;
+  before.reserve(200);
+  after.reserve(200);
+  int releases = 0;
+  const int64_t start = monotonic_ns();
+  loop.run_released(stop, 100'000, [](int64_t) { return false; }, [&](int64_t now) {
+    ++releases;
+    (releases <= 200 ? before : after).push_back(now % 1'000'000);
+    if (releases == 200) loop.retime(800'000);  // 500 us later in the ms
+    if (releases >= 400) stop = true;
+    return 1;
+  });
+  const int64_t elapsed = monotonic_ns() - start;
+  std::sort(before.begin(), before.end());
+  std::sort(after.begin(), after.end());
+  CHECK(before[before.size() / 2] >= 300'000);
+  CHECK(before[before.size() / 2] < 500'000);
+  CHECK(after[after.size() / 2] >= 800'000);
+  CHECK(after[after.size() / 2] < 1'000'000);
+  // One release moved half a period, none added or lost: ~400 ms for 400.
+  CHECK(elapsed > 390'000'000);
 }
 
 TEST_CASE("periodic loop with catch-up: a stall is made up, the tick count stays exact") {
