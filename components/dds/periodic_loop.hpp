@@ -100,6 +100,8 @@ class PeriodicLoop {
   LoopStats stats() const;
 
  private:
+  // Absolute-time sleep to release_ns; false when stop was set meanwhile (a signal).
+  bool sleep_until(int64_t release_ns, const std::atomic<bool>& stop);
   void record(int64_t start_ns, int64_t exec_ns, uint64_t ticks = 1);
   // After a timer tick that ended at end_ns: the next release, an overrun counted
   // (and skipped past unless catch-up covers it).

@@ -6,14 +6,19 @@
 
 namespace quad::dds {
 
+inline bool PeriodicLoop::sleep_until(int64_t release_ns, const std::atomic<bool>& stop) {
+  const timespec ts = to_timespec(release_ns);
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+    if (stop.load(std::memory_order_relaxed)) return false;
+  }
+  return true;
+}
+
 template <typename Body>
 void PeriodicLoop::run(const std::atomic<bool>& stop, Body&& body) {
   int64_t next = first_release(monotonic_ns());
   while (!stop.load(std::memory_order_relaxed)) {
-    const timespec ts = to_timespec(next);
-    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-      if (stop.load(std::memory_order_relaxed)) return;
-    }
+    if (!sleep_until(next, stop)) return;
     const int64_t start = monotonic_ns();
     body(start);
     const int64_t end = monotonic_ns();
@@ -26,10 +31,7 @@ template <typename Wait, typename Body>
 void PeriodicLoop::run_released(const std::atomic<bool>& stop, int64_t late_guard_ns, Wait&& wait, Body&& body) {
   int64_t next = first_release(monotonic_ns());
   while (!stop.load(std::memory_order_relaxed)) {
-    const timespec ts = to_timespec(next);
-    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-      if (stop.load(std::memory_order_relaxed)) return;
-    }
+    if (!sleep_until(next, stop)) return;
     const int64_t start = monotonic_ns();
     const int processed = body(start);
     int64_t end = monotonic_ns();
