@@ -242,7 +242,7 @@ void run_on_input_or_timer(PeriodicLoop& loop, const std::string& trigger, const
     loop.run_triggered(g_stop, wait, tick);
   } else {
     ReleaseAligner aligner(loop.period_ns());
-    const int64_t silent_ns = loop.period_ns() + loop.period_ns() / 2;  // run_triggered's fallback tick
+    const int64_t silent_ns = loop.input_fallback_ns();
     // Until the first sample, run_triggered's fallback ticks (the control
     // link, the status); that sample places the first release.
     while (!g_stop.load(std::memory_order_relaxed) && !reader.wait_fresh(monotonic_ns() + silent_ns)) tick(monotonic_ns());

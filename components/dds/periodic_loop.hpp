@@ -54,6 +54,8 @@ class PeriodicLoop {
   // of skipping them (the plant: its clock must keep up with wall time).
   void set_catch_up(int periods) { catch_up_ = periods; }
   int64_t period_ns() const { return period_ns_; }
+  // How long run_triggered waits for its input before a tick without it.
+  int64_t input_fallback_ns() const { return period_ns_ + period_ns_ / 2; }
   // Releases run()'s ticks at k * period + offset of CLOCK_MONOTONIC (the
   // clock every process of the host shares): loops of several processes at
   // the same rate keep fixed phases to each other (runtime.trigger=phased).

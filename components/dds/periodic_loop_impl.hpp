@@ -56,7 +56,7 @@ template <typename Wait, typename Body>
 void PeriodicLoop::run_triggered(const std::atomic<bool>& stop, Wait&& wait, Body&& body) {
   while (!stop.load(std::memory_order_relaxed)) {
     // Allow half a period of lateness before the fallback tick.
-    const int64_t deadline = monotonic_ns() + period_ns_ + period_ns_ / 2;
+    const int64_t deadline = monotonic_ns() + input_fallback_ns();
     wait(deadline);
     if (stop.load(std::memory_order_relaxed)) return;
     const int64_t start = monotonic_ns();
