@@ -179,6 +179,9 @@ foreach(t hover_test failsafe_test figure8_test load_test stall_test swap_test f
   add_test(NAME integration.${t} COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/${t}.sh)
   set_tests_properties(integration.${t} PROPERTIES TIMEOUT 180 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 endforeach()
+# deploy/softirq.sh on the kernel's ksoftirqd threads (root; skipped without).
+add_test(NAME integration.softirq_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/softirq_test.sh)
+set_tests_properties(integration.softirq_test PROPERTIES TIMEOUT 60 SKIP_RETURN_CODE 77 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 # One hover flight per fault (~25 s each).
 add_test(NAME integration.kill_matrix_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/kill_matrix_test.sh)
 set_tests_properties(integration.kill_matrix_test PROPERTIES TIMEOUT 600 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")

@@ -65,6 +65,8 @@ if [ -f "$run/netns" ]; then
   done < "$run/netns"
   rm -f "$run/netns"
 fi
+# ksoftirqd back to its policy once no other running stack needs it (up.sh raised it).
+"$root/deploy/softirq.sh" restore "$run" || true
 command -v fastdds >/dev/null 2>&1 && fastdds shm clean >/dev/null 2>&1 || true
 clean_shm_files "$run/domain"  # up.sh wrote it before starting anything
 rm -f "/dev/shm/quad_stalls.$(cat "$run/domain" 2>/dev/null)"  # the probe's, if it was killed

@@ -210,4 +210,8 @@ for f in "$out"/supervisors/*.pid; do
     exit 1
   fi
 done
-echo "up: $(ls "$out"/pids | wc -l) components on domain $domain$([ "$secure" = 1 ] && echo ", DDS-Security ($security_dir)"), run folder $out"
+# The kernel's softirq threads of the stack's CPUs to FIFO (runtime.softirq_priority,
+# README "Scheduling"): UDP is delivered there; down.sh puts them back.
+softirq_priority=$(awk '/^runtime:/ {s = 1; next} s && $1 == "softirq_priority:" {print $2; exit} s && !/^  / {exit}' "$out/profile.yaml")
+softirq=$("$root/deploy/softirq.sh" raise "$out" "${softirq_priority:-0}" 2>&1) || echo "up.sh: $softirq" >&2
+echo "up: $(ls "$out"/pids | wc -l) components on domain $domain$([ "$secure" = 1 ] && echo ", DDS-Security ($security_dir)")${softirq:+, $softirq}, run folder $out"

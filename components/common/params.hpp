@@ -236,6 +236,11 @@ struct RuntimeParams {
   int dds_priority = 70;              // every Fast DDS thread (event, receive, data-sharing listeners),
                                       // set before the participant exists so they inherit it; 0: SCHED_OTHER
   int housekeeping_priority = 5;      // health, status, logging (SCHED_FIFO, below everything else); 0: SCHED_OTHER
+  // Not a thread of ours: deploy/up.sh sets the kernel's ksoftirqd/N of every
+  // CPU the stack uses to SCHED_FIFO this (deploy/softirq.sh; down.sh restores
+  // it): UDP is delivered in that softirq, and as SCHED_OTHER it waited 14-23 ms
+  // behind a busy loop, the whole chain silent meanwhile. 0: left alone.
+  int softirq_priority = 70;          // the DDS receive threads' rank, whose packets it delivers
   // With realtime: PM QoS wake-latency request (/dev/cpu_dma_latency) [us];
   // -1 leaves the CPUs' idle states alone.
   int wake_latency_us = 0;
@@ -255,9 +260,10 @@ struct RuntimeParams {
   int sensors_release_us = 200;
   int observer_release_us = 500;   // also the estimator's (it reads the IMU)
   int attitude_release_us = 500;   // with the observer: it takes the previous tick's estimate
-  // (The position controller and the trajectory step on the arrival of their
-  // decimated sample with phased as with input: a timer of theirs would need
-  // the plant's tick grid, which another host's clock does not give.)
+  // (The position controller and the trajectory run on timers of their own,
+  // aligned to their decimated sample's measured arrivals (common/
+  // release_aligner.hpp), not to an offset: that would need the plant's tick
+  // grid, which another host's clock does not give.)
   // With trigger input: the position controller and the trajectory take the
   // 1 kHz streams' samples of one plant tick in 5 (10) only, filtered at the
   // writer, and run on their arrival (README "Where the CPU goes"); false:

@@ -4,7 +4,9 @@
 # whole flight: the stack's threads are all SCHED_FIFO (README "Scheduling"),
 # so the load must not cost the vehicle. Generous bounds (a test, not a
 # benchmark): verdict ok, penalty against quadsim < 3, fewer than 8 failsafe
-# entries, every control-path topic's one-way p99 < 5 ms.
+# entries, every control-path topic's one-way p99 < 5 ms. With root, ksoftirqd
+# of every CPU at FIFO (runtime.softirq_priority) through the flight, and back
+# to its policy after down.sh.
 source "$(dirname "$0")/lib.sh"
 hogs=()
 stop_hogs() { local rc=$?; for h in "${hogs[@]}"; do kill "$h" 2>/dev/null; done; ( exit $rc ); keep_on_failure; }
@@ -13,9 +15,16 @@ for cpu in $(seq 0 $(( $(nproc) - 1 ))); do
   taskset -c "$cpu" bash -c 'while :; do :; done' &
   hogs+=($!)
 done
+softirq_policies() { local c; for c in $(seq 0 $(( $(nproc --all) - 1 ))); do "$root/deploy/softirq.sh" status | awk -v k="ksoftirqd/$c" '$1 == k {printf "%s/%s ", $4, $5}'; done; }
+softirq_before=$(softirq_policies)
 "$root/deploy/up.sh" --profile "$root/deploy/profiles/default.yaml" --out "$run" --domain "$domain" --duration 25
+if [ "$(id -u)" = 0 ]; then
+  expected=$(for c in $(seq 0 $(( $(nproc --all) - 1 ))); do printf 'FF/70 '; done)
+  [ "$(softirq_policies)" = "$expected" ] || fail "ksoftirqd in flight: $(softirq_policies), expected $expected (the profile uses every CPU)"
+fi
 wait_flight_end 25.5
 "$root/deploy/down.sh" "$run" >/dev/null
+[ "$(softirq_policies)" = "$softirq_before" ] || fail "ksoftirqd after down.sh: $(softirq_policies), before up.sh: $softirq_before"
 for h in "${hogs[@]}"; do kill "$h" 2>/dev/null; done
 hogs=()
 "$bin/quadsim" --profile "$root/deploy/profiles/default.yaml" --duration 25 --out "$run/inprocess" >/dev/null
