@@ -254,12 +254,23 @@ struct RuntimeParams {
   std::map<std::string, std::string> placement;
   std::string trigger = "phased";     // phased | input | timer: how the 1 kHz chain after the plant is paced
   // trigger phased: every 1 kHz loop on its own timer, released at a fixed
-  // offset inside the period of CLOCK_MONOTONIC (the plant at 0, the clock
-  // every process shares), so the chain's hand-overs are scheduled, not
-  // triggered (README "1 kHz chain pacing"). [us after the plant's release]
+  // offset inside the period of CLOCK_MONOTONIC (the clock every process
+  // shares), so the chain's hand-overs are scheduled, not triggered (README
+  // "1 kHz chain pacing"). The plant at chain_phase_us into each period: the
+  // kernel's scheduler tick fires on every CPU at once at whole multiples of
+  // its period (4 ms at HZ 250, measured in /proc/timer_list), and a loop
+  // released there waits for the tick's handler and softirqs first: the
+  // plant at 0 was the loop latest against the probe under load. [us]
+  int chain_phase_us = 100;
+  // The others after the plant's release: [us after the plant's release]
   int sensors_release_us = 200;
   int observer_release_us = 500;   // also the estimator's (it reads the IMU)
-  int attitude_release_us = 500;   // with the observer: it takes the previous tick's estimate
+  // The attitude 200 us after the observer: it takes this tick's estimate
+  // (disturbance_estimate's p99 ~100-140 us), as quadsim's tick does, and
+  // never waits behind the observer's step (released with it, at 500, its
+  // period error p99 was 1.2-1.4x the probe's under load, 0.4x at 700); its
+  // command still reaches the plant ~150 us before the next period.
+  int attitude_release_us = 700;
   // (The position controller and the trajectory run on timers of their own,
   // aligned to their decimated sample's measured arrivals (common/
   // release_aligner.hpp), not to an offset: that would need the plant's tick

@@ -179,9 +179,11 @@ constexpr int kExitLibraryFault = 70;
 int run_guarded(const std::function<int()>& body);
 
 // runtime.trigger=phased: the loop's ticks at release_us after the plant's
-// in every period (PeriodicLoop::set_release_offset); else nothing.
+// (runtime.chain_phase_us into the period) in every period
+// (PeriodicLoop::set_release_offset); else nothing.
 inline void release_phased(PeriodicLoop& loop, const Profile& p, int release_us) {
-  if (p.runtime.trigger == "phased") loop.set_release_offset(static_cast<int64_t>(release_us) * 1000);
+  if (p.runtime.trigger == "phased")
+    loop.set_release_offset(static_cast<int64_t>(p.runtime.chain_phase_us + release_us) * 1000);
 }
 
 // Paces a 1 kHz chain component (runtime.trigger): "input" processes every

@@ -413,6 +413,37 @@ TEST_CASE("periodic loop: 1 kHz within bounds, absolute-time (no drift)") {
   CHECK(s.period_error.p50_us < 200);
 }
 
+TEST_CASE("phased release offsets: after the plant's, the plant at runtime.chain_phase_us, away from the kernel tick") {
+  Profile p;
+  REQUIRE(p.runtime.trigger == "phased");
+  // The default chain: no release at a whole millisecond (where the scheduler
+  // tick fires), and no two 1 kHz loops of the chain's CPU released together.
+  PeriodicLoop plant(1000.0), sensors(1000.0), observer(1000.0), attitude(1000.0);
+  release_phased(plant, p, 0);
+  release_phased(sensors, p, p.runtime.sensors_release_us);
+  release_phased(observer, p, p.runtime.observer_release_us);
+  release_phased(attitude, p, p.runtime.attitude_release_us);
+  std::vector<int64_t> phases;
+  for (PeriodicLoop* l : {&plant, &sensors, &observer, &attitude}) phases.push_back(l->first_release(7'000'000) % 1'000'000);
+  CHECK(phases[0] == p.runtime.chain_phase_us * 1000);
+  CHECK(phases[3] - phases[0] == p.runtime.attitude_release_us * 1000);
+  for (size_t i = 0; i < phases.size(); ++i) {
+    CHECK(phases[i] >= 50'000);  // >= 50 us after the tick's millisecond
+    for (size_t j = i + 1; j < phases.size(); ++j) CHECK(std::llabs(phases[i] - phases[j]) >= 100'000);
+  }
+  // The attitude after the observer: it takes this tick's estimate.
+  CHECK(phases[3] > phases[2]);
+  // Offsets wrap inside the period; input and timer are not aligned.
+  p.runtime.chain_phase_us = 900;
+  PeriodicLoop wrapped(1000.0);
+  release_phased(wrapped, p, 300);
+  CHECK(wrapped.first_release(7'000'000) % 1'000'000 == 200'000);
+  p.runtime.trigger = "input";
+  PeriodicLoop free_running(1000.0);
+  release_phased(free_running, p, 300);
+  CHECK(free_running.first_release(7'000'123) == 8'000'123);
+}
+
 TEST_CASE("periodic loop with a release offset: ticks at k * period + offset of the monotonic clock") {
   PeriodicLoop loop(1000.0);
   CHECK(loop.first_release(5'000'123) == 6'000'123);  // not aligned: now + period
