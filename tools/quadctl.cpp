@@ -105,19 +105,32 @@ int status(Runtime& rt, double seconds, bool json) {
   return 0;
 }
 
+// Waits until the writer has matched a reader and its matched count has not
+// changed for settle_ns (every reader that is matching has: discovery, and
+// under DDS-Security each pair's handshake, come in their own time), or until
+// deadline_ns. Returns the readers matched.
+template <class W>
+int wait_for_readers(W& writer, int64_t deadline_ns, int64_t settle_ns) {
+  int readers = writer.matched();
+  int64_t settled_at = monotonic_ns() + settle_ns;
+  while (monotonic_ns() < deadline_ns && (readers == 0 || monotonic_ns() < settled_at)) {
+    sleep_s(0.01);
+    if (writer.matched() != readers) { readers = writer.matched(); settled_at = monotonic_ns() + settle_ns; }
+  }
+  return writer.matched();
+}
+
 int send(Runtime& rt, ControlSelect& req, double timeout_s) {
   auto writer = rt.make_writer<ControlSelect>(topics::kControlSelect);
   auto status = rt.make_reader<ControlStatus>(topics::kControlStatus);
   status->enable_queue(512);
   EndpointGuard<Writer<ControlSelect>, Reader<ControlStatus>> guard{rt, writer, status};
-  // Wait for the controllers to match, then publish and wait for the confirmation.
-  const int64_t match_end = monotonic_ns() + static_cast<int64_t>(timeout_s * 1e9);
-  while (writer->matched() == 0 && monotonic_ns() < match_end) sleep_s(0.01);
-  if (writer->matched() == 0) {
+  // Wait for the controllers to match (every one of them: 0.2 s without a
+  // new match), then publish and wait for the confirmation.
+  if (wait_for_readers(*writer, monotonic_ns() + static_cast<int64_t>(timeout_s * 1e9), 200'000'000LL) == 0) {
     std::printf("quadctl: no %s controller on domain %d\n", req.target().c_str(), rt.domain_id());
     return 1;
   }
-  sleep_s(0.2);  // let discovery settle on every controller
   req.request_id(static_cast<uint32_t>(monotonic_ns() & 0x7fffffff));
   writer->publish(req, 0.0);
   const int64_t end = monotonic_ns() + static_cast<int64_t>(timeout_s * 1e9);
@@ -171,18 +184,10 @@ int inject(Runtime& rt, const std::string& kind, long strength, double seconds) 
   }
   auto received = [&] { return spy ? static_cast<unsigned long long>(spy->received()) : 0ULL; };
   auto writer = rt.make_writer<ActuatorCmd>(topics::kActuatorCmd, {static_cast<int>(strength)});
-  const int64_t match_end = monotonic_ns() + 5'000'000'000LL;
-  while (writer->matched() == 0 && monotonic_ns() < match_end) sleep_s(0.01);
-  // Then every reader that is matching: under DDS-Security each pair's
-  // handshake comes in its own time, and a fault that starts at the first
-  // match (the recorder's) could end before the plant's (security_flight_test).
-  int readers = writer->matched();
-  int64_t settled_at = monotonic_ns() + 500'000'000LL;
-  while (readers > 0 && monotonic_ns() < std::min(settled_at, match_end)) {
-    sleep_s(0.01);
-    if (writer->matched() != readers) { readers = writer->matched(); settled_at = monotonic_ns() + 500'000'000LL; }
-  }
-  if (writer->matched() == 0) {
+  // Every reader that is matching, not the first: a fault that starts at the
+  // first match (the recorder's) could end before the plant's under
+  // DDS-Security (security_flight_test).
+  if (wait_for_readers(*writer, monotonic_ns() + 5'000'000'000LL, 500'000'000LL) == 0) {
     std::printf("quadctl: inject: no reader of %s within 5 s; received %llu true_state samples\n",
                 topics::kActuatorCmd.name, received());
     rt.destroy(writer);
