@@ -40,7 +40,8 @@ expand_cpus() {  # "0-2,5" -> "0 1 2 5"
 run_cpus() {  # run dir -> the CPUs its live components may run on (their affinity), ascending
   local f pid list
   for f in "$1"/pids/*.pid; do
-    [ -f "$f" ] || continue
+    # Not the probe's: it has a thread on every CPU by design and sends only health.
+    [ -f "$f" ] && [ "$(basename "$f")" != probe.pid ] || continue
     pid=$(cat "$f"); alive "$pid" || continue
     list=$(awk '/^Cpus_allowed_list:/ {print $2}' "/proc/$pid/status" 2>/dev/null) || continue
     expand_cpus "$list" | tr ' ' '\n'

@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# deploy/softirq.sh without DDS: stand-in runs (a sleeping process each, in
-# RUN/pids as a component's pid) raise ksoftirqd of exactly the CPUs their
-# processes may use; a second run holds them while the first restores; a run
-# that died without down.sh no longer holds them; the last restore puts back
-# each thread's original policy. The real threads (root; skipped without).
+# deploy/softirq.sh without DDS: stand-in runs (sleeping processes in
+# RUN/pids as components' pids) raise ksoftirqd of exactly the CPUs their
+# processes may use (not the probe's, on every CPU by design); a second run
+# holds them while the first restores; a run that died without down.sh no
+# longer holds them; the last restore puts back each thread's original
+# policy. The real threads (root; skipped without).
 source "$(dirname "$0")/lib.sh"
 [ "$(id -u)" = 0 ] || { echo "SKIP: needs root (ksoftirqd belongs to the kernel)"; exit 77; }
 softirq="$root/deploy/softirq.sh"
@@ -19,7 +20,9 @@ stop_sleepers() { local rc=$?; for p in "${sleepers[@]}"; do kill "$p" 2>/dev/nu
 trap stop_sleepers EXIT
 mkdir -p "$run/a/pids" "$run/b/pids"
 taskset -c "$last" sleep 600 & sleepers+=($!); echo $! > "$run/a/pids/plant.pid"
-sleep 600 & sleepers+=($!); echo $! > "$run/b/pids/plant.pid"
+# Run a's probe spans every CPU (as quad-probe does); it does not count.
+sleep 600 & sleepers+=($!); echo $! > "$run/a/pids/probe.pid"
+sleep 600 & sleepers+=($!); echo $! > "$run/b/pids/plant.pid"  # sleepers[2]
 
 "$softirq" raise "$run/a" 120 >/dev/null 2>&1 && fail "priority 120 accepted"
 [ "$(pol "$last")" = "${before[$last]}" ] || fail "a refused priority changed ksoftirqd/$last"
@@ -33,7 +36,7 @@ for c in $(seq 0 $last); do [ "$(pol "$c")" = "FF/71" ] || fail "ksoftirqd/$c is
 "$softirq" restore "$run/a"
 for c in $(seq 0 $last); do [ "$(pol "$c")" = "FF/71" ] || fail "ksoftirqd/$c restored ($(pol "$c")) while run b still runs"; done
 # Run b dies without down.sh: the next restore (of any run) no longer counts it.
-kill "${sleepers[1]}"; wait "${sleepers[1]}" 2>/dev/null || true
+kill "${sleepers[2]}"; wait "${sleepers[2]}" 2>/dev/null || true
 "$softirq" restore "$run/a"
 for c in $(seq 0 $last); do [ "$(pol "$c")" = "${before[$c]}" ] || fail "ksoftirqd/$c is $(pol "$c") after the last run went, not ${before[$c]}"; done
 "$softirq" status | grep -q '^held by' && fail "a registration survived: $("$softirq" status)"
