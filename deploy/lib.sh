@@ -7,6 +7,19 @@ alive() {
   state=$(ps -o stat= -p "$1" 2>/dev/null | tr -d ' ')
   [ -n "$state" ] && [ "${state#Z}" = "$state" ]
 }
+# profile_key FILE SECTION.KEY: a value of a dumped profile (quadsim
+# --dump-profile: two spaces per level, one key per line), quotes removed;
+# empty when absent. e.g. profile_key RUN/profile.yaml runtime.security.dir
+profile_key() {
+  awk -v path="$2" 'BEGIN { n = split(path, part, "."); depth = 1 }
+    /^ *(#|$)/ { next }
+    { match($0, /^ */); level = RLENGTH / 2; key = $1; sub(/:$/, "", key)
+      if (level < depth - 1) exit  # left the section that held the path so far
+      if (level == depth - 1 && key == part[depth]) {
+        if (depth == n) { value = $0; sub(/^[^:]*:[ ]*/, "", value); gsub(/"/, "", value); print value; exit }
+        depth++
+      } }' "$1"
+}
 # clean_shm_files MARKER: remove Fast DDS shared-memory files created after
 # MARKER (a file) that no live process maps any more: data-sharing segments
 # (fast_datasharing_*) and SHM transport ports (fastrtps_port*, their

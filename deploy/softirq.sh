@@ -22,12 +22,7 @@ source "$root/deploy/lib.sh"
 state="${QUAD_SOFTIRQ_STATE:-/run/quad-softirq}"
 
 usage() { sed -n '4,9p' "$0" >&2; exit 2; }
-ksoftirqd_pid() {  # cpu -> pid of ksoftirqd/cpu ("" when none)
-  local f
-  for f in /proc/[0-9]*/comm; do
-    [ "$(cat "$f" 2>/dev/null)" = "ksoftirqd/$1" ] && { f="${f#/proc/}"; echo "${f%/comm}"; return; }
-  done
-}
+ksoftirqd_pid() { pgrep -x "ksoftirqd/$1" | head -1; }  # cpu -> pid of ksoftirqd/cpu ("" when none)
 expand_cpus() {  # "0-2,5" -> "0 1 2 5"
   local part parts out=() i
   IFS=, read -ra parts <<< "$1"

@@ -61,9 +61,9 @@ mkdir -p "$out/logs" "$out/pids"
 # estimator.kind ekf: quad-estimator makes measured_state from the IMU and
 # the motion capture (README "Estimation"); without it the sensors do.
 estimated=0
-awk '/^estimator:/ {s = 1; next} s && $1 == "kind:" {print $2; exit} s && !/^  / {exit}' "$out/profile.yaml" | grep -qx ekf && estimated=1
+[ "$(profile_key "$out/profile.yaml" estimator.kind)" = ekf ] && estimated=1
 # runtime.security.enabled in the profile means --secure.
-security_key() { awk -v k="$1" '/^  security:/ {s = 1; next} s && $1 == k ":" {print $2; exit} s && !/^    / {exit}' "$out/profile.yaml" | tr -d '"'; }
+security_key() { profile_key "$out/profile.yaml" "runtime.security.$1"; }
 [ "$(security_key enabled)" = true ] && secure=1
 # A folder named by the profile (runtime.security.dir) is used as made, like --security-dir.
 if [ "$own_dir" = 0 ] && [ -n "$(security_key dir)" ]; then security_dir="$(security_key dir)"; own_dir=1; fi
@@ -83,7 +83,7 @@ fi
 echo "$domain" > "$out/domain"
 # The link's impairment from the profile (link.delay_ms, jitter_ms,
 # loss_percent, the keys quadsim's link model reads) unless --netem gave one.
-link_key() { awk -v k="$1" '/^link:/ {s = 1; next} s && $1 == k ":" {print $2; exit} s && !/^  / {exit}' "$out/profile.yaml"; }
+link_key() { profile_key "$out/profile.yaml" "link.$1"; }
 profile_netem=$(awk -v d="$(link_key delay_ms)" -v j="$(link_key jitter_ms)" -v l="$(link_key loss_percent)" 'BEGIN {
   s = ""; if (d + 0 > 0 || j + 0 > 0) s = "delay " d "ms" (j + 0 > 0 ? " " j "ms" : ""); if (l + 0 > 0) s = s (s == "" ? "" : " ") "loss " l "%"; print s }')
 if [ "$netem_given" = 0 ] && [ -n "$profile_netem" ]; then
@@ -105,7 +105,7 @@ host_qos=()
 if [ "$netns" = 1 ]; then
   mkdir -p "$out/qos" "$out/link"
   printf '%s\n' "$netem" > "$out/link/spec"
-  hosts_key() { awk -v k="$1" '/^hosts:/ {s = 1; next} s && $1 == k ":" {print $2; exit} s && !/^  / {exit}' "$out/profile.yaml"; }
+  hosts_key() { profile_key "$out/profile.yaml" "hosts.$1"; }
   : > "$out/netns"
   declare -A ns_of addr_of
   for h in vehicle ground; do
@@ -212,6 +212,6 @@ for f in "$out"/supervisors/*.pid; do
 done
 # The kernel's softirq threads of the stack's CPUs to FIFO (runtime.softirq_priority,
 # README "Scheduling"): UDP is delivered there; down.sh puts them back.
-softirq_priority=$(awk '/^runtime:/ {s = 1; next} s && $1 == "softirq_priority:" {print $2; exit} s && !/^  / {exit}' "$out/profile.yaml")
+softirq_priority=$(profile_key "$out/profile.yaml" runtime.softirq_priority)
 softirq=$("$root/deploy/softirq.sh" raise "$out" "${softirq_priority:-0}" 2>&1) || echo "up.sh: $softirq" >&2
 echo "up: $(ls "$out"/pids | wc -l) components on domain $domain$([ "$secure" = 1 ] && echo ", DDS-Security ($security_dir)")${softirq:+, $softirq}, run folder $out"

@@ -9,8 +9,8 @@ source "$(dirname "$0")/lib.sh"
 [ "$(id -u)" = 0 ] || { echo "SKIP: needs root (ksoftirqd belongs to the kernel)"; exit 77; }
 softirq="$root/deploy/softirq.sh"
 ncpu=$(nproc --all); last=$(( ncpu - 1 ))
-kpid() { local f; for f in /proc/[0-9]*/comm; do [ "$(cat "$f" 2>/dev/null)" = "ksoftirqd/$1" ] && { f=${f#/proc/}; echo "${f%/comm}"; return; }; done; }
-pol() { ps -o cls=,rtprio= -p "$(kpid "$1")" | awk '{print $1 "/" $2}'; }
+# The kernel's state read here, not through `softirq.sh status` (the script under test).
+pol() { ps -o cls=,rtprio= -p "$(pgrep -x "ksoftirqd/$1" | head -1)" | awk '{print $1 "/" $2}'; }
 declare -A before
 for c in $(seq 0 $last); do before[$c]=$(pol "$c"); done
 # Another stack holding them makes "restored" untestable here.
