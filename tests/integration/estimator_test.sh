@@ -41,7 +41,13 @@ print(f"estimate RMSE position {1e3 * e['rmse']['position_m']:.2f} mm, velocity 
       f"attitude {1e3 * e['rmse']['attitude_rad']:.2f} mrad over {e['samples']} samples; mocap {e['mocap']}")
 assert e["samples"] > 5000, f"too few estimates aligned with the truth: {e['samples']}"
 assert e["rmse"]["position_m"] < 0.005, e["rmse"]
-assert e["mocap"]["fused"] > 1000, e["mocap"]
+# The counts are the restarted estimator's (the last status): ~10 s of the
+# 22 at 100 Hz. It fuses nearly every pose it received (its input statistics,
+# the last in its log: the killed instance printed none).
+import re
+received = [int(n) for n in re.findall(r"input quad/sensors/mocap: (\d+) samples", open(f"{run}/logs/estimator.log", errors="replace").read())]
+assert received and received[-1] > 800, f"the restarted estimator received too few poses: {received}"
+assert e["mocap"]["fused"] >= 0.9 * received[-1], f"fused {e['mocap']} of {received[-1]} poses received"
 rec = s["recorder"]
 for topic in ("quad/sensors/mocap", "quad/estimator/status"):
     assert rec.get(topic, {}).get("received", 0) > 100, f"{topic}: {rec.get(topic)}"
