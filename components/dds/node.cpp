@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 
 namespace quad::dds {
 
@@ -427,6 +428,27 @@ std::string Node::summary() const {
     if (in.rejected) {
       std::snprintf(buf, sizeof buf, ", rejected %llu", static_cast<unsigned long long>(in.rejected()));
       out += buf;
+    }
+    // When the software misses happened (wall clock, as the log's stamps):
+    // to find them in a recording or a trace.
+    const std::vector<GapEvent> software = in.software_gaps();
+    if (!software.empty()) {
+      out += "; software misses at";
+      const int64_t wall_minus_mono_ns = wall_ns() - monotonic_ns();
+      for (const GapEvent& e : software) {
+        const int64_t wall = e.arrival_ns + wall_minus_mono_ns;
+        const std::time_t secs = static_cast<std::time_t>(wall / 1000000000);
+        std::tm tm{};
+        localtime_r(&secs, &tm);
+        std::snprintf(buf, sizeof buf, " %02d:%02d:%02d.%03d (gap %.1f ms)", tm.tm_hour, tm.tm_min, tm.tm_sec,
+                      static_cast<int>(wall / 1000000 % 1000), e.gap_ns * 1e-6);
+        out += buf;
+      }
+      const uint64_t all = in.gap_missed() - in.gap_missed_machine();
+      if (all > software.size()) {
+        std::snprintf(buf, sizeof buf, " and %llu more", static_cast<unsigned long long>(all - software.size()));
+        out += buf;
+      }
     }
   }
   for (const auto& [name, fn] : measures_) {

@@ -64,6 +64,7 @@ struct InputStats {
   std::function<uint64_t()> gap_missed_machine;
   std::function<void(int64_t)> check_gaps_from;
   std::function<int64_t()> excess_machine_ns, excess_software_ns;
+  std::function<std::vector<GapEvent>()> software_gaps;
   double deadline_us = 0.0;
   bool dds_deadline = false;  // Fast DDS monitors it too (deadline_missed counts); else ours only
 };
@@ -116,7 +117,8 @@ class Node {
                        [reader] { return reader->gap_deadline_missed_machine(); },
                        [reader](int64_t t) { reader->check_gaps_from(t); },
                        [reader] { return reader->gap_excess_machine_ns(); },
-                       [reader] { return reader->gap_excess_software_ns(); }, reader->deadline_ns() * 1e-3,
+                       [reader] { return reader->gap_excess_software_ns(); },
+                       [reader] { return reader->software_gaps(); }, reader->deadline_ns() * 1e-3,
                        reader->dds_deadline()});
   }
   template <typename T> void add_output(Writer<T>* writer) {

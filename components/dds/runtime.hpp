@@ -3,6 +3,7 @@
 // the one place QoS is decided) and makes typed writers and readers.
 #pragma once
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <condition_variable>
 #include <map>
@@ -90,6 +91,12 @@ struct ReaderOptions {
 };
 
 class Runtime;
+
+// One inter-arrival gap over an input's deadline: when it ended, how long [ns].
+struct GapEvent {
+  int64_t arrival_ns = 0;  // CLOCK_MONOTONIC
+  int64_t gap_ns = 0;
+};
 
 // Typed writer: stamps the header (seq, stamp_ns, sim_time) and counts
 // offered-deadline misses: Fast DDS's where the QoS has a deadline, else our
@@ -234,6 +241,12 @@ class Reader : public fdds::DataReaderListener {
   // weighs a 4 ms gap as much as a 200 ms one; this does not.
   int64_t gap_excess_machine_ns() const { return excess_machine_ns_.load(std::memory_order_relaxed); }
   int64_t gap_excess_software_ns() const { return excess_software_ns_.load(std::memory_order_relaxed); }
+  // The first software misses (arrival time CLOCK_MONOTONIC, gap) [ns]: when
+  // they happened, to line up with a recording or a trace (the exit summary).
+  std::vector<GapEvent> software_gaps() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return {software_gaps_.begin(), software_gaps_.begin() + static_cast<long>(n_software_gaps_)};
+  }
   int64_t deadline_ns() const { return deadline_ns_; }  // the topic's documented deadline; 0: none
   // Exclusive topics: samples of writers other than the owner (ignored), and owner changes.
   uint64_t not_owner() const { return not_owner_.load(std::memory_order_relaxed); }
@@ -302,6 +315,7 @@ class Reader : public fdds::DataReaderListener {
               excess_machine_ns_.fetch_add(gap - deadline_ns_, std::memory_order_relaxed);
             } else {
               excess_software_ns_.fetch_add(gap - deadline_ns_, std::memory_order_relaxed);
+              if (n_software_gaps_ < software_gaps_.size()) software_gaps_[n_software_gaps_++] = {now, gap};
             }
           }
         }
@@ -349,6 +363,8 @@ class Reader : public fdds::DataReaderListener {
   std::atomic<uint64_t> gap_missed_{0}, gap_missed_machine_{0};
   std::atomic<int64_t> gap_check_from_ns_{0};
   std::atomic<int64_t> excess_machine_ns_{0}, excess_software_ns_{0};
+  std::array<GapEvent, 8> software_gaps_{};  // under mutex_
+  size_t n_software_gaps_ = 0;
   fdds::InstanceHandle_t last_writer_;
   uint64_t last_seq_ = 0;
   std::atomic<uint64_t> lost_{0}, received_{0}, requested_missed_{0}, queue_dropped_{0};

@@ -155,6 +155,7 @@ TEST_CASE("DDS deadline (200 Hz setpoint, 10 ms): misses only while the writer p
   paused = true;
   sleep_ms(500);
   const uint64_t m2 = reader->requested_deadline_missed();
+  const int64_t resumed_ns = monotonic_ns();
   paused = false;
   sleep_ms(300);
   const uint64_t m3 = reader->requested_deadline_missed();
@@ -162,6 +163,12 @@ TEST_CASE("DDS deadline (200 Hz setpoint, 10 ms): misses only while the writer p
   const uint64_t m4 = reader->requested_deadline_missed();
   stop = true;
   pub.join();
+  // No probe here: every miss is software's, and the pause is among the
+  // recorded ones, ending with the first sample after the resume.
+  bool pause_recorded = false;
+  for (const GapEvent& e : reader->software_gaps())
+    pause_recorded |= e.gap_ns > 400000000 && e.arrival_ns >= resumed_ns && e.arrival_ns < resumed_ns + 100000000;
+  CHECK(pause_recorded);
   INFO("misses: running " << m1 - m0 << ", paused " << m2 - m1 << ", resumed " << m4 - m3);
   CHECK(m1 - m0 <= 8);    // ~400 samples: at most 2 %, generous for this VM's stalls
   CHECK(m2 - m1 >= 25);   // 500 ms without samples: 50 deadline periods
