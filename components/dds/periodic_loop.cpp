@@ -114,7 +114,7 @@ std::string set_other_threads_priority(int priority, const std::vector<pid_t>& e
 void PeriodicLoop::advance(int64_t& next_ns, int64_t end_ns) {
   next_ns += period_ns_;
   if (end_ns <= next_ns) return;
-  std::lock_guard<std::mutex> lock(mutex_);
+  std::lock_guard<PiMutex> lock(mutex_);
   ++overruns_;
   // The tick was due at next - period: machine when the probe saw a stall covering the excess.
   if (process_stall_log().machine_caused(next_ns - period_ns_, end_ns, end_ns - next_ns)) ++overruns_machine_;
@@ -134,7 +134,7 @@ void PeriodicLoop::apply_retime(int64_t& next_ns, int64_t now_ns) {
 }
 
 void PeriodicLoop::record(int64_t start_ns, int64_t exec_ns, uint64_t ticks) {
-  std::lock_guard<std::mutex> lock(mutex_);
+  std::lock_guard<PiMutex> lock(mutex_);
   if (ticks_ == 0) first_ns_ = start_ns;
   else period_error_.add(std::abs(static_cast<double>(start_ns - last_start_ns_ - period_ns_)) * 1e-3);
   exec_time_.add(exec_ns * 1e-3 / static_cast<double>(ticks));
@@ -143,7 +143,7 @@ void PeriodicLoop::record(int64_t start_ns, int64_t exec_ns, uint64_t ticks) {
 }
 
 LoopStats PeriodicLoop::stats() const {
-  std::lock_guard<std::mutex> lock(mutex_);
+  std::lock_guard<PiMutex> lock(mutex_);
   LoopStats s;
   s.period_error = period_error_.stats();
   s.exec_time = exec_time_.stats();

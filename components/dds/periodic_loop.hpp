@@ -11,6 +11,7 @@
 #include <sys/types.h>
 
 #include "../common/histogram.hpp"
+#include "pi_mutex.hpp"
 
 namespace quad::dds {
 
@@ -116,7 +117,7 @@ class PeriodicLoop {
   int64_t offset_ns_ = 0;
   bool retime_pending_ = false;
   int64_t pending_offset_ns_ = 0;
-  mutable std::mutex mutex_;  // stats are read by the health publisher at 2 Hz
+  mutable PiMutex mutex_;  // stats are read by the health publisher at 2 Hz (housekeeping: priority-inheriting)
   LatencyHistogram period_error_, exec_time_;
   uint64_t ticks_ = 0, overruns_ = 0, overruns_machine_ = 0, late_ = 0;
   int64_t first_ns_ = 0, last_start_ns_ = 0;

@@ -40,7 +40,7 @@ void PeriodicLoop::run_released(const std::atomic<bool>& stop, int64_t late_guar
     if (processed == 0 && end < until && wait(until) && !stop.load(std::memory_order_relaxed)) {
       const int64_t late_start = monotonic_ns();
       if (body(late_start) > 0) {
-        std::lock_guard<std::mutex> lock(mutex_);
+        std::lock_guard<PiMutex> lock(mutex_);
         ++late_;
       }
       end = monotonic_ns();

@@ -33,6 +33,7 @@
 #include "../common/histogram.hpp"
 #include "../common/owner_arbiter.hpp"
 #include "clock.hpp"
+#include "pi_mutex.hpp"
 #include "security.hpp"
 #include "stall_log.hpp"
 #include "topics.hpp"
@@ -192,7 +193,7 @@ class Reader : public fdds::DataReaderListener {
   }
   // Newest sample (if any arrived); `fresh` tells whether it is new since the last call.
   bool latest(T& out, bool* fresh = nullptr) {
-    std::lock_guard<std::mutex> lock(mutex_);
+    std::lock_guard<PiMutex> lock(mutex_);
     if (fresh) *fresh = fresh_;
     fresh_ = false;
     if (!has_sample_) return false;
@@ -201,12 +202,12 @@ class Reader : public fdds::DataReaderListener {
   }
   // Whether a sample came since the last latest() / drain(), without taking it.
   bool has_fresh() {
-    std::lock_guard<std::mutex> lock(mutex_);
+    std::lock_guard<PiMutex> lock(mutex_);
     return fresh_;
   }
   // Waits until a new sample arrives or the absolute monotonic deadline passes.
   bool wait_fresh(int64_t deadline_ns) {
-    std::unique_lock<std::mutex> lock(mutex_);
+    std::unique_lock<PiMutex> lock(mutex_);
     while (!fresh_) {
       const int64_t now = monotonic_ns();
       if (now >= deadline_ns) return false;
@@ -222,13 +223,13 @@ class Reader : public fdds::DataReaderListener {
   int matched() const { return matched_.load(std::memory_order_relaxed); }
   int64_t last_arrival_ns() const { return last_arrival_ns_.load(std::memory_order_relaxed); }
   HistogramStats latency() {
-    std::lock_guard<std::mutex> lock(mutex_);
+    std::lock_guard<PiMutex> lock(mutex_);
     return latency_.stats();
   }
   // Our own deadline check (microsecond-precise, unlike Fast DDS 2.9.1's whole
   // ms): inter-arrival gaps, and how many exceeded the documented deadline.
   HistogramStats gaps() {
-    std::lock_guard<std::mutex> lock(mutex_);
+    std::lock_guard<PiMutex> lock(mutex_);
     return gaps_.stats();
   }
   uint64_t gap_deadline_missed() const { return gap_missed_.load(std::memory_order_relaxed); }
@@ -244,14 +245,14 @@ class Reader : public fdds::DataReaderListener {
   // The first software misses (arrival time CLOCK_MONOTONIC, gap) [ns]: when
   // they happened, to line up with a recording or a trace (the exit summary).
   std::vector<GapEvent> software_gaps() {
-    std::lock_guard<std::mutex> lock(mutex_);
+    std::lock_guard<PiMutex> lock(mutex_);
     return {software_gaps_.begin(), software_gaps_.begin() + static_cast<long>(n_software_gaps_)};
   }
   int64_t deadline_ns() const { return deadline_ns_; }  // the topic's documented deadline; 0: none
   // Exclusive topics: samples of writers other than the owner (ignored), and owner changes.
   uint64_t not_owner() const { return not_owner_.load(std::memory_order_relaxed); }
   uint64_t owner_changes() {
-    std::lock_guard<std::mutex> lock(mutex_);
+    std::lock_guard<PiMutex> lock(mutex_);
     return arbiter_.changes();
   }
   fdds::DataReader* raw() { return reader_; }
@@ -261,7 +262,7 @@ class Reader : public fdds::DataReaderListener {
   // sample also goes into a fixed ring of `capacity` (allocated here, once);
   // drain() hands them out in arrival order. A full ring drops and counts.
   void enable_queue(size_t capacity) {
-    std::lock_guard<std::mutex> lock(mutex_);
+    std::lock_guard<PiMutex> lock(mutex_);
     queue_.assign(capacity, T{});
     arrival_.assign(capacity, 0);
     head_ = tail_ = 0;
@@ -270,7 +271,7 @@ class Reader : public fdds::DataReaderListener {
     size_t n = 0;
     while (true) {
       {
-        std::lock_guard<std::mutex> lock(mutex_);
+        std::lock_guard<PiMutex> lock(mutex_);
         fresh_ = false;  // the queue consumes what the slot announced
         if (head_ == tail_) break;
         drained_ = queue_[tail_ % queue_.size()];
@@ -291,7 +292,7 @@ class Reader : public fdds::DataReaderListener {
       const int64_t now = monotonic_ns();
       const uint64_t seq = incoming_.hdr().seq();
       {
-        std::lock_guard<std::mutex> lock(mutex_);
+        std::lock_guard<PiMutex> lock(mutex_);
         if constexpr (CarriesStrength<T>::value) {
           // An exclusive topic: only the owner's samples count (README "Ownership").
           if (exclusive_ && !arbiter_.offer(writer_id(info.publication_handle), incoming_.ownership_strength(), now,
@@ -353,8 +354,8 @@ class Reader : public fdds::DataReaderListener {
   fdds::Subscriber* subscriber_ = nullptr;
   fdds::DataReader* reader_ = nullptr;
   const char* topic_name_ = "";
-  std::mutex mutex_;
-  std::condition_variable cv_;
+  PiMutex mutex_;  // shared with housekeeping's statistics reads: priority-inheriting (pi_mutex.hpp)
+  std::condition_variable_any cv_;
   T slot_{}, incoming_{};
   bool has_sample_ = false, fresh_ = false;
   LatencyHistogram latency_, gaps_;

@@ -20,6 +20,7 @@
 
 #include "dds/clock.hpp"
 #include "dds/node.hpp"
+#include "dds/pi_mutex.hpp"
 #include "dds/stall_log.hpp"
 
 using namespace quad;
@@ -34,7 +35,7 @@ constexpr int64_t kLongStallNs = 2'000'000;   // summary.json stalls_over_2ms
 struct CpuProbe {
   int cpu = 0;
   std::string lateness_name, stalls_name;
-  std::mutex mutex;  // health reads the histograms at health_hz
+  PiMutex mutex;  // health reads the histograms at health_hz (SCHED_OTHER: the probe must not wait behind it)
   LatencyHistogram lateness, stalls;
   std::thread thread;
 };
@@ -55,7 +56,7 @@ void probe_cpu(CpuProbe& p, StallLog& log, int priority) {
     const int64_t late = woke - due;
     if (late >= kThresholdNs) log.record(p.cpu, due, woke);
     {
-      std::lock_guard<std::mutex> lock(p.mutex);
+      std::lock_guard<PiMutex> lock(p.mutex);
       p.lateness.add(late * 1e-3);
       if (late >= kLongStallNs) p.stalls.add(late * 1e-3);
     }
@@ -95,11 +96,11 @@ int main(int argc, char** argv) {
     for (auto& p : probes) {
       CpuProbe* raw = p.get();
       node.add_measure(raw->lateness_name.c_str(), [raw] {
-        std::lock_guard<std::mutex> lock(raw->mutex);
+        std::lock_guard<PiMutex> lock(raw->mutex);
         return raw->lateness.stats();
       });
       node.add_measure(raw->stalls_name.c_str(), [raw] {
-        std::lock_guard<std::mutex> lock(raw->mutex);
+        std::lock_guard<PiMutex> lock(raw->mutex);
         return raw->stalls.stats();
       });
     }

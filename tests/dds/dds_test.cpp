@@ -11,6 +11,8 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <iterator>
+#include <mutex>
 #include <sstream>
 #include <thread>
 #include <vector>
@@ -19,6 +21,7 @@
 
 #include "dds/node.hpp"
 #include "dds/periodic_loop.hpp"
+#include "dds/pi_mutex.hpp"
 #include "dds/raw_reader.hpp"
 #include "dds/runtime.hpp"
 #include "dds/stall_log.hpp"
@@ -716,4 +719,70 @@ TEST_CASE("thread roles: a quiet start raises every other thread, not the ones e
   }
   done = true;
   worker.join();
+}
+
+namespace {
+// The calling thread's effective scheduling priority as the kernel uses it
+// (/proc: field 18, -1 - rtprio for SCHED_FIFO; a priority-inheritance boost
+// shows here, not in sched_getparam).
+int effective_priority() {
+  std::ifstream f("/proc/thread-self/stat");
+  std::string all((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  std::istringstream rest(all.substr(all.rfind(')') + 2));
+  std::string field;
+  for (int i = 3; i <= 18 && rest >> field; ++i) {
+  }
+  return std::stoi(field);
+}
+
+// A FIFO 10 thread holds the mutex while a FIFO 50 one waits for it: the
+// holder's effective priority while the waiter waits, and after it let go
+// (0, 0 when SCHED_FIFO is not permitted here).
+template <typename Mutex>
+std::pair<int, int> holder_priority_with_waiter() {
+  Mutex m;
+  std::atomic<int> stage{0};
+  std::atomic<bool> permitted{true};
+  int during = 0, after = 0;
+  auto fifo = [&](int prio) {
+    sched_param sp{};
+    sp.sched_priority = prio;
+    if (pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) != 0) permitted = false;
+  };
+  std::thread holder([&] {
+    fifo(10);
+    m.lock();
+    stage = 1;
+    while (stage.load() < 2) std::this_thread::yield();
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));  // the waiter blocks meanwhile
+    during = effective_priority();
+    m.unlock();
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    after = effective_priority();
+  });
+  std::thread waiter([&] {
+    fifo(50);
+    while (stage.load() < 1) std::this_thread::yield();
+    stage = 2;
+    m.lock();
+    m.unlock();
+  });
+  holder.join();
+  waiter.join();
+  if (!permitted) return {0, 0};
+  return {during, after};
+}
+}  // namespace
+
+TEST_CASE("PiMutex: a FIFO 10 holder runs at its FIFO 50 waiter's priority until it lets go; a plain mutex does not") {
+  const auto [pi_during, pi_after] = holder_priority_with_waiter<PiMutex>();
+  if (pi_during == 0) {
+    WARN("SCHED_FIFO not permitted here: priority inheritance not checked");
+    return;
+  }
+  CHECK(pi_during == -51);  // boosted to the waiter's FIFO 50
+  CHECK(pi_after == -11);   // back to its own FIFO 10
+  const auto [plain_during, plain_after] = holder_priority_with_waiter<std::mutex>();
+  CHECK(plain_during == -11);  // the inversion PiMutex prevents
+  CHECK(plain_after == -11);
 }
