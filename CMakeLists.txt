@@ -117,7 +117,8 @@ add_executable(core_tests
   tests/unit/owner_arbiter_test.cpp
   tests/unit/link_model_test.cpp
   tests/unit/estimator_test.cpp
-  tests/unit/release_aligner_test.cpp)
+  tests/unit/release_aligner_test.cpp
+  tests/unit/slowdown_estimator_test.cpp)
 target_link_libraries(core_tests PRIVATE quad_sim quad_catch_main)
 catch_discover_tests(core_tests TEST_PREFIX "core: ")
 

@@ -170,6 +170,7 @@ for mode, rs in rollup.items():
         "deadline_missed_machine_total": sum(r["deadline_missed_machine"] for r in rs),
         "probe_p99_us_median": med([r["machine"].get("stall_p99_us", 0) for r in rs]),
         "probe_stalls_over_2ms_total": sum(r["machine"].get("stalls_over_2ms", 0) for r in rs),
+        "probe_slowdowns_total": sum(r["machine"].get("slowdowns", 0) for r in rs),
         "loop_p99_over_probe_p99_median": {c: med([r["timing"][c]["period_error_us"]["p99"] / r["machine"]["stall_p99_us"]
                                                    for r in rs if c in r["timing"] and r["machine"].get("stall_p99_us")])
                                            for c in sorted({c for r in rs for c in r["timing"]})
@@ -198,7 +199,7 @@ for mode, s in summary.items():
           f"e2e p99 median {s['e2e_p99_us_median']:.0f} us; misses: ours {s['deadline_missed_gap_total']}, DDS {s['deadline_missed_dds_total']}")
     print("  topic p99 medians [us]: " + ", ".join(f"{t.split('/')[-1]} {v:.0f}" for t, v in s["topic_p99_us_median"].items()))
     print("  loop p99 medians [us]: " + ", ".join(f"{c} {v:.0f}" for c, v in s["loop_p99_us_median"].items()))
-    print(f"  machine: probe p99 median {s['probe_p99_us_median']:.0f} us, {s['probe_stalls_over_2ms_total']} stalls >= 2 ms; "
+    print(f"  machine: probe p99 median {s['probe_p99_us_median']:.0f} us, {s['probe_stalls_over_2ms_total']} stalls >= 2 ms, {s['probe_slowdowns_total']} slowdowns; "
           f"gap-check misses software {s['deadline_missed_software_total']}, machine {s['deadline_missed_machine_total']}")
     print("  loop p99 / probe p99: " + ", ".join(f"{c} {v:.2f}" for c, v in s["loop_p99_over_probe_p99_median"].items()))
 print("wrote " + out)

@@ -61,14 +61,21 @@ bool StallLog::open_readonly(const std::string& path) {
   return attached();
 }
 
-void StallLog::record(int cpu, int64_t start_ns, int64_t end_ns) {
+void StallLog::write(int cpu, int64_t start_ns, int64_t end_ns, int64_t lead_in_ns) {
   if (!shared_ || cpu < 0 || cpu >= kMaxCpus) return;
   const uint64_t n = shared_->count[cpu].load(std::memory_order_relaxed);
   Record& r = shared_->ring[cpu][n % kRing];
   r.start_ns.store(start_ns, std::memory_order_relaxed);
   r.end_ns.store(end_ns, std::memory_order_relaxed);
+  r.lead_in_ns.store(lead_in_ns, std::memory_order_relaxed);
   shared_->count[cpu].store(n + 1, std::memory_order_release);
 }
+
+void StallLog::record(int cpu, int64_t start_ns, int64_t end_ns) {
+  write(cpu, start_ns, end_ns, std::min(end_ns - start_ns, kProbePeriodNs));
+}
+
+void StallLog::record_lost(int cpu, int64_t start_ns, int64_t end_ns) { write(cpu, start_ns, end_ns, 0); }
 
 int64_t StallLog::stalled_ns(int64_t from_ns, int64_t to_ns) const {
   if (!attached() || to_ns <= from_ns) return 0;
@@ -82,7 +89,7 @@ int64_t StallLog::stalled_ns(int64_t from_ns, int64_t to_ns) const {
       const Record& r = shared_->ring[cpu][(n - 1 - k) % kRing];
       const int64_t s = r.start_ns.load(std::memory_order_relaxed), e = r.end_ns.load(std::memory_order_relaxed);
       if (e < from_ns) break;
-      const int64_t lead_in = std::min(e - s, kProbePeriodNs);
+      const int64_t lead_in = r.lead_in_ns.load(std::memory_order_relaxed);
       sum += std::max<int64_t>(0, std::min(e, to_ns) - std::max(s - lead_in, from_ns));
     }
     worst = std::max(worst, sum);

@@ -19,12 +19,13 @@ class StallLog {
  public:
   static constexpr int kMaxCpus = 16;
   static constexpr int kRing = 1024;  // per CPU; ~10 s of stalls at 100 per second
-  static constexpr uint32_t kMagic = 0x51535431;  // "QST1"
+  static constexpr uint32_t kMagic = 0x51535432;  // "QST2"
   static constexpr int64_t kProbePeriodNs = 1'000'000;  // quad-probe wakes every 1 ms
 
   struct Record {
-    std::atomic<int64_t> start_ns{0};  // when the probe was due
-    std::atomic<int64_t> end_ns{0};    // when it ran
+    std::atomic<int64_t> start_ns{0};  // a late wake-up: when the probe was due; lost time: its start
+    std::atomic<int64_t> end_ns{0};    // when it ran; lost time: its end
+    std::atomic<int64_t> lead_in_ns{0};  // credited before start (see stalled_ns)
   };
   struct Shared {
     std::atomic<uint32_t> magic{0};
@@ -48,13 +49,16 @@ class StallLog {
   void attach(Shared* memory) { shared_ = memory; }
   bool attached() const { return shared_ != nullptr && shared_->magic.load(std::memory_order_acquire) == kMagic; }
 
-  // Probe side: one writer per CPU index.
+  // Probe side: one writer per CPU index. A late wake-up [due, woke].
   void record(int cpu, int64_t start_ns, int64_t end_ns);
+  // Time the probe measured as lost while it ran on time (a slowed vCPU,
+  // common/slowdown_estimator.hpp): credited as it is, no lead-in.
+  void record_lost(int cpu, int64_t start_ns, int64_t end_ns);
   // The longest stall time any one CPU's log shows inside [from_ns, to_ns]
   // (the sum of its records' overlaps with the interval) [ns]. 0 when no log.
-  // A record [due, woke] is credited with up to one probe period before `due`
-  // (as much as its own length at most): the probe slept then and cannot see
-  // when inside that sleep the CPU was taken.
+  // A late wake-up [due, woke] is credited with up to one probe period before
+  // `due` (as much as its own length at most): the probe slept then and cannot
+  // see when inside that sleep the CPU was taken. Lost time is credited as logged.
   int64_t stalled_ns(int64_t from_ns, int64_t to_ns) const;
   // A late interval [from_ns, to_ns] that exceeded its allowance by
   // excess_ns: machine when the stall inside it covers the excess.
@@ -64,6 +68,7 @@ class StallLog {
   void unlink_file();
 
  private:
+  void write(int cpu, int64_t start_ns, int64_t end_ns, int64_t lead_in_ns);
   Shared* shared_ = nullptr;
   bool mapped_ = false;
   std::string path_;

@@ -8,16 +8,22 @@
 // stall_log.hpp) where the nodes classify their deadline misses and overruns;
 // health carries the lateness per CPU (probe_lateness_cpuN) and the stalls of
 // 2 ms and more (probe_stalls_cpuN), which the recorder turns into
-// summary.json's `machine` section.
+// summary.json's `machine` section. On each wake-up it also times a fixed
+// ~5 us of work: a vCPU slowed without being late (common/
+// slowdown_estimator.hpp) shows there, and its lost time goes into the stall
+// log too (probe_slow_cpuN: the lost intervals, `machine.slowdowns`).
 #include <pthread.h>
 #include <sched.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+#include <climits>
 #include <memory>
 #include <mutex>
 #include <thread>
 #include <vector>
 
+#include "common/slowdown_estimator.hpp"
 #include "dds/clock.hpp"
 #include "dds/node.hpp"
 #include "dds/pi_mutex.hpp"
@@ -32,13 +38,47 @@ constexpr int64_t kPeriodNs = 1'000'000;      // 1 kHz
 constexpr int64_t kThresholdNs = 100'000;     // lateness recorded as a stall
 constexpr int64_t kLongStallNs = 2'000'000;   // summary.json stalls_over_2ms
 
+constexpr int64_t kWorkNs = 5'000;            // the fixed work timed on each wake-up
+
 struct CpuProbe {
   int cpu = 0;
-  std::string lateness_name, stalls_name;
+  std::string lateness_name, stalls_name, slow_name;
   PiMutex mutex;  // health reads the histograms at health_hz (SCHED_OTHER: the probe must not wait behind it)
-  LatencyHistogram lateness, stalls;
+  LatencyHistogram lateness, stalls, slow;
   std::thread thread;
 };
+
+// The fixed work: a dependent chain the compiler cannot shorten.
+uint64_t work(int iterations) {
+  uint64_t x = 0x9E3779B97F4A7C15ull;
+  for (int i = 0; i < iterations; ++i) {
+    x ^= x << 13;
+    x ^= x >> 7;
+    x ^= x << 17;
+  }
+  return x;
+}
+volatile uint64_t g_work_sink = 0;
+
+// Iterations that take ~kWorkNs here, and how long they take (the fastest of
+// 50 tries: the CPU's own speed, whatever else ran meanwhile).
+std::pair<int, int64_t> calibrate_work() {
+  constexpr int kTry = 1000;
+  int64_t fastest = INT64_MAX;
+  for (int k = 0; k < 50; ++k) {
+    const int64_t t0 = monotonic_ns();
+    g_work_sink = work(kTry);
+    fastest = std::min(fastest, monotonic_ns() - t0);
+  }
+  const int iterations = static_cast<int>(std::max<int64_t>(100, kTry * kWorkNs / std::max<int64_t>(1, fastest)));
+  fastest = INT64_MAX;
+  for (int k = 0; k < 50; ++k) {
+    const int64_t t0 = monotonic_ns();
+    g_work_sink = work(iterations);
+    fastest = std::min(fastest, monotonic_ns() - t0);
+  }
+  return {iterations, fastest};
+}
 
 void probe_cpu(CpuProbe& p, StallLog& log, int priority) {
   cpu_set_t set;
@@ -47,6 +87,9 @@ void probe_cpu(CpuProbe& p, StallLog& log, int priority) {
   if (pthread_setaffinity_np(pthread_self(), sizeof set, &set) != 0) spdlog::warn("probe cpu{}: cannot pin", p.cpu);
   const std::string w = set_thread_priority(priority);
   if (!w.empty()) spdlog::warn("probe cpu{}: {}", p.cpu, w);
+  const auto [iterations, work_ns] = calibrate_work();
+  spdlog::info("probe cpu{}: {} iterations of fixed work take {} us here", p.cpu, iterations, work_ns / 1000.0);
+  SlowdownEstimator slowdown(work_ns, kPeriodNs);
   int64_t due = monotonic_ns() + kPeriodNs;
   while (!g_stop.load(std::memory_order_relaxed)) {
     const timespec ts = to_timespec(due);
@@ -55,10 +98,14 @@ void probe_cpu(CpuProbe& p, StallLog& log, int priority) {
     const int64_t woke = monotonic_ns();
     const int64_t late = woke - due;
     if (late >= kThresholdNs) log.record(p.cpu, due, woke);
+    g_work_sink = work(iterations);
+    const LostInterval lost = slowdown.step(woke, monotonic_ns());
+    if (lost.any) log.record_lost(p.cpu, lost.start_ns, lost.end_ns);
     {
       std::lock_guard<PiMutex> lock(p.mutex);
       p.lateness.add(late * 1e-3);
       if (late >= kLongStallNs) p.stalls.add(late * 1e-3);
+      if (lost.any) p.slow.add(lost.length_ns() * 1e-3);
     }
     due += kPeriodNs;
     if (woke - due > kPeriodNs) due += (woke - due) / kPeriodNs * kPeriodNs;  // after a stall: keep the phase, skip
@@ -91,6 +138,7 @@ int main(int argc, char** argv) {
       p->cpu = c;
       p->lateness_name = "probe_lateness_cpu" + std::to_string(c);
       p->stalls_name = "probe_stalls_cpu" + std::to_string(c);
+      p->slow_name = "probe_slow_cpu" + std::to_string(c);
       probes.push_back(std::move(p));
     }
     for (auto& p : probes) {
@@ -102,6 +150,10 @@ int main(int argc, char** argv) {
       node.add_measure(raw->stalls_name.c_str(), [raw] {
         std::lock_guard<PiMutex> lock(raw->mutex);
         return raw->stalls.stats();
+      });
+      node.add_measure(raw->slow_name.c_str(), [raw] {
+        std::lock_guard<PiMutex> lock(raw->mutex);
+        return raw->slow.stats();
       });
     }
     const int priority = node.profile().runtime.realtime ? node.profile().runtime.rt_priority : 0;

@@ -635,6 +635,12 @@ TEST_CASE("stall log: a miss is machine only when a probe stall covers its exces
   CHECK_FALSE(log.machine_caused(95 * ms, 125 * ms, 27 * ms));
   // ... a 14 ms gap (excess 11 ms) is.
   CHECK(log.machine_caused(99 * ms, 113 * ms, 11 * ms));
+  // Lost time (a slowed vCPU the probe timed while on time) counts as logged,
+  // no lead-in: 2 ms at 400-402 ms explains an excess of 2 ms, not of 2.5.
+  log.record_lost(1, 400 * ms, 402 * ms);
+  CHECK(log.stalled_ns(395 * ms, 405 * ms) == 2 * ms);
+  CHECK(log.machine_caused(399 * ms, 404 * ms, 2 * ms));
+  CHECK_FALSE(log.machine_caused(399 * ms, 404 * ms, 2 * ms + ms / 2));
   // No log (no probe running): never machine.
   quad::dds::StallLog none;
   CHECK_FALSE(none.machine_caused(0, 1000 * ms, 1));
