@@ -28,8 +28,11 @@ struct LostInterval {
 
 class SlowdownEstimator {
  public:
-  static constexpr double kSlowFactor = 4.0;
-  static constexpr int64_t kMinLostNs = 20'000;
+  // The work is register-only (no memory, no system call): only what
+  // interrupts the CPU (the hypervisor, interrupts, TLB-flush IPIs) slows it,
+  // so twice its baseline is already the machine's doing.
+  static constexpr double kSlowFactor = 2.0;
+  static constexpr int64_t kMinLostNs = 10'000;
   // baseline_ns: the work's duration on a free CPU (calibrated by the probe);
   // period_ns: the probe's period.
   SlowdownEstimator(int64_t baseline_ns, int64_t period_ns)

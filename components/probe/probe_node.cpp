@@ -9,7 +9,7 @@
 // health carries the lateness per CPU (probe_lateness_cpuN) and the stalls of
 // 2 ms and more (probe_stalls_cpuN), which the recorder turns into
 // summary.json's `machine` section. On each wake-up it also times a fixed
-// ~5 us of work: a vCPU slowed without being late (common/
+// ~5 us of work (64 page reads and arithmetic): a vCPU slowed without being late (common/
 // slowdown_estimator.hpp) shows there, and its lost time goes into the stall
 // log too (probe_slow_cpuN: the lost intervals, `machine.slowdowns`).
 #include <pthread.h>
@@ -48,9 +48,16 @@ struct CpuProbe {
   std::thread thread;
 };
 
-// The fixed work: a dependent chain the compiler cannot shorten.
-uint64_t work(int iterations) {
+// The fixed work: one read in each of kWorkPages pages, then a dependent
+// chain the compiler cannot shorten. The reads make it feel what the loops
+// feel after a TLB flush (on this paravirtual VM a refill is expensive: the
+// loops ran ~8x slower through the kernel's DAMON passes, README "Slowdowns"),
+// the chain what takes the CPU itself.
+constexpr int kWorkPages = 64;
+constexpr size_t kPageBytes = 4096;
+uint64_t work(int iterations, const uint8_t* pages) {
   uint64_t x = 0x9E3779B97F4A7C15ull;
+  for (int p = 0; p < kWorkPages; ++p) x += pages[p * kPageBytes + (x & 63)];
   for (int i = 0; i < iterations; ++i) {
     x ^= x << 13;
     x ^= x >> 7;
@@ -62,19 +69,19 @@ volatile uint64_t g_work_sink = 0;
 
 // Iterations that take ~kWorkNs here, and how long they take (the fastest of
 // 50 tries: the CPU's own speed, whatever else ran meanwhile).
-std::pair<int, int64_t> calibrate_work() {
+std::pair<int, int64_t> calibrate_work(const uint8_t* pages) {
   constexpr int kTry = 1000;
   int64_t fastest = INT64_MAX;
   for (int k = 0; k < 50; ++k) {
     const int64_t t0 = monotonic_ns();
-    g_work_sink = work(kTry);
+    g_work_sink = work(kTry, pages);
     fastest = std::min(fastest, monotonic_ns() - t0);
   }
   const int iterations = static_cast<int>(std::max<int64_t>(100, kTry * kWorkNs / std::max<int64_t>(1, fastest)));
   fastest = INT64_MAX;
   for (int k = 0; k < 50; ++k) {
     const int64_t t0 = monotonic_ns();
-    g_work_sink = work(iterations);
+    g_work_sink = work(iterations, pages);
     fastest = std::min(fastest, monotonic_ns() - t0);
   }
   return {iterations, fastest};
@@ -87,7 +94,8 @@ void probe_cpu(CpuProbe& p, StallLog& log, int priority) {
   if (pthread_setaffinity_np(pthread_self(), sizeof set, &set) != 0) spdlog::warn("probe cpu{}: cannot pin", p.cpu);
   const std::string w = set_thread_priority(priority);
   if (!w.empty()) spdlog::warn("probe cpu{}: {}", p.cpu, w);
-  const auto [iterations, work_ns] = calibrate_work();
+  std::vector<uint8_t> pages(kWorkPages * kPageBytes, 1);  // touched: resident (and locked by mlockall)
+  const auto [iterations, work_ns] = calibrate_work(pages.data());
   spdlog::info("probe cpu{}: {} iterations of fixed work take {} us here", p.cpu, iterations, work_ns / 1000.0);
   SlowdownEstimator slowdown(work_ns, kPeriodNs);
   int64_t due = monotonic_ns() + kPeriodNs;
@@ -98,7 +106,7 @@ void probe_cpu(CpuProbe& p, StallLog& log, int priority) {
     const int64_t woke = monotonic_ns();
     const int64_t late = woke - due;
     if (late >= kThresholdNs) log.record(p.cpu, due, woke);
-    g_work_sink = work(iterations);
+    g_work_sink = work(iterations, pages.data());
     const LostInterval lost = slowdown.step(woke, monotonic_ns());
     if (lost.any) log.record_lost(p.cpu, lost.start_ns, lost.end_ns);
     {

@@ -45,7 +45,7 @@ run, t_stop, t_burst = sys.argv[1], float(sys.argv[2]), float(sys.argv[3])
 s = json.load(open(f"{run}/summary.json"))
 m = s.get("machine")
 assert m and m["probe_samples"] > 10000, f"no machine section from the probe: {m}"
-for k in ("stall_p99_us", "stall_max_us", "stalls_over_2ms"): assert k in m, k
+for k in ("stall_p99_us", "stall_max_us", "stalls_over_2ms", "slowdowns", "slowdown_lost_p99_us"): assert k in m, k
 for c, v in s["timing"].items():
     for k in ("deadline_missed_software", "deadline_missed_machine", "overruns_software", "overruns_machine"):
         assert k in v, f"timing.{c}.{k} missing"

@@ -14,11 +14,12 @@ TEST_CASE("slowdown estimator: free samples lose nothing, the baseline follows t
   for (int k = 0; k < 200; ++k) CHECK_FALSE(e.step(k * ms, k * ms + 6 * us).any);
   CHECK(e.baseline() >= 5900);  // converged on the 6 us the work now takes
   CHECK(e.baseline() <= 6000);
-  // Twice the baseline (a cache miss, a short interrupt) is not a slowdown.
-  CHECK_FALSE(e.step(300 * ms, 300 * ms + 12 * us).any);
-  // Four times, but less than 20 us lost: not one either.
+  // Under twice the baseline (a short interrupt) is not a slowdown.
+  CHECK_FALSE(e.step(300 * ms, 300 * ms + 11 * us).any);
+  // Five times, but less than 10 us lost: not one either.
   SlowdownEstimator tiny(2 * us, 1 * ms);
   CHECK_FALSE(tiny.step(0, 10 * us).any);
+  CHECK(tiny.step(1 * ms, 1 * ms + 13 * us).any);
 }
 
 TEST_CASE("slowdown estimator: an isolated slow sample loses its own excess only") {
