@@ -28,9 +28,10 @@ struct LostInterval {
 
 class SlowdownEstimator {
  public:
-  // The work is register-only (no memory, no system call): only what
-  // interrupts the CPU (the hypervisor, interrupts, TLB-flush IPIs) slows it,
-  // so twice its baseline is already the machine's doing.
+  // The work is arithmetic and reads of its own resident pages, no system
+  // call, at the highest priority: only what takes the CPU or its TLB away
+  // (the hypervisor, interrupts, TLB flushes) slows it, so twice its baseline
+  // is already the machine's doing.
   static constexpr double kSlowFactor = 2.0;
   static constexpr int64_t kMinLostNs = 10'000;
   // baseline_ns: the work's duration on a free CPU (calibrated by the probe);

@@ -8,10 +8,10 @@
 // stall_log.hpp) where the nodes classify their deadline misses and overruns;
 // health carries the lateness per CPU (probe_lateness_cpuN) and the stalls of
 // 2 ms and more (probe_stalls_cpuN), which the recorder turns into
-// summary.json's `machine` section. On each wake-up it also times a fixed
-// ~5 us of work (64 page reads and arithmetic): a vCPU slowed without being late (common/
-// slowdown_estimator.hpp) shows there, and its lost time goes into the stall
-// log too (probe_slow_cpuN: the lost intervals, `machine.slowdowns`).
+// summary.json's `machine` section. On each wake-up it also times ~5 us of
+// fixed work (64 page reads and arithmetic): a vCPU slowed without being late
+// (common/slowdown_estimator.hpp) shows there, and its lost time goes into
+// the stall log too (probe_slow_cpuN: the lost intervals, `machine.slowdowns`).
 #include <pthread.h>
 #include <sched.h>
 #include <spdlog/spdlog.h>
@@ -51,7 +51,7 @@ struct CpuProbe {
 // The fixed work: one read in each of kWorkPages pages, then a dependent
 // chain the compiler cannot shorten. The reads make it feel what the loops
 // feel after a TLB flush (on this paravirtual VM a refill is expensive: the
-// loops ran ~8x slower through the kernel's DAMON passes, README "Slowdowns"),
+// loops ran ~8x slower through the kernel's DAMON passes, README "Attribution"),
 // the chain what takes the CPU itself.
 constexpr int kWorkPages = 64;
 constexpr size_t kPageBytes = 4096;
@@ -106,8 +106,9 @@ void probe_cpu(CpuProbe& p, StallLog& log, int priority) {
     const int64_t woke = monotonic_ns();
     const int64_t late = woke - due;
     if (late >= kThresholdNs) log.record(p.cpu, due, woke);
+    const int64_t work_start = monotonic_ns();
     g_work_sink = work(iterations, pages.data());
-    const LostInterval lost = slowdown.step(woke, monotonic_ns());
+    const LostInterval lost = slowdown.step(work_start, monotonic_ns());
     if (lost.any) log.record_lost(p.cpu, lost.start_ns, lost.end_ns);
     {
       std::lock_guard<PiMutex> lock(p.mutex);
