@@ -120,11 +120,11 @@ add_executable(core_tests
   tests/unit/release_aligner_test.cpp
   tests/unit/slowdown_estimator_test.cpp)
 target_link_libraries(core_tests PRIVATE quad_sim quad_catch_main)
-catch_discover_tests(core_tests TEST_PREFIX "core: ")
+catch_discover_tests(core_tests TEST_PREFIX "core: " EXTRA_ARGS --warn NoTests)
 
 add_executable(scenario_tests tests/unit/scenario_test.cpp)
 target_link_libraries(scenario_tests PRIVATE quad_sim quad_catch_main)
-catch_discover_tests(scenario_tests TEST_PREFIX "scenario: ")
+catch_discover_tests(scenario_tests TEST_PREFIX "scenario: " EXTRA_ARGS --warn NoTests)
 
 # ---- DDS runtime layer and the distributed nodes --------------------------------
 add_library(quad_dds STATIC
@@ -166,7 +166,7 @@ target_link_libraries(bench_pingpong PRIVATE quad_dds)
 
 add_executable(dds_tests tests/dds/dds_test.cpp)
 target_link_libraries(dds_tests PRIVATE quad_dds quad_catch_main)
-catch_discover_tests(dds_tests TEST_PREFIX "dds: ")
+catch_discover_tests(dds_tests TEST_PREFIX "dds: " EXTRA_ARGS --warn NoTests)
 
 # ---- static checks ------------------------------------------------------------------
 add_test(NAME static.layers_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/static/layers_test.sh)

@@ -385,7 +385,7 @@ TEST_CASE("our gap check: a writer with ten known 8 ms gaps at 1 kHz is counted 
   sub_rt.destroy(reader);
 }
 
-TEST_CASE("seq gaps count as loss; the slot holds the newest sample") {
+TEST_CASE("seq gaps count as loss, the slot holds the newest sample") {
   Runtime rt(config(3));
   auto writer = rt.make_writer<Reference>(topics::kReference);
   auto reader = rt.make_reader<Reference>(topics::kReference);
@@ -780,7 +780,7 @@ std::pair<int, int> holder_priority_with_waiter() {
 }
 }  // namespace
 
-TEST_CASE("PiMutex: a FIFO 10 holder runs at its FIFO 50 waiter's priority until it lets go; a plain mutex does not") {
+TEST_CASE("PiMutex: a FIFO 10 holder runs at its FIFO 50 waiter's priority until it lets go, a plain mutex does not") {
   const auto [pi_during, pi_after] = holder_priority_with_waiter<PiMutex>();
   if (pi_during == 0) {
     WARN("SCHED_FIFO not permitted here: priority inheritance not checked");

@@ -57,7 +57,7 @@ TEST_CASE("profile files: nested keys load, malformed and missing files fail cle
   for (auto f : {good, bad, unknown, dump}) std::remove(f.c_str());
 }
 
-TEST_CASE("runtime.cpus: none, last, lists and ranges; malformed lists name the key") {
+TEST_CASE("runtime.cpus: none, last, lists and ranges, malformed lists name the key") {
   CpuSpec s;
   std::string why;
   REQUIRE(parse_cpu_spec("", &s, &why));

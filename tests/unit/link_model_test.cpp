@@ -10,7 +10,7 @@ using quad::LinkChannel;
 using quad::LinkParams;
 using quad::parse_netem;
 
-TEST_CASE("netem syntax: delay, jitter and loss; bad input names what it could not read") {
+TEST_CASE("netem syntax: delay, jitter and loss, bad input names what it could not read") {
   const LinkParams a = parse_netem("delay 5ms 1ms loss 1%");
   CHECK(a.delay_ms == 5.0);
   CHECK(a.jitter_ms == 1.0);
@@ -45,7 +45,7 @@ TEST_CASE("link: a fixed delay hands each sample on exactly that much later, in 
   CHECK(c.superseded() == 0);
 }
 
-TEST_CASE("link: loss drops the configured share; jitter reorders and a reader keeps only newer samples") {
+TEST_CASE("link: loss drops the configured share, jitter reorders and a reader keeps only newer samples") {
   LinkChannel<int> lossy;
   lossy.configure({0.0, 0.0, 10.0}, 8, 7);
   int got = 0, delivered = 0;
@@ -76,7 +76,7 @@ TEST_CASE("link: loss drops the configured share; jitter reorders and a reader k
   CHECK(jittery.lost() == 0);
 }
 
-TEST_CASE("link: a cut (100 % loss) delivers nothing; the same seed gives the same flight") {
+TEST_CASE("link: a cut (100 % loss) delivers nothing, the same seed gives the same flight") {
   LinkChannel<int> cut;
   cut.configure({0.0, 0.0, 100.0}, 4, 1);
   int got = 0;

@@ -14,7 +14,7 @@ constexpr uint64_t kActive = 1, kStandby = 2, kInjector = 3;
 int64_t no_stall(int64_t, int64_t) { return 0; }
 }  // namespace
 
-TEST_CASE("owner arbiter: the first writer owns; a weaker or equal one takes over only after real silence") {
+TEST_CASE("owner arbiter: the first writer owns, a weaker or equal one takes over only after real silence") {
   OwnerArbiter a(3 * kMs);
   CHECK(a.offer(kActive, 10, 1 * kMs, no_stall));
   CHECK_FALSE(a.offer(kStandby, 1, 1 * kMs + 100, no_stall));  // the standby computes along, ignored
@@ -61,7 +61,7 @@ TEST_CASE("owner arbiter: a stall of the machine, or one both writers share, han
   CHECK(t == 26 * kMs);
 }
 
-TEST_CASE("owner arbiter: a stronger writer takes over at once; promotion and demotion through the samples") {
+TEST_CASE("owner arbiter: a stronger writer takes over at once, promotion and demotion through the samples") {
   OwnerArbiter a(3 * kMs);
   CHECK(a.offer(kActive, 10, 1 * kMs, no_stall));
   CHECK(a.offer(kInjector, 1000, 1 * kMs + 10, no_stall));  // quadctl inject: stronger, immediate
@@ -105,7 +105,7 @@ TEST_CASE("standby grace: a standby that is ready first publishes nothing, so th
   CHECK(b.changes() == 1);
 }
 
-TEST_CASE("standby grace: promotion ends it at once; zero grace never holds") {
+TEST_CASE("standby grace: promotion ends it at once, zero grace never holds") {
   StandbyGrace g(true, 1000, 1);
   CHECK(g.holding([&] { return static_cast<int64_t>(0); }, 1));
   CHECK(g.holding([&] { return static_cast<int64_t>(10 * kMs); }, 1));

@@ -52,7 +52,7 @@ TEST_CASE("release aligner: arrivals that straddle the period's boundary stay on
   CHECK(circle_distance(aligner.offset_ns(), 140'000) < 15'000);
 }
 
-TEST_CASE("release aligner: a stall's few late arrivals do not move the release; a drift of the clocks is followed") {
+TEST_CASE("release aligner: a stall's few late arrivals do not move the release, a drift of the clocks is followed") {
   Jitter jitter;
   SECTION("three arrivals of a window 20 ms late") {
     quad::ReleaseAligner aligner(kPeriod, 100, 0.95, kMargin);

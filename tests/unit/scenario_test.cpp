@@ -185,7 +185,7 @@ TEST_CASE("clustered stalls (a VM's bad phase) no longer drive a noisy hover int
   }
 }
 
-TEST_CASE("outages that tumbled the vehicle before: 1 s attitude, 3 s sensors, 20 s position; level, no drift, lands") {
+TEST_CASE("outages that tumbled the vehicle before: 1 s attitude, 3 s sensors, 20 s position, level, no drift, lands") {
   struct Case { const char* component; double ms; };
   for (const Case c : {Case{"attitude", 1000.0}, Case{"sensors", 3000.0}, Case{"position", 20000.0}}) {
     sim::FlightEvents ev;
@@ -267,7 +267,7 @@ TEST_CASE("after an outage at figure8 the recovery stays moderate and catches th
 }
 
 // The vehicle-ground link (README "Links", components/common/link_model.hpp).
-TEST_CASE("link: a clean link is no link; a short delay flies; a cut descends level on the spot and a restore flies again") {
+TEST_CASE("link: a clean link is no link, a short delay flies, a cut descends level on the spot and a restore flies again") {
   const MetricsSummary plain = fly("figure8", "stntsmc", true, true);
   const MetricsSummary zero = fly("figure8", "stntsmc", true, true, "practical", {"link.delay_ms=0"});
   CHECK(zero.rmse_m == plain.rmse_m);  // the model off: to the digit
@@ -299,7 +299,7 @@ TEST_CASE("link: a clean link is no link; a short delay flies; a cut descends le
   CHECK(std::abs(z_end - 5.0) < 0.2); // the restored link flies the hover again
 }
 
-TEST_CASE("estimator in the loop: every law flies figure8 on the EKF's estimate; a 1 s mocap dropout does not lose it") {
+TEST_CASE("estimator in the loop: every law flies figure8 on the EKF's estimate, a 1 s mocap dropout does not lose it") {
   for (const char* law : {"stntsmc", "ntsmc", "pid"}) {
     Profile p = load_profile("", {"scenario.name=figure8", std::string("controller.attitude=") + law,
                                   std::string("controller.position=") + law, "estimator.kind=ekf"});

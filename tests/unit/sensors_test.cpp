@@ -6,7 +6,7 @@
 
 using namespace quad;
 
-TEST_CASE("noise off: the measurement is the truth; the accelerometer reads -g rotated") {
+TEST_CASE("noise off: the measurement is the truth, the accelerometer reads -g rotated") {
   SensorParams sp;
   sp.noise = false;
   sensors::SensorModel s;

@@ -28,7 +28,7 @@ TEST_CASE("hover: the trim rotor speed sqrt(m g / 4 b) holds position") {
   CHECK(m.state().attitude.norm() < 1e-9);
 }
 
-TEST_CASE("free fall matches g t^2 / 2; the ground stops it") {
+TEST_CASE("free fall matches g t^2 / 2, the ground stops it") {
   VehicleParams v;
   v.k_trans = {0, 0, 0};
   plant::VehicleModel m;
@@ -47,7 +47,7 @@ TEST_CASE("free fall matches g t^2 / 2; the ground stops it") {
   CHECK(m.on_ground());
 }
 
-TEST_CASE("on the ground below the weight's thrust the vehicle rests level and still; it lifts off above") {
+TEST_CASE("on the ground below the weight's thrust the vehicle rests level and still, it lifts off above") {
   VehicleParams v;
   plant::VehicleModel m;
   m.configure(v, 4);
@@ -101,7 +101,7 @@ TEST_CASE("rotational drag opposes the motion in both directions (ERRATA #4)") {
   }
 }
 
-TEST_CASE("disturbance enters as an acceleration; commands are clamped to [0, 400]") {
+TEST_CASE("disturbance enters as an acceleration, commands are clamped to [0, 400]") {
   VehicleParams v;
   auto m = make_model(v);
   const double trim = std::sqrt(v.mass_kg * v.g / (4 * v.b_thrust));
