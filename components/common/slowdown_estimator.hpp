@@ -37,7 +37,7 @@ class SlowdownEstimator {
   // baseline_ns: the work's duration on a free CPU (calibrated by the probe);
   // period_ns: the probe's period.
   SlowdownEstimator(int64_t baseline_ns, int64_t period_ns)
-      : baseline_ns_(std::max<int64_t>(1, baseline_ns)), period_ns_(period_ns) {}
+      : period_ns_(period_ns), baseline_avg_ns_(static_cast<double>(std::max<int64_t>(1, baseline_ns))) {}
 
   // The fixed work ran from start_ns to end_ns: the lost time to log, if any.
   LostInterval step(int64_t start_ns, int64_t end_ns) {
@@ -64,12 +64,11 @@ class SlowdownEstimator {
     prev_lost_share_ = lost_share;
     return out;
   }
-  int64_t baseline() const { return static_cast<int64_t>(baseline_avg_ns_ > 0 ? baseline_avg_ns_ : baseline_ns_); }
+  int64_t baseline() const { return static_cast<int64_t>(baseline_avg_ns_); }
 
  private:
-  int64_t baseline_ns_;
   int64_t period_ns_;
-  double baseline_avg_ns_ = static_cast<double>(baseline_ns_);
+  double baseline_avg_ns_;  // >= 1: the calibration, then the free samples' moving mean
   bool prev_slow_ = false;
   int64_t prev_end_ns_ = 0;
   double prev_lost_share_ = 0.0;

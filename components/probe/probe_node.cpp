@@ -67,24 +67,24 @@ uint64_t work(int iterations, const uint8_t* pages) {
 }
 volatile uint64_t g_work_sink = 0;
 
-// Iterations that take ~kWorkNs here, and how long they take (the fastest of
-// 50 tries: the CPU's own speed, whatever else ran meanwhile).
-std::pair<int, int64_t> calibrate_work(const uint8_t* pages) {
-  constexpr int kTry = 1000;
+// The work's duration on this CPU: the fastest of 50 tries (its own speed,
+// whatever else ran meanwhile).
+int64_t fastest_work_ns(int iterations, const uint8_t* pages) {
   int64_t fastest = INT64_MAX;
-  for (int k = 0; k < 50; ++k) {
-    const int64_t t0 = monotonic_ns();
-    g_work_sink = work(kTry, pages);
-    fastest = std::min(fastest, monotonic_ns() - t0);
-  }
-  const int iterations = static_cast<int>(std::max<int64_t>(100, kTry * kWorkNs / std::max<int64_t>(1, fastest)));
-  fastest = INT64_MAX;
   for (int k = 0; k < 50; ++k) {
     const int64_t t0 = monotonic_ns();
     g_work_sink = work(iterations, pages);
     fastest = std::min(fastest, monotonic_ns() - t0);
   }
-  return {iterations, fastest};
+  return fastest;
+}
+
+// Iterations that take ~kWorkNs here, and how long they take.
+std::pair<int, int64_t> calibrate_work(const uint8_t* pages) {
+  constexpr int kTry = 1000;
+  const int64_t tried = std::max<int64_t>(1, fastest_work_ns(kTry, pages));
+  const int iterations = static_cast<int>(std::max<int64_t>(100, kTry * kWorkNs / tried));
+  return {iterations, fastest_work_ns(iterations, pages)};
 }
 
 void probe_cpu(CpuProbe& p, StallLog& log, int priority) {
