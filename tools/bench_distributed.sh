@@ -171,6 +171,8 @@ for mode, rs in rollup.items():
         "probe_p99_us_median": med([r["machine"].get("stall_p99_us", 0) for r in rs]),
         "probe_stalls_over_2ms_total": sum(r["machine"].get("stalls_over_2ms", 0) for r in rs),
         "probe_slowdowns_total": sum(r["machine"].get("slowdowns", 0) for r in rs),
+        "kdamond_passes_total": sum(r["machine"].get("kdamond_passes", 0) for r in rs),
+        "kdamond_pass_max_us": max([r["machine"].get("kdamond_pass_max_us", 0) for r in rs] or [0]),
         "loop_p99_over_probe_p99_median": {c: med([r["timing"][c]["period_error_us"]["p99"] / r["machine"]["stall_p99_us"]
                                                    for r in rs if c in r["timing"] and r["machine"].get("stall_p99_us")])
                                            for c in sorted({c for r in rs for c in r["timing"]})
@@ -199,7 +201,8 @@ for mode, s in summary.items():
           f"e2e p99 median {s['e2e_p99_us_median']:.0f} us; misses: ours {s['deadline_missed_gap_total']}, DDS {s['deadline_missed_dds_total']}")
     print("  topic p99 medians [us]: " + ", ".join(f"{t.split('/')[-1]} {v:.0f}" for t, v in s["topic_p99_us_median"].items()))
     print("  loop p99 medians [us]: " + ", ".join(f"{c} {v:.0f}" for c, v in s["loop_p99_us_median"].items()))
-    print(f"  machine: probe p99 median {s['probe_p99_us_median']:.0f} us, {s['probe_stalls_over_2ms_total']} stalls >= 2 ms, {s['probe_slowdowns_total']} slowdowns; "
+    print(f"  machine: probe p99 median {s['probe_p99_us_median']:.0f} us, {s['probe_stalls_over_2ms_total']} stalls >= 2 ms, {s['probe_slowdowns_total']} slowdowns, "
+          f"{s['kdamond_passes_total']} kdamond passes (max {s['kdamond_pass_max_us'] / 1e3:.1f} ms); "
           f"gap-check misses software {s['deadline_missed_software_total']}, machine {s['deadline_missed_machine_total']}")
     print("  loop p99 / probe p99: " + ", ".join(f"{c} {v:.2f}" for c, v in s["loop_p99_over_probe_p99_median"].items()))
 print("wrote " + out)

@@ -223,7 +223,8 @@ def main(run, data):
             m = s["machine"]
             lines += [f"Machine (quad-probe, 1 kHz at FIFO 99 per CPU): lateness p50 {m['stall_p50_us']:.0f} us, "
                       f"p99 {m['stall_p99_us']:.0f} us, max {m['stall_max_us']:.0f} us, {m['stalls_over_2ms']} stalls of 2 ms or more, "
-                      f"{m.get('slowdowns', 0)} slowdowns (lost while on time, p99 {m.get('slowdown_lost_p99_us', 0):.0f} us).", ""]
+                      f"{m.get('slowdowns', 0)} slowdowns (lost while on time, p99 {m.get('slowdown_lost_p99_us', 0):.0f} us), "
+                      f"{m.get('kdamond_passes', 0)} kernel DAMON passes (run p99 {m.get('kdamond_pass_p99_us', 0):.0f} us).", ""]
     if s.get("e2e_latency_us"):
         e = s["e2e_latency_us"]
         lines += [f"Sense-to-actuate latency: p50 {e['p50']:.0f} us, p99 {e['p99']:.0f} us, max {e['max']:.0f} us.", ""]

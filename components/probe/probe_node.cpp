@@ -12,17 +12,27 @@
 // fixed work (64 page reads and arithmetic): a vCPU slowed without being late
 // (common/slowdown_estimator.hpp) shows there, and its lost time goes into
 // the stall log too (probe_slow_cpuN: the lost intervals, `machine.slowdowns`).
+// The first CPU's thread also polls the run time of the kernel's DAMON
+// daemons (kdamond.N) after its work: their passes slow the stack's other CPU
+// (common/kernel_pass_tracker.hpp) and are machine time in the stall log too
+// (probe_kdamond_passes: each pass's run time, `machine.kdamond_passes`).
+#include <dirent.h>
+#include <fcntl.h>
 #include <pthread.h>
 #include <sched.h>
+#include <unistd.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <climits>
+#include <cstdlib>
+#include <fstream>
 #include <memory>
 #include <mutex>
 #include <thread>
 #include <vector>
 
+#include "common/kernel_pass_tracker.hpp"
 #include "common/slowdown_estimator.hpp"
 #include "dds/clock.hpp"
 #include "dds/node.hpp"
@@ -45,7 +55,46 @@ struct CpuProbe {
   std::string lateness_name, stalls_name, slow_name;
   PiMutex mutex;  // health reads the histograms at health_hz (SCHED_OTHER: the probe must not wait behind it)
   LatencyHistogram lateness, stalls, slow;
+  LatencyHistogram kdamond_passes;  // the first CPU's thread only: it polls the daemons
   std::thread thread;
+};
+
+// The kernel's DAMON daemons, each as its open /proc/PID/schedstat (whose
+// first field is the thread's cumulative run time [ns]), found once at start.
+struct KernelDaemons {
+  std::vector<int> schedstat_fds;
+  std::vector<std::string> names;
+
+  void find() {
+    DIR* proc = opendir("/proc");
+    if (proc == nullptr) return;
+    while (const dirent* e = readdir(proc)) {
+      if (e->d_name[0] < '1' || e->d_name[0] > '9') continue;
+      std::ifstream comm(std::string("/proc/") + e->d_name + "/comm");
+      std::string name;
+      if (!std::getline(comm, name) || name.rfind("kdamond", 0) != 0) continue;
+      const int fd = open((std::string("/proc/") + e->d_name + "/schedstat").c_str(), O_RDONLY | O_CLOEXEC);
+      if (fd < 0) continue;
+      schedstat_fds.push_back(fd);
+      names.push_back(name + " (pid " + e->d_name + ")");
+    }
+    closedir(proc);
+  }
+  // Their summed run time [ns]; a daemon that went away (read fails) adds 0.
+  int64_t run_total_ns() const {
+    int64_t total = 0;
+    char buf[96];
+    for (int fd : schedstat_fds) {
+      const ssize_t n = pread(fd, buf, sizeof buf - 1, 0);
+      if (n <= 0) continue;
+      buf[n] = '\0';
+      total += std::strtoll(buf, nullptr, 10);
+    }
+    return total;
+  }
+  ~KernelDaemons() {
+    for (int fd : schedstat_fds) close(fd);
+  }
 };
 
 // The fixed work: one read in each of kWorkPages pages, then a dependent
@@ -87,7 +136,8 @@ std::pair<int, int64_t> calibrate_work(const uint8_t* pages) {
   return {iterations, fastest_work_ns(iterations, pages)};
 }
 
-void probe_cpu(CpuProbe& p, StallLog& log, int priority) {
+// daemons: the kernel daemons to poll on this CPU's thread (nullptr: none).
+void probe_cpu(CpuProbe& p, StallLog& log, int priority, const KernelDaemons* daemons) {
   cpu_set_t set;
   CPU_ZERO(&set);
   CPU_SET(p.cpu, &set);
@@ -98,6 +148,7 @@ void probe_cpu(CpuProbe& p, StallLog& log, int priority) {
   const auto [iterations, work_ns] = calibrate_work(pages.data());
   spdlog::info("probe cpu{}: {} iterations of fixed work take {} us here", p.cpu, iterations, work_ns / 1000.0);
   SlowdownEstimator slowdown(work_ns, kPeriodNs);
+  KernelPassTracker passes;
   int64_t due = monotonic_ns() + kPeriodNs;
   while (!g_stop.load(std::memory_order_relaxed)) {
     const timespec ts = to_timespec(due);
@@ -110,11 +161,17 @@ void probe_cpu(CpuProbe& p, StallLog& log, int priority) {
     g_work_sink = work(iterations, pages.data());
     const LostInterval lost = slowdown.step(work_start, monotonic_ns());
     if (lost.any) log.record_lost(p.cpu, lost.start_ns, lost.end_ns);
+    KernelPassStep pass;
+    if (daemons != nullptr) {
+      pass = passes.step(due, daemons->run_total_ns());
+      if (pass.lost.any) log.record_lost(p.cpu, pass.lost.start_ns, pass.lost.end_ns);
+    }
     {
       std::lock_guard<PiMutex> lock(p.mutex);
       p.lateness.add(late * 1e-3);
       if (late >= kLongStallNs) p.stalls.add(late * 1e-3);
       if (lost.any) p.slow.add(lost.length_ns() * 1e-3);
+      if (pass.pass_ended_ns > 0) p.kdamond_passes.add(pass.pass_ended_ns * 1e-3);
     }
     due += kPeriodNs;
     if (woke - due > kPeriodNs) due += (woke - due) / kPeriodNs * kPeriodNs;  // after a stall: keep the phase, skip
@@ -165,11 +222,23 @@ int main(int argc, char** argv) {
         return raw->slow.stats();
       });
     }
+    KernelDaemons daemons;
+    daemons.find();
+    if (daemons.names.empty()) spdlog::info("no kdamond thread: no DAMON passes to log");
+    for (const auto& name : daemons.names) spdlog::info("polling {}: its passes are machine time", name);
+    if (!probes.empty()) {
+      CpuProbe* first = probes.front().get();
+      node.add_measure("probe_kdamond_passes", [first] {
+        std::lock_guard<PiMutex> lock(first->mutex);
+        return first->kdamond_passes.stats();
+      });
+    }
     const int priority = node.profile().runtime.realtime ? node.profile().runtime.rt_priority : 0;
     node.start();
     for (auto& p : probes) {
       CpuProbe* raw = p.get();
-      raw->thread = std::thread([raw, &log, priority] { probe_cpu(*raw, log, priority); });
+      const KernelDaemons* polled = (raw == probes.front().get() && !daemons.schedstat_fds.empty()) ? &daemons : nullptr;
+      raw->thread = std::thread([raw, &log, priority, polled] { probe_cpu(*raw, log, priority, polled); });
     }
     spdlog::info("probing {} CPU(s) at 1 kHz, FIFO {}, stalls >= {} us logged", probes.size(), priority,
                  kThresholdNs / 1000);

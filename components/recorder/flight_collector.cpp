@@ -120,8 +120,8 @@ void write_timing(JsonWriter& j, const std::map<std::string, ::quad::Health>& he
 // The machine itself, from quad-probe's lateness per CPU.
 void write_machine(JsonWriter& j, const std::map<std::string, ::quad::Health>& healths) {
   if (const auto probe = healths.find("probe"); probe != healths.end()) {
-    double p50 = 0, p99 = 0, max = 0, slow_p99 = 0, slow_max = 0;
-    unsigned long long over_2ms = 0, samples = 0, slowdowns = 0;
+    double p50 = 0, p99 = 0, max = 0, slow_p99 = 0, slow_max = 0, pass_p99 = 0, pass_max = 0;
+    unsigned long long over_2ms = 0, samples = 0, slowdowns = 0, passes = 0;
     for (const auto& l : probe->second.latency()) {
       const std::string name = l.name().to_string();
       if (name.rfind("probe_lateness_cpu", 0) == 0) {
@@ -135,6 +135,10 @@ void write_machine(JsonWriter& j, const std::map<std::string, ::quad::Health>& h
         slowdowns += l.count();
         slow_p99 = std::max(slow_p99, l.p99_us());
         slow_max = std::max(slow_max, l.max_us());
+      } else if (name == "probe_kdamond_passes") {  // the kernel's DAMON passes (machine time)
+        passes = l.count();
+        pass_p99 = l.p99_us();
+        pass_max = l.max_us();
       }
     }
     j.begin_object("machine")
@@ -146,6 +150,9 @@ void write_machine(JsonWriter& j, const std::map<std::string, ::quad::Health>& h
         .value("slowdowns", slowdowns)
         .value("slowdown_lost_p99_us", slow_p99)
         .value("slowdown_lost_max_us", slow_max)
+        .value("kdamond_passes", passes)
+        .value("kdamond_pass_p99_us", pass_p99)
+        .value("kdamond_pass_max_us", pass_max)
         .begin_object("per_cpu");
     for (const auto& l : probe->second.latency()) {
       const std::string name = l.name().to_string();

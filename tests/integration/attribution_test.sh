@@ -39,13 +39,17 @@ echo "sensors stopped at ~${t_stop} s, FIFO 99 burst on CPU $last_cpu at ~${t_bu
 wait_flight_end 22.5
 "$root/deploy/down.sh" "$run" >/dev/null
 "$bin/quad-report" "$run" --csv "$run/csv" --no-plots >/dev/null || fail "quad-report failed"
-python3 - "$run" "$t_stop" "$t_burst" <<'PY'
+kdamond_running=0
+pgrep '^kdamond' >/dev/null && kdamond_running=1
+python3 - "$run" "$t_stop" "$t_burst" "$kdamond_running" <<'PY'
 import csv, json, sys
-run, t_stop, t_burst = sys.argv[1], float(sys.argv[2]), float(sys.argv[3])
+run, t_stop, t_burst, kdamond_running = sys.argv[1], float(sys.argv[2]), float(sys.argv[3]), sys.argv[4]
 s = json.load(open(f"{run}/summary.json"))
 m = s.get("machine")
 assert m and m["probe_samples"] > 10000, f"no machine section from the probe: {m}"
-for k in ("stall_p99_us", "stall_max_us", "stalls_over_2ms", "slowdowns", "slowdown_lost_p99_us"): assert k in m, k
+for k in ("stall_p99_us", "stall_max_us", "stalls_over_2ms", "slowdowns", "slowdown_lost_p99_us", "kdamond_passes"): assert k in m, k
+# The kernel's DAMON daemon, where it runs, passes every ~0.5 s: the probe must have seen them.
+if kdamond_running == "1": assert m["kdamond_passes"] >= 5, f"kdamond runs but the probe logged {m['kdamond_passes']} passes"
 for c, v in s["timing"].items():
     for k in ("deadline_missed_software", "deadline_missed_machine", "overruns_software", "overruns_machine"):
         assert k in v, f"timing.{c}.{k} missing"
