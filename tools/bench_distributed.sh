@@ -177,6 +177,14 @@ for mode, rs in rollup.items():
                                                    for r in rs if c in r["timing"] and r["machine"].get("stall_p99_us")])
                                            for c in sorted({c for r in rs for c in r["timing"]})
                                            if any(r["machine"].get("stall_p99_us") for r in rs)},
+        # The same over the probe's own period error (|wake-up interval - 1 ms|, measured as the loops'
+        # is: a late wake-up counts twice in both): like with like.
+        "loop_p99_over_probe_period_error_p99_median": {
+            c: med([r["timing"][c]["period_error_us"]["p99"] / r["machine"]["period_error_p99_us"]
+                    for r in rs if c in r["timing"] and r["machine"].get("period_error_p99_us")])
+            for c in sorted({c for r in rs for c in r["timing"]})
+            if any(r["machine"].get("period_error_p99_us") for r in rs)},
+        "probe_period_error_p99_us_median": med([r["machine"].get("period_error_p99_us", 0) for r in rs]),
     }
 json.dump({"flights": res, "rollup": summary}, open(out, "w"), indent=2)
 for mode, r in res.items():
@@ -204,6 +212,9 @@ for mode, s in summary.items():
     print(f"  machine: probe p99 median {s['probe_p99_us_median']:.0f} us, {s['probe_stalls_over_2ms_total']} stalls >= 2 ms, {s['probe_slowdowns_total']} slowdowns, "
           f"{s['kdamond_passes_total']} kdamond passes (max {s['kdamond_pass_max_us'] / 1e3:.1f} ms); "
           f"gap-check misses software {s['deadline_missed_software_total']}, machine {s['deadline_missed_machine_total']}")
-    print("  loop p99 / probe p99: " + ", ".join(f"{c} {v:.2f}" for c, v in s["loop_p99_over_probe_p99_median"].items()))
+    print("  loop p99 / probe p99 (lateness): " + ", ".join(f"{c} {v:.2f}" for c, v in s["loop_p99_over_probe_p99_median"].items()))
+    if s["loop_p99_over_probe_period_error_p99_median"]:
+        print(f"  loop p99 / probe period-error p99 (median {s['probe_period_error_p99_us_median']:.0f} us): "
+              + ", ".join(f"{c} {v:.2f}" for c, v in s["loop_p99_over_probe_period_error_p99_median"].items()))
 print("wrote " + out)
 PY

@@ -25,6 +25,7 @@
 
 #include <algorithm>
 #include <climits>
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <memory>
@@ -52,9 +53,13 @@ constexpr int64_t kWorkNs = 5'000;            // the fixed work timed on each wa
 
 struct CpuProbe {
   int cpu = 0;
-  std::string lateness_name, stalls_name, slow_name;
+  std::string lateness_name, stalls_name, slow_name, period_error_name;
   PiMutex mutex;  // health reads the histograms at health_hz (SCHED_OTHER: the probe must not wait behind it)
   LatencyHistogram lateness, stalls, slow;
+  // |wake-up interval - 1 ms|: the loops' period error measured the same way
+  // (dds/periodic_loop.cpp), for comparing like with like: one late wake-up
+  // counts twice there (the long interval, then the short one).
+  LatencyHistogram period_error;
   LatencyHistogram kdamond_passes;  // the first CPU's thread only: it polls the daemons
   std::thread thread;
 };
@@ -150,6 +155,7 @@ void probe_cpu(CpuProbe& p, StallLog& log, int priority, const KernelDaemons* da
   SlowdownEstimator slowdown(work_ns, kPeriodNs);
   KernelPassTracker passes;
   int64_t due = monotonic_ns() + kPeriodNs;
+  int64_t prev_woke = 0;  // 0: no interval yet
   while (!g_stop.load(std::memory_order_relaxed)) {
     const timespec ts = to_timespec(due);
     while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
@@ -172,7 +178,9 @@ void probe_cpu(CpuProbe& p, StallLog& log, int priority, const KernelDaemons* da
       if (late >= kLongStallNs) p.stalls.add(late * 1e-3);
       if (lost.any) p.slow.add(lost.length_ns() * 1e-3);
       if (pass.pass_ended_ns > 0) p.kdamond_passes.add(pass.pass_ended_ns * 1e-3);
+      if (prev_woke > 0) p.period_error.add(std::abs(static_cast<double>(woke - prev_woke - kPeriodNs)) * 1e-3);
     }
+    prev_woke = woke;
     due += kPeriodNs;
     if (woke - due > kPeriodNs) due += (woke - due) / kPeriodNs * kPeriodNs;  // after a stall: keep the phase, skip
   }
@@ -205,6 +213,7 @@ int main(int argc, char** argv) {
       p->lateness_name = "probe_lateness_cpu" + std::to_string(c);
       p->stalls_name = "probe_stalls_cpu" + std::to_string(c);
       p->slow_name = "probe_slow_cpu" + std::to_string(c);
+      p->period_error_name = "probe_period_error_cpu" + std::to_string(c);
       probes.push_back(std::move(p));
     }
     for (auto& p : probes) {
@@ -220,6 +229,10 @@ int main(int argc, char** argv) {
       node.add_measure(raw->slow_name.c_str(), [raw] {
         std::lock_guard<PiMutex> lock(raw->mutex);
         return raw->slow.stats();
+      });
+      node.add_measure(raw->period_error_name.c_str(), [raw] {
+        std::lock_guard<PiMutex> lock(raw->mutex);
+        return raw->period_error.stats();
       });
     }
     KernelDaemons daemons;

@@ -121,6 +121,7 @@ void write_timing(JsonWriter& j, const std::map<std::string, ::quad::Health>& he
 void write_machine(JsonWriter& j, const std::map<std::string, ::quad::Health>& healths) {
   if (const auto probe = healths.find("probe"); probe != healths.end()) {
     double p50 = 0, p99 = 0, max = 0, slow_p99 = 0, slow_max = 0, pass_p99 = 0, pass_max = 0;
+    double period_p50 = 0, period_p99 = 0, period_max = 0;
     unsigned long long over_2ms = 0, samples = 0, slowdowns = 0, passes = 0;
     for (const auto& l : probe->second.latency()) {
       const std::string name = l.name().to_string();
@@ -135,6 +136,10 @@ void write_machine(JsonWriter& j, const std::map<std::string, ::quad::Health>& h
         slowdowns += l.count();
         slow_p99 = std::max(slow_p99, l.p99_us());
         slow_max = std::max(slow_max, l.max_us());
+      } else if (name.rfind("probe_period_error_cpu", 0) == 0) {  // measured as the loops' period error
+        period_p50 = std::max(period_p50, l.p50_us());
+        period_p99 = std::max(period_p99, l.p99_us());
+        period_max = std::max(period_max, l.max_us());
       } else if (name == "probe_kdamond_passes") {  // the kernel's DAMON passes (machine time)
         passes = l.count();
         pass_p99 = l.p99_us();
@@ -147,6 +152,9 @@ void write_machine(JsonWriter& j, const std::map<std::string, ::quad::Health>& h
         .value("stall_max_us", max)
         .value("stalls_over_2ms", over_2ms)
         .value("probe_samples", samples)
+        .value("period_error_p50_us", period_p50)
+        .value("period_error_p99_us", period_p99)
+        .value("period_error_max_us", period_max)
         .value("slowdowns", slowdowns)
         .value("slowdown_lost_p99_us", slow_p99)
         .value("slowdown_lost_max_us", slow_max)

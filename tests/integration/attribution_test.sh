@@ -47,7 +47,9 @@ run, t_stop, t_burst, kdamond_running = sys.argv[1], float(sys.argv[2]), float(s
 s = json.load(open(f"{run}/summary.json"))
 m = s.get("machine")
 assert m and m["probe_samples"] > 10000, f"no machine section from the probe: {m}"
-for k in ("stall_p99_us", "stall_max_us", "stalls_over_2ms", "slowdowns", "slowdown_lost_p99_us", "kdamond_passes"): assert k in m, k
+for k in ("stall_p99_us", "stall_max_us", "stalls_over_2ms", "slowdowns", "slowdown_lost_p99_us", "kdamond_passes",
+          "period_error_p99_us"): assert k in m, k
+assert m["period_error_p99_us"] > 0, "the probe's period error is empty"
 # The kernel's DAMON daemon, where it runs, passes every ~0.5 s: the probe must have seen them.
 if kdamond_running == "1": assert m["kdamond_passes"] >= 5, f"kdamond runs but the probe logged {m['kdamond_passes']} passes"
 for c, v in s["timing"].items():
