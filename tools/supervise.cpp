@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "common/cli.hpp"
+#include "dds/clock.hpp"
 #include "common/config.hpp"
 
 namespace {
@@ -60,17 +61,9 @@ int take_signal(double timeout_s) {
   return sig > 0 ? sig : 0;
 }
 
-double now_s() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
+double now_s() { return 1e-9 * static_cast<double>(quad::dds::monotonic_ns()); }
 
-double wall_s() {
-  timespec ts{};
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
+double wall_s() { return 1e-9 * static_cast<double>(quad::dds::wall_ns()); }
 
 std::string describe_status(int status) {
   if (WIFSIGNALED(status)) {

@@ -14,6 +14,7 @@
 
 #include <fastdds/dds/topic/TopicDataType.hpp>
 
+#include "clock.hpp"
 #include "common/owner_arbiter.hpp"  // writer_key
 #include "runtime.hpp"
 
@@ -116,14 +117,13 @@ class RawReader : public fdds::DataReaderListener {
     int64_t newest_age_ns = -1;
     while (r->take_next_sample(data, &info) == ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;
-      timespec ts;
-      clock_gettime(CLOCK_REALTIME, &ts);
+      const int64_t receive_ns = wall_ns();
       std::lock_guard<std::mutex> lock(mutex_);
       if (head_ - tail_ >= ring_.size()) { ++dropped_; continue; }
       Entry& e = ring_[head_ % ring_.size()];
       std::memcpy(e.sample.bytes.data(), incoming_.bytes.data(), incoming_.size);
       e.sample.size = incoming_.size;
-      e.receive_ns = static_cast<int64_t>(ts.tv_sec) * 1000000000LL + ts.tv_nsec;
+      e.receive_ns = receive_ns;
       e.source_ns = static_cast<int64_t>(info.source_timestamp.seconds()) * 1000000000LL + info.source_timestamp.nanosec();
       // The writer's whole GUID (16 bytes): its last 8 alone (participant
       // counter + entity id) are the same for the same writer of two processes
