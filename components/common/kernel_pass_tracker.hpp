@@ -1,6 +1,6 @@
 // The machine-stall probe's third measure (README "Attribution"): passes of
 // the kernel's DAMON daemon (kdamond.N), the platform's memory monitoring and
-// reclaim. Every ~512 ms on this VM a kdamond pass runs 1-5 ms on one CPU,
+// reclaim. Every ~512 ms on this VM a kdamond pass runs 1-12 ms on one CPU,
 // rewriting accessed bits in every process's page tables; the stack's
 // processes on the other CPU run up to ~8x slower meanwhile (ftrace: each
 // 1 kHz loop's step, page-table refills on this paravirtual VM) while the

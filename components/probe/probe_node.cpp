@@ -70,6 +70,10 @@ struct KernelDaemons {
   std::vector<int> schedstat_fds;
   std::vector<std::string> names;
 
+  KernelDaemons() = default;
+  KernelDaemons(const KernelDaemons&) = delete;  // owns the descriptors
+  KernelDaemons& operator=(const KernelDaemons&) = delete;
+
   void find() {
     DIR* proc = opendir("/proc");
     if (proc == nullptr) return;
