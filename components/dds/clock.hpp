@@ -19,6 +19,14 @@ inline int64_t wall_ns() {
   return static_cast<int64_t>(ts.tv_sec) * 1000000000LL + ts.tv_nsec;
 }
 
+// |interval between two wake-ups - the period| [us]: how the loops and the
+// probe both measure their period error (one late wake-up counts twice: the
+// long interval, then the short one), so that their p99s compare.
+inline double period_error_us(int64_t start_ns, int64_t prev_start_ns, int64_t period_ns) {
+  const int64_t error_ns = start_ns - prev_start_ns - period_ns;
+  return static_cast<double>(error_ns < 0 ? -error_ns : error_ns) * 1e-3;
+}
+
 inline timespec to_timespec(int64_t ns) {
   timespec ts;
   ts.tv_sec = ns / 1000000000LL;

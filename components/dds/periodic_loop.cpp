@@ -11,6 +11,7 @@
 #include <cstring>
 #include <vector>
 
+#include "clock.hpp"
 #include "common/cpu_list.hpp"
 
 namespace quad::dds {
@@ -136,7 +137,7 @@ void PeriodicLoop::apply_retime(int64_t& next_ns, int64_t now_ns) {
 void PeriodicLoop::record(int64_t start_ns, int64_t exec_ns, uint64_t ticks) {
   std::lock_guard<PiMutex> lock(mutex_);
   if (ticks_ == 0) first_ns_ = start_ns;
-  else period_error_.add(std::abs(static_cast<double>(start_ns - last_start_ns_ - period_ns_)) * 1e-3);
+  else period_error_.add(period_error_us(start_ns, last_start_ns_, period_ns_));
   exec_time_.add(exec_ns * 1e-3 / static_cast<double>(ticks));
   last_start_ns_ = start_ns;
   ticks_ += ticks;

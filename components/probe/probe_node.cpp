@@ -27,6 +27,7 @@
 #include <climits>
 #include <cmath>
 #include <cstdlib>
+#include <deque>
 #include <fstream>
 #include <memory>
 #include <mutex>
@@ -53,12 +54,9 @@ constexpr int64_t kWorkNs = 5'000;            // the fixed work timed on each wa
 
 struct CpuProbe {
   int cpu = 0;
-  std::string lateness_name, stalls_name, slow_name, period_error_name;
   PiMutex mutex;  // health reads the histograms at health_hz (SCHED_OTHER: the probe must not wait behind it)
   LatencyHistogram lateness, stalls, slow;
-  // |wake-up interval - 1 ms|: the loops' period error measured the same way
-  // (dds/periodic_loop.cpp), for comparing like with like: one late wake-up
-  // counts twice there (the long interval, then the short one).
+  // |wake-up interval - 1 ms|, as the loops measure theirs (dds/clock.hpp).
   LatencyHistogram period_error;
   LatencyHistogram kdamond_passes;  // the first CPU's thread only: it polls the daemons
   std::thread thread;
@@ -182,7 +180,7 @@ void probe_cpu(CpuProbe& p, StallLog& log, int priority, const KernelDaemons* da
       if (late >= kLongStallNs) p.stalls.add(late * 1e-3);
       if (lost.any) p.slow.add(lost.length_ns() * 1e-3);
       if (pass.pass_ended_ns > 0) p.kdamond_passes.add(pass.pass_ended_ns * 1e-3);
-      if (prev_woke > 0) p.period_error.add(std::abs(static_cast<double>(woke - prev_woke - kPeriodNs)) * 1e-3);
+      if (prev_woke > 0) p.period_error.add(period_error_us(woke, prev_woke, kPeriodNs));
     }
     prev_woke = woke;
     due += kPeriodNs;
@@ -199,6 +197,9 @@ int main(int argc, char** argv) {
   // Its threads place themselves, one per CPU: never the whole process on one.
   opts.profile.runtime.placement["probe"] = "none";
   return run_guarded([&]() -> int {
+    // The published measures' names: add_measure keeps each name's pointer, so
+    // they outlive the node, in a deque (which never moves what it holds).
+    std::deque<std::string> measure_names;
     Node node("probe", opts);
     StallLog log;
     std::string why;
@@ -214,30 +215,24 @@ int main(int argc, char** argv) {
       if (!CPU_ISSET(c, &allowed)) continue;
       auto p = std::make_unique<CpuProbe>();
       p->cpu = c;
-      p->lateness_name = "probe_lateness_cpu" + std::to_string(c);
-      p->stalls_name = "probe_stalls_cpu" + std::to_string(c);
-      p->slow_name = "probe_slow_cpu" + std::to_string(c);
-      p->period_error_name = "probe_period_error_cpu" + std::to_string(c);
       probes.push_back(std::move(p));
     }
     for (auto& p : probes) {
       CpuProbe* raw = p.get();
-      node.add_measure(raw->lateness_name.c_str(), [raw] {
-        std::lock_guard<PiMutex> lock(raw->mutex);
-        return raw->lateness.stats();
-      });
-      node.add_measure(raw->stalls_name.c_str(), [raw] {
-        std::lock_guard<PiMutex> lock(raw->mutex);
-        return raw->stalls.stats();
-      });
-      node.add_measure(raw->slow_name.c_str(), [raw] {
-        std::lock_guard<PiMutex> lock(raw->mutex);
-        return raw->slow.stats();
-      });
-      node.add_measure(raw->period_error_name.c_str(), [raw] {
-        std::lock_guard<PiMutex> lock(raw->mutex);
-        return raw->period_error.stats();
-      });
+      const std::string cpu = std::to_string(raw->cpu);
+      const std::pair<const char*, LatencyHistogram CpuProbe::*> measures[] = {
+          {"probe_lateness_cpu", &CpuProbe::lateness},
+          {"probe_stalls_cpu", &CpuProbe::stalls},
+          {"probe_slow_cpu", &CpuProbe::slow},
+          {"probe_period_error_cpu", &CpuProbe::period_error},
+      };
+      for (const auto& [prefix, histogram] : measures) {
+        measure_names.push_back(prefix + cpu);
+        node.add_measure(measure_names.back().c_str(), [raw, histogram = histogram] {
+          std::lock_guard<PiMutex> lock(raw->mutex);
+          return (raw->*histogram).stats();
+        });
+      }
     }
     KernelDaemons daemons;
     daemons.find();

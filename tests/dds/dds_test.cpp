@@ -19,6 +19,7 @@
 
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 
+#include "dds/clock.hpp"
 #include "dds/node.hpp"
 #include "dds/periodic_loop.hpp"
 #include "dds/pi_mutex.hpp"
@@ -421,6 +422,15 @@ TEST_CASE("periodic loop: 1 kHz within bounds, absolute-time (no drift)") {
   CHECK(s.ticks >= 950);
   CHECK(s.ticks <= 1002);
   CHECK(s.period_error.p50_us < 200);
+}
+
+TEST_CASE("period error: one late wake-up counts twice, the long interval then the short one") {
+  // The loops and the probe share this measure: wake-ups due every 1 ms,
+  // the third 300 us late, so intervals of 1.0, 1.3, 0.7, 1.0 ms.
+  const int64_t woke_ns[] = {0, 1'000'000, 2'300'000, 3'000'000, 4'000'000};
+  std::vector<double> errors_us;
+  for (int i = 1; i < 5; ++i) errors_us.push_back(period_error_us(woke_ns[i], woke_ns[i - 1], 1'000'000));
+  CHECK(errors_us == std::vector<double>{0.0, 300.0, 300.0, 0.0});
 }
 
 TEST_CASE("phased release offsets: after the plant's, the plant at runtime.chain_phase_us, away from the kernel tick") {
