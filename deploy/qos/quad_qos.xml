@@ -30,7 +30,15 @@
         <transport_id>quad_udp_loopback</transport_id>
         <type>UDPv4</type>
         <interfaceWhiteList><address>127.0.0.1</address></interfaceWhiteList>
-        <maxInitialPeersRange>64</maxInitialPeersRange>
+        <!-- Every participant announces itself each leaseAnnouncement (1 s) to the
+             discovery port of every participant id in this range on each initial peer,
+             whether a participant is there or not. At 64 that was 64+ datagrams at once
+             from each process's event thread (0.6-1.2 ms of CPU on this VM, traced;
+             README "Scheduling"). 20 covers the largest deployment (11 processes with
+             the standbys, restarts reuse their id) and the tools beside it; a
+             participant with a higher id is still discovered: its own announcements
+             reach every id below 20. -->
+        <maxInitialPeersRange>20</maxInitialPeersRange>
       </transport_descriptor>
       <transport_descriptor>
         <transport_id>quad_shm</transport_id>
