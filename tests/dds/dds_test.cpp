@@ -49,6 +49,42 @@ template <typename Pred> bool wait_until(Pred p, int timeout_ms) {
 }
 }  // namespace
 
+TEST_CASE("discovery: a participant above maxInitialPeersRange still meets the others through its own announcements") {
+  // quad_qos.xml keeps the range small (each participant announces itself to
+  // every port in it once a second: README "Scheduling"); the one created
+  // after range others has an id outside it, so nobody announces to it first.
+  std::vector<std::unique_ptr<Runtime>> rts;
+  rts.push_back(std::make_unique<Runtime>(config(11)));
+  const auto& transports = rts.front()->participant()->get_qos().transport().user_transports;
+  REQUIRE(transports.size() == 1);
+  const uint32_t range = transports.front()->max_initial_peers_range();
+  INFO("maxInitialPeersRange " << range);
+  CHECK(range >= 11);  // the largest deployment: 11 processes with the standbys
+  CHECK(range < 64);
+  while (rts.size() < range + 1) rts.push_back(std::make_unique<Runtime>(config(11)));
+  Runtime& outside = *rts.back();
+  Runtime& first = *rts.front();
+  auto writer = outside.make_writer<AttitudeSetpoint>(topics::kAttitudeSetpoint, {10});
+  auto reader = first.make_reader<AttitudeSetpoint>(topics::kAttitudeSetpoint);
+  auto back_writer = first.make_writer<Reference>(topics::kReference);
+  auto back_reader = outside.make_reader<Reference>(topics::kReference);
+  REQUIRE(wait_until([&] { return writer->matched() > 0 && reader->matched() > 0 && back_writer->matched() > 0 &&
+                                  back_reader->matched() > 0; }, 10000));
+  AttitudeSetpoint sp;
+  Reference ref;
+  for (int i = 0; i < 20 && (reader->received() == 0 || back_reader->received() == 0); ++i) {
+    writer->publish(sp, 0.0);
+    back_writer->publish(ref, 0.0);
+    sleep_ms(20);
+  }
+  CHECK(reader->received() > 0);
+  CHECK(back_reader->received() > 0);
+  outside.destroy(writer);
+  first.destroy(reader);
+  first.destroy(back_writer);
+  outside.destroy(back_reader);
+}
+
 TEST_CASE("the XML profile is the one loaded: QoS read back from the entities") {
   Runtime rt(config(1));
   auto stream = rt.make_reader<MeasuredState>(topics::kMeasuredState);
