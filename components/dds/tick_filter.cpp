@@ -12,7 +12,8 @@ using eprosima::fastdds::dds::IContentFilter;
 using RC = eprosima::fastrtps::types::ReturnCode_t;
 thread_local uint64_t evaluations = 0;
 
-class TickFilter : public IContentFilter {
+// final: deleted as itself by the factory (IContentFilter has no virtual destructor).
+class TickFilter final : public IContentFilter {
  public:
   int64_t every = 1, tick_us = 1000, phase = 0;
   // Runs at the writer, in its write call, once per matched filtered reader.
