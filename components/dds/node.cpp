@@ -130,14 +130,14 @@ int run_guarded(const std::function<int()>& body) {
 }
 
 void EventLog::push(double sim_time, const char* text) {
-  std::lock_guard<std::mutex> lock(mutex_);
+  std::lock_guard<PiMutex> lock(mutex_);
   auto& slot = ring_[total_ % kSize];
   std::snprintf(slot.data(), kLen, "t=%.3f %s", sim_time, text);
   ++total_;
 }
 
 std::vector<std::string> EventLog::recent() const {
-  std::lock_guard<std::mutex> lock(mutex_);
+  std::lock_guard<PiMutex> lock(mutex_);
   std::vector<std::string> out;
   const uint64_t n = std::min<uint64_t>(total_, kSize);
   for (uint64_t i = total_ - n; i < total_; ++i) out.emplace_back(ring_[i % kSize].data());

@@ -47,7 +47,7 @@ class EventLog {
   uint64_t total() const { return total_; }
 
  private:
-  mutable std::mutex mutex_;
+  mutable PiMutex mutex_;  // the loop pushes, housekeeping reads: priority-inheriting
   std::array<std::array<char, kLen>, kSize> ring_{};
   uint64_t total_ = 0;
 };

@@ -66,9 +66,9 @@ int main(int argc, char** argv) {
     node.add_input(cmd_reader.get(), [&plant] { return static_cast<uint64_t>(plant.rejected()); });
     node.add_output(state_writer.get());
 
-    std::mutex e2e_mutex;
+    PiMutex e2e_mutex;  // the loop adds, housekeeping reads (priority-inheriting: dds/pi_mutex.hpp)
     LatencyHistogram e2e;  // sense -> actuate: command arrival - stamp of the true_state it came from
-    node.add_measure("e2e_sense_to_actuate", [&] { std::lock_guard<std::mutex> l(e2e_mutex); return e2e.stats(); });
+    node.add_measure("e2e_sense_to_actuate", [&] { std::lock_guard<PiMutex> l(e2e_mutex); return e2e.stats(); });
 
     PeriodicLoop loop(p.rates.plant_hz);
     release_phased(loop, p, 0);  // the chain's reference phase
@@ -102,7 +102,7 @@ int main(int argc, char** argv) {
           spdlog::info("first actuator command from '{}' ({}): flight starts", cmd.instance(), cmd.law());
         owner.on_command(node, sim_time, cmd.instance().c_str(), cmd_reader->last_arrival_ns());
         {  // arrival (taken by the listener) minus the true_state stamp the command came from
-          std::lock_guard<std::mutex> l(e2e_mutex);
+          std::lock_guard<PiMutex> l(e2e_mutex);
           e2e.add((cmd_reader->last_arrival_ns() - cmd.source_stamp_ns()) * 1e-3);
         }
       }
