@@ -132,7 +132,8 @@ int run_guarded(const std::function<int()>& body) {
 void EventLog::push(double sim_time, const char* text) {
   std::lock_guard<PiMutex> lock(mutex_);
   auto& slot = ring_[total_ % kSize];
-  std::snprintf(slot.data(), kLen, "t=%.3f %s", sim_time, text);
+  // A longer text is cut to the slot (an event line, not data).
+  if (std::snprintf(slot.data(), kLen, "t=%.3f %s", sim_time, text) < 0) slot[0] = '\0';
   ++total_;
 }
 
