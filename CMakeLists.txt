@@ -174,6 +174,8 @@ add_test(NAME static.layers_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/static/l
 set_tests_properties(static.layers_test PROPERTIES ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 add_test(NAME static.cli_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/static/cli_test.sh)
 set_tests_properties(static.cli_test PROPERTIES ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
+add_test(NAME static.deploy_lib_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/static/deploy_lib_test.sh)
+set_tests_properties(static.deploy_lib_test PROPERTIES TIMEOUT 60)
 
 # ---- integration tests: the real processes ------------------------------------
 foreach(t hover_test failsafe_test figure8_test load_test stall_test swap_test failover_test promote_test report_test bad_input_test supervise_test attribution_test

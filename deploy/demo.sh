@@ -39,18 +39,27 @@ fi
 cleanup() { "$root/deploy/down.sh" "$out" >/dev/null 2>&1 || true; }
 trap cleanup EXIT INT TERM
 echo "flying $scenario with $controller for $duration s of sim time$([ ${#secure[@]} -gt 0 ] && echo " with DDS-Security") (live status every second):"
-deadline=$(( $(date +%s) + duration + 30 ))
-sim=0
+# The watch below starts no process while the stack flies (deploy/lib.sh:
+# on this kernel a fork holds the real-time threads of its CPU).
+duration_ms=$(awk -v d="$duration" 'BEGIN { printf "%d", d * 1000 }')
+deadline=$(( EPOCHSECONDS + duration_ms / 1000 + 30 ))
+exec {recorder_log}< "$out/logs/recorder.log"
+tail_line=""
 while :; do
-  sleep 1
-  line=$(grep -a "sim " "$out/logs/recorder.log" 2>/dev/null | tail -n 1 | sed 's/^.*\[info\] //' || true)
+  pause 1
+  tail_follow "$recorder_log" "sim "
+  line=${tail_line#*\[info\] }
   [ -n "$line" ] && printf '\r  %s   ' "$line"
-  sim=$(printf '%s' "$line" | awk '{print $2}' || true)
-  awk -v s="${sim:-0}" -v d="$duration" 'BEGIN { exit !(s + 0.6 >= d) }' && break
+  read -r _ sim _ <<< "$line" || true
+  if [[ ${sim:-} =~ ^[0-9]+(\.[0-9]+)?$ ]]; then
+    ms_of "$sim"
+    (( REPLY + 600 >= duration_ms )) && break
+  fi
   for f in "$out"/pids/*.pid; do
-    alive "$(cat "$f")" || { echo; echo "demo.sh: $(basename "$f" .pid) died; see $out/logs/" >&2; exit 1; }
+    read -r pid < "$f" || continue
+    alive "$pid" || { echo; echo "demo.sh: $(basename "$f" .pid) died; see $out/logs/" >&2; exit 1; }
   done
-  [ "$(date +%s)" -lt "$deadline" ] || { echo; echo "demo.sh: the flight did not reach t=$duration s in time" >&2; exit 1; }
+  (( EPOCHSECONDS < deadline )) || { echo; echo "demo.sh: the flight did not reach t=$duration s in time" >&2; exit 1; }
 done
 echo
 "$root/deploy/status.sh" "$out" > "$out/logs/status_at_end.txt" 2>&1 || true

@@ -1,11 +1,40 @@
 # Shared by the deploy scripts.
 # alive PID: running and not a zombie (a killed child of a subreaper such as
 # ctest stays a zombie until reaped; kill -0 still succeeds on it).
+# Builtins only, as every helper below that a script calls while a stack
+# flies: this kernel runs without kernel preemption ("Dynamic Preempt: none"),
+# so a new process's fork and exec hold every real-time thread of their CPU
+# until they return (traced up to 1.5 ms; README "Scheduling").
 alive() {
   kill -0 "$1" 2>/dev/null || return 1
-  local state
-  state=$(ps -o stat= -p "$1" 2>/dev/null | tr -d ' ')
-  [ -n "$state" ] && [ "${state#Z}" = "$state" ]
+  local stat
+  { read -r stat < "/proc/$1/stat"; } 2>/dev/null || return 1
+  stat=${stat##*) }  # the fields after the command name (which may hold spaces)
+  [ "${stat%% *}" != Z ] && [ "${stat%% *}" != X ]
+}
+# pause SECONDS: sleep(1) without a new process (a read's timeout on a pipe
+# that this shell holds both ends of).
+pause() {
+  [ -n "${pause_fd:-}" ] || exec {pause_fd}<> <(:)
+  read -r -t "$1" -u "$pause_fd" _ || true
+}
+# tail_follow FD PATTERN: reads what FD (a log open for reading) gained since
+# the last call; tail_line = the last whole line containing PATTERN
+# (unchanged when none came). A line still being written waits for its end.
+tail_follow() {
+  local line
+  while IFS= read -r -u "$1" line; do
+    line="${tail_partial:-}$line"; tail_partial=""
+    [[ $line == *"$2"* ]] && tail_line=$line
+  done
+  tail_partial="${tail_partial:-}$line"
+}
+# ms_of VALUE: REPLY = a decimal number of seconds (e.g. 12.345) in whole ms.
+ms_of() {
+  local whole=${1%%.*} frac=${1#*.}
+  [ "$frac" = "$1" ] && frac=""
+  frac="${frac}000"; frac=${frac:0:3}
+  REPLY=$(( 10#${whole:-0} * 1000 + 10#$frac ))
 }
 # profile_key FILE SECTION.KEY: a value of a dumped profile (quadsim
 # --dump-profile: two spaces per level, one key per line), quotes removed;

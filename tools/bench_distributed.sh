@@ -54,16 +54,25 @@ if [ "$secure" = 1 ]; then
   "$root/deploy/security/make_certs.sh" --dir "$work/security" --protection "$protection" >/dev/null
   modes="$(for m in $modes; do printf '%s %s+secure ' "$m" "$m"; done)"
 fi
-# Sum of on-CPU ns of every thread of every process of a run folder.
-cpu_ns() {
-  local total=0 f t v
+# cpu_snapshot DIR FILE: per process of run folder DIR, the on-CPU ns of all
+# its threads ("component ns" lines). Builtins only, as everything this script
+# does while a flight runs (deploy/lib.sh: a fork holds the stack's real-time
+# threads of its CPU on this kernel; the windows are computed after the flight).
+cpu_snapshot() {
+  local f t v pid name sum
+  : > "$2"
   for f in "$1"/pids/*.pid; do
-    for t in /proc/"$(cat "$f")"/task/*/schedstat; do
-      read -r v _ < "$t" 2>/dev/null || continue
-      echo "$(basename "$f" .pid) $v"
+    read -r pid < "$f" || continue
+    name=${f##*/}; name=${name%.pid}; sum=0
+    for t in /proc/"$pid"/task/*/schedstat; do
+      { read -r v _ < "$t"; } 2>/dev/null || continue
+      sum=$(( sum + v ))
     done
-  done | awk '{s[$1] += $2} END {for (k in s) printf "%s %.0f\n", k, s[k]}' | sort
+    printf '%s %s\n' "$name" "$sum" >> "$2"
+  done
 }
+# now_ns: REPLY = CLOCK_REALTIME in ns (bash's $EPOCHREALTIME, us).
+now_ns() { REPLY="${EPOCHREALTIME/./}000"; }
 for mode in $modes; do
  for rep in $(seq "$repeats"); do
   key="$mode-$rep"
@@ -87,25 +96,34 @@ for mode in $modes; do
   esac
   "$root/deploy/up.sh" --profile "$profile" --out "$out" --duration "$seconds" "${sets[@]}" "${extra[@]}" "${secure_args[@]}" \
       --set "scenario.window_s=[10,$seconds]" >/dev/null
-  started=$(date +%s)
-  sleep 10  # start-up and take-off
-  : > "$out/cpu_windows.txt"
+  started=$EPOCHSECONDS
+  pause 10  # start-up and take-off
   windows=$(( (seconds - 15) / 10 ))
   [ "$windows" -ge 1 ] || windows=1
-  for w in $(seq "$windows"); do
-    t0=$(date +%s%N); cpu_ns "$out" > "$out/cpu0.txt"
-    sleep 10
-    t1=$(date +%s%N); cpu_ns "$out" > "$out/cpu1.txt"
-    join "$out/cpu0.txt" "$out/cpu1.txt" | awk -v w="$w" -v dt=$(( t1 - t0 )) '{printf "%d %s %.2f\n", w, $1, 100.0 * ($3 - $2) / dt}' >> "$out/cpu_windows.txt"
+  for (( w = 1; w <= windows; w++ )); do
+    now_ns; echo "$REPLY" > "$out/cpu_w$w.t0"; cpu_snapshot "$out" "$out/cpu_w$w.a"
+    pause 10
+    now_ns; echo "$REPLY" > "$out/cpu_w$w.t1"; cpu_snapshot "$out" "$out/cpu_w$w.b"
   done
   : > "$out/rss.txt"
   for f in "$out"/pids/*.pid; do
-    pid=$(cat "$f"); alive "$pid" && echo "$(basename "$f" .pid) $(awk '/VmRSS/ {print $2}' "/proc/$pid/status")" >> "$out/rss.txt"
+    read -r pid < "$f" || continue
+    alive "$pid" || continue
+    name=${f##*/}
+    while read -r key value _; do
+      [ "$key" = "VmRSS:" ] && echo "${name%.pid} $value" >> "$out/rss.txt"
+    done < "/proc/$pid/status"
   done
-  left=$(( started + seconds + 3 - $(date +%s) ))
-  [ "$left" -gt 0 ] && sleep "$left"  # the scenario's end
+  left=$(( started + seconds + 3 - EPOCHSECONDS ))
+  [ "$left" -gt 0 ] && pause "$left"  # the scenario's end
   "$root/deploy/down.sh" "$out" >/dev/null
   stop_hogs
+  : > "$out/cpu_windows.txt"
+  for w in $(seq "$windows"); do
+    dt=$(( $(cat "$out/cpu_w$w.t1") - $(cat "$out/cpu_w$w.t0") ))
+    join <(sort "$out/cpu_w$w.a") <(sort "$out/cpu_w$w.b") |
+        awk -v w="$w" -v dt="$dt" '{printf "%d %s %.2f\n", w, $1, 100.0 * ($3 - $2) / dt}' >> "$out/cpu_windows.txt"
+  done
   # Failsafe entries inside the scenario (the shutdown's, after it, do not count).
   grep -a "event: t=.* failsafe hold" "$out/logs/plant.log" | sed -n 's/.*event: t=\([0-9.]*\) .*/\1/p' |
       awk -v end="$seconds" '$1 <= end { n++ } END { print n + 0 }' > "$out/failsafe_entries.txt" || true

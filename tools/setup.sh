@@ -11,6 +11,7 @@ PACKAGES=(
   libzstd-dev liblz4-dev libssl-dev openssl
   python3 python3-matplotlib python3-numpy
   iproute2 procps iptables libnetfilter-queue-dev
+  strace
 )
 
 missing=()
