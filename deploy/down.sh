@@ -20,12 +20,14 @@ stop_group() {  # pid files...
   local pids=() f pid
   for f in "$@"; do
     [ -f "$f" ] || continue
-    pid=$(cat "$f")
+    read -r pid < "$f" || continue
     if alive "$pid"; then kill -TERM "$pid" 2>/dev/null && pids+=("$pid"); fi
   done
-  local deadline=$(( $(date +%s%N) + timeout * 1000000000 ))
+  # The rest of the stack may still fly (the recorder stops first): builtins
+  # only while waiting (deploy/lib.sh).
+  now_us; local deadline_us=$(( REPLY + timeout * 1000000 ))
   for pid in "${pids[@]}"; do
-    while alive "$pid" && [ "$(date +%s%N)" -lt "$deadline" ]; do sleep 0.05; done
+    while alive "$pid" && now_us && (( REPLY < deadline_us )); do pause 0.05; done
     if alive "$pid"; then echo "down.sh: pid $pid ignored SIGTERM, sending SIGKILL" >&2; kill -KILL "$pid" 2>/dev/null; fi
   done
   for f in "$@"; do [ -f "$f" ] && rm -f "$f"; done

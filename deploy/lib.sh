@@ -29,6 +29,9 @@ tail_follow() {
   done
   tail_partial="${tail_partial:-}$line"
 }
+# now_us: REPLY = CLOCK_REALTIME in whole us ($EPOCHREALTIME, whatever the
+# locale's decimal mark).
+now_us() { REPLY=${EPOCHREALTIME/[.,]/}; }
 # ms_of VALUE: REPLY = a decimal number of seconds (e.g. 12.345) in whole ms.
 ms_of() {
   local whole=${1%%.*} frac=${1#*.}

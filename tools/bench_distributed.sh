@@ -71,8 +71,6 @@ cpu_snapshot() {
     printf '%s %s\n' "$name" "$sum" >> "$2"
   done
 }
-# now_ns: REPLY = CLOCK_REALTIME in ns (bash's $EPOCHREALTIME, us).
-now_ns() { REPLY="${EPOCHREALTIME/./}000"; }
 for mode in $modes; do
  for rep in $(seq "$repeats"); do
   key="$mode-$rep"
@@ -101,9 +99,9 @@ for mode in $modes; do
   windows=$(( (seconds - 15) / 10 ))
   [ "$windows" -ge 1 ] || windows=1
   for (( w = 1; w <= windows; w++ )); do
-    now_ns; echo "$REPLY" > "$out/cpu_w$w.t0"; cpu_snapshot "$out" "$out/cpu_w$w.a"
+    now_us; echo "${REPLY}000" > "$out/cpu_w$w.t0"; cpu_snapshot "$out" "$out/cpu_w$w.a"
     pause 10
-    now_ns; echo "$REPLY" > "$out/cpu_w$w.t1"; cpu_snapshot "$out" "$out/cpu_w$w.b"
+    now_us; echo "${REPLY}000" > "$out/cpu_w$w.t1"; cpu_snapshot "$out" "$out/cpu_w$w.b"
   done
   : > "$out/rss.txt"
   for f in "$out"/pids/*.pid; do

@@ -33,19 +33,30 @@ keep_on_failure() {
 trap keep_on_failure EXIT
 fail() { echo "FAIL: $*"; exit 1; }
 # Fails unless every component of the run is still running ("NAME died[ WHEN]").
-all_alive() {
-  local f
-  for f in "$run"/pids/*.pid; do alive "$(cat "$f")" || fail "$(basename "$f" .pid) died${1:+ $1}"; done
+all_alive() {  # builtins only, like the watch below (deploy/lib.sh)
+  local f pid
+  for f in "$run"/pids/*.pid; do
+    read -r pid < "$f" || continue
+    alive "$pid" || { f=${f##*/}; fail "${f%.pid} died${1:+ $1}"; }
+  done
 }
 # Waits (at most 60 s) until the recorder's status line reports sim time
 # $1 s, failing as soon as any process of the run has died.
-wait_flight_end() {
-  local end_s="$1" i f line sim
-  for i in $(seq 1 60); do
-    sleep 1
+wait_flight_end() {  # starts no process while the flight runs (deploy/lib.sh)
+  local end_s="$1" i sim log_fd
+  ms_of "$end_s"; local end_ms=$REPLY
+  exec {log_fd}< "$run/logs/recorder.log"
+  tail_line=""
+  for (( i = 0; i < 60; i++ )); do
+    pause 1
     all_alive
-    line=$(grep -a "sim " "$run/logs/recorder.log" | tail -n 1 || true)
-    sim=$(printf '%s' "$line" | sed -n 's/.*sim *\([0-9.]*\) s.*/\1/p')
-    awk -v s="${sim:-0}" -v e="$end_s" 'BEGIN { exit !(s >= e) }' && return 0
+    tail_follow "$log_fd" "sim "
+    sim=${tail_line#*sim }; sim=${sim#"${sim%%[! ]*}"}; sim=${sim%% *}
+    if [[ $sim =~ ^[0-9]+(\.[0-9]+)?$ ]]; then
+      ms_of "$sim"
+      (( REPLY >= end_ms )) && { exec {log_fd}<&-; return 0; }
+    fi
   done
+  exec {log_fd}<&-
+  return 1
 }

@@ -30,8 +30,8 @@ else
 fi
 
 # pause: sleeps about as long as asked.
-t0=$EPOCHREALTIME; pause 0.3; t1=$EPOCHREALTIME
-elapsed_ms=$(( (${t1/./} - ${t0/./}) / 1000 ))
+now_us; t0=$REPLY; pause 0.3; now_us
+elapsed_ms=$(( (REPLY - t0) / 1000 ))
 { [ "$elapsed_ms" -ge 280 ] && [ "$elapsed_ms" -lt 2000 ]; } || bad "pause 0.3 took $elapsed_ms ms"
 
 # ms_of: seconds with or without decimals.
@@ -54,7 +54,7 @@ if command -v strace >/dev/null; then
   marker="$tmp/marker"
   strace -f -qq -e trace=clone,clone3,fork,vfork,execve,openat -o "$tmp/strace" bash -c '
     source "$1/deploy/lib.sh"; pause 0.01; : > "$2"
-    alive $$; alive 1; pause 0.05; ms_of 1.5; exec {fd}< "$3"; tail_line=""; tail_follow "$fd" "sim "
+    alive $$; alive 1; pause 0.05; ms_of 1.5; now_us; exec {fd}< "$3"; tail_line=""; tail_follow "$fd" "sim "
     : > "$2.end"' _ "$root" "$marker" "$log"
   started=$(awk -v m="\"$marker\"" '/openat\(/ && index($0, m) { on = 1; next } on && /(clone|fork|execve)\(/ { n++ } END { print n + 0 }' "$tmp/strace")
   grep -q "marker.end" "$tmp/strace" || bad "strace saw no end of the traced helpers"
