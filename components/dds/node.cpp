@@ -336,6 +336,7 @@ void Node::publish_health() {
     h.overruns(ls.overruns);
     h.overruns_machine(ls.overruns_machine);
     h.late_inputs(ls.late);
+    h.release_retimes(ls.retimes);
   }
   uint64_t requested = 0, offered = 0;
   // Per input, the monitor of record: Fast DDS's count where it watches the
@@ -409,10 +410,10 @@ std::string Node::summary() const {
   if (loop_) {
     const LoopStats ls = loop_->stats();
     std::snprintf(buf, sizeof buf,
-                  "timing: %llu ticks at %.1f Hz, period error p50 %.0f us p99 %.0f us max %.0f us, exec p99 %.0f us, overruns %llu, late inputs %llu",
+                  "timing: %llu ticks at %.1f Hz, period error p50 %.0f us p99 %.0f us max %.0f us, exec p99 %.0f us, overruns %llu, late inputs %llu, retimes %llu",
                   static_cast<unsigned long long>(ls.ticks), ls.rate_hz, ls.period_error.p50_us, ls.period_error.p99_us,
                   ls.period_error.max_us, ls.exec_time.p99_us, static_cast<unsigned long long>(ls.overruns),
-                  static_cast<unsigned long long>(ls.late));
+                  static_cast<unsigned long long>(ls.late), static_cast<unsigned long long>(ls.retimes));
     out += buf;
   }
   for (const auto& in : inputs_) {

@@ -130,14 +130,19 @@ void PeriodicLoop::apply_retime(int64_t& next_ns, int64_t now_ns) {
   if (shift >= period_ns_ / 2) shift -= period_ns_;
   aligned_ = true;
   offset_ns_ = pending_offset_ns_;
+  const int64_t due_ns = next_ns;
   next_ns += shift;
   while (next_ns <= now_ns) next_ns += period_ns_;
+  std::lock_guard<PiMutex> lock(mutex_);
+  retime_shift_ns_ = next_ns - due_ns;
+  if (retime_shift_ns_ != 0) ++retimes_;
 }
 
 void PeriodicLoop::record(int64_t start_ns, int64_t exec_ns, uint64_t ticks) {
   std::lock_guard<PiMutex> lock(mutex_);
   if (ticks_ == 0) first_ns_ = start_ns;
-  else period_error_.add(period_error_us(start_ns, last_start_ns_, period_ns_));
+  else period_error_.add(period_error_us(start_ns, last_start_ns_, period_ns_ + retime_shift_ns_));
+  retime_shift_ns_ = 0;
   exec_time_.add(exec_ns * 1e-3 / static_cast<double>(ticks));
   last_start_ns_ = start_ns;
   ticks_ += ticks;
@@ -152,6 +157,7 @@ LoopStats PeriodicLoop::stats() const {
   s.overruns = overruns_;
   s.overruns_machine = overruns_machine_;
   s.late = late_;
+  s.retimes = retimes_;
   if (ticks_ > 1 && last_start_ns_ > first_ns_) s.rate_hz = (ticks_ - 1) * 1e9 / (last_start_ns_ - first_ns_);
   return s;
 }

@@ -45,6 +45,7 @@ struct LoopStats {
   uint64_t ticks = 0, overruns = 0;
   uint64_t overruns_machine = 0;  // of the overruns, those a machine stall explains (stall_log.hpp)
   uint64_t late = 0;              // run_released: releases that took their input on its late arrival
+  uint64_t retimes = 0;           // retime(): releases moved to a new offset (position, trajectory)
   double rate_hz = 0.0;         // achieved, over the whole run
 };
 
@@ -117,9 +118,13 @@ class PeriodicLoop {
   int64_t offset_ns_ = 0;
   bool retime_pending_ = false;
   int64_t pending_offset_ns_ = 0;
+  // How far the last retime moved the next release: that interval's period
+  // error is measured against period + shift (a planned move is not jitter;
+  // stats().retimes counts them).
+  int64_t retime_shift_ns_ = 0;
   mutable PiMutex mutex_;  // stats are read by the health publisher at 2 Hz (housekeeping: priority-inheriting)
   LatencyHistogram period_error_, exec_time_;
-  uint64_t ticks_ = 0, overruns_ = 0, overruns_machine_ = 0, late_ = 0;
+  uint64_t ticks_ = 0, overruns_ = 0, overruns_machine_ = 0, late_ = 0, retimes_ = 0;
   int64_t first_ns_ = 0, last_start_ns_ = 0;
 };
 

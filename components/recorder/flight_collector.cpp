@@ -110,6 +110,8 @@ void write_timing(JsonWriter& j, const std::map<std::string, ::quad::Health>& he
         .value("overruns_machine", static_cast<unsigned long long>(h.overruns_machine()))
         // runtime.trigger=phased: releases whose input came after them, taken on arrival.
         .value("late_inputs", static_cast<unsigned long long>(h.late_inputs()))
+        // ... and releases moved to follow the input (their interval's period error is against the moved release).
+        .value("release_retimes", static_cast<unsigned long long>(h.release_retimes()))
         .value("deadline_excess_ms_software", h.excess_ms_software())
         .value("deadline_excess_ms_machine", h.excess_ms_machine())
         .end_object();

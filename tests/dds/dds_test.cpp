@@ -607,6 +607,28 @@ TEST_CASE("periodic loop retimed while it runs: the releases move to the new off
   CHECK(after[after.size() / 2] < 1'000'000);
   // One release moved half a period, none added or lost: ~400 ms for 400.
   CHECK(elapsed > 390'000'000);
+  CHECK(loop.stats().retimes == 1);
+}
+
+TEST_CASE("periodic loop retimed on every release: a planned move is counted, not measured as period error") {
+  PeriodicLoop loop(100.0);  // 10 ms
+  loop.set_release_offset(1'000'000);
+  std::atomic<bool> stop{false};
+  int releases = 0, at_planned_phase = 0;
+  loop.run_released(stop, 1'000'000, [](int64_t) { return false; }, [&](int64_t now) {
+    const int64_t phase = now % 10'000'000;
+    const int64_t planned = releases % 2 == 0 ? 1'000'000 : 5'000'000;  // the first at 1 ms, then alternating
+    if (phase >= planned && phase < planned + 2'000'000) ++at_planned_phase;
+    ++releases;
+    loop.retime(releases % 2 == 0 ? 1'000'000 : 5'000'000);  // the next one 4 ms later or earlier than due
+    if (releases >= 40) stop = true;
+    return 1;
+  });
+  const LoopStats s = loop.stats();
+  CHECK(at_planned_phase >= 36);  // the moves happened (a few releases may come late on a shared VM)
+  CHECK(s.retimes >= 38);
+  // Every interval is 10 ms +- 4 ms by plan: as jitter it would be 4000 us at the median.
+  CHECK(s.period_error.p50_us < 1000);
 }
 
 TEST_CASE("periodic loop with catch-up: a stall is made up, the tick count stays exact") {
