@@ -158,6 +158,12 @@ for mode in modes:
                  "machine": d.get("machine", {}),
                  "deadline_missed_software": sum(t.get("deadline_missed_software", 0) for t in d.get("timing", {}).values()),
                  "deadline_missed_machine": sum(t.get("deadline_missed_machine", 0) for t in d.get("timing", {}).values())}
+# The probe's period-error p99 as a loop at rate_hz would see it (None when not measured): every
+# 5th / 10th probe interval for 200 / 100 Hz, the probe's own (1 kHz) for any other rate.
+def probe_at_rate(r, rate_hz):
+    key = ("period_error_p99_us_200hz" if abs(rate_hz - 200) < 5 else
+           "period_error_p99_us_100hz" if abs(rate_hz - 100) < 5 else "period_error_p99_us")
+    return r["machine"].get(key) or None
 # Roll-up per mode over its repeats.
 rollup = {}
 for key, r in res.items():
@@ -201,6 +207,13 @@ for mode, rs in rollup.items():
             for c in sorted({c for r in rs for c in r["timing"]})
             if any(r["machine"].get("period_error_p99_us") for r in rs)},
         "probe_period_error_p99_us_median": med([r["machine"].get("period_error_p99_us", 0) for r in rs]),
+        # ... and over the probe's at the loop's own rate (every 5th / 10th probe interval for a 200 / 100 Hz
+        # loop): the same machine events per second, not ten times as many samples to dilute them.
+        "loop_p99_over_probe_period_error_p99_at_rate_median": {
+            c: med([r["timing"][c]["period_error_us"]["p99"] / probe_at_rate(r, r["timing"][c]["rate_hz"])
+                    for r in rs if c in r["timing"] and probe_at_rate(r, r["timing"][c]["rate_hz"])])
+            for c in sorted({c for r in rs for c in r["timing"]})
+            if any(probe_at_rate(r, r["timing"][c]["rate_hz"]) for r in rs if c in r["timing"])},
     }
 json.dump({"flights": res, "rollup": summary}, open(out, "w"), indent=2)
 for mode, r in res.items():
@@ -232,5 +245,8 @@ for mode, s in summary.items():
     if s["loop_p99_over_probe_period_error_p99_median"]:
         print(f"  loop p99 / probe period-error p99 (median {s['probe_period_error_p99_us_median']:.0f} us): "
               + ", ".join(f"{c} {v:.2f}" for c, v in s["loop_p99_over_probe_period_error_p99_median"].items()))
+    if s["loop_p99_over_probe_period_error_p99_at_rate_median"]:
+        print("  loop p99 / probe period-error p99 at the loop's rate (every 5th / 10th probe interval for 200 / 100 Hz): "
+              + ", ".join(f"{c} {v:.2f}" for c, v in s["loop_p99_over_probe_period_error_p99_at_rate_median"].items()))
 print("wrote " + out)
 PY

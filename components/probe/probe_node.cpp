@@ -52,12 +52,30 @@ constexpr int64_t kLongStallNs = 2'000'000;   // summary.json stalls_over_2ms
 
 constexpr int64_t kWorkNs = 5'000;            // the fixed work timed on each wake-up
 
+// The period error of every n-th wake-up interval of n ms: what a loop at
+// 1000/n Hz on this CPU, at the probe's priority, would measure. A loop's p99
+// compares with this one at its own rate: rare machine events (a stall a few
+// times a second) fill a tenth of the 1 kHz probe's 1 % but all of a 100 Hz
+// loop's (README "Attribution").
+struct SubsampledPeriodError {
+  explicit SubsampledPeriodError(int every) : every(every) {}
+  void add(int64_t woke_ns, int64_t period_ns) {
+    if (++count % every != 0) return;
+    if (prev_ns > 0) histogram.add(period_error_us(woke_ns, prev_ns, every * period_ns));
+    prev_ns = woke_ns;
+  }
+  int every;
+  int64_t count = 0, prev_ns = 0;
+  LatencyHistogram histogram;
+};
+
 struct CpuProbe {
   int cpu = 0;
   PiMutex mutex;  // health reads the histograms at health_hz (SCHED_OTHER: the probe must not wait behind it)
   LatencyHistogram lateness, stalls, slow;
   // |wake-up interval - 1 ms|, as the loops measure theirs (dds/clock.hpp).
   LatencyHistogram period_error;
+  SubsampledPeriodError period_error_5ms{5}, period_error_10ms{10};  // as a 200 / 100 Hz loop's
   LatencyHistogram kdamond_passes;  // the first CPU's thread only: it polls the daemons
   std::thread thread;
 };
@@ -181,6 +199,8 @@ void probe_cpu(CpuProbe& p, StallLog& log, int priority, const KernelDaemons* da
       if (lost.any) p.slow.add(lost.length_ns() * 1e-3);
       if (pass.pass_ended_ns > 0) p.kdamond_passes.add(pass.pass_ended_ns * 1e-3);
       if (prev_woke > 0) p.period_error.add(period_error_us(woke, prev_woke, kPeriodNs));
+      p.period_error_5ms.add(woke, kPeriodNs);
+      p.period_error_10ms.add(woke, kPeriodNs);
     }
     prev_woke = woke;
     due += kPeriodNs;
@@ -233,6 +253,23 @@ int main(int argc, char** argv) {
           return (raw->*histogram).stats();
         });
       }
+    }
+    // As a 200 / 100 Hz loop would see it: the worse CPU's (one measure each:
+    // a health message holds 12).
+    const std::pair<const char*, SubsampledPeriodError CpuProbe::*> subsampled[] = {
+        {"probe_period_error_5ms", &CpuProbe::period_error_5ms},
+        {"probe_period_error_10ms", &CpuProbe::period_error_10ms},
+    };
+    for (const auto& [name, measure] : subsampled) {
+      node.add_measure(name, [&probes, measure = measure] {
+        HistogramStats worst;
+        for (const auto& p : probes) {
+          std::lock_guard<PiMutex> lock(p->mutex);
+          const HistogramStats s = ((*p).*measure).histogram.stats();
+          if (s.p99_us >= worst.p99_us) worst = s;
+        }
+        return worst;
+      });
     }
     KernelDaemons daemons;
     daemons.find();

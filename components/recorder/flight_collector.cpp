@@ -123,7 +123,7 @@ void write_timing(JsonWriter& j, const std::map<std::string, ::quad::Health>& he
 void write_machine(JsonWriter& j, const std::map<std::string, ::quad::Health>& healths) {
   if (const auto probe = healths.find("probe"); probe != healths.end()) {
     double p50 = 0, p99 = 0, max = 0, slow_p99 = 0, slow_max = 0, pass_p99 = 0, pass_max = 0;
-    double period_p50 = 0, period_p99 = 0, period_max = 0;
+    double period_p50 = 0, period_p99 = 0, period_max = 0, period_p99_200hz = 0, period_p99_100hz = 0;
     unsigned long long over_2ms = 0, samples = 0, slowdowns = 0, passes = 0;
     for (const auto& l : probe->second.latency()) {
       const std::string name = l.name().to_string();
@@ -138,6 +138,10 @@ void write_machine(JsonWriter& j, const std::map<std::string, ::quad::Health>& h
         slowdowns += l.count();
         slow_p99 = std::max(slow_p99, l.p99_us());
         slow_max = std::max(slow_max, l.max_us());
+      } else if (name == "probe_period_error_5ms") {  // every 5th interval (the worse CPU): as a 200 Hz loop's
+        period_p99_200hz = l.p99_us();
+      } else if (name == "probe_period_error_10ms") {  // every 10th: as a 100 Hz loop's
+        period_p99_100hz = l.p99_us();
       } else if (name.rfind("probe_period_error_cpu", 0) == 0) {  // measured as the loops' period error
         period_p50 = std::max(period_p50, l.p50_us());
         period_p99 = std::max(period_p99, l.p99_us());
@@ -157,6 +161,9 @@ void write_machine(JsonWriter& j, const std::map<std::string, ::quad::Health>& h
         .value("period_error_p50_us", period_p50)
         .value("period_error_p99_us", period_p99)
         .value("period_error_max_us", period_max)
+        // The p99 a loop at that rate would see at the probe's priority (every 5th / 10th interval of the probe).
+        .value("period_error_p99_us_200hz", period_p99_200hz)
+        .value("period_error_p99_us_100hz", period_p99_100hz)
         .value("slowdowns", slowdowns)
         .value("slowdown_lost_p99_us", slow_p99)
         .value("slowdown_lost_max_us", slow_max)

@@ -48,8 +48,10 @@ s = json.load(open(f"{run}/summary.json"))
 m = s.get("machine")
 assert m and m["probe_samples"] > 10000, f"no machine section from the probe: {m}"
 for k in ("stall_p99_us", "stall_max_us", "stalls_over_2ms", "slowdowns", "slowdown_lost_p99_us", "kdamond_passes",
-          "period_error_p99_us"): assert k in m, k
+          "period_error_p99_us", "period_error_p99_us_200hz", "period_error_p99_us_100hz"): assert k in m, k
 assert m["period_error_p99_us"] > 0, "the probe's period error is empty"
+# every 5th / 10th probe interval, as a 200 / 100 Hz loop would measure it
+assert m["period_error_p99_us_200hz"] > 0 and m["period_error_p99_us_100hz"] > 0, "the probe's period error at 200 / 100 Hz is empty"
 # The kernel's DAMON daemon, where it runs, passes every ~0.5 s: the probe must have seen them.
 if kdamond_running == "1": assert m["kdamond_passes"] >= 5, f"kdamond runs but the probe logged {m['kdamond_passes']} passes"
 for c, v in s["timing"].items():
