@@ -50,11 +50,7 @@ while :; do
   tail_follow "$recorder_log" "sim "
   line=${tail_line#*\[info\] }
   [ -n "$line" ] && printf '\r  %s   ' "$line"
-  read -r _ sim _ <<< "$line" || true
-  if [[ ${sim:-} =~ ^[0-9]+(\.[0-9]+)?$ ]]; then
-    ms_of "$sim"
-    (( REPLY + 600 >= duration_ms )) && break
-  fi
+  if status_sim_ms "$line"; then (( REPLY + 600 >= duration_ms )) && break; fi
   for f in "$out"/pids/*.pid; do
     read -r pid < "$f" || continue
     alive "$pid" || { echo; echo "demo.sh: $(basename "$f" .pid) died; see $out/logs/" >&2; exit 1; }

@@ -20,7 +20,8 @@ pause() {
 }
 # tail_follow FD PATTERN: reads what FD (a log open for reading) gained since
 # the last call; tail_line = the last whole line containing PATTERN
-# (unchanged when none came). A line still being written waits for its end.
+# (unchanged when none came). A line still being written waits for its end
+# (in tail_partial: one log followed at a time).
 tail_follow() {
   local line
   while IFS= read -r -u "$1" line; do
@@ -28,6 +29,15 @@ tail_follow() {
     [[ $line == *"$2"* ]] && tail_line=$line
   done
   tail_partial="${tail_partial:-}$line"
+}
+# status_sim_ms LINE: REPLY = the sim time of a recorder status line
+# ("... sim  12.34 s | ...") in whole ms; fails when the line has none.
+status_sim_ms() {
+  local sim=${1#*sim }
+  [ "$sim" != "$1" ] || return 1
+  sim=${sim#"${sim%%[! ]*}"}; sim=${sim%% *}
+  [[ $sim =~ ^[0-9]+(\.[0-9]+)?$ ]] || return 1
+  ms_of "$sim"
 }
 # now_us: REPLY = CLOCK_REALTIME in whole us ($EPOCHREALTIME, whatever the
 # locale's decimal mark).

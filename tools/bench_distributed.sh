@@ -164,6 +164,15 @@ def probe_at_rate(r, rate_hz):
     key = ("period_error_p99_us_200hz" if abs(rate_hz - 200) < 5 else
            "period_error_p99_us_100hz" if abs(rate_hz - 100) < 5 else "period_error_p99_us")
     return r["machine"].get(key) or None
+# Per component: the median over flights of its loop's period-error p99 / reference(flight, component),
+# flights without that reference left out.
+def loop_ratio(rs, reference):
+    out = {}
+    for c in sorted({c for r in rs for c in r["timing"]}):
+        ratios = [r["timing"][c]["period_error_us"]["p99"] / reference(r, c) for r in rs if c in r["timing"] and reference(r, c)]
+        if ratios:
+            out[c] = statistics.median(ratios)
+    return out
 # Roll-up per mode over its repeats.
 rollup = {}
 for key, r in res.items():
@@ -195,25 +204,15 @@ for mode, rs in rollup.items():
         "probe_slowdowns_total": sum(r["machine"].get("slowdowns", 0) for r in rs),
         "kdamond_passes_total": sum(r["machine"].get("kdamond_passes", 0) for r in rs),
         "kdamond_pass_max_us": max([r["machine"].get("kdamond_pass_max_us", 0) for r in rs] or [0]),
-        "loop_p99_over_probe_p99_median": {c: med([r["timing"][c]["period_error_us"]["p99"] / r["machine"]["stall_p99_us"]
-                                                   for r in rs if c in r["timing"] and r["machine"].get("stall_p99_us")])
-                                           for c in sorted({c for r in rs for c in r["timing"]})
-                                           if any(r["machine"].get("stall_p99_us") for r in rs)},
+        "loop_p99_over_probe_p99_median": loop_ratio(rs, lambda r, c: r["machine"].get("stall_p99_us")),
         # The same over the probe's own period error (|wake-up interval - 1 ms|, measured as the loops'
         # is: a late wake-up counts twice in both): like with like.
-        "loop_p99_over_probe_period_error_p99_median": {
-            c: med([r["timing"][c]["period_error_us"]["p99"] / r["machine"]["period_error_p99_us"]
-                    for r in rs if c in r["timing"] and r["machine"].get("period_error_p99_us")])
-            for c in sorted({c for r in rs for c in r["timing"]})
-            if any(r["machine"].get("period_error_p99_us") for r in rs)},
+        "loop_p99_over_probe_period_error_p99_median": loop_ratio(rs, lambda r, c: r["machine"].get("period_error_p99_us")),
         "probe_period_error_p99_us_median": med([r["machine"].get("period_error_p99_us", 0) for r in rs]),
         # ... and over the probe's at the loop's own rate (every 5th / 10th probe interval for a 200 / 100 Hz
         # loop): the same machine events per second, not ten times as many samples to dilute them.
-        "loop_p99_over_probe_period_error_p99_at_rate_median": {
-            c: med([r["timing"][c]["period_error_us"]["p99"] / probe_at_rate(r, r["timing"][c]["rate_hz"])
-                    for r in rs if c in r["timing"] and probe_at_rate(r, r["timing"][c]["rate_hz"])])
-            for c in sorted({c for r in rs for c in r["timing"]})
-            if any(probe_at_rate(r, r["timing"][c]["rate_hz"]) for r in rs if c in r["timing"])},
+        "loop_p99_over_probe_period_error_p99_at_rate_median":
+            loop_ratio(rs, lambda r, c: probe_at_rate(r, r["timing"][c]["rate_hz"])),
     }
 json.dump({"flights": res, "rollup": summary}, open(out, "w"), indent=2)
 for mode, r in res.items():

@@ -43,7 +43,7 @@ all_alive() {  # builtins only, like the watch below (deploy/lib.sh)
 # Waits (at most 60 s) until the recorder's status line reports sim time
 # $1 s, failing as soon as any process of the run has died.
 wait_flight_end() {  # starts no process while the flight runs (deploy/lib.sh)
-  local end_s="$1" i sim log_fd
+  local end_s="$1" i log_fd
   ms_of "$end_s"; local end_ms=$REPLY
   exec {log_fd}< "$run/logs/recorder.log"
   tail_line=""
@@ -51,11 +51,7 @@ wait_flight_end() {  # starts no process while the flight runs (deploy/lib.sh)
     pause 1
     all_alive
     tail_follow "$log_fd" "sim "
-    sim=${tail_line#*sim }; sim=${sim#"${sim%%[! ]*}"}; sim=${sim%% *}
-    if [[ $sim =~ ^[0-9]+(\.[0-9]+)?$ ]]; then
-      ms_of "$sim"
-      (( REPLY >= end_ms )) && { exec {log_fd}<&-; return 0; }
-    fi
+    if status_sim_ms "$tail_line" && (( REPLY >= end_ms )); then exec {log_fd}<&-; return 0; fi
   done
   exec {log_fd}<&-
   return 1

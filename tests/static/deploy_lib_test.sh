@@ -39,6 +39,11 @@ for case in "12.345 12345" "7 7000" "0.05 50" "3.1 3100" "50.0004 50000"; do
   ms_of "${case% *}"; [ "$REPLY" = "${case#* }" ] || bad "ms_of ${case% *} = $REPLY, want ${case#* }"
 done
 
+# status_sim_ms: a recorder status line's sim time; none in another line.
+status_sim_ms "[12:00:00.000] [recorder] [info] sim  12.34 s | pos error 1.0 mm" && [ "$REPLY" = 12340 ] ||
+    bad "status_sim_ms: '$REPLY', want 12340"
+status_sim_ms "[recorder] [info] waiting for the simulation" && bad "status_sim_ms found a sim time in a line without one"
+
 # tail_follow: only what came since, the last whole line that matches; a line
 # still being written waits for its end.
 log="$tmp/log"; : > "$log"; exec {log_fd}< "$log"
@@ -54,7 +59,7 @@ if command -v strace >/dev/null; then
   marker="$tmp/marker"
   strace -f -qq -e trace=clone,clone3,fork,vfork,execve,openat -o "$tmp/strace" bash -c '
     source "$1/deploy/lib.sh"; pause 0.01; : > "$2"
-    alive $$; alive 1; pause 0.05; ms_of 1.5; now_us; exec {fd}< "$3"; tail_line=""; tail_follow "$fd" "sim "
+    alive $$; alive 1; pause 0.05; ms_of 1.5; now_us; exec {fd}< "$3"; tail_line=""; tail_follow "$fd" "sim "; status_sim_ms "x sim 1.5 s" || true
     : > "$2.end"' _ "$root" "$marker" "$log"
   started=$(awk -v m="\"$marker\"" '/openat\(/ && index($0, m) { on = 1; next } on && /(clone|fork|execve)\(/ { n++ } END { print n + 0 }' "$tmp/strace")
   grep -q "marker.end" "$tmp/strace" || bad "strace saw no end of the traced helpers"
