@@ -81,10 +81,14 @@ for name, (a, b) in got.items():
 print(f"machine: probe lateness p99 {m['stall_p99_us']:.0f} us, max {m['stall_max_us']:.0f} us, {m['stalls_over_2ms']} stalls >= 2 ms")
 (sw_stop, mach_stop), (sw_burst, mach_burst), (sw_base, mach_base) = got.values()
 # Each reader's ~97 ms past the deadline: software for the SIGSTOP, machine for
-# the burst (a gap is one or the other: misclassified, it would be missing here;
-# the other class's increase is not bounded, a VM stall may fall in the window).
-assert sw_stop - sw_base >= 0.7 * 97 * len(readers), "the SIGSTOP's gaps were not counted as software"
-assert mach_burst - mach_base >= 0.7 * 97 * len(readers), "the burst's gaps were not counted as machine"
+# the burst. This VM's own stalls only add to a window (the baseline's machine
+# excess was 138 ms once: subtracted, it failed a burst classified right), so
+# the expected class is checked as it is, and a misclassified burst shows as
+# software (whose noise is small) beyond the baseline's.
+expected = 0.7 * 97 * len(readers)
+assert sw_stop >= expected, "the SIGSTOP's gaps were not counted as software"
+assert mach_burst >= expected, "the burst's gaps were not counted as machine"
+assert sw_burst - sw_base < expected / 2, "the burst's gaps were counted as software"
 assert m["stall_max_us"] >= 80000, f"the probe did not see the ~100 ms burst: max {m['stall_max_us']:.0f} us"
 print("ok: SIGSTOP classified software, a CPU taken above the stack classified machine")
 PY
