@@ -307,6 +307,8 @@ void add_runtime_keys(Registry& r) {
   add_int(r, "runtime.sensors_release_us", [](P& p) -> int& { return p.runtime.sensors_release_us; }, 0, 999, "us");
   add_int(r, "runtime.observer_release_us", [](P& p) -> int& { return p.runtime.observer_release_us; }, 0, 999, "us");
   add_int(r, "runtime.attitude_release_us", [](P& p) -> int& { return p.runtime.attitude_release_us; }, 0, 999, "us");
+  add_int(r, "runtime.probe_release_us", [](P& p) -> int& { return p.runtime.probe_release_us; }, -1, 999, "us");
+  add_int(r, "runtime.recorder_release_us", [](P& p) -> int& { return p.runtime.recorder_release_us; }, -1, 4999, "us");
   r["runtime.cpus"] = KeyBinding{"-", "none | last | CPU list (0,2-3)",
                                  [](P& p, const YAML::Node& n, const std::string& k) {
                                    if (!n.IsScalar()) fail(k, "expected a CPU list");

@@ -271,6 +271,17 @@ struct RuntimeParams {
   // period error p99 was 1.2-1.4x the probe's under load, 0.4x at 700); its
   // command still reaches the plant ~150 us before the next period.
   int attitude_release_us = 700;
+  // The machine-stall probe's threads (one per CPU, FIFO 99, 18 us of work a
+  // wake-up, p99 60) at this place of each ms; -1 (the default): its start
+  // time's phase, a different one each run. The probe delays a loop released
+  // just after it: in one traced flight it sat 24 us after the recorder's
+  // release (whose wake-up then waited 34 us, median, behind it). Measured
+  // (README "Attribution", 2-3 flights each): at 550 the position
+  // controller's and the trajectory's p99 fell (146 -> 48, 152 -> 105 us)
+  // but the observer's rose (61 -> 91 us: 50 us after its release); at 90
+  // the sensors' rose (49 -> 76). No place suits both CPUs' loops yet.
+  // [us after the plant's release]
+  int probe_release_us = -1;
   // (The position controller and the trajectory run on timers of their own,
   // aligned to their decimated sample's measured arrivals (common/
   // release_aligner.hpp), not to an offset: that would need the plant's tick
@@ -292,6 +303,15 @@ struct RuntimeParams {
   // while the next ones queue in its socket (README "Where the CPU goes");
   // 0: a wake-up per sample. Not on any control path.
   double recorder_batch_ms = 4.0;
+  // The recorder's 200 Hz loop (drain, metrics, file; 0.2-0.8 ms of CPU at a
+  // time) released at this place of its 5 ms period; -1 (the default): its
+  // start time's phase. A timer that expires inside such a burst was often
+  // late (traced: p90 93-227 us against 20 in a burst under 100 us), so a
+  // place ~1.2 ms from CPU 0's position and trajectory releases (~0.5 and
+  // ~1.5 ms into it), e.g. 2620, is what to try; measured only together with
+  // the probe's at 550 (recorder p99 417 us against 414 free).
+  // [us after the plant's release]
+  int recorder_release_us = -1;
   std::string instance;               // controller instance name
   int ownership_strength = 10;
   // A --standby instance launched by the deploy script publishes nothing on

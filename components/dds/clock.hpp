@@ -27,6 +27,14 @@ inline double period_error_us(int64_t start_ns, int64_t prev_start_ns, int64_t p
   return static_cast<double>(error_ns < 0 ? -error_ns : error_ns) * 1e-3;
 }
 
+// The first instant after after_ns that lies offset_ns into a period of
+// period_ns on this clock (k * period + offset): how a loop keeps a fixed
+// phase to every other loop of the host that shares CLOCK_MONOTONIC.
+inline int64_t next_phase_ns(int64_t after_ns, int64_t period_ns, int64_t offset_ns) {
+  const int64_t r = ((after_ns - offset_ns) % period_ns + period_ns) % period_ns;
+  return r == 0 ? after_ns : after_ns + (period_ns - r);
+}
+
 inline timespec to_timespec(int64_t ns) {
   timespec ts;
   ts.tv_sec = ns / 1000000000LL;

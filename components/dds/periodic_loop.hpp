@@ -11,6 +11,7 @@
 #include <sys/types.h>
 
 #include "../common/histogram.hpp"
+#include "clock.hpp"
 #include "pi_mutex.hpp"
 
 namespace quad::dds {
@@ -71,10 +72,8 @@ class PeriodicLoop {
   }
   // The first release of an aligned loop after now_ns + period (else now_ns + period).
   int64_t first_release(int64_t now_ns) const {
-    int64_t next = now_ns + period_ns_;
-    if (!aligned_) return next;
-    const int64_t r = ((next - offset_ns_) % period_ns_ + period_ns_) % period_ns_;
-    return r == 0 ? next : next + (period_ns_ - r);
+    const int64_t next = now_ns + period_ns_;
+    return aligned_ ? next_phase_ns(next, period_ns_, offset_ns_) : next;
   }
 
   // Calls body(tick_start_ns) every period until `stop` is set. An overrun

@@ -162,7 +162,8 @@ std::pair<int, int64_t> calibrate_work(const uint8_t* pages) {
 }
 
 // daemons: the kernel daemons to poll on this CPU's thread (nullptr: none).
-void probe_cpu(CpuProbe& p, StallLog& log, int priority, const KernelDaemons* daemons) {
+// release_offset_ns: where in each 1 ms its wake-ups fall (-1: the start's phase).
+void probe_cpu(CpuProbe& p, StallLog& log, int priority, const KernelDaemons* daemons, int64_t release_offset_ns) {
   cpu_set_t set;
   CPU_ZERO(&set);
   CPU_SET(p.cpu, &set);
@@ -175,6 +176,7 @@ void probe_cpu(CpuProbe& p, StallLog& log, int priority, const KernelDaemons* da
   SlowdownEstimator slowdown(work_ns, kPeriodNs);
   KernelPassTracker passes;
   int64_t due = monotonic_ns() + kPeriodNs;
+  if (release_offset_ns >= 0) due = next_phase_ns(due, kPeriodNs, release_offset_ns);
   int64_t prev_woke = 0;  // 0: no interval yet
   while (!g_stop.load(std::memory_order_relaxed)) {
     const timespec ts = to_timespec(due);
@@ -283,13 +285,21 @@ int main(int argc, char** argv) {
       });
     }
     const int priority = node.profile().runtime.realtime ? node.profile().runtime.rt_priority : 0;
+    // Clear of every loop's release (runtime.probe_release_us, params.hpp): it measures the machine, not delay the loops.
+    const auto& rt = node.profile().runtime;
+    const int64_t release_offset_ns =
+        rt.probe_release_us < 0 ? -1 : static_cast<int64_t>(rt.chain_phase_us + rt.probe_release_us) % 1000 * 1000;
     node.start();
     for (auto& p : probes) {
       CpuProbe* raw = p.get();
       const KernelDaemons* polled = (raw == probes.front().get() && !daemons.schedstat_fds.empty()) ? &daemons : nullptr;
-      raw->thread = std::thread([raw, &log, priority, polled] { probe_cpu(*raw, log, priority, polled); });
+      raw->thread = std::thread([raw, &log, priority, polled, release_offset_ns] {
+        probe_cpu(*raw, log, priority, polled, release_offset_ns);
+      });
     }
-    spdlog::info("probing {} CPU(s) at 1 kHz, FIFO {}, stalls >= {} us logged", probes.size(), priority,
+    spdlog::info("probing {} CPU(s) at 1 kHz, FIFO {}, {}, stalls >= {} us logged", probes.size(), priority,
+                 release_offset_ns < 0 ? std::string("at its start's phase")
+                                       : "released " + std::to_string(release_offset_ns / 1000) + " us into each ms",
                  kThresholdNs / 1000);
     while (!node.stop_requested() && !g_stop.load()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
     g_stop.store(true);

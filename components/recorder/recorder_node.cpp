@@ -230,6 +230,9 @@ int main(int argc, char** argv) {
     };
 
     PeriodicLoop loop(200.0);
+    // At a fixed place of its period, clear of the probe's and CPU 0's loops' releases (params.hpp).
+    if (p.runtime.recorder_release_us >= 0)
+      loop.set_release_offset(static_cast<int64_t>(p.runtime.chain_phase_us + p.runtime.recorder_release_us) * 1000);
     node.set_loop(&loop);
     node.set_status_line([&] {
       const auto m = flight.metrics();
