@@ -285,7 +285,7 @@ int main(int argc, char** argv) {
       });
     }
     const int priority = node.profile().runtime.realtime ? node.profile().runtime.rt_priority : 0;
-    // Clear of every loop's release (runtime.probe_release_us, params.hpp): it measures the machine, not delay the loops.
+    // Where in the ms it wakes: runtime.probe_release_us after the plant's release (params.hpp: why it matters), -1 free.
     const auto& rt = node.profile().runtime;
     const int64_t release_offset_ns =
         rt.probe_release_us < 0 ? -1 : static_cast<int64_t>(rt.chain_phase_us + rt.probe_release_us) % 1000 * 1000;

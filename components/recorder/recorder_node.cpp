@@ -230,7 +230,7 @@ int main(int argc, char** argv) {
     };
 
     PeriodicLoop loop(200.0);
-    // At a fixed place of its period, clear of the probe's and CPU 0's loops' releases (params.hpp).
+    // runtime.recorder_release_us after the plant's release (params.hpp: why it matters); -1: its start's phase.
     if (p.runtime.recorder_release_us >= 0)
       loop.set_release_offset(static_cast<int64_t>(p.runtime.chain_phase_us + p.runtime.recorder_release_us) * 1000);
     node.set_loop(&loop);
