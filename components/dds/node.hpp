@@ -180,12 +180,16 @@ constexpr int kExitLibraryFault = 70;
 // exception escaping any thread (std::terminate) kExitLibraryFault.
 int run_guarded(const std::function<int()>& body);
 
+// The place release_us after the plant's release (runtime.chain_phase_us into
+// the period) [ns; a loop or the probe reduces it to its own period].
+inline int64_t after_plant_release_ns(const Profile& p, int release_us) {
+  return static_cast<int64_t>(p.runtime.chain_phase_us + release_us) * 1000;
+}
+
 // runtime.trigger=phased: the loop's ticks at release_us after the plant's
-// (runtime.chain_phase_us into the period) in every period
-// (PeriodicLoop::set_release_offset); else nothing.
+// in every period (PeriodicLoop::set_release_offset); else nothing.
 inline void release_phased(PeriodicLoop& loop, const Profile& p, int release_us) {
-  if (p.runtime.trigger == "phased")
-    loop.set_release_offset(static_cast<int64_t>(p.runtime.chain_phase_us + release_us) * 1000);
+  if (p.runtime.trigger == "phased") loop.set_release_offset(after_plant_release_ns(p, release_us));
 }
 
 // Paces a 1 kHz chain component (runtime.trigger): "input" processes every

@@ -286,9 +286,10 @@ int main(int argc, char** argv) {
     }
     const int priority = node.profile().runtime.realtime ? node.profile().runtime.rt_priority : 0;
     // Where in the ms it wakes: runtime.probe_release_us after the plant's release (params.hpp: why it matters), -1 free.
-    const auto& rt = node.profile().runtime;
-    const int64_t release_offset_ns =
-        rt.probe_release_us < 0 ? -1 : static_cast<int64_t>(rt.chain_phase_us + rt.probe_release_us) % 1000 * 1000;
+    const Profile& profile = node.profile();
+    const int64_t release_offset_ns = profile.runtime.probe_release_us < 0
+                                          ? -1
+                                          : after_plant_release_ns(profile, profile.runtime.probe_release_us) % kPeriodNs;
     node.start();
     for (auto& p : probes) {
       CpuProbe* raw = p.get();

@@ -232,7 +232,7 @@ int main(int argc, char** argv) {
     PeriodicLoop loop(200.0);
     // runtime.recorder_release_us after the plant's release (params.hpp: why it matters); -1: its start's phase.
     if (p.runtime.recorder_release_us >= 0)
-      loop.set_release_offset(static_cast<int64_t>(p.runtime.chain_phase_us + p.runtime.recorder_release_us) * 1000);
+      loop.set_release_offset(after_plant_release_ns(p, p.runtime.recorder_release_us));
     node.set_loop(&loop);
     node.set_status_line([&] {
       const auto m = flight.metrics();
