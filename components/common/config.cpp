@@ -296,6 +296,8 @@ void add_runtime_keys(Registry& r) {
   add_bool(r, "runtime.decimate", [](P& p) -> bool& { return p.runtime.decimate; });
   add_int(r, "runtime.trajectory_phase_ticks", [](P& p) -> int& { return p.runtime.trajectory_phase_ticks; }, 0, 1000, "ticks");
   add_int(r, "runtime.position_phase_ticks", [](P& p) -> int& { return p.runtime.position_phase_ticks; }, 0, 1000, "ticks");
+  add_int(r, "runtime.position_spin_us", [](P& p) -> int& { return p.runtime.position_spin_us; }, 0, 500, "us");
+  add_int(r, "runtime.trajectory_spin_us", [](P& p) -> int& { return p.runtime.trajectory_spin_us; }, 0, 500, "us");
   add_double(r, "runtime.recorder_batch_ms", [](P& p) -> double& { return p.runtime.recorder_batch_ms; }, 0, 50, "ms");
   add_int(r, "runtime.rt_priority", [](P& p) -> int& { return p.runtime.rt_priority; }, 1, 99, "-");
   add_int(r, "runtime.dds_priority", [](P& p) -> int& { return p.runtime.dds_priority; }, 0, 99, "-");

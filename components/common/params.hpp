@@ -298,6 +298,15 @@ struct RuntimeParams {
   // reference 10 ms old; 1 kHz ticks).
   int trajectory_phase_ticks = 0;
   int position_phase_ticks = 1;
+  // The position controller's and the trajectory's loops sleep to this long
+  // before each release and spin the rest (PeriodicLoop::set_spin_lead): on
+  // CPU 0, idle between their releases, a timer interrupt came late now and
+  // then (README "Attribution") and their period error was 1.3-1.7x the
+  // probe's; 50 us a release is 1.5 % of a core for both. 0: sleep only.
+  // (The 1 kHz chain's loops keep 0: they are within the probe's already, and
+  // 50 us a ms each would be 20 % of their CPU.) [us]
+  int position_spin_us = 50;
+  int trajectory_spin_us = 50;
   // The recorder takes its samples in batches: its receive thread, having
   // handled a sample younger than a quarter of this, sleeps this long [ms]
   // while the next ones queue in its socket (README "Where the CPU goes");

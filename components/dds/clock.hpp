@@ -12,6 +12,16 @@ inline int64_t monotonic_ns() {
   return static_cast<int64_t>(ts.tv_sec) * 1000000000LL + ts.tv_nsec;
 }
 
+// One pause in a spin-wait: the core's hint that this is a busy loop (x86
+// `pause`, arm `yield`), so a sibling hyperthread or the host gets the pipeline.
+inline void cpu_relax() {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_ia32_pause();
+#elif defined(__aarch64__) || defined(__arm__)
+  asm volatile("yield");
+#endif
+}
+
 // Wall-clock time (CLOCK_REALTIME): only to print when something happened.
 inline int64_t wall_ns() {
   timespec ts;

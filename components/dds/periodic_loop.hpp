@@ -3,6 +3,7 @@
 // warning where not permitted). Measures period error (actual - nominal),
 // execution time and overruns in fixed-memory histograms.
 #pragma once
+#include <algorithm>
 #include <atomic>
 #include <cstdint>
 #include <mutex>
@@ -70,6 +71,14 @@ class PeriodicLoop {
     pending_offset_ns_ = offset_ns % period_ns_;
     retime_pending_ = true;
   }
+  // Sleeps to lead_ns before each release and spins the rest (clamped to
+  // [0, period / 2]): a timer wake-up late by up to lead_ns no longer delays
+  // the tick, for lead_ns of CPU a release. On this VM a timer that expires on
+  // an idle vCPU is late by tens to hundreds of us now and then (README
+  // "Attribution"); a 100 Hz loop at 50 us: lateness p99 34 -> 0.1 us for
+  // 0.5 % of a core (README "Spin lead"). 0 (the default): sleep only.
+  void set_spin_lead(int64_t lead_ns) { spin_lead_ns_ = std::clamp<int64_t>(lead_ns, 0, period_ns_ / 2); }
+  int64_t spin_lead_ns() const { return spin_lead_ns_; }
   // The first release of an aligned loop after now_ns + period (else now_ns + period).
   int64_t first_release(int64_t now_ns) const {
     const int64_t next = now_ns + period_ns_;
@@ -103,7 +112,9 @@ class PeriodicLoop {
   LoopStats stats() const;
 
  private:
-  // Absolute-time sleep to release_ns; false when stop was set meanwhile (a signal).
+  // Absolute-time sleep to release_ns (to spin_lead_ns_ before it, then a
+  // spin); false when stop was set meanwhile (a signal). Never returns
+  // before release_ns.
   bool sleep_until(int64_t release_ns, const std::atomic<bool>& stop);
   void record(int64_t start_ns, int64_t exec_ns, uint64_t ticks = 1);
   // After a timer tick that ended at end_ns: the next release, an overrun counted
@@ -113,6 +124,7 @@ class PeriodicLoop {
   void apply_retime(int64_t& next_ns, int64_t now_ns);
   int64_t period_ns_;
   int catch_up_ = 0;
+  int64_t spin_lead_ns_ = 0;
   bool aligned_ = false;
   int64_t offset_ns_ = 0;
   bool retime_pending_ = false;

@@ -7,9 +7,12 @@
 namespace quad::dds {
 
 inline bool PeriodicLoop::sleep_until(int64_t release_ns, const std::atomic<bool>& stop) {
-  const timespec ts = to_timespec(release_ns);
+  const timespec ts = to_timespec(release_ns - spin_lead_ns_);
   while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
     if (stop.load(std::memory_order_relaxed)) return false;
+  }
+  if (spin_lead_ns_ > 0) {
+    while (monotonic_ns() < release_ns) cpu_relax();
   }
   return true;
 }

@@ -45,6 +45,7 @@ int main(int argc, char** argv) {
     RateDivider diag_rate(p.rates.position_hz, p.rates.diag_hz);
     RateDivider status_rate(p.rates.position_hz, 10.0);
     PeriodicLoop loop(p.rates.position_hz);
+    loop.set_spin_lead(int64_t{p.runtime.position_spin_us} * 1000);
     node.set_loop(&loop);
     MeasuredState meas;
     Reference ref, ref_in;

@@ -30,6 +30,7 @@ int main(int argc, char** argv) {
     node.add_input(meas_reader.get());
     node.add_output(ref_writer.get());
     PeriodicLoop loop(p.rates.trajectory_hz);
+    loop.set_spin_lead(int64_t{p.runtime.trajectory_spin_us} * 1000);
     node.set_loop(&loop);
     MeasuredState meas;
     Reference out;

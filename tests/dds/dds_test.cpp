@@ -525,6 +525,33 @@ TEST_CASE("periodic loop with a release offset: ticks at k * period + offset of 
   CHECK(median_phase < 300'000 + 200'000);
 }
 
+TEST_CASE("periodic loop with a spin lead: sleeps to the lead, spins, never starts a tick before its release") {
+  PeriodicLoop loop(100.0);  // 10 ms
+  loop.set_spin_lead(20'000'000);
+  CHECK(loop.spin_lead_ns() == 5'000'000);  // at most half a period
+  loop.set_spin_lead(-1);
+  CHECK(loop.spin_lead_ns() == 0);
+  // Releases at 5 ms of each 10, the sleep ending 4 ms before: a tick that
+  // started inside [1, 5) ms would have left the spin early (a late one would
+  // have to be 6 ms late to land there).
+  loop.set_release_offset(5'000'000);
+  loop.set_spin_lead(4'000'000);
+  std::atomic<bool> stop{false};
+  std::vector<int64_t> phases;
+  phases.reserve(64);
+  loop.run(stop, [&](int64_t now) {
+    phases.push_back(now % 10'000'000);
+    if (phases.size() >= 40) stop = true;
+  });
+  REQUIRE(phases.size() == 40);
+  for (const int64_t phase : phases) {
+    CHECK_FALSE((phase >= 1'000'000 && phase < 5'000'000));
+  }
+  std::sort(phases.begin(), phases.end());
+  CHECK(phases[phases.size() / 2] >= 5'000'000);
+  CHECK(phases[phases.size() / 2] < 5'000'000 + 500'000);
+}
+
 TEST_CASE("periodic loop released with a late-input fallback: a late sample is taken on arrival, a dead input passes") {
   // Releases at 500 us of each ms. Of every four: the input is there at the
   // release (two), arrives 200 us after it (one), never comes (one).
