@@ -46,6 +46,7 @@ int main(int argc, char** argv) {
     RateDivider status_rate(p.rates.position_hz, 10.0);
     PeriodicLoop loop(p.rates.position_hz);
     loop.set_spin_lead(int64_t{p.runtime.position_spin_us} * 1000);
+    if (loop.spin_lead_ns() > 0) spdlog::info("loop: sleeps to {} us before each release, spins the rest (runtime.position_spin_us)", loop.spin_lead_ns() / 1000);
     node.set_loop(&loop);
     MeasuredState meas;
     Reference ref, ref_in;
