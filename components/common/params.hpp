@@ -303,8 +303,12 @@ struct RuntimeParams {
   // CPU 0, idle between their releases, a timer interrupt came late now and
   // then (README "Attribution") and their period error was 1.3-1.7x the
   // probe's; 50 us a release is 1.5 % of a core for both. 0: sleep only.
-  // (The 1 kHz chain's loops keep 0: they are within the probe's already, and
-  // 50 us a ms each would be 20 % of their CPU.) [us]
+  // The spin holds every thread below the loop on its CPU, its own receive
+  // threads too: an input that arrives inside it is taken late (50 us: late
+  // inputs ~2x; 150 us: ~30x, and the release aligner chased them), so the
+  // lead stays short (README "Spin lead": the variants measured). (The 1 kHz
+  // chain's loops keep 0: within the probe's already; 30 us each, measured,
+  // gained nothing for 4 points of CPU.) [us]
   int position_spin_us = 50;
   int trajectory_spin_us = 50;
   // The recorder takes its samples in batches: its receive thread, having

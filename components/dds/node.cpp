@@ -113,6 +113,13 @@ namespace {
 }
 }  // namespace
 
+void apply_spin_lead(PeriodicLoop& loop, int spin_us, const char* key) {
+  loop.set_spin_lead(int64_t{spin_us} * 1000);
+  if (loop.spin_lead_ns() > 0) {
+    spdlog::info("loop: sleeps to {} us before each release, spins the rest ({})", loop.spin_lead_ns() / 1000, key);
+  }
+}
+
 int run_guarded(const std::function<int()>& body) {
   std::set_terminate(on_terminate);
   try {

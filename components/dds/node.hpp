@@ -192,6 +192,11 @@ inline void release_phased(PeriodicLoop& loop, const Profile& p, int release_us)
   if (p.runtime.trigger == "phased") loop.set_release_offset(after_plant_release_ns(p, release_us));
 }
 
+// The loop sleeps to spin_us before each release and spins the rest
+// (PeriodicLoop::set_spin_lead; README "Spin lead"); logs it once, naming
+// the profile key it came from. 0: sleep only, nothing logged.
+void apply_spin_lead(PeriodicLoop& loop, int spin_us, const char* key);
+
 // Paces a 1 kHz chain component (runtime.trigger): "input" processes every
 // sample of its primary input in arrival order as it comes; "phased" every
 // sample that arrived since its last release, at each release, and a late one

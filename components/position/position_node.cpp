@@ -45,8 +45,7 @@ int main(int argc, char** argv) {
     RateDivider diag_rate(p.rates.position_hz, p.rates.diag_hz);
     RateDivider status_rate(p.rates.position_hz, 10.0);
     PeriodicLoop loop(p.rates.position_hz);
-    loop.set_spin_lead(int64_t{p.runtime.position_spin_us} * 1000);
-    if (loop.spin_lead_ns() > 0) spdlog::info("loop: sleeps to {} us before each release, spins the rest (runtime.position_spin_us)", loop.spin_lead_ns() / 1000);
+    apply_spin_lead(loop, p.runtime.position_spin_us, "runtime.position_spin_us");
     node.set_loop(&loop);
     MeasuredState meas;
     Reference ref, ref_in;

@@ -30,8 +30,7 @@ int main(int argc, char** argv) {
     node.add_input(meas_reader.get());
     node.add_output(ref_writer.get());
     PeriodicLoop loop(p.rates.trajectory_hz);
-    loop.set_spin_lead(int64_t{p.runtime.trajectory_spin_us} * 1000);
-    if (loop.spin_lead_ns() > 0) spdlog::info("loop: sleeps to {} us before each release, spins the rest (runtime.trajectory_spin_us)", loop.spin_lead_ns() / 1000);
+    apply_spin_lead(loop, p.runtime.trajectory_spin_us, "runtime.trajectory_spin_us");
     node.set_loop(&loop);
     MeasuredState meas;
     Reference out;
