@@ -83,14 +83,19 @@ int64_t StallLog::stalled_ns(int64_t from_ns, int64_t to_ns) const {
   for (int cpu = 0; cpu < kMaxCpus; ++cpu) {
     const uint64_t n = shared_->count[cpu].load(std::memory_order_acquire);
     int64_t sum = 0;
-    // Newest first; records are in time order per CPU, so stop at the first
-    // one that ended before the interval.
+    // Newest first. The probe writes a CPU's records in order of their ends,
+    // so the newer records' union, below the current record's end, is one
+    // interval from their earliest start: clipping each record there counts
+    // the union (a starved episode's record covers the partial ones before
+    // it), and the first record that ended before the interval ends the scan.
+    int64_t covered_from = to_ns;
     for (uint64_t k = 0; k < std::min<uint64_t>(n, kRing); ++k) {
       const Record& r = shared_->ring[cpu][(n - 1 - k) % kRing];
-      const int64_t s = r.start_ns.load(std::memory_order_relaxed), e = r.end_ns.load(std::memory_order_relaxed);
+      const int64_t e = r.end_ns.load(std::memory_order_relaxed);
       if (e < from_ns) break;
-      const int64_t lead_in = r.lead_in_ns.load(std::memory_order_relaxed);
-      sum += std::max<int64_t>(0, std::min(e, to_ns) - std::max(s - lead_in, from_ns));
+      const int64_t s = r.start_ns.load(std::memory_order_relaxed) - r.lead_in_ns.load(std::memory_order_relaxed);
+      sum += std::max<int64_t>(0, std::min(e, covered_from) - std::max(s, from_ns));
+      covered_from = std::min(covered_from, s);
     }
     worst = std::max(worst, sum);
   }

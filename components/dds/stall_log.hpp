@@ -55,7 +55,8 @@ class StallLog {
   // common/slowdown_estimator.hpp): credited as it is, no lead-in.
   void record_lost(int cpu, int64_t start_ns, int64_t end_ns);
   // The longest stall time any one CPU's log shows inside [from_ns, to_ns]
-  // (the sum of its records' overlaps with the interval) [ns]. 0 when no log.
+  // (the union of its records' overlaps with the interval) [ns]. 0 when no log.
+  // The writer appends a CPU's records in order of their ends.
   // A late wake-up [due, woke] is credited with up to one probe period before
   // `due` (as much as its own length at most): the probe slept then and cannot
   // see when inside that sleep the CPU was taken. Lost time is credited as logged.

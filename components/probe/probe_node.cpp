@@ -184,16 +184,18 @@ void probe_cpu(CpuProbe& p, StallLog& log, int priority, const KernelDaemons* da
     }
     const int64_t woke = monotonic_ns();
     const int64_t late = woke - due;
-    if (late >= kThresholdNs) log.record(p.cpu, due, woke);
-    const int64_t work_start = monotonic_ns();
-    g_work_sink = work(iterations, pages.data());
-    const LostInterval lost = slowdown.step(work_start, monotonic_ns());
-    if (lost.any) log.record_lost(p.cpu, lost.start_ns, lost.end_ns);
+    // The log wants each CPU's records in order of their ends: the daemons'
+    // pass (ends at due), the late wake-up (at woke), the slowed work (after).
     KernelPassStep pass;
     if (daemons != nullptr) {
       pass = passes.step(due, daemons->run_total_ns());
       if (pass.lost.any) log.record_lost(p.cpu, pass.lost.start_ns, pass.lost.end_ns);
     }
+    if (late >= kThresholdNs) log.record(p.cpu, due, woke);
+    const int64_t work_start = monotonic_ns();
+    g_work_sink = work(iterations, pages.data());
+    const LostInterval lost = slowdown.step(work_start, monotonic_ns());
+    if (lost.any) log.record_lost(p.cpu, lost.start_ns, lost.end_ns);
     {
       std::lock_guard<PiMutex> lock(p.mutex);
       p.lateness.add(late * 1e-3);

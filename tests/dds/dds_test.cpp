@@ -746,6 +746,32 @@ TEST_CASE("stall log: a miss is machine only when a probe stall covers its exces
   CHECK(log.stalled_ns(last * ms, (last + 1) * ms) == 1 * ms);
 }
 
+TEST_CASE("stall log: overlapping records count once") {
+  auto memory = std::make_unique<quad::dds::StallLog::Shared>();
+  memory->magic = quad::dds::StallLog::kMagic;
+  quad::dds::StallLog log;
+  log.attach(memory.get());
+  const int64_t ms = 1'000'000;
+  // Partial credits of a slowed vCPU, then its starved episode's record over
+  // all of them (slowdown_estimator.hpp), then the episode's next credit.
+  log.record_lost(0, 10 * ms, 11 * ms);
+  log.record_lost(0, 13 * ms, 14 * ms);
+  log.record_lost(0, 9 * ms, 17 * ms);
+  log.record_lost(0, 17 * ms, 18 * ms);
+  CHECK(log.stalled_ns(0, 100 * ms) == 9 * ms);
+  CHECK(log.stalled_ns(12 * ms, 100 * ms) == 6 * ms);
+  CHECK(log.stalled_ns(10 * ms, 16 * ms) == 6 * ms);
+  // A late wake-up's lead-in over a daemon pass logged just before it: 3 ms, not 4.
+  log.record_lost(1, 40 * ms, 41 * ms);
+  log.record(1, 41 * ms, 43 * ms);  // credited from 40 ms
+  CHECK(log.stalled_ns(30 * ms, 50 * ms) == 3 * ms);
+  // A 36 ms gap against a 3 ms deadline (excess 33 ms) inside a 34 ms
+  // episode is machine; the same gap with only the partial credits is not.
+  log.record_lost(0, 100 * ms, 134 * ms);
+  CHECK(log.machine_caused(99 * ms, 135 * ms, 33 * ms));
+  CHECK_FALSE(log.machine_caused(8 * ms, 44 * ms, 33 * ms));
+}
+
 TEST_CASE("security access table: every topic has a publisher and every named topic exists") {
   // deploy/security/access.table is the one source of the permissions
   // (make_certs.sh): a topic missing here would be denied to its writer at
