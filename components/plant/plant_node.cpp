@@ -33,15 +33,18 @@ class OwnerLog {
   int64_t last_ns_ = 0;  // arrival of the owner's last command
 };
 
-// The failsafe's new mode as an event; a hold the machine alone explains
-// (the probe saw the machine stalled for at least the command timeout since
-// the last command, README "Attribution") says so.
-void report_mode(Node& node, double sim_time, plant::FailsafeMode mode, int64_t last_arrival_ns, double cmd_timeout_ms) {
+// The failsafe's new mode as an event. A hold the machine explains says so:
+// the probe saw the machine stalled for all of the command silence but the
+// command topic's deadline (cmd_deadline_ns), so that without the stall the
+// silence would not even have been a deadline miss (README "Attribution").
+void report_mode(Node& node, double sim_time, plant::FailsafeMode mode, int64_t last_arrival_ns, int64_t cmd_deadline_ns) {
   char text[96];
   const int64_t now_ns = monotonic_ns();
-  const int64_t stalled = process_stall_log().stalled_ns(last_arrival_ns, now_ns);
-  if (mode == plant::FailsafeMode::kHold && last_arrival_ns > 0 && stalled >= static_cast<int64_t>(cmd_timeout_ms * 1e6))
-    std::snprintf(text, sizeof text, "failsafe hold (machine stall %.0f ms)", stalled * 1e-6);
+  const int64_t silence_ns = now_ns - last_arrival_ns;
+  if (mode == plant::FailsafeMode::kHold && last_arrival_ns > 0 &&
+      process_stall_log().machine_caused(last_arrival_ns, now_ns, silence_ns - cmd_deadline_ns))
+    std::snprintf(text, sizeof text, "failsafe hold (machine stall %.0f ms)",
+                  process_stall_log().stalled_ns(last_arrival_ns, now_ns) * 1e-6);
   else
     std::snprintf(text, sizeof text, "failsafe %s", plant::to_string(mode));
   node.events().push(sim_time, text);
@@ -117,7 +120,7 @@ int main(int argc, char** argv) {
       if (applied.fault == CommandFault::kNone) rejected_reported = plant.rejected();
       if (plant.flying()) {
         if (applied.mode_changed)
-          report_mode(node, sim_time, applied.mode, cmd_reader->last_arrival_ns(), p.failsafe.cmd_timeout_ms);
+          report_mode(node, sim_time, applied.mode, cmd_reader->last_arrival_ns(), cmd_reader->deadline_ns());
         env = plant.environment(sim_time);
         plant.advance(sim_time, dt);
         sim_time += dt;
