@@ -709,11 +709,21 @@ TEST_CASE("rate divider: the diagnostic copies go out at rates.diag_hz of the lo
   CHECK(all == 50);
 }
 
-TEST_CASE("stall log: a miss is machine only when a probe stall covers its excess") {
-  auto memory = std::make_unique<quad::dds::StallLog::Shared>();
-  memory->magic = quad::dds::StallLog::kMagic;
+namespace {
+// A stall log over test-owned memory, as the probe would have created it.
+struct TestStallLog {
+  std::unique_ptr<quad::dds::StallLog::Shared> memory = std::make_unique<quad::dds::StallLog::Shared>();
   quad::dds::StallLog log;
-  log.attach(memory.get());
+  TestStallLog() {
+    memory->magic = quad::dds::StallLog::kMagic;
+    log.attach(memory.get());
+  }
+};
+}  // namespace
+
+TEST_CASE("stall log: a miss is machine only when a probe stall covers its excess") {
+  TestStallLog test;
+  quad::dds::StallLog& log = test.log;
   const int64_t ms = 1'000'000;
   // cpu 0 stalled 100-112 ms, cpu 1 stalled 105-108 ms and 200-201 ms; each
   // record is credited with up to 1 ms (its own length at most) before it.
@@ -747,10 +757,8 @@ TEST_CASE("stall log: a miss is machine only when a probe stall covers its exces
 }
 
 TEST_CASE("stall log: overlapping records count once") {
-  auto memory = std::make_unique<quad::dds::StallLog::Shared>();
-  memory->magic = quad::dds::StallLog::kMagic;
-  quad::dds::StallLog log;
-  log.attach(memory.get());
+  TestStallLog test;
+  quad::dds::StallLog& log = test.log;
   const int64_t ms = 1'000'000;
   // Partial credits of a slowed vCPU, then its starved episode's record over
   // all of them (slowdown_estimator.hpp), then the episode's next credit.
