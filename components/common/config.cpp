@@ -298,6 +298,9 @@ void add_runtime_keys(Registry& r) {
   add_int(r, "runtime.position_phase_ticks", [](P& p) -> int& { return p.runtime.position_phase_ticks; }, 0, 1000, "ticks");
   add_int(r, "runtime.position_spin_us", [](P& p) -> int& { return p.runtime.position_spin_us; }, 0, 500, "us");
   add_int(r, "runtime.trajectory_spin_us", [](P& p) -> int& { return p.runtime.trajectory_spin_us; }, 0, 500, "us");
+  add_int(r, "runtime.position_input_wake_us", [](P& p) -> int& { return p.runtime.position_input_wake_us; }, 0, 1000, "us");
+  add_int(r, "runtime.trajectory_input_wake_us", [](P& p) -> int& { return p.runtime.trajectory_input_wake_us; }, 0, 1000, "us");
+  add_int(r, "runtime.release_margin_us", [](P& p) -> int& { return p.runtime.release_margin_us; }, 10, 1000, "us");
   add_double(r, "runtime.recorder_batch_ms", [](P& p) -> double& { return p.runtime.recorder_batch_ms; }, 0, 50, "ms");
   add_int(r, "runtime.rt_priority", [](P& p) -> int& { return p.runtime.rt_priority; }, 1, 99, "-");
   add_int(r, "runtime.dds_priority", [](P& p) -> int& { return p.runtime.dds_priority; }, 0, 99, "-");

@@ -311,6 +311,17 @@ struct RuntimeParams {
   // gained nothing for 4 points of CPU.) [us]
   int position_spin_us = 50;
   int trajectory_spin_us = 50;
+  // From this long before each release the position controller's and the
+  // trajectory's loops wait for their decimated input instead of a timer and
+  // spin from its arrival to the release (PeriodicLoop::set_input_wake): the
+  // input, ~100-200 us ahead of the release, wakes them, so a timer interrupt
+  // the host delivers late (traced: 61 of 69 position starts over 100 us
+  // late) no longer delays the tick. 0: the timer and the spin lead only. [us]
+  int position_input_wake_us = 0;
+  int trajectory_input_wake_us = 0;
+  // Their release goes this long after the 95th percentile of their decimated
+  // input's arrival phases (common/release_aligner.hpp) [us].
+  int release_margin_us = 100;
   // The recorder takes its samples in batches: its receive thread, having
   // handled a sample younger than a quarter of this, sleeps this long [ms]
   // while the next ones queue in its socket (README "Where the CPU goes");

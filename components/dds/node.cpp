@@ -120,6 +120,14 @@ void apply_spin_lead(PeriodicLoop& loop, int spin_us, const char* key) {
   }
 }
 
+void apply_input_wake(PeriodicLoop& loop, int wake_us, const char* key) {
+  loop.set_input_wake(int64_t{wake_us} * 1000);
+  if (loop.input_wake_ns() > 0) {
+    spdlog::info("loop: waits for its input from {} us before each release, spins from its arrival ({})",
+                 loop.input_wake_ns() / 1000, key);
+  }
+}
+
 int run_guarded(const std::function<int()>& body) {
   std::set_terminate(on_terminate);
   try {
@@ -422,6 +430,10 @@ std::string Node::summary() const {
                   ls.period_error.max_us, ls.exec_time.p99_us, static_cast<unsigned long long>(ls.overruns),
                   static_cast<unsigned long long>(ls.late), static_cast<unsigned long long>(ls.retimes));
     out += buf;
+    if (loop_->input_wake_ns() > 0) {
+      std::snprintf(buf, sizeof buf, ", input wakes %llu", static_cast<unsigned long long>(ls.input_wakes));
+      out += buf;
+    }
   }
   for (const auto& in : inputs_) {
     const HistogramStats s = in.latency();

@@ -196,6 +196,9 @@ inline void release_phased(PeriodicLoop& loop, const Profile& p, int release_us)
 // (PeriodicLoop::set_spin_lead; README "Spin lead"); logs it once, naming
 // the profile key it came from. 0: sleep only, nothing logged.
 void apply_spin_lead(PeriodicLoop& loop, int spin_us, const char* key);
+// The loop waits for its input from wake_us before each release and spins
+// from its arrival (PeriodicLoop::set_input_wake); logged once like the lead.
+void apply_input_wake(PeriodicLoop& loop, int wake_us, const char* key);
 
 // Paces a 1 kHz chain component (runtime.trigger): "input" processes every
 // sample of its primary input in arrival order as it comes; "phased" every
@@ -246,15 +249,16 @@ inline ReaderOptions decimated_for(const Profile& p, double consumer_hz, int pha
 // a step on each arrival. Reading every sample (decimation off), a step on
 // each tick of its own timer. tick returns the fresh samples it stepped on.
 template <typename T, typename Tick>
-void run_on_input_or_timer(PeriodicLoop& loop, const std::string& trigger, const ReaderOptions& input, Reader<T>& reader,
+void run_on_input_or_timer(PeriodicLoop& loop, const Profile& p, const ReaderOptions& input, Reader<T>& reader,
                            Tick&& tick) {
+  const std::string& trigger = p.runtime.trigger;
   auto wait = [&](int64_t until_ns) { return reader.wait_fresh(until_ns); };
   if (input.take_every <= 1) {
     loop.run(g_stop, tick);
   } else if (trigger != "phased") {
     loop.run_triggered(g_stop, wait, tick);
   } else {
-    ReleaseAligner aligner(loop.period_ns());
+    ReleaseAligner aligner(loop.period_ns(), 100, 0.95, int64_t{p.runtime.release_margin_us} * 1000);
     const int64_t silent_ns = loop.input_fallback_ns();
     // Until the first sample, run_triggered's fallback ticks (the control
     // link, the status); that sample places the first release.

@@ -158,6 +158,7 @@ LoopStats PeriodicLoop::stats() const {
   s.overruns_machine = overruns_machine_;
   s.late = late_;
   s.retimes = retimes_;
+  s.input_wakes = input_wakes_;
   if (ticks_ > 1 && last_start_ns_ > first_ns_) s.rate_hz = (ticks_ - 1) * 1e9 / (last_start_ns_ - first_ns_);
   return s;
 }

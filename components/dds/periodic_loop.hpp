@@ -48,6 +48,7 @@ struct LoopStats {
   uint64_t overruns_machine = 0;  // of the overruns, those a machine stall explains (stall_log.hpp)
   uint64_t late = 0;              // run_released: releases that took their input on its late arrival
   uint64_t retimes = 0;           // retime(): releases moved to a new offset (position, trajectory)
+  uint64_t input_wakes = 0;       // set_input_wake: releases whose input came before the spin lead's start
   double rate_hz = 0.0;         // achieved, over the whole run
 };
 
@@ -79,6 +80,18 @@ class PeriodicLoop {
   // 0.5 % of a core (README "Spin lead"). 0 (the default): sleep only.
   void set_spin_lead(int64_t lead_ns) { spin_lead_ns_ = std::clamp<int64_t>(lead_ns, 0, period_ns_ / 2); }
   int64_t spin_lead_ns() const { return spin_lead_ns_; }
+  // run_released only: from window_ns before each release the loop waits for
+  // its input, not for a timer (wait(release - spin lead)), and spins to the
+  // release from the input's arrival (or from the wait's end, as the spin
+  // lead). An input on time then wakes the loop ahead of its release (its
+  // receive thread's hand-over on the same CPU), so a timer interrupt that
+  // the host delivers late no longer delays the tick; and the spin starts
+  // after the input, so it never holds that input's receive thread (a longer
+  // spin lead did: README "Spin lead"). Costs the time from the arrival to
+  // the release, at most window_ns, a release. Clamped to [0, period / 2]; 0:
+  // off (the timer, as run()).
+  void set_input_wake(int64_t window_ns) { input_wake_ns_ = std::clamp<int64_t>(window_ns, 0, period_ns_ / 2); }
+  int64_t input_wake_ns() const { return input_wake_ns_; }
   // The first release of an aligned loop after now_ns + period (else now_ns + period).
   int64_t first_release(int64_t now_ns) const {
     const int64_t next = now_ns + period_ns_;
@@ -116,6 +129,10 @@ class PeriodicLoop {
   // spin); false when stop was set meanwhile (a signal). Never returns
   // before release_ns.
   bool sleep_until(int64_t release_ns, const std::atomic<bool>& stop);
+  // run_released's wait for its release: sleep_until, or with an input wake
+  // the timer to the window, wait(release - spin lead), the spin (false: stop).
+  template <typename Wait>
+  bool await_release(int64_t release_ns, const std::atomic<bool>& stop, Wait& wait);
   void record(int64_t start_ns, int64_t exec_ns, uint64_t ticks = 1);
   // After a timer tick that ended at end_ns: the next release, an overrun counted
   // (and skipped past unless catch-up covers it).
@@ -125,6 +142,7 @@ class PeriodicLoop {
   int64_t period_ns_;
   int catch_up_ = 0;
   int64_t spin_lead_ns_ = 0;
+  int64_t input_wake_ns_ = 0;
   bool aligned_ = false;
   int64_t offset_ns_ = 0;
   bool retime_pending_ = false;
@@ -135,7 +153,7 @@ class PeriodicLoop {
   int64_t retime_shift_ns_ = 0;
   mutable PiMutex mutex_;  // stats are read by the health publisher at 2 Hz (housekeeping: priority-inheriting)
   LatencyHistogram period_error_, exec_time_;
-  uint64_t ticks_ = 0, overruns_ = 0, overruns_machine_ = 0, late_ = 0, retimes_ = 0;
+  uint64_t ticks_ = 0, overruns_ = 0, overruns_machine_ = 0, late_ = 0, retimes_ = 0, input_wakes_ = 0;
   int64_t first_ns_ = 0, last_start_ns_ = 0;
 };
 

@@ -17,6 +17,23 @@ inline bool PeriodicLoop::sleep_until(int64_t release_ns, const std::atomic<bool
   return true;
 }
 
+template <typename Wait>
+bool PeriodicLoop::await_release(int64_t release_ns, const std::atomic<bool>& stop, Wait& wait) {
+  if (input_wake_ns_ <= 0) return sleep_until(release_ns, stop);
+  const timespec ts = to_timespec(release_ns - input_wake_ns_);  // a late wake-up here costs nothing
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+    if (stop.load(std::memory_order_relaxed)) return false;
+  }
+  const bool arrived = wait(release_ns - spin_lead_ns_);
+  if (stop.load(std::memory_order_relaxed)) return false;
+  if (arrived) {
+    std::lock_guard<PiMutex> lock(mutex_);
+    ++input_wakes_;
+  }
+  while (monotonic_ns() < release_ns) cpu_relax();
+  return true;
+}
+
 template <typename Body>
 void PeriodicLoop::run(const std::atomic<bool>& stop, Body&& body) {
   int64_t next = first_release(monotonic_ns());
@@ -34,7 +51,7 @@ template <typename Wait, typename Body>
 void PeriodicLoop::run_released(const std::atomic<bool>& stop, int64_t late_guard_ns, Wait&& wait, Body&& body) {
   int64_t next = first_release(monotonic_ns());
   while (!stop.load(std::memory_order_relaxed)) {
-    if (!sleep_until(next, stop)) return;
+    if (!await_release(next, stop, wait)) return;
     const int64_t start = monotonic_ns();
     const int processed = body(start);
     int64_t end = monotonic_ns();

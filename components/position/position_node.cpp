@@ -46,6 +46,7 @@ int main(int argc, char** argv) {
     RateDivider status_rate(p.rates.position_hz, 10.0);
     PeriodicLoop loop(p.rates.position_hz);
     apply_spin_lead(loop, p.runtime.position_spin_us, "runtime.position_spin_us");
+    apply_input_wake(loop, p.runtime.position_input_wake_us, "runtime.position_input_wake_us");
     node.set_loop(&loop);
     MeasuredState meas;
     Reference ref, ref_in;
@@ -108,7 +109,7 @@ int main(int argc, char** argv) {
       node.set_sim_time(sim);
       return fresh ? 1 : 0;
     };
-    run_on_input_or_timer(loop, p.runtime.trigger, decimation, *meas_reader, tick);
+    run_on_input_or_timer(loop, p, decimation, *meas_reader, tick);
     node.finish();
     node.runtime().destroy(meas_reader);
     node.runtime().destroy(ref_reader);

@@ -31,6 +31,7 @@ int main(int argc, char** argv) {
     node.add_output(ref_writer.get());
     PeriodicLoop loop(p.rates.trajectory_hz);
     apply_spin_lead(loop, p.runtime.trajectory_spin_us, "runtime.trajectory_spin_us");
+    apply_input_wake(loop, p.runtime.trajectory_input_wake_us, "runtime.trajectory_input_wake_us");
     node.set_loop(&loop);
     MeasuredState meas;
     Reference out;
@@ -50,7 +51,7 @@ int main(int argc, char** argv) {
       node.set_sim_time(sim);
       return fresh ? 1 : 0;
     };
-    run_on_input_or_timer(loop, p.runtime.trigger, decimation, *meas_reader, tick);
+    run_on_input_or_timer(loop, p, decimation, *meas_reader, tick);
     node.finish();
     node.runtime().destroy(meas_reader);
     node.runtime().destroy(ref_writer);

@@ -552,6 +552,54 @@ TEST_CASE("periodic loop with a spin lead: sleeps to the lead, spins, never star
   CHECK(phases[phases.size() / 2] < 5'000'000 + 500'000);
 }
 
+TEST_CASE("periodic loop with an input wake: waits for its input from the window and spins from its arrival to the release") {
+  PeriodicLoop loop(100.0);  // 10 ms
+  loop.set_input_wake(20'000'000);
+  CHECK(loop.input_wake_ns() == 5'000'000);  // at most half a period
+  // Releases at 5 ms of each 10; the wait for the input from 1 ms (the
+  // window, 4 ms) to 4 ms (the 1 ms spin lead). Of every two releases the
+  // input arrives 3 ms before it (the wait returns then) or not at all (the
+  // wait ends at the spin lead). A tick inside [1, 5) ms would have left
+  // the spin early.
+  loop.set_release_offset(5'000'000);
+  loop.set_input_wake(4'000'000);
+  loop.set_spin_lead(1'000'000);
+  std::atomic<bool> stop{false};
+  int waits = 0, arrivals = 0, wrong_until = 0, wait_outside_window = 0;
+  std::vector<int64_t> phases;
+  phases.reserve(64);
+  auto wait = [&](int64_t until) {
+    ++waits;
+    if (until % 10'000'000 != 4'000'000) ++wrong_until;
+    const int64_t at = monotonic_ns() % 10'000'000;
+    if (at < 1'000'000 || at > 4'000'000) ++wait_outside_window;
+    if (waits % 2 == 1) {
+      ++arrivals;
+      std::this_thread::sleep_until(std::chrono::steady_clock::time_point(std::chrono::nanoseconds(until - 2'000'000)));
+      return true;
+    }
+    std::this_thread::sleep_until(std::chrono::steady_clock::time_point(std::chrono::nanoseconds(until)));
+    return false;
+  };
+  loop.run_released(stop, 1'000'000, wait, [&](int64_t now) {
+    phases.push_back(now % 10'000'000);
+    if (phases.size() >= 40) stop = true;
+    return 1;  // the input is there: no late-input wait
+  });
+  REQUIRE(phases.size() == 40);
+  CHECK(waits == 40);
+  CHECK(wrong_until == 0);
+  CHECK(wait_outside_window <= 4);  // the timer to the window may wake late now and then on a shared VM
+  for (const int64_t phase : phases) CHECK_FALSE((phase >= 1'000'000 && phase < 5'000'000));
+  std::sort(phases.begin(), phases.end());
+  CHECK(phases[phases.size() / 2] >= 5'000'000);
+  CHECK(phases[phases.size() / 2] < 5'000'000 + 500'000);
+  CHECK(loop.stats().input_wakes == static_cast<uint64_t>(arrivals));
+  // Off (the default): no wait before the release, as run().
+  PeriodicLoop plain(100.0);
+  CHECK(plain.input_wake_ns() == 0);
+}
+
 TEST_CASE("periodic loop released with a late-input fallback: a late sample is taken on arrival, a dead input passes") {
   // Releases at 500 us of each ms. Of every four: the input is there at the
   // release (two), arrives 200 us after it (one), never comes (one).
