@@ -316,9 +316,12 @@ struct RuntimeParams {
   // spin from its arrival to the release (PeriodicLoop::set_input_wake): the
   // input, ~100-200 us ahead of the release, wakes them, so a timer interrupt
   // the host delivers late (traced: 61 of 69 position starts over 100 us
-  // late) no longer delays the tick. 0: the timer and the spin lead only. [us]
-  int position_input_wake_us = 0;
-  int trajectory_input_wake_us = 0;
+  // late) no longer delays the tick; the spin lead is left for a release
+  // whose input has not come. Costs the arrival-to-release time a release,
+  // ~4 points of stack CPU for both (README "Input wake"). 0: the timer and
+  // the spin lead only. [us]
+  int position_input_wake_us = 250;
+  int trajectory_input_wake_us = 250;
   // Their release goes this long after the 95th percentile of their decimated
   // input's arrival phases (common/release_aligner.hpp) [us].
   int release_margin_us = 100;
