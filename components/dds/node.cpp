@@ -113,18 +113,16 @@ namespace {
 }
 }  // namespace
 
-void apply_spin_lead(PeriodicLoop& loop, int spin_us, const char* key) {
+void apply_release_waits(PeriodicLoop& loop, int spin_us, int wake_us, const char* component) {
   loop.set_spin_lead(int64_t{spin_us} * 1000);
-  if (loop.spin_lead_ns() > 0) {
-    spdlog::info("loop: sleeps to {} us before each release, spins the rest ({})", loop.spin_lead_ns() / 1000, key);
-  }
-}
-
-void apply_input_wake(PeriodicLoop& loop, int wake_us, const char* key) {
   loop.set_input_wake(int64_t{wake_us} * 1000);
+  if (loop.spin_lead_ns() > 0) {
+    spdlog::info("loop: sleeps to {} us before each release, spins the rest (runtime.{}_spin_us)",
+                 loop.spin_lead_ns() / 1000, component);
+  }
   if (loop.input_wake_ns() > 0) {
-    spdlog::info("loop: waits for its input from {} us before each release, spins from its arrival ({})",
-                 loop.input_wake_ns() / 1000, key);
+    spdlog::info("loop: waits for its input from {} us before each release, spins from its arrival (runtime.{}_input_wake_us)",
+                 loop.input_wake_ns() / 1000, component);
   }
 }
 

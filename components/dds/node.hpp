@@ -192,13 +192,13 @@ inline void release_phased(PeriodicLoop& loop, const Profile& p, int release_us)
   if (p.runtime.trigger == "phased") loop.set_release_offset(after_plant_release_ns(p, release_us));
 }
 
-// The loop sleeps to spin_us before each release and spins the rest
-// (PeriodicLoop::set_spin_lead; README "Spin lead"); logs it once, naming
-// the profile key it came from. 0: sleep only, nothing logged.
-void apply_spin_lead(PeriodicLoop& loop, int spin_us, const char* key);
-// The loop waits for its input from wake_us before each release and spins
-// from its arrival (PeriodicLoop::set_input_wake); logged once like the lead.
-void apply_input_wake(PeriodicLoop& loop, int wake_us, const char* key);
+// A slower loop's waits before each release (position, trajectory): it
+// sleeps to spin_us before the release and spins the rest
+// (PeriodicLoop::set_spin_lead; README "Spin lead"), and from wake_us before
+// it waits for its input and spins from its arrival (set_input_wake; README
+// "Input wake"). Logs each that is on once, naming the profile key
+// runtime.<component>_spin_us / _input_wake_us. 0: off, nothing logged.
+void apply_release_waits(PeriodicLoop& loop, int spin_us, int wake_us, const char* component);
 
 // Paces a 1 kHz chain component (runtime.trigger): "input" processes every
 // sample of its primary input in arrival order as it comes; "phased" every

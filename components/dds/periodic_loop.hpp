@@ -129,6 +129,10 @@ class PeriodicLoop {
   // spin); false when stop was set meanwhile (a signal). Never returns
   // before release_ns.
   bool sleep_until(int64_t release_ns, const std::atomic<bool>& stop);
+  // The absolute-time sleep to t_ns (false: stop was set meanwhile), and the
+  // spin on the clock to t_ns.
+  static bool sleep_to(int64_t t_ns, const std::atomic<bool>& stop);
+  static void spin_to(int64_t t_ns);
   // run_released's wait for its release: sleep_until, or with an input wake
   // the timer to the window, wait(release - spin lead), the spin (false: stop).
   template <typename Wait>

@@ -6,31 +6,35 @@
 
 namespace quad::dds {
 
-inline bool PeriodicLoop::sleep_until(int64_t release_ns, const std::atomic<bool>& stop) {
-  const timespec ts = to_timespec(release_ns - spin_lead_ns_);
+inline bool PeriodicLoop::sleep_to(int64_t t_ns, const std::atomic<bool>& stop) {
+  const timespec ts = to_timespec(t_ns);
   while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
     if (stop.load(std::memory_order_relaxed)) return false;
   }
-  if (spin_lead_ns_ > 0) {
-    while (monotonic_ns() < release_ns) cpu_relax();
-  }
+  return true;
+}
+
+inline void PeriodicLoop::spin_to(int64_t t_ns) {
+  while (monotonic_ns() < t_ns) cpu_relax();
+}
+
+inline bool PeriodicLoop::sleep_until(int64_t release_ns, const std::atomic<bool>& stop) {
+  if (!sleep_to(release_ns - spin_lead_ns_, stop)) return false;
+  if (spin_lead_ns_ > 0) spin_to(release_ns);
   return true;
 }
 
 template <typename Wait>
 bool PeriodicLoop::await_release(int64_t release_ns, const std::atomic<bool>& stop, Wait& wait) {
   if (input_wake_ns_ <= 0) return sleep_until(release_ns, stop);
-  const timespec ts = to_timespec(release_ns - input_wake_ns_);  // a late wake-up here costs nothing
-  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-    if (stop.load(std::memory_order_relaxed)) return false;
-  }
+  if (!sleep_to(release_ns - input_wake_ns_, stop)) return false;  // a late wake-up here costs nothing
   const bool arrived = wait(release_ns - spin_lead_ns_);
   if (stop.load(std::memory_order_relaxed)) return false;
   if (arrived) {
     std::lock_guard<PiMutex> lock(mutex_);
     ++input_wakes_;
   }
-  while (monotonic_ns() < release_ns) cpu_relax();
+  spin_to(release_ns);
   return true;
 }
 

@@ -45,8 +45,7 @@ int main(int argc, char** argv) {
     RateDivider diag_rate(p.rates.position_hz, p.rates.diag_hz);
     RateDivider status_rate(p.rates.position_hz, 10.0);
     PeriodicLoop loop(p.rates.position_hz);
-    apply_spin_lead(loop, p.runtime.position_spin_us, "runtime.position_spin_us");
-    apply_input_wake(loop, p.runtime.position_input_wake_us, "runtime.position_input_wake_us");
+    apply_release_waits(loop, p.runtime.position_spin_us, p.runtime.position_input_wake_us, "position");
     node.set_loop(&loop);
     MeasuredState meas;
     Reference ref, ref_in;

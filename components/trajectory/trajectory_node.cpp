@@ -30,8 +30,7 @@ int main(int argc, char** argv) {
     node.add_input(meas_reader.get());
     node.add_output(ref_writer.get());
     PeriodicLoop loop(p.rates.trajectory_hz);
-    apply_spin_lead(loop, p.runtime.trajectory_spin_us, "runtime.trajectory_spin_us");
-    apply_input_wake(loop, p.runtime.trajectory_input_wake_us, "runtime.trajectory_input_wake_us");
+    apply_release_waits(loop, p.runtime.trajectory_spin_us, p.runtime.trajectory_input_wake_us, "trajectory");
     node.set_loop(&loop);
     MeasuredState meas;
     Reference out;
