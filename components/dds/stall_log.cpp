@@ -77,6 +77,11 @@ void StallLog::record(int cpu, int64_t start_ns, int64_t end_ns) {
 
 void StallLog::record_lost(int cpu, int64_t start_ns, int64_t end_ns) { write(cpu, start_ns, end_ns, 0); }
 
+void StallLog::set_next_due(int cpu, int64_t due_ns) {
+  if (!shared_ || cpu < 0 || cpu >= kMaxCpus) return;
+  shared_->next_due_ns[cpu].store(due_ns, std::memory_order_release);
+}
+
 int64_t StallLog::stalled_ns(int64_t from_ns, int64_t to_ns) const {
   if (!attached() || to_ns <= from_ns) return 0;
   int64_t worst = 0;
@@ -89,6 +94,14 @@ int64_t StallLog::stalled_ns(int64_t from_ns, int64_t to_ns) const {
     // the union (a starved episode's record covers the partial ones before
     // it), and the first record that ended before the interval ends the scan.
     int64_t covered_from = to_ns;
+    // An ongoing stall first: it ends at to_ns, after every record.
+    const int64_t due = shared_->next_due_ns[cpu].load(std::memory_order_acquire);
+    const int64_t overdue = to_ns - due;
+    if (due > 0 && overdue >= kLateNs && overdue <= kOverdueMaxNs) {
+      const int64_t s = due - std::min(overdue, kProbePeriodNs);
+      sum += to_ns - std::max(s, from_ns);
+      covered_from = s;
+    }
     for (uint64_t k = 0; k < std::min<uint64_t>(n, kRing); ++k) {
       const Record& r = shared_->ring[cpu][(n - 1 - k) % kRing];
       const int64_t e = r.end_ns.load(std::memory_order_relaxed);

@@ -47,7 +47,7 @@ using namespace quad::dds;
 namespace {
 
 constexpr int64_t kPeriodNs = 1'000'000;      // 1 kHz
-constexpr int64_t kThresholdNs = 100'000;     // lateness recorded as a stall
+constexpr int64_t kThresholdNs = StallLog::kLateNs;  // lateness recorded as a stall
 constexpr int64_t kLongStallNs = 2'000'000;   // summary.json stalls_over_2ms
 
 constexpr int64_t kWorkNs = 5'000;            // the fixed work timed on each wake-up
@@ -179,6 +179,7 @@ void probe_cpu(CpuProbe& p, StallLog& log, int priority, const KernelDaemons* da
   if (release_offset_ns >= 0) due = next_phase_ns(due, kPeriodNs, release_offset_ns);
   int64_t prev_woke = 0;  // 0: no interval yet
   while (!g_stop.load(std::memory_order_relaxed)) {
+    log.set_next_due(p.cpu, due);
     const timespec ts = to_timespec(due);
     while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
     }
@@ -210,6 +211,7 @@ void probe_cpu(CpuProbe& p, StallLog& log, int priority, const KernelDaemons* da
     due += kPeriodNs;
     if (woke - due > kPeriodNs) due += (woke - due) / kPeriodNs * kPeriodNs;  // after a stall: keep the phase, skip
   }
+  log.set_next_due(p.cpu, 0);  // stopped: its CPU's silence from now on is not a stall
 }
 
 }  // namespace

@@ -804,6 +804,33 @@ TEST_CASE("stall log: a miss is machine only when a probe stall covers its exces
   CHECK(log.stalled_ns(last * ms, (last + 1) * ms) == 1 * ms);
 }
 
+TEST_CASE("stall log: a stall still going on is credited while the CPU's probe is overdue") {
+  TestStallLog test;
+  quad::dds::StallLog& log = test.log;
+  const int64_t ms = 1'000'000;
+  // cpu 1's probe was due at 100 ms and has not run since (its vCPU stalled).
+  log.set_next_due(1, 100 * ms);
+  CHECK(log.stalled_ns(90 * ms, 100 * ms + 50'000) == 0);  // 50 us overdue: an ordinary wake-up latency
+  // 20 ms overdue: credited from 1 ms before it was due, as a late wake-up.
+  CHECK(log.stalled_ns(90 * ms, 120 * ms) == 21 * ms);
+  CHECK(log.stalled_ns(110 * ms, 120 * ms) == 10 * ms);
+  // A reader on cpu 0 whose input (from cpu 1) is 20.05 ms apart against a
+  // 20 ms deadline, checked while cpu 1 is still stalled: machine.
+  CHECK(log.machine_caused(100 * ms, 120 * ms + 50'000, 50'000));
+  // The ongoing stall and a record before it count once.
+  log.record(1, 98 * ms, 99 * ms + 500'000);  // credited from 97 ms
+  CHECK(log.stalled_ns(90 * ms, 120 * ms) == 23 * ms);
+  // The probe ran again (due at 121 ms): only the record is left ...
+  log.set_next_due(1, 121 * ms);
+  CHECK(log.stalled_ns(90 * ms, 120 * ms) == 2 * ms + 500'000);
+  // ... a probe that stopped credits nothing, nor one overdue for over a second (gone).
+  log.set_next_due(1, 0);
+  CHECK(log.stalled_ns(200 * ms, 300 * ms) == 0);
+  log.set_next_due(1, 200 * ms);
+  CHECK(log.stalled_ns(1300 * ms, 1400 * ms) == 0);
+  CHECK(log.stalled_ns(1100 * ms, 1150 * ms) == 50 * ms);
+}
+
 TEST_CASE("stall log: overlapping records count once") {
   TestStallLog test;
   quad::dds::StallLog& log = test.log;
