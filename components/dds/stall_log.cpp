@@ -72,7 +72,7 @@ void StallLog::write(int cpu, int64_t start_ns, int64_t end_ns, int64_t lead_in_
 }
 
 void StallLog::record(int cpu, int64_t start_ns, int64_t end_ns) {
-  write(cpu, start_ns, end_ns, std::min(end_ns - start_ns, kProbePeriodNs));
+  write(cpu, start_ns, end_ns, lead_in_ns(end_ns - start_ns));
 }
 
 void StallLog::record_lost(int cpu, int64_t start_ns, int64_t end_ns) { write(cpu, start_ns, end_ns, 0); }
@@ -98,7 +98,7 @@ int64_t StallLog::stalled_ns(int64_t from_ns, int64_t to_ns) const {
     const int64_t due = shared_->next_due_ns[cpu].load(std::memory_order_acquire);
     const int64_t overdue = to_ns - due;
     if (due > 0 && overdue >= kLateNs && overdue <= kOverdueMaxNs) {
-      const int64_t s = due - std::min(overdue, kProbePeriodNs);
+      const int64_t s = due - lead_in_ns(overdue);
       sum += to_ns - std::max(s, from_ns);
       covered_from = s;
     }

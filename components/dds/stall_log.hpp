@@ -11,6 +11,7 @@
 // (/dev/shm/quad_stalls.<domain>); one writer per ring, lock-free readers; no
 // allocation or system call after open().
 #pragma once
+#include <algorithm>
 #include <atomic>
 #include <cstdint>
 #include <string>
@@ -82,6 +83,9 @@ class StallLog {
 
  private:
   void write(int cpu, int64_t start_ns, int64_t end_ns, int64_t lead_in_ns);
+  // A late wake-up's credit before it was due: the probe slept up to one
+  // period then, and took the CPU back lateness_ns late (at most that much).
+  static int64_t lead_in_ns(int64_t lateness_ns) { return std::min(lateness_ns, kProbePeriodNs); }
   Shared* shared_ = nullptr;
   bool mapped_ = false;
   std::string path_;

@@ -46,7 +46,7 @@ using namespace quad::dds;
 
 namespace {
 
-constexpr int64_t kPeriodNs = 1'000'000;      // 1 kHz
+constexpr int64_t kPeriodNs = StallLog::kProbePeriodNs;  // 1 kHz: the period the log's credits assume
 constexpr int64_t kThresholdNs = StallLog::kLateNs;  // lateness recorded as a stall
 constexpr int64_t kLongStallNs = 2'000'000;   // summary.json stalls_over_2ms
 
