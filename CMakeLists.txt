@@ -134,6 +134,7 @@ add_library(quad_dds STATIC
   components/dds/periodic_loop.cpp
   components/dds/node.cpp
   components/dds/stall_log.cpp
+  components/dds/send_timeout_shim.cpp
   components/dds/tick_filter.cpp)
 target_link_libraries(quad_dds PUBLIC quad_idl quad_common spdlog::spdlog fastrtps fastcdr pthread PRIVATE OpenSSL::Crypto)
 target_compile_definitions(quad_dds PUBLIC QUAD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

@@ -1,6 +1,7 @@
 #include "node.hpp"
 
 #include "common/cli.hpp"
+#include "dds/send_timeout_shim.hpp"
 #include <exception>
 
 #include <signal.h>
@@ -433,6 +434,10 @@ std::string Node::summary() const {
       out += buf;
     }
   }
+  // Datagrams' redundant send timeouts answered in user space (send_timeout_shim.hpp).
+  std::snprintf(buf, sizeof buf, "%ssend timeouts refused without a kernel entry: %llu", out.empty() ? "" : "\n  ",
+                static_cast<unsigned long long>(send_timeouts_refused()));
+  out += buf;
   for (const auto& in : inputs_) {
     const HistogramStats s = in.latency();
     const HistogramStats g = in.gaps();

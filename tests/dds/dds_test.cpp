@@ -1,7 +1,11 @@
 // The DDS runtime layer against a real Fast DDS: deadlines, the XML profile
 // being the one loaded, latency, the periodic loop, and bad input.
 #include <fnmatch.h>
+#include <netinet/in.h>
 #include <sched.h>
+#include <sys/socket.h>
+#include <sys/syscall.h>
+#include <sys/time.h>
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
@@ -25,6 +29,7 @@
 #include "dds/pi_mutex.hpp"
 #include "dds/raw_reader.hpp"
 #include "dds/runtime.hpp"
+#include "dds/send_timeout_shim.hpp"
 #include "dds/stall_log.hpp"
 #include "dds/tick_filter.hpp"
 
@@ -995,4 +1000,59 @@ TEST_CASE("PiMutex: a FIFO 10 holder runs at its FIFO 50 waiter's priority until
   const auto [plain_during, plain_after] = holder_priority_with_waiter<std::mutex>();
   CHECK(plain_during == -11);  // the inversion PiMutex prevents
   CHECK(plain_after == -11);
+}
+
+namespace {
+// SO_SNDTIMEO as the socket holds it [us].
+long send_timeout_us(int fd) {
+  timeval tv{};
+  socklen_t len = sizeof tv;
+  if (getsockopt(fd, SOL_SOCKET, SO_SNDTIMEO, &tv, &len) != 0) return -1;
+  return tv.tv_sec * 1'000'000L + tv.tv_usec;
+}
+}  // namespace
+
+TEST_CASE("send timeout shim: answers the kernel's EDOM without it, passes everything else, and Fast DDS goes through it") {
+  const int fd = socket(AF_INET, SOCK_DGRAM, 0);
+  REQUIRE(fd >= 0);
+  const timeval a_day{0, 86'400'000'000L};  // what Fast DDS 2.9.1 passes before each datagram here
+  // The kernel itself refuses it, and leaves the socket as it was: the answer the shim must repeat.
+  errno = 0;
+  CHECK(syscall(SYS_setsockopt, fd, SOL_SOCKET, SO_SNDTIMEO, &a_day, sizeof a_day) == -1);
+  CHECK(errno == EDOM);
+  CHECK(send_timeout_us(fd) == 0);
+  const uint64_t refused_before = send_timeouts_refused();
+  errno = 0;
+  CHECK(setsockopt(fd, SOL_SOCKET, SO_SNDTIMEO, &a_day, sizeof a_day) == -1);
+  CHECK(errno == EDOM);
+  const timeval negative{0, -1};
+  errno = 0;
+  CHECK(setsockopt(fd, SOL_SOCKET, SO_SNDTIMEO, &negative, sizeof negative) == -1);
+  CHECK(errno == EDOM);
+  CHECK(send_timeouts_refused() == refused_before + 2);
+  CHECK(send_timeout_us(fd) == 0);
+  // A valid timeout, a short optval and another option are the kernel's.
+  const timeval fifth{0, 200'000};  // whole ticks of HZ 250: the kernel keeps it exactly
+  CHECK(setsockopt(fd, SOL_SOCKET, SO_SNDTIMEO, &fifth, sizeof fifth) == 0);
+  CHECK(send_timeout_us(fd) == 200'000);
+  errno = 0;
+  CHECK(setsockopt(fd, SOL_SOCKET, SO_SNDTIMEO, &a_day, 8) == -1);
+  CHECK(errno == EINVAL);
+  const int bytes = 65536;
+  CHECK(setsockopt(fd, SOL_SOCKET, SO_SNDBUF, &bytes, sizeof bytes) == 0);
+  CHECK(send_timeouts_refused() == refused_before + 2);
+  CHECK(send_timeout_us(fd) == 200'000);
+  close(fd);
+  // The library's own calls land here (symbol interposition): its
+  // discovery traffic is datagrams on UDP (two participants of one process
+  // exchange user samples in-process, so those are not what is counted).
+  const uint64_t library_before = send_timeouts_refused();
+  Runtime pub_rt(config(12)), sub_rt(config(12));
+  auto writer = pub_rt.make_writer<MeasuredState>(topics::kMeasuredState);
+  auto reader = sub_rt.make_reader<MeasuredState>(topics::kMeasuredState);
+  REQUIRE(wait_until([&] { return writer->matched() > 0 && reader->matched() > 0; }, 5000));
+  INFO("refused while two participants met: " << send_timeouts_refused() - library_before);
+  CHECK(send_timeouts_refused() - library_before >= 4);
+  pub_rt.destroy(writer);
+  sub_rt.destroy(reader);
 }

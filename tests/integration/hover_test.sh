@@ -50,6 +50,14 @@ PY
 [ "$probe_cpus" = "$(seq -s ' ' 0 "$last_cpu")" ] || fail "probe: FIFO 99 threads pinned to CPUs '$probe_cpus', expected every CPU"
 echo "ok   probe: a FIFO 99 thread on each CPU ($probe_cpus)"
 "$root/deploy/down.sh" "$run" >/dev/null
+# Every node's exit summary: the redundant send timeouts Fast DDS asks for
+# before each datagram were answered in user space (send_timeout_shim.hpp),
+# i.e. the library's calls reach the shim in the real executables.
+for name in plant sensors observer attitude position trajectory recorder probe; do
+  refused=$(sed -n 's/.*send timeouts refused without a kernel entry: \([0-9]*\).*/\1/p' "$run/logs/$name.log" | tail -1)
+  [ -n "$refused" ] && [ "$refused" -gt 100 ] || fail "$name: send timeouts refused '${refused}', expected more than 100 (the shim not in place?)"
+done
+echo "ok   every node answered Fast DDS's refused send timeouts without a kernel entry"
 python3 - "$run" <<'PY'
 import json, sys
 run = sys.argv[1]
