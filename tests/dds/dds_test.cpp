@@ -1032,7 +1032,7 @@ TEST_CASE("send timeout shim: answers the kernel's EDOM without it, passes every
   CHECK(send_timeouts_refused() == refused_before + 2);
   CHECK(send_timeout_us(fd) == 0);
   // A valid timeout, a short optval and another option are the kernel's.
-  const timeval fifth{0, 200'000};  // whole ticks of HZ 250: the kernel keeps it exactly
+  const timeval fifth{0, 200'000};  // whole ticks at HZ 100, 250, 300 or 1000: kept exactly
   CHECK(setsockopt(fd, SOL_SOCKET, SO_SNDTIMEO, &fifth, sizeof fifth) == 0);
   CHECK(send_timeout_us(fd) == 200'000);
   errno = 0;
