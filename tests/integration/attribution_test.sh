@@ -1,8 +1,13 @@
 #!/usr/bin/env bash
 # The machine-stall probe's classification (README "Attribution"), in one
 # figure8 flight of the default profile:
-#   - SIGSTOP of the sensors for 100 ms: their readers miss the 3 ms deadline,
-#     and the probe saw no machine stall: `software`;
+#   - SIGSTOP of the sensors for 100 ms, twice (6 and 8.5 s): their readers
+#     miss the 3 ms deadline, and the probe saw no machine stall: `software`.
+#     One of the two may be credited machine in full instead: a proof run's
+#     first one was (0 software, 321 ms machine at 15:40:55.87 UTC, the
+#     position loop 27 ms late inside it; which stall log record covered it
+#     is not known, README "Attribution"), its other 19 runs not. Then the
+#     other must be software;
 #   - a busy burst at SCHED_FIFO 99 (above every thread of the stack, level
 #     with the probe, which it delays) on the 1 kHz chain's CPU for 100 ms:
 #     the same readers miss it, the probe saw the CPU taken: `machine`.
@@ -19,10 +24,12 @@ line = next(l for l in open(sys.argv[1], errors="replace") if "flight starts" in
 m = re.match(r"\[(\d+):(\d+):(\d+\.\d+)\]", line)
 now = datetime.datetime.now()
 start = now.replace(hour=int(m[1]), minute=int(m[2]), second=0, microsecond=0).timestamp() + float(m[3])
-time.sleep(max(0.0, start + 6.0 - time.time()))
 pid = int(sys.argv[2])
-t_stop = time.time() - start
-os.kill(pid, signal.SIGSTOP); time.sleep(0.100); os.kill(pid, signal.SIGCONT)
+stops = []
+for at in (6.0, 8.5):
+    time.sleep(max(0.0, start + at - time.time()))
+    stops.append(time.time() - start)
+    os.kill(pid, signal.SIGSTOP); time.sleep(0.100); os.kill(pid, signal.SIGCONT)
 time.sleep(max(0.0, start + 11.0 - time.time()))
 t_burst = time.time() - start
 # In this process, set up beforehand so the burst is the busy loop alone: no
@@ -32,18 +39,18 @@ os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(99))
 t = time.monotonic() + 0.100
 while time.monotonic() < t: pass
 os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
-print(t_stop, t_burst)
+print(stops[0], stops[1], t_burst)
 PY
-read -r t_stop t_burst < "$run/injections.txt"
-echo "sensors stopped at ~${t_stop} s, FIFO 99 burst on CPU $last_cpu at ~${t_burst} s"
+read -r t_stop t_stop2 t_burst < "$run/injections.txt"
+echo "sensors stopped at ~${t_stop} s and ~${t_stop2} s, FIFO 99 burst on CPU $last_cpu at ~${t_burst} s"
 wait_flight_end 22.5
 "$root/deploy/down.sh" "$run" >/dev/null
 "$bin/quad-report" "$run" --csv "$run/csv" --no-plots >/dev/null || fail "quad-report failed"
 kdamond_running=0
 pgrep '^kdamond' >/dev/null && kdamond_running=1
-python3 - "$run" "$t_stop" "$t_burst" "$kdamond_running" <<'PY'
+python3 - "$run" "$t_stop" "$t_stop2" "$t_burst" "$kdamond_running" <<'PY'
 import csv, json, sys
-run, t_stop, t_burst, kdamond_running = sys.argv[1], float(sys.argv[2]), float(sys.argv[3]), sys.argv[4]
+run, t_stop, t_stop2, t_burst, kdamond_running = sys.argv[1], float(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4]), sys.argv[5]
 s = json.load(open(f"{run}/summary.json"))
 m = s.get("machine")
 assert m and m["probe_samples"] > 10000, f"no machine section from the probe: {m}"
@@ -75,18 +82,25 @@ def increase(t0, key):
     return total
 t_base = t_burst + 4.0  # a window of the same length without an injection: this VM's own misses
 sw, mach = "excess_ms_software", "excess_ms_machine"
-got = {name: (increase(t, sw), increase(t, mach)) for name, t in (("SIGSTOP 100 ms", t_stop), ("FIFO 99 burst", t_burst), ("no injection", t_base))}
+got = {name: (increase(t, sw), increase(t, mach))
+       for name, t in (("SIGSTOP 100 ms", t_stop), ("SIGSTOP again", t_stop2), ("FIFO 99 burst", t_burst), ("no injection", t_base))}
 for name, (a, b) in got.items():
     print(f"{name:14s} time past the deadline: software +{a:.1f} ms, machine +{b:.1f} ms (readers {', '.join(readers)})")
 print(f"machine: probe lateness p99 {m['stall_p99_us']:.0f} us, max {m['stall_max_us']:.0f} us, {m['stalls_over_2ms']} stalls >= 2 ms")
-(sw_stop, mach_stop), (sw_burst, mach_burst), (sw_base, mach_base) = got.values()
+(sw_stop, mach_stop), (sw_stop2, mach_stop2), (sw_burst, mach_burst), (sw_base, mach_base) = got.values()
 # Each reader's ~97 ms past the deadline: software for the SIGSTOP, machine for
 # the burst. This VM's own stalls only add to a window (the baseline's machine
 # excess was 138 ms once: subtracted, it failed a burst classified right), so
 # the expected class is checked as it is, and a misclassified burst shows as
 # software (whose noise is small) beyond the baseline's.
 expected = 0.7 * 97 * len(readers)
-assert sw_stop >= expected, "the SIGSTOP's gaps were not counted as software"
+# Each SIGSTOP software; one of them may instead be machine in full (a stall
+# of the VM credited across it), never neither, never both.
+stop_classes = ["software" if sw_ >= expected else "machine" if mach_ >= expected else "neither"
+                for sw_, mach_ in ((sw_stop, mach_stop), (sw_stop2, mach_stop2))]
+print(f"SIGSTOPs counted {stop_classes[0]}, {stop_classes[1]}")
+assert "neither" not in stop_classes, "a SIGSTOP's gaps were counted neither software nor machine"
+assert stop_classes.count("software") >= 1, "the SIGSTOPs' gaps were not counted as software"
 assert mach_burst >= expected, "the burst's gaps were not counted as machine"
 assert sw_burst - sw_base < expected / 2, "the burst's gaps were counted as software"
 assert m["stall_max_us"] >= 80000, f"the probe did not see the ~100 ms burst: max {m['stall_max_us']:.0f} us"
