@@ -4,11 +4,11 @@
 // datagrams go out of message groups without one, for which
 // RTPSMessageGroup::send sets it 24 h ahead (strace: tv_usec 86399999975),
 // which the kernel refuses with EDOM (tv_usec must be under a second) and so
-// changes nothing. Every
-// datagram of the stack therefore paid one kernel entry for nothing: 40 % of
-// the 1 kHz chain's system calls (strace -c of a flight: sensors 8579 sendto,
-// 8579 setsockopt, all EDOM, in 2 s), and a kernel entry is what this VM's
-// host slows 5-13x in its episodes (README "Attribution").
+// changes nothing. Every datagram of the stack therefore paid one kernel
+// entry for nothing: 40 % of the send path's system calls (strace -c of a
+// flight: sensors 8579 sendto, 8579 setsockopt, all EDOM, in 2 s), and a
+// kernel entry is what this VM's host slows 5-13x in its episodes (README
+// "Attribution").
 //
 // send_timeout_shim.cpp defines setsockopt in every executable that links
 // quad_dds. The executable's definition takes precedence over libc's for the

@@ -94,8 +94,8 @@ print(f"machine: probe lateness p99 {m['stall_p99_us']:.0f} us, max {m['stall_ma
 # the expected class is checked as it is, and a misclassified burst shows as
 # software (whose noise is small) beyond the baseline's.
 expected = 0.7 * 97 * len(readers)
-# Each SIGSTOP software; one of them may instead be machine in full (a stall
-# of the VM credited across it), never neither, never both.
+# Each SIGSTOP software; one of them may instead be machine in full (see the
+# top: why is not known), never neither, never both.
 stop_classes = ["software" if sw_ >= expected else "machine" if mach_ >= expected else "neither"
                 for sw_, mach_ in ((sw_stop, mach_stop), (sw_stop2, mach_stop2))]
 print(f"SIGSTOPs counted {stop_classes[0]}, {stop_classes[1]}")
