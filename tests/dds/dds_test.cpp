@@ -194,6 +194,7 @@ TEST_CASE("DDS deadline (200 Hz setpoint, 10 ms): misses only while the writer p
   });
   sleep_ms(500);  // warm-up
   const uint64_t m0 = reader->requested_deadline_missed();
+  const uint64_t g0 = reader->gap_deadline_missed();
   sleep_ms(2000);
   const uint64_t m1 = reader->requested_deadline_missed();
   const uint64_t g1 = reader->gap_deadline_missed();
@@ -214,8 +215,12 @@ TEST_CASE("DDS deadline (200 Hz setpoint, 10 ms): misses only while the writer p
   for (const GapEvent& e : reader->software_gaps())
     pause_recorded |= e.gap_ns > 400000000 && e.arrival_ns >= resumed_ns && e.arrival_ns < resumed_ns + 100000000;
   CHECK(pause_recorded);
-  INFO("misses: running " << m1 - m0 << ", paused " << m2 - m1 << ", resumed " << m4 - m3);
-  CHECK(m1 - m0 <= 8);    // ~400 samples: at most 2 %, generous for this VM's stalls
+  INFO("misses: running " << m1 - m0 << " (our gap check: " << g1 - g0 << " real gaps), paused " << m2 - m1
+                            << ", resumed " << m4 - m3);
+  // ~400 samples: at most 2 %, plus what real gaps explain (a VM stall of a
+  // few periods that our check saw as one gap; a fresh clone's run once had
+  // 12 here): DDS misses without a gap are what fails.
+  CHECK(m1 - m0 <= 8 + 4 * (g1 - g0));
   CHECK(m2 - m1 >= 25);   // 500 ms without samples: 50 deadline periods
   CHECK(m4 - m3 <= 6);    // stops growing after the writer resumes (~300 samples)
   // Our gap check counts the pause once, as one gap of ~500 ms (DDS counts
