@@ -119,7 +119,8 @@ add_executable(core_tests
   tests/unit/estimator_test.cpp
   tests/unit/release_aligner_test.cpp
   tests/unit/slowdown_estimator_test.cpp
-  tests/unit/kernel_pass_tracker_test.cpp)
+  tests/unit/kernel_pass_tracker_test.cpp
+  tests/unit/starvation_guard_test.cpp)
 target_link_libraries(core_tests PRIVATE quad_sim quad_catch_main)
 catch_discover_tests(core_tests TEST_PREFIX "core: " EXTRA_ARGS --warn NoTests)
 
@@ -184,6 +185,9 @@ foreach(t hover_test failsafe_test figure8_test load_test stall_test swap_test f
   add_test(NAME integration.${t} COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/${t}.sh)
   set_tests_properties(integration.${t} PROPERTIES TIMEOUT 180 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 endforeach()
+# Squeezes of the chain's CPU, with and without the loops giving way to their starved inputs (two CPUs).
+add_test(NAME integration.starved_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/starved_test.sh)
+set_tests_properties(integration.starved_test PROPERTIES TIMEOUT 180 SKIP_RETURN_CODE 77 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 # deploy/softirq.sh on the kernel's ksoftirqd threads (root; skipped without).
 add_test(NAME integration.softirq_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/softirq_test.sh)
 set_tests_properties(integration.softirq_test PROPERTIES TIMEOUT 60 SKIP_RETURN_CODE 77 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")

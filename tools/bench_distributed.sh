@@ -18,14 +18,17 @@
 # (diverged flights, failsafe entries, medians of per-topic p99, loop p99,
 # stack CPU, penalty; misses by our gap check, split software/machine by the
 # probe; loop p99 over the probe's p99); --hog runs a SCHED_OTHER busy
-# loop on every CPU for each whole flight; --set k=v goes to every process.
+# loop on every CPU for each whole flight; --squeeze takes 85 % of each ms of
+# the 1 kHz chain's CPU at FIFO 99 for 40 ms every 5 s from 15 s on (nine
+# squeezes a 60 s flight; tools/squeeze.py, README "Starved inputs");
+# --set k=v goes to every process.
 # --secure flies every mode twice, plain then with DDS-Security (mode
 # "M+secure", README "Security"), certificates made for the run with
 # --protection mixed|encrypt|sign (default mixed).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$root/deploy/lib.sh"
-seconds=60 json="bench_distributed.json" modes="phased pinned timer unpinned" extra=() repeats=1 hog=0 secure=0 protection=mixed
+seconds=60 json="bench_distributed.json" modes="phased pinned timer unpinned" extra=() repeats=1 hog=0 squeeze=0 secure=0 protection=mixed
 while [ $# -gt 0 ]; do
   case "$1" in
     --seconds) seconds="$2"; shift 2 ;;
@@ -34,9 +37,10 @@ while [ $# -gt 0 ]; do
     --set) extra+=(--set "$2"); shift 2 ;;
     --repeats) repeats="$2"; shift 2 ;;
     --hog) hog=1; shift ;;
+    --squeeze) squeeze=1; shift ;;
     --secure) secure=1; shift ;;
     --protection) protection="$2"; shift 2 ;;
-    -h|--help) sed -n '2,22p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,25p' "$0"; exit 0 ;;
     *) echo "bench_distributed.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
 done
@@ -76,7 +80,7 @@ for mode in $modes; do
   key="$mode-$rep"
   runs+=("$key")
   out="$work/$key"
-  echo "bench_distributed: $key ($seconds s figure8$([ "$hog" = 1 ] && echo ", busy loop per CPU"))" >&2
+  echo "bench_distributed: $key ($seconds s figure8$([ "$hog" = 1 ] && echo ", busy loop per CPU")$([ "$squeeze" = 1 ] && echo ", squeezes of the chain's CPU"))" >&2
   if [ "$hog" = 1 ]; then
     for cpu in $(seq 0 $(( $(nproc) - 1 ))); do taskset -c "$cpu" bash -c 'while :; do :; done' & hogs+=($!); done
   fi
@@ -95,6 +99,11 @@ for mode in $modes; do
   "$root/deploy/up.sh" --profile "$profile" --out "$out" --duration "$seconds" "${sets[@]}" "${extra[@]}" "${secure_args[@]}" \
       --set "scenario.window_s=[10,$seconds]" >/dev/null
   started=$EPOCHSECONDS
+  if [ "$squeeze" = 1 ]; then
+    squeezes=$(( seconds > 20 ? (seconds - 20) / 5 + 1 : 1 ))
+    "$root/tools/squeeze.py" --cpu $(( $(nproc) - 1 )) --start-in 15 --every 5 --length-ms 40 --duty 0.85 \
+        --count "$squeezes" > "$out/squeezes.txt" 2>&1 & hogs+=($!)
+  fi
   pause 10  # start-up and take-off
   windows=$(( (seconds - 15) / 10 ))
   [ "$windows" -ge 1 ] || windows=1
@@ -132,9 +141,9 @@ for mode in $modes; do
       --out "$out/inprocess" >/dev/null || true
  done
 done
-python3 - "$work" "$json" "$hog" "${runs[@]}" <<'PY'
+python3 - "$work" "$json" "$hog" "$squeeze" "${runs[@]}" <<'PY'
 import json, math, statistics, sys
-work, out, hog, modes = sys.argv[1], sys.argv[2], sys.argv[3] == "1", sys.argv[4:]
+work, out, hog, squeeze, modes = sys.argv[1], sys.argv[2], sys.argv[3] == "1", sys.argv[4] == "1", sys.argv[5:]
 res = {}
 for mode in modes:
     d = json.load(open(f"{work}/{mode}/summary.json")); q = json.load(open(f"{work}/{mode}/inprocess/summary.json"))
@@ -182,7 +191,7 @@ for mode, rs in rollup.items():
     med = statistics.median
     topics = sorted({t for r in rs for t in r["latency_us"]})
     summary[mode] = {
-        "flights": len(rs), "hog": hog,
+        "flights": len(rs), "hog": hog, "squeeze": squeeze,
         "diverged": sum(r["verdict"] == "diverged" for r in rs),
         "not_ok": sum(r["verdict"] != "ok" for r in rs),
         "failsafe_entries": sum(r["failsafe_entries"] for r in rs),
@@ -230,8 +239,8 @@ for mode, r in res.items():
     e = r["e2e_latency_us"] or {}
     print("e2e sense->actuate: p50 %.0f us, p99 %.0f us, max %.0f us" % (e.get("p50", 0), e.get("p99", 0), e.get("max", 0)))
 for mode, s in summary.items():
-    print(f"\n=== roll-up {mode}: {s['flights']} flights{' with a busy loop per CPU' if hog else ''}: "
-          f"{s['flights'] - s['not_ok']} ok, {s['diverged']} diverged, {s['failsafe_entries']} failsafe entries "
+    print(f"\n=== roll-up {mode}: {s['flights']} flights{' with a busy loop per CPU' if hog else ''}"
+          f"{' and squeezes of the chain CPU' if squeeze else ''}: {s['flights'] - s['not_ok']} ok, {s['diverged']} diverged, {s['failsafe_entries']} failsafe entries "
           f"({s['failsafe_entries_machine']} inside machine stalls); "
           f"penalty median {s['penalty_median']:.2f}, stack CPU median {s['stack_cpu_percent_median']:.0f} %, "
           f"e2e p99 median {s['e2e_p99_us_median']:.0f} us; misses: ours {s['deadline_missed_gap_total']}, DDS {s['deadline_missed_dds_total']}")

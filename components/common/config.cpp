@@ -305,6 +305,8 @@ void add_runtime_keys(Registry& r) {
   add_int(r, "runtime.rt_priority", [](P& p) -> int& { return p.runtime.rt_priority; }, 1, 99, "-");
   add_int(r, "runtime.dds_priority", [](P& p) -> int& { return p.runtime.dds_priority; }, 0, 99, "-");
   add_int(r, "runtime.housekeeping_priority", [](P& p) -> int& { return p.runtime.housekeeping_priority; }, 0, 99, "-");
+  add_int(r, "runtime.starved_after_releases", [](P& p) -> int& { return p.runtime.starved_after_releases; }, 0, 1000, "releases");
+  add_int(r, "runtime.starved_recover_releases", [](P& p) -> int& { return p.runtime.starved_recover_releases; }, 1, 100000, "releases");
   add_int(r, "runtime.softirq_priority", [](P& p) -> int& { return p.runtime.softirq_priority; }, 0, 99, "-");
   add_int(r, "runtime.wake_latency_us", [](P& p) -> int& { return p.runtime.wake_latency_us; }, -1, 100000, "us");
   add_string(r, "runtime.trigger", [](P& p) -> std::string& { return p.runtime.trigger; }, {"timer", "input", "phased"});

@@ -236,6 +236,15 @@ struct RuntimeParams {
   int dds_priority = 70;              // every Fast DDS thread (event, receive, data-sharing listeners),
                                       // set before the participant exists so they inherit it; 0: SCHED_OTHER
   int housekeeping_priority = 5;      // health, status, logging (SCHED_FIFO, below everything else); 0: SCHED_OTHER
+  // A loop drops to dds_priority once its input has missed this many releases
+  // in a row, and comes back after starved_recover_releases with input in a
+  // row (common/starvation_guard.hpp, README "Starved inputs"): on a CPU with
+  // less to give than the loops need, the loops above their receive threads
+  // kept the whole CPU and every input of the chain stopped (emulated: the
+  // plant's commands 34-41 ms silent, a failsafe hold at nearly every one).
+  // 0: never.
+  int starved_after_releases = 2;
+  int starved_recover_releases = 10;
   // Not a thread of ours: deploy/up.sh sets the kernel's ksoftirqd/N of every
   // CPU the stack uses to SCHED_FIFO this (deploy/softirq.sh; down.sh restores
   // it): UDP is delivered in that softirq, and as SCHED_OTHER it waited 14-23 ms

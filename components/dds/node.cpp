@@ -256,6 +256,9 @@ void Node::start() {
   if (rp.realtime) {  // the loop runs on this thread from here on
     const std::string w = set_thread_priority(priorities_.loop);
     if (!w.empty()) spdlog::warn("loop: {}", w);
+    // Its receive threads' priority is where it gives way when they starve (README "Starved inputs").
+    if (loop_ && w.empty())
+      loop_->set_starvation_yield(priorities_.loop, priorities_.dds, rp.starved_after_releases, rp.starved_recover_releases);
   }
 }
 
@@ -433,6 +436,8 @@ std::string Node::summary() const {
       std::snprintf(buf, sizeof buf, ", input wakes %llu", static_cast<unsigned long long>(ls.input_wakes));
       out += buf;
     }
+    std::snprintf(buf, sizeof buf, ", yielded to starved inputs %llu", static_cast<unsigned long long>(ls.starved_yields));
+    out += buf;
   }
   // Datagrams' redundant send timeouts answered in user space (send_timeout_shim.hpp).
   std::snprintf(buf, sizeof buf, "%ssend timeouts refused without a kernel entry: %llu", out.empty() ? "" : "\n  ",

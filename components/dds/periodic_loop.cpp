@@ -2,6 +2,7 @@
 
 #include <dirent.h>
 #include <fcntl.h>
+#include <pthread.h>
 #include <sched.h>
 #include <unistd.h>
 #include <sys/mman.h>
@@ -112,6 +113,19 @@ std::string set_other_threads_priority(int priority, const std::vector<pid_t>& e
   return "";
 }
 
+void PeriodicLoop::input_seen(bool came) {
+  const StarvationGuard::Change change = guard_.step(came);
+  if (change == StarvationGuard::Change::kNone) return;
+  sched_param sp{};
+  sp.sched_priority = change == StarvationGuard::Change::kLower ? yield_priority_ : loop_priority_;
+  // Fails only where real-time is not permitted, and then the loop never had its priority.
+  pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
+  if (change == StarvationGuard::Change::kLower) {
+    std::lock_guard<PiMutex> lock(mutex_);
+    ++starved_yields_;
+  }
+}
+
 void PeriodicLoop::advance(int64_t& next_ns, int64_t end_ns) {
   next_ns += period_ns_;
   if (end_ns <= next_ns) return;
@@ -159,6 +173,7 @@ LoopStats PeriodicLoop::stats() const {
   s.late = late_;
   s.retimes = retimes_;
   s.input_wakes = input_wakes_;
+  s.starved_yields = starved_yields_;
   if (ticks_ > 1 && last_start_ns_ > first_ns_) s.rate_hz = (ticks_ - 1) * 1e9 / (last_start_ns_ - first_ns_);
   return s;
 }

@@ -12,6 +12,7 @@
 #include <sys/types.h>
 
 #include "../common/histogram.hpp"
+#include "../common/starvation_guard.hpp"
 #include "clock.hpp"
 #include "pi_mutex.hpp"
 
@@ -49,6 +50,7 @@ struct LoopStats {
   uint64_t late = 0;              // run_released: releases that took their input on its late arrival
   uint64_t retimes = 0;           // retime(): releases moved to a new offset (position, trajectory)
   uint64_t input_wakes = 0;       // set_input_wake: releases whose input came before the spin lead's start
+  uint64_t starved_yields = 0;    // set_starvation_yield: times the loop dropped to its inputs' priority
   double rate_hz = 0.0;         // achieved, over the whole run
 };
 
@@ -92,6 +94,23 @@ class PeriodicLoop {
   // off (the timer, as run()).
   void set_input_wake(int64_t window_ns) { input_wake_ns_ = std::clamp<int64_t>(window_ns, 0, period_ns_ / 2); }
   int64_t input_wake_ns() const { return input_wake_ns_; }
+  // The loop thread drops from loop_priority to yield_priority (its receive
+  // threads') once its input has missed after_releases releases in a row, and
+  // returns after recover_releases releases with input in a row
+  // (common/starvation_guard.hpp, README "Starved inputs"): a loop above its
+  // inputs' delivery never keeps the CPU from it for longer than that. Off
+  // unless 0 < yield_priority < loop_priority and after_releases > 0.
+  // run_released reports its releases itself; any other loop's body calls
+  // input_seen() once a tick, on the loop thread.
+  void set_starvation_yield(int loop_priority, int yield_priority, int after_releases, int recover_releases) {
+    const bool on = after_releases > 0 && yield_priority > 0 && yield_priority < loop_priority;
+    guard_ = StarvationGuard(on ? after_releases : 0, recover_releases);
+    loop_priority_ = loop_priority;
+    yield_priority_ = yield_priority;
+  }
+  // This release's input came (true) or not; applies the guard's change to the
+  // calling thread (one system call on a change only).
+  void input_seen(bool came);
   // The first release of an aligned loop after now_ns + period (else now_ns + period).
   int64_t first_release(int64_t now_ns) const {
     const int64_t next = now_ns + period_ns_;
@@ -147,6 +166,8 @@ class PeriodicLoop {
   int catch_up_ = 0;
   int64_t spin_lead_ns_ = 0;
   int64_t input_wake_ns_ = 0;
+  StarvationGuard guard_{0, 1};
+  int loop_priority_ = 0, yield_priority_ = 0;
   bool aligned_ = false;
   int64_t offset_ns_ = 0;
   bool retime_pending_ = false;
@@ -157,7 +178,7 @@ class PeriodicLoop {
   int64_t retime_shift_ns_ = 0;
   mutable PiMutex mutex_;  // stats are read by the health publisher at 2 Hz (housekeeping: priority-inheriting)
   LatencyHistogram period_error_, exec_time_;
-  uint64_t ticks_ = 0, overruns_ = 0, overruns_machine_ = 0, late_ = 0, retimes_ = 0, input_wakes_ = 0;
+  uint64_t ticks_ = 0, overruns_ = 0, overruns_machine_ = 0, late_ = 0, retimes_ = 0, input_wakes_ = 0, starved_yields_ = 0;
   int64_t first_ns_ = 0, last_start_ns_ = 0;
 };
 

@@ -61,15 +61,18 @@ void PeriodicLoop::run_released(const std::atomic<bool>& stop, int64_t late_guar
     int64_t end = monotonic_ns();
     int64_t exec = end - start;
     const int64_t until = next + period_ns_ - late_guard_ns;
-    if (processed == 0 && end < until && wait(until) && !stop.load(std::memory_order_relaxed)) {
+    bool came = processed > 0;
+    if (!came && end < until && wait(until) && !stop.load(std::memory_order_relaxed)) {
       const int64_t late_start = monotonic_ns();
       if (body(late_start) > 0) {
+        came = true;
         std::lock_guard<PiMutex> lock(mutex_);
         ++late_;
       }
       end = monotonic_ns();
       exec += end - late_start;
     }
+    input_seen(came);
     record(start, exec);
     advance(next, end);
     if (retime_pending_) apply_retime(next, monotonic_ns());

@@ -109,6 +109,7 @@ int main(int argc, char** argv) {
           e2e.add((cmd_reader->last_arrival_ns() - cmd.source_stamp_ns()) * 1e-3);
         }
       }
+      loop.input_seen(fresh);  // its command's delivery starved: give way (README "Starved inputs")
       const plant::CommandResult applied = plant.command(sim_time, dt, fresh, msgs::rotor_speeds_of(cmd));
       if (applied.fault != CommandFault::kNone && plant.rejected() == 1 + rejected_reported) {
         // One event per run of rejections (a bad writer at 1 kHz must not flood the log).

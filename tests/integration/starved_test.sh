@@ -1,0 +1,60 @@
+#!/usr/bin/env bash
+# A loop gives way to its own starved inputs (README "Starved inputs",
+# common/starvation_guard.hpp). Two figure8 flights of the default profile,
+# each with six squeezes of the 1 kHz chain's CPU (tools/squeeze.py: FIFO 99,
+# 85 % of every ms for 40 ms, every 2 s from 6 s): the CPU then has less to
+# give than the chain's loops (FIFO 80) alone take, so their receive threads
+# (FIFO 70) below them starve unless the loops give way.
+#   - the guard on (the default): the chain keeps flowing through each
+#     squeeze: at most one failsafe hold in the six, and the chain's loops
+#     report that they gave way;
+#   - the guard off (runtime.starved_after_releases=0), the control: the
+#     plant's commands stop for most of each squeeze, at least two holds in
+#     the six (this VM measured six to eight in nine), so the squeeze starves
+#     and the guard is what carries the chain through it.
+source "$(dirname "$0")/lib.sh"
+last_cpu=$(( $(nproc) - 1 ))
+[ "$last_cpu" -ge 1 ] || { echo "SKIP: one CPU (the chain and the rest share it)"; exit 77; }
+
+# fly NAME [--set k=v ...]: one 20 s flight with the squeezes; prints the
+# failsafe holds inside the squeezes' window and the chain's yields.
+fly() {
+  local name="$1"; shift
+  local out="$run/$name"
+  "$root/deploy/up.sh" --profile "$root/deploy/profiles/default.yaml" --out "$out" --domain "$domain" --duration 20 "$@" >/dev/null
+  local i
+  for i in $(seq 1 200); do grep -qa "flight starts" "$out/logs/plant.log" && break; pause 0.05; done
+  grep -qa "flight starts" "$out/logs/plant.log" || fail "$name: the flight did not start"
+  # The squeezer is started before the flight's steady part (it forks nothing later).
+  "$root/tools/squeeze.py" --cpu "$last_cpu" --start-in 5 --every 2 --length-ms 40 --duty 0.85 --count 6 \
+      > "$out/squeezes.txt" 2>&1 &
+  local squeezer=$!
+  local saved_run="$run"; run="$out"
+  wait_flight_end 19.5 || { run="$saved_run"; kill "$squeezer" 2>/dev/null; fail "$name: the flight did not reach 19.5 s"; }
+  run="$saved_run"
+  wait "$squeezer" || fail "$name: the squeezer failed: $(cat "$out/squeezes.txt")"
+  "$root/deploy/down.sh" "$out" >/dev/null
+  [ "$(grep -c '^squeeze' "$out/squeezes.txt")" = 6 ] || fail "$name: not six squeezes: $(cat "$out/squeezes.txt")"
+  # Holds from the first squeeze (sim ~5 s after the first command) to the end.
+  holds=$({ grep -a "event: t=.* failsafe hold" "$out/logs/plant.log" || true; } | sed -n 's/.*event: t=\([0-9.]*\) .*/\1/p' |
+          awk '$1 >= 3.0 && $1 <= 19.0 { n++ } END { print n + 0 }')
+  yields=0
+  local c v
+  for c in plant sensors observer attitude; do
+    v=$(sed -n 's/.*yielded to starved inputs \([0-9]*\).*/\1/p' "$out/logs/$c.log" | tail -1)
+    [ -n "$v" ] || fail "$name: $c's exit summary has no yield count"
+    yields=$(( yields + v ))
+  done
+  echo "$name: $holds failsafe holds in the six squeezes, the chain's loops gave way $yields times"
+}
+
+fly guard
+guard_holds=$holds guard_yields=$yields
+fly control --set runtime.starved_after_releases=0
+control_holds=$holds control_yields=$yields
+
+[ "$control_yields" = 0 ] || fail "the control's loops gave way $control_yields times with the guard off"
+[ "$control_holds" -ge 2 ] || fail "without the guard the squeezes caused $control_holds holds (expected at least 2): they did not starve the chain"
+[ "$guard_yields" -ge 6 ] || fail "with the guard the chain's loops gave way only $guard_yields times in six squeezes"
+[ "$guard_holds" -le 1 ] || fail "with the guard the squeezes still caused $guard_holds failsafe holds (at most 1)"
+echo "ok: the chain's loops gave way to their starved inputs: $guard_holds holds against $control_holds without"
