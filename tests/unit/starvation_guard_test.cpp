@@ -28,7 +28,7 @@ TEST_CASE("starvation guard: lowers after the set run of releases without input 
   CHECK(g.lowerings() == 2);
 }
 
-TEST_CASE("starvation guard: off when after_releases is 0, and a recovery run of at least one") {
+TEST_CASE("starvation guard: off when after_releases is 0 and a recovery run is at least one release") {
   StarvationGuard off(0, 10);
   for (int i = 0; i < 100; ++i) CHECK(off.step(false) == Change::kNone);
   CHECK(off.lowerings() == 0);
