@@ -33,19 +33,20 @@ keep_on_failure() {
 trap keep_on_failure EXIT
 fail() { echo "FAIL: $*"; exit 1; }
 # Fails unless every component of the run is still running ("NAME died[ WHEN]").
+# The run folder is $run, or $flight_dir when a test flies several (one folder each).
 all_alive() {  # builtins only, like the watch below (deploy/lib.sh)
   local f pid
-  for f in "$run"/pids/*.pid; do
+  for f in "${flight_dir:-$run}"/pids/*.pid; do
     read -r pid < "$f" || continue
     alive "$pid" || { f=${f##*/}; fail "${f%.pid} died${1:+ $1}"; }
   done
 }
-# Waits (at most 60 s) until the recorder's status line reports sim time
+# Waits (at most 60 s) until the recorder's status line (of ${flight_dir:-$run}) reports sim time
 # $1 s, failing as soon as any process of the run has died.
 wait_flight_end() {  # starts no process while the flight runs (deploy/lib.sh)
   local end_s="$1" i log_fd
   ms_of "$end_s"; local end_ms=$REPLY
-  exec {log_fd}< "$run/logs/recorder.log"
+  exec {log_fd}< "${flight_dir:-$run}/logs/recorder.log"
   tail_line=""
   for (( i = 0; i < 60; i++ )); do
     pause 1

@@ -16,6 +16,17 @@ source "$(dirname "$0")/lib.sh"
 last_cpu=$(( $(nproc) - 1 ))
 [ "$last_cpu" -ge 1 ] || { echo "SKIP: one CPU (the chain and the rest share it)"; exit 77; }
 
+# Stop every flight's processes and the squeezer too when the test fails half-way.
+squeezer=""
+stop_flights() {
+  local rc=$?
+  [ -n "$squeezer" ] && kill "$squeezer" 2>/dev/null || true
+  for d in "$run"/*/; do [ -d "$d/pids" ] && { "$root/deploy/down.sh" "$d" --timeout 3 >/dev/null 2>&1 || true; }; done
+  ( exit $rc )
+  keep_on_failure
+}
+trap stop_flights EXIT
+
 # fly NAME [--set k=v ...]: one 20 s flight with the squeezes; prints the
 # failsafe holds inside the squeezes' window and the chain's yields.
 fly() {
@@ -28,11 +39,10 @@ fly() {
   # The squeezer is started before the flight's steady part (it forks nothing later).
   "$root/tools/squeeze.py" --cpu "$last_cpu" --start-in 5 --every 2 --length-ms 40 --duty 0.85 --count 6 \
       > "$out/squeezes.txt" 2>&1 &
-  local squeezer=$!
-  local saved_run="$run"; run="$out"
-  wait_flight_end 19.5 || { run="$saved_run"; kill "$squeezer" 2>/dev/null; fail "$name: the flight did not reach 19.5 s"; }
-  run="$saved_run"
+  squeezer=$!
+  flight_dir="$out" wait_flight_end 19.5 || fail "$name: the flight did not reach 19.5 s"
   wait "$squeezer" || fail "$name: the squeezer failed: $(cat "$out/squeezes.txt")"
+  squeezer=""
   "$root/deploy/down.sh" "$out" >/dev/null
   [ "$(grep -c '^squeeze' "$out/squeezes.txt")" = 6 ] || fail "$name: not six squeezes: $(cat "$out/squeezes.txt")"
   # Holds from the first squeeze (sim ~5 s after the first command) to the end.
