@@ -2,15 +2,18 @@
 # A loop gives way to its own starved inputs (README "Starved inputs",
 # common/starvation_guard.hpp). Two figure8 flights of the default profile,
 # each with six squeezes of the 1 kHz chain's CPU (tools/squeeze.py: FIFO 99,
-# 85 % of every ms for 40 ms, every 2 s from 6 s): the CPU then has less to
-# give than the chain's loops (FIFO 80) alone take, so their receive threads
-# (FIFO 70) below them starve unless the loops give way.
+# 92 % of every ms for 40 ms, every 2 s from 5 s): the CPU then has less to
+# give (80 us a ms) than the chain's loops (FIFO 80) alone take, so their
+# receive threads (FIFO 70) below them starve unless the loops give way. The
+# benchmark's 85 % (150 us a ms) is not enough for a test: on a fast phase of
+# this VM the loops took less than that, their inputs got the rest, and the
+# control below had only 1-2 holds (0.92: 6 of 6 in three runs, the guard 0).
 #   - the guard on (the default): the chain keeps flowing through each
 #     squeeze: at most one failsafe hold in the six, and the chain's loops
 #     report that they gave way;
 #   - the guard off (runtime.starved_after_releases=0), the control: the
 #     plant's commands stop for most of each squeeze, at least two holds in
-#     the six (this VM measured six to eight in nine), so the squeeze starves
+#     the six (this VM measured six in six), so the squeeze starves
 #     and the guard is what carries the chain through it.
 source "$(dirname "$0")/lib.sh"
 last_cpu=$(( $(nproc) - 1 ))
@@ -37,7 +40,7 @@ fly() {
   for i in $(seq 1 200); do grep -qa "flight starts" "$out/logs/plant.log" && break; pause 0.05; done
   grep -qa "flight starts" "$out/logs/plant.log" || fail "$name: the flight did not start"
   # The squeezer is started before the flight's steady part (it forks nothing later).
-  "$root/tools/squeeze.py" --cpu "$last_cpu" --start-in 5 --every 2 --length-ms 40 --duty 0.85 --count 6 \
+  "$root/tools/squeeze.py" --cpu "$last_cpu" --start-in 5 --every 2 --length-ms 40 --duty 0.92 --count 6 \
       > "$out/squeezes.txt" 2>&1 &
   squeezer=$!
   flight_dir="$out" wait_flight_end 19.5 || fail "$name: the flight did not reach 19.5 s"
