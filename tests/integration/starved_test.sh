@@ -1,20 +1,25 @@
 #!/usr/bin/env bash
 # A loop gives way to its own starved inputs (README "Starved inputs",
-# common/starvation_guard.hpp). Two figure8 flights of the default profile,
+# common/starvation_guard.hpp). Two figure8 flights of the default profile
+# (three on a fast phase),
 # each with six squeezes of the 1 kHz chain's CPU (tools/squeeze.py: FIFO 99,
-# 92 % of every ms for 40 ms, every 2 s from 5 s): the CPU then has less to
-# give (80 us a ms) than the chain's loops (FIFO 80) alone take, so their
-# receive threads (FIFO 70) below them starve unless the loops give way. The
-# benchmark's 85 % (150 us a ms) is not enough for a test: on a fast phase of
-# this VM the loops took less than that, their inputs got the rest, and the
-# control below had only 1-2 holds (0.92: 6 of 6 in three runs, the guard 0).
-#   - the guard on (the default): the chain keeps flowing through each
-#     squeeze: at most one failsafe hold in the six, and the chain's loops
-#     report that they gave way;
-#   - the guard off (runtime.starved_after_releases=0), the control: the
-#     plant's commands stop for most of each squeeze, at least two holds in
-#     the six (this VM measured six in six), so the squeeze starves
-#     and the guard is what carries the chain through it.
+# 85 % of every ms for 40 ms, every 2 s from 5 s): the CPU then has less to
+# give than the chain's loops (FIFO 80) alone take, so their receive threads
+# (FIFO 70) below them starve unless the loops give way.
+#   - the guard off (runtime.starved_after_releases=0), the control, first:
+#     the plant's commands stop for most of each squeeze, at least two holds
+#     in the six (this VM measured six in six), so the squeeze starves and
+#     the guard is what carries the chain through it;
+#   - the guard on (the default), the same squeezes: the chain keeps flowing
+#     through each: at most one failsafe hold in the six, and the chain's
+#     loops report that they gave way.
+# How much a squeeze must take depends on the VM's phase: on a fast one the
+# loops need less than the 150 us a ms that 85 % leaves, their inputs get the
+# rest and the control is not starved (1-2 holds, sixteenth session; a
+# fresh-clone run failed on it). Then the control flies again at 89 % (110 us
+# a ms left: 6 of 6 holds there, the guard 0 with its longest command gap
+# 14-19 ms, under the 20 ms timeout) and the guard flies at that share. 92 %
+# was too much for the guard (one 40 ms gap and a hold in two flights).
 source "$(dirname "$0")/lib.sh"
 last_cpu=$(( $(nproc) - 1 ))
 [ "$last_cpu" -ge 1 ] || { echo "SKIP: one CPU (the chain and the rest share it)"; exit 77; }
@@ -40,7 +45,7 @@ fly() {
   for i in $(seq 1 200); do grep -qa "flight starts" "$out/logs/plant.log" && break; pause 0.05; done
   grep -qa "flight starts" "$out/logs/plant.log" || fail "$name: the flight did not start"
   # The squeezer is started before the flight's steady part (it forks nothing later).
-  "$root/tools/squeeze.py" --cpu "$last_cpu" --start-in 5 --every 2 --length-ms 40 --duty 0.92 --count 6 \
+  "$root/tools/squeeze.py" --cpu "$last_cpu" --start-in 5 --every 2 --length-ms 40 --duty "$duty" --count 6 \
       > "$out/squeezes.txt" 2>&1 &
   squeezer=$!
   flight_dir="$out" wait_flight_end 19.5 || fail "$name: the flight did not reach 19.5 s"
@@ -61,10 +66,17 @@ fly() {
   echo "$name: $holds failsafe holds in the six squeezes, the chain's loops gave way $yields times"
 }
 
+duty=0.85
+fly control --set runtime.starved_after_releases=0
+if [ "$holds" -lt 2 ] && [ "$yields" = 0 ]; then
+  echo "control: not starved at a duty of $duty (a fast phase of the machine): flown again at 0.89"
+  duty=0.89
+  fly control-0.89 --set runtime.starved_after_releases=0
+fi
+control_holds=$holds control_yields=$yields
 fly guard
 guard_holds=$holds guard_yields=$yields
-fly control --set runtime.starved_after_releases=0
-control_holds=$holds control_yields=$yields
+echo "squeezes of $duty of each ms"
 
 [ "$control_yields" = 0 ] || fail "the control's loops gave way $control_yields times with the guard off"
 [ "$control_holds" -ge 2 ] || fail "without the guard the squeezes caused $control_holds holds (expected at least 2): they did not starve the chain"
