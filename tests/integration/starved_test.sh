@@ -1,25 +1,25 @@
 #!/usr/bin/env bash
 # A loop gives way to its own starved inputs (README "Starved inputs",
-# common/starvation_guard.hpp). Two figure8 flights of the default profile
-# (three on a fast phase),
-# each with six squeezes of the 1 kHz chain's CPU (tools/squeeze.py: FIFO 99,
-# 85 % of every ms for 40 ms, every 2 s from 5 s): the CPU then has less to
-# give than the chain's loops (FIFO 80) alone take, so their receive threads
-# (FIFO 70) below them starve unless the loops give way.
+# common/starvation_guard.hpp). figure8 flights of the default profile, each
+# with six squeezes of the 1 kHz chain's CPU (tools/squeeze.py: FIFO 99, a
+# share of every ms for 40 ms, every 2 s from 5 s) that leave the CPU less
+# than the chain's loops (FIFO 80) take with their deliveries, so their
+# receive threads (FIFO 70) below them starve unless the loops give way.
 #   - the guard off (runtime.starved_after_releases=0), the control, first:
 #     the plant's commands stop for most of each squeeze, at least two holds
-#     in the six (this VM measured six in six), so the squeeze starves and
-#     the guard is what carries the chain through it;
+#     in the six, so the squeeze starves and the guard is what carries the
+#     chain through it;
 #   - the guard on (the default), the same squeezes: the chain keeps flowing
 #     through each: at most one failsafe hold in the six, and the chain's
 #     loops report that they gave way.
-# How much a squeeze must take depends on the VM's phase: on a fast one the
-# loops need less than the 150 us a ms that 85 % leaves, their inputs get the
-# rest and the control is not starved (1-2 holds, sixteenth session; a
-# fresh-clone run failed on it). Then the control flies again at 89 % (110 us
-# a ms left: 6 of 6 holds there, the guard 0 with its longest command gap
-# 14-19 ms, under the 20 ms timeout) and the guard flies at that share. 92 %
-# was too much for the guard (one 40 ms gap and a hold in two flights).
+# The share a squeeze must take depends on the VM's phase: 85 % (150 us a ms
+# left) starved the control on slower phases (6 holds), but on a fast one the
+# loops need less, their inputs get the rest and the control had 1-2 holds
+# (sixteenth session; a fresh-clone run failed on it). So the control flies at
+# 85 %, then at 89 % only if it was not starved (110 us left: 6 of 6 holds, the
+# guard 0 with its longest command gap 14-19 ms, under the 20 ms timeout), and
+# the guard at the share that starved it. 92 % was too much for the guard (a
+# 40 ms gap and a hold in one of two flights).
 source "$(dirname "$0")/lib.sh"
 last_cpu=$(( $(nproc) - 1 ))
 [ "$last_cpu" -ge 1 ] || { echo "SKIP: one CPU (the chain and the rest share it)"; exit 77; }
@@ -66,20 +66,18 @@ fly() {
   echo "$name: $holds failsafe holds in the six squeezes, the chain's loops gave way $yields times"
 }
 
-duty=0.85
-fly control --set runtime.starved_after_releases=0
-if [ "$holds" -lt 2 ] && [ "$yields" = 0 ]; then
-  echo "control: not starved at a duty of $duty (a fast phase of the machine): flown again at 0.89"
-  duty=0.89
-  fly control-0.89 --set runtime.starved_after_releases=0
-fi
+starved_holds=2  # the control's holds that show the squeeze starves the chain
+for duty in 0.85 0.89; do
+  fly "control-$duty" --set runtime.starved_after_releases=0
+  [ "$holds" -ge "$starved_holds" ] && break
+done
 control_holds=$holds control_yields=$yields
 fly guard
 guard_holds=$holds guard_yields=$yields
 echo "squeezes of $duty of each ms"
 
 [ "$control_yields" = 0 ] || fail "the control's loops gave way $control_yields times with the guard off"
-[ "$control_holds" -ge 2 ] || fail "without the guard the squeezes caused $control_holds holds (expected at least 2): they did not starve the chain"
+[ "$control_holds" -ge "$starved_holds" ] || fail "without the guard the squeezes caused $control_holds holds (expected at least $starved_holds): they did not starve the chain"
 [ "$guard_yields" -ge 6 ] || fail "with the guard the chain's loops gave way only $guard_yields times in six squeezes"
 [ "$guard_holds" -le 1 ] || fail "with the guard the squeezes still caused $guard_holds failsafe holds (at most 1)"
 echo "ok: the chain's loops gave way to their starved inputs: $guard_holds holds against $control_holds without"
