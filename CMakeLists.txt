@@ -183,7 +183,7 @@ set_tests_properties(static.deploy_lib_test PROPERTIES TIMEOUT 60)
 foreach(t hover_test failsafe_test figure8_test load_test stall_test swap_test failover_test promote_test report_test bad_input_test supervise_test attribution_test
         security_startup_test security_flight_test estimator_test)
   add_test(NAME integration.${t} COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/${t}.sh)
-  set_tests_properties(integration.${t} PROPERTIES TIMEOUT 180 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
+  set_tests_properties(integration.${t} PROPERTIES TIMEOUT 180 SKIP_RETURN_CODE 77 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 endforeach()
 # Squeezes of the chain's CPU, with and without the loops giving way to their starved inputs (two CPUs).
 add_test(NAME integration.starved_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/starved_test.sh)
@@ -191,9 +191,13 @@ set_tests_properties(integration.starved_test PROPERTIES TIMEOUT 180 SKIP_RETURN
 # deploy/softirq.sh on the kernel's ksoftirqd threads (root; skipped without).
 add_test(NAME integration.softirq_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/softirq_test.sh)
 set_tests_properties(integration.softirq_test PROPERTIES TIMEOUT 60 SKIP_RETURN_CODE 77 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
-# One hover flight per fault (~25 s each).
-add_test(NAME integration.kill_matrix_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/kill_matrix_test.sh)
-set_tests_properties(integration.kill_matrix_test PROPERTIES TIMEOUT 600 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
+# One short hover per real-process fault (~16 s each), in two halves so that no entry runs long.
+add_test(NAME integration.kill_matrix_chain COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/kill_matrix_test.sh)
+set_tests_properties(integration.kill_matrix_chain PROPERTIES TIMEOUT 180 SKIP_RETURN_CODE 77
+  ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR};KILL_MATRIX=sensors estimator observer attitude attitude_standby;QUAD_TEST_NAME=kill_matrix_chain")
+add_test(NAME integration.kill_matrix_rest COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/kill_matrix_test.sh)
+set_tests_properties(integration.kill_matrix_rest PROPERTIES TIMEOUT 180 SKIP_RETURN_CODE 77
+  ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR};KILL_MATRIX=trajectory position plant_recorder inject;QUAD_TEST_NAME=kill_matrix_rest")
 
 add_executable(mcap_test_publisher tests/mcap/test_publisher.cpp)
 target_link_libraries(mcap_test_publisher PRIVATE quad_dds)

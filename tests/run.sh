@@ -1,10 +1,34 @@
 #!/usr/bin/env bash
-# The README's test command: set-up, configure, build, run every test.
-# Tests run one at a time (they start real processes and measure timing on a
-# 2-core machine); each test uses its own DDS domain id.
+# The README's test command: set-up, configure, build, the machine's own
+# timing, then every test (docs/testing.md). Tests run one at a time (they
+# start real processes and measure timing on a 2-core machine); each test
+# uses its own DDS domain id. Ends with the machine's figures, every check
+# that was waived because the machine was out of spec, and their count.
+# Extra arguments go to ctest (e.g. -R kill_matrix, -L fast).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+build="${BUILD_DIR:-$root/build}"
+started=$(date +%s)
 "$root/tools/setup.sh"
+echo "== build ($build)"
 "$root/tools/build.sh"
-cd "${BUILD_DIR:-$root/build}"
+mkdir -p "$build/Testing"
+echo "== the machine's own timing (10 s, nothing of ours running)"
+machine=$("$root/tools/machine_check.sh" 10 --json "$build/Testing/machine.json")
+echo "$machine"
+export QUAD_WAIVED_LOG="$build/Testing/waived.log"
+: > "$QUAD_WAIVED_LOG"
+cd "$build"
+tests_started=$(date +%s)
+set +e
 ctest --output-on-failure --timeout 600 "$@"
+rc=$?
+set -e
+ended=$(date +%s)
+echo "== summary"
+echo "$machine"
+waived=$(grep -c '^WAIVED:' "$QUAD_WAIVED_LOG" || true)
+[ "$waived" -gt 0 ] && grep '^WAIVED:' "$QUAD_WAIVED_LOG"
+echo "$waived checks waived (machine out of spec: docs/testing.md#machine-judged-checks)"
+echo "tests $(( ended - tests_started )) s, in all $(( ended - started )) s; ctest exit $rc"
+exit $rc

@@ -11,8 +11,12 @@ PACKAGES=(
   libzstd-dev liblz4-dev libssl-dev openssl
   python3 python3-matplotlib python3-numpy
   iproute2 procps iptables libnetfilter-queue-dev
-  strace
+  strace rt-tests
 )
+
+# The MCAP test's independent reader runs on Node.js: Debian's, unless the
+# machine has a Node.js and npm of its own.
+command -v npm >/dev/null 2>&1 || PACKAGES+=(nodejs npm)
 
 missing=()
 for p in "${PACKAGES[@]}"; do

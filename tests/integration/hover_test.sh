@@ -59,54 +59,40 @@ for name in plant sensors observer attitude position trajectory recorder probe; 
 done
 echo "ok   every node answered Fast DDS's refused send timeouts without a kernel entry"
 python3 - "$run" <<'PY'
-import json, sys
+import json, os, sys
+from judge import Judge
 run = sys.argv[1]
 s1 = {c["instance"]: c for c in json.load(open(f"{run}/s1.json"))["components"]}
 s2 = {c["instance"]: c for c in json.load(open(f"{run}/s2.json"))["components"]}
+s = json.load(open(f"{run}/summary.json"))
+j = Judge(os.environ["QUAD_TEST_NAME"], s)
 nominal = {"plant": 1000, "sensors": 1000, "observer": 1000, "attitude": 1000, "position": 200, "trajectory": 100}
-ok = True
-def check(cond, msg):
-    global ok
-    print(("ok   " if cond else "FAIL ") + msg)
-    ok &= bool(cond)
 for name, hz in nominal.items():
-    check(name in s2, f"{name} reports health")
+    j.check(name in s2, f"{name} reports health")
     if name not in s2: continue
-    check(abs(s2[name]["rate_hz"] - hz) <= 0.01 * hz, f"{name} rate {s2[name]['rate_hz']:.2f} Hz within 1% of {hz}")
+    j.check(abs(s2[name]["rate_hz"] - hz) <= 0.01 * hz, f"{name} rate {s2[name]['rate_hz']:.2f} Hz within 1% of {hz}")
 span_s = s2["plant"]["sim_time"] - s1["plant"]["sim_time"]
-# Judged against the machine of the same flight (README "Attribution"): with
-# the probe's p99 over 0.5 ms (normal here 30-60 us, bad phases 1-3.5 ms) the
-# split into machine and software is no longer sharp (a stall on one CPU
-# delays the chain on the other, between the probe's wake-ups): said, not
-# asserted. A fresh clone's run saw 43 "software" beside 248 machine in 8 s.
-probe_p99 = json.load(open(f"{run}/summary.json")).get("machine", {}).get("stall_p99_us", 0)
 for name, inputs in (("plant", 1), ("attitude", 3)):
-    # Our gap check's misses that no machine stall explains (README
-    # "Attribution"): at most 0.5 % of the inputs' samples. The machine's own
-    # stalls are not the stack's to answer for: on a bad day of this VM (probe
-    # p99 2 ms) Fast DDS counted 157 in 8.5 s at the plant.
+    # Our gap check's misses that no machine stall explains (docs/timing.md):
+    # at most 0.5 % of the inputs' samples.
     gap = lambda s: s[name]["deadline_missed_gap"] - s[name]["deadline_missed_gap_machine"]
     d = gap(s2) - gap(s1)
     dds = s2[name]["deadline_missed"] - s1[name]["deadline_missed"]
     machine = (s2[name]["deadline_missed_gap_machine"] - s1[name]["deadline_missed_gap_machine"])
-    text = f"{name}: {d} software deadline misses in {span_s:.1f} s of steady flight ({machine} machine; deadline_missed {dds})"
-    if probe_p99 > 500: print(f"said {text}: machine out of spec (probe p99 {probe_p99} us), not judged")
-    else: check(d <= 0.005 * 1000 * span_s * inputs, text)
-s = json.load(open(f"{run}/summary.json"))
+    j.timing(d <= 0.005 * 1000 * span_s * inputs,
+             f"{name}: {d} software deadline misses in {span_s:.1f} s of steady flight ({machine} machine; deadline_missed {dds})", main=True)
 r = s["tracking"]["rmse_m"]; mx = s["tracking"]["max_m"]
-# Out of spec, the machine's stalls chatter the attitude loop (a fresh clone:
-# limit_cycle at probe p99 3.5 ms, position still within 2 cm): said, not judged.
-if probe_p99 > 500: print(f"said verdict {s['verdict']}: machine out of spec (probe p99 {probe_p99} us), not judged")
-else: check(s["verdict"] == "ok", f"verdict {s['verdict']}")
-check(max(r.values()) < 0.02, f"position RMSE {r} < 2 cm")
-check(max(mx.values()) < 0.05, f"max position error {mx} < 5 cm")
-check(s["mode"] == "distributed", "mode distributed")
+# The machine's stalls chatter the 1 kHz attitude loop (limit_cycle) while position stays within 2 cm.
+j.timing(s["verdict"] == "ok", f"verdict {s['verdict']}")
+j.check(max(r.values()) < 0.02, f"position RMSE {r} < 2 cm")
+j.check(max(mx.values()) < 0.05, f"max position error {mx} < 5 cm")
+j.check(s["mode"] == "distributed", "mode distributed")
 lost = s["recorder"]["quad/plant/true_state"]["lost"]; rec = s["recorder"]["quad/plant/true_state"]["received"]
-check(rec > 10000 and lost <= 0.01 * rec, f"recorder: true_state received {rec}, lost {lost}")
-# control/status: reliable, two writers on one keyless topic; every sample reaches the recorder.
+j.check(rec > 10000 and lost <= 0.01 * rec, f"recorder: true_state received {rec}, lost {lost}")
+# control/status: reliable, two writers on one keyless topic (keep-last 1: a
+# recorder stall longer than two samples' interval loses one).
 st = s["recorder"]["quad/control/status"]
-# (keep-last 1: a stall of the recorder longer than two samples' interval loses one; out of spec, said)
-if probe_p99 > 500 and st["lost"] > 0: print(f"said recorder: control/status lost {st['lost']}: machine out of spec, not judged")
-else: check(st["received"] > 100 and st["lost"] == 0, f"recorder: control/status received {st['received']}, lost {st['lost']}")
-sys.exit(0 if ok else 1)
+j.check(st["received"] > 100, f"recorder: control/status received {st['received']}")
+j.timing(st["lost"] == 0, f"recorder: control/status lost {st['lost']}")
+j.finish()
 PY

@@ -9,24 +9,29 @@ run="$(mktemp -d /tmp/quad_it.XXXXXX)"
 touch "$run/.started"  # data-sharing segments newer than this are the test's
 domain=$(( ($$ % 100) + 30 ))
 export QUAD_DOMAIN_ID="$domain"
+# The machine-judged checks' helper (judge.py) for the tests' Python, and the
+# test's name in its WAIVED lines (docs/testing.md#machine-judged-checks).
+export PYTHONPATH="$root/tests/integration${PYTHONPATH:+:$PYTHONPATH}"
+export QUAD_TEST_NAME="${QUAD_TEST_NAME:-$(basename "$0" .sh)}"
+SKIP=77  # ctest's skip code: the test's main claim was waived (judge.py)
 # A test that kills a component sets expect_restarts=1; in any other, a
 # supervisor restart is a crash the restart would otherwise hide: it fails.
 expect_restarts=0
 keep_on_failure() {
   local rc=$?
   "$root/deploy/down.sh" "$run" --timeout 3 >/dev/null 2>&1 || true
-  if [ $rc -eq 0 ] && [ "$expect_restarts" = 0 ] && grep -qs '"event": "restart"' "$run/supervisor.jsonl"; then
+  if { [ $rc -eq 0 ] || [ $rc -eq $SKIP ]; } && [ "$expect_restarts" = 0 ] && grep -qs '"event": "restart"' "$run/supervisor.jsonl"; then
     echo "FAIL: a component crashed and was restarted by its supervisor:"; grep '"restart"' "$run/supervisor.jsonl"
     rc=1
   fi
-  if [ $rc -ne 0 ]; then
+  if [ $rc -ne 0 ] && [ $rc -ne $SKIP ]; then
     echo "---- FAILED (rc $rc); last log lines from $run/logs:"
     for f in "$run"/logs/*.log; do [ -f "$f" ] && { echo "== $f"; tail -n 8 "$f"; }; done
   fi
   command -v fastdds >/dev/null 2>&1 && fastdds shm clean >/dev/null 2>&1 || true
   clean_shm_files "$run/.started"
   # KEEP_FAILED=DIR keeps a failed test's run folder there (debugging).
-  if [ $rc -ne 0 ] && [ -n "${KEEP_FAILED:-}" ]; then mkdir -p "$KEEP_FAILED" && cp -r "$run" "$KEEP_FAILED/"; fi
+  if [ $rc -ne 0 ] && [ $rc -ne $SKIP ] && [ -n "${KEEP_FAILED:-}" ]; then mkdir -p "$KEEP_FAILED" && cp -r "$run" "$KEEP_FAILED/"; fi
   rm -rf "$run"
   exit $rc
 }

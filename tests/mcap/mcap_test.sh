@@ -2,7 +2,7 @@
 # MCAP round trip: quad-recorder records what a test publisher sends; an
 # independent reader (npm @mcap/core + @foxglove/omgidl-serialization, installed
 # here from the npm registry) decodes every channel with the stored schema and
-# checks the values. Also: a kill -9 leaves the chunks written so far readable
+# checks the values. Also: quad-report on a truncated and a corrupt file, a kill -9 leaves the chunks written so far readable
 # (no footer), and an unwritable output path is a clear error.
 source "$(dirname "$0")/../integration/lib.sh"
 n=400
@@ -16,17 +16,6 @@ rec=$!
 "$bin/mcap_test_publisher" --domain "$domain" --count "$n" --matched 2
 kill -TERM "$rec"; wait "$rec" || fail "recorder exited with an error: $(tail -3 "$run/recorder.log")"
 [ -s "$run/rec/recording.mcap" ] || fail "no recording.mcap"
-# 3) the independent reader
-check="${BUILD_DIR:-$root/build}/mcap_check"
-mkdir -p "$check"
-cp "$root/tests/mcap/package.json" "$root/tests/mcap/verify_mcap.mjs" "$check/"
-if [ ! -d "$check/node_modules/@mcap/core" ]; then
-  if ! command -v npm >/dev/null 2>&1 || ! (cd "$check" && timeout 300 npm install --no-audit --no-fund --loglevel=error > "$check/npm-install.log" 2>&1); then
-    echo "SKIP: npm install failed (npm missing or the registry unreachable; see npm-install.log): the independent MCAP check did not run"
-    exit 77
-  fi
-fi
-node "$check/verify_mcap.mjs" "$run/rec/recording.mcap" "$n"
 python3 - "$run/rec/summary.json" "$n" <<'PY'
 import json, sys
 s = json.load(open(sys.argv[1])); n = int(sys.argv[2])
@@ -34,7 +23,7 @@ r = s["recorder"]["quad/trajectory/reference"]
 assert r["received"] == n and r["lost"] == 0, r
 print("ok   summary.json recorder counts: reference received %d, lost %d" % (r["received"], r["lost"]))
 PY
-# 4) quad-report on good, truncated and corrupt files
+# 3) quad-report on good, truncated and corrupt files
 "$bin/quad-report" "$run/rec" --out "$run/rep" --no-plots >/dev/null || fail "quad-report on a good recording"
 size=$(stat -c %s "$run/rec/recording.mcap")
 head -c $((size / 2)) "$run/rec/recording.mcap" > "$run/half.mcap"
@@ -59,11 +48,23 @@ PY
 set +e; out=$("$bin/quad-report" "$run/corrupt.mcap" --no-plots 2>&1); rc=$?; set -e
 [ $rc -eq 2 ] && grep -qi "corrupt" <<<"$out" || fail "corrupt chunk: rc $rc $out"
 echo "ok   corrupt chunk -> exit 2: $out"
-# 5) kill -9 mid-recording: chunks written so far stay readable
+# 4) kill -9 mid-recording: chunks written so far stay readable
 "$bin/quad-recorder" --domain "$domain" --out "$run/killed" > "$run/killed.log" 2>&1 &
 rec=$!
 "$bin/mcap_test_publisher" --domain "$domain" --count 2000 --matched 2 >/dev/null
 kill -KILL "$rec"; wait "$rec" 2>/dev/null || true
+# 5) the independent reader (the checks above need no npm)
+check="${BUILD_DIR:-$root/build}/mcap_check"
+mkdir -p "$check"
+cp "$root/tests/mcap/package.json" "$root/tests/mcap/verify_mcap.mjs" "$check/"
+if [ ! -d "$check/node_modules/@mcap/core" ]; then
+  if ! command -v npm >/dev/null 2>&1 || ! (cd "$check" && timeout 300 npm install --no-audit --no-fund --loglevel=error > "$check/npm-install.log" 2>&1); then
+    echo "SKIP: npm install failed (npm missing or the registry unreachable; see $check/npm-install.log):"
+    echo "      the independent reader's decode and the killed recorder's readable chunks were not checked"
+    exit 77
+  fi
+fi
+node "$check/verify_mcap.mjs" "$run/rec/recording.mcap" "$n"
 node --input-type=module - "$run/killed/recording.mcap" "$check" <<'JS'
 import { readFile } from "node:fs/promises";
 import { createRequire } from "node:module";

@@ -219,6 +219,49 @@ TEST_CASE("outages that tumbled the vehicle before: 1 s attitude, 3 s sensors, 2
   }
 }
 
+// A component lost for good in the figure8 (the kill matrix's real-process
+// kills, flown here at the figure8's speed): its last output stays published
+// and nothing of it comes again. The vehicle never tumbles: without commands,
+// measurements or setpoints it lands level near where the loss happened (the
+// plant's failsafe, the attitude controller's level descent); without a
+// reference the position controller holds the last one.
+TEST_CASE("figure8: a component lost for the rest of the flight lands level near the loss, or holds without a reference") {
+  for (const char* component : {"attitude", "sensors", "position", "trajectory"}) {
+    sim::FlightEvents ev;
+    const double t0 = 13.0;
+    ev.stalls.push_back({t0, component, 60000.0});
+    double tilt_max = 0.0, vz_at_ground = 0.0, prev_vz = 0.0;
+    bool finite = true, landed = false;
+    Vector3 at_loss = Vector3::Zero(), at_ground = Vector3::Zero(), end = Vector3::Zero(), v_end = Vector3::Zero();
+    fly("figure8", "stntsmc", true, true, "practical",
+        {"scenario.duration_s=28", "scenario.window_s=[5,28]", "failsafe.descent_rate_m_s=1.0"}, ev,
+        [&](const sim::TickRecord& r) {
+          const auto& x = r.truth.state;
+          finite = finite && x.position.allFinite() && x.attitude.allFinite();
+          if (r.t < t0) { at_loss = x.position; return; }
+          tilt_max = std::max(tilt_max, std::acos(std::cos(x.attitude[0]) * std::cos(x.attitude[1])) * 57.29578);
+          if (!landed && x.position.z() <= 1e-6) { landed = true; vz_at_ground = prev_vz; at_ground = x.position; }
+          prev_vz = x.velocity.z();
+          end = x.position;
+          v_end = x.velocity;
+        });
+    const double drift = (at_ground - at_loss).head<2>().norm();
+    INFO(component << " lost at t=" << t0 << ": tilt max " << tilt_max << " deg, landed " << landed << " " << drift
+                   << " m from the loss at " << vz_at_ground << " m/s; end " << end.transpose() << ", v " << v_end.transpose());
+    CHECK(finite);
+    CHECK(tilt_max < 45.0);  // the kill matrix's bound
+    if (std::string(component) == "trajectory") {
+      CHECK_FALSE(landed);
+      CHECK(v_end.norm() < 0.2);  // holding still on the last reference
+      CHECK(end.z() > 1.0);
+    } else {
+      REQUIRE(landed);
+      CHECK(drift < 2.0);
+      CHECK(std::abs(vz_at_ground) < 0.5);
+    }
+  }
+}
+
 // The climb-away (README "Mixer"): after a 3 s attitude outage in a hover the
 // vehicle came back 1.3 m low and climbing; the position law asked its 0.3 g
 // thrust floor to brake, the torque-saturated mixer gave mid-range thrust
