@@ -113,6 +113,28 @@ std::string set_other_threads_priority(int priority, const std::vector<pid_t>& e
   return "";
 }
 
+namespace {
+class MonotonicLoopClock final : public LoopClock {
+ public:
+  int64_t now_ns() override { return monotonic_ns(); }
+  bool sleep_to(int64_t t_ns, const std::atomic<bool>& stop) override {
+    const timespec ts = to_timespec(t_ns);
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+      if (stop.load(std::memory_order_relaxed)) return false;
+    }
+    return true;
+  }
+  void spin_to(int64_t t_ns) override {
+    while (monotonic_ns() < t_ns) cpu_relax();
+  }
+};
+}  // namespace
+
+LoopClock& monotonic_loop_clock() {
+  static MonotonicLoopClock clock;
+  return clock;
+}
+
 void PeriodicLoop::input_seen(bool came) {
   const StarvationGuard::Change change = guard_.step(came);
   if (change == StarvationGuard::Change::kNone) return;

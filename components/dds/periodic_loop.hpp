@@ -42,6 +42,21 @@ std::string apply_cpu_affinity(const std::string& spec, std::string* applied);
 // (SCHED_OTHER for 0). Returns a warning (empty when fine).
 std::string set_other_threads_priority(int priority, const std::vector<pid_t>& except);
 
+// The clock a PeriodicLoop reads and sleeps on: CLOCK_MONOTONIC in every
+// node; a test drives the loop's logic on a clock of its own (no sleeps,
+// exact assertions, docs/testing.md#loop-logic).
+class LoopClock {
+ public:
+  virtual ~LoopClock() = default;
+  virtual int64_t now_ns() = 0;
+  // Absolute-time sleep to t_ns; false when stop was set meanwhile (a signal).
+  virtual bool sleep_to(int64_t t_ns, const std::atomic<bool>& stop) = 0;
+  // Busy-wait to t_ns.
+  virtual void spin_to(int64_t t_ns) = 0;
+};
+// clock_nanosleep(TIMER_ABSTIME) on CLOCK_MONOTONIC, retried on EINTR.
+LoopClock& monotonic_loop_clock();
+
 struct LoopStats {
   HistogramStats period_error;  // |actual period - nominal| [us]
   HistogramStats exec_time;     // body execution time [us]
@@ -56,7 +71,8 @@ struct LoopStats {
 
 class PeriodicLoop {
  public:
-  explicit PeriodicLoop(double rate_hz) : period_ns_(static_cast<int64_t>(1e9 / rate_hz + 0.5)) {}
+  explicit PeriodicLoop(double rate_hz, LoopClock& clock = monotonic_loop_clock())
+      : period_ns_(static_cast<int64_t>(1e9 / rate_hz + 0.5)), clock_(&clock) {}
   // After a stall of up to `periods`, run the missed ticks back to back instead
   // of skipping them (the plant: its clock must keep up with wall time).
   void set_catch_up(int periods) { catch_up_ = periods; }
@@ -148,10 +164,6 @@ class PeriodicLoop {
   // spin); false when stop was set meanwhile (a signal). Never returns
   // before release_ns.
   bool sleep_until(int64_t release_ns, const std::atomic<bool>& stop);
-  // The absolute-time sleep to t_ns (false: stop was set meanwhile), and the
-  // spin on the clock to t_ns.
-  static bool sleep_to(int64_t t_ns, const std::atomic<bool>& stop);
-  static void spin_to(int64_t t_ns);
   // run_released's wait for its release: sleep_until, or with an input wake
   // the timer to the window, wait(release - spin lead), the spin (false: stop).
   template <typename Wait>
@@ -163,6 +175,7 @@ class PeriodicLoop {
   // A pending retime() applied to the release next_ns (now_ns: the time).
   void apply_retime(int64_t& next_ns, int64_t now_ns);
   int64_t period_ns_;
+  LoopClock* clock_;
   int catch_up_ = 0;
   int64_t spin_lead_ns_ = 0;
   int64_t input_wake_ns_ = 0;

@@ -54,7 +54,13 @@ for topic in ("quad/sensors/mocap", "quad/estimator/status"):
 ev = [json.loads(l) for l in open(f"{run}/supervisor.jsonl") if l.strip()]
 restarts = [x["component"] for x in ev if x["event"] == "restart"]
 assert restarts == ["estimator"], f"restarts: {restarts}"
-# The sensors published no measured_state (one writer: the estimator); its log says how it started again.
+# The sensors published no measured_state (one writer: the estimator, at the
+# sensors' rate, silent while it restarts and converges): a second writer
+# would double the recorder's count against true_state's.
+ms, ts = rec["quad/sensors/measured_state"]["received"], rec["quad/plant/true_state"]["received"]
+print(f"measured_state received {ms}, true_state {ts}")
+assert 0.5 * ts < ms <= 1.02 * ts, f"measured_state {ms} against true_state {ts}: not the estimator's alone"
+# Its log says how it started again.
 assert "started in flight" in open(f"{run}/logs/estimator.log", errors="replace").read(), "the restarted estimator did not start on a pose"
 converged = [x for x in s.get("events", []) if "estimator converged" in x]
 print("restart:", converged)

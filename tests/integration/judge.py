@@ -30,8 +30,9 @@ def probe_p99_us(summary):
     return summary.get("machine", {}).get("stall_p99_us", 0) or 0
 
 
-def record_waiver(test, check, probe_p99):
-    line = f"WAIVED: {test}: {check} (probe p99 {probe_p99:.0f} us)"
+def record_waiver(test, check, probe_p99=None, reason=None):
+    why = reason if reason is not None else f"probe p99 {probe_p99:.0f} us"
+    line = f"WAIVED: {test}: {check} ({why})"
     print(line, flush=True)
     path = os.environ.get("QUAD_WAIVED_LOG")
     if path:
@@ -70,6 +71,11 @@ class Judge:
         self.waived += 1
         self.waived_main |= main
         return False
+
+    def not_exercised(self, text, reason):
+        """A check whose precondition the flight did not produce: said, counted, never a pass."""
+        record_waiver(self.test, text, reason=reason)
+        self.waived += 1
 
     def finish(self):
         if self.failures:

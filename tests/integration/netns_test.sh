@@ -68,7 +68,7 @@ for f in "$run"/supervisors/*.pid "$run"/pids/*.pid; do [ -f "$f" ] && alive "$(
 echo "ok: down.sh removed both namespaces and the veth pair"
 "$bin/quad-report" "$run" --csv "$run/csv" --no-plots >/dev/null || fail "quad-report failed"
 python3 - "$run" "$v_tx" "$v_rx" "$g_tx" "$g_rx" "$root/tools" <<'PY'
-import csv, json, math, re, sys
+import csv, json, math, os, re, sys
 run = sys.argv[1]
 v_tx, v_rx, g_tx, g_rx = (int(x) for x in sys.argv[2:6])
 sys.path.insert(0, sys.argv[6])
@@ -109,10 +109,9 @@ d = math.dist((float(end["x"]), float(end["y"]), float(end["z"])), (0, 0, 5))
 tilt = max(math.degrees(math.acos(math.cos(float(r["phi"])) * math.cos(float(r["theta"])))) for r in rows)
 print(f"end of flight {1e3 * d:.0f} mm from the hover point, tilt max {tilt:.1f} deg, verdict {s['verdict']}")
 assert d < 0.3, f"the vehicle did not return to its hover point: {d:.2f} m"
-probe_p99 = s.get("machine", {}).get("stall_p99_us", 0)
-if probe_p99 > 500:  # judged against the machine of the same flight, as kill_matrix_test does
-    print(f"machine out of spec in this flight (probe p99 {probe_p99} us): tilt not judged")
-else:
-    assert tilt < 30, f"tilt {tilt:.1f} deg"
+from judge import Judge
+j = Judge(os.environ["QUAD_TEST_NAME"], s)
+j.timing(tilt < 30, f"tilt {tilt:.1f} deg < 30")
 print("ok: across the link, cut and restored")
+j.finish()
 PY

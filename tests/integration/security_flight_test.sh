@@ -28,22 +28,25 @@ cp "$run/other/permissions_ca.pem" "$run/other/governance.smime" "$run/forged/"
 cp "$run/sec/intruder/cert.pem" "$run/sec/intruder/key.pem" "$run/forged/intruder/"
 cp "$run/other/intruder/permissions.smime" "$run/forged/intruder/"
 
-"$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$run" --domain "$domain" --duration 75 \
+"$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$run" --domain "$domain" --duration 60 \
   --secure --security-dir "$run/sec"
-sleep 12
+sleep 8
 ctl() { "$bin/quadctl" "$@" --domain "$domain"; }
 out=$(ctl swap attitude ntsmc --timeout 10 --security-dir "$run/sec") || fail "secure swap: $out"
 echo "$out"; grep -q "accepted" <<<"$out" || fail "secure swap not confirmed: $out"
 
 # z of the plant's status lines (one per second) logged since line $1.
 altitudes_since() { tail -n +"$1" "$run/logs/plant.log" | sed -n 's/.*\] sim [0-9.]* s, z \([-0-9.]*\) m.*/\1/p'; }
-intrude() {  # WHAT quadctl-options...
-  local what="$1" mark rc=0 out
-  shift
+intrude() {  # WHAT DENIAL quadctl-options...: DENIAL, a regex, is how quadctl must be turned away
+  local what="$1" denial="$2" mark rc=0 out
+  shift 2
   mark=$(wc -l < "$run/logs/plant.log")
   out=$(ctl inject zero --seconds 2 "$@" 2>&1) || rc=$?
   echo "$what: rc $rc: $out"
   printf '%s\n' "$out" > "$run/intruder.out"
+  # Turned away for the reason expected, not failing for any other (rc 1: no reader matched, 2: refused).
+  { [ $rc -eq 1 ] || [ $rc -eq 2 ]; } || fail "$what: quadctl exit $rc, expected 1 or 2: $out"
+  grep -qE "$denial" <<<"$out" || fail "$what: not turned away as expected ('$denial'): $out"
   grep -q "injected" <<<"$out" && fail "$what: reached a reader of actuator_cmd: $out"
   grep -qE "received [1-9]" <<<"$out" && fail "$what: read true_state: $out"
   sleep 1
@@ -51,19 +54,19 @@ intrude() {  # WHAT quadctl-options...
     fail "$what moved the vehicle"
   all_alive "after: $what"
 }
-intrude "no credentials"
-intrude "another CA" --security-dir "$run/other" --identity intruder
-intrude "valid identity, health only" --security-dir "$run/sec" --identity intruder
+no_reader="no reader of quad/attitude/actuator_cmd within 5 s"
+intrude "no credentials" "$no_reader"
+intrude "another CA" "$no_reader|DDS-Security" --security-dir "$run/other" --identity intruder
+intrude "valid identity, health only" "may not publish" --security-dir "$run/sec" --identity intruder
 grep -q "DDS-Security: identity 'intruder' may not publish 'quad/attitude/actuator_cmd'" "$run/intruder.out" ||
   fail "the health-only intruder was not told why"
-intrude "self-signed permissions" --security-dir "$run/forged" --identity intruder
+intrude "self-signed permissions" "$no_reader|DDS-Security" --security-dir "$run/forged" --identity intruder
 
 # Positive control: a permitted writer reaches the plant (which rejects NaN).
 out=$(ctl inject nan --seconds 1 --security-dir "$run/sec" --identity attitude_b 2>&1) || fail "permitted injection: $out"
 echo "control (attitude_b): $out"
 grep -qE "injected [0-9]+ nan actuator_cmd samples at strength 1000 over 1.0 s to [1-9]" <<<"$out" ||
   fail "the permitted writer matched no reader: the intruder checks above prove nothing"
-wait_flight_end 70
 all_alive
 "$root/deploy/down.sh" "$run" >/dev/null
 python3 - "$run" <<'PY'

@@ -2,8 +2,8 @@
 # SIGSTOP the attitude controller for 60 ms at figure8's t = 10 s velocity jump
 # (what a whole-VM stall does to one process): the plant's failsafe holds and
 # hands back when commands resume, and the flight is back on the figure8
-# afterwards. Before the command-filter fix (README, "Process stalls") this
-# flight ended in a persistent y ~0.3 m oscillation.
+# afterwards (the command filter, docs/fault-tolerance.md#process-stalls). Then
+# the recorder stops for 0.4 s: the reliable control/status loses nothing.
 source "$(dirname "$0")/lib.sh"
 "$root/deploy/up.sh" --profile "$root/deploy/profiles/default.yaml" --out "$run" --domain "$domain" --duration 25
 for i in $(seq 1 200); do grep -qa "flight starts" "$run/logs/plant.log" && break; sleep 0.05; done
@@ -50,9 +50,11 @@ done
 grep -qa "failsafe hold" "$run/logs/plant.log" || fail "the 60 ms stall did not engage the plant's failsafe"
 "$bin/quad-report" "$run" --csv "$run/csv" --no-plots >/dev/null || fail "quad-report failed"
 python3 - "$run" <<'PY'
-import bisect, csv, json, math, sys
+import bisect, csv, json, math, os, sys
+from judge import Judge
 run = sys.argv[1]
 s = json.load(open(f"{run}/summary.json"))
+j = Judge(os.environ["QUAD_TEST_NAME"], s)
 print("verdict", s["verdict"], "rmse [mm]", {k: round(1e3 * v, 1) for k, v in s["tracking"]["rmse_m"].items()})
 print("events", s.get("events", []))
 assert s["verdict"] not in ("diverged", "no_data"), "the flight diverged after the stall"
@@ -74,6 +76,11 @@ print("ok: the failsafe held through the stall, control resumed, the flight reco
 rec = s["recorder"]
 st, ts = rec["quad/control/status"], rec["quad/plant/true_state"]
 print(f"recorder stall: true_state lost {ts['lost']} (best effort), control/status received {st['received']}, lost {st['lost']}")
-if ts["lost"] < 100: print("said: the recorder's socket held the 0.4 s stall (a larger receive buffer): the status repair was not exercised")
-assert st["received"] > 100 and st["lost"] == 0, f"control/status lost {st['lost']} samples across a 0.4 s recorder stall"
+j.check(st["received"] > 100, f"recorder: control/status received {st['received']}")
+if ts["lost"] < 100:  # nothing overflowed: nothing for the repair to do
+    j.not_exercised("control/status repair across a 0.4 s recorder stall",
+                    f"the recorder's socket held the stall: true_state lost only {ts['lost']}")
+else:
+    j.check(st["lost"] == 0, f"control/status lost {st['lost']} samples across a 0.4 s recorder stall (repaired)")
+j.finish()
 PY
