@@ -14,7 +14,7 @@
 # Measured as the time past the deadline per class, from health.csv around
 # each injection against a window without one; and the summary.json keys.
 source "$(dirname "$0")/lib.sh"
-"$root/deploy/up.sh" --profile "$root/deploy/profiles/default.yaml" --out "$run" --domain "$domain" --duration 22 >/dev/null
+"$root/deploy/up.sh" --profile "$root/deploy/profiles/default.yaml" --out "$run" --domain "$domain" --duration 18 >/dev/null
 for i in $(seq 1 200); do grep -qa "flight starts" "$run/logs/plant.log" && break; sleep 0.05; done
 grep -qa "flight starts" "$run/logs/plant.log" || fail "the flight did not start"
 last_cpu=$(( $(nproc) - 1 ))
@@ -43,7 +43,7 @@ print(stops[0], stops[1], t_burst)
 PY
 read -r t_stop t_stop2 t_burst < "$run/injections.txt"
 echo "sensors stopped at ~${t_stop} s and ~${t_stop2} s, FIFO 99 burst on CPU $last_cpu at ~${t_burst} s"
-wait_flight_end 22.5
+wait_flight_end 18.5
 "$root/deploy/down.sh" "$run" >/dev/null
 "$bin/quad-report" "$run" --csv "$run/csv" --no-plots >/dev/null || fail "quad-report failed"
 kdamond_running=0

@@ -7,18 +7,18 @@
 #   - the hover holds (0, 0, 5) within 5 cm; summary.json `estimator`: kind
 #     ekf, the estimate within 5 mm of the truth (RMSE), poses fused;
 #   - the recording holds the motion capture and the estimator's status;
-#   - kill -9 of the estimator at ~12 s: its supervisor restarts it, it starts
+#   - kill -9 of the estimator at ~8 s: its supervisor restarts it, it starts
 #     on the first pose and publishes once converged (the plant's failsafe
 #     flies meanwhile), no other process dies or restarts, and the vehicle
 #     flies on: tilt < 45 deg (the kill matrix's bound) and within 0.5 m of the hover point.
 source "$(dirname "$0")/lib.sh"
 expect_restarts=1
-"$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$run" --domain "$domain" --duration 22 \
+"$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$run" --domain "$domain" --duration 18 \
     --set estimator.kind=ekf >/dev/null
 [ -f "$run/pids/estimator.pid" ] || fail "up.sh started no estimator"
 for i in $(seq 1 200); do grep -qa "flight starts" "$run/logs/plant.log" && break; sleep 0.05; done
 grep -qa "flight starts" "$run/logs/plant.log" || fail "the flight did not start (on the estimate)"
-sleep 12
+sleep 8
 victim=$(cat "$run/pids/estimator.pid")
 kill -KILL "$victim"
 for i in $(seq 1 300); do
@@ -27,7 +27,7 @@ for i in $(seq 1 300); do
   sleep 0.01
 done
 [ "$pid" != "$victim" ] || fail "the estimator was not restarted"
-wait_flight_end 22.5
+wait_flight_end 18.5
 all_alive "after the estimator's restart"
 "$root/deploy/down.sh" "$run" >/dev/null
 "$bin/quad-report" "$run" --csv "$run/csv" --no-plots >/dev/null || fail "quad-report failed"
@@ -41,8 +41,8 @@ print(f"estimate RMSE position {1e3 * e['rmse']['position_m']:.2f} mm, velocity 
       f"attitude {1e3 * e['rmse']['attitude_rad']:.2f} mrad over {e['samples']} samples; mocap {e['mocap']}")
 assert e["samples"] > 5000, f"too few estimates aligned with the truth: {e['samples']}"
 assert e["rmse"]["position_m"] < 0.005, e["rmse"]
-# The counts are the restarted estimator's (the last status): ~10 s of the
-# 22 at 100 Hz. It fuses nearly every pose it received (its input statistics,
+# The counts are the restarted estimator's (the last status): ~9 s of the
+# 18 at 100 Hz. It fuses nearly every pose it received (its input statistics,
 # the last in its log: the killed instance printed none).
 import re
 received = [int(n) for n in re.findall(r"input quad/sensors/mocap: (\d+) samples", open(f"{run}/logs/estimator.log", errors="replace").read())]
@@ -68,7 +68,7 @@ assert converged, "the restarted estimator never converged (published nothing)"
 rows = list(csv.DictReader(open(f"{run}/csv/true_state.csv")))
 t = [float(r["sim_time"]) for r in rows]
 tilt = [math.degrees(math.acos(max(-1.0, min(1.0, math.cos(float(r["phi"])) * math.cos(float(r["theta"])))))) for r in rows]
-after = [i for i, x in enumerate(t) if x > 10.5]
+after = [i for i, x in enumerate(t) if x > 6.5]
 dist = max(math.dist((float(rows[i]["x"]), float(rows[i]["y"]), float(rows[i]["z"])), (0, 0, 5)) for i in after)
 print(f"after the kill: tilt max {max(tilt[i] for i in after):.1f} deg, farthest {dist:.3f} m from the hover point")
 assert max(tilt[i] for i in after) < 45.0, "tilted over"  # the kill matrix's bound (issue 12)

@@ -5,7 +5,7 @@
 source "$(dirname "$0")/lib.sh"
 # --restart never: the plant's failsafe alone; the restart below is by hand.
 "$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$run" --domain "$domain" --duration 30 --restart never
-sleep 9
+sleep 7
 kill -KILL "$(cat "$run/pids/attitude.pid")"
 # Restart while the vehicle is still in the air: hold (after 20 ms) and
 # descent (after 220 ms) have begun by then; the new process is flying

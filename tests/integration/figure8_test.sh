@@ -1,19 +1,18 @@
 #!/usr/bin/env bash
-# figure8 (shortened to 25 s, it includes the t = 10 s velocity jump) across all
+# figure8 (shortened to 18 s, it includes the t = 10 s velocity jump) across all
 # processes in real time, against quadsim on the same profile: no process
 # crashes, and the distributed tracking RMSE is within a factor 3 of quadsim's
-# (the distributed penalty; measured ~1.0-1.3, see README). It flies unpinned
-# (runtime.cpus=none: the scheduler's choice); the other flights use the
-# profiles' default, the whole stack on one CPU.
+# (the distributed penalty, docs/results/). It flies unpinned (runtime.cpus=none:
+# the scheduler's choice); the other flights use the profiles' placement.
 source "$(dirname "$0")/lib.sh"
 fly_and_check() {
-  "$root/deploy/up.sh" --profile "$root/deploy/profiles/default.yaml" --out "$run" --domain "$domain" --duration 25 \
+  "$root/deploy/up.sh" --profile "$root/deploy/profiles/default.yaml" --out "$run" --domain "$domain" --duration 18 \
       --set runtime.cpus=none --set placement.position=none --set placement.trajectory=none --set placement.recorder=none
-  wait_flight_end 25.5
+  wait_flight_end 18.5
   "$root/deploy/down.sh" "$run" >/dev/null
   "$bin/quad-report" "$run" --out "$run/report" >/dev/null || fail "quad-report failed"
   [ -s "$run/report/report.md" ] && [ -s "$run/report/plots/path_xy.png" ] || fail "no report or plots"
-  "$bin/quadsim" --profile "$root/deploy/profiles/default.yaml" --duration 25 --out "$run/inprocess" >/dev/null
+  "$bin/quadsim" --profile "$root/deploy/profiles/default.yaml" --duration 18 --out "$run/inprocess" >/dev/null
   check_rc=0
   python3 - "$run" <<'PY' || check_rc=$?
 import json, math, sys

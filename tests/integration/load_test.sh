@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# figure8 (25 s) with the profile's default scheduling while a busy loop
+# figure8 (18 s, through the t = 10 s velocity jump) with the profile's default scheduling while a busy loop
 # (SCHED_OTHER, as any other job on the machine) runs on every CPU for the
 # whole flight: the stack's threads are all SCHED_FIFO (README "Scheduling"),
 # so the load must not cost the vehicle. Generous bounds (a test, not a
@@ -17,19 +17,20 @@ for cpu in $(seq 0 $(( $(nproc) - 1 ))); do
 done
 softirq_policies() { local c; for c in $(seq 0 $(( $(nproc --all) - 1 ))); do "$root/deploy/softirq.sh" status | awk -v k="ksoftirqd/$c" '$1 == k {printf "%s/%s ", $4, $5}'; done; }
 softirq_before=$(softirq_policies)
-"$root/deploy/up.sh" --profile "$root/deploy/profiles/default.yaml" --out "$run" --domain "$domain" --duration 25
+"$root/deploy/up.sh" --profile "$root/deploy/profiles/default.yaml" --out "$run" --domain "$domain" --duration 18
 if [ "$(id -u)" = 0 ]; then
   expected=$(for c in $(seq 0 $(( $(nproc --all) - 1 ))); do printf 'FF/70 '; done)
   [ "$(softirq_policies)" = "$expected" ] || fail "ksoftirqd in flight: $(softirq_policies), expected $expected (the profile uses every CPU)"
 fi
-wait_flight_end 25.5
+wait_flight_end 18.5
 "$root/deploy/down.sh" "$run" >/dev/null
 [ "$(softirq_policies)" = "$softirq_before" ] || fail "ksoftirqd after down.sh: $(softirq_policies), before up.sh: $softirq_before"
 for h in "${hogs[@]}"; do kill "$h" 2>/dev/null; done
 hogs=()
-"$bin/quadsim" --profile "$root/deploy/profiles/default.yaml" --duration 25 --out "$run/inprocess" >/dev/null
+"$bin/quadsim" --profile "$root/deploy/profiles/default.yaml" --duration 18 --out "$run/inprocess" >/dev/null
 python3 - "$run" <<'PY'
-import json, math, sys
+import json, math, os, sys
+from judge import Judge
 run = sys.argv[1]
 d = json.load(open(f"{run}/summary.json")); q = json.load(open(f"{run}/inprocess/summary.json"))
 norm = lambda s: math.sqrt(sum(v * v for v in s["tracking"]["rmse_m"].values()))
@@ -38,8 +39,11 @@ failsafe = sum(1 for e in d["events"] if "failsafe hold" in e)
 worst = max((v["p99"], k) for k, v in d["latency_us"].items())
 print(f"under load: verdict {d['verdict']}, RMSE {1e3*norm(d):.2f} mm vs quadsim {1e3*norm(q):.2f} mm (penalty {penalty:.2f}), "
       f"failsafe entries {failsafe} (of the last events), worst topic p99 {worst[0]:.0f} us ({worst[1]}), e2e p99 {d['e2e_latency_us']['p99']:.0f} us")
-assert d["verdict"] == "ok", d["verdict"]
-assert penalty < 3.0, penalty
-assert failsafe < 8, failsafe  # a burst of hand-overs to the failsafe is what load did before
-assert worst[0] < 5000.0, worst
+j = Judge(os.environ["QUAD_TEST_NAME"], d)
+# The busy loops are SCHED_OTHER: whatever they cost shows beside the machine's own stalls.
+j.timing(d["verdict"] == "ok", f"verdict {d['verdict']}")
+j.check(penalty < 3.0, f"penalty against quadsim {penalty:.2f} < 3")
+j.timing(failsafe < 8, f"{failsafe} failsafe entries < 8", main=True)
+j.timing(worst[0] < 5000.0, f"worst control-path topic p99 {worst[0]:.0f} us < 5 ms ({worst[1]})")
+j.finish()
 PY

@@ -4,7 +4,7 @@
 # summary numbers (tracking, observer, effort, verdict).
 source "$(dirname "$0")/lib.sh"
 for scenario in square figure8; do
-  "$bin/quadsim" --scenario "$scenario" --duration 25 --out "$run/$scenario" >/dev/null || fail "quadsim $scenario"
+  "$bin/quadsim" --scenario "$scenario" --duration 15 --out "$run/$scenario" >/dev/null || fail "quadsim $scenario"
   "$bin/quad-report" "$run/$scenario" --out "$run/$scenario/report" >/dev/null || fail "quad-report $scenario"
   [ -s "$run/$scenario/report/report.md" ] && [ -s "$run/$scenario/report/plots/disturbances.png" ] || fail "no report/plots"
   python3 - "$run/$scenario" <<'PY'

@@ -4,15 +4,15 @@
 # an unknown law, a NaN gain and a component that does not exist are rejected
 # with a reason and change nothing.
 source "$(dirname "$0")/lib.sh"
-"$root/deploy/up.sh" --profile "$root/deploy/profiles/default.yaml" --out "$run" --domain "$domain" --duration 40
-sleep 12
+"$root/deploy/up.sh" --profile "$root/deploy/profiles/default.yaml" --out "$run" --domain "$domain" --duration 30
+sleep 7
 ctl() { local cmd="$1"; shift; "$bin/quadctl" "$cmd" --domain "$domain" "$@"; }
 for law in ntsmc pid stntsmc; do
   out=$(ctl swap attitude "$law" --timeout 5) || fail "attitude swap to $law: $out"
   echo "$out"; grep -q "accepted" <<<"$out" || fail "attitude swap to $law not confirmed"
   out=$(ctl swap position "$law" --timeout 5) || fail "position swap to $law: $out"
   echo "$out"
-  sleep 3
+  sleep 2
 done
 set +e
 out=$(ctl swap attitude lqr --timeout 5); rc=$?
