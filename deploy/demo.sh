@@ -50,7 +50,8 @@ while :; do
   tail_follow "$recorder_log" "sim "
   line=${tail_line#*\[info\] }
   [ -n "$line" ] && printf '\r  %s   ' "$line"
-  if status_sim_ms "$line"; then (( REPLY + 600 >= duration_ms )) && break; fi
+  # To the scenario's end: the status snapshot below starts a process (quadctl).
+  if status_sim_ms "$line"; then (( REPLY >= duration_ms )) && break; fi
   for f in "$out"/pids/*.pid; do
     read -r pid < "$f" || continue
     alive "$pid" || { echo; echo "demo.sh: $(basename "$f" .pid) died; see $out/logs/" >&2; exit 1; }

@@ -73,7 +73,13 @@ void FlightCollector::on(const ::quad::DisturbanceEstimate& e) {
 }
 
 void FlightCollector::on(const ::quad::Health& h) {
-  healths_[h.instance().to_string()] = h;
+  // The flight's figures are the scenario's: health published after its end
+  // (while the stack is being stopped, docs/recording.md#summary-json) is not
+  // counted; its events still are.
+  const std::string instance = h.instance().to_string();
+  const auto it = healths_.find(instance);
+  if (it == healths_.end() || h.hdr().sim_time() <= profile_.scenario.duration_s) healths_[instance] = h;
+  else after_end_ = true;
   for (const auto& e : h.events()) {
     const std::string key = h.instance().to_string() + ": " + e.to_string();
     if (seen_events_.insert(key).second) events_.push_back(key);
@@ -268,6 +274,8 @@ std::string FlightCollector::summary_json(const std::string& mode, const std::ma
   summary::RunMeta meta{p.scenario.name, p.controller.attitude, mode, p.controller.form, p.controller.observer,
                     p.sensors.noise, p.seed, metrics_.last_sim_time()};
   summary::write_summary_fields(j, meta, m);
+  j.begin_object("counted").value("until_sim_s", p.scenario.duration_s)
+      .value("health_after_end_excluded", after_end_).end_object();
   write_timing(j, healths_);
   write_machine(j, healths_);
   write_latency(j, healths_);

@@ -60,6 +60,7 @@ class FlightCollector {
   int failsafe_mode_ = 0;
   OwnerArbiter setpoint_owner_{kAttitudeSetpointHandoverNs}, command_owner_{kActuatorCmdHandoverNs};
   bool estimated_ = false;
+  bool after_end_ = false;  // health after the scenario's end came and was left out
   std::array<std::pair<double, RigidState>, 64> recent_truth_{};  // by sim time; the estimate comes after its truth
   size_t recent_truth_next_ = 0;
   estimator::EstimatorScore estimator_score_;
