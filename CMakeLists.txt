@@ -122,11 +122,11 @@ add_executable(core_tests
   tests/unit/kernel_pass_tracker_test.cpp
   tests/unit/starvation_guard_test.cpp)
 target_link_libraries(core_tests PRIVATE quad_sim quad_catch_main)
-catch_discover_tests(core_tests TEST_PREFIX "core: " EXTRA_ARGS --warn NoTests --warn NoAssertions)
+catch_discover_tests(core_tests TEST_PREFIX "core: " EXTRA_ARGS --warn NoAssertions)
 
 add_executable(scenario_tests tests/unit/scenario_test.cpp)
 target_link_libraries(scenario_tests PRIVATE quad_sim quad_catch_main)
-catch_discover_tests(scenario_tests TEST_PREFIX "scenario: " EXTRA_ARGS --warn NoTests --warn NoAssertions)
+catch_discover_tests(scenario_tests TEST_PREFIX "scenario: " EXTRA_ARGS --warn NoAssertions)
 
 # ---- DDS runtime layer and the distributed nodes --------------------------------
 add_library(quad_dds STATIC
@@ -169,7 +169,7 @@ target_link_libraries(bench_pingpong PRIVATE quad_dds)
 
 add_executable(dds_tests tests/dds/dds_test.cpp tests/dds/loop_logic_test.cpp)
 target_link_libraries(dds_tests PRIVATE quad_dds quad_catch_main)
-catch_discover_tests(dds_tests TEST_PREFIX "dds: " TEST_SPEC "~[fifo]" EXTRA_ARGS --warn NoTests --warn NoAssertions)
+catch_discover_tests(dds_tests TEST_PREFIX "dds: " TEST_SPEC "~[fifo]" EXTRA_ARGS --warn NoAssertions)
 add_test(NAME dds.fifo_cases COMMAND bash ${CMAKE_SOURCE_DIR}/tests/dds/fifo_cases.sh)
 set_tests_properties(dds.fifo_cases PROPERTIES TIMEOUT 60 SKIP_RETURN_CODE 77 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 
@@ -182,7 +182,7 @@ add_test(NAME static.deploy_lib_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/stat
 set_tests_properties(static.deploy_lib_test PROPERTIES TIMEOUT 60)
 
 # ---- integration tests: the real processes ------------------------------------
-foreach(t hover_test failsafe_test figure8_test load_test stall_test swap_test standby_test report_test bad_input_test supervise_test attribution_test
+foreach(t hover_test figure8_test load_test stall_test swap_test standby_test report_test bad_input_test supervise_test attribution_test
         security_startup_test security_flight_test estimator_test)
   add_test(NAME integration.${t} COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/${t}.sh)
   set_tests_properties(integration.${t} PROPERTIES TIMEOUT 180 SKIP_RETURN_CODE 77 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")

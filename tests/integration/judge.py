@@ -72,10 +72,13 @@ class Judge:
         self.waived_main |= main
         return False
 
-    def not_exercised(self, text, reason):
-        """A check whose precondition the flight did not produce: said, counted, never a pass."""
+    def waive(self, text, reason):
+        """A check not judged, for the reason given (a precondition the flight
+        did not produce, a documented limitation): said, counted, never a pass."""
         record_waiver(self.test, text, reason=reason)
         self.waived += 1
+
+    not_exercised = waive
 
     def finish(self):
         if self.failures:

@@ -17,12 +17,12 @@
 # failsafe and the controllers' own degradation do alone; supervise_test has
 # the restarts. The same losses in a figure8 are quadsim scenario tests
 # (tests/unit/scenario_test.cpp). The hover is at 3 m, reached in 3 s, and the
-# failsafe descends at 1 m/s to 0.5 m, so a landing fits a 13 s flight.
+# failsafe descends at 1 m/s to 0.5 m, so a landing fits an 11 s flight.
 # KILL_MATRIX="sensors plant_recorder" chooses the cases (default: all of them).
 source "$(dirname "$0")/lib.sh"
 cases="${KILL_MATRIX:-sensors estimator observer trajectory position attitude attitude_standby plant_recorder inject}"
 height_m=3
-flight_end_s=13  # wall time after up.sh returns at which a flight is stopped
+flight_end_s=11  # wall time after up.sh returns at which a flight is stopped
 summary="$run/matrix.txt"
 : > "$summary"
 # Stop every case's processes too when the test fails half-way.
@@ -54,7 +54,7 @@ for c in $cases; do
   extra=()
   [ "$c" = attitude_standby ] && extra=(--standby)
   [ "$c" = estimator ] && extra=(--set estimator.kind=ekf)  # flies on it (docs/estimation.md)
-  at_ms=$(( 4500 + RANDOM % 1000 ))  # a random moment of the steady hover (the flight starts ~0.5 s after up)
+  at_ms=$(( 3500 + RANDOM % 1000 ))  # a random moment of the steady hover (the flight starts ~0.5 s after up)
   "$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$out" --domain "$dom" --duration 15 \
       --set scenario.takeoff_height_m=$height_m --set scenario.takeoff_time_s=3 \
       --set failsafe.descent_rate_m_s=1.0 --set failsafe.land_height_m=0.5 --restart never "${extra[@]}" >/dev/null

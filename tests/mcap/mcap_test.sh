@@ -54,8 +54,10 @@ rec=$!
 "$bin/mcap_test_publisher" --domain "$domain" --count 2000 --matched 2 >/dev/null
 kill -KILL "$rec"; wait "$rec" 2>/dev/null || true
 # 5) the independent reader (the checks above need no npm)
-check="${BUILD_DIR:-$root/build}/mcap_check"
+# Installed once per user (npm's own cache too), not once per build tree.
+check="${QUAD_NPM_CACHE:-${XDG_CACHE_HOME:-$HOME/.cache}/quad-testbed}/mcap_check"
 mkdir -p "$check"
+cmp -s "$root/tests/mcap/package.json" "$check/package.json" || rm -rf "$check/node_modules"  # other versions: reinstall
 cp "$root/tests/mcap/package.json" "$root/tests/mcap/verify_mcap.mjs" "$check/"
 if [ ! -d "$check/node_modules/@mcap/core" ]; then
   if ! command -v npm >/dev/null 2>&1 || ! (cd "$check" && timeout 300 npm install --no-audit --no-fund --loglevel=error > "$check/npm-install.log" 2>&1); then
