@@ -178,6 +178,8 @@ add_test(NAME static.layers_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/static/l
 set_tests_properties(static.layers_test PROPERTIES ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 add_test(NAME static.cli_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/static/cli_test.sh)
 set_tests_properties(static.cli_test PROPERTIES ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
+add_test(NAME static.docs_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/static/docs_test.sh)
+set_tests_properties(static.docs_test PROPERTIES TIMEOUT 120 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 add_test(NAME static.deploy_lib_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/static/deploy_lib_test.sh)
 set_tests_properties(static.deploy_lib_test PROPERTIES TIMEOUT 60)
 

@@ -3,9 +3,9 @@
 #   deploy/ctl.sh [RUN_DIR] COMMAND [ARGS...]     e.g. deploy/ctl.sh swap attitude pid
 # RUN_DIR defaults to runs/current. The run's domain and, for a --secure run,
 # its security directory are passed on; for a --netns run quadctl runs inside
-# the ground host's namespace with the ground's QoS file (ARCHITECTURE.md
-# section 12 puts the operator's tools on the ground), so it reaches the
-# vehicle across the link as the ground's components do.
+# the ground host's namespace with the ground's QoS file (the operator's tools
+# are on the ground, docs/hosts-and-links.md), so it reaches the vehicle
+# across the link as the ground's components do.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 bin="${BUILD_DIR:-$root/build}"

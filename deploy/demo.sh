@@ -4,7 +4,7 @@
 # in real time, stop, print the summary and write runs/<id>/.
 #   deploy/demo.sh [--scenario NAME] [--controller LAW] [--duration S] [--out DIR]
 #                  [--inprocess]   (quadsim only, no DDS)
-#                  [--secure]      DDS-Security (README "Security"; certificates made on first use)
+#                  [--secure]      DDS-Security (docs/security.md; certificates made on first use)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$root/deploy/lib.sh"

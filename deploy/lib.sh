@@ -4,7 +4,7 @@
 # Builtins only, as every helper below that a script calls while a stack
 # flies: this kernel runs without kernel preemption ("Dynamic Preempt: none"),
 # so a new process's fork and exec hold every real-time thread of their CPU
-# until they return (traced up to 1.5 ms; README "Scheduling").
+# until they return (traced up to 1.5 ms; docs/realtime.md#scheduling).
 alive() {
   kill -0 "$1" 2>/dev/null || return 1
   local stat

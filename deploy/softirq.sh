@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The kernel's per-CPU softirq threads (ksoftirqd/N) at a real-time priority
-# while a stack runs (README "Scheduling", the ksoftirqd row).
+# while a stack runs (docs/realtime.md#scheduling, the ksoftirqd row).
 #   deploy/softirq.sh raise RUN_DIR PRIORITY   ksoftirqd of every CPU the run's components
 #                                              may use to SCHED_FIFO PRIORITY (0: leave alone)
 #   deploy/softirq.sh restore RUN_DIR          the run is gone: once no other running stack
@@ -130,7 +130,7 @@ case "${1:-}" in
     [[ "$3" =~ ^[0-9]+$ ]] && [ "$3" -le 99 ] || { echo "softirq: priority '$3' is not 0-99" >&2; exit 2; }
     [ "$3" = 0 ] && exit 0
     run="$(cd "$2" 2>/dev/null && pwd -P)" || { echo "softirq: no run folder '$2'" >&2; exit 2; }
-    if [ "$(id -u)" != 0 ]; then echo "softirq: note: not root, ksoftirqd left at its policy (README \"Scheduling\")" >&2; exit 0; fi
+    if [ "$(id -u)" != 0 ]; then echo "softirq: note: not root, ksoftirqd left at its policy (docs/realtime.md#scheduling)" >&2; exit 0; fi
     locked do_raise "$run" "$3" ;;
   restore)
     [ $# -eq 2 ] || usage

@@ -16,7 +16,7 @@ for f in "$run"/pids/*.pid; do
   fi
 done
 if [ -s "$run/supervisor.jsonl" ]; then
-  # Restarts and give-ups by the supervisors (README "Supervisor").
+  # Restarts and give-ups by the supervisors (docs/fault-tolerance.md#supervisor).
   python3 - "$run/supervisor.jsonl" <<'PY'
 import json, sys
 lines = [json.loads(l) for l in open(sys.argv[1]) if l.strip()]

@@ -3,13 +3,13 @@
 #   deploy/up.sh [--profile FILE] [--out RUN_DIR] [--domain N] [--standby]
 #                [--scenario NAME] [--controller LAW] [--duration S] [--set key=value]...
 #                [--restart always|on-failure|never]   (every component's supervisor.policy)
-#                [--secure [--security-dir DIR]]   DDS-Security (README "Security"); the profile
+#                [--secure [--security-dir DIR]]   DDS-Security (docs/security.md); the profile
 #                key runtime.security.enabled does the same. Certificates: deploy/security/make_certs.sh,
 #                made on first use into DIR (default $QUAD_SECURITY_DIR or runs/security).
 #                [--netns [--netem "delay 5ms 1ms loss 1%"]]   (root) two hosts, vehicle and
 #                ground, in network namespaces joined by a veth pair; each component on the host
 #                of the profile's hosts.<component>; the link impaired in each direction
-#                (deploy/link.sh changes it in flight; README "Hosts and links").
+#                (deploy/link.sh changes it in flight; docs/hosts-and-links.md#two-hosts-in-network-namespaces).
 # Logs go to RUN_DIR/logs/, pid files to RUN_DIR/pids/; runs/current points at
 # the newest run folder (deploy/status.sh and deploy/down.sh default to it).
 set -euo pipefail
@@ -48,7 +48,7 @@ if [ "$netns" = 1 ]; then
   "$bin/quad-link" --netem "$netem" --check >/dev/null || exit 2
 fi
 # A standby pair: a restarted controller rejoins beside its live partner, its
-# start-up below the flying stack (runtime.standby_pair, README "Supervisor").
+# start-up below the flying stack (runtime.standby_pair, docs/fault-tolerance.md#supervisor).
 [ "$standby" = 1 ] && sets+=(--set runtime.standby_pair=true)
 for exe in quad-supervise quad-probe quad-plant quad-sensors quad-estimator quad-observer quad-trajectory quad-position quad-attitude quad-recorder quadctl; do
   [ -x "$bin/$exe" ] || { echo "up.sh: $bin/$exe missing: build first (tools/build.sh)" >&2; exit 2; }
@@ -59,7 +59,7 @@ mkdir -p "$out/logs" "$out/pids"
 # Validate the profile once, with a clear message, before starting anything.
 "$bin/quadsim" --profile "$profile" "${sets[@]}" --dump-profile > "$out/profile.yaml" 2>"$out/logs/validate.log" || { cat "$out/logs/validate.log" >&2; exit 2; }
 # estimator.kind ekf: quad-estimator makes measured_state from the IMU and
-# the motion capture (README "Estimation"); without it the sensors do.
+# the motion capture (docs/estimation.md); without it the sensors do.
 estimated=0
 [ "$(profile_key "$out/profile.yaml" estimator.kind)" = ekf ] && estimated=1
 # runtime.security.enabled in the profile means --secure.
@@ -161,7 +161,7 @@ on_host() {  # component: the prefix and QoS flag that put it on its host (nothi
   host_qos=(--set "runtime.qos_file=$out/qos/$h.xml")
 }
 mkdir -p "$out/cmd" "$out/supervisors"
-# Every component runs under quad-supervise (README "Supervisor"): its restart
+# Every component runs under quad-supervise (docs/fault-tolerance.md#supervisor): its restart
 # policy is the profile's supervisor.policy.<component>. pids/NAME.pid names
 # the component's process (the supervisor rewrites it on a restart),
 # supervisors/NAME.pid its supervisor; supervisor.jsonl logs starts, exits
@@ -177,8 +177,7 @@ start() {  # name component executable args...   (deploy/restart.sh NAME replays
 # The recorder is not in the control loop: its threads (6 kHz of raw
 # samples by UDP, compression) run below the loop's priority so that they
 # never delay it on a shared CPU.
-# The machine-stall probe first, above every thread of the stack (README
-# "Attribution"); its DDS threads (health only) stay SCHED_OTHER.
+# The machine-stall probe first, above every thread of the stack (docs/timing.md#attribution); its DDS threads (health only) stay SCHED_OTHER.
 start probe probe "$bin/quad-probe" "${common[@]}" --set runtime.rt_priority=99 --set runtime.dds_priority=0
 start recorder recorder "$bin/quad-recorder" "${common[@]}" --set runtime.rt_priority=40 --set runtime.dds_priority=30 --out "$out"
 start plant plant "$bin/quad-plant" "${common[@]}"
@@ -211,7 +210,7 @@ for f in "$out"/supervisors/*.pid; do
   fi
 done
 # The kernel's softirq threads of the stack's CPUs to FIFO (runtime.softirq_priority,
-# README "Scheduling"): UDP is delivered there; down.sh puts them back.
+# docs/realtime.md#scheduling): UDP is delivered there; down.sh puts them back.
 softirq_priority=$(profile_key "$out/profile.yaml" runtime.softirq_priority)
 softirq=$("$root/deploy/softirq.sh" raise "$out" "${softirq_priority:-0}" 2>&1) || echo "up.sh: $softirq" >&2
 echo "up: $(ls "$out"/pids | wc -l) components on domain $domain$([ "$secure" = 1 ] && echo ", DDS-Security ($security_dir)")${softirq:+, $softirq}, run folder $out"

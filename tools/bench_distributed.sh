@@ -1,8 +1,7 @@
 #!/usr/bin/env bash
 # Distributed-stack benchmark (issue: the distributed system). For each
 # variant -- phased: the profiles' default (runtime.trigger=phased), every loop on its own timer released
-# at its offset inside the period, a late input taken on arrival (README "1 kHz chain
-# pacing"), placed as the profile says; pinned: input-triggered 1 kHz chain, the whole stack on one CPU
+# at its offset inside the period, a late input taken on arrival (docs/realtime.md#chain-pacing), placed as the profile says; pinned: input-triggered 1 kHz chain, the whole stack on one CPU
 # (runtime.cpus=last; the profiles' placement), timer: timer-triggered chain,
 # pinned, unpinned: input-triggered, the scheduler's choice of CPU
 # (runtime.cpus=none) -- it flies figure8 across all processes for --seconds (default 60,
@@ -20,10 +19,10 @@
 # probe; loop p99 over the probe's p99); --hog runs a SCHED_OTHER busy
 # loop on every CPU for each whole flight; --squeeze takes 85 % of each ms of
 # the 1 kHz chain's CPU at FIFO 99 for 40 ms every 5 s from 15 s on (nine
-# squeezes a 60 s flight; tools/squeeze.py, README "Starved inputs");
+# squeezes a 60 s flight; tools/squeeze.py, docs/realtime.md#starved-inputs);
 # --set k=v goes to every process.
 # --secure flies every mode twice, plain then with DDS-Security (mode
-# "M+secure", README "Security"), certificates made for the run with
+# "M+secure", docs/security.md), certificates made for the run with
 # --protection mixed|encrypt|sign (default mixed).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -204,7 +203,7 @@ for mode, rs in rollup.items():
         "deadline_missed_dds_total": sum(v["deadline_missed_dds"] or 0 for r in rs for inst in r["inputs"].values() for v in inst.values()),
         "stack_cpu_percent_median": med([r["stack_cpu_percent_of_one_core"] for r in rs]),
         "penalty_median": med([r["distributed_penalty"] for r in rs]),
-        # The machine-stall probe (README "Attribution"): misses split, and each
+        # The machine-stall probe (docs/timing.md#attribution): misses split, and each
         # loop's period-error p99 over the probe's p99 in the same flight.
         "deadline_missed_software_total": sum(r["deadline_missed_software"] for r in rs),
         "deadline_missed_machine_total": sum(r["deadline_missed_machine"] for r in rs),

@@ -1,6 +1,5 @@
 #!/usr/bin/env bash
-# The link-margin study's points flown across the netns deployment (README
-# "Hosts and links"; the quadsim study is `quadsim --link-margins`). For each
+# The link-margin study's points flown across the netns deployment (docs/hosts-and-links.md#two-hosts-in-network-namespaces; the quadsim study is `quadsim --link-margins`). For each
 # point LAW:SPEC (SPEC in netem's syntax, each direction, e.g. "delay 9ms") it
 # flies figure8 with the law on vehicle and ground hosts joined by the veth and
 # quad-link, and the same point in quadsim (--netem SPEC); prints a table and

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Plot of quadsim's link-margin study (README "Links").
+"""Plot of quadsim's link-margin study (docs/hosts-and-links.md#the-link-in-quadsim).
 
     plot_link_margins.py LINK_MARGINS_JSON OUT_PNG
 

@@ -193,7 +193,7 @@ def main(run, data):
         for k, name in enumerate(sorted(set(inst))):
             idx = [i for i, n in enumerate(inst) if n == name]
             color = f"C{k % 10}"
-            if split:  # our gap check, split by the machine-stall probe (README "Attribution")
+            if split:  # our gap check, split by the machine-stall probe (docs/timing.md#attribution)
                 ax.plot(health["sim_time"][idx], health["deadline_missed_software"][idx], lw=1.2, color=color, label=f"{name} software")
                 ax.plot(health["sim_time"][idx], health["deadline_missed_machine"][idx], lw=1, ls="--", color=color, label=f"{name} machine")
             else:

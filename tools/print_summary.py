@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Readable summary of a run's summary.json (ARCHITECTURE.md section 7)."""
+"""Readable summary of a run's summary.json (docs/recording.md#summaryjson)."""
 import json
 import sys
 

@@ -173,7 +173,7 @@ bool parse_assignment(const std::string& a, Parameter* p) {
 
 // Fault injection: a second, stronger writer of actuator_cmd with bad rotor
 // speeds. Stronger than the controllers, so the readers apply only it: every
-// sample must be rejected and the failsafe must run (README "Failsafe").
+// sample must be rejected and the failsafe must run (docs/fault-tolerance.md#failsafe).
 // It also reads true_state meanwhile: what an eavesdropper gets (security tests).
 int inject(Runtime& rt, const std::string& kind, long strength, double seconds) {
   std::unique_ptr<Reader<TrueState>> spy;

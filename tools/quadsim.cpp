@@ -1,4 +1,4 @@
-// quadsim: the in-process runner (ARCHITECTURE.md section 9). Same cores as
+// quadsim: the in-process runner (docs/quadsim.md). Same cores as
 // the distributed nodes, simulated clock, deterministic for a seed.
 #include <cmath>
 #include <cstdio>
@@ -29,11 +29,11 @@ const char* kUsage = R"(usage: quadsim [options]
   --observer on|off      use the disturbance observer's estimate in the laws (default on)
   --noise on|off         sensor noise (default on)
   --estimator ekf|none   ekf: the controllers fly on the EKF's estimate from the IMU and motion capture
-                         (estimator.* keys, README "Estimation"); none: on full-state noise (the paper)
+                         (estimator.* keys, docs/estimation.md); none: on full-state noise (the paper)
   --att-hz N --pos-hz N  loop rates (must divide the plant rate, 1000 Hz)
   --latency-ms X         modelled actuator-path latency (attitude -> plant, on the vehicle)
   --netem "SPEC"         the vehicle-ground link in netem's syntax, e.g. "delay 5ms 1ms loss 1%"
-                         (one-way delay, uniform jitter, loss; README "Links"; link.* keys)
+                         (one-way delay, uniform jitter, loss; docs/hosts-and-links.md#the-link-in-quadsim; link.* keys)
   --link-delay-ms X      one-way delay of the vehicle-ground link, each direction
   --jitter-ms X          its jitter (uniform in [-X, +X] around the delay)
   --loss PCT             its loss, percent of samples
@@ -53,7 +53,7 @@ const char* kUsage = R"(usage: quadsim [options]
                          observer|trajectory|position|attitude; the plant's failsafe acts; repeatable)
   --swap-matrix          mid-figure8 swap (t = 25 s) for every pair of laws: command step and
                          position excursion against the same flight without a swap
-  --link-margins         each law's largest link delay, jitter and loss with verdict ok (README "Links")
+  --link-margins         each law's largest link delay, jitter and loss with verdict ok (docs/hosts-and-links.md#the-link-in-quadsim)
   --quiet                only the summary line
 exit codes: 0 ok, 1 run failed (diverged in a single run), 2 bad arguments
 )";
@@ -212,8 +212,7 @@ int swap_matrix(const Options& o, Profile p) {
   return 0;
 }
 
-// The robustness margins of each law on the vehicle-ground link (README
-// "Links"): the largest one-way delay, jitter and loss at which the flight
+// The robustness margins of each law on the vehicle-ground link (docs/hosts-and-links.md#the-link-in-quadsim): the largest one-way delay, jitter and loss at which the flight
 // keeps verdict ok, each alone (jitter around a delay equal to it, so every
 // sample's delay is uniform in [0, 2 J]). Found by doubling to the first
 // failure, then bisection to `resolution` of the axis; assumes one

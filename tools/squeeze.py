@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Takes most of one CPU from everything below it, in short squeezes.
 
-An emulated host episode (README "Starved inputs"): this VM's host now and then
+An emulated host episode (docs/realtime.md#starved-inputs): this VM's host now and then
 slows a vCPU 5-10x for ~30 ms (traced), so that the loops alone need more than
 the CPU gives. A squeeze does the same from above: for --length-ms, at
 SCHED_FIFO --priority, it busy-waits --duty of every millisecond and sleeps the

@@ -1,5 +1,5 @@
 // quad-supervise: keeps one component's process running by the profile's
-// restart policy (README "Supervisor"). deploy/up.sh starts every component
+// restart policy (docs/fault-tolerance.md#supervisor). deploy/up.sh starts every component
 // under it. No DDS here: a supervisor must not share its child's failure modes.
 //
 //   quad-supervise --profile FILE --component COMP --name NAME --run-dir DIR -- COMMAND ARGS...
@@ -107,7 +107,7 @@ struct Supervisor {
   pid_t spawn(int restarts, const std::string& previous) const {
     std::vector<std::string> args = command;
     if (restarts > 0 && controller && params.rejoin == "standby") {
-      args.push_back("--standby");  // rejoin below any writer alive (README "Supervisor")
+      args.push_back("--standby");  // rejoin below any writer alive (docs/fault-tolerance.md#supervisor)
       args.push_back("--strength");
       args.push_back("0");
     }

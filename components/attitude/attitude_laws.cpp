@@ -184,7 +184,7 @@ AttitudeOutput AttitudeController::step(const AttitudeInput& in_raw, double dt_s
   // position period. An older setpoint is late (a stall, a link's delay), and
   // extrapolating its noisy acceleration further only amplifies the noise:
   // with up to 20 ms of it, a 5 ms one-way link delay turned figure8 into a
-  // limit cycle (quadsim --link-delay-ms; README "Links").
+  // limit cycle (quadsim --link-delay-ms; docs/hosts-and-links.md#the-link-in-quadsim).
   const double max_age_s = 1.0 / profile().rates.position_hz;
   const double age = std::clamp(in.sim_time - in.setpoint.sim_time, 0.0, max_age_s);
   in.setpoint.attitude += in.setpoint.rate * age + 0.5 * in.setpoint.acceleration * age * age;

@@ -82,7 +82,7 @@ class PidAttitudeLaw final : public AttitudeLaw {
 const LawTable<AttitudeLaw>& attitude_law_table();
 std::unique_ptr<AttitudeLaw> make_attitude_law(const std::string& name);  // nullptr if unknown
 
-// What the controller flew this tick (its own degradation, README "Failsafe").
+// What the controller flew this tick (its own degradation, docs/fault-tolerance.md#failsafe).
 enum class SetpointUse : unsigned char {
   kSetpoint = 0,  // the position controller's setpoint
   kLevel = 1,     // no valid setpoint within failsafe.setpoint_timeout_ms: level, bounded descent

@@ -1,7 +1,7 @@
-// Plus-frame control allocation (ARCHITECTURE.md section 8). Under saturation
+// Plus-frame control allocation (docs/paper.md). Under saturation
 // roll/pitch keep priority over thrust, thrust over yaw, with one bound: to
 // keep roll/pitch the collective may be raised above the request only up to
-// raise_ceiling_g of the weight (README "Mixer"); beyond it roll/pitch are
+// raise_ceiling_g of the weight (docs/fault-tolerance.md#mixer); beyond it roll/pitch are
 // scaled down instead. Without the bound a torque-saturated vehicle asking for
 // little thrust got mid-range thrust (9.3 N against 7.3 N weight) and climbed
 // away. Returns the rotor speeds and the wrench they actually achieve (what

@@ -1,5 +1,4 @@
-// The command-line conventions every tool and node shares (README "Command
-// lines"): --help / -h prints the usage to stdout and exits 0, --version prints
+// The command-line conventions every tool and node shares (docs/command-line.md): --help / -h prints the usage to stdout and exits 0, --version prints
 // the version and exits 0, a bad argument prints the reason and the usage to
 // stderr and exits 2. Tools call standard_flags() before their own parsing.
 #pragma once

@@ -256,7 +256,7 @@ void add_flight_keys(Registry& r) {
   add_string(r, "controller.form", [](P& p) -> std::string& { return p.controller.form; }, {"paper", "practical"});
   add_bool(r, "controller.observer", [](P& p) -> bool& { return p.controller.observer; });
   add_double(r, "controller.latency_ms", [](P& p) -> double& { return p.controller.latency_ms; }, 0, 1000, "ms");
-  // the vehicle-ground link (quadsim; README "Links")
+  // the vehicle-ground link (quadsim; docs/hosts-and-links.md#the-link-in-quadsim)
   add_double(r, "link.delay_ms", [](P& p) -> double& { return p.link.delay_ms; }, 0, 1000, "ms");
   add_double(r, "link.jitter_ms", [](P& p) -> double& { return p.link.jitter_ms; }, 0, 1000, "ms");
   add_double(r, "link.loss_percent", [](P& p) -> double& { return p.link.loss_percent; }, 0, 100, "%");
@@ -276,7 +276,7 @@ void add_failsafe_keys(Registry& r) {
   add_double(r, "failsafe.attitude_wn_rad_s", [](P& p) -> double& { return p.failsafe.attitude_wn_rad_s; }, 1, 100, "rad/s");
   add_double(r, "failsafe.position_wn_rad_s", [](P& p) -> double& { return p.failsafe.position_wn_rad_s; }, 0, 10, "rad/s");
   add_double(r, "failsafe.setpoint_timeout_ms", [](P& p) -> double& { return p.failsafe.setpoint_timeout_ms; }, 1, 1e5, "ms");
-  // position controller's reference governor after an outage (README "Failsafe")
+  // position controller's reference governor after an outage (docs/fault-tolerance.md#failsafe)
   add_double(r, "recovery.error_m", [](P& p) -> double& { return p.recovery.error_m; }, 0, 1e3, "m");
   add_double(r, "recovery.leash_m", [](P& p) -> double& { return p.recovery.leash_m; }, 0.01, 100, "m");
   add_double(r, "recovery.closing_speed_m_s", [](P& p) -> double& { return p.recovery.closing_speed_m_s; }, 0.01, 100, "m/s");
@@ -345,10 +345,10 @@ void add_runtime_keys(Registry& r) {
                          [](const P& p, YAML::Emitter& e) { e << p.seed; }};
 }
 
-// Placement per component (README "Scheduling").
+// Placement per component (docs/realtime.md#scheduling).
 void add_placement_keys(Registry& r) {
   using P = Profile;
-  // placement.<component>: where that component's process runs (README "Scheduling");
+  // placement.<component>: where that component's process runs (docs/realtime.md#scheduling);
   // placement.standby: where instances started with --standby run (empty: their component's).
   for (const char* c : {"plant", "sensors", "estimator", "observer", "attitude", "position", "trajectory", "recorder", "standby"}) {
     const std::string comp = c;
@@ -368,7 +368,7 @@ void add_placement_keys(Registry& r) {
   }
 }
 
-// Supervisor (README "Supervisor").
+// Supervisor (docs/fault-tolerance.md#supervisor).
 void add_supervisor_keys(Registry& r) {
   using P = Profile;
   for (const char* c : {"plant", "sensors", "estimator", "observer", "attitude", "position", "trajectory", "recorder", "probe"}) {
@@ -384,7 +384,7 @@ void add_supervisor_keys(Registry& r) {
   add_string(r, "supervisor.rejoin", [](P& p) -> std::string& { return p.supervisor.rejoin; }, {"standby", "active"});
 }
 
-// The estimator and its motion-capture sensor (README "Estimation").
+// The estimator and its motion-capture sensor (docs/estimation.md).
 void add_estimator_keys(Registry& r) {
   using P = Profile;
   using E = EstimatorParams;
@@ -415,7 +415,7 @@ void add_estimator_keys(Registry& r) {
   d("ready_velocity_std_m_s", &E::ready_velocity_std_m_s, 1e-6, 100, "m/s");
 }
 
-// Hosts of the netns deployment (README "Hosts and links").
+// Hosts of the netns deployment (docs/hosts-and-links.md#two-hosts-in-network-namespaces).
 void add_deployment_keys(Registry& r) {
   using P = Profile;
   for (const char* c : {"plant", "sensors", "estimator", "observer", "attitude", "position", "trajectory", "recorder", "probe"}) {
@@ -442,8 +442,7 @@ const Registry& registry() {
   return reg;
 }
 
-// A section that a scalar names as a whole: `estimator: ekf` (ARCHITECTURE.md
-// section 13) is `estimator.kind: ekf`.
+// A section that a scalar names as a whole: `estimator: ekf` (docs/estimation.md) is `estimator.kind: ekf`.
 std::string scalar_alias(const std::string& key) { return key == "estimator" ? "estimator.kind" : key; }
 
 void apply_node(Profile& p, const YAML::Node& node, const std::string& prefix_in) {

@@ -1,5 +1,4 @@
-// Safe-descent guidance, the one place both degradations fly from (README
-// "Failsafe"): the plant's command-loss failsafe (on the vehicle's own state)
+// Safe-descent guidance, the one place both degradations fly from (docs/fault-tolerance.md#failsafe): the plant's command-loss failsafe (on the vehicle's own state)
 // and the attitude controller on a stale setpoint (on its measured state).
 // Holds the horizontal position latched at start() (PD, critically damped at
 // failsafe.position_wn_rad_s, tilt limited to failsafe.tilt_max_deg), and a

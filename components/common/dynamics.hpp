@@ -71,7 +71,7 @@ inline Vector6 input_accelerations(const VehicleParams& v, const Vector3& att, c
   return b;
 }
 
-// Plus-frame wrench from rotor speeds w1..w4 [rad/s] (ARCHITECTURE.md section 8):
+// Plus-frame wrench from rotor speeds w1..w4 [rad/s] (docs/paper.md):
 // U1 = b sum w^2, U_phi = l b (w2^2 - w4^2), U_theta = l b (w3^2 - w1^2),
 // U_psi = d (-w1^2 + w2^2 - w3^2 + w4^2); rotors 1 and 3 spin about +z.
 inline Wrench wrench_from_rotor_speeds(const VehicleParams& v, const Vector4& w) {

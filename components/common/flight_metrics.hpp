@@ -1,5 +1,5 @@
 // Tracking/observer/effort metrics of a flight from its topic samples, aligned
-// by sim_time (ARCHITECTURE.md section 7): the true state against the latest
+// by sim_time (docs/recording.md#summaryjson): the true state against the latest
 // reference extrapolated to the same sim_time, the observer estimate against
 // the true lumped disturbance of the same sim_time. Pure core: the recorder
 // feeds it from DDS, quad-report from a recording.

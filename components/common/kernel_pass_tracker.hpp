@@ -1,4 +1,4 @@
-// The machine-stall probe's third measure (README "Attribution"): passes of
+// The machine-stall probe's third measure (docs/timing.md#attribution): passes of
 // the kernel's DAMON daemon (kdamond.N), the platform's memory monitoring and
 // reclaim. Every ~512 ms on this VM a kdamond pass runs 1-12 ms on one CPU,
 // rewriting accessed bits in every process's page tables; the stack's

@@ -1,11 +1,11 @@
-// A network link between two hosts (ARCHITECTURE.md section 12), as netem
+// A network link between two hosts (docs/hosts-and-links.md), as netem
 // models one: each sample is lost with a probability, else it arrives after
 // the one-way delay plus a uniform jitter in [-jitter, +jitter] (netem's
 // default distribution), never before it was sent. Jitter reorders samples;
 // a best-effort DDS reader then drops one older than the newest it already
 // has, and a keep-last reader hands its owner only the newest: so does
 // LinkChannel. Pure: the caller passes sim times; seeded, repeatable.
-// quadsim's vehicle-ground link (README "Links") and the parser of netem's
+// quadsim's vehicle-ground link (docs/hosts-and-links.md#the-link-in-quadsim) and the parser of netem's
 // syntax that the deploy scripts and quadsim share.
 #pragma once
 #include <algorithm>
@@ -143,7 +143,7 @@ template <typename T> class LinkChannel {
 };
 
 // One direction of a real link, per packet (the netns deployment's link
-// emulator, tools/link/quad_link.cpp, README "Hosts and links"): each packet is
+// emulator, tools/link/quad_link.cpp, docs/hosts-and-links.md#two-hosts-in-network-namespaces): each packet is
 // dropped with the loss probability, or while the link is cut, else released
 // after the delay plus a uniform jitter in [-jitter, +jitter] (netem's default;
 // jitter reorders), never before it came. Pure: the caller passes the times.

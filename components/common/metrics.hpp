@@ -1,4 +1,4 @@
-// Run metrics (ARCHITECTURE.md section 7): RMSE and max per axis over a time
+// Run metrics (docs/recording.md#summaryjson): RMSE and max per axis over a time
 // window, observer error, input total variation, and a verdict. Running sums
 // only: add() does not allocate.
 #pragma once
@@ -19,7 +19,7 @@ struct MetricSample {
   bool rotor_saturated = false;
 };
 
-// Verdict thresholds (documented in README.md):
+// Verdict thresholds (docs/paper.md#verdicts):
 //   diverged     a non-finite state, max position error > 2 m, or tilt > 60 deg in the window
 //   limit_cycle  rotors saturated in > 5 % of the window's samples, or a torque
 //                whose total variation per

@@ -1,5 +1,5 @@
-// Exclusive ownership decided by the reader (README "Ownership"; a departure
-// from ARCHITECTURE.md's DDS EXCLUSIVE ownership). Fast DDS drops an owner at
+// Exclusive ownership decided by the reader (docs/fault-tolerance.md#hot-standby;
+// a departure from the shared design's DDS EXCLUSIVE ownership, docs/departures.md). Fast DDS drops an owner at
 // the reader's deadline, so every stall of this shared VM longer than it
 // handed a standby pair over and back. Here the owner keeps the topic until
 // it has been silent for longer than the hand-over time *beyond what the

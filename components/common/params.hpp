@@ -91,7 +91,7 @@ struct LimitParams {
   double cmd_filter_acc_max = 500.0;   // [rad/s^2]
 };
 
-// Reference governor of the position controller (README "Failsafe"): after an
+// Reference governor of the position controller (docs/fault-tolerance.md#failsafe): after an
 // outage the vehicle can be metres behind a moving reference; once tracking
 // has been established, an error beyond error_m makes the controller track a
 // point that starts at the vehicle, stays within leash_m of it, and closes on
@@ -133,7 +133,7 @@ struct SensorParams {
 };
 
 // The state estimator (components/estimator) and the motion-capture sensor it
-// fuses with the IMU (README "Estimation"). kind none: the controllers fly on
+// fuses with the IMU (docs/estimation.md). kind none: the controllers fly on
 // the full-state noise of SensorParams, as the paper does.
 struct EstimatorParams {
   std::string kind = "none";          // ekf | none
@@ -166,7 +166,7 @@ struct EstimatorParams {
   double gate_nis = 30.0;
   int gate_limit = 20;
   // quad-estimator restarted in flight publishes once its 1-sigma tilt and
-  // velocity are below these (README "Estimation").
+  // velocity are below these (docs/estimation.md).
   double ready_tilt_std_rad = 0.02;
   double ready_velocity_std_m_s = 0.05;
 };
@@ -194,7 +194,7 @@ struct ControllerParams {
   double latency_ms = 0.0;            // quadsim: modelled actuator-path latency
 };
 
-// The vehicle-ground link (ARCHITECTURE.md section 12; link.* in a profile,
+// The vehicle-ground link (docs/hosts-and-links.md; link.* in a profile,
 // netem's syntax on the command line, components/common/link_model.hpp):
 // what quadsim puts on measured_state and disturbance_estimate to the
 // ground, and on attitude_setpoint back to the vehicle.
@@ -210,7 +210,7 @@ struct FailsafeParams {
   // A shorter silence (a stalled attitude loop, a late command): after this
   // long the plant keeps the last command's collective thrust but damps the
   // body rates itself instead of holding its torque, which is one noisy sample
-  // of a high-gain law (README "Failsafe"). 0: hold the last command.
+  // of a high-gain law (docs/fault-tolerance.md#failsafe). 0: hold the last command.
   double bridge_after_ms = 3.0;
   double hold_ms = 200.0;             // level and hold position this long, then descend
   double descent_rate_m_s = 0.5;      // bounded descent rate above land_height_m
@@ -231,14 +231,14 @@ struct RuntimeParams {
   std::string qos_file;               // empty: deploy/qos/quad_qos.xml next to the binary's tree
   std::string participant_profile = "quad_participant";
   bool realtime = false;              // SCHED_FIFO + mlockall
-  // Thread priorities by role (README "Scheduling"), with realtime:
+  // Thread priorities by role (docs/realtime.md#scheduling), with realtime:
   int rt_priority = 80;               // the node's loop thread (SCHED_FIFO)
   int dds_priority = 70;              // every Fast DDS thread (event, receive, data-sharing listeners),
                                       // set before the participant exists so they inherit it; 0: SCHED_OTHER
   int housekeeping_priority = 5;      // health, status, logging (SCHED_FIFO, below everything else); 0: SCHED_OTHER
   // A loop drops to dds_priority once its input has missed this many releases
   // in a row, and comes back after starved_recover_releases with input in a
-  // row (common/starvation_guard.hpp, README "Starved inputs"): on a CPU with
+  // row (common/starvation_guard.hpp, docs/realtime.md#starved-inputs): on a CPU with
   // less to give than the loops need, the loops above their receive threads
   // kept the whole CPU and every input of the chain stopped (emulated: the
   // plant's commands 34-41 ms silent, a failsafe hold at nearly every one).
@@ -256,7 +256,7 @@ struct RuntimeParams {
   // CPU affinity of every thread of a node (components/common/cpu_list.hpp):
   // "" none, "last", or a list. Keeping the whole stack on one CPU makes every
   // hand-over between processes a same-CPU wake-up, no inter-processor
-  // interrupt (figures in README, "CPU affinity").
+  // interrupt (figures in docs/realtime.md#placement).
   std::string cpus;
   // Per-component placement (placement.<component> in a profile): a CPU spec
   // that overrides `cpus` for that component's process; "" = `cpus`.
@@ -264,8 +264,7 @@ struct RuntimeParams {
   std::string trigger = "phased";     // phased | input | timer: how the 1 kHz chain after the plant is paced
   // trigger phased: every 1 kHz loop on its own timer, released at a fixed
   // offset inside the period of CLOCK_MONOTONIC (the clock every process
-  // shares), so the chain's hand-overs are scheduled, not triggered (README
-  // "1 kHz chain pacing"). The plant at chain_phase_us into each period: the
+  // shares), so the chain's hand-overs are scheduled, not triggered (docs/realtime.md#chain-pacing). The plant at chain_phase_us into each period: the
   // kernel's scheduler tick fires on every CPU at once at whole multiples of
   // its period (4 ms at HZ 250, measured in /proc/timer_list), and a loop
   // released there waits for the tick's handler and softirqs first: the
@@ -285,7 +284,7 @@ struct RuntimeParams {
   // time's phase, a different one each run. The probe delays a loop released
   // just after it: in one traced flight it sat 24 us after the recorder's
   // release (whose wake-up then waited 34 us, median, behind it). Measured
-  // (README "Attribution", 2-3 flights each): at 550 the position
+  // (docs/timing.md#attribution, 2-3 flights each): at 550 the position
   // controller's and the trajectory's p99 fell (146 -> 48, 152 -> 105 us)
   // but the observer's rose (61 -> 91 us: 50 us after its release); at 90
   // the sensors' rose (49 -> 76). No place suits both CPUs' loops yet.
@@ -297,7 +296,7 @@ struct RuntimeParams {
   // grid, which another host's clock does not give.)
   // With trigger input: the position controller and the trajectory take the
   // 1 kHz streams' samples of one plant tick in 5 (10) only, filtered at the
-  // writer, and run on their arrival (README "Where the CPU goes"); false:
+  // writer, and run on their arrival (docs/realtime.md#where-the-cpu-goes); false:
   // every sample, each on its own timer.
   bool decimate = true;
   // The plant ticks they take (tick % N == phase): the trajectory the first
@@ -310,12 +309,12 @@ struct RuntimeParams {
   // The position controller's and the trajectory's loops sleep to this long
   // before each release and spin the rest (PeriodicLoop::set_spin_lead): on
   // CPU 0, idle between their releases, a timer interrupt came late now and
-  // then (README "Attribution") and their period error was 1.3-1.7x the
+  // then (docs/timing.md#attribution) and their period error was 1.3-1.7x the
   // probe's; 50 us a release is 1.5 % of a core for both. 0: sleep only.
   // The spin holds every thread below the loop on its CPU, its own receive
   // threads too: an input that arrives inside it is taken late (50 us: late
   // inputs ~2x; 150 us: ~30x, and the release aligner chased them), so the
-  // lead stays short (README "Spin lead": the variants measured). (The 1 kHz
+  // lead stays short (docs/realtime.md#spin-lead: the variants measured). (The 1 kHz
   // chain's loops keep 0: within the probe's already; 30 us each, measured,
   // gained nothing for 4 points of CPU.) [us]
   int position_spin_us = 50;
@@ -327,7 +326,7 @@ struct RuntimeParams {
   // the host delivers late (traced: 61 of 69 position starts over 100 us
   // late) no longer delays the tick; the spin lead is left for a release
   // whose input has not come. Costs the arrival-to-release time a release,
-  // ~4 points of stack CPU for both (README "Input wake"). 0: the timer and
+  // ~4 points of stack CPU for both (docs/realtime.md#input-wake). 0: the timer and
   // the spin lead only. [us]
   int position_input_wake_us = 250;
   int trajectory_input_wake_us = 250;
@@ -336,7 +335,7 @@ struct RuntimeParams {
   int release_margin_us = 100;
   // The recorder takes its samples in batches: its receive thread, having
   // handled a sample younger than a quarter of this, sleeps this long [ms]
-  // while the next ones queue in its socket (README "Where the CPU goes");
+  // while the next ones queue in its socket (docs/realtime.md#where-the-cpu-goes);
   // 0: a wake-up per sample. Not on any control path.
   double recorder_batch_ms = 4.0;
   // The recorder's 200 Hz loop (drain, metrics, file; 0.2-0.8 ms of CPU at a
@@ -353,8 +352,7 @@ struct RuntimeParams {
   // A --standby instance launched by the deploy script publishes nothing on
   // the exclusive topics until its inputs have been complete for this long
   // [ms] (it steps its law all the while): the active's commands come first,
-  // so a standby never owns a topic that the active is about to take (README
-  // "Swapping and failover"). Not after a supervisor restart: rejoining as
+  // so a standby never owns a topic that the active is about to take (docs/fault-tolerance.md#swapping-laws). Not after a supervisor restart: rejoining as
   // standby, it may be the only controller left.
   int standby_grace_ms = 1000;
   // deploy/up.sh --standby sets standby_pair: every controller has a hot
@@ -366,7 +364,7 @@ struct RuntimeParams {
   // a failover). Without a partner the restart is the recovery: full priority.
   bool standby_pair = false;
   int rejoin_dds_priority = 20;      // below the recorder (40, its DDS threads 30) too
-  // DDS-Security (README "Security", runtime.security.*): certificates and
+  // DDS-Security (docs/security.md, runtime.security.*): certificates and
   // permissions made by deploy/security/make_certs.sh.
   bool security_enabled = false;
   std::string security_dir;           // "": $QUAD_SECURITY_DIR, else runs/security of the source tree
@@ -374,7 +372,7 @@ struct RuntimeParams {
   std::string security_log_dir;       // Fast DDS's security log files; "": none
 };
 
-// The deploy supervisor (tools/supervise.cpp, README "Supervisor"): how
+// The deploy supervisor (tools/supervise.cpp, docs/fault-tolerance.md#supervisor): how
 // deploy/up.sh keeps each component's process running.
 struct SupervisorParams {
   // supervisor.policy.<component>: always | on-failure | never. on-failure
@@ -398,7 +396,7 @@ struct SupervisorParams {
   std::string rejoin = "standby";
 };
 
-// The netns deployment (deploy/up.sh --netns, README "Hosts and links"):
+// The netns deployment (deploy/up.sh --netns, docs/hosts-and-links.md#two-hosts-in-network-namespaces):
 // the host each component's process runs on.
 struct DeploymentParams {
   std::map<std::string, std::string> host{{"plant", "vehicle"},     {"sensors", "vehicle"},  {"estimator", "vehicle"}, {"observer", "vehicle"},

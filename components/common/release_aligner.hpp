@@ -1,5 +1,5 @@
 // Where a slower consumer's loop (position, trajectory) releases under
-// runtime.trigger=phased (README "1 kHz chain pacing"). Its input is one plant
+// runtime.trigger=phased (docs/realtime.md#chain-pacing). Its input is one plant
 // tick in every N (the decimated sample); a fixed offset in the profile
 // would have to know where that tick falls on this host's clock, and that is
 // the plant host's. This learns it from the arrivals instead: the release goes

@@ -1,4 +1,4 @@
-// The machine-stall probe's second measure (README "Attribution"): a vCPU
+// The machine-stall probe's second measure (docs/timing.md#attribution): a vCPU
 // that runs slowly without being late. A hypervisor that takes the CPU in
 // slices shorter than the probe's lateness threshold leaves every wake-up on
 // time while everything on that CPU runs many times slower: traced on this
@@ -15,7 +15,7 @@
 // placed just before the second. An isolated slow sample gets its own excess
 // only.
 //
-// A starved episode (traced here, README "Back-to-back default flights"): for
+// A starved episode (traced here, docs/realtime.md#measured): for
 // 34 ms the chain's vCPU ran 5-10x slower, with a few free samples between
 // the slow ones; the loops, above everything else the stack runs, then needed
 // more than the CPU had, and the receive threads below them got 1.6 ms of the

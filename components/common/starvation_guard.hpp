@@ -1,4 +1,4 @@
-// When a loop gives way to its own inputs (README "Starved inputs").
+// When a loop gives way to its own inputs (docs/realtime.md#starved-inputs).
 //
 // A node's loop runs above its Fast DDS threads (runtime.rt_priority 80 over
 // runtime.dds_priority 70), so that the library's bursts never delay a tick.

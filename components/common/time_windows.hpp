@@ -1,5 +1,5 @@
 // Windows of sim time written "T:MS; T:MS" (from T [s], for MS [ms]): the
-// motion-capture dropouts of a profile (README "Estimation"). Parsed once at
+// motion-capture dropouts of a profile (docs/estimation.md). Parsed once at
 // configuration; `contains` is allocation-free.
 #pragma once
 #include <cmath>

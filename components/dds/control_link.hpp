@@ -1,5 +1,5 @@
 // A controller's side of quad/control/select and quad/control/status
-// (ARCHITECTURE.md section 5): requests are validated by the controller core
+// (docs/fault-tolerance.md#swapping-laws): requests are validated by the controller core
 // and applied at the start of the next tick; the outcome is reported back.
 #pragma once
 #include <cmath>

@@ -99,7 +99,7 @@ namespace {
 // "owner died" interprocess error escape its shared-memory threads when a
 // writer is killed inside a lock) ends in std::terminate: say what happened
 // and exit with kExitLibraryFault, so a supervisor or a test tells it from a
-// crash of our own (README "Crash containment").
+// crash of our own (docs/fault-tolerance.md#crash-containment).
 [[noreturn]] void on_terminate() {
   const char* what = "unknown";
   try {
@@ -174,14 +174,14 @@ Node::Node(const char* component, const NodeOptions& options)
   rc.domain_id = options.profile.runtime.domain_id;
   rc.participant_name = instance_;
   rc.security = security_config();
-  // Thread roles (README "Scheduling"): this thread takes the DDS priority
+  // Thread roles (docs/realtime.md#scheduling): this thread takes the DDS priority
   // before the participant exists, so every thread Fast DDS starts (event,
   // UDP receive) inherits it; start() gives the loop (this thread) and
   // housekeeping their own.
   const RuntimeParams& rp = options.profile.runtime;
   priorities_ = thread_priorities(rp);
   if (rp.security_enabled && rp.realtime)
-    spdlog::info("DDS-Security: loop, DDS and housekeeping threads at one priority ({}; README \"Security\")",
+    spdlog::info("DDS-Security: loop, DDS and housekeeping threads at one priority ({}; docs/security.md)",
                  priorities_.dds == 0 ? std::string("SCHED_OTHER but the loop") : "FIFO " + std::to_string(priorities_.dds));
   // Started again by quad-supervise (tools/supervise.cpp): "N:how the previous run ended".
   if (const char* restart = std::getenv("QUAD_RESTART")) {
@@ -256,7 +256,7 @@ void Node::start() {
   if (rp.realtime) {  // the loop runs on this thread from here on
     const std::string w = set_thread_priority(priorities_.loop);
     if (!w.empty()) spdlog::warn("loop: {}", w);
-    // Its receive threads' priority is where it gives way when they starve (README "Starved inputs").
+    // Its receive threads' priority is where it gives way when they starve (docs/realtime.md#starved-inputs).
     if (loop_ && w.empty())
       loop_->set_starvation_yield(priorities_.loop, priorities_.dds, rp.starved_after_releases, rp.starved_recover_releases);
   }
@@ -265,7 +265,7 @@ void Node::start() {
 void Node::pin_to_cpus() {
   std::string pinned;
   const RuntimeParams& rp = options_.profile.runtime;
-  // A standby runs where placement.standby says, when it says (README "Scheduling").
+  // A standby runs where placement.standby says, when it says (docs/realtime.md#scheduling).
   auto placed = rp.placement.find("standby");
   if (!options_.standby || placed == rp.placement.end() || placed->second.empty()) placed = rp.placement.find(component_);
   const std::string& cpus = placed != rp.placement.end() && !placed->second.empty() ? placed->second : rp.cpus;
@@ -357,7 +357,7 @@ void Node::publish_health() {
   }
   uint64_t requested = 0, offered = 0;
   // Per input, the monitor of record: Fast DDS's count where it watches the
-  // deadline, else our gap check's (the 1 kHz streams, README "Deadlines").
+  // deadline, else our gap check's (the 1 kHz streams, docs/timing.md#deadlines).
   for (auto& in : inputs_) requested += in.dds_deadline ? in.deadline_missed() : in.gap_missed();
   for (auto& fn : offered_) offered += fn();
   h.deadline_requested_missed(requested);

@@ -69,7 +69,7 @@ struct InputStats {
   bool dds_deadline = false;  // Fast DDS monitors it too (deadline_missed counts); else ours only
 };
 
-// SCHED_FIFO priority of each thread role of a node (README "Scheduling").
+// SCHED_FIFO priority of each thread role of a node (docs/realtime.md#scheduling).
 struct ThreadPriorities {
   int loop = 0, dds = 0, housekeeping = 0;  // 0: SCHED_OTHER
 };
@@ -136,7 +136,7 @@ class Node {
   void finish();
   bool stop_requested() const;
   // Each loop step's plant time; the first call also marks when the node first
-  // had its inputs (its start-up time after a supervisor restart, README "Supervisor").
+  // had its inputs (its start-up time after a supervisor restart, docs/fault-tolerance.md#supervisor).
   void set_sim_time(double t) {
     if (first_step_ns_.load(std::memory_order_relaxed) == 0) first_step_ns_.store(monotonic_ns(), std::memory_order_relaxed);
     sim_time_.store(t, std::memory_order_relaxed);
@@ -194,9 +194,8 @@ inline void release_phased(PeriodicLoop& loop, const Profile& p, int release_us)
 
 // A slower loop's waits before each release (position, trajectory): it
 // sleeps to spin_us before the release and spins the rest
-// (PeriodicLoop::set_spin_lead; README "Spin lead"), and from wake_us before
-// it waits for its input and spins from its arrival (set_input_wake; README
-// "Input wake"). Logs each that is on once, naming the profile key
+// (PeriodicLoop::set_spin_lead; docs/realtime.md#spin-lead), and from wake_us before
+// it waits for its input and spins from its arrival (set_input_wake; docs/realtime.md#input-wake). Logs each that is on once, naming the profile key
 // runtime.<component>_spin_us / _input_wake_us. 0: off, nothing logged.
 void apply_release_waits(PeriodicLoop& loop, int spin_us, int wake_us, const char* component);
 

@@ -23,7 +23,7 @@ struct RealtimeOptions {
   int priority = 80;
   // PM QoS request on /dev/cpu_dma_latency while the process lives (-1: none).
   // 0 keeps the CPUs out of idle states they wake from slowly: on this VM the
-  // 1 kHz loop's period error p99 drops from ~120 us to ~17 us (README).
+  // 1 kHz loop's period error p99 drops from ~120 us to ~17 us (docs/realtime.md#real-time-set-up).
   int wake_latency_us = 0;
 };
 
@@ -93,9 +93,8 @@ class PeriodicLoop {
   // Sleeps to lead_ns before each release and spins the rest (clamped to
   // [0, period / 2]): a timer wake-up late by up to lead_ns no longer delays
   // the tick, for lead_ns of CPU a release. On this VM a timer that expires on
-  // an idle vCPU is late by tens to hundreds of us now and then (README
-  // "Attribution"); a 100 Hz loop at 50 us: lateness p99 34 -> 0.1 us for
-  // 0.5 % of a core (README "Spin lead"). 0 (the default): sleep only.
+  // an idle vCPU is late by tens to hundreds of us now and then (docs/timing.md#attribution); a 100 Hz loop at 50 us: lateness p99 34 -> 0.1 us for
+  // 0.5 % of a core (docs/realtime.md#spin-lead). 0 (the default): sleep only.
   void set_spin_lead(int64_t lead_ns) { spin_lead_ns_ = std::clamp<int64_t>(lead_ns, 0, period_ns_ / 2); }
   int64_t spin_lead_ns() const { return spin_lead_ns_; }
   // run_released only: from window_ns before each release the loop waits for
@@ -105,7 +104,7 @@ class PeriodicLoop {
   // receive thread's hand-over on the same CPU), so a timer interrupt that
   // the host delivers late no longer delays the tick; and the spin starts
   // after the input, so it never holds that input's receive thread (a longer
-  // spin lead did: README "Spin lead"). Costs the time from the arrival to
+  // spin lead did: docs/realtime.md#spin-lead). Costs the time from the arrival to
   // the release, at most window_ns, a release. Clamped to [0, period / 2]; 0:
   // off (the timer, as run()).
   void set_input_wake(int64_t window_ns) { input_wake_ns_ = std::clamp<int64_t>(window_ns, 0, period_ns_ / 2); }
@@ -113,7 +112,7 @@ class PeriodicLoop {
   // The loop thread drops from loop_priority to yield_priority (its receive
   // threads') once its input has missed after_releases releases in a row, and
   // returns after recover_releases releases with input in a row
-  // (common/starvation_guard.hpp, README "Starved inputs"): a loop above its
+  // (common/starvation_guard.hpp, docs/realtime.md#starved-inputs): a loop above its
   // inputs' delivery never keeps the CPU from it for longer than that. Off
   // unless 0 < yield_priority < loop_priority and after_releases > 0.
   // run_released reports its releases itself; any other loop's body calls

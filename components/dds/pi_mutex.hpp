@@ -5,7 +5,7 @@
 // housekeeping thread (FIFO 5, or SCHED_OTHER) preempted while it holds the
 // lock blocks the loop and the receive thread for as long as anything above
 // it keeps the CPU; here the holder runs at the waiter's priority until it
-// lets go (README "Scheduling"). Lockable: std::lock_guard, std::unique_lock,
+// lets go (docs/realtime.md#scheduling). Lockable: std::lock_guard, std::unique_lock,
 // std::condition_variable_any. Uncontended, it costs what a plain one does
 // (an atomic on the owner's tid, no system call).
 #pragma once

@@ -52,7 +52,7 @@ struct RuntimeConfig {
   std::string participant_profile = "quad_participant";
   int domain_id = 0;                                   // callers resolve QUAD_DOMAIN_ID first (domain_id_from_env)
   std::string participant_name = "quad";
-  SecurityConfig security;                             // DDS-Security (README "Security")
+  SecurityConfig security;                             // DDS-Security (docs/security.md)
 };
 
 // $ENV when set, else RELATIVE inside the source tree (default files and folders).
@@ -64,7 +64,7 @@ int domain_id_from_env(int fallback);
 
 // Types with an `ownership_strength` field: on exclusive topics the Writer
 // stamps its strength there and the Readers choose the owner from it
-// (README "Swapping and failover").
+// (docs/fault-tolerance.md#swapping-laws).
 template <typename T, typename = void> struct CarriesStrength : std::false_type {};
 template <typename T>
 struct CarriesStrength<T, std::void_t<decltype(std::declval<T&>().ownership_strength(uint32_t{}))>> : std::true_type {};
@@ -294,7 +294,7 @@ class Reader : public fdds::DataReaderListener {
       {
         std::lock_guard<PiMutex> lock(mutex_);
         if constexpr (CarriesStrength<T>::value) {
-          // An exclusive topic: only the owner's samples count (README "Ownership").
+          // An exclusive topic: only the owner's samples count (docs/fault-tolerance.md#hot-standby).
           if (exclusive_ && !arbiter_.offer(writer_id(info.publication_handle), incoming_.ownership_strength(), now,
                                             [](int64_t from, int64_t to) { return process_stall_log().stalled_ns(from, to); })) {
             not_owner_.fetch_add(1, std::memory_order_relaxed);

@@ -1,4 +1,4 @@
-// DDS-Security for one participant (README "Security"): Fast DDS 2.9.1's
+// DDS-Security for one participant (docs/security.md): Fast DDS 2.9.1's
 // builtin plugins PKI-DH (authentication), Access-Permissions (governance and
 // per-identity permissions) and AES-GCM-GMAC (crypto), selected through the
 // participant's properties. The files are those deploy/security/make_certs.sh

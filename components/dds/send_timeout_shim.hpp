@@ -7,8 +7,7 @@
 // changes nothing. Every datagram of the stack therefore paid one kernel
 // entry for nothing: 40 % of the send path's system calls (strace -c of a
 // flight: sensors 8579 sendto, 8579 setsockopt, all EDOM, in 2 s), and a
-// kernel entry is what this VM's host slows 5-13x in its episodes (README
-// "Attribution").
+// kernel entry is what this VM's host slows 5-13x in its episodes (docs/timing.md#attribution).
 //
 // send_timeout_shim.cpp defines setsockopt in every executable that links
 // quad_dds. The executable's definition takes precedence over libc's for the

@@ -1,4 +1,4 @@
-// The machine-stall log (README "Attribution"): quad-probe's highest-priority
+// The machine-stall log (docs/timing.md#attribution): quad-probe's highest-priority
 // thread per CPU wakes every 1 ms and writes each late wake-up here as a stall
 // interval [due, woke] (CLOCK_MONOTONIC, the same clock in every process),
 // and before each sleep when it is due next: a CPU whose probe is overdue now

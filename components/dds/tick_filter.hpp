@@ -1,5 +1,5 @@
 // Decimation at the writer for the slower consumers of the 1 kHz streams
-// (README "Deadlines" / "Where the CPU goes"): the position controller (200 Hz)
+// (docs/timing.md#deadlines / "Where the CPU goes"): the position controller (200 Hz)
 // and the trajectory (100 Hz) used one in 5 or 10 of the measured_state and
 // disturbance_estimate samples, yet every sample cost a send, a wake-up and a
 // receive. A reader that takes one plant tick in N subscribes through a

@@ -1,4 +1,4 @@
-// Topic names (ARCHITECTURE.md section 3, contract), their types, and the XML
+// Topic names (docs/architecture.md#topics-and-qos, contract), their types, and the XML
 // QoS profile each side uses. The one place that names topics: nodes, tests,
 // the recorder and quadctl take them from here.
 #pragma once
@@ -12,21 +12,21 @@ struct TopicSpec {
   const char* writer_profile;  // <data_writer profile_name=...> in deploy/qos/quad_qos.xml
   const char* reader_profile;  // <data_reader profile_name=...>
   // One owner at a time among the writers, chosen by each typed reader
-  // (common/owner_arbiter.hpp, README "Ownership"); the samples carry the
+  // (common/owner_arbiter.hpp, docs/fault-tolerance.md#hot-standby); the samples carry the
   // writer's strength.
   bool exclusive = false;
   int64_t handover_ns = 0;  // exclusive: the owner's silence that hands over
-  // The documented deadline (ARCHITECTURE.md section 3) our gap check holds
+  // The documented deadline (docs/architecture.md#topics-and-qos) our gap check holds
   // every reader and writer of the topic to, to the microsecond [ns]; 0: none.
   // Where the QoS profile also has a DDS deadline it must stand for this one
   // (whole-ms re-arm: configured = documented + 0.9 ms, runtime.hpp). The
   // 1 kHz streams have no DDS deadline: Fast DDS 2.9.1 re-arms it per sample
-  // by waking its event thread (README "Deadlines").
+  // by waking its event thread (docs/timing.md#deadlines).
   int64_t deadline_ns = 0;
 };
 
 namespace topics {
-// Documented deadlines [ns] (ARCHITECTURE.md section 3).
+// Documented deadlines [ns] (docs/architecture.md#topics-and-qos).
 inline constexpr int64_t kStreamDeadlineNs = 3'000'000;      // 1 kHz streams, actuator_cmd
 inline constexpr int64_t kSetpointDeadlineNs = 10'000'000;   // attitude_setpoint, 200 Hz
 inline constexpr int64_t kReferenceDeadlineNs = 20'000'000;  // reference and mocap, 100 Hz

@@ -1,4 +1,4 @@
-// The state estimator (README "Estimation"): an error-state EKF on position,
+// The state estimator (docs/estimation.md): an error-state EKF on position,
 // velocity, attitude and the gyro and accelerometer biases, driven by the IMU
 // and corrected by motion capture (position + yaw), as a flight stack's EKF.
 //

@@ -1,4 +1,4 @@
-// External disturbances Delta(t) of the scenarios (ARCHITECTURE.md section 8)
+// External disturbances Delta(t) of the scenarios (docs/paper.md)
 // and the seeded random drag process of scenario 2. Pure core.
 #pragma once
 #include <array>

@@ -1,4 +1,4 @@
-// The vehicle's command-loss failsafe (README.md "Failsafe"), what a flight
+// The vehicle's command-loss failsafe (docs/fault-tolerance.md#failsafe), what a flight
 // controller does on losing its commander: it flies the vehicle itself, on the
 // vehicle's own state, never on the last (noisy, possibly bad) command.
 //   normal     valid commands arrive; a silence beyond bridge_after_ms (a
@@ -121,7 +121,7 @@ class Failsafe {
   // in a few ms, so the commander finds the vehicle where it left it. A held
   // torque was one sample of a sliding-mode law near its limits: held 20-40 ms
   // again and again (a VM's stalls), it drove the vehicle into a 0.1-0.2 rad
-  // oscillation (README "Failsafe", and the reproduction in "Not done yet").
+  // oscillation (docs/fault-tolerance.md#failsafe, and the reproduction in "Not done yet").
   Vector4 bridge(const Vector4& commanded, const RigidState& s) const {
     return mix(wrench_from_rotor_speeds(v_, commanded)[0], -damping_1_s() * s.euler_rates);
   }

@@ -12,8 +12,7 @@ using namespace quad::dds;
 
 namespace {
 
-// Tracks whose commands the plant applies (the reader's owner, README
-// "Ownership") and reports every change of owner as an event.
+// Tracks whose commands the plant applies (the reader's owner, docs/fault-tolerance.md#hot-standby) and reports every change of owner as an event.
 class OwnerLog {
  public:
   void on_command(Node& node, double sim_time, const char* instance, int64_t arrival_ns) {
@@ -36,7 +35,7 @@ class OwnerLog {
 // The failsafe's new mode as an event. A hold the machine explains says so:
 // the probe saw the machine stalled for all of the command silence but the
 // command topic's deadline (cmd_deadline_ns), so that without the stall the
-// silence would not even have been a deadline miss (README "Attribution").
+// silence would not even have been a deadline miss (docs/timing.md#attribution).
 void report_mode(Node& node, double sim_time, plant::FailsafeMode mode, int64_t last_arrival_ns, int64_t cmd_deadline_ns) {
   char text[96];
   const int64_t now_ns = monotonic_ns();
@@ -109,7 +108,7 @@ int main(int argc, char** argv) {
           e2e.add((cmd_reader->last_arrival_ns() - cmd.source_stamp_ns()) * 1e-3);
         }
       }
-      loop.input_seen(fresh);  // its command's delivery starved: give way (README "Starved inputs")
+      loop.input_seen(fresh);  // its command's delivery starved: give way (docs/realtime.md#starved-inputs)
       const plant::CommandResult applied = plant.command(sim_time, dt, fresh, msgs::rotor_speeds_of(cmd));
       if (applied.fault != CommandFault::kNone && plant.rejected() == 1 + rejected_reported) {
         // One event per run of rejections (a bad writer at 1 kHz must not flood the log).

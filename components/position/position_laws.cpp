@@ -167,7 +167,7 @@ PositionOutput PositionController::step(const PositionInput& in_raw, double dt_s
   // sensors silent) holds the output: stepping the same error again wound the
   // supertwisting integral up (a 1 s cut of the netns link: 27 deg of tilt at
   // the restore). The setpoint then ages, and the attitude controller's
-  // setpoint timeout takes over (README "Hosts and links").
+  // setpoint timeout takes over (docs/hosts-and-links.md#two-hosts-in-network-namespaces).
   if (started_ && in_raw.sim_time <= last_step_sim_time_) {
     PositionOutput held = last_good_;
     held.measurement_stale = true;

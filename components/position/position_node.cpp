@@ -93,7 +93,7 @@ int main(int argc, char** argv) {
         ready = true;
       }
       const position::PositionOutput o = ctrl.step(in, interval.next(sim));
-      if (ctrl.governor().recoveries() > recoveries_reported) {  // README "Failsafe": the reference governor
+      if (ctrl.governor().recoveries() > recoveries_reported) {  // docs/fault-tolerance.md#failsafe: the reference governor
         recoveries_reported = ctrl.governor().recoveries();
         char text[96];
         std::snprintf(text, sizeof text, "recovery: closing on the reference from %.2f m",

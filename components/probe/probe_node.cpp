@@ -1,4 +1,4 @@
-// quad-probe: the machine-stall probe (README "Attribution"). One thread per
+// quad-probe: the machine-stall probe (docs/timing.md#attribution). One thread per
 // CPU this process may use, pinned to it at SCHED_FIFO runtime.rt_priority
 // (99 from deploy/up.sh: above everything of the stack), wakes every 1 ms on
 // an absolute schedule and measures its own lateness, as cyclictest does.
@@ -56,7 +56,7 @@ constexpr int64_t kWorkNs = 5'000;            // the fixed work timed on each wa
 // 1000/n Hz on this CPU, at the probe's priority, would measure. A loop's p99
 // compares with this one at its own rate: rare machine events (a stall a few
 // times a second) fill a tenth of the 1 kHz probe's 1 % but all of a 100 Hz
-// loop's (README "Attribution").
+// loop's (docs/timing.md#attribution).
 struct SubsampledPeriodError {
   explicit SubsampledPeriodError(int every) : every(every) {}
   void add(int64_t woke_ns, int64_t period_ns) {
@@ -125,7 +125,7 @@ struct KernelDaemons {
 // The fixed work: one read in each of kWorkPages pages, then a dependent
 // chain the compiler cannot shorten. The reads make it feel what the loops
 // feel after a TLB flush (on this paravirtual VM a refill is expensive: the
-// loops ran ~8x slower through the kernel's DAMON passes, README "Attribution"),
+// loops ran ~8x slower through the kernel's DAMON passes, docs/timing.md#attribution),
 // the chain what takes the CPU itself.
 constexpr int kWorkPages = 64;
 constexpr size_t kPageBytes = 4096;

@@ -74,7 +74,7 @@ void FlightCollector::on(const ::quad::DisturbanceEstimate& e) {
 
 void FlightCollector::on(const ::quad::Health& h) {
   // The flight's figures are the scenario's: health published after its end
-  // (while the stack is being stopped, docs/recording.md#summary-json) is not
+  // (while the stack is being stopped, docs/recording.md#summaryjson) is not
   // counted; its events still are.
   const std::string instance = h.instance().to_string();
   const auto it = healths_.find(instance);
@@ -109,7 +109,7 @@ void write_timing(JsonWriter& j, const std::map<std::string, ::quad::Health>& he
     j.value("overruns", static_cast<unsigned long long>(h.overruns()))
         .value("deadline_missed", static_cast<unsigned long long>(h.deadline_requested_missed()))
         .value("deadline_offered_missed", static_cast<unsigned long long>(h.deadline_offered_missed()))
-        // Our gap check's misses and the loop's overruns, split by the machine-stall probe (README "Attribution").
+        // Our gap check's misses and the loop's overruns, split by the machine-stall probe (docs/timing.md#attribution).
         .value("deadline_missed_software", static_cast<unsigned long long>(h.deadline_missed_gap() - h.deadline_missed_gap_machine()))
         .value("deadline_missed_machine", static_cast<unsigned long long>(h.deadline_missed_gap_machine()))
         .value("overruns_software", static_cast<unsigned long long>(h.overruns() - h.overruns_machine()))
@@ -191,7 +191,7 @@ void write_machine(JsonWriter& j, const std::map<std::string, ::quad::Health>& h
 bool is_topic_latency(const std::string& name) { return name != "e2e_sense_to_actuate" && name.rfind("probe_", 0) != 0; }
 
 // Per reader instance and topic: what each consumer saw, so a report can
-// group it by link (the writer's host to the reader's, README "Hosts and links").
+// group it by link (the writer's host to the reader's, docs/hosts-and-links.md#two-hosts-in-network-namespaces).
 void write_latency_by_reader(JsonWriter& j, const std::map<std::string, ::quad::Health>& healths) {
   j.begin_object("latency_by_reader_us");
   for (const auto& [inst, h] : healths) {

@@ -1,6 +1,6 @@
 // Turns the topic samples of a flight (live from DDS in quad-recorder, or
 // decoded from recording.mcap in quad-report) into the run's summary.json
-// (ARCHITECTURE.md section 7). One place for both paths.
+// (docs/recording.md#summaryjson). One place for both paths.
 #pragma once
 #include <array>
 #include <map>
@@ -35,7 +35,7 @@ class FlightCollector {
   bool estimated() const { return estimated_; }
   // A recording (or a raw subscription) holds every writer of the exclusive
   // topics (standby pairs, injectors): true for the owner's samples, the ones
-  // the flight used. The readers' arbiter (README "Ownership") replayed on the
+  // the flight used. The readers' arbiter (docs/fault-tolerance.md#hot-standby) replayed on the
   // writers' send stamps; a silence all writers share (a machine stall) is
   // excused. Call once per sample, in arrival order.
   bool owner_sample(const ::quad::AttitudeSetpoint& s);

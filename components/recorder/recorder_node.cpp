@@ -1,7 +1,7 @@
 // quad-recorder: subscribes to every topic, counts received/lost samples per
 // topic (seq gaps), computes the flight's metrics live (printing a status
 // line: sim time, tracking error, deadline misses, failsafe) and writes the
-// run's summary.json (ARCHITECTURE.md section 7) at exit.
+// run's summary.json (docs/recording.md#summaryjson) at exit.
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -22,7 +22,7 @@ using namespace quad;
 using namespace quad::dds;
 using quad::msgs::decode_cdr;
 
-// What the recorder stores: every topic of ARCHITECTURE.md section 3 plus the
+// What the recorder stores: every topic of docs/architecture.md#topics-and-qos plus the
 // controllers' SHARED diagnostic copies. The order is the drain order within
 // a recorder tick: first what the live metrics align against (reference,
 // setpoint, command, true state, estimate, health), then the rest.

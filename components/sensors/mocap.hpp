@@ -1,4 +1,4 @@
-// Motion-capture emulation (README "Estimation"): position and yaw of the
+// Motion-capture emulation (docs/estimation.md): position and yaw of the
 // vehicle sampled at estimator.mocap_hz with white noise, delivered
 // estimator.mocap_latency_ms after the moment they measure, lost at random
 // and in the profile's dropout windows. Pure core: the caller passes time and

@@ -1,4 +1,4 @@
-// Writing a run folder's summary (ARCHITECTURE.md section 7, contract keys).
+// Writing a run folder's summary (docs/recording.md#summaryjson, contract keys).
 #pragma once
 #include <string>
 
@@ -19,7 +19,7 @@ struct RunMeta {
 // and verdict into an open JSON object (the caller may add timing keys).
 void write_summary_fields(JsonWriter& json, const RunMeta& meta, const MetricsSummary& m);
 
-// summary.json `estimator` (README "Estimation"): nothing for kind none.
+// summary.json `estimator` (docs/estimation.md): nothing for kind none.
 void write_estimator(JsonWriter& json, const estimator::EstimatorSummary& e);
 
 // Writes `text` to `path`; throws std::runtime_error with the path on failure.

@@ -1,4 +1,4 @@
-// Reference trajectories (ARCHITECTURE.md section 8): hover, square (paper
+// Reference trajectories (docs/paper.md): hover, square (paper
 // scenario 1), figure8 (eq. 25, ERRATA #16) after a quintic take-off, and
 // waypoint files with minimum-jerk legs. Pure core: sample(t) has no I/O.
 #pragma once

@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8" ?>
 <!--
-  The one place QoS is decided (ARCHITECTURE.md sections 3-4). Generated once
+  The one place QoS is decided (docs/architecture.md#topics-and-qos). Generated once
   by hand from a table; edit here, code only picks profiles by name
   (components/dds/topics.hpp).
 
@@ -12,16 +12,8 @@
 
   Data-sharing is OFF for every topic and the default participant has no SHM
   transport: in Fast DDS 2.9.1 a writer killed with -9 while it holds a lock
-  inside a reader's shared segment leaves that lock held for good. A
-  data-sharing reader's listener then throws boost's "owner died" mutex
-  timeout 10 s later, uncaught in the library's thread: the reading process
-  dies (failover_test lost the plant that way; the kill matrix lost sensors
-  when the plant was killed). An SHM transport port survives it but delivers
-  nothing, from any writer, for those 10 s, and blocks every writer pushing to
-  it. Loopback UDP keeps nothing of a writer's in a reader. Measured
-  (tools/bench_distributed.sh, pinned, 30 s figure8, one session): data-sharing
-  103 % stack CPU, e2e p99 904 us; SHM transport 125 %, 2650 us; UDP only
-  98 %, 870 us (README "Crash containment").
+  inside a reader's shared segment leaves that lock held for good, and the
+  reading process dies 10 s later (docs/fault-tolerance.md#crash-containment).
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
@@ -34,7 +26,7 @@
              discovery port of every participant id in this range on each initial peer,
              whether a participant is there or not. At 64 that was 64+ datagrams at once
              from each process's event thread (0.6-1.2 ms of CPU on this VM, traced;
-             README "Scheduling"). 20 covers the largest deployment (11 processes with
+             docs/realtime.md#scheduling). 20 covers the largest deployment (11 processes with
              the standbys, restarts reuse their id) and the tools beside it; a
              participant with a higher id is still discovered: its own announcements
              reach every id below 20. -->
@@ -119,7 +111,7 @@
          Their 3 ms deadline (components/dds/topics.hpp) is checked by every reader and writer itself, to the
          microsecond, and not configured here: Fast DDS 2.9.1 re-arms a DDS deadline on every sample by waking its
          event thread (DataReaderImpl::on_new_cache_change_added, DataWriterImpl), one wake-up per sample per
-         endpoint, ~12 % of the stack's CPU at 1 kHz (README "Deadlines"). The slower topics keep theirs. -->
+         endpoint, ~12 % of the stack's CPU at 1 kHz (docs/timing.md#deadlines). The slower topics keep theirs. -->
     <data_writer profile_name="stream_writer">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
       <qos>
@@ -165,7 +157,7 @@
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
-    <!-- attitude setpoint, 200 Hz: best effort, one owner chosen by the readers (hot standby; README "Ownership"), 10 ms deadline, MANUAL_BY_TOPIC liveliness 100 ms (AUTOMATIC fails over only after ~2 s on 2.9.x) -->
+    <!-- attitude setpoint, 200 Hz: best effort, one owner chosen by the readers (hot standby; docs/fault-tolerance.md#hot-standby), 10 ms deadline, MANUAL_BY_TOPIC liveliness 100 ms (AUTOMATIC fails over only after ~2 s on 2.9.x) -->
     <data_writer profile_name="setpoint_writer">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
       <qos>
@@ -179,7 +171,7 @@
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
-    <!-- attitude setpoint, 200 Hz: best effort, one owner chosen by the readers (hot standby; README "Ownership"), 10 ms deadline, MANUAL_BY_TOPIC liveliness 100 ms (AUTOMATIC fails over only after ~2 s on 2.9.x) -->
+    <!-- attitude setpoint, 200 Hz: best effort, one owner chosen by the readers (hot standby; docs/fault-tolerance.md#hot-standby), 10 ms deadline, MANUAL_BY_TOPIC liveliness 100 ms (AUTOMATIC fails over only after ~2 s on 2.9.x) -->
     <data_reader profile_name="setpoint_reader">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
       <qos>
@@ -192,7 +184,7 @@
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
-    <!-- actuator commands, 1 kHz: best effort, one owner chosen by the readers (README "Ownership"); its 3 ms deadline checked by our own code (see the streams); AUTOMATIC liveliness: the readers hand over on the owner's silence themselves, and MANUAL_BY_TOPIC re-armed a liveliness timer on every write and every sample -->
+    <!-- actuator commands, 1 kHz: best effort, one owner chosen by the readers (docs/fault-tolerance.md#hot-standby); its 3 ms deadline checked by our own code (see the streams); AUTOMATIC liveliness: the readers hand over on the owner's silence themselves, and MANUAL_BY_TOPIC re-armed a liveliness timer on every write and every sample -->
     <data_writer profile_name="actuator_writer">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
       <qos>

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # DDS-Security artefacts for every identity of deploy/security/access.table
-# (README "Security"), made with openssl into a folder outside git:
+# (docs/security.md), made with openssl into a folder outside git:
 #   deploy/security/make_certs.sh [--dir DIR] [--table FILE] [--days N]
 #       [--protection mixed|encrypt|sign|none] [--org NAME] [--expired IDENTITY]... [--force]
 #   DIR (default runs/security, or $QUAD_SECURITY_DIR) gets
@@ -134,7 +134,7 @@ iso() { date -u -d "$1" +%Y-%m-%dT%H:%M:%S; }
 #   encrypt every topic ENCRYPT;  sign  every topic SIGN
 #   none    no topic data protected (join, discovery, liveliness and the
 #           permissions still enforced): for measuring the per-sample cost
-# README "Security" has the measured cost of each.
+# docs/security.md has the measured cost of each.
 command_kind=ENCRYPT stream_kind=SIGN
 [ "$protection" = encrypt ] && stream_kind=ENCRYPT
 [ "$protection" = sign ] && command_kind=SIGN

@@ -56,7 +56,7 @@ template <typename Pred> bool wait_until(Pred p, int timeout_ms) {
 
 TEST_CASE("discovery: a participant above maxInitialPeersRange still meets the others through its own announcements") {
   // quad_qos.xml keeps the range small (each participant announces itself to
-  // every port in it once a second: README "Scheduling"); the one created
+  // every port in it once a second: docs/realtime.md#scheduling); the one created
   // after range others has an id outside it, so nobody announces to it first.
   std::vector<std::unique_ptr<Runtime>> rts;
   rts.push_back(std::make_unique<Runtime>(config(11)));
@@ -112,7 +112,7 @@ TEST_CASE("the XML profile is the one loaded: QoS read back from the entities") 
   CHECK(sp->deadline_ns() == 10000000);
   CHECK(ref->raw()->get_qos().durability().kind == fdds::TRANSIENT_LOCAL_DURABILITY_QOS);
   const auto cq = cmd_r->raw()->get_qos();
-  CHECK(cq.ownership().kind == fdds::SHARED_OWNERSHIP_QOS);  // the readers choose the owner (README "Ownership")
+  CHECK(cq.ownership().kind == fdds::SHARED_OWNERSHIP_QOS);  // the readers choose the owner (docs/fault-tolerance.md#hot-standby)
   CHECK(cq.liveliness().kind == fdds::AUTOMATIC_LIVELINESS_QOS);  // no per-sample liveliness timer
   CHECK(cq.deadline().period == eprosima::fastrtps::c_TimeInfinite);
   CHECK(cmd_r->deadline_ns() == 3000000);
@@ -696,7 +696,7 @@ TEST_CASE("security access table: every topic has a publisher and every named to
 // [fifo]: needs SCHED_FIFO; its own ctest entry, skipped with the reason where
 // it is refused (tests/dds/fifo_cases.sh).
 TEST_CASE("thread roles: a quiet start raises every other thread, not the ones excepted", "[fifo]") {
-  // The rejoin of a restarted standby (README "Supervisor"): its library's
+  // The rejoin of a restarted standby (docs/fault-tolerance.md#supervisor): its library's
   // threads start low and are raised once its inputs are live.
   std::atomic<pid_t> worker_tid{0};
   std::atomic<bool> done{false};

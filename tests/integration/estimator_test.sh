@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The estimator in the distributed stack (README "Estimation"): a 5 m hover
+# The estimator in the distributed stack (docs/estimation.md): a 5 m hover
 # with estimator.kind ekf. quad-sensors publishes the IMU and the motion
 # capture, quad-estimator publishes measured_state; the controllers and the
 # observer fly on the estimate.

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Every single fault of a real process, flown once (docs/testing.md#kill-matrix):
+# Every single fault of a real process, flown once (docs/testing.md#the-tests):
 # kill -9 of each component at a random moment of a steady hover (attitude
 # also with a standby pair; the estimator in a hover flown on it), the
 # recorder and then the plant in one flight (neither's death changes what

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # figure8 (18 s, through the t = 10 s velocity jump) with the profile's default scheduling while a busy loop
 # (SCHED_OTHER, as any other job on the machine) runs on every CPU for the
-# whole flight: the stack's threads are all SCHED_FIFO (README "Scheduling"),
+# whole flight: the stack's threads are all SCHED_FIFO (docs/realtime.md#scheduling),
 # so the load must not cost the vehicle. Generous bounds (a test, not a
 # benchmark): verdict ok, penalty against quadsim < 3, fewer than 8 failsafe
 # entries, every control-path topic's one-way p99 < 5 ms within a CPU. With root, ksoftirqd

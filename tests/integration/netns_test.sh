@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Two hosts (deploy/up.sh --netns, README "Hosts and links"): vehicle (plant,
+# Two hosts (deploy/up.sh --netns, docs/hosts-and-links.md#two-hosts-in-network-namespaces): vehicle (plant,
 # sensors, observer, attitude, probe) and ground (trajectory, position,
 # recorder) in network namespaces joined by a veth pair, each direction of the
 # link delayed 2 ms by its host's quad-link. A 5 m hover:

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# A DDS-Security flight (README "Security"): the whole stack with its own
+# A DDS-Security flight (docs/security.md): the whole stack with its own
 # certificates hovers at 5 m, quadctl with its identity swaps a law, and four
 # intruders each try to take the motors with zero rotor speeds at ownership
 # strength 1000 (the attack that dropped the plain stack's vehicle) while

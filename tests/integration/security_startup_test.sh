@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# DDS-Security start-up checks (README "Security"), with real component
+# DDS-Security start-up checks (docs/security.md), with real component
 # processes and certificates this test makes: every bad credential stops the
 # component at start-up with exit code 2 and a message that names the file and
 # the reason (Fast DDS alone would give no participant, or one that silently

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# A loop gives way to its own starved inputs (README "Starved inputs",
+# A loop gives way to its own starved inputs (docs/realtime.md#starved-inputs,
 # common/starvation_guard.hpp). figure8 flights of the default profile, each
 # with six squeezes of the 1 kHz chain's CPU (tools/squeeze.py: FIFO 99, a
 # share of every ms for 40 ms, every 1.2 s from 4 s) that leave the CPU less

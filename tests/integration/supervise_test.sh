@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The deploy supervisor (tools/supervise.cpp, README "Supervisor").
+# The deploy supervisor (tools/supervise.cpp, docs/fault-tolerance.md#supervisor).
 # 1. quad-supervise alone, on small commands: exit 2 is never restarted;
 #    on-failure restarts a failing command with a doubling back-off up to the
 #    limit, then gives up; SIGTERM is forwarded and nothing is restarted.
@@ -99,7 +99,7 @@ def events(name, kind): return [e for e in ev if e["component"] == name and e["e
 for name in ("attitude", "sensors"):
     # One restart per kill: no process shares memory with another through
     # Fast DDS any more, so the new one cannot meet a lock the killed one left
-    # (README "Crash containment").
+    # (docs/fault-tolerance.md#crash-containment).
     n = len(events(name, "restart"))
     exits = [e["detail"] for e in events(name, "exit")]
     print(f"{name}: {n} restart(s); exits: {exits}")

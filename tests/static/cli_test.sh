@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Command-line conventions (README "Command lines"), for every tool and node:
+# Command-line conventions (docs/command-line.md), for every tool and node:
 # --help (also after a subcommand) prints the usage on stdout and exits 0,
 # --version prints "<tool> <version>" and exits 0, an unknown option exits 2
 # with the reason and the usage on stderr. None of these starts a participant.

@@ -2,7 +2,7 @@
 # deploy/lib.sh's watch helpers, which the scripts call while a stack flies:
 # what each returns, and that none of them starts a process (strace: no clone,
 # fork or exec), since on this kernel a fork holds the real-time threads of
-# its CPU (README "Scheduling").
+# its CPU (docs/realtime.md#scheduling).
 set -uo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 source "$root/deploy/lib.sh"

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# One-way layers (README "Where each concept lives"): nothing under
+# One-way layers (docs/architecture.md#where-each-concept-lives): nothing under
 # components/ includes tools/; no core includes the DDS layer or Fast DDS;
 # quadsim, quad-report and the core tests link no Fast DDS.
 # BUILD_DIR: the build tree whose binaries are checked.

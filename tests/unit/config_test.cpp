@@ -90,7 +90,7 @@ TEST_CASE("estimator keys: kind, dropout windows and the latency within the hori
   CHECK(load_profile("", {}).estimator.kind == "none");
   const Profile p = load_profile("", {"estimator.kind=ekf", "estimator.mocap_dropouts=12:1000; 30.5:250"});
   CHECK(p.estimator.kind == "ekf");
-  CHECK(load_profile("", {"estimator=ekf"}).estimator.kind == "ekf");  // ARCHITECTURE.md section 13's `estimator: ekf`
+  CHECK(load_profile("", {"estimator=ekf"}).estimator.kind == "ekf");  // docs/estimation.md's `estimator: ekf`
   CHECK(load_profile_text("estimator: ekf\n", "text").estimator.kind == "ekf");
   CHECK(load_profile_text("estimator:\n  kind: ekf\n  mocap_hz: 200\n", "text").estimator.mocap_hz == 200);
   CHECK(error_of({"estimator.kind=ukf"}).find("estimator.kind") != std::string::npos);

@@ -1,4 +1,4 @@
-// The vehicle-ground link model (components/common/link_model.hpp, README "Links").
+// The vehicle-ground link model (components/common/link_model.hpp, docs/hosts-and-links.md#the-link-in-quadsim).
 #include <catch2/catch.hpp>
 
 #include "common/link_model.hpp"

@@ -1,4 +1,4 @@
-// The readers' owner arbitration on exclusive topics (README "Ownership").
+// The readers' owner arbitration on exclusive topics (docs/fault-tolerance.md#hot-standby).
 #include <catch2/catch.hpp>
 
 #include "common/owner_arbiter.hpp"

@@ -157,7 +157,7 @@ TEST_CASE("stall injection: the plant's failsafe sees the commands stop, input-t
 }
 
 TEST_CASE("clustered stalls (a VM's bad phase) no longer drive a noisy hover into oscillation") {
-  // The reproduction of README "Machine stalls": a loop stopped again and
+  // The reproduction of docs/timing.md#attribution: a loop stopped again and
   // again, each stall shorter than the failsafe's timeout. Before the bridge
   // and the held setpoint: 0.19 rad (attitude), 0.19 (sensors), 0.23 (position).
   struct Case { const char* component; double ms, period_s; int count; double bound_rad; };
@@ -262,7 +262,7 @@ TEST_CASE("figure8: a component lost for the rest of the flight lands level near
   }
 }
 
-// The climb-away (README "Mixer"): after a 3 s attitude outage in a hover the
+// The climb-away (docs/fault-tolerance.md#mixer): after a 3 s attitude outage in a hover the
 // vehicle came back 1.3 m low and climbing; the position law asked its 0.3 g
 // thrust floor to brake, the torque-saturated mixer gave mid-range thrust
 // (9.28 N, weight 7.26 N) and the vehicle climbed to 46 m.
@@ -282,7 +282,7 @@ TEST_CASE("after a long outage the recovery never climbs away") {
   }
 }
 
-// The recovery after an outage (README "Failsafe"): the vehicle comes back
+// The recovery after an outage (docs/fault-tolerance.md#failsafe): the vehicle comes back
 // metres behind figure8's moving reference. Tracking that error at once swung
 // it between the per-axis tilt limits (40-50 deg); the position controller's
 // reference governor closes the gap with a bounded acceleration instead.
@@ -309,7 +309,7 @@ TEST_CASE("after an outage at figure8 the recovery stays moderate and catches th
   }
 }
 
-// The vehicle-ground link (README "Links", components/common/link_model.hpp).
+// The vehicle-ground link (docs/hosts-and-links.md#the-link-in-quadsim, components/common/link_model.hpp).
 TEST_CASE("link: a clean link is no link, a short delay flies, a cut descends level on the spot and a restore flies again") {
   const MetricsSummary plain = fly("figure8", "stntsmc", true, true);
   const MetricsSummary zero = fly("figure8", "stntsmc", true, true, "practical", {"link.delay_ms=0"});

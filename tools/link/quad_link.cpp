@@ -1,5 +1,5 @@
 // quad-link: one direction of a vehicle-ground link in the netns deployment
-// (deploy/up.sh --netns, README "Hosts and links"). This kernel has no netem
+// (deploy/up.sh --netns, docs/hosts-and-links.md#two-hosts-in-network-namespaces). This kernel has no netem
 // qdisc, so the packets leaving a host's veth are queued to user space by the
 // iptables NFQUEUE target; this process holds each for the link's delay plus
 // jitter (or drops it: loss, a cut) and then lets it through in the kernel.

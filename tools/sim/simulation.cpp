@@ -13,7 +13,7 @@ namespace quad::sim {
 
 namespace {
 
-// quadsim's vehicle-ground link (README "Links"): measured_state and
+// quadsim's vehicle-ground link (docs/hosts-and-links.md#the-link-in-quadsim): measured_state and
 // disturbance_estimate go down to the ground side (position controller,
 // trajectory), attitude_setpoint comes back up, each through its own
 // LinkChannel. The ground's clock is the sim time of the newest measurement it
@@ -157,7 +157,7 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
   FlightMetrics metrics;
   configure_metrics(p, &metrics);
   // estimator.kind ekf: the controllers fly on the estimator's output (IMU +
-  // motion capture) instead of the full-state noise (README "Estimation").
+  // motion capture) instead of the full-state noise (docs/estimation.md).
   const bool use_ekf = p.estimator.kind == "ekf";
   estimator::Ekf ekf;
   sensors::MocapSensor mocap;
@@ -178,7 +178,7 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
   attitude::AttitudeOutput idle;  // motors off until the first command
   for (auto& d : delay_line) d.out = idle;
 
-  // The vehicle-ground link (README "Links"): position and trajectory fly on
+  // The vehicle-ground link (docs/hosts-and-links.md#the-link-in-quadsim): position and trajectory fly on
   // the ground side, the rest on the vehicle. Off (the default), every sample
   // is there on the tick it was made, as before.
   GroundLink link;

@@ -1,5 +1,4 @@
-// The whole loop in one process on a simulated clock (ARCHITECTURE.md
-// section 9): the same cores the distributed nodes run, stepped at their
+// The whole loop in one process on a simulated clock (docs/quadsim.md): the same cores the distributed nodes run, stepped at their
 // configured rates. Deterministic for a seed. Read run() top to bottom:
 // disturbance -> plant -> sensors -> observer -> trajectory -> position ->
 // attitude (+mixer) -> latency line -> plant.
@@ -71,7 +70,7 @@ inline bool is_stallable(const std::string& c) {
 }
 
 // The vehicle-ground link changes at t_s (degrade, cut with loss 100 %,
-// restore with all zero): quadsim --link-at, README "Links". Samples already
+// restore with all zero): quadsim --link-at, docs/hosts-and-links.md#the-link-in-quadsim. Samples already
 // in flight keep the delay they were sent with.
 struct LinkChange {
   double t_s;
