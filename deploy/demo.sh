@@ -22,7 +22,12 @@ while [ $# -gt 0 ]; do
   esac
 done
 "$root/tools/setup.sh"
-"$root/tools/build.sh" >/dev/null
+if [ "$(id -u)" -ne 0 ] && [ "$(ulimit -r)" != unlimited ] && [ "$(ulimit -r)" -lt 99 ]; then
+  echo "demo.sh: not root and no rtprio limit of 99: the stack flies without SCHED_FIFO and locked memory" >&2
+  echo "         (its timing figures will show it; run as root, or raise rtprio and memlock in limits.conf)" >&2
+fi
+echo "== build (the first one takes ~5 min on 2 cores; ninja's [n/N] is its progress)"
+"$root/tools/build.sh"
 bin="${BUILD_DIR:-$root/build}"
 out="${out:-$root/runs/$(date +%Y%m%d-%H%M%S)-$scenario-$controller}"
 mkdir -p "$out"

@@ -10,6 +10,10 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${BUILD_DIR:-$root/build}"
 started=$(date +%s)
 "$root/tools/setup.sh"
+if [ "$(id -u)" -ne 0 ]; then
+  echo "tests: not root: the flights run without SCHED_FIFO, the placement and priority checks fail, and the" >&2
+  echo "       namespace, softirq and [fifo] tests skip; run as root (docs/testing.md lists what needs it)" >&2
+fi
 echo "== build ($build)"
 "$root/tools/build.sh"
 mkdir -p "$build/Testing"

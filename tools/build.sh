@@ -9,6 +9,7 @@ jobs="${BUILD_JOBS:-2}"
 generator=()
 command -v ninja >/dev/null 2>&1 && generator=(-G Ninja)
 if [ ! -f "$build_dir/CMakeCache.txt" ]; then
+  echo "build: configuring $build_dir ($build_type)"
   cmake -S "$root" -B "$build_dir" "${generator[@]}" -DCMAKE_BUILD_TYPE="$build_type" >/dev/null
 fi
 cmake --build "$build_dir" -j "$jobs"
