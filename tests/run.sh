@@ -33,6 +33,6 @@ echo "== summary"
 echo "$machine"
 waived=$(grep -c '^WAIVED:' "$QUAD_WAIVED_LOG" || true)
 [ "$waived" -gt 0 ] && grep '^WAIVED:' "$QUAD_WAIVED_LOG"
-echo "$waived checks waived (machine out of spec: docs/testing.md#machine-judged-checks)"
+echo "$waived checks waived (each with its reason above: docs/testing.md#machine-judged-checks)"
 echo "tests $(( ended - tests_started )) s, in all $(( ended - started )) s; ctest exit $rc"
 exit $rc

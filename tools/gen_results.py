@@ -9,6 +9,7 @@ noise x law; writes docs/results/controllers.json and controllers.md.
 committed pages differ: the static test tests/static/docs_test.sh runs it.
 """
 import argparse
+import concurrent.futures
 import json
 import os
 import subprocess
@@ -32,10 +33,11 @@ def quadsim(build, tmp, scenario, form, noise, law, observer):
 
 
 def controllers(build, tmp):
-    rows = []
-    for scenario, form, noise in ROWS:
-        cells = {name: quadsim(build, tmp, scenario, form, noise, law, obs) for name, law, obs in LAWS}
-        rows.append({"scenario": scenario, "form": form, "noise": noise, "laws": cells})
+    # Every cell a quadsim run of its own, on every core; the table in a fixed order.
+    with concurrent.futures.ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
+        jobs = {(row, name): pool.submit(quadsim, build, tmp, *row, law, obs) for row in ROWS for name, law, obs in LAWS}
+        rows = [{"scenario": row[0], "form": row[1], "noise": row[2], "laws": {name: jobs[(row, name)].result() for name, _, _ in LAWS}}
+                for row in ROWS]
     return {"what": "position RMSE per axis [mm] and verdict, quadsim, 1 kHz attitude / 200 Hz position, seed 1, window 10-50 s",
             "command": "tools/gen_results.py", "rows": rows}
 

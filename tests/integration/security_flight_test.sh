@@ -37,30 +37,40 @@ echo "$out"; grep -q "accepted" <<<"$out" || fail "secure swap not confirmed: $o
 
 # z of the plant's status lines (one per second) logged since line $1.
 altitudes_since() { tail -n +"$1" "$run/logs/plant.log" | sed -n 's/.*\] sim [0-9.]* s, z \([-0-9.]*\) m.*/\1/p'; }
-intrude() {  # WHAT DENIAL quadctl-options...: DENIAL, a regex, is how quadctl must be turned away
-  local what="$1" denial="$2" mark rc=0 out
-  shift 2
-  mark=$(wc -l < "$run/logs/plant.log")
-  out=$(ctl inject zero --seconds 2 "$@" 2>&1) || rc=$?
+# The four intruders try at once (each waits up to 5 s for a reader it never gets).
+intrude() {  # KEY DENIAL quadctl-options...: started in the background, judged by judge_intruder
+  local key="$1"; shift 2
+  { rc=0; ctl inject zero --seconds 2 "$@" > "$run/intruder_$key.out" 2>&1 || rc=$?; echo "$rc" > "$run/intruder_$key.rc"; } &
+  intruders+=($!)
+}
+judge_intruder() {  # KEY WHAT DENIAL: turned away for the reason expected, not failing for any other
+  local key="$1" what="$2" denial="$3" rc out
+  rc=$(cat "$run/intruder_$key.rc"); out=$(cat "$run/intruder_$key.out")
   echo "$what: rc $rc: $out"
-  printf '%s\n' "$out" > "$run/intruder.out"
-  # Turned away for the reason expected, not failing for any other (rc 1: no reader matched, 2: refused).
-  { [ $rc -eq 1 ] || [ $rc -eq 2 ]; } || fail "$what: quadctl exit $rc, expected 1 or 2: $out"
+  { [ "$rc" -eq 1 ] || [ "$rc" -eq 2 ]; } || fail "$what: quadctl exit $rc, expected 1 (no reader) or 2 (refused): $out"
   grep -qE "$denial" <<<"$out" || fail "$what: not turned away as expected ('$denial'): $out"
   grep -q "injected" <<<"$out" && fail "$what: reached a reader of actuator_cmd: $out"
   grep -qE "received [1-9]" <<<"$out" && fail "$what: read true_state: $out"
-  sleep 1
-  altitudes_since "$mark" | awk -v w="$what" '{ if ($1 < 4.9 || $1 > 5.1) { print "FAIL: " w ": altitude " $1 " m"; bad = 1 } } END { exit bad }' ||
-    fail "$what moved the vehicle"
-  all_alive "after: $what"
+  return 0
 }
 no_reader="no reader of quad/attitude/actuator_cmd within 5 s"
-intrude "no credentials" "$no_reader"
-intrude "another CA" "$no_reader|DDS-Security" --security-dir "$run/other" --identity intruder
-intrude "valid identity, health only" "may not publish" --security-dir "$run/sec" --identity intruder
-grep -q "DDS-Security: identity 'intruder' may not publish 'quad/attitude/actuator_cmd'" "$run/intruder.out" ||
+mark=$(wc -l < "$run/logs/plant.log")
+intruders=()
+intrude none "$no_reader"
+intrude other_ca "$no_reader|DDS-Security" --security-dir "$run/other" --identity intruder
+intrude health_only "may not publish" --security-dir "$run/sec" --identity intruder
+intrude forged "$no_reader|DDS-Security" --security-dir "$run/forged" --identity intruder
+wait "${intruders[@]}"
+judge_intruder none "no credentials" "$no_reader"
+judge_intruder other_ca "another CA" "$no_reader|DDS-Security"
+judge_intruder health_only "valid identity, health only" "may not publish"
+grep -q "DDS-Security: identity 'intruder' may not publish 'quad/attitude/actuator_cmd'" "$run/intruder_health_only.out" ||
   fail "the health-only intruder was not told why"
-intrude "self-signed permissions" "$no_reader|DDS-Security" --security-dir "$run/forged" --identity intruder
+judge_intruder forged "self-signed permissions" "$no_reader|DDS-Security"
+sleep 1
+altitudes_since "$mark" | awk '{ if ($1 < 4.9 || $1 > 5.1) { print "FAIL: altitude " $1 " m"; bad = 1 } } END { exit bad }' ||
+  fail "the intruders moved the vehicle"
+all_alive "after the intruders"
 
 # Positive control: a permitted writer reaches the plant (which rejects NaN).
 out=$(ctl inject nan --seconds 1 --security-dir "$run/sec" --identity attitude_b 2>&1) || fail "permitted injection: $out"
