@@ -16,8 +16,8 @@ namespace quad {
 
 // Hand-over times of the exclusive topics (the one place; dds/topics.hpp and
 // the recorder's replay use them). actuator_cmd: above its 3 ms deadline, as
-// a 4 ms delay of the active controller's delivery alone was seen on this VM
-// (a momentary hand-over); still under the 10 ms failover target.
+// a VM stall delays the active controller's delivery by up to ~4 ms without
+// any fault (no hand-over then); still under the 10 ms failover target.
 inline constexpr int64_t kActuatorCmdHandoverNs = 5'000'000;
 inline constexpr int64_t kAttitudeSetpointHandoverNs = 10'000'000;  // its deadline
 

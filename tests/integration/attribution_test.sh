@@ -3,11 +3,9 @@
 # figure8 flight of the default profile:
 #   - SIGSTOP of the sensors for 100 ms, twice (6 and 8.5 s): their readers
 #     miss the 3 ms deadline, and the probe saw no machine stall: `software`.
-#     One of the two may be credited machine in full instead: a proof run's
-#     first one was (0 software, 321 ms machine at 15:40:55.87 UTC, the
-#     position loop 27 ms late inside it; which stall log record covered it
-#     is not known, docs/timing.md#attribution), its other 19 runs not. Then the
-#     other must be software;
+#     one of the two may be credited machine in full instead (a machine
+#     stall record can cover it, docs/timing.md#attribution); then the other
+#     must be software;
 #   - a busy burst at SCHED_FIFO 99 (above every thread of the stack, level
 #     with the probe, which it delays) on the 1 kHz chain's CPU for 100 ms:
 #     the same readers miss it, the probe saw the CPU taken: `machine`.

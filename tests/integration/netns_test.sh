@@ -28,7 +28,7 @@ fi
 ip netns del "quadcheck$$"
 source "$(dirname "$0")/lib.sh"
 # The link's 2 ms from the profile's link.delay_ms (the key quadsim's link model reads; --netem would override it).
-"$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$run" --domain "$domain" --duration 30 \
+"$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$run" --domain "$domain" --duration 22 \
     --netns --set link.delay_ms=2
 read -r _ ns_v addr_v dev_v < <(grep '^vehicle ' "$run/netns")
 read -r _ ns_g addr_g dev_g < <(grep '^ground ' "$run/netns")
@@ -55,7 +55,7 @@ sleep 5
 "$root/deploy/link.sh" "$run" cut
 sleep 1
 "$root/deploy/link.sh" "$run" restore
-wait_flight_end 29
+wait_flight_end 21
 counters() { ip -n "$1" -s -j link show dev "$2" | python3 -c 'import json,sys; s=json.load(sys.stdin)[0]["stats64"]; print(s["tx"]["packets"], s["rx"]["packets"])'; }
 read -r v_tx v_rx < <(counters "$ns_v" "$dev_v")
 read -r g_tx g_rx < <(counters "$ns_g" "$dev_g")

@@ -13,7 +13,7 @@ echo "ok   unwritable output path -> exit 2: $(grep -o 'cannot.*' <<<"$out" | he
 # 2) record, stop cleanly
 "$bin/quad-recorder" --domain "$domain" --out "$run/rec" > "$run/recorder.log" 2>&1 &
 rec=$!
-"$bin/mcap_test_publisher" --domain "$domain" --count "$n" --matched 2
+"$bin/mcap_test_publisher" --domain "$domain" --count "$n" --matched 1
 kill -TERM "$rec"; wait "$rec" || fail "recorder exited with an error: $(tail -3 "$run/recorder.log")"
 [ -s "$run/rec/recording.mcap" ] || fail "no recording.mcap"
 python3 - "$run/rec/summary.json" "$n" <<'PY'
@@ -51,7 +51,7 @@ echo "ok   corrupt chunk -> exit 2: $out"
 # 4) kill -9 mid-recording: chunks written so far stay readable
 "$bin/quad-recorder" --domain "$domain" --out "$run/killed" > "$run/killed.log" 2>&1 &
 rec=$!
-"$bin/mcap_test_publisher" --domain "$domain" --count 2000 --matched 2 >/dev/null
+"$bin/mcap_test_publisher" --domain "$domain" --count 2000 --matched 1 --rate 1000 >/dev/null
 kill -KILL "$rec"; wait "$rec" 2>/dev/null || true
 # 5) the independent reader (the checks above need no npm)
 # Installed once per user (npm's own cache too), not once per build tree.

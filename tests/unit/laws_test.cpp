@@ -204,7 +204,7 @@ TEST_CASE("command filter: its acceleration output is the derivative of its rate
     if (std::abs(f.rate()) >= 10.0 - 1e-12 && std::abs(rate_before) >= 10.0 - 1e-12) {
       ++ticks_at_limit;
       // Riding the rate limit, the setpoint does not accelerate: the attitude
-      // law's feedforward must be 0 here (it was acc_limit before the fix).
+      // law's feedforward must be 0 here, not acc_limit.
       CHECK(std::abs(f.acceleration()) < 1e-9);
     }
   }

@@ -89,11 +89,10 @@ TEST_CASE("a run is deterministic for a seed and differs across seeds") {
   CHECK(a.rmse_m != c.rmse_m);
 }
 
-// A stalled process (a 20-50 ms VM pause, SIGSTOP) at figure8's velocity jump
-// used to send the distributed flight into a persistent y ~0.3 m limit cycle:
-// the command filter reported acc_limit (500 rad/s^2) as the setpoint's
-// acceleration while its rate sat at the limit, and that feedforward made the
-// vehicle overshoot the large tilt steps of the recovery.
+// A stalled process (a 20-50 ms VM pause, SIGSTOP) at figure8's velocity jump:
+// the command filter rides its rate limit there, and any feedforward of an
+// acceleration the setpoint does not have would overshoot the recovery's large
+// tilt steps into a persistent y oscillation.
 TEST_CASE("figure8 recovers from an attitude-controller stall at the velocity jump") {
   const auto stalled_for = [](double ms, const char* window) {
     sim::FlightEvents ev;
@@ -105,8 +104,7 @@ TEST_CASE("figure8 recovers from an attitude-controller stall at the velocity ju
   INFO("20 ms: " << short_stall.verdict << ", rmse " << rmse_xyz(short_stall) << " m");
   CHECK(short_stall.verdict == "ok");
   CHECK(rmse_xyz(short_stall) < 0.05);
-  // 50 and 100 ms: a saturated transient of ~2 s, then back on the figure8
-  // (before the fix: a persistent y ~0.3 m oscillation, verdict diverged).
+  // 50 and 100 ms: a saturated transient of ~2 s, then back on the figure8.
   for (double ms : {50.0, 100.0}) {
     const auto whole = stalled_for(ms, "scenario.window_s=[10,25]");
     const auto after = stalled_for(ms, "scenario.window_s=[14,25]");

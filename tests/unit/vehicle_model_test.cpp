@@ -55,7 +55,7 @@ TEST_CASE("on the ground below the weight's thrust the vehicle rests level and s
   s.position = {0, 0, 0.001};
   s.velocity = {0.3, -0.2, -0.3};
   s.attitude = {0.2, -0.1, 0.5};
-  s.euler_rates = {2.0, -1.5, 0.7};  // what a touch-down from a figure8 left spinning before the fix
+  s.euler_rates = {2.0, -1.5, 0.7};  // a touch-down from a figure8 with the vehicle still turning
   m.reset(s);
   m.set_rotor_command(Vector4::Zero());  // motors off
   for (int i = 0; i < 1000; ++i) m.step(1e-3, Vector6::Zero(), nominal_drag(v));
