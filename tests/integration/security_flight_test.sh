@@ -77,6 +77,10 @@ out=$(ctl inject nan --seconds 1 --security-dir "$run/sec" --identity attitude_b
 echo "control (attitude_b): $out"
 grep -qE "injected [0-9]+ nan actuator_cmd samples at strength 1000 over 1.0 s to [1-9]" <<<"$out" ||
   fail "the permitted writer matched no reader: the intruder checks above prove nothing"
+# The plant's rejections reach summary.json by its health (2 Hz): fly on 2.5 s
+# of sim time before the stop, so that the recorder has them.
+sim_now=$(grep -a "sim " "$run/logs/recorder.log" | tail -1 | sed -n 's/.*sim *\([0-9.]*\) s.*/\1/p')
+wait_flight_end "$(awk -v s="${sim_now:-0}" 'BEGIN { printf "%.2f", s + 2.5 }')" || fail "the flight did not go on after the control"
 all_alive
 "$root/deploy/down.sh" "$run" >/dev/null
 python3 - "$run" <<'PY'
