@@ -305,9 +305,9 @@ class Reader : public fdds::DataReaderListener {
         has_sample_ = true;
         fresh_ = true;
         // Latency and gaps are the flight's: from when the node armed its checks (not its start-up).
-        const bool checked = now >= gap_check_from_ns_.load(std::memory_order_relaxed);
-        if (checked) latency_.add((now - incoming_.hdr().stamp_ns()) * 1e-3);
-        if (prev_arrival_ns_ > 0 && checked && prev_arrival_ns_ >= gap_check_from_ns_.load(std::memory_order_relaxed)) {
+        const int64_t checked_from = gap_check_from_ns_.load(std::memory_order_relaxed);
+        if (now >= checked_from) latency_.add((now - incoming_.hdr().stamp_ns()) * 1e-3);
+        if (prev_arrival_ns_ > 0 && prev_arrival_ns_ >= checked_from) {
           const int64_t gap = now - prev_arrival_ns_;
           gaps_.add(gap * 1e-3);
           if (deadline_ns_ > 0 && gap > deadline_ns_) {

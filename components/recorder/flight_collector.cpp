@@ -76,9 +76,9 @@ void FlightCollector::on(const ::quad::Health& h) {
   // The flight's figures are the scenario's: health published after its end
   // (while the stack is being stopped, docs/recording.md#summaryjson) is not
   // counted; its events still are.
-  const std::string instance = h.instance().to_string();
-  const auto it = healths_.find(instance);
-  if (it == healths_.end() || h.hdr().sim_time() <= profile_.scenario.duration_s) healths_[instance] = h;
+  const auto it = healths_.find(h.instance().to_string());
+  if (it == healths_.end()) healths_.emplace(h.instance().to_string(), h);
+  else if (h.hdr().sim_time() <= profile_.scenario.duration_s) it->second = h;
   else after_end_ = true;
   for (const auto& e : h.events()) {
     const std::string key = h.instance().to_string() + ": " + e.to_string();

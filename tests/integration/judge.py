@@ -78,7 +78,6 @@ class Judge:
         record_waiver(self.test, text, reason=reason)
         self.waived += 1
 
-    not_exercised = waive
 
     def finish(self):
         if self.failures:

@@ -78,7 +78,7 @@ st, ts = rec["quad/control/status"], rec["quad/plant/true_state"]
 print(f"recorder stall: true_state lost {ts['lost']} (best effort), control/status received {st['received']}, lost {st['lost']}")
 j.check(st["received"] > 100, f"recorder: control/status received {st['received']}")
 if ts["lost"] < 100:  # nothing overflowed: nothing for the repair to do
-    j.not_exercised("control/status repair across a 0.4 s recorder stall",
+    j.waive("control/status repair across a 0.4 s recorder stall",
                     f"the recorder's socket held the stall: true_state lost only {ts['lost']}")
 else:
     j.check(st["lost"] == 0, f"control/status lost {st['lost']} samples across a 0.4 s recorder stall (repaired)")

@@ -84,7 +84,7 @@ control_holds, starved_holds, guard_holds, guard_yields = (int(x) for x in sys.a
 duty = sys.argv[6]
 j = Judge(os.environ["QUAD_TEST_NAME"], s)
 if control_holds < starved_holds:
-    j.not_exercised("the guard carries a starved chain",
+    j.waive("the guard carries a starved chain",
                     f"squeezes of {duty} of each ms did not starve the control: {control_holds} holds")
     j.waived_main = True
     j.finish()

@@ -3,7 +3,7 @@
 #   - README.md is a front page: at most 250 lines;
 #   - every docs/<page>.md and docs/<page>.md#<anchor> that the tree cites
 #     exists (anchors as GitHub makes them from the page's headings);
-#   - nothing refers to a path outside the repository (../shared);
+#   - nothing refers to a path outside the repository (the team's shared folder);
 #   - no development history: "session" only as DDS-Security's session keys;
 #   - the generated pages match their generators (tools/gen_docs.py,
 #     tools/gen_results.py).
@@ -56,8 +56,9 @@ for f in files:
             print(f"FAIL: {f} cites {page}, which does not exist"); ok = False
         elif anchor and anchor not in anchors_of(page):
             print(f"FAIL: {f} cites {page}#{anchor}: no such heading"); ok = False
-    if f != "tests/static/docs_test.sh" and ("../shared" in text or "ARCHITECTURE.md" in text):
-        print(f"FAIL: {f} refers to a file outside the repository (../shared, ARCHITECTURE.md)"); ok = False
+    outside = ("../" + "shared", "ARCHITECTURE" + ".md")  # spelled apart: this file names no outside path itself
+    if any(o in text for o in outside):
+        print(f"FAIL: {f} refers to a file outside the repository ({', '.join(outside)})"); ok = False
     for i, line in enumerate(text.splitlines(), 1):
         if re.search(r"\bsessions?\b", line, re.I) and not re.search(r"session key|key per session|session_key|SessionKey|sessions? (of|in) DDS-Security", line, re.I):
             print(f"FAIL: {f}:{i}: 'session' outside DDS-Security's session keys: {line.strip()[:100]}"); ok = False
