@@ -63,6 +63,11 @@ class ControlLink {
     msg_.ready(ready_);
     status_->publish(msg_, sim_time);
   }
+  // The controller's state, published (call at quad/control/status's rate).
+  template <typename Controller> void publish_state(double sim_time, const Controller& ctrl, uint32_t strength, bool ready) {
+    set_state(ctrl.active_law(), to_string(ctrl.form()), strength, ready);
+    publish(sim_time);
+  }
   void set_state(const char* law, const char* form, uint32_t strength, bool ready) {
     active_law_ = law;
     form_ = form;

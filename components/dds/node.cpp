@@ -151,6 +151,13 @@ void EventLog::push(double sim_time, const char* text) {
   ++total_;
 }
 
+void Node::report(EventOutbox& outbox) {
+  outbox.drain([this](const StageEvent& e) {
+    if (e.notice) spdlog::info("{}", e.text);
+    else events_.push(e.sim_time, e.text);
+  });
+}
+
 std::vector<std::string> EventLog::recent() const {
   std::lock_guard<PiMutex> lock(mutex_);
   std::vector<std::string> out;

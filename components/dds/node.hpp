@@ -18,6 +18,7 @@
 
 #include "../common/config.hpp"
 #include "../common/dynamics.hpp"
+#include "../common/event_outbox.hpp"
 #include "../common/release_aligner.hpp"
 #include "periodic_loop.hpp"
 #include "runtime.hpp"
@@ -124,6 +125,26 @@ class Node {
   template <typename T> void add_output(Writer<T>* writer) {
     offered_.push_back([writer] { return writer->offered_deadline_missed(); });
   }
+  // An input the node owns (destroyed with it) and reports (add_input).
+  template <typename T>
+  Reader<T>& input(const TopicSpec& spec, ReaderOptions options = {}, std::function<uint64_t()> rejected = {}) {
+    auto reader = runtime_->make_reader<T>(spec, options);
+    Reader<T>& r = *reader;
+    add_input(&r, std::move(rejected));
+    endpoints_.push_back(std::shared_ptr<void>(std::move(reader)));
+    return r;
+  }
+  // An output the node owns; `monitored`: its offered deadline is reported (add_output).
+  template <typename T> Writer<T>& output(const TopicSpec& spec, EndpointOptions options = {}, bool monitored = true) {
+    auto writer = runtime_->make_writer<T>(spec, options);
+    Writer<T>& w = *writer;
+    if (monitored) add_output(&w);
+    endpoints_.push_back(std::shared_ptr<void>(std::move(writer)));
+    return w;
+  }
+  // A stage's events of this tick: each to the health log (and so the log),
+  // each notice to the log only.
+  void report(EventOutbox& outbox);
   // Extra figures for the health message and exit summary (e.g. e2e latency).
   void add_measure(const char* name, std::function<HistogramStats()> fn) { measures_.push_back({name, std::move(fn)}); }
   void set_loop(PeriodicLoop* loop) { loop_ = loop; }
@@ -152,6 +173,7 @@ class Node {
   NodeOptions options_;
   ThreadPriorities priorities_;
   std::unique_ptr<Runtime> runtime_;
+  std::vector<std::shared_ptr<void>> endpoints_;  // input() and output(): destroyed before the runtime
   std::unique_ptr<Writer<::quad::Health>> health_writer_;
   std::vector<InputStats> inputs_;
   std::vector<std::function<uint64_t()>> offered_;

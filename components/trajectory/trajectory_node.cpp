@@ -1,10 +1,11 @@
 // quad-trajectory: the mission source. Samples the scenario's reference at
-// rates.trajectory_hz on the plant's clock (sim_time of measured_state).
+// rates.trajectory_hz on the plant's clock (sim_time of measured_state): the
+// stage's rule (trajectory_stage.hpp, shared with quadsim).
 #include <spdlog/spdlog.h>
 
 #include "dds/node.hpp"
 #include "msgs/convert.hpp"
-#include "trajectory.hpp"
+#include "trajectory_stage.hpp"
 
 using namespace quad;
 using namespace quad::dds;
@@ -15,9 +16,9 @@ int main(int argc, char** argv) {
   return run_guarded([&]() -> int {
     Node node("trajectory", opts);
     const Profile& p = node.profile();
-    trajectory::Trajectory traj;
+    trajectory::TrajectoryStage stage;
     try {
-      traj.configure(p.scenario);
+      stage.configure(p.scenario);
     } catch (const std::invalid_argument& e) {
       spdlog::error("{}", e.what());
       return 2;
@@ -25,10 +26,8 @@ int main(int argc, char** argv) {
     // The plant's clock from one tick in 10 of measured_state, filtered at the
     // writer, a reference on each arrival (runtime.decimate; else a timer).
     const ReaderOptions decimation = decimated_for(p, p.rates.trajectory_hz, p.runtime.trajectory_phase_ticks);
-    auto meas_reader = node.runtime().make_reader<MeasuredState>(topics::kMeasuredState, decimation);
-    auto ref_writer = node.runtime().make_writer<Reference>(topics::kReference);
-    node.add_input(meas_reader.get());
-    node.add_output(ref_writer.get());
+    auto& meas_reader = node.input<MeasuredState>(topics::kMeasuredState, decimation);
+    auto& ref_writer = node.output<Reference>(topics::kReference);
     PeriodicLoop loop(p.rates.trajectory_hz);
     apply_release_waits(loop, p.runtime.trajectory_spin_us, p.runtime.trajectory_input_wake_us, "trajectory");
     node.set_loop(&loop);
@@ -37,23 +36,16 @@ int main(int argc, char** argv) {
     node.start();
     spdlog::info("scenario {}: waiting for {} (the plant's clock)", p.scenario.name, topics::kMeasuredState.name);
     auto tick = [&](int64_t) -> int {
-      // Nothing before the plant's clock: a restarted trajectory would otherwise
-      // publish the mission's t = 0 (the ground, 5 m below a hover) until
-      // discovery delivered measured_state, and a position controller that had
-      // only that to go on flew the vehicle to it.
       bool fresh = false;
-      if (!meas_reader->latest(meas, &fresh)) return 0;
+      if (!meas_reader.latest(meas, &fresh)) return 0;  // nothing before the plant's clock
       const double sim = meas.hdr().sim_time();
-      const ReferenceData r = traj.sample(sim);
-      msgs::to_msg(r, &out);
-      ref_writer->publish(out, sim);
+      msgs::to_msg(stage.step(sim), &out);
+      ref_writer.publish(out, sim);
       node.set_sim_time(sim);
       return fresh ? 1 : 0;
     };
-    run_on_input_or_timer(loop, p, decimation, *meas_reader, tick);
+    run_on_input_or_timer(loop, p, decimation, meas_reader, tick);
     node.finish();
-    node.runtime().destroy(meas_reader);
-    node.runtime().destroy(ref_writer);
     return 0;
   });
 }

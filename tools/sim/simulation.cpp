@@ -7,7 +7,6 @@
 
 #include "../../components/common/config.hpp"
 #include "../../components/common/link_model.hpp"
-#include "../../components/sensors/mocap.hpp"
 
 namespace quad::sim {
 
@@ -97,23 +96,125 @@ void check_stalls(const std::vector<StallRequest>& stalls) {
   }
 }
 
-// Is `component` stopped at t? The intervals the components step over are the
-// nodes' (StepInterval: one clamped step over a stall, 20 periods at most; the
-// position node 4).
-bool stalled(const std::vector<StallRequest>& stalls, const char* component, double t) {
-  for (const StallRequest& s : stalls)
-    if (s.component == component && t >= s.t_s && t < s.t_s + 1e-3 * s.duration_ms) return true;
-  return false;
-}
+// The stages the nodes run, in loop order (each node's input rule is its stage's).
+struct Stages {
+  plant::PlantStage plant;
+  sensors::SensorsStage sensors;
+  estimator::EstimatorStage estimator;
+  observer::ObserverStage observer;
+  trajectory::TrajectoryStage trajectory;
+  position::PositionStage position;
+  attitude::AttitudeStage attitude;
+
+  explicit Stages(const Profile& p) {
+    plant.configure(p);
+    sensors.configure(p);
+    estimator.configure(p);
+    observer.configure(p);
+    trajectory.configure(p.scenario);
+    position.configure(p);
+    attitude.configure(p);
+  }
+  // Every stage's events of this tick, into the run's list (the first kMaxEvents).
+  void drain(std::vector<SimEvent>* out) {
+    const auto take = [out](const StageEvent& e) {
+      if (!e.notice && out->size() < SimResult::kMaxEvents) out->push_back({e.sim_time, e.text});
+    };
+    for (EventOutbox* box : {&plant.events(), &estimator.events(), &observer.events(), &position.events(), &attitude.events()})
+      box->drain(take);
+  }
+};
+
+// Which components produce a sample on plant tick k: their rates, their
+// stalls (a stalled component stops, as a stopped process; docs/quadsim.md),
+// and runtime.trigger (input-triggered, the observer and the attitude
+// controller run on each measurement).
+class Schedule {
+ public:
+  Schedule(const Profile& p, const std::vector<StallRequest>& stalls) : stalls_(stalls) {
+    const auto every = [&](double hz) { return std::max(1L, std::lround(p.rates.plant_hz / hz)); };
+    sensors_ = every(p.rates.sensors_hz), observer_ = every(p.rates.observer_hz);
+    trajectory_ = every(p.rates.trajectory_hz), position_ = every(p.rates.position_hz);
+    attitude_ = every(p.rates.attitude_hz);
+    input_triggered_ = p.runtime.trigger != "timer";  // phased too: a stalled input stops the loops after it
+  }
+  void plan(long k, double t, TickRecord* rec, bool* command) const {
+    rec->fresh_measurement = due(k, sensors_, "sensors", t);
+    const bool measured = !input_triggered_ || rec->fresh_measurement;
+    rec->fresh_estimate = measured && due(k, observer_, "observer", t);
+    rec->fresh_reference = due(k, trajectory_, "trajectory", t);
+    rec->fresh_setpoint = due(k, position_, "position", t);
+    *command = measured && due(k, attitude_, "attitude", t);
+  }
+
+ private:
+  bool due(long k, long every, const char* component, double t) const {
+    if (k % every != 0) return false;
+    for (const StallRequest& s : stalls_)
+      if (s.component == component && t >= s.t_s && t < s.t_s + 1e-3 * s.duration_ms) return false;
+    return true;
+  }
+  const std::vector<StallRequest>& stalls_;
+  long sensors_ = 1, observer_ = 1, trajectory_ = 1, position_ = 1, attitude_ = 1;
+  bool input_triggered_ = true;
+};
+
+// Modelled actuator-path latency (controller.latency_ms): a delay line of whole plant ticks.
+class DelayLine {
+ public:
+  struct Command {
+    attitude::AttitudeOutput out;  // motors off until the first command
+    bool fresh = false;            // computed on that tick
+  };
+  explicit DelayLine(const Profile& p)
+      : line_(static_cast<size_t>(std::lround(p.controller.latency_ms * 1e-3 * p.rates.plant_hz) + 1)) {}
+  // This tick's command goes in; the one computed the latency ago comes out.
+  const Command& pass(long k, const attitude::AttitudeOutput& out, bool fresh) {
+    line_[static_cast<size_t>(k) % line_.size()] = {out, fresh};
+    return line_[static_cast<size_t>(k + 1) % line_.size()];
+  }
+
+ private:
+  std::vector<Command> line_;
+};
+
+// estimator.kind ekf: how the estimate follows the truth, at the output and
+// at the filter's horizon (which lies behind the present: the truth of the
+// last ticks is kept).
+class EstimatorScoring {
+ public:
+  explicit EstimatorScoring(const Profile& p)
+      : active_(p.estimator.kind == "ekf"), plant_hz_(p.rates.plant_hz),
+        history_(static_cast<size_t>(std::lround(p.estimator.horizon_ms * 1e-3 * p.rates.plant_hz)) + 2) {
+    score_.configure(p.scenario.window_s[0], std::min(p.scenario.window_s[1], p.scenario.duration_s));
+  }
+  void truth(long k, const RigidState& s) {
+    if (active_) history_[static_cast<size_t>(k) % history_.size()] = s;
+  }
+  void output(long k, double t, const estimator::Ekf& ekf, const sensors::Measurement& m, const RigidState& truth) {
+    score_.add_output(t, m.state, truth);
+    const long kh = std::lround(ekf.horizon_time() * plant_hz_);
+    if (k % 10 == 0 && ekf.running() && k - kh < static_cast<long>(history_.size()))
+      score_.add_horizon(t, ekf, history_[static_cast<size_t>(kh) % history_.size()], m.gyro_bias, m.accel_bias);
+  }
+  bool active() const { return active_; }
+  estimator::EstimatorSummary summary(const estimator::Ekf& ekf) const { return score_.summary(ekf.counters()); }
+
+ private:
+  bool active_;
+  double plant_hz_;
+  std::vector<RigidState> history_;
+  estimator::EstimatorScore score_;
+};
 
 // The swaps due by t, in order (as quad-control's requests arrive).
-void apply_swaps(const std::vector<SwapRequest>& swaps, size_t* next, double t, attitude::AttitudeController& att,
-                 position::PositionController& pos) {
+void apply_swaps(const std::vector<SwapRequest>& swaps, size_t* next, double t, Stages& s) {
   while (*next < swaps.size() && swaps[*next].t_s <= t) {
-    const auto& s = swaps[(*next)++];
+    const auto& sw = swaps[(*next)++];
     std::string reason;
-    const bool ok = s.component == "attitude" ? att.request(s.law, "", &reason) : pos.request(s.law, "", &reason);
-    if (!ok) throw std::invalid_argument("swap at t=" + std::to_string(s.t_s) + ": " + reason);
+    const bool ok = sw.component == "attitude" ? s.attitude.controller().request(sw.law, "", &reason)
+                                               : s.position.controller().request(sw.law, "", &reason);
+    if (!ok) throw std::invalid_argument("swap at t=" + std::to_string(sw.t_s) + ": " + reason);
   }
 }
 
@@ -125,6 +226,50 @@ void configure_metrics(const Profile& p, FlightMetrics* metrics) {
   metrics->configure(p.scenario.window_s[0], std::min(p.scenario.window_s[1], p.scenario.duration_s), thresholds);
 }
 
+// The sensors' sample of the truth, and with the estimator its output: a
+// measurement only when the estimator publishes one (as quad-estimator).
+void measure(Stages& s, EstimatorScoring& scoring, long k, double t, const RigidState& truth, TickRecord* rec) {
+  const RigidState last = rec->measured.state;
+  rec->measured = s.sensors.step(t, truth, s.plant.plant().vehicle().acceleration());
+  if (!s.sensors.estimated()) return;
+  sensors::MocapSample pose;
+  while (s.sensors.next_pose(t, &pose)) s.estimator.pose(t, {pose.t_s, pose.position, pose.yaw_rad});
+  rec->fresh_measurement = s.estimator.imu(t, {t, rec->measured.gyro, rec->measured.accel});
+  rec->measured.state = rec->fresh_measurement ? s.estimator.output() : last;
+  if (rec->fresh_measurement) scoring.output(k, t, s.estimator.ekf(), rec->measured, truth);
+}
+
+// The position controller on the ground side of the link, on the newest
+// reference; its setpoint goes up the link.
+void fly_position(Stages& s, GroundLink& link, double t, TickRecord* rec) {
+  if (!rec->fresh_setpoint || !link.ground_has_inputs()) return;
+  const double t_ground = link.ground_time(t);
+  s.position.offer_reference(t_ground, rec->reference);
+  rec->setpoint = s.position.step(t_ground, link.ground_measured(*rec), link.ground_estimate(*rec).head<3>());
+  rec->setpoint_time = t_ground;
+  link.setpoint_sent(t, rec->setpoint, rec->setpoint_time);
+}
+
+// The attitude controller on the vehicle, once a setpoint has come up the link.
+bool fly_attitude(Stages& s, GroundLink& link, double t, bool due, TickRecord* rec, double* last_setpoint_time) {
+  const GroundLink::Setpoint& sp = link.vehicle_setpoint(t, *rec);
+  if (!due || !link.vehicle_has_setpoint()) return false;
+  const bool sp_fresh = sp.time != *last_setpoint_time;
+  *last_setpoint_time = sp.time;
+  s.attitude.step(t, rec->measured.state, {sp.out.attitude, sp.out.rate, sp.out.acceleration, sp.out.thrust_u1, sp.time},
+                  sp_fresh, rec->disturbance_hat.tail<3>());
+  return true;
+}
+
+// What the flight metrics see of one tick, in the order a recording holds it.
+void score_tick(FlightMetrics& metrics, const TickRecord& rec, const RigidState& truth, const plant::EnvironmentSample& env) {
+  if (rec.fresh_reference) metrics.on_reference(rec.reference);
+  if (rec.fresh_setpoint) metrics.on_setpoint(rec.setpoint_time, rec.setpoint.attitude, rec.setpoint.rate);
+  metrics.on_command(rec.command.mix.achieved, rec.command.mix.saturated);
+  if (rec.t > 0.0) metrics.on_true_state(rec.t, truth.position, truth.attitude, env.lumped);
+  if (rec.fresh_estimate) metrics.on_estimate(rec.t, rec.disturbance_hat);
+}
+
 }  // namespace
 
 Simulation::Simulation(const Profile& profile) : profile_(profile) { validate(profile_); }
@@ -133,146 +278,50 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
   check_stalls(events.stalls);
   const Profile& p = profile_;
   const double dt = 1.0 / p.rates.plant_hz;
-  const auto every = [&](double hz) { return std::max(1L, std::lround(p.rates.plant_hz / hz)); };  // plant ticks per step
-  const long att_every = every(p.rates.attitude_hz), pos_every = every(p.rates.position_hz);
-  const long traj_every = every(p.rates.trajectory_hz), obs_every = every(p.rates.observer_hz);
-  const long sens_every = every(p.rates.sensors_hz);
   const long ticks = std::lround(p.scenario.duration_s * p.rates.plant_hz);
-
-  plant::Plant plant;  // as quad-plant runs it, failsafe included: the commands can stop (a stalled controller)
-  plant.configure(p);
-  const plant::VehicleModel& vehicle = plant.vehicle();
-  sensors::SensorModel sensor;
-  sensor.configure(p.sensors, p.vehicle.g, p.seed);
-  observer::DisturbanceObserver dob;
-  dob.configure(p.vehicle, observer::observer_params(p));
-  observer::ObserverFeed feed;  // as quad-observer: the newest valid command, held without one
-  feed.configure(p.vehicle, p.failsafe.cmd_timeout_ms);
-  trajectory::Trajectory traj;
-  traj.configure(p.scenario);
-  position::PositionController pos_ctrl;
-  pos_ctrl.configure(p);
-  attitude::AttitudeController att_ctrl;
-  att_ctrl.configure(p);
+  Stages s(p);
+  const plant::VehicleModel& vehicle = s.plant.plant().vehicle();
+  const Schedule schedule(p, events.stalls);
+  DelayLine delay(p);
+  EstimatorScoring scoring(p);
+  GroundLink link;  // position and trajectory fly on the ground side, the rest on the vehicle
+  link.configure(p, events.links);
   FlightMetrics metrics;
   configure_metrics(p, &metrics);
-  // estimator.kind ekf: the controllers fly on the estimator's output (IMU +
-  // motion capture) instead of the full-state noise (docs/estimation.md).
-  const bool use_ekf = p.estimator.kind == "ekf";
-  estimator::Ekf ekf;
-  sensors::MocapSensor mocap;
-  estimator::EstimatorScore ekf_score;
-  // The truth of the last ticks: the filter's horizon lies behind the present.
-  std::vector<RigidState> truth_history(static_cast<size_t>(std::lround(p.estimator.horizon_ms * 1e-3 * p.rates.plant_hz)) + 2);
-  if (use_ekf) {
-    ekf.configure(p.estimator, p.vehicle.g);
-    ekf.reset(vehicle.state(), 0.0);
-    mocap.configure(p.estimator, p.seed);
-    ekf_score.configure(p.scenario.window_s[0], std::min(p.scenario.window_s[1], p.scenario.duration_s));
-  }
-
-  // Modelled actuator-path latency: a delay line of whole plant ticks.
-  const long delay_ticks = std::lround(p.controller.latency_ms * 1e-3 * p.rates.plant_hz);
-  struct Command { attitude::AttitudeOutput out; bool fresh = false; };  // fresh: computed on that tick
-  std::vector<Command> delay_line(static_cast<size_t>(delay_ticks + 1));
-  attitude::AttitudeOutput idle;  // motors off until the first command
-  for (auto& d : delay_line) d.out = idle;
-
-  // The vehicle-ground link (docs/hosts-and-links.md#the-link-in-quadsim): position and trajectory fly on
-  // the ground side, the rest on the vehicle. Off (the default), every sample
-  // is there on the tick it was made, as before.
-  GroundLink link;
-  link.configure(p, events.links);
-  size_t next_link_change = 0;
-
-  const auto stalled = [&](const char* component, double t) { return sim::stalled(events.stalls, component, t); };
-  StepInterval obs_interval(dt * obs_every, 20.0), pos_interval(dt * pos_every, 4.0), att_interval(dt * att_every, 20.0);
-  // phased runs only on a fresh sample too: a stalled input stops the loops after it, as with input.
-  const bool input_triggered = p.runtime.trigger != "timer";
-
+  SimResult out;
   TickRecord rec;
-  rec.command = idle;
-  attitude::AttitudeOutput latest = idle;
-  size_t next_swap = 0;
+  size_t next_swap = 0, next_link_change = 0;
+  double last_setpoint_time = -1.0;
   const auto wall_start = std::chrono::steady_clock::now();
   for (long k = 0; k < ticks; ++k) {
-    const double t = k * dt;
-    rec.t = t;
+    const double t = rec.t = k * dt;
     const RigidState truth = vehicle.state();
-    const plant::EnvironmentSample env = plant.environment(t);
-
-    rec.fresh_measurement = k % sens_every == 0 && !stalled("sensors", t);
-    // Input-triggered, the observer and the attitude controller run on each measurement.
-    const bool measured = !input_triggered || rec.fresh_measurement;
-    rec.fresh_estimate = k % obs_every == 0 && measured && !stalled("observer", t);
-    rec.fresh_reference = k % traj_every == 0 && !stalled("trajectory", t);
-    rec.fresh_setpoint = k % pos_every == 0 && !stalled("position", t);
-    bool fresh_command = k % att_every == 0 && measured && !stalled("attitude", t);
-    if (rec.fresh_measurement) rec.measured = sensor.sample(vehicle.state(), vehicle.acceleration(), dt * sens_every);
-    if (use_ekf) {
-      truth_history[k % truth_history.size()] = truth;
-      mocap.step(t, truth);
-      sensors::MocapSample ms;
-      while (mocap.deliver(t, &ms)) ekf.mocap({ms.t_s, ms.position, ms.yaw_rad});
-      if (rec.fresh_measurement) {
-        ekf.imu({t, rec.measured.gyro, rec.measured.accel});
-        rec.measured.state = ekf.output();
-        ekf_score.add_output(t, rec.measured.state, truth);
-        const long kh = std::lround(ekf.horizon_time() * p.rates.plant_hz);
-        if (k % 10 == 0 && ekf.running() && k - kh < static_cast<long>(truth_history.size()))
-          ekf_score.add_horizon(t, ekf, truth_history[kh % truth_history.size()], rec.measured.gyro_bias, rec.measured.accel_bias);
-      }
-    }
-    if (rec.fresh_estimate) {
-      feed.tick(dob, obs_interval, rec.measured.state, t);
-      rec.disturbance_hat = dob.estimate();
-    }
+    const plant::EnvironmentSample env = s.plant.environment(t);
+    bool command_due = false;
+    schedule.plan(k, t, &rec, &command_due);
+    scoring.truth(k, truth);
+    if (rec.fresh_measurement) measure(s, scoring, k, t, truth, &rec);
+    if (rec.fresh_estimate) rec.disturbance_hat = s.observer.step(t, rec.measured.state);
     link.apply_changes(events.links, &next_link_change, t);
     link.to_ground(t, rec);
-    if (rec.fresh_reference) rec.reference = traj.sample(link.ground_time(t));
-    apply_swaps(events.swaps, &next_swap, t, att_ctrl, pos_ctrl);
-    if (rec.fresh_setpoint && link.ground_has_inputs()) {
-      const double t_ground = link.ground_time(t);
-      position::PositionInput pin{link.ground_measured(rec), rec.reference, link.ground_estimate(rec).head<3>(), t_ground};
-      rec.setpoint = pos_ctrl.step(pin, pos_interval.next(t_ground));
-      rec.setpoint_time = t_ground;
-      link.setpoint_sent(t, rec.setpoint, rec.setpoint_time);
-    }
-    const GroundLink::Setpoint& sp = link.vehicle_setpoint(t, rec);
-    fresh_command = fresh_command && link.vehicle_has_setpoint();
-    if (fresh_command) {
-      attitude::AttitudeInput ain;
-      ain.measured = rec.measured.state;
-      ain.setpoint = {sp.out.attitude, sp.out.rate, sp.out.acceleration, sp.out.thrust_u1, sp.time};
-      ain.disturbance_hat = rec.disturbance_hat.tail<3>();
-      ain.sigma_bar = sigma_bar_of(rec.command.mix.rotor_speed);
-      ain.sim_time = t;
-      latest = att_ctrl.step(ain, att_interval.next(t));
-    }
-    // The command computed delay_ticks ago reaches the plant now; the plant
-    // applies it, or its failsafe when the commands have stopped (as quad-plant).
-    delay_line[k % delay_line.size()] = {latest, fresh_command};
-    const Command& arriving = delay_line[(k + 1) % delay_line.size()];
-    rec.command = arriving.out;
-    plant.command(t, dt, arriving.fresh, rec.command.mix.rotor_speed);
-    // What the observer knows was applied: the commands it sees (as quad-observer).
-    if (arriving.fresh) feed.offer(t, rec.command.mix.rotor_speed, rec.command.mix.achieved);
-    rec.truth = plant.truth(env);  // the state before this tick's step, the command's rotor speeds and mode
-
-    if (rec.fresh_reference) metrics.on_reference(rec.reference);
-    if (rec.fresh_setpoint) metrics.on_setpoint(rec.setpoint_time, rec.setpoint.attitude, rec.setpoint.rate);
-    metrics.on_command(rec.command.mix.achieved, rec.command.mix.saturated);
-    if (t > 0.0) metrics.on_true_state(t, truth.position, truth.attitude, env.lumped);
-    if (rec.fresh_estimate) metrics.on_estimate(t, rec.disturbance_hat);
+    if (rec.fresh_reference) rec.reference = s.trajectory.step(link.ground_time(t));
+    apply_swaps(events.swaps, &next_swap, t, s);
+    fly_position(s, link, t, &rec);
+    const bool fresh_command = fly_attitude(s, link, t, command_due, &rec, &last_setpoint_time);
+    const DelayLine::Command& arriving = delay.pass(k, s.attitude.output(), fresh_command);
+    rec.command = arriving.out;  // the plant applies it, or its failsafe when the commands have stopped
+    s.plant.command(t, arriving.fresh, rec.command.mix.rotor_speed, "attitude");
+    if (arriving.fresh) s.observer.offer_command(t, rec.command.mix.rotor_speed, rec.command.mix.achieved);
+    rec.truth = s.plant.truth(env);  // the state before this tick's step, the command's rotor speeds and mode
+    score_tick(metrics, rec, truth, env);
+    s.drain(&out.events);
     if (on_tick) on_tick(rec);
-
-    plant.advance(t, dt);
+    s.plant.advance(t);
     if (!vehicle.state().position.allFinite() || vehicle.state().position.norm() > 1e4) {
       metrics.on_true_state(t + dt, Vector3::Constant(NAN), Vector3::Constant(NAN), env.lumped);
       break;  // diverged: stop integrating garbage
     }
   }
-  SimResult out;
   out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   out.sim_time_s = p.scenario.duration_s;
   out.realtime_factor = out.sim_time_s / std::max(out.wall_time_s, 1e-9);
@@ -281,7 +330,7 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
   out.link_sent = link.sent();
   out.link_lost = link.lost();
   out.ground_clock_s = link.ground_time(out.sim_time_s);
-  if (use_ekf) out.estimator = ekf_score.summary(ekf.counters());
+  if (scoring.active()) out.estimator = scoring.summary(s.estimator.ekf());
   return out;
 }
 

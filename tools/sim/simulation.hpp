@@ -7,17 +7,17 @@
 #include <string>
 #include <vector>
 
-#include "../../components/attitude/attitude_laws.hpp"
+#include "../../components/attitude/attitude_stage.hpp"
 #include "../../components/common/flight_metrics.hpp"
 #include "../../components/common/metrics.hpp"
 #include "../../components/common/params.hpp"
 #include "../../components/estimator/estimator_score.hpp"
-#include "../../components/observer/disturbance_observer.hpp"
-#include "../../components/observer/observer_feed.hpp"
-#include "../../components/plant/plant.hpp"
-#include "../../components/position/position_laws.hpp"
-#include "../../components/sensors/sensors.hpp"
-#include "../../components/trajectory/trajectory.hpp"
+#include "../../components/estimator/estimator_stage.hpp"
+#include "../../components/observer/observer_stage.hpp"
+#include "../../components/plant/plant_stage.hpp"
+#include "../../components/position/position_stage.hpp"
+#include "../../components/sensors/sensors_stage.hpp"
+#include "../../components/trajectory/trajectory_stage.hpp"
 
 namespace quad::sim {
 
@@ -35,8 +35,16 @@ struct TickRecord {
   bool fresh_measurement = false, fresh_estimate = false, fresh_reference = false, fresh_setpoint = false;
 };
 
+// An event a stage reported (a rejection, a failsafe mode, a recovery), as a node's health log has it.
+struct SimEvent {
+  double t_s;
+  std::string text;
+};
+
 struct SimResult {
+  static constexpr size_t kMaxEvents = 256;
   MetricsSummary metrics;
+  std::vector<SimEvent> events;  // the first kMaxEvents, in order
   double sim_time_s = 0.0;
   double wall_time_s = 0.0;
   double realtime_factor = 0.0;

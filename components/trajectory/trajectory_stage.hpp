@@ -1,0 +1,27 @@
+// The trajectory's stage, one for quad-trajectory and quadsim: the scenario's
+// reference sampled on the plant's clock (the sim time of the newest
+// measurement), and nothing before that clock is known: a restarted
+// trajectory would otherwise publish the mission's t = 0 (the ground, 5 m
+// below a hover) until discovery delivered measured_state. Pure.
+#pragma once
+#include "trajectory.hpp"
+
+namespace quad::trajectory {
+
+class TrajectoryStage {
+ public:
+  // Throws std::invalid_argument (unknown scenario, bad waypoints).
+  void configure(const ScenarioParams& scenario) { traj_.configure(scenario); }
+  // The reference at plant time t.
+  const ReferenceData& step(double t) {
+    out_ = traj_.sample(t);
+    return out_;
+  }
+  const Trajectory& trajectory() const { return traj_; }
+
+ private:
+  Trajectory traj_;
+  ReferenceData out_;
+};
+
+}  // namespace quad::trajectory
