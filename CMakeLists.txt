@@ -120,7 +120,8 @@ add_executable(core_tests
   tests/unit/release_aligner_test.cpp
   tests/unit/slowdown_estimator_test.cpp
   tests/unit/kernel_pass_tracker_test.cpp
-  tests/unit/starvation_guard_test.cpp)
+  tests/unit/starvation_guard_test.cpp
+  tests/unit/stage_agreement_test.cpp)
 target_link_libraries(core_tests PRIVATE quad_sim quad_catch_main)
 catch_discover_tests(core_tests TEST_PREFIX "core: " EXTRA_ARGS --warn NoAssertions)
 

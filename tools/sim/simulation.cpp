@@ -310,6 +310,7 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
     const bool fresh_command = fly_attitude(s, link, t, command_due, &rec, &last_setpoint_time);
     const DelayLine::Command& arriving = delay.pass(k, s.attitude.output(), fresh_command);
     rec.command = arriving.out;  // the plant applies it, or its failsafe when the commands have stopped
+    rec.command_arrived = arriving.fresh;
     s.plant.command(t, arriving.fresh, rec.command.mix.rotor_speed, "attitude");
     if (arriving.fresh) s.observer.offer_command(t, rec.command.mix.rotor_speed, rec.command.mix.achieved);
     rec.truth = s.plant.truth(env);  // the state before this tick's step, the command's rotor speeds and mode

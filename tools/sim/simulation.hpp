@@ -33,6 +33,7 @@ struct TickRecord {
   Vector6 disturbance_hat = Vector6::Zero();
   // Which topics would have published a new sample this tick (the rates).
   bool fresh_measurement = false, fresh_estimate = false, fresh_reference = false, fresh_setpoint = false;
+  bool command_arrived = false;  // `command` reached the plant this tick (a new one, not held)
 };
 
 // An event a stage reported (a rejection, a failsafe mode, a recovery), as a node's health log has it.
