@@ -54,23 +54,20 @@ configure_file(${CMAKE_SOURCE_DIR}/idl/idl_text.hpp.in ${IDL_OUT}/idl_text.hpp @
 add_library(quad_common STATIC
   components/common/config.cpp
   components/common/metrics.cpp
-  components/common/flight_metrics.cpp)
+  components/common/flight_metrics.cpp
+  components/common/mixer.cpp)
 target_include_directories(quad_common PUBLIC ${CMAKE_SOURCE_DIR}/components)
 target_link_libraries(quad_common PUBLIC Eigen3::Eigen yaml-cpp)
 target_compile_definitions(quad_common PUBLIC QUAD_VERSION="${PROJECT_VERSION}")  # --version (common/cli.hpp)
 
-# The mixer is the vehicle's allocation: the attitude controller and the
-# plant's failsafe (which flies the vehicle itself) both mix through it.
-add_library(quad_mixer STATIC components/attitude/mixer.cpp)
-target_link_libraries(quad_mixer PUBLIC quad_common)
 add_library(quad_plant STATIC components/plant/vehicle_model.cpp components/plant/disturbance.cpp components/plant/plant.cpp)
-target_link_libraries(quad_plant PUBLIC quad_common quad_mixer)
+target_link_libraries(quad_plant PUBLIC quad_common)
 add_library(quad_sensors STATIC components/sensors/sensors.cpp)
 target_link_libraries(quad_sensors PUBLIC quad_common)
 add_library(quad_observer STATIC components/observer/disturbance_observer.cpp)
 target_link_libraries(quad_observer PUBLIC quad_common)
 add_library(quad_attitude STATIC components/attitude/attitude_laws.cpp)
-target_link_libraries(quad_attitude PUBLIC quad_common quad_mixer)
+target_link_libraries(quad_attitude PUBLIC quad_common)
 add_library(quad_position STATIC components/position/position_laws.cpp)
 target_link_libraries(quad_position PUBLIC quad_common)
 add_library(quad_trajectory STATIC components/trajectory/trajectory.cpp)
@@ -79,7 +76,7 @@ add_library(quad_estimator STATIC components/estimator/ekf.cpp)
 target_link_libraries(quad_estimator PUBLIC quad_common)
 
 # ---- libraries the tools and the recorder share (no DDS) ------------------------
-# IDL <-> core conversions (msgs/convert.hpp) and CDR encoding (msgs/cdr.hpp).
+# IDL <-> core conversions (msgs/convert.hpp), above every core; CDR encoding (cdr/cdr.hpp) below the DDS layer.
 add_library(quad_msgs INTERFACE)
 target_link_libraries(quad_msgs INTERFACE quad_idl_types quad_common quad_estimator)
 find_library(ZSTD_LIBRARY zstd REQUIRED)

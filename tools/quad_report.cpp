@@ -17,7 +17,7 @@
 #include "common/cli.hpp"
 #include "common/config.hpp"
 #include "mcap/mcap_reader.hpp"
-#include "msgs/cdr.hpp"
+#include "cdr/cdr.hpp"
 #include "recorder/flight_collector.hpp"
 #include "summary/summary_io.hpp"
 
@@ -32,7 +32,7 @@ namespace {
   std::exit(code);
 }
 
-template <typename T> bool decode(const McapMessage& m, T* out) { return msgs::decode_cdr(m.data, m.size, out); }
+template <typename T> bool decode(const McapMessage& m, T* out) { return cdr::decode_cdr(m.data, m.size, out); }
 
 // One CSV per topic with the columns plots and users need.
 class CsvSet {

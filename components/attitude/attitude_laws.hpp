@@ -11,7 +11,7 @@
 #include "../common/params.hpp"
 #include "../common/sliding_mode.hpp"
 #include "../common/descent_guidance.hpp"
-#include "mixer.hpp"
+#include "../common/mixer.hpp"
 
 namespace quad::attitude {
 

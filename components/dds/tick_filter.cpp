@@ -3,7 +3,7 @@
 #include <cstdlib>
 #include <cstring>
 
-#include "msgs/cdr.hpp"
+#include "cdr/cdr.hpp"
 
 namespace quad::dds {
 namespace {
@@ -19,8 +19,8 @@ class TickFilter final : public IContentFilter {
   // Runs at the writer, in its write call, once per matched filtered reader.
   bool evaluate(const SerializedPayload& payload, const FilterSampleInfo&, const GUID_t&) const override {
     ++evaluations;
-    msgs::RawHeader h;
-    if (!msgs::parse_header(payload.data, payload.length, &h)) return true;  // not ours to drop
+    cdr::RawHeader h;
+    if (!cdr::parse_header(payload.data, payload.length, &h)) return true;  // not ours to drop
     return tick_selected(h.sim_time, h.seq, tick_us, every, phase);
   }
 };

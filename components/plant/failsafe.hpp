@@ -16,7 +16,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "../attitude/mixer.hpp"
+#include "../common/mixer.hpp"
 #include "../common/descent_guidance.hpp"
 #include "../common/dynamics.hpp"
 #include "../common/params.hpp"

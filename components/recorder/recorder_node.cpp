@@ -15,12 +15,12 @@
 #include "flight_collector.hpp"
 #include "idl_text.hpp"
 #include "mcap/mcap_writer.hpp"
-#include "msgs/cdr.hpp"
+#include "cdr/cdr.hpp"
 #include "summary/summary_io.hpp"
 
 using namespace quad;
 using namespace quad::dds;
-using quad::msgs::decode_cdr;
+using quad::cdr::decode_cdr;
 
 // What the recorder stores: every topic of docs/architecture.md#topics-and-qos plus the
 // controllers' SHARED diagnostic copies. The order is the drain order within
@@ -215,8 +215,8 @@ int main(int argc, char** argv) {
       for (size_t i = 0; i < raw_readers.size(); ++i) {
         raw_readers[i]->drain([&](const RawReader::Entry& e) {
           TopicCount& c = counts[i];
-          msgs::RawHeader h;
-          if (msgs::parse_header(e.sample.bytes.data(), e.sample.size, &h)) c.count(e.writer, h.seq);
+          cdr::RawHeader h;
+          if (cdr::parse_header(e.sample.bytes.data(), e.sample.size, &h)) c.count(e.writer, h.seq);
           else ++c.received;
           if (!feed_live(flight, topics_all[i].spec, e.sample.bytes.data(), e.sample.size)) ++undecodable;
           if (recorded_here[i] && !writer_failed &&

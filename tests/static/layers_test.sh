@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# One-way layers (docs/architecture.md#where-each-concept-lives): nothing under
-# components/ includes tools/; no core includes the DDS layer or Fast DDS;
-# quadsim, quad-report and the core tests link no Fast DDS.
+# One-way layers (docs/architecture.md#layers): every include under
+# components/ goes to its own folder or to a layer it may stand on, nothing
+# under components/ includes tools/, and quadsim, quad-report and the core
+# tests link no Fast DDS.
 # BUILD_DIR: the build tree whose binaries are checked.
 set -uo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
@@ -9,22 +10,57 @@ build_dir="${BUILD_DIR:-$root/build}"
 fail=0
 bad() { echo "FAIL: $*"; fail=1; }
 
-# Includes from components/ into tools/ (any spelling of the path).
-while IFS= read -r hit; do bad "components include tools: $hit"; done < <(
-  grep -rnE '^\s*#\s*include\s*[<"]([./]*tools/|sim/)' "$root/components" --include='*.hpp' --include='*.cpp' --include='*.h')
-
-# The pure cores and the shared libraries: no DDS layer, no Fast DDS API
-# (a component's *_node.cpp is its thin DDS node, not its core).
-cores=(common plant sensors observer attitude position trajectory mcap summary msgs)
-for c in "${cores[@]}"; do
-  while IFS= read -r hit; do bad "core '$c' includes the DDS layer: $hit"; done < <(
-    grep -rnE '^\s*#\s*include\s*[<"]([./]*dds/|fastdds/|fastrtps/|quadPubSubTypes)' "$root/components/$c" \
-      --include='*.hpp' --include='*.cpp' --include='*.h' --exclude='*_node.cpp')
-done
-# The recorder's collector (shared with quad-report) is not the recorder node.
-while IFS= read -r hit; do bad "flight collector includes the DDS layer: $hit"; done < <(
-  grep -nE '^\s*#\s*include\s*[<"]([./]*dds/|fastdds/|fastrtps/|quadPubSubTypes)' \
-    "$root/components/recorder/flight_collector.hpp" "$root/components/recorder/flight_collector.cpp")
+# What each folder may include besides itself (a *_node.cpp is its
+# component's thin node: it may include anything under components/).
+python3 - "$root/components" <<'PY' || fail=1
+import os, re, sys
+root = sys.argv[1]
+cores = ["plant", "sensors", "estimator", "observer", "attitude", "position", "trajectory"]
+may = {
+    "common": [],                      # the base: math, parameters, the mixer, the profile
+    "cdr": [],                         # CDR bytes <-> IDL types (fastcdr only)
+    "mcap": [],                        # the file format
+    **{c: ["common"] for c in cores},  # the pure cores stand on common alone, not on each other
+    "summary": ["common", "estimator"],
+    "msgs": ["common"] + cores,        # the conversions: above every core
+    "recorder": ["common", "cdr", "mcap", "msgs", "summary"] + cores,  # the flight collector (the node below)
+    "dds": ["common", "cdr"],          # the DDS layer: below every core and the conversions
+    "probe": ["common"],
+}
+include = re.compile(r'^\s*#\s*include\s*[<"]([^>"]+)[>"]')
+fdds = re.compile(r'^(fastdds|fastrtps)/|PubSubTypes')
+failed = 0
+for folder in sorted(os.listdir(root)):
+    d = os.path.join(root, folder)
+    if not os.path.isdir(d):
+        continue
+    if folder not in may:
+        print(f"FAIL: components/{folder}/ has no place in the layers table (tests/static/layers_test.sh)")
+        failed = 1
+        continue
+    for name in sorted(os.listdir(d)):
+        if not name.endswith((".hpp", ".cpp", ".h")) or name.endswith("_node.cpp"):
+            continue
+        for n, line in enumerate(open(os.path.join(d, name), errors="replace"), 1):
+            m = include.match(line)
+            if not m:
+                continue
+            path = m.group(1)
+            where = f"components/{folder}/{name}:{n}: {path}"
+            if re.match(r"([./]*)(tools/|sim/)", path):
+                print(f"FAIL: components include tools: {where}"); failed = 1; continue
+            if folder != "dds" and fdds.search(path):
+                print(f"FAIL: '{folder}' includes Fast DDS: {where}"); failed = 1; continue
+            parts = [p for p in path.split("/") if p not in ("..", ".")]
+            if len(parts) < 2 or "/" not in path:
+                continue  # its own folder, a system or generated header (quad.h, idl_text.hpp)
+            target = parts[0]
+            if target == folder or not os.path.isdir(os.path.join(root, target)):
+                continue
+            if target not in may[folder]:
+                print(f"FAIL: '{folder}' includes '{target}' (runs back up or across): {where}"); failed = 1
+sys.exit(failed)
+PY
 
 # Binaries that create no participant link no Fast DDS.
 for b in quadsim quad-report core_tests scenario_tests; do
@@ -35,5 +71,5 @@ done
 # ... and the nodes do (the check above can see a link when there is one).
 readelf -d "$build_dir/quad-plant" | grep NEEDED | grep -q libfastrtps || bad "quad-plant shows no libfastrtps: the link check is blind"
 
-[ "$fail" = 0 ] && echo "layers: one way (components -> no tools; cores -> no DDS; quadsim, quad-report, core tests -> no Fast DDS)"
+[ "$fail" = 0 ] && echo "layers: one way (each folder includes only the layers below it; components -> no tools; quadsim, quad-report, core tests -> no Fast DDS)"
 exit "$fail"

@@ -1,6 +1,6 @@
 #include <catch2/catch.hpp>
 
-#include "attitude/mixer.hpp"
+#include "common/mixer.hpp"
 
 using namespace quad;
 

@@ -5,7 +5,7 @@
 #include <catch2/catch.hpp>
 
 #include "common/config.hpp"
-#include "msgs/cdr.hpp"
+#include "cdr/cdr.hpp"
 #include "msgs/convert.hpp"
 #include "sim/simulation.hpp"
 
@@ -16,10 +16,10 @@ namespace {
 // What a reader delivers: the writer's message as bytes and back.
 template <typename T> T transported(const T& msg) {
   uint8_t bytes[4096];
-  const size_t n = msgs::encode_cdr(msg, bytes, sizeof bytes);
+  const size_t n = cdr::encode_cdr(msg, bytes, sizeof bytes);
   REQUIRE(n > 0);
   T out;
-  REQUIRE(msgs::decode_cdr(bytes, n, &out));
+  REQUIRE(cdr::decode_cdr(bytes, n, &out));
   return out;
 }
 template <typename T> void stamp(T* msg, double sim_time) { msg->hdr().sim_time(sim_time); }

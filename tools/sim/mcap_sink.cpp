@@ -4,7 +4,7 @@
 
 #include "../../components/common/config.hpp"
 #include "../../components/mcap/mcap_writer.hpp"
-#include "../../components/msgs/cdr.hpp"
+#include "../../components/cdr/cdr.hpp"
 #include "../../components/msgs/convert.hpp"
 #include "idl_text.hpp"
 
@@ -28,7 +28,7 @@ struct McapSink::Impl {
     const auto ns = static_cast<int64_t>(sim_time * 1e9 + 0.5);
     msg.hdr().stamp_ns(ns);
     msg.hdr().sim_time(sim_time);
-    const size_t length = msgs::encode_cdr(msg, payload.data(), payload.size());
+    const size_t length = cdr::encode_cdr(msg, payload.data(), payload.size());
     if (length == 0) throw std::runtime_error("recording: cannot serialize a sample");
     if (!writer.write_message(ch, static_cast<uint32_t>(seq[slot]), static_cast<uint64_t>(ns) + 1, static_cast<uint64_t>(ns) + 1,
                               payload.data(), static_cast<uint32_t>(length)))

@@ -1,4 +1,5 @@
-// Plus-frame control allocation (docs/paper.md). Under saturation
+// Plus-frame control allocation (docs/paper.md): the vehicle's, so both the
+// attitude controller and the plant's failsafe mix through it. Under saturation
 // roll/pitch keep priority over thrust, thrust over yaw, with one bound: to
 // keep roll/pitch the collective may be raised above the request only up to
 // raise_ceiling_g of the weight (docs/fault-tolerance.md#mixer); beyond it roll/pitch are
@@ -7,8 +8,8 @@
 // away. Returns the rotor speeds and the wrench they actually achieve (what
 // the observer must use).
 #pragma once
-#include "../common/dynamics.hpp"
-#include "../common/params.hpp"
+#include "dynamics.hpp"
+#include "params.hpp"
 
 namespace quad::attitude {
 

@@ -11,7 +11,7 @@
 #include <fastcdr/FastBuffer.h>
 #include <fastcdr/exceptions/Exception.h>
 
-namespace quad::msgs {
+namespace quad::cdr {
 
 // The header fields every sample starts with (StampHeader), read straight from
 // the CDR bytes: little-endian CDR, offsets after the 4-byte encapsulation.
@@ -52,4 +52,4 @@ template <typename T> size_t encode_cdr(const T& msg, uint8_t* bytes, size_t cap
   return cdr.getSerializedDataLength();
 }
 
-}  // namespace quad::msgs
+}  // namespace quad::cdr
