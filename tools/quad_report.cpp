@@ -18,6 +18,7 @@
 #include "common/config.hpp"
 #include "mcap/mcap_reader.hpp"
 #include "cdr/cdr.hpp"
+#include "common/topic_table.hpp"
 #include "recorder/flight_collector.hpp"
 #include "summary/summary_io.hpp"
 
@@ -102,32 +103,35 @@ Profile recording_profile(const std::string& mcap, McapReadResult* meta) {
   }
 }
 
-// The flight's samples, decoded: the owner's setpoints and commands only
-// (every writer is recorded). Fed by (sim_time, topic priority), not in file
-// order: the live recorder writes in arrival order, which depends on the
-// machine; this order is the one quadsim feeds its own metrics in (reference,
-// setpoint, command, true state, estimate), so quad-report reproduces quadsim exactly.
+// The flight's samples as recorded (the owner's setpoints and commands only:
+// every writer is recorded), fed to the flight collector by (sim_time, the
+// topic's place in the topic table), not in file order: the live recorder
+// writes in arrival order, which depends on the machine; this order is the
+// one quadsim feeds its own metrics in (reference, setpoint, command, true
+// state, estimate), so quad-report reproduces quadsim exactly.
 struct Recording {
-  std::vector<Reference> refs;
-  std::vector<AttitudeSetpoint> sps;
-  std::vector<ActuatorCmd> cmds;
-  std::vector<TrueState> truths;
-  std::vector<DisturbanceEstimate> ests;
-  std::vector<MeasuredState> estimates;  // estimator.kind ekf: the EKF's output
-  struct Item { double t; int priority; size_t index; };
+  struct Item { double t; int priority; const TopicSpec* topic; size_t offset, size; };
   std::vector<Item> order;
+  std::vector<uint8_t> bytes;  // every kept sample's CDR bytes, back to back
   std::map<std::string, TopicCounts> counts;
+
+  void keep(const TopicSpec& topic, const McapMessage& m, double t) {
+    const auto* first = std::begin(topics::kFlight);
+    const int priority = static_cast<int>(std::find(first, std::end(topics::kFlight), &topic) - first);
+    order.push_back({t, priority, &topic, bytes.size(), m.size});
+    bytes.insert(bytes.end(), m.data, m.data + m.size);
+  }
+  void feed_in_order(FlightCollector& flight) {
+    std::stable_sort(order.begin(), order.end(), [](const Item& a, const Item& b) {
+      return a.t != b.t ? a.t < b.t : a.priority < b.priority;
+    });
+    for (const Item& it : order) flight.feed(*it.topic, bytes.data() + it.offset, it.size, true);
+  }
 };
 
-// Second pass: decodes every message into `rec` (health straight into
-// `flight`) and writes one CSV per topic into data_dir.
+// Second pass: keeps the flight's samples in `rec` (health and the
+// estimator's status straight into `flight`) and writes one CSV per topic into data_dir.
 McapReadResult read_recording(const std::string& mcap, const std::string& data_dir, FlightCollector& flight, Recording* rec) {
-  auto& refs = rec->refs;
-  auto& sps = rec->sps;
-  auto& cmds = rec->cmds;
-  auto& truths = rec->truths;
-  auto& ests = rec->ests;
-  auto& order = rec->order;
   auto& counts = rec->counts;
   FlightCollector owners;  // which setpoints and commands the flight used
   CsvSet csv(data_dir);    // flushed and closed on return, before anyone reads them
@@ -135,62 +139,55 @@ McapReadResult read_recording(const std::string& mcap, const std::string& data_d
   return read_mcap(mcap, &channels, [&](const McapChannel& ch, const McapMessage& m) {
     auto& c = counts[ch.topic];
     ++c.received;
-    const std::string& t = ch.topic;
-    if (t == "quad/plant/true_state") {
+    const TopicSpec* spec = topics::find(ch.topic.c_str());
+    if (!spec) return;
+    if (spec == &topics::kTrueState) {
       TrueState s;
       if (!decode(m, &s)) return;
-      order.push_back({s.hdr().sim_time(), 3, truths.size()});
-      truths.push_back(s);
+      rec->keep(*spec, m, s.hdr().sim_time());
       FILE* f = csv.get("true_state", "sim_time,x,y,z,phi,theta,psi,vx,vy,vz,w1,w2,w3,w4,d_x,d_y,d_z,d_phi,d_theta,d_psi,kx,kphi,failsafe\n");
       std::fprintf(f, "%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%d\n",
                    s.hdr().sim_time(), s.position()[0], s.position()[1], s.position()[2], s.attitude()[0], s.attitude()[1], s.attitude()[2],
                    s.velocity()[0], s.velocity()[1], s.velocity()[2], s.rotor_speed()[0], s.rotor_speed()[1], s.rotor_speed()[2], s.rotor_speed()[3],
                    s.disturbance_lumped()[0], s.disturbance_lumped()[1], s.disturbance_lumped()[2], s.disturbance_lumped()[3],
                    s.disturbance_lumped()[4], s.disturbance_lumped()[5], s.drag()[0], s.drag()[3], s.failsafe());
-    } else if (t == "quad/trajectory/reference") {
+    } else if (spec == &topics::kReference) {
       Reference x;
       if (!decode(m, &x)) return;
-      order.push_back({x.hdr().sim_time(), 0, refs.size()});
-      refs.push_back(x);
+      rec->keep(*spec, m, x.hdr().sim_time());
       std::fprintf(csv.get("reference", "sim_time,x,y,z,vx,vy,vz,yaw\n"), "%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g\n", x.hdr().sim_time(),
                    x.position()[0], x.position()[1], x.position()[2], x.velocity()[0], x.velocity()[1], x.velocity()[2], x.yaw());
-    } else if (t == "quad/position/attitude_setpoint") {
+    } else if (spec == &topics::kAttitudeSetpoint) {
       AttitudeSetpoint x;
-      if (!decode(m, &x)) return;
-      if (!owners.owner_sample(x)) return;
-      order.push_back({x.hdr().sim_time(), 1, sps.size()});
-      sps.push_back(x);
+      if (!decode(m, &x) || !owners.owner_sample(x)) return;
+      rec->keep(*spec, m, x.hdr().sim_time());
       std::fprintf(csv.get("attitude_setpoint", "sim_time,phi_d,theta_d,psi_d,u1,law,instance\n"), "%.4f,%.6g,%.6g,%.6g,%.6g,%s,%s\n",
                    x.hdr().sim_time(), x.attitude()[0], x.attitude()[1], x.attitude()[2], x.thrust_u1(), x.law().c_str(), x.instance().c_str());
-    } else if (t == "quad/attitude/actuator_cmd") {
+    } else if (spec == &topics::kActuatorCmd) {
       ActuatorCmd x;
-      if (!decode(m, &x)) return;
-      if (!owners.owner_sample(x)) return;
-      order.push_back({x.hdr().sim_time(), 2, cmds.size()});
-      cmds.push_back(x);
+      if (!decode(m, &x) || !owners.owner_sample(x)) return;
+      rec->keep(*spec, m, x.hdr().sim_time());
       std::fprintf(csv.get("actuator_cmd", "sim_time,u1,uphi,utheta,upsi,w1,w2,w3,w4,law,instance\n"),
                    "%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%s,%s\n", x.hdr().sim_time(), x.wrench_achieved()[0], x.wrench_achieved()[1],
                    x.wrench_achieved()[2], x.wrench_achieved()[3], x.rotor_speed()[0], x.rotor_speed()[1], x.rotor_speed()[2],
                    x.rotor_speed()[3], x.law().c_str(), x.instance().c_str());
-    } else if (t == "quad/observer/disturbance_estimate") {
+    } else if (spec == &topics::kDisturbanceEstimate) {
       DisturbanceEstimate x;
       if (!decode(m, &x)) return;
-      order.push_back({x.hdr().sim_time(), 4, ests.size()});
-      ests.push_back(x);
+      rec->keep(*spec, m, x.hdr().sim_time());
       std::fprintf(csv.get("disturbance_estimate", "sim_time,x,y,z,phi,theta,psi\n"), "%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g\n",
                    x.hdr().sim_time(), x.estimate()[0], x.estimate()[1], x.estimate()[2], x.estimate()[3], x.estimate()[4], x.estimate()[5]);
-    } else if (t == "quad/sensors/measured_state" && flight.estimated()) {
+    } else if (spec == &topics::kMeasuredState && flight.estimated()) {
       MeasuredState x;
       if (!decode(m, &x)) return;
-      order.push_back({x.hdr().sim_time(), 5, rec->estimates.size()});
-      rec->estimates.push_back(x);
+      rec->keep(*spec, m, x.hdr().sim_time());
       std::fprintf(csv.get("estimate", "sim_time,x,y,z,vx,vy,vz,phi,theta,psi\n"), "%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g\n",
                    x.hdr().sim_time(), x.position()[0], x.position()[1], x.position()[2], x.velocity()[0], x.velocity()[1],
                    x.velocity()[2], x.attitude()[0], x.attitude()[1], x.attitude()[2]);
-    } else if (t == "quad/estimator/status") {
+    } else if (spec == &topics::kEstimatorStatus) {
       EstimatorStatus x;
       if (!decode(m, &x)) return;
-      flight.on(x);
+      flight.feed(*spec, m.data, m.size);
       // The filter at its horizon with its 1-sigma (the report's 3-sigma band).
       const auto& c = x.covariance_diag();
       std::fprintf(csv.get("estimator_status", "sim_time,horizon_time,x,y,z,sx,sy,sz,phi,theta,psi,sphi,stheta,spsi,nis,fused,gated,too_old,rejected\n"),
@@ -199,10 +196,10 @@ McapReadResult read_recording(const std::string& mcap, const std::string& data_d
                    x.attitude()[0], x.attitude()[1], x.attitude()[2], std::sqrt(c[6]), std::sqrt(c[7]), std::sqrt(c[8]), x.nis(),
                    static_cast<unsigned long long>(x.mocap_fused()), static_cast<unsigned long long>(x.mocap_gated()),
                    static_cast<unsigned long long>(x.mocap_too_old()), static_cast<unsigned long long>(x.rejected()));
-    } else if (t == "quad/health") {
+    } else if (spec == &topics::kHealth) {
       Health h;
       if (!decode(m, &h)) return;
-      flight.on(h);
+      flight.feed(*spec, m.data, m.size);
       if (h.instance() == "probe") return;  // no sim clock: summary.json `machine` has it
       FILE* f = csv.get("health", "sim_time,instance,rate_hz,period_error_p50_us,period_error_p99_us,period_error_max_us,"
                                   "deadline_missed,deadline_missed_software,deadline_missed_machine,overruns,overruns_machine,"
@@ -216,23 +213,6 @@ McapReadResult read_recording(const std::string& mcap, const std::string& data_d
                    h.excess_ms_software(), h.excess_ms_machine());
     }
   });
-}
-
-void feed_in_order(Recording& rec, FlightCollector& flight) {
-  using Item = Recording::Item;
-  std::stable_sort(rec.order.begin(), rec.order.end(), [](const Item& a, const Item& b) {
-    return a.t != b.t ? a.t < b.t : a.priority < b.priority;
-  });
-  for (const Item& it : rec.order) {
-    switch (it.priority) {
-      case 0: flight.on(rec.refs[it.index]); break;
-      case 1: flight.on(rec.sps[it.index]); break;
-      case 2: flight.on(rec.cmds[it.index]); break;
-      case 3: flight.on(rec.truths[it.index]); break;
-      case 5: flight.on(rec.estimates[it.index]); break;
-      default: flight.on(rec.ests[it.index]); break;
-    }
-  }
 }
 
 // The recorder's own counts when present (loss from seq gaps at record time).
@@ -266,7 +246,7 @@ int main(int argc, char** argv) {
   Recording rec;
   const McapReadResult r = read_recording(mcap, o.data_dir, flight, &rec);
   if (!r.ok) die(r.error);
-  feed_in_order(rec, flight);
+  rec.feed_in_order(flight);
   apply_recorder_counts(meta, &rec.counts);
   std::string mode = "distributed";
   if (auto it = meta.metadata.find("run"); it != meta.metadata.end() && it->second.count("mode")) mode = it->second.at("mode");

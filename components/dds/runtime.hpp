@@ -428,12 +428,20 @@ class Runtime {
   std::mutex mutex_;
 };
 
+// T's type support, which must be the topic table's type for the topic.
+template <typename T> fdds::TypeSupport type_support_for(const TopicSpec& spec) {
+  fdds::TypeSupport type(new typename TypeSupportOf<T>::type());
+  if (type.get_type_name() != spec.type_name)
+    throw RuntimeError(std::string("'") + spec.name + "' carries " + spec.type_name + ", not " + type.get_type_name());
+  return type;
+}
+
 template <typename T>
 std::unique_ptr<Writer<T>> Runtime::make_writer(const TopicSpec& spec, EndpointOptions options) {
   auto w = std::make_unique<Writer<T>>();
   fdds::DataWriterQos qos = writer_qos(spec.writer_profile);
   if (options.ownership_strength >= 0) qos.ownership_strength().value = static_cast<uint32_t>(options.ownership_strength);
-  fdds::Topic* topic = topic_for(spec.name, fdds::TypeSupport(new typename TypeSupportOf<T>::type()));
+  fdds::Topic* topic = topic_for(spec.name, type_support_for<T>(spec));
   w->publisher_ = publisher_;
   w->writer_ = publisher_->create_datawriter(topic, qos, w.get(), fdds::StatusMask::all());
   if (!w->writer_) throw RuntimeError(endpoint_error(spec.name, true, spec.writer_profile));
@@ -450,7 +458,7 @@ template <typename T>
 std::unique_ptr<Reader<T>> Runtime::make_reader(const TopicSpec& spec, ReaderOptions options) {
   auto r = std::make_unique<Reader<T>>();
   const fdds::DataReaderQos qos = reader_qos(spec.reader_profile);
-  fdds::Topic* topic = topic_for(spec.name, fdds::TypeSupport(new typename TypeSupportOf<T>::type()));
+  fdds::Topic* topic = topic_for(spec.name, type_support_for<T>(spec));
   r->topic_name_ = spec.name;
   check_dds_deadline(spec, qos.deadline().period, spec.reader_profile);
   r->dds_deadline_ = has_dds_deadline(qos.deadline().period);

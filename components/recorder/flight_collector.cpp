@@ -2,6 +2,7 @@
 
 #include <cstring>
 
+#include "../cdr/cdr.hpp"
 #include "../msgs/convert.hpp"
 
 namespace quad::recorder {
@@ -16,6 +17,33 @@ void FlightCollector::configure(const Profile& p) {
 }
 
 void FlightCollector::on(const ::quad::Reference& r) { metrics_.on_reference(msgs::reference_of(r)); }
+
+bool FlightCollector::uses(const TopicSpec& t) const {
+  const TopicSpec* spec = &t;
+  return spec == &topics::kReference || spec == &topics::kAttitudeSetpoint || spec == &topics::kActuatorCmd ||
+         spec == &topics::kTrueState || spec == &topics::kDisturbanceEstimate || spec == &topics::kHealth ||
+         spec == &topics::kEstimatorStatus || (spec == &topics::kMeasuredState && estimated_);
+}
+
+bool FlightCollector::feed(const TopicSpec& topic, const uint8_t* bytes, size_t size, bool owners_checked) {
+  const auto take = [&](auto msg) {
+    if (!cdr::decode_cdr(bytes, size, &msg)) return false;
+    if constexpr (std::is_same_v<decltype(msg), ::quad::AttitudeSetpoint> || std::is_same_v<decltype(msg), ::quad::ActuatorCmd>)
+      if (!owners_checked && !owner_sample(msg)) return true;
+    on(msg);
+    return true;
+  };
+  if (!uses(topic)) return true;
+  const TopicSpec* t = &topic;
+  if (t == &topics::kReference) return take(::quad::Reference{});
+  if (t == &topics::kAttitudeSetpoint) return take(::quad::AttitudeSetpoint{});
+  if (t == &topics::kActuatorCmd) return take(::quad::ActuatorCmd{});
+  if (t == &topics::kTrueState) return take(::quad::TrueState{});
+  if (t == &topics::kDisturbanceEstimate) return take(::quad::DisturbanceEstimate{});
+  if (t == &topics::kHealth) return take(::quad::Health{});
+  if (t == &topics::kMeasuredState) return take(::quad::MeasuredState{});
+  return take(::quad::EstimatorStatus{});
+}
 
 namespace {
 uint64_t instance_id(const char* name) {  // a writer's identity in a recording is its instance name

@@ -10,6 +10,7 @@
 
 #include "../summary/summary_io.hpp"
 #include "../common/flight_metrics.hpp"
+#include "../common/topic_table.hpp"
 #include "../common/owner_arbiter.hpp"
 #include "../estimator/estimator_score.hpp"
 #include "quad.h"
@@ -40,6 +41,14 @@ class FlightCollector {
   // excused. Call once per sample, in arrival order.
   bool owner_sample(const ::quad::AttitudeSetpoint& s);
   bool owner_sample(const ::quad::ActuatorCmd& c);
+
+  // The one way a sample reaches the flight's metrics: its CDR bytes on
+  // `topic`, decoded and fed to on(); on the exclusive topics only the
+  // owner's (owners_checked: the caller has arbitrated already). False when
+  // the bytes do not decode; a topic the flight does not use is ignored.
+  bool feed(const TopicSpec& topic, const uint8_t* bytes, size_t size, bool owners_checked = false);
+  // Whether feed() uses samples of this topic (the estimator's output only with one).
+  bool uses(const TopicSpec& topic) const;
 
   double sim_time() const { return sim_now_; }
   double position_error() const { return err_now_; }

@@ -7,6 +7,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "../common/config.hpp"
+
 namespace quad::summary {
 
 void write_summary_fields(JsonWriter& j, const RunMeta& meta, const MetricsSummary& m) {
@@ -83,6 +85,11 @@ void write_estimator(JsonWriter& j, const estimator::EstimatorSummary& e) {
       .value("too_old", c.mocap_too_old).value("rejected", c.mocap_nonfinite).end_object();
   j.value("imu_rejected", c.imu_rejected).value("resets", c.resets);
   j.end_object();
+}
+
+std::map<std::string, std::string> run_metadata(const Profile& p, const std::string& mode) {
+  return {{"scenario", p.scenario.name}, {"controller", p.controller.attitude}, {"form", p.controller.form},
+          {"mode", mode}, {"profile", profile_to_yaml(p)}};
 }
 
 }  // namespace quad::summary

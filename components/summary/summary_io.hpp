@@ -1,8 +1,10 @@
 // Writing a run folder's summary (docs/recording.md#summaryjson, contract keys).
 #pragma once
+#include <map>
 #include <string>
 
 #include "../common/json.hpp"
+#include "../common/params.hpp"
 #include "../common/metrics.hpp"
 #include "../estimator/estimator_score.hpp"
 
@@ -31,5 +33,9 @@ std::string with_member(const std::string& object, const std::string& key, const
 // summary.json with the netns deployment's section (deploy/up.sh --netns
 // writes RUN/deployment.json): the recorder and quad-report both add it.
 std::string with_deployment(const std::string& summary, const std::string& run_dir);
+
+// A recording's "run" metadata (scenario, laws, form, mode, the whole
+// profile): the recorder's and quadsim's recordings carry the same.
+std::map<std::string, std::string> run_metadata(const Profile& p, const std::string& mode);
 
 }  // namespace quad::summary

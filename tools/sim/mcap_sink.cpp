@@ -3,9 +3,11 @@
 #include <stdexcept>
 
 #include "../../components/common/config.hpp"
+#include "../../components/common/topic_table.hpp"
 #include "../../components/mcap/mcap_writer.hpp"
 #include "../../components/cdr/cdr.hpp"
 #include "../../components/msgs/convert.hpp"
+#include "../../components/summary/summary_io.hpp"
 #include "idl_text.hpp"
 
 namespace quad::sim {
@@ -44,15 +46,15 @@ void McapSink::open(const std::string& path, const Profile& profile) {
   m.profile = profile;
   std::string error;
   if (!m.writer.open(path, "zstd", 1 << 20, &error)) throw std::runtime_error("recording: " + error);
-  auto channel = [&](const char* topic, const char* type) {
-    return m.writer.add_channel(m.writer.add_schema(type, "omgidl", kIdlText), topic, "cdr");
+  auto channel = [&](const TopicSpec& t) {
+    return m.writer.add_channel(m.writer.add_schema(t.type_name, "omgidl", kIdlText), t.name, "cdr");
   };
-  m.ch_truth = channel("quad/plant/true_state", "quad::TrueState");
-  m.ch_meas = channel("quad/sensors/measured_state", "quad::MeasuredState");
-  m.ch_est = channel("quad/observer/disturbance_estimate", "quad::DisturbanceEstimate");
-  m.ch_ref = channel("quad/trajectory/reference", "quad::Reference");
-  m.ch_sp = channel("quad/position/attitude_setpoint", "quad::AttitudeSetpoint");
-  m.ch_cmd = channel("quad/attitude/actuator_cmd", "quad::ActuatorCmd");
+  m.ch_truth = channel(topics::kTrueState);
+  m.ch_meas = channel(topics::kMeasuredState);
+  m.ch_est = channel(topics::kDisturbanceEstimate);
+  m.ch_ref = channel(topics::kReference);
+  m.ch_sp = channel(topics::kAttitudeSetpoint);
+  m.ch_cmd = channel(topics::kActuatorCmd);
   m.cmd.law(profile.controller.attitude);
   m.cmd.instance("quadsim");
   m.sp.law(profile.controller.position);
@@ -87,8 +89,7 @@ void McapSink::write(const TickRecord& r) {
 
 void McapSink::close(const MetricsSummary&) {
   Impl& m = *impl_;
-  m.writer.add_metadata("run", {{"scenario", m.profile.scenario.name}, {"controller", m.profile.controller.attitude},
-                                {"form", m.profile.controller.form}, {"mode", "inprocess"}, {"profile", profile_to_yaml(m.profile)}});
+  m.writer.add_metadata("run", summary::run_metadata(m.profile, "inprocess"));
   if (!m.writer.close()) throw std::runtime_error("recording: " + m.writer.error());
 }
 
