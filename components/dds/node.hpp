@@ -20,6 +20,7 @@
 #include "../common/dynamics.hpp"
 #include "../common/event_outbox.hpp"
 #include "../common/release_aligner.hpp"
+#include "../common/silence_cause.hpp"
 #include "periodic_loop.hpp"
 #include "runtime.hpp"
 
@@ -297,6 +298,23 @@ void run_on_input_or_timer(PeriodicLoop& loop, const Profile& p, const ReaderOpt
     });
   }
 }
+
+// A reader's silence up to now, explained by the machine when the probe saw
+// it stalled for all of it but the topic's deadline (docs/timing.md#attribution).
+template <typename T> class MachineSilence final : public SilenceCause {
+ public:
+  explicit MachineSilence(const Reader<T>& reader) : reader_(reader) {}
+  bool machine_stall_ms(double* stall_ms) const override {
+    const int64_t last_ns = reader_.last_arrival_ns(), now_ns = monotonic_ns();
+    if (last_ns <= 0 || !process_stall_log().machine_caused(last_ns, now_ns, now_ns - last_ns - reader_.deadline_ns()))
+      return false;
+    *stall_ms = process_stall_log().stalled_ns(last_ns, now_ns) * 1e-6;
+    return true;
+  }
+
+ private:
+  const Reader<T>& reader_;
+};
 
 // Every n-th call of a loop at loop_hz returns true, for an output at out_hz
 // (at most the loop rate).

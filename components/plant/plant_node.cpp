@@ -11,28 +11,6 @@
 using namespace quad;
 using namespace quad::dds;
 
-namespace {
-
-// A failsafe hold the machine explains: the probe saw the machine stalled for
-// all of the command silence but the command topic's deadline, so that
-// without the stall the silence would not even have been a deadline miss
-// (docs/timing.md#attribution).
-class StallCause final : public plant::HoldCause {
- public:
-  explicit StallCause(const Reader<ActuatorCmd>& cmds) : cmds_(cmds) {}
-  bool machine_stall_ms(double* stall_ms) const override {
-    const int64_t last_ns = cmds_.last_arrival_ns(), now_ns = monotonic_ns();
-    if (last_ns <= 0 || !process_stall_log().machine_caused(last_ns, now_ns, now_ns - last_ns - cmds_.deadline_ns())) return false;
-    *stall_ms = process_stall_log().stalled_ns(last_ns, now_ns) * 1e-6;
-    return true;
-  }
-
- private:
-  const Reader<ActuatorCmd>& cmds_;
-};
-
-}  // namespace
-
 int main(int argc, char** argv) {
   const NodeOptions opts = parse_node_args(argc, argv, "quad-plant",
       "Integrates the quadrotor (eq. 1, Table 1) with the scenario's disturbances and publishes\n"
@@ -45,7 +23,7 @@ int main(int argc, char** argv) {
     const plant::Plant& plant = stage.plant();
     auto& cmd_reader = node.input<ActuatorCmd>(topics::kActuatorCmd, {}, [&plant] { return uint64_t{plant.rejected()}; });
     auto& state_writer = node.output<TrueState>(topics::kTrueState);
-    const StallCause stall_cause(cmd_reader);
+    const MachineSilence<ActuatorCmd> silence(cmd_reader);  // a hold the machine explains says so
     PiMutex e2e_mutex;  // the loop adds, housekeeping reads (priority-inheriting: dds/pi_mutex.hpp)
     LatencyHistogram e2e;  // sense -> actuate: command arrival - stamp of the true_state it came from
     node.add_measure("e2e_sense_to_actuate", [&] { std::lock_guard<PiMutex> l(e2e_mutex); return e2e.stats(); });
@@ -79,7 +57,7 @@ int main(int argc, char** argv) {
         e2e.add((cmd_reader.last_arrival_ns() - cmd.source_stamp_ns()) * 1e-3);
       }
       loop.input_seen(fresh);  // its command's delivery starved: give way (docs/realtime.md#starved-inputs)
-      stage.command(sim_time, fresh, msgs::rotor_speeds_of(cmd), cmd.instance().c_str(), &stall_cause);
+      stage.command(sim_time, fresh, msgs::rotor_speeds_of(cmd), cmd.instance().c_str(), &silence);
       if (plant.flying()) {
         env = stage.environment(sim_time);
         stage.advance(sim_time);

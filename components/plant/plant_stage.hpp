@@ -7,17 +7,10 @@
 #include <cstring>
 
 #include "../common/event_outbox.hpp"
+#include "../common/silence_cause.hpp"
 #include "plant.hpp"
 
 namespace quad::plant {
-
-// Why the failsafe holds, when the machine explains it: the stall [ms] that
-// covered the command silence (the node's stall log); false otherwise.
-class HoldCause {
- public:
-  virtual ~HoldCause() = default;
-  virtual bool machine_stall_ms(double* stall_ms) const = 0;
-};
 
 class PlantStage {
  public:
@@ -38,9 +31,10 @@ class PlantStage {
   }
 
   // This tick's command at plant time t (arrived: a new one came): applied,
-  // or the failsafe's rotor speeds.
+  // or the failsafe's rotor speeds; `cause` says when the machine explains a
+  // hold (the commands' silence).
   CommandResult command(double t, bool arrived, const Vector4& rotor_speed_rad_s, const char* from = "",
-                        const HoldCause* cause = nullptr) {
+                        const SilenceCause* cause = nullptr) {
     const bool was_flying = plant_.flying();
     const CommandResult r = plant_.command(t, dt_, arrived, rotor_speed_rad_s);
     if (plant_.rejected_bursts() != bursts_reported_) {  // the first of a run of rejected commands

@@ -25,7 +25,7 @@ may = {
     "msgs": ["common"] + cores,        # the conversions: above every core
     "recorder": ["common", "cdr", "mcap", "msgs", "summary"] + cores,  # the flight collector (the node below)
     "dds": ["common", "cdr"],          # the DDS layer: below every core and the conversions
-    "probe": ["common"],
+    "probe": ["common", "dds"],           # the probe's per-CPU measurement runs on the DDS layer's clock and stall log
 }
 include = re.compile(r'^\s*#\s*include\s*[<"]([^>"]+)[>"]')
 fdds = re.compile(r'^(fastdds|fastrtps)/|PubSubTypes')
