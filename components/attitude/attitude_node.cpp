@@ -15,14 +15,11 @@ using namespace quad;
 using namespace quad::dds;
 
 int main(int argc, char** argv) {
-  const NodeOptions opts = parse_node_args(argc, argv, "quad-attitude",
+  return run_stage_node<attitude::AttitudeStage>(argc, argv, "attitude",
       "Reads measured_state, attitude_setpoint and disturbance_estimate; publishes actuator_cmd.\n"
-      "Laws: stntsmc (eq. 24), ntsmc (eq. 17), pid; controller.attitude, controller.form.");
-  return run_guarded([&]() -> int {
-    Node node("attitude", opts);
+      "Laws: stntsmc (eq. 24), ntsmc (eq. 17), pid; controller.attitude, controller.form.",
+      [](Node& node, attitude::AttitudeStage& stage) -> int {
     const Profile& p = node.profile();
-    attitude::AttitudeStage stage;
-    stage.configure(p);
     auto& meas_reader = node.input<MeasuredState>(topics::kMeasuredState);
     auto& sp_reader = node.input<AttitudeSetpoint>(topics::kAttitudeSetpoint, {}, [&] { return stage.rejected_setpoints().count(); });
     auto& est_reader = node.input<DisturbanceEstimate>(topics::kDisturbanceEstimate);
@@ -34,9 +31,8 @@ int main(int argc, char** argv) {
       return apply_select(stage.controller(), "gains.attitude.", req, cmd_writer, strength, reason);
     });
     RateDivider diag_rate(p.rates.attitude_hz, p.rates.diag_hz), status_rate(p.rates.attitude_hz, 10.0);
-    PeriodicLoop loop(p.rates.attitude_hz);
+    PeriodicLoop& loop = node.make_loop(p.rates.attitude_hz);
     release_phased(loop, p, p.runtime.attitude_release_us);
-    node.set_loop(&loop);
     AttitudeSetpoint sp;
     DisturbanceEstimate est;
     ActuatorCmd out;

@@ -143,6 +143,20 @@ int run_guarded(const std::function<int()>& body) {
   }
 }
 
+int run_node(int argc, char** argv, const char* component, const char* usage, const std::function<int(Node&)>& body) {
+  const std::string name = std::string("quad-") + component;
+  const NodeOptions options = parse_node_args(argc, argv, name.c_str(), usage);
+  return run_guarded([&]() -> int {
+    Node node(component, options);
+    return body(node);
+  });
+}
+
+int bad_profile(const std::exception& e) {
+  spdlog::error("{}", e.what());
+  return 2;
+}
+
 void EventLog::push(double sim_time, const char* text) {
   std::lock_guard<PiMutex> lock(mutex_);
   auto& slot = ring_[total_ % kSize];

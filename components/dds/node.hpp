@@ -149,6 +149,12 @@ class Node {
   // Extra figures for the health message and exit summary (e.g. e2e latency).
   void add_measure(const char* name, std::function<HistogramStats()> fn) { measures_.push_back({name, std::move(fn)}); }
   void set_loop(PeriodicLoop* loop) { loop_ = loop; }
+  // The node's periodic loop at hz, owned by the node and reported in its health.
+  PeriodicLoop& make_loop(double hz) {
+    owned_loop_ = std::make_unique<PeriodicLoop>(hz);
+    loop_ = owned_loop_.get();
+    return *loop_;
+  }
   // One status line appended to the housekeeping log (e.g. sim time, errors).
   void set_status_line(std::function<std::string()> fn) { status_line_ = std::move(fn); }
 
@@ -181,6 +187,7 @@ class Node {
   std::vector<std::pair<const char*, std::function<HistogramStats()>>> measures_;
   std::function<std::string()> status_line_;
   PeriodicLoop* loop_ = nullptr;
+  std::unique_ptr<PeriodicLoop> owned_loop_;
   EventLog events_;
   std::thread housekeeping_;
   std::atomic<bool> housekeeping_stop_{false};
@@ -202,6 +209,30 @@ constexpr int kExitLibraryFault = 70;
 // bad input (profile, QoS file, profile name, domain) 2, anything else 1; an
 // exception escaping any thread (std::terminate) kExitLibraryFault.
 int run_guarded(const std::function<int()>& body);
+
+// A node's whole main: the common options of quad-<component> (usage:
+// what it reads and publishes), the node, and `body(node)` under
+// run_guarded: it sets up, runs its loop and returns the exit code.
+int run_node(int argc, char** argv, const char* component, const char* usage, const std::function<int(Node&)>& body);
+
+// Logs why a profile cannot configure a stage; the exit code (2).
+int bad_profile(const std::exception& e);
+
+// run_node for a component with a stage: the stage is configured from the
+// node's profile (std::invalid_argument: exit 2) and handed to the body.
+template <typename Stage>
+int run_stage_node(int argc, char** argv, const char* component, const char* usage,
+                   const std::function<int(Node&, Stage&)>& body) {
+  return run_node(argc, argv, component, usage, [&](Node& node) -> int {
+    Stage stage;
+    try {
+      stage.configure(node.profile());
+    } catch (const std::invalid_argument& e) {
+      return bad_profile(e);
+    }
+    return body(node, stage);
+  });
+}
 
 // The place release_us after the plant's release (runtime.chain_phase_us into
 // the period) [ns; a loop or the probe reduces it to its own period].

@@ -15,27 +15,23 @@ using namespace quad;
 using namespace quad::dds;
 
 int main(int argc, char** argv) {
-  const NodeOptions opts = parse_node_args(argc, argv, "quad-estimator",
+  return run_stage_node<estimator::EstimatorStage>(argc, argv, "estimator",
       "Reads quad/sensors/imu and quad/sensors/mocap, runs the error-state EKF (estimator.*),\n"
-      "publishes quad/sensors/measured_state and quad/estimator/status.");
-  return run_guarded([&]() -> int {
-    Node node("estimator", opts);
+      "publishes quad/sensors/measured_state and quad/estimator/status.",
+      [](Node& node, estimator::EstimatorStage& stage) -> int {
     const Profile& p = node.profile();
     if (p.estimator.kind != "ekf") {
       spdlog::error("estimator.kind is '{}': the sensors publish measured_state themselves; nothing to do", p.estimator.kind);
       return 2;
     }
-    estimator::EstimatorStage stage;
-    stage.configure(p);
     const estimator::Ekf& ekf = stage.ekf();
     auto& imu_reader = node.input<Imu>(topics::kImu, {}, [&] { return stage.rejected_imu().count(); });
     auto& mocap_reader = node.input<MocapPose>(topics::kMocap, {}, [&] { return stage.rejected_mocap().count(); });
     auto& meas_writer = node.output<MeasuredState>(topics::kMeasuredState);
     auto& status_writer = node.output<EstimatorStatus>(topics::kEstimatorStatus);
     mocap_reader.enable_queue(64);  // every pose, not the newest only
-    PeriodicLoop loop(p.rates.sensors_hz);
+    PeriodicLoop& loop = node.make_loop(p.rates.sensors_hz);
     release_phased(loop, p, p.runtime.observer_release_us);
-    node.set_loop(&loop);
     MeasuredState meas;
     EstimatorStatus status;
     RateDivider status_rate(p.rates.sensors_hz, 50.0);  // the status at 50 Hz

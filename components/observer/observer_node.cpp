@@ -12,20 +12,16 @@ using namespace quad;
 using namespace quad::dds;
 
 int main(int argc, char** argv) {
-  const NodeOptions opts = parse_node_args(argc, argv, "quad-observer",
+  return run_stage_node<observer::ObserverStage>(argc, argv, "observer",
       "Reads quad/sensors/measured_state and quad/attitude/actuator_cmd, publishes\n"
-      "quad/observer/disturbance_estimate (Delta-hat for x, y, z, phi, theta, psi).");
-  return run_guarded([&]() -> int {
-    Node node("observer", opts);
+      "quad/observer/disturbance_estimate (Delta-hat for x, y, z, phi, theta, psi).",
+      [](Node& node, observer::ObserverStage& stage) -> int {
     const Profile& p = node.profile();
-    observer::ObserverStage stage;
-    stage.configure(p);
     auto& meas_reader = node.input<MeasuredState>(topics::kMeasuredState);
     auto& cmd_reader = node.input<ActuatorCmd>(topics::kActuatorCmd, {}, [&] { return stage.rejected_commands().count(); });
     auto& est_writer = node.output<DisturbanceEstimate>(topics::kDisturbanceEstimate);
-    PeriodicLoop loop(p.rates.observer_hz);
+    PeriodicLoop& loop = node.make_loop(p.rates.observer_hz);
     release_phased(loop, p, p.runtime.observer_release_us);
-    node.set_loop(&loop);
     ActuatorCmd cmd;
     DisturbanceEstimate out;
     auto process = [&](const MeasuredState& meas) {

@@ -12,14 +12,11 @@ using namespace quad;
 using namespace quad::dds;
 
 int main(int argc, char** argv) {
-  const NodeOptions opts = parse_node_args(argc, argv, "quad-plant",
+  return run_stage_node<plant::PlantStage>(argc, argv, "plant",
       "Integrates the quadrotor (eq. 1, Table 1) with the scenario's disturbances and publishes\n"
-      "quad/plant/true_state; applies quad/attitude/actuator_cmd; failsafe on command loss.");
-  return run_guarded([&]() -> int {
-    Node node("plant", opts);
+      "quad/plant/true_state; applies quad/attitude/actuator_cmd; failsafe on command loss.",
+      [](Node& node, plant::PlantStage& stage) -> int {
     const Profile& p = node.profile();
-    plant::PlantStage stage;
-    stage.configure(p);
     const plant::Plant& plant = stage.plant();
     auto& cmd_reader = node.input<ActuatorCmd>(topics::kActuatorCmd, {}, [&plant] { return uint64_t{plant.rejected()}; });
     auto& state_writer = node.output<TrueState>(topics::kTrueState);
@@ -27,13 +24,12 @@ int main(int argc, char** argv) {
     PiMutex e2e_mutex;  // the loop adds, housekeeping reads (priority-inheriting: dds/pi_mutex.hpp)
     LatencyHistogram e2e;  // sense -> actuate: command arrival - stamp of the true_state it came from
     node.add_measure("e2e_sense_to_actuate", [&] { std::lock_guard<PiMutex> l(e2e_mutex); return e2e.stats(); });
-    PeriodicLoop loop(p.rates.plant_hz);
+    PeriodicLoop& loop = node.make_loop(p.rates.plant_hz);
     release_phased(loop, p, 0);  // the chain's reference phase
     // Catch up stalls of up to 5 ms (the loops tolerate that much actuation
     // latency); longer ones pause the clock: integrating them back to back
     // would fly the vehicle without its controllers for that long.
     loop.set_catch_up(static_cast<int>(0.005 * p.rates.plant_hz));
-    node.set_loop(&loop);
     ActuatorCmd cmd;
     TrueState out;
     plant::EnvironmentSample env;  // of the last step (zero on the ground before the flight)

@@ -14,14 +14,11 @@ using namespace quad;
 using namespace quad::dds;
 
 int main(int argc, char** argv) {
-  const NodeOptions opts = parse_node_args(argc, argv, "quad-position",
+  return run_stage_node<position::PositionStage>(argc, argv, "position",
       "Reads measured_state, reference and disturbance_estimate; publishes attitude_setpoint.\n"
-      "Laws: stntsmc (eq. 24), ntsmc (eq. 18), pid; controller.position, controller.form.");
-  return run_guarded([&]() -> int {
-    Node node("position", opts);
+      "Laws: stntsmc (eq. 24), ntsmc (eq. 18), pid; controller.position, controller.form.",
+      [](Node& node, position::PositionStage& stage) -> int {
     const Profile& p = node.profile();
-    position::PositionStage stage;
-    stage.configure(p);
     // One plant tick in 5 of the 1 kHz streams, filtered at their writers, and
     // a step on each arrival (runtime.decimate; else every sample, a timer).
     const ReaderOptions decimation = decimated_for(p, p.rates.position_hz, p.runtime.position_phase_ticks);
@@ -36,9 +33,8 @@ int main(int argc, char** argv) {
       return apply_select(stage.controller(), "gains.position.", req, sp_writer, strength, reason);
     });
     RateDivider diag_rate(p.rates.position_hz, p.rates.diag_hz), status_rate(p.rates.position_hz, 10.0);
-    PeriodicLoop loop(p.rates.position_hz);
+    PeriodicLoop& loop = node.make_loop(p.rates.position_hz);
     apply_release_waits(loop, p.runtime.position_spin_us, p.runtime.position_input_wake_us, "position");
-    node.set_loop(&loop);
     MeasuredState meas;
     Reference ref;
     DisturbanceEstimate est;

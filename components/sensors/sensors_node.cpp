@@ -13,22 +13,18 @@ using namespace quad;
 using namespace quad::dds;
 
 int main(int argc, char** argv) {
-  const NodeOptions opts = parse_node_args(argc, argv, "quad-sensors",
+  return run_stage_node<sensors::SensorsStage>(argc, argv, "sensors",
       "Reads quad/plant/true_state, adds noise, bias and rate (sensors.*), publishes\n"
       "quad/sensors/measured_state and quad/sensors/imu (estimator.kind ekf: quad/sensors/imu\n"
-      "and the motion capture quad/sensors/mocap, estimator.mocap_*).");
-  return run_guarded([&]() -> int {
-    Node node("sensors", opts);
+      "and the motion capture quad/sensors/mocap, estimator.mocap_*).",
+      [](Node& node, sensors::SensorsStage& stage) -> int {
     const Profile& p = node.profile();
-    sensors::SensorsStage stage;  // one writer of measured_state: this node, or the estimator
-    stage.configure(p);
     auto& truth_reader = node.input<TrueState>(topics::kTrueState);
     auto* meas_writer = stage.estimated() ? nullptr : &node.output<MeasuredState>(topics::kMeasuredState);
     auto* mocap_writer = stage.estimated() ? &node.output<MocapPose>(topics::kMocap) : nullptr;
     auto& imu_writer = node.output<Imu>(topics::kImu);
-    PeriodicLoop loop(p.rates.sensors_hz);
+    PeriodicLoop& loop = node.make_loop(p.rates.sensors_hz);
     release_phased(loop, p, p.runtime.sensors_release_us);
-    node.set_loop(&loop);
     MeasuredState meas;
     Imu imu;
     MocapPose pose;

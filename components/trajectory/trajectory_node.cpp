@@ -11,26 +11,17 @@ using namespace quad;
 using namespace quad::dds;
 
 int main(int argc, char** argv) {
-  const NodeOptions opts = parse_node_args(argc, argv, "quad-trajectory",
-      "Publishes quad/trajectory/reference for scenario.name (hover, square, figure8, waypoints).");
-  return run_guarded([&]() -> int {
-    Node node("trajectory", opts);
+  return run_stage_node<trajectory::TrajectoryStage>(argc, argv, "trajectory",
+      "Publishes quad/trajectory/reference for scenario.name (hover, square, figure8, waypoints).",
+      [](Node& node, trajectory::TrajectoryStage& stage) -> int {
     const Profile& p = node.profile();
-    trajectory::TrajectoryStage stage;
-    try {
-      stage.configure(p.scenario);
-    } catch (const std::invalid_argument& e) {
-      spdlog::error("{}", e.what());
-      return 2;
-    }
     // The plant's clock from one tick in 10 of measured_state, filtered at the
     // writer, a reference on each arrival (runtime.decimate; else a timer).
     const ReaderOptions decimation = decimated_for(p, p.rates.trajectory_hz, p.runtime.trajectory_phase_ticks);
     auto& meas_reader = node.input<MeasuredState>(topics::kMeasuredState, decimation);
     auto& ref_writer = node.output<Reference>(topics::kReference);
-    PeriodicLoop loop(p.rates.trajectory_hz);
+    PeriodicLoop& loop = node.make_loop(p.rates.trajectory_hz);
     apply_release_waits(loop, p.runtime.trajectory_spin_us, p.runtime.trajectory_input_wake_us, "trajectory");
-    node.set_loop(&loop);
     MeasuredState meas;
     Reference out;
     node.start();

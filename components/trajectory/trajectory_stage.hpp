@@ -4,6 +4,7 @@
 // trajectory would otherwise publish the mission's t = 0 (the ground, 5 m
 // below a hover) until discovery delivered measured_state. Pure.
 #pragma once
+#include "../common/params.hpp"
 #include "trajectory.hpp"
 
 namespace quad::trajectory {
@@ -11,7 +12,7 @@ namespace quad::trajectory {
 class TrajectoryStage {
  public:
   // Throws std::invalid_argument (unknown scenario, bad waypoints).
-  void configure(const ScenarioParams& scenario) { traj_.configure(scenario); }
+  void configure(const Profile& p) { traj_.configure(p.scenario); }
   // The reference at plant time t.
   const ReferenceData& step(double t) {
     out_ = traj_.sample(t);

@@ -31,14 +31,16 @@ bool same(const RigidState& a, const RigidState& b) {
 }
 
 // The chain of nodes, each with its stage, driven from quadsim's tick records.
+// (A second set of stages: the nodes' own, each fed only what its readers deliver.)
 struct NodeChain {
-  plant::PlantStage plant;
-  sensors::SensorsStage sensors;
-  estimator::EstimatorStage estimator;
-  observer::ObserverStage observer;
-  trajectory::TrajectoryStage trajectory;
-  position::PositionStage position;
-  attitude::AttitudeStage attitude;
+  sim::Stages stages;
+  plant::PlantStage& plant = stages.plant;
+  sensors::SensorsStage& sensors = stages.sensors;
+  estimator::EstimatorStage& estimator = stages.estimator;
+  observer::ObserverStage& observer = stages.observer;
+  trajectory::TrajectoryStage& trajectory = stages.trajectory;
+  position::PositionStage& position = stages.position;
+  attitude::AttitudeStage& attitude = stages.attitude;
   MeasuredState meas;  // the newest measured_state, as each reader holds it
   DisturbanceEstimate est;
   Reference ref;
@@ -46,15 +48,7 @@ struct NodeChain {
   double sp_seen = -1.0;
   long compared[6] = {};  // truth, measurement, estimate, reference, setpoint, command
 
-  explicit NodeChain(const Profile& p) {
-    plant.configure(p);
-    sensors.configure(p);
-    estimator.configure(p);
-    observer.configure(p);
-    trajectory.configure(p.scenario);
-    position.configure(p);
-    attitude.configure(p);
-  }
+  explicit NodeChain(const Profile& p) : stages(p) {}
 
   void tick(const sim::TickRecord& r) {
     const double t = r.t;

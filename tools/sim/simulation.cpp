@@ -96,34 +96,14 @@ void check_stalls(const std::vector<StallRequest>& stalls) {
   }
 }
 
-// The stages the nodes run, in loop order (each node's input rule is its stage's).
-struct Stages {
-  plant::PlantStage plant;
-  sensors::SensorsStage sensors;
-  estimator::EstimatorStage estimator;
-  observer::ObserverStage observer;
-  trajectory::TrajectoryStage trajectory;
-  position::PositionStage position;
-  attitude::AttitudeStage attitude;
-
-  explicit Stages(const Profile& p) {
-    plant.configure(p);
-    sensors.configure(p);
-    estimator.configure(p);
-    observer.configure(p);
-    trajectory.configure(p.scenario);
-    position.configure(p);
-    attitude.configure(p);
-  }
-  // Every stage's events of this tick, into the run's list (the first kMaxEvents).
-  void drain(std::vector<SimEvent>* out) {
-    const auto take = [out](const StageEvent& e) {
-      if (!e.notice && out->size() < SimResult::kMaxEvents) out->push_back({e.sim_time, e.text});
-    };
-    for (EventOutbox* box : {&plant.events(), &estimator.events(), &observer.events(), &position.events(), &attitude.events()})
-      box->drain(take);
-  }
-};
+// Every stage's events of this tick, into the run's list (the first kMaxEvents).
+void drain_events(Stages& s, std::vector<SimEvent>* out) {
+  const auto take = [out](const StageEvent& e) {
+    if (!e.notice && out->size() < SimResult::kMaxEvents) out->push_back({e.sim_time, e.text});
+  };
+  for (EventOutbox* box : {&s.plant.events(), &s.estimator.events(), &s.observer.events(), &s.position.events(), &s.attitude.events()})
+    box->drain(take);
+}
 
 // Which components produce a sample on plant tick k: their rates, their
 // stalls (a stalled component stops, as a stopped process; docs/quadsim.md),
@@ -315,7 +295,7 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
     if (arriving.fresh) s.observer.offer_command(t, rec.command.mix.rotor_speed, rec.command.mix.achieved);
     rec.truth = s.plant.truth(env);  // the state before this tick's step, the command's rotor speeds and mode
     score_tick(metrics, rec, truth, env);
-    s.drain(&out.events);
+    drain_events(s, &out.events);
     if (on_tick) on_tick(rec);
     s.plant.advance(t);
     if (!vehicle.state().position.allFinite() || vehicle.state().position.norm() > 1e4) {

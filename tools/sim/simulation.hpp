@@ -21,6 +21,28 @@
 
 namespace quad::sim {
 
+// The stages the nodes run, in loop order (each node's input rule is its
+// stage's), configured from one profile.
+struct Stages {
+  plant::PlantStage plant;
+  sensors::SensorsStage sensors;
+  estimator::EstimatorStage estimator;
+  observer::ObserverStage observer;
+  trajectory::TrajectoryStage trajectory;
+  position::PositionStage position;
+  attitude::AttitudeStage attitude;
+
+  explicit Stages(const Profile& p) {
+    plant.configure(p);
+    sensors.configure(p);
+    estimator.configure(p);
+    observer.configure(p);
+    trajectory.configure(p);
+    position.configure(p);
+    attitude.configure(p);
+  }
+};
+
 // Everything one plant tick produced (for recording and tests).
 struct TickRecord {
   double t = 0.0;
