@@ -104,6 +104,7 @@ target_link_libraries(quad_catch_main PUBLIC Catch2::Catch2)
 add_executable(core_tests
   tests/unit/config_test.cpp
   tests/unit/vehicle_model_test.cpp
+  tests/unit/plant_test.cpp
   tests/unit/mixer_test.cpp
   tests/unit/observer_test.cpp
   tests/unit/laws_test.cpp
@@ -156,7 +157,8 @@ target_link_libraries(quad-recorder PRIVATE quad_dds quad_recorder quad_mcap)
 add_executable(bench_pingpong bench/bench_pingpong.cpp)
 target_link_libraries(bench_pingpong PRIVATE quad_dds)
 
-add_executable(dds_tests tests/dds/dds_test.cpp tests/dds/loop_logic_test.cpp)
+add_executable(dds_tests tests/dds/endpoints_test.cpp tests/dds/periodic_loop_test.cpp tests/dds/stall_log_test.cpp
+  tests/dds/threads_test.cpp tests/dds/loop_logic_test.cpp)
 target_link_libraries(dds_tests PRIVATE quad_dds quad_catch_main)
 catch_discover_tests(dds_tests TEST_PREFIX "dds: " TEST_SPEC "~[fifo]" EXTRA_ARGS --warn NoAssertions)
 add_test(NAME dds.fifo_cases COMMAND bash ${CMAKE_SOURCE_DIR}/tests/dds/fifo_cases.sh)
