@@ -4,6 +4,7 @@
 #include "law_table.hpp"
 #include "time_windows.hpp"
 
+#include <fstream>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -240,6 +241,24 @@ void add_flight_keys(Registry& r) {
   add_string(r, "scenario.name", [](P& p) -> std::string& { return p.scenario.name; }, {"hover", "square", "figure8", "waypoints"});
   add_string(r, "scenario.extra_disturbance", [](P& p) -> std::string& { return p.scenario.extra_disturbance; }, {});
   add_string(r, "scenario.waypoint_file", [](P& p) -> std::string& { return p.scenario.waypoint_file; }, {});
+  r["scenario.waypoints"] = KeyBinding{
+      "s, m, rad", "list of [t, x, y, z] or [t, x, y, z, yaw] (read from scenario.waypoint_file when set)",
+      [](P& p, const YAML::Node& n, const std::string& k) {
+        if (!n.IsSequence()) fail(k, "expected a list of [t, x, y, z(, yaw)]");
+        std::vector<Waypoint> w;
+        for (const auto& e : n) {
+          if (!e.IsSequence() || e.size() < 4 || e.size() > 5) fail(k, "each waypoint is [t, x, y, z] or [t, x, y, z, yaw]");
+          w.push_back({as_double(e[0], k), {as_double(e[1], k), as_double(e[2], k), as_double(e[3], k)},
+                       e.size() == 5 ? as_double(e[4], k) : 0.0});
+        }
+        p.scenario.waypoints = w;
+      },
+      [](const P& p, YAML::Emitter& e) {
+        e << YAML::Flow << YAML::BeginSeq;
+        for (const Waypoint& w : p.scenario.waypoints)
+          e << YAML::Flow << YAML::BeginSeq << w.t_s << w.position[0] << w.position[1] << w.position[2] << w.yaw_rad << YAML::EndSeq;
+        e << YAML::EndSeq;
+      }};
   add_double(r, "scenario.duration_s", [](P& p) -> double& { return p.scenario.duration_s; }, 0.1, 86400, "s");
   add_array<2>(r, "scenario.window_s", [](P& p) -> std::array<double, 2>& { return p.scenario.window_s; }, 0, 86400, "s");
   add_bool(r, "scenario.disturbance", [](P& p) -> bool& { return p.scenario.disturbance; });
@@ -528,8 +547,16 @@ void validate(const Profile& p) {
     fail("scenario.window_s", "start must be before end");
   if (p.vehicle.rotor_min_rad_s >= p.vehicle.rotor_max_rad_s)
     fail("vehicle.rotor_min_rad_s", "must be below vehicle.rotor_max_rad_s");
-  if (p.scenario.name == "waypoints" && p.scenario.waypoint_file.empty())
-    fail("scenario.waypoint_file", "required when scenario.name is waypoints");
+  if (p.scenario.name == "waypoints" && p.scenario.waypoints.empty())
+    fail("scenario.waypoint_file", "required when scenario.name is waypoints (or scenario.waypoints)");
+  double previous_t = 0.0;
+  for (const Waypoint& w : p.scenario.waypoints) {
+    if (!std::isfinite(w.t_s) || !std::isfinite(w.yaw_rad) || !std::isfinite(w.position[0]) ||
+        !std::isfinite(w.position[1]) || !std::isfinite(w.position[2]))
+      fail("scenario.waypoints", "non-finite value");
+    if (w.t_s < previous_t) fail("scenario.waypoints", "times must not decrease (from 0)");
+    previous_t = w.t_s;
+  }
   const double hover_thrust = p.vehicle.mass_kg * p.vehicle.g;
   const double max_thrust = 4 * p.vehicle.b_thrust * p.vehicle.rotor_max_rad_s * p.vehicle.rotor_max_rad_s;
   if (max_thrust <= hover_thrust)
@@ -575,8 +602,65 @@ Profile load_profile(const std::string& file, const std::vector<std::string>& ov
     }
   }
   for (const auto& o : overrides) apply_override(p, o);
+  if (!p.scenario.waypoint_file.empty()) p.scenario.waypoints = read_waypoint_file(p.scenario.waypoint_file);
   validate(p);
   return p;
+}
+
+std::vector<Waypoint> read_waypoint_file(const std::string& file) {
+  std::vector<Waypoint> pts;
+  const bool yaml = file.size() > 5 && (file.substr(file.size() - 5) == ".yaml" || file.substr(file.size() - 4) == ".yml");
+  auto bad = [&](const std::string& why) { throw ConfigError("waypoint file '" + file + "': " + why); };
+  if (yaml) {
+    YAML::Node root;
+    try {
+      root = YAML::LoadFile(file);
+    } catch (const YAML::Exception& e) {
+      bad(std::string("cannot read: ") + e.what());
+    }
+    if (!root["waypoints"] || !root["waypoints"].IsSequence()) bad("expected a 'waypoints' list");
+    for (const auto& n : root["waypoints"]) {
+      try {
+        pts.push_back({n["t"].as<double>(), {n["x"].as<double>(), n["y"].as<double>(), n["z"].as<double>()},
+                       n["yaw"] ? n["yaw"].as<double>() : 0.0});
+      } catch (const YAML::Exception&) {
+        bad("each waypoint needs numbers t, x, y, z (yaw optional)");
+      }
+    }
+  } else {
+    std::ifstream in(file);
+    if (!in) bad("cannot open");
+    std::string line;
+    int lineno = 0;
+    while (std::getline(in, line)) {
+      ++lineno;
+      if (line.empty() || line[0] == '#') continue;
+      std::stringstream ss(line);
+      std::string cell;
+      std::vector<double> v;
+      bool numeric = true;
+      while (std::getline(ss, cell, ',')) {
+        try {
+          v.push_back(std::stod(cell));
+        } catch (const std::logic_error&) {
+          numeric = false;
+        }
+      }
+      if (!numeric && lineno == 1) continue;  // header
+      if (!numeric || v.size() < 4 || v.size() > 5) bad("line " + std::to_string(lineno) + ": expected t,x,y,z[,yaw]");
+      pts.push_back({v[0], {v[1], v[2], v[3]}, v.size() == 5 ? v[4] : 0.0});
+    }
+  }
+  if (pts.empty()) bad("no waypoints");
+  double previous_t = 0.0;
+  for (const auto& w : pts) {
+    if (!std::isfinite(w.t_s) || !std::isfinite(w.yaw_rad) || !std::isfinite(w.position[0]) ||
+        !std::isfinite(w.position[1]) || !std::isfinite(w.position[2]))
+      bad("non-finite value");
+    if (w.t_s < previous_t) bad("times must not decrease");
+    previous_t = w.t_s;
+  }
+  return pts;
 }
 
 Profile load_profile_text(const std::string& text, const std::string& origin) {

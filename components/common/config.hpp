@@ -43,6 +43,11 @@ std::string profile_to_yaml(const Profile& profile);
 // Every known key with its unit and range, one per line (for --help).
 std::string describe_keys();
 
+// A waypoint file: CSV rows "t,x,y,z[,yaw]" (header optional) or YAML
+// `waypoints: [{t: .., x: .., y: .., z: .., yaw: ..}, ...]`. Throws ConfigError
+// naming the file (cannot open, a bad line, no waypoints, non-finite values).
+std::vector<Waypoint> read_waypoint_file(const std::string& file);
+
 // Cross-field checks (rates divide the plant rate, window inside duration...).
 void validate(const Profile& profile);
 

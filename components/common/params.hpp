@@ -5,6 +5,7 @@
 #include <array>
 #include <map>
 #include <string>
+#include <vector>
 
 namespace quad {
 
@@ -171,9 +172,17 @@ struct EstimatorParams {
   double ready_velocity_std_m_s = 0.05;
 };
 
+// A waypoint the vehicle is at, at its time (scenario waypoints).
+struct Waypoint {
+  double t_s = 0.0;
+  std::array<double, 3> position{0.0, 0.0, 0.0};  // [m]
+  double yaw_rad = 0.0;
+};
+
 struct ScenarioParams {
   std::string name = "figure8";       // hover | square | figure8 | waypoints
-  std::string waypoint_file;           // CSV or YAML, for name = waypoints
+  std::string waypoint_file;           // CSV or YAML, for name = waypoints: read into `waypoints` by the loader
+  std::vector<Waypoint> waypoints;     // in time order (a recorded profile carries them inline)
   double duration_s = 50.0;
   std::array<double, 2> window_s{10.0, 50.0};
   bool disturbance = true;             // the scenario's Delta profile

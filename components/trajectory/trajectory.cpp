@@ -1,10 +1,6 @@
 #include "trajectory.hpp"
 
-#include <yaml-cpp/yaml.h>
-
 #include <cmath>
-#include <fstream>
-#include <sstream>
 #include <stdexcept>
 
 namespace quad::trajectory {
@@ -35,7 +31,13 @@ void Trajectory::configure(const ScenarioParams& sc) {
   } else if (sc.name == "figure8") {
     figure8_ = true;
   } else if (sc.name == "waypoints") {
-    legs_ = load_waypoints(sc.waypoint_file);
+    if (sc.waypoints.empty()) throw std::invalid_argument("scenario waypoints: no waypoints (scenario.waypoint_file)");
+    Leg from{0.0, 0.0, Vector3::Zero(), Vector3::Zero()};  // start at rest at the origin
+    for (const Waypoint& w : sc.waypoints) {
+      const Vector3 p(w.position[0], w.position[1], w.position[2]);
+      legs_.push_back({from.t1, w.t_s, from.to, p, from.yaw1, w.yaw_rad});
+      from = legs_.back();
+    }
   } else {
     throw std::invalid_argument("unknown scenario '" + sc.name + "' (hover, square, figure8, waypoints)");
   }
@@ -75,65 +77,6 @@ ReferenceData Trajectory::sample(double t) const {
   r.yaw_rate = ds * dyaw;
   r.yaw_acceleration = dds * dyaw;
   return r;
-}
-
-std::vector<Leg> Trajectory::load_waypoints(const std::string& file) {
-  struct Point { double t; Vector3 p; double yaw; };
-  std::vector<Point> pts;
-  const bool yaml = file.size() > 5 && (file.substr(file.size() - 5) == ".yaml" || file.substr(file.size() - 4) == ".yml");
-  auto bad = [&](const std::string& why) { throw std::invalid_argument("waypoint file '" + file + "': " + why); };
-  if (yaml) {
-    YAML::Node root;
-    try {
-      root = YAML::LoadFile(file);
-    } catch (const YAML::Exception& e) {
-      bad(std::string("cannot read: ") + e.what());
-    }
-    if (!root["waypoints"] || !root["waypoints"].IsSequence()) bad("expected a 'waypoints' list");
-    for (const auto& n : root["waypoints"]) {
-      try {
-        pts.push_back({n["t"].as<double>(), {n["x"].as<double>(), n["y"].as<double>(), n["z"].as<double>()},
-                       n["yaw"] ? n["yaw"].as<double>() : 0.0});
-      } catch (const YAML::Exception&) {
-        bad("each waypoint needs numbers t, x, y, z (yaw optional)");
-      }
-    }
-  } else {
-    std::ifstream in(file);
-    if (!in) bad("cannot open");
-    std::string line;
-    int lineno = 0;
-    while (std::getline(in, line)) {
-      ++lineno;
-      if (line.empty() || line[0] == '#') continue;
-      std::stringstream ss(line);
-      std::string cell;
-      std::vector<double> v;
-      bool numeric = true;
-      while (std::getline(ss, cell, ',')) {
-        try {
-          size_t pos = 0;
-          v.push_back(std::stod(cell, &pos));
-        } catch (const std::logic_error&) {
-          numeric = false;
-        }
-      }
-      if (!numeric && lineno == 1) continue;  // header
-      if (!numeric || v.size() < 4 || v.size() > 5) bad("line " + std::to_string(lineno) + ": expected t,x,y,z[,yaw]");
-      pts.push_back({v[0], {v[1], v[2], v[3]}, v.size() == 5 ? v[4] : 0.0});
-    }
-  }
-  if (pts.empty()) bad("no waypoints");
-  for (const auto& p : pts)
-    if (!std::isfinite(p.t) || !p.p.allFinite() || !std::isfinite(p.yaw)) bad("non-finite value");
-  std::vector<Leg> legs;
-  Point prev{0.0, Vector3::Zero(), 0.0};  // start at rest at the origin
-  for (const auto& p : pts) {
-    if (p.t < prev.t) bad("times must not decrease");
-    legs.push_back({prev.t, p.t, prev.p, p.p, prev.yaw, p.yaw});
-    prev = p;
-  }
-  return legs;
 }
 
 }  // namespace quad::trajectory

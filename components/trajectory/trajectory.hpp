@@ -19,15 +19,13 @@ struct Leg {
 
 class Trajectory {
  public:
-  // Throws std::invalid_argument with a clear message (unknown scenario, bad file).
+  // Throws std::invalid_argument with a clear message (unknown scenario, no
+  // waypoints). Waypoints (read by the loader): the vehicle is at each at its
+  // time, minimum-jerk legs between consecutive ones, from rest at the origin.
   void configure(const ScenarioParams& scenario);
   ReferenceData sample(double t_s) const;
   const std::string& name() const { return name_; }
 
-  // Waypoint file: CSV rows "t,x,y,z[,yaw]" (header optional) or YAML
-  // `waypoints: [{t: .., x: .., y: .., z: .., yaw: ..}, ...]`; the vehicle is
-  // at each point at its time, minimum-jerk legs between consecutive points.
-  static std::vector<Leg> load_waypoints(const std::string& file);
 
  private:
   std::string name_;

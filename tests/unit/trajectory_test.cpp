@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <fstream>
 
+#include "common/config.hpp"
 #include "trajectory/trajectory.hpp"
 
 using namespace quad;
@@ -11,7 +12,7 @@ namespace {
 trajectory::Trajectory make(const std::string& name, const std::string& file = "") {
   ScenarioParams sc;
   sc.name = name;
-  sc.waypoint_file = file;
+  if (!file.empty()) sc.waypoints = read_waypoint_file(file);
   trajectory::Trajectory t;
   t.configure(sc);
   return t;
