@@ -52,13 +52,15 @@ configure_file(${CMAKE_SOURCE_DIR}/idl/idl_text.hpp.in ${IDL_OUT}/idl_text.hpp @
 
 # ---- pure cores (Eigen, no DDS, no clock) -------------------------------------
 add_library(quad_common STATIC
-  components/common/config.cpp
   components/common/metrics.cpp
   components/common/flight_metrics.cpp
   components/common/mixer.cpp)
 target_include_directories(quad_common PUBLIC ${CMAKE_SOURCE_DIR}/components)
-target_link_libraries(quad_common PUBLIC Eigen3::Eigen yaml-cpp)
+target_link_libraries(quad_common PUBLIC Eigen3::Eigen)
 target_compile_definitions(quad_common PUBLIC QUAD_VERSION="${PROJECT_VERSION}")  # --version (common/cli.hpp)
+# The configuration library: profile keys, ranges, YAML files (the only user of yaml-cpp).
+add_library(quad_config STATIC components/common/config.cpp)
+target_link_libraries(quad_config PUBLIC quad_common yaml-cpp)
 
 add_library(quad_plant STATIC components/plant/vehicle_model.cpp components/plant/disturbance.cpp components/plant/plant.cpp)
 target_link_libraries(quad_plant PUBLIC quad_common)
@@ -84,7 +86,7 @@ add_library(quad_mcap STATIC components/mcap/mcap_writer.cpp components/mcap/mca
 target_include_directories(quad_mcap PUBLIC ${CMAKE_SOURCE_DIR}/components)
 target_link_libraries(quad_mcap PUBLIC ${ZSTD_LIBRARY})
 add_library(quad_summary STATIC components/summary/summary_io.cpp)
-target_link_libraries(quad_summary PUBLIC quad_common quad_estimator)
+target_link_libraries(quad_summary PUBLIC quad_config quad_estimator)
 
 # ---- quadsim: the whole loop in one process (a tool: uses the components) -------
 add_library(quad_sim STATIC tools/sim/simulation.cpp tools/sim/mcap_sink.cpp)
@@ -136,7 +138,7 @@ add_library(quad_dds STATIC
   components/dds/stall_log.cpp
   components/dds/send_timeout_shim.cpp
   components/dds/tick_filter.cpp)
-target_link_libraries(quad_dds PUBLIC quad_idl quad_common spdlog::spdlog fastrtps fastcdr pthread PRIVATE OpenSSL::Crypto)
+target_link_libraries(quad_dds PUBLIC quad_idl quad_config spdlog::spdlog fastrtps fastcdr pthread PRIVATE OpenSSL::Crypto)
 target_compile_definitions(quad_dds PUBLIC QUAD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 # One thin node per component, on its core (components/<c>/<c>_node.cpp -> quad-<c>).
@@ -206,7 +208,7 @@ target_compile_definitions(quad-report PRIVATE QUAD_SOURCE_DIR="${CMAKE_SOURCE_D
 
 # The deploy supervisor (no DDS: it must not share its children's failure modes).
 add_executable(quad-supervise tools/supervise.cpp)
-target_link_libraries(quad-supervise PRIVATE quad_common)
+target_link_libraries(quad-supervise PRIVATE quad_config)
 
 # The netns deployment's link emulator (NFQUEUE: this kernel has no netem qdisc).
 find_package(PkgConfig QUIET)

@@ -2,21 +2,19 @@
 
 #include <cmath>
 
-#include "../common/config.hpp"
 
 namespace quad::attitude {
 
 // ---- sliding-mode laws, eq. (17) and (24) ---------------------------------
 
-void SmcAttitudeLaw::configure(const Profile& p, LawForm form, bool use_observer) {
+void SmcAttitudeLaw::configure(const LawParams& p, LawForm form, bool use_observer) {
   vehicle_ = p.vehicle;
   drag_nominal_ = nominal_drag(p.vehicle);
   form_ = form;
   use_observer_ = use_observer;
   for (int i = 0; i < 3; ++i) {
-    axes_[i].configure(p.gains.attitude, form, supertwisting_, p.gains.practical, p.gains.practical.eps_edot_attitude,
-                       p.gains.practical.eps_sigma_attitude);
-    rate_filter_[i].configure(form == LawForm::kPractical ? p.gains.practical.gyro_lpf_hz : 0.0);
+    axes_[i].configure(p.smc, form, supertwisting_, p.practical, p.practical.eps_edot_attitude, p.practical.eps_sigma_attitude);
+    rate_filter_[i].configure(form == LawForm::kPractical ? p.practical.gyro_lpf_hz : 0.0);
   }
   reset();
 }
@@ -46,11 +44,11 @@ Vector3 SmcAttitudeLaw::step(const AttitudeInput& in, double dt_s) {
 
 // ---- PID cascade ----------------------------------------------------------
 
-void PidAttitudeLaw::configure(const Profile& p, LawForm, bool) {
-  g_ = p.gains.pid;
+void PidAttitudeLaw::configure(const LawParams& p, LawForm, bool) {
+  g_ = p.pid;
   vehicle_ = p.vehicle;
   for (int i = 0; i < 3; ++i) {
-    rate_filter_[i].configure(p.gains.practical.gyro_lpf_hz);
+    rate_filter_[i].configure(p.practical.gyro_lpf_hz);
     derivative_filter_[i].configure(30.0);
   }
   reset();
@@ -104,19 +102,23 @@ std::unique_ptr<AttitudeLaw> make_attitude_law(const std::string& name) {
 
 // ---- controller -------------------------------------------------------------
 
-void AttitudeController::configure(const Profile& profile) {
-  laws_.configure(profile, profile.controller.attitude);
-  guidance_.configure(profile.failsafe, profile.vehicle);
-  mixer_.configure(profile.vehicle, profile.limits.mixer_raise_ceiling_g);
+LawParams AttitudeController::law_params_of(const Profile& p) { return {p.vehicle, p.gains.attitude, p.gains.pid, p.gains.practical}; }
+
+AttitudeControllerParams AttitudeController::params_of(const Profile& p) {
+  return {law_params_of(p), p.controller.attitude, law_form(p.controller.form), p.controller.observer, p.limits,
+          p.failsafe, 1.0 / p.rates.position_hz};
+}
+
+void AttitudeController::configure(const AttitudeControllerParams& params) {
+  params_ = params;
+  laws_.configure(params.laws, params.law, params.form, params.use_observer);
+  guidance_.configure(params.failsafe, params.laws.vehicle);
+  mixer_.configure(params.laws.vehicle, params.limits.mixer_raise_ceiling_g);
   reset();
 }
 
 bool AttitudeController::request(const std::string& law, const std::string& form, std::string* reason) {
   return laws_.request(law, form, reason);
-}
-
-bool AttitudeController::set_gain(const std::string& key, double value, std::string* reason) {
-  return laws_.set_gain(key, value, reason);
 }
 
 void AttitudeController::reset() {
@@ -139,8 +141,8 @@ bool AttitudeController::setpoint_valid(const AttitudeSetpointData& sp) const {
   if (!sp.attitude.allFinite() || !sp.rate.allFinite() || !sp.acceleration.allFinite() || !std::isfinite(sp.thrust_u1) ||
       !std::isfinite(sp.sim_time))
     return false;
-  const double tilt_max = (profile().limits.tilt_max_deg + 1.0) * kDegToRad;
-  const VehicleParams& v = profile().vehicle;
+  const double tilt_max = (params_.limits.tilt_max_deg + 1.0) * kDegToRad;
+  const VehicleParams& v = laws_.params().vehicle;
   const double u1_max = 4.0 * v.b_thrust * v.rotor_max_rad_s * v.rotor_max_rad_s;
   return std::abs(sp.attitude[0]) <= tilt_max && std::abs(sp.attitude[1]) <= tilt_max && sp.thrust_u1 >= 0.0 &&
          sp.thrust_u1 <= 1.01 * u1_max;
@@ -158,7 +160,7 @@ AttitudeOutput AttitudeController::step(const AttitudeInput& in_raw, double dt_s
     valid_setpoint_ = in.setpoint;
     has_valid_setpoint_ = true;
   }
-  const FailsafeParams& fs = profile().failsafe;
+  const FailsafeParams& fs = params_.failsafe;
   const bool fresh = has_valid_setpoint_ && (in.sim_time - valid_setpoint_.sim_time) * 1e3 <= fs.setpoint_timeout_ms;
   if (fresh) {
     use_ = SetpointUse::kSetpoint;
@@ -185,7 +187,7 @@ AttitudeOutput AttitudeController::step(const AttitudeInput& in_raw, double dt_s
   // extrapolating its noisy acceleration further only amplifies the noise:
   // with up to 20 ms of it, a 5 ms one-way link delay turned figure8 into a
   // limit cycle (quadsim --link-delay-ms; docs/hosts-and-links.md#the-link-in-quadsim).
-  const double max_age_s = 1.0 / profile().rates.position_hz;
+  const double max_age_s = params_.setpoint_period_s;
   const double age = std::clamp(in.sim_time - in.setpoint.sim_time, 0.0, max_age_s);
   in.setpoint.attitude += in.setpoint.rate * age + 0.5 * in.setpoint.acceleration * age * age;
   in.setpoint.rate += in.setpoint.acceleration * age;
@@ -201,7 +203,7 @@ AttitudeOutput AttitudeController::step(const AttitudeInput& in_raw, double dt_s
   }
 
   // The hand-over offset decays from the tick after the swap on.
-  const double tau = profile().gains.practical.bumpless_tau_s;
+  const double tau = laws_.params().practical.bumpless_tau_s;
   bumpless_offset_ = tau > 0.0 ? Vector3(bumpless_offset_ * std::exp(-dt_s / tau)) : Vector3::Zero();
   // A swap at the start of the tick (Crazyflie, ros2_control), seeded so the
   // torque does not step.

@@ -36,7 +36,7 @@ class AttitudeLaw {
  public:
   virtual ~AttitudeLaw() = default;
   virtual const char* name() const = 0;
-  virtual void configure(const Profile& profile, LawForm form, bool use_observer) = 0;
+  virtual void configure(const LawParams& params, LawForm form, bool use_observer) = 0;
   virtual void reset() = 0;
   virtual Vector3 step(const AttitudeInput& in, double dt_s) = 0;
 };
@@ -46,7 +46,7 @@ class SmcAttitudeLaw final : public AttitudeLaw {
  public:
   explicit SmcAttitudeLaw(bool supertwisting) : supertwisting_(supertwisting) {}
   const char* name() const override { return supertwisting_ ? "stntsmc" : "ntsmc"; }
-  void configure(const Profile& profile, LawForm form, bool use_observer) override;
+  void configure(const LawParams& params, LawForm form, bool use_observer) override;
   void reset() override;
   Vector3 step(const AttitudeInput& in, double dt_s) override;
 
@@ -64,7 +64,7 @@ class SmcAttitudeLaw final : public AttitudeLaw {
 class PidAttitudeLaw final : public AttitudeLaw {
  public:
   const char* name() const override { return "pid"; }
-  void configure(const Profile& profile, LawForm form, bool use_observer) override;
+  void configure(const LawParams& params, LawForm form, bool use_observer) override;
   void reset() override;
   Vector3 step(const AttitudeInput& in, double dt_s) override;
 
@@ -99,16 +99,30 @@ struct AttitudeOutput {
   SetpointUse setpoint_use = SetpointUse::kSetpoint;
 };
 
+// What the attitude controller is configured with.
+struct AttitudeControllerParams {
+  LawParams laws;
+  std::string law = "stntsmc";  // the initial one (controller.attitude)
+  LawForm form = LawForm::kPractical;
+  bool use_observer = true;
+  LimitParams limits;
+  FailsafeParams failsafe;          // its own degradation: level hold, bounded descent
+  double setpoint_period_s = 5e-3;  // the position loop's period (a setpoint older is held)
+};
+
 class AttitudeController {
  public:
-  // Builds every law once (no allocation later); selects profile.controller.attitude.
-  void configure(const Profile& profile);
+  // Its parameters in a profile; its laws' alone (gains changed in flight).
+  static AttitudeControllerParams params_of(const Profile& p);
+  static LawParams law_params_of(const Profile& p);
+  // Builds every law once (no allocation later); selects params.law.
+  void configure(const AttitudeControllerParams& params);
+  void configure(const Profile& p) { configure(params_of(p)); }
   // Switches law/form at the next step, seeded from the current command (bumpless).
   // Returns false with a reason for an unknown law or form.
   bool request(const std::string& law, const std::string& form, std::string* reason);
-  // Sets a gain of this controller's profile (e.g. "gains.attitude.tau1") and
-  // reconfigures the laws; validation as for the profile. False + reason on error.
-  bool set_gain(const std::string& key, double value, std::string* reason);
+  // New law parameters (gains the caller validated), at the next step, bumpless.
+  void set_law_params(const LawParams& params) { laws_.set_params(params); }
   void reset();
   AttitudeOutput step(const AttitudeInput& in, double dt_s);
   // A setpoint the controller may fly: finite, tilt within limits.tilt_max_deg
@@ -117,10 +131,11 @@ class AttitudeController {
 
   const char* active_law() const { return laws_.active_law(); }
   LawForm form() const { return laws_.form(); }
-  const Profile& profile() const { return laws_.profile(); }
+  const LawParams& law_params() const { return laws_.params(); }
 
  private:
-  LawSwitch<AttitudeLaw> laws_{attitude_law_table(), "attitude", "gains.attitude."};
+  LawSwitch<AttitudeLaw> laws_{attitude_law_table(), "attitude"};
+  AttitudeControllerParams params_;
   Mixer mixer_;
   Vector3 last_torque_ = Vector3::Zero();
   Vector3 bumpless_offset_ = Vector3::Zero();

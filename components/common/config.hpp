@@ -11,10 +11,6 @@
 
 namespace quad {
 
-struct ConfigError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
-
 // Loads `file` (may be empty: defaults) and applies `overrides` ("a.b=v").
 // Throws ConfigError with a message naming the file and key.
 Profile load_profile(const std::string& file, const std::vector<std::string>& overrides);

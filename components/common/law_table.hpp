@@ -1,7 +1,8 @@
 // One controller table per loop (Crazyflie's controller table, ros2_control's
 // switching): each law's name, description and factory, and the switch that
-// both the attitude and the position controller use. A request (law, form) or
-// a gain change is validated at once and applied at the start of the next
+// both the attitude and the position controller use. A request (law, form)
+// is validated at once; it and new law parameters (gains the caller has
+// validated: common/config.hpp set_gain_key) apply at the start of the next
 // tick, where the controller seeds its bumpless offset. Pure core: every law
 // is built once in configure(), nothing is allocated per tick.
 #pragma once
@@ -9,7 +10,6 @@
 #include <memory>
 #include <string>
 
-#include "config.hpp"
 #include "params.hpp"
 #include "sliding_mode.hpp"  // LawForm
 
@@ -29,6 +29,17 @@ inline bool is_law_name(const std::string& name) {
   return false;
 }
 
+// What a loop's laws are configured with: their own parameters, not the
+// whole profile (PX4 style).
+struct LawParams {
+  VehicleParams vehicle;
+  SmcGains smc;               // this loop's sliding-mode gains (gains.attitude | gains.position)
+  PidGains pid;               // gains.pid
+  PracticalParams practical;  // gains.practical (regularisation, filters, bumpless)
+};
+
+inline LawForm law_form(const std::string& form) { return form == "paper" ? LawForm::kPaper : LawForm::kPractical; }
+
 template <typename Law> struct LawEntry {
   const char* name;         // one of kLawNames, in its order
   const char* description;  // with the paper's equation
@@ -39,19 +50,17 @@ template <typename Law> using LawTable = std::array<LawEntry<Law>, kLawNames.siz
 
 template <typename Law> class LawSwitch {
  public:
-  // loop: "attitude" | "position" (messages, the profile key controller.<loop>);
-  // gains_prefix: "gains.attitude." | "gains.position." (short gain names).
-  LawSwitch(const LawTable<Law>& table, const char* loop, const char* gains_prefix)
-      : table_(table), loop_(loop), gains_prefix_(gains_prefix) {}
+  // loop: "attitude" | "position" (messages, the profile key controller.<loop>).
+  LawSwitch(const LawTable<Law>& table, const char* loop) : table_(table), loop_(loop) {}
 
   // Builds every law once and selects `initial`; ConfigError for an unknown law.
-  void configure(const Profile& profile, const std::string& initial) {
-    profile_ = profile;
+  void configure(const LawParams& params, const std::string& initial, LawForm form, bool use_observer) {
+    params_ = params;
     for (size_t i = 0; i < table_.size(); ++i) laws_[i] = table_[i].make();
     active_ = index_of(initial);
     if (active_ < 0) throw ConfigError("controller." + std::string(loop_) + ": unknown law '" + initial + "'");
-    form_ = profile.controller.form == "paper" ? LawForm::kPaper : LawForm::kPractical;
-    use_observer_ = profile.controller.observer;
+    form_ = form;
+    use_observer_ = use_observer;
     configure_laws();
     cancel();
   }
@@ -76,22 +85,24 @@ template <typename Law> class LawSwitch {
     return true;
   }
 
-  // Sets a gain of this loop's profile (short "tau1" or a full key) exactly and
-  // reconfigures the laws at the next tick, bumpless. False + reason on error.
-  bool set_gain(const std::string& key, double value, std::string* reason) {
-    if (!set_gain_key(profile_, gains_prefix_, key, value, reason)) return false;
-    pending_ = active_;
-    pending_form_ = form_;
-    return true;
+  // New parameters (validated gains), applied at the next tick, bumpless.
+  void set_params(const LawParams& params) {
+    params_ = params;
+    reconfigure_ = true;
+    if (pending_ < 0) {
+      pending_ = active_;
+      pending_form_ = form_;
+    }
   }
 
   // At the start of a tick: applies a pending request. True when it did (the
   // active law is then freshly reset; the caller seeds its bumpless offset).
   bool apply_pending() {
     if (pending_ < 0) return false;
-    const bool reconfigure = form_ != pending_form_ || pending_ == active_;
+    const bool reconfigure = reconfigure_ || form_ != pending_form_;
     form_ = pending_form_;
     if (reconfigure) configure_laws();
+    reconfigure_ = false;
     active_ = pending_;
     laws_[active_]->reset();
     pending_ = -1;
@@ -102,12 +113,15 @@ template <typename Law> class LawSwitch {
     for (auto& law : laws_) law->reset();
     cancel();
   }
-  void cancel() { pending_ = -1; }
+  void cancel() {
+    pending_ = -1;
+    reconfigure_ = false;
+  }
 
   Law& active() { return *laws_[active_]; }
   const char* active_law() const { return table_[active_].name; }
   LawForm form() const { return form_; }
-  const Profile& profile() const { return profile_; }
+  const LawParams& params() const { return params_; }
 
  private:
   int index_of(const std::string& name) const {
@@ -116,17 +130,17 @@ template <typename Law> class LawSwitch {
     return -1;
   }
   void configure_laws() {
-    for (auto& law : laws_) law->configure(profile_, form_, use_observer_);
+    for (auto& law : laws_) law->configure(params_, form_, use_observer_);
   }
 
   const LawTable<Law>& table_;
   const char* loop_;
-  const char* gains_prefix_;
-  Profile profile_;
+  LawParams params_;
   std::array<std::unique_ptr<Law>, kLawNames.size()> laws_;
   int active_ = 0, pending_ = -1;
   LawForm form_ = LawForm::kPractical, pending_form_ = LawForm::kPractical;
   bool use_observer_ = true;
+  bool reconfigure_ = false;  // new parameters pending
 };
 
 }  // namespace quad

@@ -4,10 +4,16 @@
 #pragma once
 #include <array>
 #include <map>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 namespace quad {
+
+// A profile that cannot be used (an unknown key or law, a value out of range): exit 2.
+struct ConfigError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
 
 using Vec6 = std::array<double, 6>;  // [x, y, z, phi, theta, psi]
 

@@ -91,20 +91,23 @@ class ControlLink {
 };
 
 // Applies a select request to a controller core (AttitudeController or
-// PositionController): every gain is validated on a copy of its profile
-// first, so a rejected request changes nothing; then law/form, gains and
-// ownership strength. `gains_prefix` is "gains.attitude." or "gains.position.".
+// PositionController): every gain is validated together on a copy of
+// `gains`, the profile with the gains set so far, so a rejected request
+// changes nothing; then law/form, the gains and ownership strength.
+// `gains_prefix` is "gains.attitude." or "gains.position.".
 template <typename Controller, typename Output>
 bool apply_select(Controller& ctrl, const char* gains_prefix, const ::quad::ControlSelect& req, Output& writer,
-                  uint32_t& strength, std::string* reason) {
+                  uint32_t& strength, Profile& gains, std::string* reason) {
   std::string why;
   const std::string law = req.law().to_string(), form = req.form().to_string();
-  Profile probe = ctrl.profile();  // every gain checked together before any is applied
+  Profile next = gains;
   for (const auto& prm : req.parameters())
-    if (!set_gain_key(probe, gains_prefix, prm.key().to_string(), prm.value(), reason)) return false;
+    if (!set_gain_key(next, gains_prefix, prm.key().to_string(), prm.value(), reason)) return false;
   if ((!law.empty() || !form.empty()) && !ctrl.request(law, form, &why)) { *reason = why; return false; }
-  for (const auto& prm : req.parameters())
-    if (!ctrl.set_gain(prm.key().to_string(), prm.value(), &why)) { *reason = why; return false; }
+  if (!req.parameters().empty()) {
+    ctrl.set_law_params(Controller::law_params_of(next));
+    gains = next;
+  }
   if (req.ownership_strength() > 0) {
     strength = req.ownership_strength();
     writer.set_ownership_strength(strength);

@@ -2,19 +2,17 @@
 
 #include <cmath>
 
-#include "../common/config.hpp"
 
 namespace quad::position {
 
 // ---- sliding-mode laws, eq. (18) and (24) ---------------------------------
 
-void SmcPositionLaw::configure(const Profile& p, LawForm form, bool use_observer) {
+void SmcPositionLaw::configure(const LawParams& p, LawForm form, bool use_observer) {
   vehicle_ = p.vehicle;
   use_observer_ = use_observer;
   for (int i = 0; i < 3; ++i) {
-    axes_[i].configure(p.gains.position, form, supertwisting_, p.gains.practical, p.gains.practical.eps_edot_position,
-                       p.gains.practical.eps_sigma_position);
-    velocity_filter_[i].configure(form == LawForm::kPractical ? p.gains.practical.vel_lpf_hz : 0.0);
+    axes_[i].configure(p.smc, form, supertwisting_, p.practical, p.practical.eps_edot_position, p.practical.eps_sigma_position);
+    velocity_filter_[i].configure(form == LawForm::kPractical ? p.practical.vel_lpf_hz : 0.0);
   }
   reset();
 }
@@ -41,11 +39,11 @@ Vector3 SmcPositionLaw::step(const PositionInput& in, double dt_s) {
 
 // ---- PID cascade (P position -> PID velocity) -------------------------------
 
-void PidPositionLaw::configure(const Profile& p, LawForm, bool) {
-  g_ = p.gains.pid;
+void PidPositionLaw::configure(const LawParams& p, LawForm, bool) {
+  g_ = p.pid;
   gravity_ = p.vehicle.g;
   for (int i = 0; i < 3; ++i) {
-    velocity_filter_[i].configure(p.gains.practical.vel_lpf_hz);
+    velocity_filter_[i].configure(p.practical.vel_lpf_hz);
     derivative_filter_[i].configure(10.0);
   }
   reset();
@@ -94,20 +92,23 @@ std::unique_ptr<PositionLaw> make_position_law(const std::string& name) {
 
 // ---- controller ---------------------------------------------------------------
 
-void PositionController::configure(const Profile& profile) {
-  laws_.configure(profile, profile.controller.position);
-  governor_.configure(profile.recovery);
-  const auto& l = profile.limits;
+LawParams PositionController::law_params_of(const Profile& p) { return {p.vehicle, p.gains.position, p.gains.pid, p.gains.practical}; }
+
+PositionControllerParams PositionController::params_of(const Profile& p) {
+  return {law_params_of(p), p.controller.position, law_form(p.controller.form), p.controller.observer, p.limits, p.recovery};
+}
+
+void PositionController::configure(const PositionControllerParams& params) {
+  params_ = params;
+  laws_.configure(params.laws, params.law, params.form, params.use_observer);
+  governor_.configure(params.recovery);
+  const auto& l = params.limits;
   for (auto& f : filter_) f.configure(l.cmd_filter_wn, l.cmd_filter_zeta, l.cmd_filter_rate_max, l.cmd_filter_acc_max);
   reset(RigidState{});
 }
 
 bool PositionController::request(const std::string& law, const std::string& form, std::string* reason) {
   return laws_.request(law, form, reason);
-}
-
-bool PositionController::set_gain(const std::string& key, double value, std::string* reason) {
-  return laws_.set_gain(key, value, reason);
 }
 
 ReferenceData ReferenceGovernor::step(const ReferenceData& reference, const RigidState& measured, double dt_s) {
@@ -185,7 +186,7 @@ PositionOutput PositionController::step(const PositionInput& in_raw, double dt_s
   // While the vehicle does not follow (an outage) the law integrates nothing:
   // what it would wind up must not come out as the first command after it.
   if (governor_.leashed()) laws_.active().reset();
-  const double tau = profile().gains.practical.bumpless_tau_s;
+  const double tau = laws_.params().practical.bumpless_tau_s;
   bumpless_offset_ = tau > 0.0 ? Vector3(bumpless_offset_ * std::exp(-dt_s / tau)) : Vector3::Zero();
   if (laws_.apply_pending() && started_) {  // a swap, seeded so nu does not step
     const Vector3 fresh = laws_.active().step(in, dt_s);
@@ -203,12 +204,12 @@ PositionOutput PositionController::step(const PositionInput& in_raw, double dt_s
   }
   last_virtual_ = nu;
   started_ = true;
-  const VehicleParams& v = profile().vehicle;
+  const VehicleParams& v = laws_.params().vehicle;
   // ERRATA #7: U_z is the z bracket, floored so eq. (5) stays defined.
-  const double uz = std::max(nu[2], profile().limits.uz_floor_g * v.g);
+  const double uz = std::max(nu[2], params_.limits.uz_floor_g * v.g);
   const double psi_d = in.reference.yaw;
   const double cpsi = std::cos(psi_d), spsi = std::sin(psi_d);
-  const double tilt_max = profile().limits.tilt_max_deg * kDegToRad;
+  const double tilt_max = params_.limits.tilt_max_deg * kDegToRad;
   // eq. (5)
   const double theta_d = clamp_abs(std::atan((nu[0] * cpsi + nu[1] * spsi) / uz), tilt_max);
   const double phi_d = clamp_abs(std::atan(std::cos(theta_d) * (nu[0] * spsi - nu[1] * cpsi) / uz), tilt_max);

@@ -27,7 +27,7 @@ class PositionLaw {
  public:
   virtual ~PositionLaw() = default;
   virtual const char* name() const = 0;
-  virtual void configure(const Profile& profile, LawForm form, bool use_observer) = 0;
+  virtual void configure(const LawParams& params, LawForm form, bool use_observer) = 0;
   virtual void reset() = 0;
   virtual Vector3 step(const PositionInput& in, double dt_s) = 0;
 };
@@ -36,7 +36,7 @@ class SmcPositionLaw final : public PositionLaw {
  public:
   explicit SmcPositionLaw(bool supertwisting) : supertwisting_(supertwisting) {}
   const char* name() const override { return supertwisting_ ? "stntsmc" : "ntsmc"; }
-  void configure(const Profile& profile, LawForm form, bool use_observer) override;
+  void configure(const LawParams& params, LawForm form, bool use_observer) override;
   void reset() override;
   Vector3 step(const PositionInput& in, double dt_s) override;
 
@@ -51,7 +51,7 @@ class SmcPositionLaw final : public PositionLaw {
 class PidPositionLaw final : public PositionLaw {
  public:
   const char* name() const override { return "pid"; }
-  void configure(const Profile& profile, LawForm form, bool use_observer) override;
+  void configure(const LawParams& params, LawForm form, bool use_observer) override;
   void reset() override;
   Vector3 step(const PositionInput& in, double dt_s) override;
 
@@ -100,22 +100,38 @@ class ReferenceGovernor {
   uint64_t recoveries_ = 0;
 };
 
+// What the position controller is configured with.
+struct PositionControllerParams {
+  LawParams laws;
+  std::string law = "stntsmc";  // the initial one (controller.position)
+  LawForm form = LawForm::kPractical;
+  bool use_observer = true;
+  LimitParams limits;
+  RecoveryParams recovery;
+};
+
 class PositionController {
  public:
-  void configure(const Profile& profile);
+  // Its parameters in a profile; its laws' alone (gains changed in flight).
+  static PositionControllerParams params_of(const Profile& p);
+  static LawParams law_params_of(const Profile& p);
+  void configure(const PositionControllerParams& params);
+  void configure(const Profile& p) { configure(params_of(p)); }
   bool request(const std::string& law, const std::string& form, std::string* reason);
-  bool set_gain(const std::string& key, double value, std::string* reason);
+  // New law parameters (gains the caller validated), at the next step, bumpless.
+  void set_law_params(const LawParams& params) { laws_.set_params(params); }
   void reset(const RigidState& now);
   PositionOutput step(const PositionInput& in, double dt_s);
 
   const char* active_law() const { return laws_.active_law(); }
   LawForm form() const { return laws_.form(); }
-  const Profile& profile() const { return laws_.profile(); }
+  const LawParams& law_params() const { return laws_.params(); }
   const ReferenceGovernor& governor() const { return governor_; }
 
  private:
   ReferenceGovernor governor_;
-  LawSwitch<PositionLaw> laws_{position_law_table(), "position", "gains.position."};
+  LawSwitch<PositionLaw> laws_{position_law_table(), "position"};
+  PositionControllerParams params_;
   CommandFilter2 filter_[2];  // phi_d, theta_d
   Vector3 last_virtual_ = Vector3::Zero();
   Vector3 bumpless_offset_ = Vector3::Zero();

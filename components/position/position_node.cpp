@@ -29,8 +29,9 @@ int main(int argc, char** argv) {
     auto& diag_writer = node.output<AttitudeSetpoint>(topics::kAttitudeSetpointDiag, {}, false);
     uint32_t strength = static_cast<uint32_t>(p.runtime.ownership_strength);
     StandbyGrace grace = node.standby_grace(strength);
+    Profile gains = p;  // the gains set in flight so far
     ControlLink link(node, "position", [&](const ControlSelect& req, std::string* reason) {
-      return apply_select(stage.controller(), "gains.position.", req, sp_writer, strength, reason);
+      return apply_select(stage.controller(), "gains.position.", req, sp_writer, strength, gains, reason);
     });
     RateDivider diag_rate(p.rates.position_hz, p.rates.diag_hz), status_rate(p.rates.position_hz, 10.0);
     PeriodicLoop& loop = node.make_loop(p.rates.position_hz);

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # One-way layers (docs/architecture.md#layers): every include under
 # components/ goes to its own folder or to a layer it may stand on, nothing
-# under components/ includes tools/, and quadsim, quad-report and the core
-# tests link no Fast DDS.
+# under components/ includes tools/, the cores use no yaml-cpp (only the
+# configuration library), and quadsim, quad-report and the core tests link no Fast DDS.
 # BUILD_DIR: the build tree whose binaries are checked.
 set -uo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
@@ -62,6 +62,14 @@ for folder in sorted(os.listdir(root)):
 sys.exit(failed)
 PY
 
+# The cores and common use no YAML: the configuration library (quad_config) reads the files.
+for l in common plant sensors observer attitude position trajectory estimator; do
+  a="$build_dir/libquad_$l.a"
+  if [ ! -f "$a" ]; then bad "$a not built"; continue; fi
+  [ "$(nm -C "$a" | grep -c 'YAML::')" -eq 0 ] || bad "libquad_$l.a uses yaml-cpp (only quad_config may)"
+done
+[ "$(nm -C "$build_dir/libquad_config.a" | grep -c 'YAML::')" -gt 0 ] || bad "libquad_config.a shows no yaml-cpp: the check is blind"
+
 # Binaries that create no participant link no Fast DDS.
 for b in quadsim quad-report core_tests scenario_tests; do
   f="$build_dir/$b"
@@ -71,5 +79,5 @@ done
 # ... and the nodes do (the check above can see a link when there is one).
 readelf -d "$build_dir/quad-plant" | grep NEEDED | grep -q libfastrtps || bad "quad-plant shows no libfastrtps: the link check is blind"
 
-[ "$fail" = 0 ] && echo "layers: one way (each folder includes only the layers below it; components -> no tools; quadsim, quad-report, core tests -> no Fast DDS)"
+[ "$fail" = 0 ] && echo "layers: one way (each folder includes only the layers below it; components -> no tools; cores -> no yaml-cpp; quadsim, quad-report, core tests -> no Fast DDS)"
 exit "$fail"

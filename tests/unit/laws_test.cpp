@@ -39,7 +39,7 @@ TEST_CASE("zero error and zero reference give zero correction") {
     p.controller.form = form;
     for (const char* name : kLawNames) {
       auto law = attitude::make_attitude_law(name);
-      law->configure(p, p.controller.form == "paper" ? LawForm::kPaper : LawForm::kPractical, true);
+      law->configure(attitude::AttitudeController::law_params_of(p), law_form(p.controller.form), true);
       attitude::AttitudeInput in;  // all zero: on the setpoint, at rest
       for (int k = 0; k < 10; ++k) {
         const Vector3 torque = law->step(in, 1e-3);
@@ -49,7 +49,7 @@ TEST_CASE("zero error and zero reference give zero correction") {
     }
     for (const char* name : kLawNames) {
       auto law = position::make_position_law(name);
-      law->configure(p, p.controller.form == "paper" ? LawForm::kPaper : LawForm::kPractical, true);
+      law->configure(position::PositionController::law_params_of(p), law_form(p.controller.form), true);
       position::PositionInput in;
       for (int k = 0; k < 10; ++k) {
         const Vector3 nu = law->step(in, 5e-3);
@@ -67,9 +67,9 @@ TEST_CASE("the estimated disturbance is cancelled only when the observer is on")
   auto law = attitude::make_attitude_law("ntsmc");
   attitude::AttitudeInput in;
   in.disturbance_hat = {2.0, 0.0, 0.0};
-  law->configure(p, LawForm::kPaper, true);
+  law->configure(attitude::AttitudeController::law_params_of(p), LawForm::kPaper, true);
   CHECK(law->step(in, 1e-3)[0] == Approx(-2.0 * p.vehicle.jx));
-  law->configure(p, LawForm::kPaper, false);
+  law->configure(attitude::AttitudeController::law_params_of(p), LawForm::kPaper, false);
   CHECK(law->step(in, 1e-3)[0] == Approx(0.0).margin(1e-12));
 }
 
@@ -119,17 +119,20 @@ TEST_CASE("controller swap: validated, applied at the next tick, bumpless") {
   std::string reason;
   CHECK_FALSE(ctrl.request("lqr", "", &reason));
   CHECK_THAT(reason, Catch::Contains("lqr"));
-  CHECK_FALSE(ctrl.set_gain("tau1", NAN, &reason));
-  CHECK_FALSE(ctrl.set_gain("tau9", 1.0, &reason));
+  // Gains in flight are validated on a profile (set_gain_key), then handed
+  // to the controller as its laws' parameters.
+  Profile gains = p;
+  CHECK_FALSE(set_gain_key(gains, "gains.attitude.", "tau1", NAN, &reason));
+  CHECK_FALSE(set_gain_key(gains, "gains.attitude.", "tau9", 1.0, &reason));
   // Gains are set as numbers, not through text: 6-decimal printing would make
   // 5.567e-5 0.000056 and 3e-7 zero.
-  REQUIRE(ctrl.set_gain("kappa", 5.567e-5, &reason));
-  CHECK(ctrl.profile().gains.attitude.kappa == 5.567e-5);
-  REQUIRE(ctrl.set_gain("gains.practical.eps_sigma_attitude", 3e-7, &reason));
-  CHECK(ctrl.profile().gains.practical.eps_sigma_attitude == 3e-7);
-  CHECK_FALSE(ctrl.set_gain("kappa", 1e9, &reason));  // out of range: rejected, unchanged
+  REQUIRE(set_gain_key(gains, "gains.attitude.", "kappa", 5.567e-5, &reason));
+  REQUIRE(set_gain_key(gains, "gains.attitude.", "gains.practical.eps_sigma_attitude", 3e-7, &reason));
+  CHECK_FALSE(set_gain_key(gains, "gains.attitude.", "kappa", 1e9, &reason));  // out of range: rejected, unchanged
   CHECK_THAT(reason, Catch::Contains("out of range"));
-  CHECK(ctrl.profile().gains.attitude.kappa == 5.567e-5);
+  ctrl.set_law_params(attitude::AttitudeController::law_params_of(gains));
+  CHECK(ctrl.law_params().smc.kappa == 5.567e-5);
+  CHECK(ctrl.law_params().practical.eps_sigma_attitude == 3e-7);
   ctrl.configure(p);
   CHECK(std::string(ctrl.active_law()) == "stntsmc");
   attitude::AttitudeInput in;
