@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Swap stntsmc -> ntsmc -> pid -> stntsmc during one flight (figure8): each
 # swap confirmed on quad/control/status, recorded as an event, no divergence;
-# an unknown law, a NaN gain and a component that does not exist are rejected
-# with a reason and change nothing.
+# a gain set in flight and a swap with a gain in one request are applied (the
+# law and the gains both); an unknown law, a NaN gain and a component that
+# does not exist are rejected with a reason and change nothing.
 source "$(dirname "$0")/lib.sh"
 "$root/deploy/up.sh" --profile "$root/deploy/profiles/default.yaml" --out "$run" --domain "$domain" --duration 30
 sleep 7
@@ -14,6 +15,14 @@ for law in ntsmc pid stntsmc; do
   echo "$out"
   sleep 2
 done
+out=$(ctl set attitude tau1=450 --timeout 5) || fail "a gain in flight: $out"
+echo "$out"; grep -q "accepted.*gains updated" <<<"$out" || fail "gain not confirmed: $out"
+out=$(ctl swap attitude ntsmc --set tau1=500 --timeout 5) || fail "swap with a gain: $out"
+echo "$out"; grep -q "accepted.*switching to ntsmc, gains updated" <<<"$out" || fail "swap with a gain not confirmed: $out"
+sleep 1
+grep -E "^attitude .*ntsmc \(practical\)" <<<"$(ctl status)" >/dev/null || fail "the swap with a gain did not switch the law"
+out=$(ctl swap attitude stntsmc --timeout 5) || fail "back to stntsmc: $out"
+sleep 1
 set +e
 out=$(ctl swap attitude lqr --timeout 5); rc=$?
 set -e
