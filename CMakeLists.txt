@@ -64,18 +64,15 @@ target_link_libraries(quad_config PUBLIC quad_common yaml-cpp)
 
 add_library(quad_plant STATIC components/plant/vehicle_model.cpp components/plant/disturbance.cpp components/plant/plant.cpp)
 target_link_libraries(quad_plant PUBLIC quad_common)
-add_library(quad_sensors STATIC components/sensors/sensors.cpp)
-target_link_libraries(quad_sensors PUBLIC quad_common)
-add_library(quad_observer STATIC components/observer/disturbance_observer.cpp)
-target_link_libraries(quad_observer PUBLIC quad_common)
-add_library(quad_attitude STATIC components/attitude/attitude_laws.cpp)
-target_link_libraries(quad_attitude PUBLIC quad_common)
-add_library(quad_position STATIC components/position/position_laws.cpp)
-target_link_libraries(quad_position PUBLIC quad_common)
-add_library(quad_trajectory STATIC components/trajectory/trajectory.cpp)
-target_link_libraries(quad_trajectory PUBLIC quad_common)
-add_library(quad_estimator STATIC components/estimator/ekf.cpp)
-target_link_libraries(quad_estimator PUBLIC quad_common)
+# The other cores, one source each (component:source).
+foreach(core sensors:sensors observer:disturbance_observer attitude:attitude_laws position:position_laws
+        trajectory:trajectory estimator:ekf)
+  string(REPLACE ":" ";" parts ${core})
+  list(GET parts 0 c)
+  list(GET parts 1 src)
+  add_library(quad_${c} STATIC components/${c}/${src}.cpp)
+  target_link_libraries(quad_${c} PUBLIC quad_common)
+endforeach()
 
 # ---- libraries the tools and the recorder share (no DDS) ------------------------
 # IDL <-> core conversions (msgs/convert.hpp), above every core; CDR encoding (cdr/cdr.hpp) below the DDS layer.

@@ -118,4 +118,53 @@ bool apply_select(Controller& ctrl, const char* gains_prefix, const ::quad::Cont
   return true;
 }
 
+// A controller node's side of the bus: its output on the exclusive topic
+// (runtime.ownership_strength, held back during a launched standby's grace)
+// and on the SHARED diagnostic copy at rates.diag_hz, its control link
+// (swaps and gains, applied to `ctrl`; quad/control/status at 10 Hz).
+// `loop`: "attitude" | "position" (the link's name, the gains' prefix).
+template <typename Out, typename Controller> class ControllerPort {
+ public:
+  ControllerPort(Node& node, const char* loop, const TopicSpec& exclusive, const TopicSpec& diag, double loop_hz,
+                 Controller& ctrl)
+      : node_(node), ctrl_(ctrl), gains_(node.profile()), prefix_(std::string("gains.") + loop + "."),
+        strength_(static_cast<uint32_t>(node.profile().runtime.ownership_strength)),
+        grace_(node.standby_grace(strength_)),
+        writer_(node.output<Out>(exclusive, {node.profile().runtime.ownership_strength})),
+        diag_(node.output<Out>(diag, {}, false)),
+        link_(node, loop, [this](const ::quad::ControlSelect& req, std::string* reason) {
+          return apply_select(ctrl_, prefix_.c_str(), req, writer_, strength_, gains_, reason);
+        }),
+        diag_rate_(loop_hz, node.profile().rates.diag_hz), status_rate_(loop_hz, 10.0) {
+    out_.instance(node.instance());
+  }
+
+  // At the start of a tick: requests applied, the status published at its rate.
+  void poll(double sim_time, bool ready) {
+    link_.poll(sim_time);
+    if (status_rate_.tick()) link_.publish_state(sim_time, ctrl_, strength_, ready);
+  }
+  // The message to fill (its instance set) and its publication.
+  Out& message() { return out_; }
+  void publish(double sim_time, int64_t source_stamp_ns) {
+    out_.source_stamp_ns(source_stamp_ns);
+    out_.law(ctrl_.active_law());
+    if (!grace_.holding(monotonic_ns, strength_)) writer_.publish(out_, sim_time);
+    if (diag_rate_.tick()) diag_.publish(out_, sim_time);
+  }
+
+ private:
+  Node& node_;
+  Controller& ctrl_;
+  Profile gains_;  // the profile with the gains set in flight so far
+  std::string prefix_;
+  uint32_t strength_;
+  StandbyGrace grace_;
+  Writer<Out>& writer_;
+  Writer<Out>& diag_;
+  ControlLink link_;
+  RateDivider diag_rate_, status_rate_;
+  Out out_;
+};
+
 }  // namespace quad::dds

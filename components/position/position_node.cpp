@@ -25,22 +25,13 @@ int main(int argc, char** argv) {
     auto& meas_reader = node.input<MeasuredState>(topics::kMeasuredState, decimation);
     auto& ref_reader = node.input<Reference>(topics::kReference, {}, [&] { return stage.rejected_references().count(); });
     auto& est_reader = node.input<DisturbanceEstimate>(topics::kDisturbanceEstimate, decimation);
-    auto& sp_writer = node.output<AttitudeSetpoint>(topics::kAttitudeSetpoint, {p.runtime.ownership_strength});
-    auto& diag_writer = node.output<AttitudeSetpoint>(topics::kAttitudeSetpointDiag, {}, false);
-    uint32_t strength = static_cast<uint32_t>(p.runtime.ownership_strength);
-    StandbyGrace grace = node.standby_grace(strength);
-    Profile gains = p;  // the gains set in flight so far
-    ControlLink link(node, "position", [&](const ControlSelect& req, std::string* reason) {
-      return apply_select(stage.controller(), "gains.position.", req, sp_writer, strength, gains, reason);
-    });
-    RateDivider diag_rate(p.rates.position_hz, p.rates.diag_hz), status_rate(p.rates.position_hz, 10.0);
+    ControllerPort<AttitudeSetpoint, position::PositionController> port(
+        node, "position", topics::kAttitudeSetpoint, topics::kAttitudeSetpointDiag, p.rates.position_hz, stage.controller());
     PeriodicLoop& loop = node.make_loop(p.rates.position_hz);
     apply_release_waits(loop, p.runtime.position_spin_us, p.runtime.position_input_wake_us, "position");
     MeasuredState meas;
     Reference ref;
     DisturbanceEstimate est;
-    AttitudeSetpoint out;
-    out.instance(node.instance());
     spdlog::info("waiting for {}, {}, {}", topics::kMeasuredState.name, topics::kReference.name, topics::kDisturbanceEstimate.name);
     node.start();
     auto tick = [&](int64_t) -> int {
@@ -49,14 +40,10 @@ int main(int argc, char** argv) {
       const double sim = meas.hdr().sim_time();
       if (ref_reader.latest(ref)) stage.offer_reference(sim, msgs::reference_of(ref));
       node.report(stage.events());
-      link.poll(sim);
-      if (status_rate.tick()) link.publish_state(sim, stage.controller(), strength, stage.ready());
+      port.poll(sim, stage.ready());
       if (!(has_meas && has_est && stage.has_reference())) return 0;
-      msgs::to_msg(stage.step(sim, msgs::rigid_state_of(meas), msgs::estimate_of(est).head<3>()), &out);
-      out.source_stamp_ns(meas.source_stamp_ns());
-      out.law(stage.controller().active_law());
-      if (!grace.holding(monotonic_ns, strength)) sp_writer.publish(out, sim);
-      if (diag_rate.tick()) diag_writer.publish(out, sim);
+      msgs::to_msg(stage.step(sim, msgs::rigid_state_of(meas), msgs::estimate_of(est).head<3>()), &port.message());
+      port.publish(sim, meas.source_stamp_ns());
       node.report(stage.events());
       node.set_sim_time(sim);
       return fresh ? 1 : 0;
