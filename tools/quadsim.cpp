@@ -133,6 +133,10 @@ void print_summary(const Profile& p, const RunOutcome& r, bool quiet) {
                 e.kind.c_str(), e.rmse_position_m, e.rmse_velocity_mps, e.rmse_attitude_rad, e.rmse_gyro_bias_radps,
                 e.nees_mean, e.counters.mocap_fused, e.counters.mocap_gated);
   }
+  for (size_t i = 0; i < r.result.events.size() && i < 8; ++i)
+    std::printf("  %s t=%.3f %s\n", i == 0 ? "events           " : "                 ", r.result.events[i].t_s,
+                r.result.events[i].text.c_str());
+  if (r.result.events.size() > 8) std::printf("                    ... %zu in all (summary.json)\n", r.result.events.size());
   std::printf("  speed             %.1f s simulated in %.3f s wall: %.0fx real time\n", r.result.sim_time_s,
               r.result.wall_time_s, r.result.realtime_factor);
   std::printf("  verdict           %s\n", m.verdict.c_str());
@@ -153,6 +157,13 @@ void write_outputs(const Options& o, const Profile& p, const RunOutcome& r) {
         .value("lost", static_cast<unsigned long long>(r.result.link_lost)).end_object();
   }
   summary::write_estimator(j, r.result.estimator);
+  j.begin_array("events");  // as the recorder's: what the stages reported
+  char event[160];
+  for (const sim::SimEvent& e : r.result.events) {
+    std::snprintf(event, sizeof event, "t=%.3f %s", e.t_s, e.text.c_str());
+    j.value(nullptr, event);
+  }
+  j.end_array();
   j.end_object();
   summary::write_text_file(o.out_dir + "/summary.json", j.str() + "\n");
   summary::write_text_file(o.out_dir + "/profile.yaml", profile_to_yaml(p));

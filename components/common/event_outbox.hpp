@@ -41,8 +41,12 @@ class EventOutbox {
     for (int i = 0; i < count_; ++i) f(events_[static_cast<size_t>(i)]);
     count_ = 0;
   }
-  int pending() const { return count_; }
-  uint64_t dropped() const { return dropped_; }
+  // The events lost since the last call (a tick that overfilled the outbox).
+  uint64_t take_dropped() {
+    const uint64_t n = dropped_;
+    dropped_ = 0;
+    return n;
+  }
 
  private:
   void add(double sim_time, bool notice, const char* format, va_list args) {

@@ -10,6 +10,8 @@
 
 namespace quad::dds {
 
+constexpr double kControlStatusHz = 10.0;  // quad/control/status from each controller
+
 class ControlLink {
  public:
   // apply(request, &reason) -> accepted?  (validates law/form/gains; changes nothing on reject)
@@ -121,7 +123,7 @@ bool apply_select(Controller& ctrl, const char* gains_prefix, const ::quad::Cont
 // A controller node's side of the bus: its output on the exclusive topic
 // (runtime.ownership_strength, held back during a launched standby's grace)
 // and on the SHARED diagnostic copy at rates.diag_hz, its control link
-// (swaps and gains, applied to `ctrl`; quad/control/status at 10 Hz).
+// (swaps and gains, applied to `ctrl`; quad/control/status at kControlStatusHz).
 // `loop`: "attitude" | "position" (the link's name, the gains' prefix).
 template <typename Out, typename Controller> class ControllerPort {
  public:
@@ -135,7 +137,7 @@ template <typename Out, typename Controller> class ControllerPort {
         link_(node, loop, [this](const ::quad::ControlSelect& req, std::string* reason) {
           return apply_select(ctrl_, prefix_.c_str(), req, writer_, strength_, gains_, reason);
         }),
-        diag_rate_(loop_hz, node.profile().rates.diag_hz), status_rate_(loop_hz, 10.0) {
+        diag_rate_(loop_hz, node.profile().rates.diag_hz), status_rate_(loop_hz, kControlStatusHz) {
     out_.instance(node.instance());
   }
 

@@ -166,10 +166,17 @@ void EventLog::push(double sim_time, const char* text) {
 }
 
 void Node::report(EventOutbox& outbox) {
-  outbox.drain([this](const StageEvent& e) {
+  double t = 0.0;
+  outbox.drain([&](const StageEvent& e) {
+    t = e.sim_time;
     if (e.notice) spdlog::info("{}", e.text);
     else events_.push(e.sim_time, e.text);
   });
+  if (const uint64_t lost = outbox.take_dropped()) {
+    char text[64];
+    std::snprintf(text, sizeof text, "%llu more events of one tick not kept", static_cast<unsigned long long>(lost));
+    events_.push(t, text);
+  }
 }
 
 std::vector<std::string> EventLog::recent() const {

@@ -34,7 +34,8 @@ int main(int argc, char** argv) {
     release_phased(loop, p, p.runtime.observer_release_us);
     MeasuredState meas;
     EstimatorStatus status;
-    RateDivider status_rate(p.rates.sensors_hz, 50.0);  // the status at 50 Hz
+    constexpr double kStatusHz = 50.0;  // quad/estimator/status (the report's 3-sigma band)
+    RateDivider status_rate(p.rates.sensors_hz, kStatusHz);
     node.set_status_line([&] {
       const estimator::EkfCounters& c = ekf.counters();
       char b[200];

@@ -34,7 +34,6 @@ class ObserverStage {
     return dob_.estimate();
   }
 
-  const Vector6& estimate() const { return dob_.estimate(); }
   const RunLimitedReporter& rejected_commands() const { return rejected_; }
   EventOutbox& events() { return events_; }
 

@@ -29,7 +29,8 @@ int main(int argc, char** argv) {
     // Catch up stalls of up to 5 ms (the loops tolerate that much actuation
     // latency); longer ones pause the clock: integrating them back to back
     // would fly the vehicle without its controllers for that long.
-    loop.set_catch_up(static_cast<int>(0.005 * p.rates.plant_hz));
+    constexpr double kCatchUpS = 0.005;
+    loop.set_catch_up(static_cast<int>(kCatchUpS * p.rates.plant_hz));
     ActuatorCmd cmd;
     TrueState out;
     plant::EnvironmentSample env;  // of the last step (zero on the ground before the flight)

@@ -27,7 +27,6 @@ class SensorsStage {
   bool next_pose(double t, MocapSample* pose) { return estimated_ && mocap_.deliver(t, pose); }
   // Without an estimator the sensors publish measured_state; with one, the poses.
   bool estimated() const { return estimated_; }
-  const Measurement& measurement() const { return last_; }
 
  private:
   SensorModel model_;

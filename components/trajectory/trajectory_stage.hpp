@@ -18,7 +18,6 @@ class TrajectoryStage {
     out_ = traj_.sample(t);
     return out_;
   }
-  const Trajectory& trajectory() const { return traj_; }
 
  private:
   Trajectory traj_;

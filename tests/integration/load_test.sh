@@ -3,7 +3,8 @@
 # (SCHED_OTHER, as any other job on the machine) runs on every CPU for the
 # whole flight: the stack's threads are all SCHED_FIFO (docs/realtime.md#scheduling),
 # so the load must not cost the vehicle. Generous bounds (a test, not a
-# benchmark): verdict ok, penalty against quadsim < 3, fewer than 8 failsafe
+# benchmark): verdict ok (limit_cycle waived when setpoints came late across
+# CPUs: docs/limitations.md), penalty against quadsim < 3, fewer than 8 failsafe
 # entries, every control-path topic's one-way p99 < 5 ms within a CPU. With root, ksoftirqd
 # of every CPU at FIFO (runtime.softirq_priority) through the flight, and back
 # to its policy after down.sh.
@@ -42,8 +43,6 @@ worst = max((v["p99"], k) for k, v in d["latency_us"].items())
 print(f"under load: verdict {d['verdict']}, RMSE {1e3*norm(d):.2f} mm vs quadsim {1e3*norm(q):.2f} mm (penalty {penalty:.2f}), "
       f"failsafe entries {failsafe} (of the last events), worst topic p99 {worst[0]:.0f} us ({worst[1]}), e2e p99 {d['e2e_latency_us']['p99']:.0f} us")
 j = Judge(os.environ["QUAD_TEST_NAME"], d)
-# The busy loops are SCHED_OTHER: whatever they cost shows beside the machine's own stalls.
-j.timing(d["verdict"] == "ok", f"verdict {d['verdict']}")
 j.check(penalty < 3.0, f"penalty against quadsim {penalty:.2f} < 3")
 j.timing(failsafe < 8, f"{failsafe} failsafe entries < 8", main=True)
 # One-way p99 per reader: within a CPU judged; from one CPU to the other, a
@@ -51,12 +50,23 @@ j.timing(failsafe < 8, f"{failsafe} failsafe entries < 8", main=True)
 # busy loop on every CPU about 1 % of those deliveries come 60-100 ms late.
 cpu0 = {"position", "trajectory", "recorder"}
 writer_cpu0 = {"quad/position/attitude_setpoint", "quad/trajectory/reference"}
+cross_cpu_late = False
 for reader, topics in d.get("latency_by_reader_us", {}).items():
     for topic, st in topics.items():
         text = f"{reader} <- {topic}: one-way p99 {st['p99']:.0f} us < 5 ms"
         if (reader in cpu0) == (topic in writer_cpu0):
             j.timing(st["p99"] < 5000.0, text)
         elif st["p99"] >= 5000.0:
+            cross_cpu_late = True
             j.waive(text, "cross-CPU delivery under a busy loop on every CPU: docs/limitations.md")
+# The busy loops are SCHED_OTHER: whatever they cost shows beside the machine's
+# own stalls. A setpoint later than the attitude controller's timeout (the
+# limitation above) makes it fly level for a few ms, which may read as a
+# limit cycle (torque total variation): then only that verdict is waived;
+# diverged always fails.
+if d["verdict"] == "limit_cycle" and cross_cpu_late:
+    j.waive("verdict limit_cycle is ok", "setpoints late across CPUs under a busy loop on every CPU: docs/limitations.md")
+else:
+    j.timing(d["verdict"] == "ok", f"verdict {d['verdict']}")
 j.finish()
 PY
