@@ -105,15 +105,15 @@ std::unique_ptr<AttitudeLaw> make_attitude_law(const std::string& name) {
 LawParams AttitudeController::law_params_of(const Profile& p) { return {p.vehicle, p.gains.attitude, p.gains.pid, p.gains.practical}; }
 
 AttitudeControllerParams AttitudeController::params_of(const Profile& p) {
-  return {law_params_of(p), p.controller.attitude, law_form(p.controller.form), p.controller.observer, p.limits,
+  return {{law_params_of(p), p.controller.attitude, law_form(p.controller.form), p.controller.observer}, p.limits,
           p.failsafe, 1.0 / p.rates.position_hz};
 }
 
 void AttitudeController::configure(const AttitudeControllerParams& params) {
   params_ = params;
-  laws_.configure(params.laws, params.law, params.form, params.use_observer);
-  guidance_.configure(params.failsafe, params.laws.vehicle);
-  mixer_.configure(params.laws.vehicle, params.limits.mixer_raise_ceiling_g);
+  laws_.configure(params.laws);
+  guidance_.configure(params.failsafe, params.laws.params.vehicle);
+  mixer_.configure(params.laws.params.vehicle, params.limits.mixer_raise_ceiling_g);
   reset();
 }
 

@@ -101,10 +101,7 @@ struct AttitudeOutput {
 
 // What the attitude controller is configured with.
 struct AttitudeControllerParams {
-  LawParams laws;
-  std::string law = "stntsmc";  // the initial one (controller.attitude)
-  LawForm form = LawForm::kPractical;
-  bool use_observer = true;
+  LoopLaws laws;
   LimitParams limits;
   FailsafeParams failsafe;          // its own degradation: level hold, bounded descent
   double setpoint_period_s = 5e-3;  // the position loop's period (a setpoint older is held)
@@ -115,7 +112,7 @@ class AttitudeController {
   // Its parameters in a profile; its laws' alone (gains changed in flight).
   static AttitudeControllerParams params_of(const Profile& p);
   static LawParams law_params_of(const Profile& p);
-  // Builds every law once (no allocation later); selects params.law.
+  // Builds every law once (no allocation later); selects params.laws.initial.
   void configure(const AttitudeControllerParams& params);
   void configure(const Profile& p) { configure(params_of(p)); }
   // Switches law/form at the next step, seeded from the current command (bumpless).

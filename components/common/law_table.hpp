@@ -40,6 +40,14 @@ struct LawParams {
 
 inline LawForm law_form(const std::string& form) { return form == "paper" ? LawForm::kPaper : LawForm::kPractical; }
 
+// A loop's laws: their parameters, the one flown first, the form, the observer.
+struct LoopLaws {
+  LawParams params;
+  std::string initial = "stntsmc";  // controller.attitude | controller.position
+  LawForm form = LawForm::kPractical;
+  bool use_observer = true;         // controller.observer: Delta-hat in the laws
+};
+
 template <typename Law> struct LawEntry {
   const char* name;         // one of kLawNames, in its order
   const char* description;  // with the paper's equation
@@ -54,13 +62,13 @@ template <typename Law> class LawSwitch {
   LawSwitch(const LawTable<Law>& table, const char* loop) : table_(table), loop_(loop) {}
 
   // Builds every law once and selects `initial`; ConfigError for an unknown law.
-  void configure(const LawParams& params, const std::string& initial, LawForm form, bool use_observer) {
-    params_ = params;
+  void configure(const LoopLaws& laws) {
+    params_ = laws.params;
     for (size_t i = 0; i < table_.size(); ++i) laws_[i] = table_[i].make();
-    active_ = index_of(initial);
-    if (active_ < 0) throw ConfigError("controller." + std::string(loop_) + ": unknown law '" + initial + "'");
-    form_ = form;
-    use_observer_ = use_observer;
+    active_ = index_of(laws.initial);
+    if (active_ < 0) throw ConfigError("controller." + std::string(loop_) + ": unknown law '" + laws.initial + "'");
+    form_ = laws.form;
+    use_observer_ = laws.use_observer;
     configure_laws();
     cancel();
   }

@@ -95,12 +95,12 @@ std::unique_ptr<PositionLaw> make_position_law(const std::string& name) {
 LawParams PositionController::law_params_of(const Profile& p) { return {p.vehicle, p.gains.position, p.gains.pid, p.gains.practical}; }
 
 PositionControllerParams PositionController::params_of(const Profile& p) {
-  return {law_params_of(p), p.controller.position, law_form(p.controller.form), p.controller.observer, p.limits, p.recovery};
+  return {{law_params_of(p), p.controller.position, law_form(p.controller.form), p.controller.observer}, p.limits, p.recovery};
 }
 
 void PositionController::configure(const PositionControllerParams& params) {
   params_ = params;
-  laws_.configure(params.laws, params.law, params.form, params.use_observer);
+  laws_.configure(params.laws);
   governor_.configure(params.recovery);
   const auto& l = params.limits;
   for (auto& f : filter_) f.configure(l.cmd_filter_wn, l.cmd_filter_zeta, l.cmd_filter_rate_max, l.cmd_filter_acc_max);

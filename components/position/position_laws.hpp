@@ -102,10 +102,7 @@ class ReferenceGovernor {
 
 // What the position controller is configured with.
 struct PositionControllerParams {
-  LawParams laws;
-  std::string law = "stntsmc";  // the initial one (controller.position)
-  LawForm form = LawForm::kPractical;
-  bool use_observer = true;
+  LoopLaws laws;
   LimitParams limits;
   RecoveryParams recovery;
 };
