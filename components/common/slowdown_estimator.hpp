@@ -15,7 +15,7 @@
 // placed just before the second. An isolated slow sample gets its own excess
 // only.
 //
-// A starved episode (traced here, docs/realtime.md#measured): for
+// A starved episode (traced: docs/timing.md#starved-episodes): for
 // 34 ms the chain's vCPU ran 5-10x slower, with a few free samples between
 // the slow ones; the loops, above everything else the stack runs, then needed
 // more than the CPU had, and the receive threads below them got 1.6 ms of the

@@ -47,7 +47,7 @@ TEST_CASE("slowdown estimator: slow samples in a row credit the time between the
 
 namespace {
 // The probe's runs on the chain's CPU around the traced 34 ms silence
-// (ftrace, docs/realtime.md#measured): switched in [us from 139 ms
+// (ftrace, docs/timing.md#starved-episodes): switched in [us from 139 ms
 // of the trace] and ran [us], taken as its fixed work's duration (free ones
 // ~15 us). The CPU did not idle from 1.7 ms to 39.4 ms.
 struct Sample {
