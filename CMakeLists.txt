@@ -86,9 +86,10 @@ add_library(quad_summary STATIC components/summary/summary_io.cpp)
 target_link_libraries(quad_summary PUBLIC quad_config quad_estimator)
 
 # ---- quadsim: the whole loop in one process (a tool: uses the components) -------
-add_library(quad_sim STATIC tools/sim/simulation.cpp tools/sim/mcap_sink.cpp)
+add_library(quad_sim STATIC tools/sim/simulation.cpp tools/sim/mcap_sink.cpp tools/sim/batch.cpp)
 target_include_directories(quad_sim PUBLIC ${CMAKE_SOURCE_DIR}/tools)
-target_link_libraries(quad_sim PUBLIC quad_plant quad_sensors quad_observer quad_attitude quad_position quad_trajectory
+find_package(Threads REQUIRED)
+target_link_libraries(quad_sim PUBLIC Threads::Threads quad_plant quad_sensors quad_observer quad_attitude quad_position quad_trajectory
   quad_estimator quad_msgs quad_mcap quad_summary)
 
 add_executable(quadsim tools/quadsim.cpp)
@@ -162,6 +163,10 @@ target_link_libraries(dds_tests PRIVATE quad_dds quad_catch_main)
 catch_discover_tests(dds_tests TEST_PREFIX "dds: " TEST_SPEC "~[fifo]" EXTRA_ARGS --warn NoAssertions)
 add_test(NAME dds.fifo_cases COMMAND bash ${CMAKE_SOURCE_DIR}/tests/dds/fifo_cases.sh)
 set_tests_properties(dds.fifo_cases PROPERTIES TIMEOUT 60 SKIP_RETURN_CODE 77 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
+
+# ---- quadsim as a tool ----------------------------------------------------------------
+add_test(NAME sim.jobs_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/sim/jobs_test.sh)
+set_tests_properties(sim.jobs_test PROPERTIES TIMEOUT 120 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 
 # ---- static checks ------------------------------------------------------------------
 add_test(NAME static.layers_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/static/layers_test.sh)

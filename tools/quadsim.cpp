@@ -1,6 +1,9 @@
 // quadsim: the in-process runner (docs/quadsim.md). Same cores as
 // the distributed nodes, simulated clock, deterministic for a seed.
+#include <atomic>
+#include <csignal>
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <cstring>
 #include <iostream>
@@ -13,6 +16,7 @@
 #include "common/config.hpp"
 #include "common/law_table.hpp"
 #include "common/link_model.hpp"
+#include "sim/batch.hpp"
 #include "sim/mcap_sink.hpp"
 #include "sim/simulation.hpp"
 #include "summary/summary_io.hpp"
@@ -42,6 +46,8 @@ const char* kUsage = R"(usage: quadsim [options]
   --duration S           scenario length [s]
   --seed N               random seed (noise, random drag)
   --seeds A..B           Monte Carlo over seeds A..B: mean, std, worst per metric
+  --jobs J               runs of a comparison or Monte Carlo on J threads (default: every core); the
+                         output is the same for any J; Ctrl-C stops and prints what is done
   --profile FILE         YAML profile (deploy/profiles/*.yaml); without it the built-in defaults
   --set key=value        override any profile key (repeatable); --help-keys lists them
   --dump-profile         print the complete profile (after overrides) as YAML and exit
@@ -55,7 +61,7 @@ const char* kUsage = R"(usage: quadsim [options]
                          position excursion against the same flight without a swap
   --link-margins         each law's largest link delay, jitter and loss with verdict ok (docs/hosts-and-links.md#the-link-in-quadsim)
   --quiet                only the summary line
-exit codes: 0 ok, 1 run failed (diverged in a single run), 2 bad arguments
+exit codes: 0 ok, 1 run failed (diverged in a single run), 2 bad arguments, 130 interrupted (what was done printed)
 )";
 
 struct Options {
@@ -64,7 +70,11 @@ struct Options {
   bool quiet = false, dump = false, swap_matrix = false, link_margins = false;
   sim::FlightEvents events;  // --swap, --stall
   double trace_hz = 100.0;
+  int jobs = 0;  // 0: every core
 };
+
+std::atomic<bool> g_interrupted{false};
+void on_interrupt(int) { g_interrupted.store(true); }
 
 [[noreturn]] void usage_error(const std::string& msg) { cli::usage_error("quadsim", msg, kUsage); }
 
@@ -384,6 +394,13 @@ Options parse_args(int argc, char** argv) {
     else if (a == "--duration") set.push_back("scenario.duration_s=" + next());
     else if (a == "--seed") set.push_back("seed=" + next());
     else if (a == "--seeds") o.seeds = next();
+    else if (a == "--jobs") {
+      const std::string v = next();
+      char* end = nullptr;
+      const long j = std::strtol(v.c_str(), &end, 10);
+      if (v.empty() || *end != '\0' || j < 1 || j > 1024) usage_error("--jobs expects a thread count 1-1024, got '" + v + "'");
+      o.jobs = static_cast<int>(j);
+    }
     else if (a == "--profile") o.profile_file = next();
     else if (a == "--set") set.push_back(next());
     else if (a == "--out") o.out_dir = next();
@@ -463,19 +480,37 @@ int run_recorded(const Options& o, const Profile& profile, const std::string& la
 }
 
 // Comparison table and/or Monte Carlo: every law over every seed.
-void run_comparison(const Options& o, const Profile& profile, const std::vector<std::string>& laws, unsigned long seed_lo,
+// Returns false when Ctrl-C ended it early (its table and file cover the runs done).
+bool run_comparison(const Options& o, const Profile& profile, const std::vector<std::string>& laws, unsigned long seed_lo,
                     unsigned long seed_hi) {
   std::printf("quadsim: %s, form %s, observer %s, noise %s, seeds %lu..%lu\n", profile.scenario.name.c_str(),
               profile.controller.form.c_str(), profile.controller.observer ? "on" : "off",
               profile.sensors.noise ? "on" : "off", seed_lo, seed_hi);
   std::printf("%-8s %-5s | %9s %9s %9s | %9s %9s | %8s %8s %8s | %8s %8s | %s\n", "law", "stat", "rmse_x", "rmse_y",
               "rmse_z", "att_phi", "att_th", "obs_x", "obs_z", "obs_phi", "tv_u1", "tv_uphi", "verdict");
+  // Every (law, seed) run on o.jobs threads, reduced below in law and seed order.
+  const size_t seeds = seed_hi - seed_lo + 1, total = laws.size() * seeds;
+  std::vector<RunOutcome> outcomes(total);
+  std::vector<char> done;
+  const auto job = [&](size_t i) { outcomes[i] = run_one(profile, laws[i / seeds], seed_lo + i % seeds); };
+  const auto progress = [](const sim::BatchProgress& b) {
+    const double rate = b.done / std::max(b.elapsed_s, 1e-9);
+    std::fprintf(stderr, "quadsim: %zu of %zu runs, %.1f runs/s, %.0f s left\n", b.done, b.total, rate,
+                 rate > 0 ? (b.total - b.done) / rate : 0.0);
+  };
+  std::signal(SIGINT, on_interrupt);
+  const size_t ran = sim::run_batch(total, sim::batch_threads(o.jobs), job, g_interrupted, &done, progress);
+  std::signal(SIGINT, SIG_DFL);
+  if (ran < total) std::printf("interrupted: %zu of %zu runs done; the rows below are of those\n", ran, total);
   JsonWriter j;
   j.begin_object().value("scenario", profile.scenario.name).value("form", profile.controller.form);
   j.begin_array("results");
-  for (const auto& law : laws) {
+  for (size_t l = 0; l < laws.size(); ++l) {
+    const std::string& law = laws[l];
     std::vector<RunOutcome> runs;
-    for (unsigned long s = seed_lo; s <= seed_hi; ++s) runs.push_back(run_one(profile, law, s));
+    for (size_t s = 0; s < seeds; ++s)
+      if (done[l * seeds + s]) runs.push_back(std::move(outcomes[l * seeds + s]));
+    if (runs.empty()) continue;
     auto metric_row = [](const MetricsSummary& m) {
       return std::vector<double>{m.rmse_m[0], m.rmse_m[1], m.rmse_m[2], m.rmse_rad[0], m.rmse_rad[1],
                                  m.observer_rmse[0], m.observer_rmse[2], m.observer_rmse[3], m.tv_per_s[0], m.tv_per_s[1]};
@@ -517,6 +552,7 @@ void run_comparison(const Options& o, const Profile& profile, const std::vector<
     summary::write_text_file(o.out_dir + "/comparison.json", j.str() + "\n");
     std::printf("wrote %s/comparison.json\n", o.out_dir.c_str());
   }
+  return ran == total;
 }
 
 }  // namespace
@@ -539,7 +575,7 @@ int main(int argc, char** argv) {
       write_outputs(o, profile, r);
       return r.result.metrics.verdict == "diverged" ? 1 : 0;
     }
-    run_comparison(o, profile, laws, seed_lo, seed_hi);
+    if (!run_comparison(o, profile, laws, seed_lo, seed_hi)) return 130;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "quadsim: %s\n", e.what());
     return 2;

@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# quadsim --jobs: a Monte Carlo over 20 seeds (two laws) gives byte-identical
+# output and comparison.json on 1, 2 and 3 threads (3: more than the cores);
+# a bad thread count exits 2 naming the option; Ctrl-C ends a long batch with
+# the runs done printed and exit 130.
+set -uo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
+bin="${BUILD_DIR:-$root/build}/quadsim"
+work=$(mktemp -d /tmp/quad_jobs.XXXXXX)
+trap 'rm -rf "$work"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+for j in 1 2 3; do
+  mkdir -p "$work/j$j"
+  (cd "$work/j$j" && "$bin" --scenario figure8 --duration 14 --controllers stntsmc,pid --seeds 1..20 --jobs "$j" --out out \
+     > stdout.txt 2> stderr.txt) || fail "--jobs $j: exit $? ($(cat "$work/j$j/stderr.txt"))"
+done
+for j in 2 3; do
+  cmp "$work/j1/stdout.txt" "$work/j$j/stdout.txt" || fail "--jobs $j prints other figures than --jobs 1"
+  cmp "$work/j1/out/comparison.json" "$work/j$j/out/comparison.json" || fail "--jobs $j writes another comparison.json"
+done
+grep -q "okx20" "$work/j1/stdout.txt" || fail "not 20 runs per law: $(cat "$work/j1/stdout.txt")"
+echo "ok   --jobs 1, 2, 3: the same output and comparison.json, byte for byte (20 seeds x 2 laws)"
+for bad in 0 -1 x ""; do
+  out=$("$bin" --seeds 1..2 --jobs "$bad" 2>&1); rc=$?
+  [ "$rc" = 2 ] && grep -q -- "--jobs expects" <<<"$out" || fail "--jobs '$bad': exit $rc, $(head -1 <<<"$out")"
+done
+echo "ok   a bad --jobs exits 2 naming the option"
+"$bin" --scenario figure8 --seeds 1..2000 --jobs 2 > "$work/int.txt" 2> "$work/int.err" &
+pid=$!
+for _ in $(seq 1 100); do grep -q "runs/s" "$work/int.err" 2>/dev/null && break; sleep 0.1; done
+kill -INT "$pid"
+wait "$pid"; rc=$?
+[ "$rc" = 130 ] || fail "Ctrl-C: exit $rc, expected 130"
+grep -q "interrupted: [0-9]* of 2000 runs done" "$work/int.txt" || fail "Ctrl-C: no account of the runs done: $(cat "$work/int.txt")"
+grep -q "mean" "$work/int.txt" || fail "Ctrl-C: the runs done were not reduced"
+echo "ok   Ctrl-C: progress seen ($(tail -1 "$work/int.err")), stopped with $(grep -o 'interrupted: [0-9]* of 2000' "$work/int.txt"), exit 130"
