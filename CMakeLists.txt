@@ -86,7 +86,7 @@ add_library(quad_summary STATIC components/summary/summary_io.cpp)
 target_link_libraries(quad_summary PUBLIC quad_config quad_estimator)
 
 # ---- quadsim: the whole loop in one process (a tool: uses the components) -------
-add_library(quad_sim STATIC tools/sim/simulation.cpp tools/sim/mcap_sink.cpp tools/sim/batch.cpp)
+add_library(quad_sim STATIC tools/sim/simulation.cpp tools/sim/mcap_sink.cpp tools/sim/batch.cpp tools/sim/sweep.cpp)
 target_include_directories(quad_sim PUBLIC ${CMAKE_SOURCE_DIR}/tools)
 find_package(Threads REQUIRED)
 target_link_libraries(quad_sim PUBLIC Threads::Threads quad_plant quad_sensors quad_observer quad_attitude quad_position quad_trajectory
@@ -167,6 +167,8 @@ set_tests_properties(dds.fifo_cases PROPERTIES TIMEOUT 60 SKIP_RETURN_CODE 77 EN
 # ---- quadsim as a tool ----------------------------------------------------------------
 add_test(NAME sim.jobs_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/sim/jobs_test.sh)
 set_tests_properties(sim.jobs_test PROPERTIES TIMEOUT 120 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
+add_test(NAME sim.sweep_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/sim/sweep_test.sh)
+set_tests_properties(sim.sweep_test PROPERTIES TIMEOUT 120 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 
 # ---- static checks ------------------------------------------------------------------
 add_test(NAME static.layers_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/static/layers_test.sh)

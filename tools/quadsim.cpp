@@ -1,5 +1,6 @@
 // quadsim: the in-process runner (docs/quadsim.md). Same cores as
 // the distributed nodes, simulated clock, deterministic for a seed.
+#include <array>
 #include <atomic>
 #include <csignal>
 #include <cmath>
@@ -17,6 +18,7 @@
 #include "common/law_table.hpp"
 #include "common/link_model.hpp"
 #include "sim/batch.hpp"
+#include "sim/sweep.hpp"
 #include "sim/mcap_sink.hpp"
 #include "sim/simulation.hpp"
 #include "summary/summary_io.hpp"
@@ -46,8 +48,12 @@ const char* kUsage = R"(usage: quadsim [options]
   --duration S           scenario length [s]
   --seed N               random seed (noise, random drag)
   --seeds A..B           Monte Carlo over seeds A..B: mean, std, worst per metric
-  --jobs J               runs of a comparison or Monte Carlo on J threads (default: every core); the
-                         output is the same for any J; Ctrl-C stops and prints what is done
+  --jobs J               runs of a comparison, Monte Carlo or sweep on J threads (default: every
+                         core); the output is the same for any J; Ctrl-C stops and prints what is done
+  --sweep KEY=A:B:N      fly a grid: N values of a numeric profile key from A to B (or KEY=V1,V2,...);
+                         repeatable (the cross product), crossed with --seeds; --out DIR writes
+                         DIR/sweep.csv (a row per point and seed) and DIR/sweep_points.csv (per point)
+  --sample N             with --sweep KEY=A:B ranges: N points of a Latin hypercube instead of the grid
   --profile FILE         YAML profile (deploy/profiles/*.yaml); without it the built-in defaults
   --set key=value        override any profile key (repeatable); --help-keys lists them
   --dump-profile         print the complete profile (after overrides) as YAML and exit
@@ -71,6 +77,8 @@ struct Options {
   sim::FlightEvents events;  // --swap, --stall
   double trace_hz = 100.0;
   int jobs = 0;  // 0: every core
+  std::vector<std::string> sweeps;  // --sweep
+  long samples = 0;                 // --sample
 };
 
 std::atomic<bool> g_interrupted{false};
@@ -401,6 +409,14 @@ Options parse_args(int argc, char** argv) {
       if (v.empty() || *end != '\0' || j < 1 || j > 1024) usage_error("--jobs expects a thread count 1-1024, got '" + v + "'");
       o.jobs = static_cast<int>(j);
     }
+    else if (a == "--sweep") o.sweeps.push_back(next());
+    else if (a == "--sample") {
+      const std::string v = next();
+      char* end = nullptr;
+      const long n = std::strtol(v.c_str(), &end, 10);
+      if (v.empty() || *end != '\0' || n < 1 || n > 1000000) usage_error("--sample expects a point count >= 1, got '" + v + "'");
+      o.samples = n;
+    }
     else if (a == "--profile") o.profile_file = next();
     else if (a == "--set") set.push_back(next());
     else if (a == "--out") o.out_dir = next();
@@ -555,6 +571,86 @@ bool run_comparison(const Options& o, const Profile& profile, const std::vector<
   return ran == total;
 }
 
+// --sweep / --sample: every point over every seed on o.jobs threads, in
+// point and seed order. 0 ok, 130 interrupted (what ran is printed and written).
+int run_sweep(const Options& o, const Profile& profile, unsigned long seed_lo, unsigned long seed_hi) {
+  std::vector<sim::SweepAxis> axes;
+  for (const std::string& spec : o.sweeps) axes.push_back(sim::parse_sweep_axis(spec, profile));
+  const std::vector<std::vector<double>> points = sim::sweep_points(axes, o.samples, profile.seed);
+  std::vector<Profile> profiles;  // every point checked before anything flies
+  for (const auto& pt : points) profiles.push_back(sim::at_point(profile, axes, pt));
+  const size_t seeds = seed_hi - seed_lo + 1, total = points.size() * seeds;
+  std::printf("quadsim: sweep of %zu points (%s) x %zu seeds (%lu..%lu), %s / %s\n", points.size(),
+              o.samples > 0 ? "Latin hypercube" : "grid", seeds, seed_lo, seed_hi, profile.scenario.name.c_str(),
+              profile.controller.attitude.c_str());
+  std::vector<MetricsSummary> results(total);
+  std::vector<char> done;
+  const auto job = [&](size_t i) {
+    Profile q = profiles[i / seeds];
+    q.seed = seed_lo + i % seeds;
+    results[i] = sim::Simulation(q).run().metrics;
+  };
+  const auto progress = [](const sim::BatchProgress& b) {
+    const double rate = b.done / std::max(b.elapsed_s, 1e-9);
+    std::fprintf(stderr, "quadsim: %zu of %zu runs, %.1f runs/s, %.0f s left\n", b.done, b.total, rate,
+                 rate > 0 ? (b.total - b.done) / rate : 0.0);
+  };
+  std::signal(SIGINT, on_interrupt);
+  const size_t ran = sim::run_batch(total, sim::batch_threads(o.jobs), job, g_interrupted, &done, progress);
+  std::signal(SIGINT, SIG_DFL);
+  if (ran < total) std::printf("interrupted: %zu of %zu runs done; the rows below are of those\n", ran, total);
+  std::string rows = sim::sweep_csv_header(axes), per_point = "point";
+  for (const auto& a : axes) per_point += "," + a.key;
+  per_point += ",runs,rmse_x_mean_m,rmse_y_mean_m,rmse_z_mean_m,rmse_x_std_m,rmse_y_std_m,rmse_z_std_m,"
+               "rmse_x_worst_m,rmse_y_worst_m,rmse_z_worst_m,max_error_worst_m,failure_rate\n";
+  std::printf("%5s", "point");
+  for (const auto& a : axes) std::printf(" %14s", a.key.substr(a.key.rfind('.') + 1).c_str());
+  std::printf(" | %4s | %27s | %10s | %s\n", "runs", "mean RMSE x y z [mm]", "worst [mm]", "failed");
+  for (size_t pt = 0; pt < points.size(); ++pt) {
+    std::array<double, 3> sum{}, sq{}, worst{};
+    double worst_max = 0.0;
+    long n = 0, failed = 0;
+    for (size_t s = 0; s < seeds; ++s) {
+      const size_t i = pt * seeds + s;
+      if (!done[i]) continue;
+      const MetricsSummary& m = results[i];
+      rows += sim::sweep_csv_row(pt, points[pt], seed_lo + s, m);
+      ++n;
+      failed += m.verdict != "ok";
+      for (int k = 0; k < 3; ++k) {
+        sum[k] += m.rmse_m[k];
+        sq[k] += m.rmse_m[k] * m.rmse_m[k];
+        worst[k] = std::max(worst[k], m.rmse_m[k]);
+        worst_max = std::max(worst_max, m.max_m[k]);
+      }
+    }
+    if (n == 0) continue;
+    char line[512];
+    std::string text = std::to_string(pt);
+    for (double v : points[pt]) { std::snprintf(line, sizeof line, ",%.17g", v); text += line; }
+    std::array<double, 3> mean{}, sd{};
+    for (int k = 0; k < 3; ++k) {
+      mean[k] = sum[k] / n;
+      sd[k] = std::sqrt(std::max(0.0, sq[k] / n - mean[k] * mean[k]));
+    }
+    std::snprintf(line, sizeof line, ",%ld,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.6g\n", n, mean[0], mean[1],
+                  mean[2], sd[0], sd[1], sd[2], worst[0], worst[1], worst[2], worst_max, static_cast<double>(failed) / n);
+    per_point += text + line;
+    std::printf("%5zu", pt);
+    for (double v : points[pt]) std::printf(" %14.6g", v);
+    std::printf(" | %4ld | %8.3f %8.3f %8.3f | %10.2f | %ld of %ld\n", n, 1e3 * mean[0], 1e3 * mean[1], 1e3 * mean[2],
+                1e3 * worst_max, failed, n);
+  }
+  if (!o.out_dir.empty()) {
+    summary::make_directories(o.out_dir);
+    summary::write_text_file(o.out_dir + "/sweep.csv", rows);
+    summary::write_text_file(o.out_dir + "/sweep_points.csv", per_point);
+    summary::write_text_file(o.out_dir + "/profile.yaml", profile_to_yaml(profile));
+    std::printf("wrote %s/sweep.csv, sweep_points.csv, profile.yaml\n", o.out_dir.c_str());
+  }
+  return ran == total ? 0 : 130;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -566,7 +662,10 @@ int main(int argc, char** argv) {
   const std::vector<std::string> laws = parse_laws(o.controllers);
   unsigned long seed_lo = profile.seed, seed_hi = profile.seed;
   parse_seeds(o.seeds, &seed_lo, &seed_hi);
+  if (o.samples > 0 && o.sweeps.empty()) usage_error("--sample needs --sweep KEY=A:B ranges");
+  if (!o.sweeps.empty() && laws.size() > 1) usage_error("--sweep flies one law pair (the profile's or --controller), not --controllers");
   try {
+    if (!o.sweeps.empty()) return run_sweep(o, profile, seed_lo, seed_hi);
     const bool single = laws.size() == 1 && seed_lo == seed_hi;
     if (single && !o.out_dir.empty() && o.trace.empty()) return run_recorded(o, profile, laws[0], seed_lo);
     if (single) {
