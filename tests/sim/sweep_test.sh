@@ -2,7 +2,8 @@
 # quadsim --sweep / --sample: a 2-key grid writes exactly points x seeds rows,
 # the same bytes on 1 and 2 threads, and a point's means match a separate
 # run of that point; a Latin hypercube puts one point in each stratum of
-# every key; bad keys, ranges and counts exit 2 naming the key.
+# every key; bad keys, ranges and counts exit 2 naming the key; plot_sweep.py
+# draws the grid's heat map.
 set -uo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 bin="${BUILD_DIR:-$root/build}/quadsim"
@@ -57,3 +58,13 @@ want=scenario.name; expect2 --sweep scenario.name=1,2
 want=--sample; expect2 --sample 4
 want=--sample; expect2 --sweep gains.attitude.tau1=1,2 --sample 0
 echo "ok   bad keys, empty ranges, n < 1, out-of-range values, a non-numeric key, --sample alone: exit 2 naming it"
+if /usr/bin/python3 -c "import matplotlib" 2>/dev/null; then
+  /usr/bin/python3 "$root/tools/plot_sweep.py" "$work/j1" > /dev/null || fail "plot_sweep.py on the grid: exit $?"
+  [ -s "$work/j1/plots/sweep_rmse_y_mean_m.png" ] || fail "plot_sweep.py wrote no heat map"
+  /usr/bin/python3 "$root/tools/plot_sweep.py" "$work/j1" --metric nope > /dev/null 2>&1; rc=$?
+  [ "$rc" = 2 ] || fail "plot_sweep.py with an unknown metric: exit $rc, expected 2"
+  echo "ok   plot_sweep.py: a heat map of the grid; an unknown metric exits 2"
+else
+  echo "WAIVED: sweep_test: plot_sweep.py not run (no matplotlib; tools/setup.sh installs python3-matplotlib)"
+  if [ -n "${QUAD_WAIVED_LOG:-}" ]; then echo "WAIVED: sweep_test: plot_sweep.py not run (no matplotlib)" >> "$QUAD_WAIVED_LOG"; fi
+fi
