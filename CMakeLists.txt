@@ -167,6 +167,8 @@ set_tests_properties(dds.fifo_cases PROPERTIES TIMEOUT 60 SKIP_RETURN_CODE 77 EN
 # ---- quadsim as a tool ----------------------------------------------------------------
 add_test(NAME sim.jobs_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/sim/jobs_test.sh)
 set_tests_properties(sim.jobs_test PROPERTIES TIMEOUT 120 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
+add_test(NAME sim.dask_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/sim/dask_test.sh)
+set_tests_properties(sim.dask_test PROPERTIES TIMEOUT 180 SKIP_RETURN_CODE 77 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 add_test(NAME sim.sweep_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/sim/sweep_test.sh)
 set_tests_properties(sim.sweep_test PROPERTIES TIMEOUT 120 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 

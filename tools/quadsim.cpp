@@ -54,6 +54,8 @@ const char* kUsage = R"(usage: quadsim [options]
                          repeatable (the cross product), crossed with --seeds; --out DIR writes
                          DIR/sweep.csv (a row per point and seed) and DIR/sweep_points.csv (per point)
   --sample N             with --sweep KEY=A:B ranges: N points of a Latin hypercube instead of the grid
+  --points A..B          fly only the sweep's points A..B (a shard: tools/sweep.py); --count-points
+                         prints how many points the sweep has and exits
   --profile FILE         YAML profile (deploy/profiles/*.yaml); without it the built-in defaults
   --set key=value        override any profile key (repeatable); --help-keys lists them
   --dump-profile         print the complete profile (after overrides) as YAML and exit
@@ -79,6 +81,8 @@ struct Options {
   int jobs = 0;  // 0: every core
   std::vector<std::string> sweeps;  // --sweep
   long samples = 0;                 // --sample
+  std::string point_range;          // --points A..B
+  bool count_points = false;        // --count-points
 };
 
 std::atomic<bool> g_interrupted{false};
@@ -417,6 +421,8 @@ Options parse_args(int argc, char** argv) {
       if (v.empty() || *end != '\0' || n < 1 || n > 1000000) usage_error("--sample expects a point count >= 1, got '" + v + "'");
       o.samples = n;
     }
+    else if (a == "--points") o.point_range = next();
+    else if (a == "--count-points") o.count_points = true;
     else if (a == "--profile") o.profile_file = next();
     else if (a == "--set") set.push_back(next());
     else if (a == "--out") o.out_dir = next();
@@ -467,12 +473,12 @@ std::vector<std::string> parse_laws(const std::string& controllers) {
 }
 
 // --seeds A..B (empty: the profile's seed alone).
-void parse_seeds(const std::string& seeds, unsigned long* lo, unsigned long* hi) {
+void parse_seeds(const std::string& seeds, unsigned long* lo, unsigned long* hi, const char* option = "--seeds") {
   if (seeds.empty()) return;
   unsigned long a = 0, b = 0;
   char dots[3] = {};
   if (std::sscanf(seeds.c_str(), "%lu%2[.]%lu", &a, dots, &b) != 3 || std::string(dots) != ".." || b < a || b - a > 100000)
-    usage_error("--seeds expects A..B with A <= B, got '" + seeds + "'");
+    usage_error(std::string(option) + " expects A..B with A <= B, got '" + seeds + "'");
   *lo = a;
   *hi = b;
 }
@@ -576,9 +582,20 @@ bool run_comparison(const Options& o, const Profile& profile, const std::vector<
 int run_sweep(const Options& o, const Profile& profile, unsigned long seed_lo, unsigned long seed_hi) {
   std::vector<sim::SweepAxis> axes;
   for (const std::string& spec : o.sweeps) axes.push_back(sim::parse_sweep_axis(spec, profile));
-  const std::vector<std::vector<double>> points = sim::sweep_points(axes, o.samples, profile.seed);
+  const std::vector<std::vector<double>> all_points = sim::sweep_points(axes, o.samples, profile.seed);
   std::vector<Profile> profiles;  // every point checked before anything flies
-  for (const auto& pt : points) profiles.push_back(sim::at_point(profile, axes, pt));
+  for (const auto& pt : all_points) profiles.push_back(sim::at_point(profile, axes, pt));
+  if (o.count_points) {
+    std::printf("%zu\n", all_points.size());
+    return 0;
+  }
+  unsigned long first = 0, last = all_points.size() - 1;  // --points: this shard's
+  if (!o.point_range.empty()) {
+    parse_seeds(o.point_range, &first, &last, "--points");
+    if (last >= all_points.size()) usage_error("--points " + o.point_range + ": the sweep has points 0.." + std::to_string(all_points.size() - 1));
+  }
+  const std::vector<std::vector<double>> points(all_points.begin() + first, all_points.begin() + last + 1);
+  profiles = std::vector<Profile>(profiles.begin() + first, profiles.begin() + last + 1);
   const size_t seeds = seed_hi - seed_lo + 1, total = points.size() * seeds;
   std::printf("quadsim: sweep of %zu points (%s) x %zu seeds (%lu..%lu), %s / %s\n", points.size(),
               o.samples > 0 ? "Latin hypercube" : "grid", seeds, seed_lo, seed_hi, profile.scenario.name.c_str(),
@@ -614,7 +631,7 @@ int run_sweep(const Options& o, const Profile& profile, unsigned long seed_lo, u
       const size_t i = pt * seeds + s;
       if (!done[i]) continue;
       const MetricsSummary& m = results[i];
-      rows += sim::sweep_csv_row(pt, points[pt], seed_lo + s, m);
+      rows += sim::sweep_csv_row(first + pt, points[pt], seed_lo + s, m);
       ++n;
       failed += m.verdict != "ok";
       for (int k = 0; k < 3; ++k) {
@@ -626,7 +643,7 @@ int run_sweep(const Options& o, const Profile& profile, unsigned long seed_lo, u
     }
     if (n == 0) continue;
     char line[512];
-    std::string text = std::to_string(pt);
+    std::string text = std::to_string(first + pt);
     for (double v : points[pt]) { std::snprintf(line, sizeof line, ",%.17g", v); text += line; }
     std::array<double, 3> mean{}, sd{};
     for (int k = 0; k < 3; ++k) {
@@ -636,7 +653,7 @@ int run_sweep(const Options& o, const Profile& profile, unsigned long seed_lo, u
     std::snprintf(line, sizeof line, ",%ld,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.6g\n", n, mean[0], mean[1],
                   mean[2], sd[0], sd[1], sd[2], worst[0], worst[1], worst[2], worst_max, static_cast<double>(failed) / n);
     per_point += text + line;
-    std::printf("%5zu", pt);
+    std::printf("%5zu", first + pt);
     for (double v : points[pt]) std::printf(" %14.6g", v);
     std::printf(" | %4ld | %8.3f %8.3f %8.3f | %10.2f | %ld of %ld\n", n, 1e3 * mean[0], 1e3 * mean[1], 1e3 * mean[2],
                 1e3 * worst_max, failed, n);
@@ -663,6 +680,7 @@ int main(int argc, char** argv) {
   unsigned long seed_lo = profile.seed, seed_hi = profile.seed;
   parse_seeds(o.seeds, &seed_lo, &seed_hi);
   if (o.samples > 0 && o.sweeps.empty()) usage_error("--sample needs --sweep KEY=A:B ranges");
+  if ((!o.point_range.empty() || o.count_points) && o.sweeps.empty()) usage_error("--points and --count-points need --sweep");
   if (!o.sweeps.empty() && laws.size() > 1) usage_error("--sweep flies one law pair (the profile's or --controller), not --controllers");
   try {
     if (!o.sweeps.empty()) return run_sweep(o, profile, seed_lo, seed_hi);

@@ -9,7 +9,7 @@ PACKAGES=(
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
   libeigen3-dev libspdlog-dev libfmt-dev catch2 libyaml-cpp-dev
   libzstd-dev liblz4-dev libssl-dev openssl
-  python3 python3-matplotlib python3-numpy
+  python3 python3-matplotlib python3-numpy python3-distributed
   iproute2 procps iptables libnetfilter-queue-dev
   strace rt-tests
 )
