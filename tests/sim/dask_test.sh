@@ -13,10 +13,13 @@ if ! "$py" -c "import distributed" 2>/dev/null || [ ! -x /usr/bin/dask ]; then
 fi
 work=$(mktemp -d /tmp/quad_dask.XXXXXX)
 pids=()
-cleanup() {
-  local rc=$?
-  for p in "${pids[@]}"; do kill "$p" 2>/dev/null; done
-  for p in "${pids[@]}"; do wait "$p" 2>/dev/null; done
+cleanup() {  # workers, then the scheduler; whatever has not gone after 5 s is killed
+  local rc=$? p i
+  for p in $(printf '%s\n' "${pids[@]}" | tac); do
+    kill "$p" 2>/dev/null
+    for i in $(seq 1 50); do kill -0 "$p" 2>/dev/null || break; sleep 0.1; done
+    kill -9 "$p" 2>/dev/null
+  done
   rm -rf "$work"
   exit $rc
 }
