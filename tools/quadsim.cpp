@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstring>
 #include <iostream>
+#include <functional>
 #include <map>
 #include <sstream>
 #include <string>
@@ -502,6 +503,21 @@ int run_recorded(const Options& o, const Profile& profile, const std::string& la
 }
 
 // Comparison table and/or Monte Carlo: every law over every seed.
+// job(i) for every run on `jobs` threads, with progress on stderr; Ctrl-C
+// ends it after the runs in progress (said on stdout). Returns the runs done.
+size_t run_all(size_t total, int jobs, const std::function<void(size_t)>& job, std::vector<char>* done) {
+  const auto progress = [](const sim::BatchProgress& b) {
+    const double rate = b.done / std::max(b.elapsed_s, 1e-9);
+    std::fprintf(stderr, "quadsim: %zu of %zu runs, %.1f runs/s, %.0f s left\n", b.done, b.total, rate,
+                 rate > 0 ? (b.total - b.done) / rate : 0.0);
+  };
+  std::signal(SIGINT, on_interrupt);
+  const size_t ran = sim::run_batch(total, sim::batch_threads(jobs), job, g_interrupted, done, progress);
+  std::signal(SIGINT, SIG_DFL);
+  if (ran < total) std::printf("interrupted: %zu of %zu runs done; the rows below are of those\n", ran, total);
+  return ran;
+}
+
 // Returns false when Ctrl-C ended it early (its table and file cover the runs done).
 bool run_comparison(const Options& o, const Profile& profile, const std::vector<std::string>& laws, unsigned long seed_lo,
                     unsigned long seed_hi) {
@@ -515,15 +531,7 @@ bool run_comparison(const Options& o, const Profile& profile, const std::vector<
   std::vector<RunOutcome> outcomes(total);
   std::vector<char> done;
   const auto job = [&](size_t i) { outcomes[i] = run_one(profile, laws[i / seeds], seed_lo + i % seeds); };
-  const auto progress = [](const sim::BatchProgress& b) {
-    const double rate = b.done / std::max(b.elapsed_s, 1e-9);
-    std::fprintf(stderr, "quadsim: %zu of %zu runs, %.1f runs/s, %.0f s left\n", b.done, b.total, rate,
-                 rate > 0 ? (b.total - b.done) / rate : 0.0);
-  };
-  std::signal(SIGINT, on_interrupt);
-  const size_t ran = sim::run_batch(total, sim::batch_threads(o.jobs), job, g_interrupted, &done, progress);
-  std::signal(SIGINT, SIG_DFL);
-  if (ran < total) std::printf("interrupted: %zu of %zu runs done; the rows below are of those\n", ran, total);
+  const size_t ran = run_all(total, o.jobs, job, &done);
   JsonWriter j;
   j.begin_object().value("scenario", profile.scenario.name).value("form", profile.controller.form);
   j.begin_array("results");
@@ -607,15 +615,7 @@ int run_sweep(const Options& o, const Profile& profile, unsigned long seed_lo, u
     q.seed = seed_lo + i % seeds;
     results[i] = sim::Simulation(q).run().metrics;
   };
-  const auto progress = [](const sim::BatchProgress& b) {
-    const double rate = b.done / std::max(b.elapsed_s, 1e-9);
-    std::fprintf(stderr, "quadsim: %zu of %zu runs, %.1f runs/s, %.0f s left\n", b.done, b.total, rate,
-                 rate > 0 ? (b.total - b.done) / rate : 0.0);
-  };
-  std::signal(SIGINT, on_interrupt);
-  const size_t ran = sim::run_batch(total, sim::batch_threads(o.jobs), job, g_interrupted, &done, progress);
-  std::signal(SIGINT, SIG_DFL);
-  if (ran < total) std::printf("interrupted: %zu of %zu runs done; the rows below are of those\n", ran, total);
+  const size_t ran = run_all(total, o.jobs, job, &done);
   std::string rows = sim::sweep_csv_header(axes), per_point = "point";
   for (const auto& a : axes) per_point += "," + a.key;
   per_point += ",runs,rmse_x_mean_m,rmse_y_mean_m,rmse_z_mean_m,rmse_x_std_m,rmse_y_std_m,rmse_z_std_m,"
