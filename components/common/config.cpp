@@ -33,6 +33,19 @@ using Registry = std::map<std::string, KeyBinding>;
   throw ConfigError("config key '" + key + "': " + why);
 }
 
+// What is wrong with waypoints (a file's or a profile's), nullptr when nothing.
+const char* waypoints_fault(const std::vector<Waypoint>& points) {
+  double previous_t = 0.0;  // the flight starts at rest at t = 0
+  for (const Waypoint& w : points) {
+    if (!std::isfinite(w.t_s) || !std::isfinite(w.yaw_rad) || !std::isfinite(w.position[0]) ||
+        !std::isfinite(w.position[1]) || !std::isfinite(w.position[2]))
+      return "non-finite value";
+    if (w.t_s < previous_t) return "times must not decrease (from 0)";
+    previous_t = w.t_s;
+  }
+  return nullptr;
+}
+
 double as_double(const YAML::Node& n, const std::string& key) {
   if (!n.IsScalar()) fail(key, "expected a number");
   try {
@@ -549,14 +562,7 @@ void validate(const Profile& p) {
     fail("vehicle.rotor_min_rad_s", "must be below vehicle.rotor_max_rad_s");
   if (p.scenario.name == "waypoints" && p.scenario.waypoints.empty())
     fail("scenario.waypoint_file", "required when scenario.name is waypoints (or scenario.waypoints)");
-  double previous_t = 0.0;
-  for (const Waypoint& w : p.scenario.waypoints) {
-    if (!std::isfinite(w.t_s) || !std::isfinite(w.yaw_rad) || !std::isfinite(w.position[0]) ||
-        !std::isfinite(w.position[1]) || !std::isfinite(w.position[2]))
-      fail("scenario.waypoints", "non-finite value");
-    if (w.t_s < previous_t) fail("scenario.waypoints", "times must not decrease (from 0)");
-    previous_t = w.t_s;
-  }
+  if (const char* fault = waypoints_fault(p.scenario.waypoints)) fail("scenario.waypoints", fault);
   const double hover_thrust = p.vehicle.mass_kg * p.vehicle.g;
   const double max_thrust = 4 * p.vehicle.b_thrust * p.vehicle.rotor_max_rad_s * p.vehicle.rotor_max_rad_s;
   if (max_thrust <= hover_thrust)
@@ -652,14 +658,7 @@ std::vector<Waypoint> read_waypoint_file(const std::string& file) {
     }
   }
   if (pts.empty()) bad("no waypoints");
-  double previous_t = 0.0;
-  for (const auto& w : pts) {
-    if (!std::isfinite(w.t_s) || !std::isfinite(w.yaw_rad) || !std::isfinite(w.position[0]) ||
-        !std::isfinite(w.position[1]) || !std::isfinite(w.position[2]))
-      bad("non-finite value");
-    if (w.t_s < previous_t) bad("times must not decrease");
-    previous_t = w.t_s;
-  }
+  if (const char* fault = waypoints_fault(pts)) bad(fault);
   return pts;
 }
 

@@ -58,23 +58,22 @@ class ControlLink {
   }
 
  public:
-  void publish(double sim_time) {
+  // The controller's state, published (call at quad/control/status's rate).
+  template <typename Controller> void publish_state(double sim_time, const Controller& ctrl, uint32_t strength, bool ready) {
+    active_law_ = ctrl.active_law();
+    form_ = to_string(ctrl.form());
+    strength_ = strength;
+    ready_ = ready;
+    publish(sim_time);
+  }
+
+ private:
+  void publish(double sim_time) {  // the last state set, and the last request's outcome
     msg_.active_law(active_law_);
     msg_.form(form_);
     msg_.ownership_strength(strength_);
     msg_.ready(ready_);
     status_->publish(msg_, sim_time);
-  }
-  // The controller's state, published (call at quad/control/status's rate).
-  template <typename Controller> void publish_state(double sim_time, const Controller& ctrl, uint32_t strength, bool ready) {
-    set_state(ctrl.active_law(), to_string(ctrl.form()), strength, ready);
-    publish(sim_time);
-  }
-  void set_state(const char* law, const char* form, uint32_t strength, bool ready) {
-    active_law_ = law;
-    form_ = form;
-    strength_ = strength;
-    ready_ = ready;
   }
 
  private:

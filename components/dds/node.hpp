@@ -148,7 +148,6 @@ class Node {
   void report(EventOutbox& outbox);
   // Extra figures for the health message and exit summary (e.g. e2e latency).
   void add_measure(const char* name, std::function<HistogramStats()> fn) { measures_.push_back({name, std::move(fn)}); }
-  void set_loop(PeriodicLoop* loop) { loop_ = loop; }
   // The node's periodic loop at hz, owned by the node and reported in its health.
   PeriodicLoop& make_loop(double hz) {
     owned_loop_ = std::make_unique<PeriodicLoop>(hz);

@@ -18,13 +18,6 @@ void FlightCollector::configure(const Profile& p) {
 
 void FlightCollector::on(const ::quad::Reference& r) { metrics_.on_reference(msgs::reference_of(r)); }
 
-bool FlightCollector::uses(const TopicSpec& t) const {
-  const TopicSpec* spec = &t;
-  return spec == &topics::kReference || spec == &topics::kAttitudeSetpoint || spec == &topics::kActuatorCmd ||
-         spec == &topics::kTrueState || spec == &topics::kDisturbanceEstimate || spec == &topics::kHealth ||
-         spec == &topics::kEstimatorStatus || (spec == &topics::kMeasuredState && estimated_);
-}
-
 bool FlightCollector::feed(const TopicSpec& topic, const uint8_t* bytes, size_t size, bool owners_checked) {
   const auto take = [&](auto msg) {
     if (!cdr::decode_cdr(bytes, size, &msg)) return false;
@@ -33,7 +26,6 @@ bool FlightCollector::feed(const TopicSpec& topic, const uint8_t* bytes, size_t 
     on(msg);
     return true;
   };
-  if (!uses(topic)) return true;
   const TopicSpec* t = &topic;
   if (t == &topics::kReference) return take(::quad::Reference{});
   if (t == &topics::kAttitudeSetpoint) return take(::quad::AttitudeSetpoint{});
@@ -41,8 +33,9 @@ bool FlightCollector::feed(const TopicSpec& topic, const uint8_t* bytes, size_t 
   if (t == &topics::kTrueState) return take(::quad::TrueState{});
   if (t == &topics::kDisturbanceEstimate) return take(::quad::DisturbanceEstimate{});
   if (t == &topics::kHealth) return take(::quad::Health{});
-  if (t == &topics::kMeasuredState) return take(::quad::MeasuredState{});
-  return take(::quad::EstimatorStatus{});
+  if (t == &topics::kMeasuredState && estimated_) return take(::quad::MeasuredState{});
+  if (t == &topics::kEstimatorStatus) return take(::quad::EstimatorStatus{});
+  return true;  // a topic the flight metrics do not use
 }
 
 namespace {

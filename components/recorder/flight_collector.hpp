@@ -47,8 +47,6 @@ class FlightCollector {
   // owner's (owners_checked: the caller has arbitrated already). False when
   // the bytes do not decode; a topic the flight does not use is ignored.
   bool feed(const TopicSpec& topic, const uint8_t* bytes, size_t size, bool owners_checked = false);
-  // Whether feed() uses samples of this topic (the estimator's output only with one).
-  bool uses(const TopicSpec& topic) const;
 
   double sim_time() const { return sim_now_; }
   double position_error() const { return err_now_; }

@@ -89,10 +89,9 @@ int main(int argc, char** argv) {
         });
       }
     };
-    PeriodicLoop loop(200.0);
+    PeriodicLoop& loop = node.make_loop(200.0);
     // runtime.recorder_release_us after the plant's release (params.hpp: why it matters); -1: its start's phase.
     if (p.runtime.recorder_release_us >= 0) loop.set_release_offset(after_plant_release_ns(p, p.runtime.recorder_release_us));
-    node.set_loop(&loop);
     node.set_status_line([&] {
       const auto m = flight.metrics();
       char b[200];

@@ -4,14 +4,11 @@
 # sweep_points.csv are the bytes of the same sweep run by one quadsim; with
 # a worker killed half-way the sweep still completes, every row once.
 # Skipped (77) without Debian's python3-distributed.
-set -uo pipefail
-root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
-bin="${BUILD_DIR:-$root/build}/quadsim"
+source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 py=/usr/bin/python3
 if ! "$py" -c "import distributed" 2>/dev/null || [ ! -x /usr/bin/dask ]; then
   echo "SKIP: no python3-distributed (tools/setup.sh installs it)"; exit 77
 fi
-work=$(mktemp -d /tmp/quad_dask.XXXXXX)
 pids=()
 cleanup() {  # workers, then the scheduler; whatever has not gone after 5 s is killed
   local rc=$? p i

@@ -3,12 +3,7 @@
 # output and comparison.json on 1, 2 and 3 threads (3: more than the cores);
 # a bad thread count exits 2 naming the option; Ctrl-C ends a long batch with
 # the runs done printed and exit 130.
-set -uo pipefail
-root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
-bin="${BUILD_DIR:-$root/build}/quadsim"
-work=$(mktemp -d /tmp/quad_jobs.XXXXXX)
-trap 'rm -rf "$work"' EXIT
-fail() { echo "FAIL: $*"; exit 1; }
+source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 for j in 1 2 3; do
   mkdir -p "$work/j$j"
   (cd "$work/j$j" && "$bin" --scenario figure8 --duration 14 --controllers stntsmc,pid --seeds 1..20 --jobs "$j" --out out \

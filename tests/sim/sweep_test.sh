@@ -4,12 +4,7 @@
 # run of that point; a Latin hypercube puts one point in each stratum of
 # every key; bad keys, ranges and counts exit 2 naming the key; plot_sweep.py
 # draws the grid's heat map.
-set -uo pipefail
-root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
-bin="${BUILD_DIR:-$root/build}/quadsim"
-work=$(mktemp -d /tmp/quad_sweep.XXXXXX)
-trap 'rm -rf "$work"' EXIT
-fail() { echo "FAIL: $*"; exit 1; }
+source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 base=(--scenario figure8 --duration 14 --seeds 1..2)
 grid=(--sweep gains.attitude.tau1=300:700:3 --sweep observer.output_lpf_hz=5,20)
 "$bin" "${base[@]}" "${grid[@]}" --jobs 1 --out "$work/j1" > "$work/j1.txt" || fail "grid: exit $?"

@@ -207,7 +207,8 @@ void configure_metrics(const Profile& p, FlightMetrics* metrics) {
 }
 
 // The sensors' sample of the truth, and with the estimator its output: a
-// measurement only when the estimator publishes one (as quad-estimator).
+// measurement only when the estimator publishes one (as quad-estimator; here
+// it always does: it starts at rest at t = 0 and its samples are finite).
 void measure(Stages& s, EstimatorScoring& scoring, long k, double t, const RigidState& truth, TickRecord* rec) {
   const RigidState last = rec->measured.state;
   rec->measured = s.sensors.step(t, truth, s.plant.plant().vehicle().acceleration());
