@@ -4,6 +4,7 @@
 // and disturbance, the observer and the laws use them with Table 1's K.
 #pragma once
 #include <Eigen/Core>
+#include <cmath>
 
 #include "params.hpp"
 
@@ -55,20 +56,30 @@ inline Vector6 drift_terms(const VehicleParams& v, const Vector6& drag, const Ve
   return a;
 }
 
+// Sines and cosines of phi, theta, psi: computed once where several terms
+// of one attitude need them (the same libm calls, so the same bits).
+struct EulerTrig {
+  double sphi, cphi, sth, cth, spsi, cpsi;
+  explicit EulerTrig(const Vector3& att)
+      : sphi(std::sin(att[0])), cphi(std::cos(att[0])), sth(std::sin(att[1])), cth(std::cos(att[1])),
+        spsi(std::sin(att[2])), cpsi(std::cos(att[2])) {}
+};
+
 // B_h(chi) U_h of eq. (3): accelerations produced by the wrench.
-inline Vector6 input_accelerations(const VehicleParams& v, const Vector3& att, const Wrench& u) {
-  const double cphi = std::cos(att[0]), sphi = std::sin(att[0]);
-  const double cth = std::cos(att[1]), sth = std::sin(att[1]);
-  const double cpsi = std::cos(att[2]), spsi = std::sin(att[2]);
+inline Vector6 input_accelerations(const VehicleParams& v, const EulerTrig& a, const Wrench& u) {
   const double thrust_acc = u[0] / v.mass_kg;
   Vector6 b;
-  b[0] = thrust_acc * (cphi * sth * cpsi + sphi * spsi);
-  b[1] = thrust_acc * (cphi * sth * spsi - sphi * cpsi);  // ERRATA #3
-  b[2] = thrust_acc * (cphi * cth);
+  b[0] = thrust_acc * (a.cphi * a.sth * a.cpsi + a.sphi * a.spsi);
+  b[1] = thrust_acc * (a.cphi * a.sth * a.spsi - a.sphi * a.cpsi);  // ERRATA #3
+  b[2] = thrust_acc * (a.cphi * a.cth);
   b[3] = u[1] / v.jx;
   b[4] = u[2] / v.jy;
   b[5] = u[3] / v.jz;
   return b;
+}
+
+inline Vector6 input_accelerations(const VehicleParams& v, const Vector3& att, const Wrench& u) {
+  return input_accelerations(v, EulerTrig(att), u);
 }
 
 // Plus-frame wrench from rotor speeds w1..w4 [rad/s] (docs/paper.md):
@@ -83,12 +94,14 @@ inline Wrench wrench_from_rotor_speeds(const VehicleParams& v, const Vector4& w)
 inline double sigma_bar_of(const Vector4& w) { return w[0] - w[1] + w[2] - w[3]; }
 
 // Body rates p, q, r from Euler angles and their derivatives (ZYX).
+inline Vector3 body_rates_from_euler(const EulerTrig& a, const Vector3& euler_rates) {
+  return {euler_rates[0] - a.sth * euler_rates[2],
+          a.cphi * euler_rates[1] + a.sphi * a.cth * euler_rates[2],
+          -a.sphi * euler_rates[1] + a.cphi * a.cth * euler_rates[2]};
+}
+
 inline Vector3 body_rates_from_euler(const Vector3& att, const Vector3& euler_rates) {
-  const double sphi = std::sin(att[0]), cphi = std::cos(att[0]);
-  const double sth = std::sin(att[1]), cth = std::cos(att[1]);
-  return {euler_rates[0] - sth * euler_rates[2],
-          cphi * euler_rates[1] + sphi * cth * euler_rates[2],
-          -sphi * euler_rates[1] + cphi * cth * euler_rates[2]};
+  return body_rates_from_euler(EulerTrig(att), euler_rates);
 }
 
 inline Vector3 euler_rates_from_body(const Vector3& att, const Vector3& body) {
@@ -99,16 +112,15 @@ inline Vector3 euler_rates_from_body(const Vector3& att, const Vector3& body) {
 }
 
 // World-from-body rotation (ZYX Euler).
-inline Eigen::Matrix3d rotation_world_from_body(const Vector3& att) {
-  const double cphi = std::cos(att[0]), sphi = std::sin(att[0]);
-  const double cth = std::cos(att[1]), sth = std::sin(att[1]);
-  const double cpsi = std::cos(att[2]), spsi = std::sin(att[2]);
+inline Eigen::Matrix3d rotation_world_from_body(const EulerTrig& a) {
   Eigen::Matrix3d r;
-  r << cpsi * cth, cpsi * sth * sphi - spsi * cphi, cpsi * sth * cphi + spsi * sphi,
-      spsi * cth, spsi * sth * sphi + cpsi * cphi, spsi * sth * cphi - cpsi * sphi,
-      -sth, cth * sphi, cth * cphi;
+  r << a.cpsi * a.cth, a.cpsi * a.sth * a.sphi - a.spsi * a.cphi, a.cpsi * a.sth * a.cphi + a.spsi * a.sphi,
+      a.spsi * a.cth, a.spsi * a.sth * a.sphi + a.cpsi * a.cphi, a.spsi * a.sth * a.cphi - a.cpsi * a.sphi,
+      -a.sth, a.cth * a.sphi, a.cth * a.cphi;
   return r;
 }
+
+inline Eigen::Matrix3d rotation_world_from_body(const Vector3& att) { return rotation_world_from_body(EulerTrig(att)); }
 
 inline double wrap_pi(double a) {
   a = std::fmod(a + M_PI, 2.0 * M_PI);

@@ -89,11 +89,10 @@ class CommandFilter2 {
       const double v_before = v_;
       v_ = clamp_abs(v_ + a * h, rate_limit_);  // semi-implicit Euler
       x_ += v_ * h;
-      // The acceleration the output really had: 0 while the rate is at its
-      // limit. (Reporting `a` there fed the attitude law up to acc_limit of
-      // feedforward on a setpoint that was not accelerating, and the vehicle
-      // overshot large tilt steps.)
-      a_ = (v_ - v_before) / h;
+      // The acceleration the output really had over the last substep: 0 while
+      // the rate is at its limit, so a setpoint that is not accelerating
+      // gets no feedforward.
+      if (i == substeps - 1) a_ = (v_ - v_before) / h;
     }
   }
   double value() const { return x_; }

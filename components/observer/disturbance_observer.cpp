@@ -26,6 +26,7 @@ void DisturbanceObserver::reset() {
 void DisturbanceObserver::hold(const RigidState& measured) {
   velocity_prev_ << measured.velocity, measured.euler_rates;
   state_prev_ = measured;
+  trig_prev_ = EulerTrig(measured.attitude);
   has_prev_ = true;
 }
 
@@ -41,17 +42,19 @@ const Vector6& DisturbanceObserver::step(const ObserverInput& in, double dt_s) {
   if (!has_prev_ || !(dt_s > 0.0)) {
     velocity_prev_ = velocity;
     state_prev_ = in.measured;
+    trig_prev_ = EulerTrig(in.measured.attitude);
     has_prev_ = true;
     return output_;
   }
   // A_i + B_i U_i over the interval with the held wrench: the mean of its
   // values at both ends (trapezoid), so fast attitude motion does not leak
   // into the estimate.
+  const EulerTrig trig(in.measured.attitude);
   const Vector6 model_accel =
       0.5 * (drift_terms(vehicle_, drag_nominal_, state_prev_.velocity, state_prev_.euler_rates, in.sigma_bar) +
-             input_accelerations(vehicle_, state_prev_.attitude, in.applied_wrench) +
+             input_accelerations(vehicle_, trig_prev_, in.applied_wrench) +
              drift_terms(vehicle_, drag_nominal_, in.measured.velocity, in.measured.euler_rates, in.sigma_bar) +
-             input_accelerations(vehicle_, in.measured.attitude, in.applied_wrench));
+             input_accelerations(vehicle_, trig, in.applied_wrench));
   // Exact ZOH solution of Delta-hat' = L (Delta - Delta-hat) with the
   // interval's mean Delta = (chi_{i+1}(k+1) - chi_{i+1}(k)) / T - (A + B U).
   if (dt_s != decay_dt_) {
@@ -66,6 +69,7 @@ const Vector6& DisturbanceObserver::step(const ObserverInput& in, double dt_s) {
   }
   velocity_prev_ = velocity;
   state_prev_ = in.measured;
+  trig_prev_ = trig;
   return output_;
 }
 

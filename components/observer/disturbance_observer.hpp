@@ -43,6 +43,7 @@ class DisturbanceObserver {
   Vector6 output_ = Vector6::Zero();
   Vector6 velocity_prev_ = Vector6::Zero();
   RigidState state_prev_;
+  EulerTrig trig_prev_{Vector3::Zero()};  // of state_prev_.attitude
   bool has_prev_ = false;
   Vector6 decay_ = Vector6::Zero();  // exp(-L T), cached for the last T
   double decay_dt_ = -1.0;

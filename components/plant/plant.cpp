@@ -43,8 +43,8 @@ EnvironmentSample Plant::environment(double t_s) {
   return e;
 }
 
-void Plant::advance(double t_s, double dt_s) {
-  vehicle_.step(dt_s, env_.disturbance.at(t_s), env_.drag.at(t_s));
+void Plant::advance(const EnvironmentSample& env, double dt_s) {
+  vehicle_.step(dt_s, env.disturbance, env.drag);
 }
 
 }  // namespace quad::plant

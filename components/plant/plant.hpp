@@ -54,8 +54,8 @@ class Plant {
   CommandResult command(double t_s, double dt_s, bool arrived, const Vector4& rotor_speed_rad_s);
   // The environment at t_s for the current state.
   EnvironmentSample environment(double t_s);
-  // Integrate eq. (1) over dt_s from t_s with the environment at t_s.
-  void advance(double t_s, double dt_s);
+  // Integrate eq. (1) over dt_s in `env`, the environment(t_s) of the step's start.
+  void advance(const EnvironmentSample& env, double dt_s);
   // The vehicle now, with the environment `env` it flies in.
   TruthSample truth(const EnvironmentSample& env) const {
     return {vehicle_.state(), vehicle_.acceleration(), vehicle_.rotor_speed(), env, failsafe_.mode(), failsafe_.entries()};

@@ -57,7 +57,7 @@ int main(int argc, char** argv) {
       stage.command(sim_time, fresh, msgs::rotor_speeds_of(cmd), cmd.instance().c_str(), &silence);
       if (plant.flying()) {
         env = stage.environment(sim_time);
-        stage.advance(sim_time);
+        stage.advance(env);
         sim_time += stage.dt();
       }
       msgs::to_msg(stage.truth(env), &out);  // after the step: the state at the new sim_time

@@ -53,7 +53,7 @@ class PlantStage {
   }
 
   EnvironmentSample environment(double t) { return plant_.environment(t); }
-  void advance(double t) { plant_.advance(t, dt_); }
+  void advance(const EnvironmentSample& env) { plant_.advance(env, dt_); }
   TruthSample truth(const EnvironmentSample& env) const { return plant_.truth(env); }
   const Plant& plant() const { return plant_; }
   double dt() const { return dt_; }

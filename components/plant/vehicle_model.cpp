@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 namespace quad::plant {
 
@@ -10,6 +11,7 @@ using State12 = Eigen::Matrix<double, 12, 1>;
 void VehicleModel::configure(const VehicleParams& params, int substeps) {
   params_ = params;
   substeps_ = std::max(1, substeps);
+  lag_h_s_ = 0.0;
 }
 
 void VehicleModel::reset(const RigidState& state) {
@@ -34,11 +36,19 @@ double VehicleModel::sigma_bar() const {
   return rotor_speed_[0] - rotor_speed_[1] + rotor_speed_[2] - rotor_speed_[3];
 }
 
-State12 VehicleModel::derivative(const State12& x, const Wrench& u, double sigma_bar,
-                                 const Vector6& dist, const Vector6& drag) const {
-  const Vector3 vel = x.segment<3>(3), att = x.segment<3>(6), rates = x.segment<3>(9);
+const EulerTrig& VehicleModel::trig_at(const Vector3& att) {
+  if (std::memcmp(att.data(), trig_attitude_.data(), sizeof(double) * 3) != 0) {
+    trig_attitude_ = att;
+    trig_ = EulerTrig(att);
+  }
+  return trig_;
+}
+
+State12 VehicleModel::derivative(const State12& x, const EulerTrig& trig, const Wrench& u,
+                                 double sigma_bar, const Vector6& dist, const Vector6& drag) const {
+  const Vector3 vel = x.segment<3>(3), rates = x.segment<3>(9);
   const Vector6 acc = drift_terms(params_, drag, vel, rates, sigma_bar) +
-                      input_accelerations(params_, att, u) + dist;
+                      input_accelerations(params_, trig, u) + dist;
   State12 dx;
   dx << vel, acc.head<3>(), rates, acc.tail<3>();
   return dx;
@@ -50,15 +60,20 @@ void VehicleModel::step(double dt_s, const Vector6& dist, const Vector6& drag) {
   x << state_.position, state_.velocity, state_.attitude, state_.euler_rates;
   for (int s = 0; s < substeps_; ++s) {
     if (params_.motor_tau_s > 0.0) {  // first-order motor lag, exact over the substep
-      const double a = std::exp(-h / params_.motor_tau_s);
+      if (h != lag_h_s_) {
+        lag_factor_ = std::exp(-h / params_.motor_tau_s);
+        lag_h_s_ = h;
+      }
+      const double a = lag_factor_;
       rotor_speed_ = a * rotor_speed_ + (1.0 - a) * rotor_cmd_;
     }
     const Wrench u = wrench();
     const double sb = sigma_bar();
-    const State12 k1 = derivative(x, u, sb, dist, drag);
-    const State12 k2 = derivative(x + 0.5 * h * k1, u, sb, dist, drag);
-    const State12 k3 = derivative(x + 0.5 * h * k2, u, sb, dist, drag);
-    const State12 k4 = derivative(x + h * k3, u, sb, dist, drag);
+    const auto at = [&](const State12& xs) { return derivative(xs, EulerTrig(xs.segment<3>(6)), u, sb, dist, drag); };
+    const State12 k1 = derivative(x, trig_at(x.segment<3>(6)), u, sb, dist, drag);
+    const State12 k2 = at(x + 0.5 * h * k1);
+    const State12 k3 = at(x + 0.5 * h * k2);
+    const State12 k4 = at(x + h * k3);
     x += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
   }
   state_.position = x.segment<3>(0);
@@ -80,7 +95,7 @@ void VehicleModel::step(double dt_s, const Vector6& dist, const Vector6& drag) {
   } else {
     on_ground_ = false;
   }
-  acceleration_ = derivative(x, wrench(), sigma_bar(), dist, drag).segment<3>(3);
+  acceleration_ = derivative(x, trig_at(x.segment<3>(6)), wrench(), sigma_bar(), dist, drag).segment<3>(3);
 }
 
 Vector6 VehicleModel::lumped_disturbance(const Vector6& dist, const Vector6& drag) const {

@@ -30,12 +30,17 @@ class VehicleModel {
 
  private:
   // d/dt of [pos, vel, att, rates] for the held wrench.
-  Eigen::Matrix<double, 12, 1> derivative(const Eigen::Matrix<double, 12, 1>& x, const Wrench& u,
-                                          double sigma_bar, const Vector6& dist,
+  Eigen::Matrix<double, 12, 1> derivative(const Eigen::Matrix<double, 12, 1>& x, const EulerTrig& trig,
+                                          const Wrench& u, double sigma_bar, const Vector6& dist,
                                           const Vector6& drag) const;
+  // The trig of `att`, reused when a step starts where the last one ended.
+  const EulerTrig& trig_at(const Vector3& att);
 
   VehicleParams params_;
   int substeps_ = 4;
+  Vector3 trig_attitude_ = Vector3::Zero();
+  EulerTrig trig_{Vector3::Zero()};
+  double lag_h_s_ = 0.0, lag_factor_ = 0.0;  // exp(-h / motor_tau_s) for the last substep h
   RigidState state_;
   Vector4 rotor_speed_ = Vector4::Zero();
   Vector4 rotor_cmd_ = Vector4::Zero();

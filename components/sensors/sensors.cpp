@@ -15,9 +15,10 @@ void SensorModel::configure(const SensorParams& params, double gravity, unsigned
 Measurement SensorModel::sample(const RigidState& truth, const Vector3& true_accel, double dt_s) {
   Measurement m;
   m.state = truth;
-  const Vector3 body_rates = body_rates_from_euler(truth.attitude, truth.euler_rates);
+  const EulerTrig trig(truth.attitude);
+  const Vector3 body_rates = body_rates_from_euler(trig, truth.euler_rates);
   const Vector3 specific_force =
-      rotation_world_from_body(truth.attitude).transpose() * (true_accel + Vector3(0, 0, gravity_));
+      rotation_world_from_body(trig).transpose() * (true_accel + Vector3(0, 0, gravity_));
   if (!params_.noise) {
     m.gyro = body_rates;
     m.accel = specific_force;

@@ -105,7 +105,7 @@ LandingFigures fly_failsafe(Profile p, const RigidState& start, const Vector4& l
   double vz_before = 0.0;
   for (int k = 0; k < 60000; ++k, t += dt) {
     plant.command(t, dt, false, Vector4::Zero());
-    plant.advance(t, dt);
+    plant.advance(plant.environment(t), dt);
     const RigidState& s = plant.vehicle().state();
     f.finite = f.finite && s.position.allFinite() && s.attitude.allFinite();
     const double tilt = std::acos(std::clamp(std::cos(s.attitude[0]) * std::cos(s.attitude[1]), -1.0, 1.0)) * 57.29578;
@@ -184,7 +184,7 @@ TEST_CASE("plant core: non-finite and out-of-range commands are rejected, counte
     const plant::CommandResult r = plant.command(t, 1e-3, true, bad);
     CHECK_FALSE(r.accepted);
     mode = r.mode;
-    plant.advance(t, 1e-3);
+    plant.advance(plant.environment(t), 1e-3);
   }
   CHECK(plant.rejected() == 101);
   CHECK(plant.rejected_bursts() == 2);

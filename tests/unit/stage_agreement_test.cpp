@@ -96,7 +96,7 @@ struct NodeChain {
     } else {
       plant.command(t, false, Vector4::Zero());
     }
-    plant.advance(t);
+    plant.advance(env);
   }
 
   // The sensors node on true_state, and with the estimator the estimator node on its IMU and poses.

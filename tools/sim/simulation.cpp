@@ -298,7 +298,7 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
     score_tick(metrics, rec, truth, env);
     drain_events(s, &out.events);
     if (on_tick) on_tick(rec);
-    s.plant.advance(t);
+    s.plant.advance(env);
     if (!vehicle.state().position.allFinite() || vehicle.state().position.norm() > 1e4) {
       metrics.on_true_state(t + dt, Vector3::Constant(NAN), Vector3::Constant(NAN), env.lumped);
       break;  // diverged: stop integrating garbage
