@@ -11,9 +11,13 @@ Workers need the quadsim binary at PATH (and any --profile file at the same
 path); a shard whose worker fails or is lost is run again (--retries, and
 the scheduler's own rescheduling of a lost worker's tasks). Progress: one
 line per finished shard; Dask's dashboard shows the rest.
+--timing FILE writes the run's figures as JSON: the client's connect time,
+the wall time, each shard's quadsim time on its worker, and Dask's overhead
+per shard (workers x wall minus the shards' quadsim time, per shard).
 Exit codes: 0 ok, 1 a shard failed for good, 2 bad arguments or sweep.
 Debian: python3-distributed (tools/setup.sh installs it)."""
 import argparse
+import json
 import os
 import subprocess
 import sys
@@ -24,8 +28,10 @@ import time
 def run_shard(quadsim, options, first, last):
     """One shard on a worker: its sweep.csv and sweep_points.csv rows (headers apart)."""
     with tempfile.TemporaryDirectory(prefix="quad_shard_") as out:
+        started = time.monotonic()
         done = subprocess.run([quadsim, *options, "--points", f"{first}..{last}", "--jobs", "1", "--out", out],
                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        run_s = time.monotonic() - started
         if done.returncode != 0:
             raise RuntimeError(f"quadsim --points {first}..{last}: exit {done.returncode}: {done.stderr.strip()[:400]}")
         texts = []
@@ -33,7 +39,7 @@ def run_shard(quadsim, options, first, last):
             with open(os.path.join(out, name)) as f:
                 header, _, body = f.read().partition("\n")
             texts.append((header + "\n", body))
-        return first, texts
+        return first, texts, run_s
 
 
 def main():
@@ -44,6 +50,7 @@ def main():
                     help="the quadsim binary (the same path on every worker)")
     ap.add_argument("--shard-points", type=int, default=0, help="points per shard (default: about 4 shards per worker)")
     ap.add_argument("--retries", type=int, default=2, help="runs again of a failed shard")
+    ap.add_argument("--timing", help="write the run's timing figures to this JSON file")
     ap.add_argument("--out", required=True, help="the folder for sweep.csv and sweep_points.csv")
     ap.add_argument("options", nargs=argparse.REMAINDER, help="-- then quadsim's sweep options")
     a = ap.parse_args()
@@ -65,7 +72,9 @@ def main():
     except ImportError:
         print("sweep.py: Dask distributed is missing (Debian python3-distributed; tools/setup.sh installs it)", file=sys.stderr)
         return 2
+    connect_started = time.monotonic()
     client = Client(a.scheduler, timeout=30)
+    connect_s = time.monotonic() - connect_started
     workers = max(1, len(client.scheduler_info().get("workers", {})))
     per_shard = a.shard_points or max(1, -(-points // (4 * workers)))
     shards = [(s, min(s + per_shard, points) - 1) for s in range(0, points, per_shard)]
@@ -73,16 +82,25 @@ def main():
     started = time.monotonic()
     futures = [client.submit(run_shard, quadsim, options, f, l, retries=a.retries, pure=False, key=f"quad-shard-{f}-{l}")
                for f, l in shards]
-    results, failed = {}, []
+    results, failed, shard_s = {}, [], []
     for n, fut in enumerate(as_completed(futures), 1):
         try:
-            first, texts = fut.result()
+            first, texts, run_s = fut.result()
             results[first] = texts
+            shard_s.append(run_s)
             print(f"sweep.py: {n} of {len(shards)} shards done ({time.monotonic() - started:.1f} s)", flush=True)
         except Exception as e:  # a shard failed its retries: reported, the others still merge
             failed.append(str(e))
             print(f"sweep.py: a shard failed: {e}", file=sys.stderr, flush=True)
+    wall_s = time.monotonic() - started
     client.close()
+    overhead = (wall_s * workers - sum(shard_s)) / max(1, len(shard_s))
+    print(f"sweep.py: {wall_s:.2f} s on {workers} workers (client connect {connect_s:.2f} s); "
+          f"Dask's overhead {overhead * 1e3:.0f} ms per shard beside {sum(shard_s) / max(1, len(shard_s)) * 1e3:.0f} ms of quadsim")
+    if a.timing:
+        with open(a.timing, "w") as f:
+            json.dump({"points": points, "shards": len(shards), "workers": workers, "connect_s": connect_s, "wall_s": wall_s,
+                       "shard_s": shard_s, "overhead_per_shard_s": overhead}, f, indent=1)
     os.makedirs(a.out, exist_ok=True)
     for i, name in enumerate(("sweep.csv", "sweep_points.csv")):
         with open(os.path.join(a.out, name), "w") as f:

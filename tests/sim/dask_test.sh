@@ -9,35 +9,16 @@ py=/usr/bin/python3
 if ! "$py" -c "import distributed" 2>/dev/null || [ ! -x /usr/bin/dask ]; then
   echo "SKIP: no python3-distributed (tools/setup.sh installs it)"; exit 77
 fi
-pids=()
-cleanup() {  # workers, then the scheduler; whatever has not gone after 5 s is killed
-  local rc=$? p i
-  for p in $(printf '%s\n' "${pids[@]}" | tac); do
-    kill "$p" 2>/dev/null
-    for i in $(seq 1 50); do kill -0 "$p" 2>/dev/null || break; sleep 0.1; done
-    kill -9 "$p" 2>/dev/null
-  done
-  rm -rf "$work"
-  exit $rc
-}
+source "$root/tools/dask_local.sh"
+cleanup() { local rc=$?; dask_local_stop; rm -rf "$work"; exit $rc; }
 trap cleanup EXIT
 fail() { echo "FAIL: $*"; tail -5 "$work"/*.log 2>/dev/null; exit 1; }
-port=$(( 20000 + ($$ % 20000) ))
 cd "$work"
-/usr/bin/dask scheduler --host 127.0.0.1 --port "$port" --no-dashboard > scheduler.log 2>&1 &
-pids+=($!)
-worker() { /usr/bin/dask worker "tcp://127.0.0.1:$port" --nthreads 1 --no-nanny --no-dashboard --local-directory "$work" \
-             --name "w$1" > "worker$1.log" 2>&1 & pids+=($!); }
-worker 1
-worker 2
-w1=${pids[1]}
-for _ in $(seq 1 150); do
-  [ "$(grep -l "Registered to" worker*.log 2>/dev/null | wc -l)" -ge 2 ] && break; sleep 0.2
-done
-[ "$(grep -l "Registered to" worker*.log 2>/dev/null | wc -l)" -ge 2 ] || fail "the workers did not register"
+dask_local_start "$work" 2 || fail "the workers did not register"
+w1=${DASK_PIDS[1]}
 opts=(--scenario figure8 --duration 14 --sweep gains.attitude.tau1=300:700:4 --sweep link.delay_ms=0,2 --seeds 1..2)
 "$bin" "${opts[@]}" --out local > /dev/null 2>&1 || fail "the local sweep: exit $?"
-"$py" "$root/tools/sweep.py" --scheduler "tcp://127.0.0.1:$port" --quadsim "$bin" --shard-points 2 --out dask -- "${opts[@]}" \
+"$py" "$root/tools/sweep.py" --scheduler "$DASK_SCHEDULER" --quadsim "$bin" --shard-points 2 --out dask -- "${opts[@]}" \
   > sweep.log 2>&1 || fail "sweep.py: exit $? ($(tail -3 sweep.log))"
 cmp local/sweep.csv dask/sweep.csv || fail "sweep.csv on Dask differs from the local run"
 cmp local/sweep_points.csv dask/sweep_points.csv || fail "sweep_points.csv on Dask differs from the local run"
@@ -45,7 +26,7 @@ echo "ok   8 points x 2 seeds in 4 shards on two workers: sweep.csv and sweep_po
 # A worker killed while the shards run: its shard goes to the other one.
 long=(--scenario figure8 --duration 50 --sweep gains.attitude.tau1=300:700:12 --seeds 1..16)  # ~1 s a shard
 "$bin" "${long[@]}" --out local_long > /dev/null 2>&1 || fail "the local long sweep: exit $?"
-"$py" "$root/tools/sweep.py" --scheduler "tcp://127.0.0.1:$port" --quadsim "$bin" --shard-points 1 --out dask_long -- "${long[@]}" \
+"$py" "$root/tools/sweep.py" --scheduler "$DASK_SCHEDULER" --quadsim "$bin" --shard-points 1 --out dask_long -- "${long[@]}" \
   > sweep_long.log 2>&1 &
 sweep=$!
 for _ in $(seq 1 300); do grep -q "1 of 12 shards done" sweep_long.log 2>/dev/null && break; sleep 0.1; done
