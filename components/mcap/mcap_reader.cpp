@@ -6,7 +6,6 @@
 
 #include <cstring>
 #include <fstream>
-#include <iterator>
 
 namespace quad::mcap {
 
@@ -35,16 +34,19 @@ struct Cursor {
   }
 };
 
+// `c` walks records that start at file offset `offset` (a top-level record)
+// or inside a chunk (offsets then name the chunk's own bytes).
 bool walk(Cursor c, bool top_level, McapReadResult* r, std::map<uint16_t, McapChannel>* channels,
-          const std::function<void(const McapChannel&, const McapMessage&)>& on_message, const uint8_t* file_start,
+          const std::function<void(const McapChannel&, const McapMessage&)>& on_message, uint64_t offset,
           bool* footer) {
+  const uint8_t* const file_start = c.p;
   while (c.p < c.end) {
     const uint8_t* record_start = c.p;
     const uint8_t op = c.u8();
     const uint64_t len = c.u64();
     if (c.fail || len > static_cast<uint64_t>(c.end - c.p)) {
       if (top_level) { r->truncated = true; return true; }  // cut mid-record: keep what was read
-      r->error = "corrupt chunk: record overruns the chunk at offset " + std::to_string(record_start - file_start);
+      r->error = "corrupt chunk: record overruns the chunk at offset " + std::to_string(offset + (record_start - file_start));
       return false;
     }
     Cursor body{c.p, c.p + len};
@@ -65,7 +67,7 @@ bool walk(Cursor c, bool top_level, McapReadResult* r, std::map<uint16_t, McapCh
         m.sequence = body.u32();
         m.log_time = body.u64();
         m.publish_time = body.u64();
-        if (body.fail) { r->error = "corrupt message record at offset " + std::to_string(record_start - file_start); return false; }
+        if (body.fail) { r->error = "corrupt message record at offset " + std::to_string(offset + (record_start - file_start)); return false; }
         m.data = body.p;
         m.size = static_cast<size_t>(body.end - body.p);
         auto it = channels->find(m.channel_id);
@@ -80,7 +82,7 @@ bool walk(Cursor c, bool top_level, McapReadResult* r, std::map<uint16_t, McapCh
         const uint32_t crc = body.u32();
         const std::string compression = body.str();
         const uint64_t size = body.u64();
-        if (body.fail || !body.need(size)) { r->error = "corrupt chunk header at offset " + std::to_string(record_start - file_start); return false; }
+        if (body.fail || !body.need(size)) { r->error = "corrupt chunk header at offset " + std::to_string(offset + (record_start - file_start)); return false; }
         std::vector<uint8_t> plain;
         if (compression.empty()) {
           plain.assign(body.p, body.p + size);
@@ -89,7 +91,7 @@ bool walk(Cursor c, bool top_level, McapReadResult* r, std::map<uint16_t, McapCh
           plain.resize(uncompressed_size);
           const size_t n = ZSTD_decompress(plain.data(), plain.size(), body.p, size);
           if (ZSTD_isError(n) || n != uncompressed_size) {
-            r->error = "corrupt zstd chunk at offset " + std::to_string(record_start - file_start);
+            r->error = "corrupt zstd chunk at offset " + std::to_string(offset + (record_start - file_start));
             return false;
           }
         } else {
@@ -97,10 +99,10 @@ bool walk(Cursor c, bool top_level, McapReadResult* r, std::map<uint16_t, McapCh
           return false;
         }
         if (crc != 0 && crc32_update(0, plain.data(), plain.size()) != crc) {
-          r->error = "corrupt chunk at offset " + std::to_string(record_start - file_start) + " (CRC mismatch)";
+          r->error = "corrupt chunk at offset " + std::to_string(offset + (record_start - file_start)) + " (CRC mismatch)";
           return false;
         }
-        if (!walk(Cursor{plain.data(), plain.data() + plain.size()}, false, r, channels, on_message, plain.data(), footer)) return false;
+        if (!walk(Cursor{plain.data(), plain.data() + plain.size()}, false, r, channels, on_message, 0, footer)) return false;
         break;
       }
       case 0x0C: {  // Metadata
@@ -118,18 +120,36 @@ bool walk(Cursor c, bool top_level, McapReadResult* r, std::map<uint16_t, McapCh
 }
 }  // namespace
 
+// Reads one top-level record at a time (a chunk is the largest): memory is
+// bounded by the largest chunk, whatever the file's size.
 McapReadResult read_mcap(const std::string& path, std::map<uint16_t, McapChannel>* channels,
                          const std::function<void(const McapChannel&, const McapMessage&)>& on_message) {
   McapReadResult r;
   std::ifstream in(path, std::ios::binary);
   if (!in) { r.error = "cannot open '" + path + "'"; return r; }
-  const std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (bytes.size() < 8 || std::memcmp(bytes.data(), kMagic, 8) != 0) {
+  in.seekg(0, std::ios::end);
+  const uint64_t file_size = static_cast<uint64_t>(in.tellg());
+  in.seekg(0);
+  uint8_t magic[8] = {};
+  if (file_size < 8 || !in.read(reinterpret_cast<char*>(magic), 8) || std::memcmp(magic, kMagic, 8) != 0) {
     r.error = "'" + path + "' is not an MCAP file (bad magic)";
     return r;
   }
   bool footer = false;
-  if (!walk(Cursor{bytes.data() + 8, bytes.data() + bytes.size()}, true, &r, channels, on_message, bytes.data(), &footer)) return r;
+  std::vector<uint8_t> record;
+  uint64_t offset = 8;
+  while (!footer && offset < file_size) {
+    uint8_t head[9];
+    if (file_size - offset < sizeof head || !in.read(reinterpret_cast<char*>(head), sizeof head)) { r.truncated = true; break; }
+    uint64_t len = 0;
+    std::memcpy(&len, head + 1, 8);
+    if (len > file_size - offset - sizeof head) { r.truncated = true; break; }  // cut mid-record: keep what was read
+    record.resize(sizeof head + len);
+    std::memcpy(record.data(), head, sizeof head);
+    if (!in.read(reinterpret_cast<char*>(record.data() + sizeof head), static_cast<std::streamsize>(len))) { r.truncated = true; break; }
+    if (!walk(Cursor{record.data(), record.data() + record.size()}, true, &r, channels, on_message, offset, &footer)) return r;
+    offset += sizeof head + len;
+  }
   r.truncated = r.truncated || !footer;
   r.ok = true;
   return r;
