@@ -152,6 +152,9 @@ add_library(quad_recorder STATIC components/recorder/flight_collector.cpp compon
 target_link_libraries(quad_recorder PUBLIC quad_common quad_msgs quad_summary quad_mcap)
 add_executable(quad-recorder components/recorder/recorder_node.cpp)
 target_link_libraries(quad-recorder PRIVATE quad_dds quad_recorder quad_mcap)
+add_executable(quad-replay tools/quad_replay.cpp)
+target_link_libraries(quad-replay PRIVATE quad_dds quad_mcap)
+target_include_directories(quad-replay PRIVATE ${CMAKE_SOURCE_DIR}/components)
 
 # ---- benchmarks (print figures, write JSON; not timed tests) --------------------
 add_executable(bench_pingpong bench/bench_pingpong.cpp)

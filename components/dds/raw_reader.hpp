@@ -3,6 +3,7 @@
 // received (encapsulation header included): no decode / re-encode. Samples go
 // into a fixed ring (allocated once) that the recorder's loop drains.
 #pragma once
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstring>
@@ -17,6 +18,7 @@
 #include "clock.hpp"
 #include "common/owner_arbiter.hpp"  // writer_key
 #include "runtime.hpp"
+#include "topics.hpp"  // max_serialized_size
 
 namespace quad::dds {
 
@@ -86,6 +88,51 @@ class ReceiveBatching {
   std::atomic<uint64_t> sleeps_{0};
 };
 
+// Raw-payload publication (quad-replay): recorded CDR bytes written as they
+// are, with the topic's writer QoS (deadline, ownership, reliability).
+class RawWriter {
+ public:
+  RawWriter(Runtime& rt, const TopicSpec& spec, uint32_t ownership_strength)
+      : publisher_(rt.publisher()), participant_(rt.participant()) {
+    sample_.bytes.resize(std::max<uint32_t>(max_serialized_size(spec), 64));
+    fdds::TypeSupport type(new RawType(spec.type_name, static_cast<uint32_t>(sample_.bytes.size())));
+    type.register_type(participant_);
+    topic_ = participant_->create_topic(spec.name, spec.type_name, fdds::TOPIC_QOS_DEFAULT);
+    if (!topic_) throw RuntimeError(std::string("replay: cannot create topic '") + spec.name + "'");
+    fdds::DataWriterQos qos = rt.writer_qos(spec.writer_profile);
+    if (spec.exclusive) qos.ownership_strength().value = ownership_strength;
+    writer_ = publisher_->create_datawriter(topic_, qos);
+    if (!writer_) throw RuntimeError(rt.endpoint_error(spec.name, true, spec.writer_profile));
+  }
+  ~RawWriter() {
+    if (writer_) publisher_->delete_datawriter(writer_);
+    if (topic_) participant_->delete_topic(topic_);
+  }
+  // False when the payload is larger than the type allows or DDS refuses it.
+  bool write(const uint8_t* data, size_t size) {
+    if (size > sample_.bytes.size()) return false;
+    std::memcpy(sample_.bytes.data(), data, size);
+    sample_.size = static_cast<uint32_t>(size);
+    return writer_->write(&sample_);
+  }
+  // Reliable topics: until every reader has acknowledged (or timeout_s).
+  void flush(double timeout_s) {
+    writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(timeout_s));
+  }
+  int matched() const {
+    fdds::PublicationMatchedStatus st;
+    writer_->get_publication_matched_status(st);
+    return st.current_count;
+  }
+
+ private:
+  fdds::Publisher* publisher_;
+  fdds::DomainParticipant* participant_;
+  fdds::Topic* topic_ = nullptr;
+  fdds::DataWriter* writer_ = nullptr;
+  RawSample sample_;
+};
+
 class RawReader : public fdds::DataReaderListener {
  public:
   struct Entry { RawSample sample; int64_t receive_ns = 0; int64_t source_ns = 0; uint64_t writer = 0; };
@@ -105,6 +152,11 @@ class RawReader : public fdds::DataReaderListener {
     participant_ = participant;
     reader_ = subscriber_->create_datareader(t, qos, this, fdds::StatusMask::data_available());
     if (!reader_) throw RuntimeError("recorder: " + rt.endpoint_error(topic.c_str(), false, "raw"));
+  }
+  int matched_writers() const {
+    fdds::SubscriptionMatchedStatus st;
+    reader_->get_subscription_matched_status(st);
+    return st.current_count;
   }
   ~RawReader() override {
     if (reader_) { reader_->set_listener(nullptr); subscriber_->delete_datareader(reader_); }

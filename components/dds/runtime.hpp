@@ -402,6 +402,7 @@ class Runtime {
 
   fdds::DomainParticipant* participant() { return participant_; }
   fdds::Subscriber* subscriber() { return subscriber_; }
+  fdds::Publisher* publisher() { return publisher_; }
   fdds::DataWriterQos writer_qos(const char* profile) const;
   fdds::DataReaderQos reader_qos(const char* profile) const;
   int domain_id() const { return domain_id_; }

@@ -1,0 +1,326 @@
+// quad-replay: plays a recording's CDR payloads back onto their topics, as
+// recorded (no decode, no re-encode), each topic with its writer QoS from the
+// topic table. Paced: every sample at its recorded publish-time offset over
+// the rate, on absolute-time sleeps; the timing error of each sample (sent
+// minus scheduled) is measured and reported. The file is read one chunk at a
+// time, so memory does not grow with the recording.
+#include <signal.h>
+#include <time.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <map>
+#include <memory>
+#include <queue>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "cdr/cdr.hpp"
+#include "common/histogram.hpp"
+#include "dds/node.hpp"
+#include "dds/raw_reader.hpp"
+#include "dds/topics.hpp"
+#include "mcap/mcap_reader.hpp"
+
+using namespace quad;
+using namespace quad::dds;
+
+namespace {
+
+constexpr const char* kUsage =
+    "  RECORDING.mcap   a recording (quad-recorder's or quadsim --out's recording.mcap)\n"
+    "  --rate X         playback speed over the recorded timing (default 1; > 0)\n"
+    "  --start S --end S  play only samples whose sim_time is in [S, E] [s]\n"
+    "  --topics A,B     play only these topics; --exclude A,B: all but these\n"
+    "  --loop           play the selection again and again (until Ctrl-C)\n"
+    "  --wait-match S   before playing, wait up to S seconds until every writer has a reader\n"
+    "  --strength N     ownership strength on exclusive topics (default 0: a live controller wins)\n"
+    "  --force          play even when a live plant publishes on the domain\n"
+    "  --list           print each topic's samples, sim-time span and payload hash, and exit\n"
+    "Exit codes: 0 played (or listed), 1 DDS refused samples, 2 bad input or a live plant.";
+
+std::atomic<bool> g_replay_stop{false};
+void on_signal(int) { g_replay_stop.store(true); }
+
+struct Options {
+  std::string file;
+  double rate = 1.0, start_s = -INFINITY, end_s = INFINITY, wait_match_s = 0.0;
+  std::set<std::string> topics, exclude;
+  bool loop = false, force = false, list = false;
+  int strength = 0;
+};
+
+std::set<std::string> split_names(const std::string& list) {
+  std::set<std::string> out;
+  std::stringstream ss(list);
+  std::string name;
+  while (std::getline(ss, name, ','))
+    if (!name.empty()) out.insert(name);
+  return out;
+}
+
+[[noreturn]] void bad(const std::string& msg) {
+  std::fprintf(stderr, "quad-replay: %s\n", msg.c_str());
+  std::exit(2);
+}
+
+double number(const std::string& opt, const std::string& v) {
+  char* end = nullptr;
+  const double d = std::strtod(v.c_str(), &end);
+  if (v.empty() || *end || !std::isfinite(d)) bad(opt + " expects a number, got '" + v + "'");
+  return d;
+}
+
+// The replay's own options; the rest (--profile, --set, --domain) go to the common parser.
+Options parse_own(int argc, char** argv, std::vector<char*>* rest) {
+  Options o;
+  rest->push_back(argv[0]);
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) bad("option " + a + " needs a value");
+      return argv[++i];
+    };
+    if (a == "--rate") o.rate = number(a, value());
+    else if (a == "--start") o.start_s = number(a, value());
+    else if (a == "--end") o.end_s = number(a, value());
+    else if (a == "--topics") o.topics = split_names(value());
+    else if (a == "--exclude") o.exclude = split_names(value());
+    else if (a == "--wait-match") o.wait_match_s = number(a, value());
+    else if (a == "--strength") o.strength = static_cast<int>(number(a, value()));
+    else if (a == "--loop") o.loop = true;
+    else if (a == "--force") o.force = true;
+    else if (a == "--list") o.list = true;
+    else if (!a.empty() && a[0] != '-' && o.file.empty()) o.file = a;
+    else {
+      rest->push_back(argv[i]);
+      if ((a == "--profile" || a == "--set" || a == "--domain" || a == "--instance") && i + 1 < argc) rest->push_back(argv[++i]);
+    }
+  }
+  return o;
+}
+
+void check(const Options& o) {
+  if (!(o.rate > 0.0)) bad("--rate must be > 0");
+  if (o.start_s > o.end_s) bad("--start is after --end");
+  if (o.wait_match_s < 0.0 || o.strength < 0) bad("--wait-match and --strength must be >= 0");
+  for (const auto* set : {&o.topics, &o.exclude})
+    for (const std::string& name : *set)
+      if (!topics::find(name.c_str())) bad("unknown topic '" + name + "' (the flight's topics: docs/architecture.md#topics-and-qos)");
+}
+
+struct TopicFigures {
+  uint64_t samples = 0, played = 0, refused = 0;
+  double first_sim = NAN, last_sim = NAN;
+  uint64_t hash = 1469598103934665603ull;  // FNV-1a 64 over the payloads in order
+  void add(const uint8_t* data, size_t size, double sim) {
+    ++samples;
+    if (std::isnan(first_sim)) first_sim = sim;
+    last_sim = sim;
+    for (size_t i = 0; i < size; ++i) hash = (hash ^ data[i]) * 1099511628211ull;
+  }
+};
+
+double sim_time_of(const mcap::McapMessage& m) {
+  cdr::RawHeader h;
+  return cdr::parse_header(m.data, m.size, &h) ? h.sim_time : NAN;
+}
+
+bool selected(const Options& o, const std::string& topic, double sim) {
+  if (!o.topics.empty() && !o.topics.count(topic)) return false;
+  if (o.exclude.count(topic)) return false;
+  return sim >= o.start_s && sim <= o.end_s;
+}
+
+// One pass over the file: the figures of every selected topic (for --list,
+// and to check the selection before anything is published).
+mcap::McapReadResult scan(const Options& o, std::map<std::string, TopicFigures>* figures) {
+  std::map<uint16_t, mcap::McapChannel> channels;
+  return mcap::read_mcap(o.file, &channels, [&](const mcap::McapChannel& ch, const mcap::McapMessage& m) {
+    const double sim = sim_time_of(m);
+    if (selected(o, ch.topic, sim)) (*figures)[ch.topic].add(m.data, m.size, sim);
+  });
+}
+
+// A sample held in the reorder window: the recorder writes each topic's
+// batch in turn, so the file is in time order only within a few ms.
+struct Pending {
+  uint64_t publish_ns, order;
+  int writer;
+  std::vector<uint8_t> bytes;
+  bool operator>(const Pending& b) const { return publish_ns != b.publish_ns ? publish_ns > b.publish_ns : order > b.order; }
+};
+constexpr uint64_t kReorderWindowNs = 100'000'000;
+
+int64_t now_ns() {
+  timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return ts.tv_sec * 1'000'000'000LL + ts.tv_nsec;
+}
+
+void sleep_until(int64_t t_ns) {
+  timespec ts{static_cast<time_t>(t_ns / 1'000'000'000LL), static_cast<long>(t_ns % 1'000'000'000LL)};
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR && !g_replay_stop.load()) {}
+}
+
+class Player {
+ public:
+  Player(const Options& o, std::vector<std::unique_ptr<RawWriter>>* writers, std::map<std::string, int>* writer_of,
+         std::map<std::string, TopicFigures>* figures)
+      : o_(o), writers_(*writers), writer_of_(*writer_of), figures_(*figures) {}
+
+  // One pass over the selection; false when stopped.
+  bool play(double total_sim_s) {
+    std::map<uint16_t, mcap::McapChannel> channels;
+    origin_set_ = false;
+    uint64_t order = 0;
+    const auto result = mcap::read_mcap(o_.file, &channels, [&](const mcap::McapChannel& ch, const mcap::McapMessage& m) {
+      if (g_replay_stop.load()) return;
+      const double sim = sim_time_of(m);
+      auto w = writer_of_.find(ch.topic);
+      if (w == writer_of_.end() || !selected(o_, ch.topic, sim)) return;
+      window_.push(Pending{m.publish_time, order++, w->second, std::vector<uint8_t>(m.data, m.data + m.size)});
+      newest_ns_ = std::max(newest_ns_, m.publish_time);
+      while (!window_.empty() && window_.top().publish_ns + kReorderWindowNs < newest_ns_ && !g_replay_stop.load()) send_oldest(total_sim_s);
+    });
+    while (!window_.empty() && !g_replay_stop.load()) send_oldest(total_sim_s);
+    if (!result.ok) std::fprintf(stderr, "quad-replay: %s\n", result.error.c_str());
+    return !g_replay_stop.load();
+  }
+  const LatencyHistogram& error() const { return error_us_; }
+  uint64_t sent() const { return sent_; }
+
+ private:
+  void send_oldest(double total_sim_s) {
+    const Pending& p = window_.top();
+    if (!origin_set_) {
+      origin_publish_ns_ = p.publish_ns;
+      origin_wall_ns_ = now_ns() + 1'000'000;  // 1 ms from now: the first sample is on time too
+      origin_set_ = true;
+    }
+    const int64_t due = origin_wall_ns_ + static_cast<int64_t>(static_cast<double>(p.publish_ns - origin_publish_ns_) / o_.rate);
+    sleep_until(due);
+    const bool ok = writers_[p.writer]->write(p.bytes.data(), p.bytes.size());
+    error_us_.add((now_ns() - due) * 1e-3);
+    ++sent_;
+    TopicFigures& f = figures_[names_[p.writer]];
+    if (ok) ++f.played; else ++f.refused;
+    if (now_ns() - last_progress_ns_ > 1'000'000'000LL) {
+      last_progress_ns_ = now_ns();
+      std::fprintf(stderr, "quad-replay: %.1f of %.1f s of the recording, %llu samples\n",
+                   (p.publish_ns - origin_publish_ns_) * 1e-9, total_sim_s, static_cast<unsigned long long>(sent_));
+    }
+    window_.pop();
+  }
+
+ public:
+  std::vector<std::string> names_;  // per writer: its topic
+
+ private:
+  const Options& o_;
+  std::vector<std::unique_ptr<RawWriter>>& writers_;
+  std::map<std::string, int>& writer_of_;
+  std::map<std::string, TopicFigures>& figures_;
+  std::priority_queue<Pending, std::vector<Pending>, std::greater<Pending>> window_;
+  uint64_t newest_ns_ = 0, origin_publish_ns_ = 0, sent_ = 0;
+  int64_t origin_wall_ns_ = 0, last_progress_ns_ = 0;
+  bool origin_set_ = false;
+  LatencyHistogram error_us_;
+};
+
+// A plant already publishing true_state on the domain: its vehicle would be
+// fed recorded commands and states.
+bool live_plant(Runtime& rt) {
+  RawReader probe(rt, topics::kTrueState.name, topics::kTrueState.type_name, max_serialized_size(topics::kTrueState),
+                  rt.reader_qos(topics::kTrueState.reader_profile), 4);
+  for (int i = 0; i < 15; ++i) {
+    if (probe.matched_writers() > 0) return true;
+    sleep_until(now_ns() + 100'000'000);
+  }
+  return false;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<char*> rest;
+  const Options o = parse_own(argc, argv, &rest);
+  const NodeOptions node_opts =
+      parse_node_args(static_cast<int>(rest.size()), rest.data(), "quad-replay RECORDING.mcap", kUsage);
+  check(o);
+  if (o.file.empty()) bad("give a recording: quad-replay RECORDING.mcap [options] (--help)");
+  std::map<std::string, TopicFigures> figures;
+  const mcap::McapReadResult scanned = scan(o, &figures);
+  if (!scanned.ok) bad(scanned.error);
+  if (scanned.truncated) std::fprintf(stderr, "quad-replay: %s is truncated: playing up to its last readable chunk\n", o.file.c_str());
+  for (const std::string& name : o.topics)
+    if (!figures.count(name)) bad("topic '" + name + "' has no sample in the recording's selection");
+  if (figures.empty()) bad("nothing to play: no sample in the selection");
+  if (o.list) {
+    for (const auto& [name, f] : figures)
+      std::printf("%-40s %8llu samples  sim %.3f .. %.3f s  hash %016llx\n", name.c_str(),
+                  static_cast<unsigned long long>(f.samples), f.first_sim, f.last_sim, static_cast<unsigned long long>(f.hash));
+    return 0;
+  }
+  return run_guarded([&]() -> int {
+    struct sigaction sa {};
+    sa.sa_handler = on_signal;
+    sigaction(SIGINT, &sa, nullptr);
+    sigaction(SIGTERM, &sa, nullptr);
+    const Profile& p = node_opts.profile;
+    RuntimeConfig config{p.runtime.qos_file, p.runtime.participant_profile, p.runtime.domain_id, "replay"};
+    Runtime rt(config);
+    if (!o.force && live_plant(rt)) {
+      std::fprintf(stderr, "quad-replay: a live plant publishes %s on domain %d: refusing to replay onto a flying vehicle "
+                   "(--force to replay anyway)\n", topics::kTrueState.name, rt.domain_id());
+      return 2;
+    }
+    std::vector<std::unique_ptr<RawWriter>> writers;
+    std::map<std::string, int> writer_of;
+    double first = INFINITY, last = -INFINITY;
+    for (const auto& [name, f] : figures) {
+      const TopicSpec* spec = topics::find(name.c_str());
+      if (!spec) { std::fprintf(stderr, "quad-replay: skipping '%s' (not one of the flight's topics)\n", name.c_str()); continue; }
+      writer_of[name] = static_cast<int>(writers.size());
+      writers.push_back(std::make_unique<RawWriter>(rt, *spec, static_cast<uint32_t>(o.strength)));
+      first = std::min(first, f.first_sim);
+      last = std::max(last, f.last_sim);
+    }
+    if (o.wait_match_s > 0.0) {
+      const int64_t until = now_ns() + static_cast<int64_t>(o.wait_match_s * 1e9);
+      auto all_matched = [&] { for (const auto& w : writers) if (w->matched() == 0) return false; return true; };
+      while (!all_matched() && now_ns() < until && !g_replay_stop.load()) sleep_until(now_ns() + 20'000'000);
+      if (!all_matched()) std::fprintf(stderr, "quad-replay: not every topic has a reader after %.1f s: playing anyway\n", o.wait_match_s);
+    }
+    if (p.runtime.realtime) {
+      const std::string warning = apply_realtime({true, thread_priorities(p.runtime).loop, 0});
+      if (!warning.empty()) std::fprintf(stderr, "quad-replay: %s\n", warning.c_str());
+    }
+    for (auto& [name, f] : figures) f.played = f.refused = 0;
+    Player player(o, &writers, &writer_of, &figures);
+    player.names_.resize(writers.size());
+    for (const auto& [name, i] : writer_of) player.names_[i] = name;
+    std::fprintf(stderr, "quad-replay: %zu topics, sim %.2f .. %.2f s, at %gx\n", writers.size(), first, last, o.rate);
+    bool complete = player.play(last - first);
+    while (complete && o.loop) complete = player.play(last - first);
+    // The last samples' delivery before the writers go (reliable: acknowledged;
+    // best effort: sent by the asynchronous publisher meanwhile).
+    for (auto& w : writers) w->flush(1.0);
+    sleep_until(now_ns() + 200'000'000);
+    uint64_t refused = 0;
+    std::printf("quad-replay: %s%s\n", o.file.c_str(), complete ? "" : " (stopped)");
+    for (const auto& [name, f] : figures) {
+      if (!writer_of.count(name)) continue;
+      std::printf("  %-40s %8llu played%s\n", name.c_str(), static_cast<unsigned long long>(f.played),
+                  f.refused ? (" " + std::to_string(f.refused) + " refused by DDS").c_str() : "");
+      refused += f.refused;
+    }
+    const HistogramStats e = player.error().stats();
+    std::printf("  timing error (sent - scheduled) p50 %.0f us  p99 %.0f us  max %.0f us over %llu samples\n",
+                e.p50_us, e.p99_us, e.max_us, static_cast<unsigned long long>(player.sent()));
+    return refused ? 1 : 0;
+  });
+}
