@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.16)
-project(quad_dds_testbed VERSION 0.22.0 LANGUAGES CXX)
+project(quad_dds_testbed VERSION 0.23.0 LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -187,7 +187,7 @@ set_tests_properties(static.deploy_lib_test PROPERTIES TIMEOUT 60)
 
 # ---- integration tests: the real processes ------------------------------------
 foreach(t hover_test figure8_test load_test stall_test swap_test standby_test report_test bad_input_test supervise_test attribution_test
-        security_startup_test security_flight_test estimator_test)
+        security_startup_test security_flight_test estimator_test replay_test)
   add_test(NAME integration.${t} COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/${t}.sh)
   set_tests_properties(integration.${t} PROPERTIES TIMEOUT 180 SKIP_RETURN_CODE 77 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 endforeach()

@@ -304,14 +304,17 @@ int main(int argc, char** argv) {
     player.names_.resize(writers.size());
     for (const auto& [name, i] : writer_of) player.names_[i] = name;
     std::fprintf(stderr, "quad-replay: %zu topics, sim %.2f .. %.2f s, at %gx\n", writers.size(), first, last, o.rate);
+    const int64_t play_start_ns = now_ns();
     bool complete = player.play(last - first);
     while (complete && o.loop) complete = player.play(last - first);
+    const double play_wall_s = (now_ns() - play_start_ns) * 1e-9;
     // The last samples' delivery before the writers go (reliable: acknowledged;
     // best effort: sent by the asynchronous publisher meanwhile).
     for (auto& w : writers) w->flush(1.0);
     sleep_until(now_ns() + 200'000'000);
     uint64_t refused = 0;
-    std::printf("quad-replay: %s%s\n", o.file.c_str(), complete ? "" : " (stopped)");
+    std::printf("quad-replay: %s%s: %.2f s of the recording played in %.2f s\n", o.file.c_str(), complete ? "" : " (stopped)",
+                last - first, play_wall_s);
     for (const auto& [name, f] : figures) {
       if (!writer_of.count(name)) continue;
       std::printf("  %-40s %8llu played%s\n", name.c_str(), static_cast<unsigned long long>(f.played),

@@ -1,0 +1,60 @@
+#!/usr/bin/env bash
+# quad-replay paced into a fresh quad-recorder: every sample of every selected
+# topic arrives once, in order, with the recorded bytes (per-topic payload
+# hashes of --list); --rate 2 plays in about half the recording's time;
+# --start/--end and --topics select exactly; bad input exits 2; a live
+# plant on the domain is refused.
+source "$(dirname "$0")/lib.sh"
+mkdir -p "$run/pids" "$run/logs"
+replay="$bin/quad-replay"
+"$bin/quadsim" --scenario hover --duration 6 --out "$run/src" > /dev/null || fail "quadsim"
+src="$run/src/recording.mcap"
+
+expect_2() {  # expect_2 WHAT PATTERN ARGS...: exit 2 and PATTERN in its message
+  local what="$1" pattern="$2" out rc; shift 2
+  out=$("$replay" "$@" 2>&1) && rc=0 || rc=$?
+  [ "$rc" = 2 ] || fail "$what: exit $rc, expected 2 ($out)"
+  grep -q "$pattern" <<<"$out" || fail "$what: no '$pattern' in: $out"
+}
+expect_2 "a missing file" "cannot open" "$run/none.mcap"
+expect_2 "a non-MCAP file" "not an MCAP file" "$run/src/summary.json"
+expect_2 "rate 0" "rate must be > 0" "$src" --rate 0
+expect_2 "an unknown topic" "unknown topic 'quad/nope'" "$src" --topics quad/nope
+expect_2 "start after end" "start is after" "$src" --start 4 --end 2
+head -c 2000000 "$src" > "$run/cut.mcap"
+cut_list=$("$replay" "$run/cut.mcap" --list 2>&1) || fail "--list of a truncated file: exit $?"
+grep -q "truncated" <<<"$cut_list" || fail "a truncated file played without saying so: $cut_list"
+echo "ok   bad input: missing, non-MCAP, rate 0, unknown topic, start after end exit 2; a truncated file says so"
+
+topics=quad/plant/true_state,quad/sensors/measured_state,quad/observer/disturbance_estimate,quad/trajectory/reference,quad/position/attitude_setpoint,quad/attitude/actuator_cmd
+# play ARGS... into a fresh recorder; its recording in $run/dst<N>, the replay's output in $run/play<N>.log
+n=0
+play() {
+  n=$((n + 1))
+  "$bin/quad-recorder" --out "$run/dst$n" > "$run/logs/recorder$n.log" 2>&1 &
+  echo $! > "$run/pids/recorder.pid"
+  "$replay" "$src" --wait-match 10 "$@" > "$run/play$n.log" 2>&1 || fail "replay $*: exit $? ($(tail -3 "$run/play$n.log"))"
+  stop_pids "$run/pids/recorder.pid"
+}
+stop_pids() { local pid; read -r pid < "$1"; kill -INT "$pid"; wait "$pid" 2>/dev/null || true; rm -f "$1"; }
+listing() { "$replay" "$@" --list | grep -v quad/health; }
+
+play --rate 2
+[ "$(listing "$run/dst$n/recording.mcap")" = "$(listing "$src")" ] || {
+  diff <(listing "$src") <(listing "$run/dst$n/recording.mcap"); fail "the replayed topics differ from the recording"; }
+wall=$(sed -n 's/.*played in \([0-9.]*\) s/\1/p' "$run/play$n.log")
+awk -v w="$wall" 'BEGIN { exit !(w > 2.4 && w < 4.5) }' || fail "--rate 2 played 6 s of recording in $wall s (expected about 3)"
+echo "ok   paced at --rate 2: $(listing "$src" | awk '{ s += $2 } END { print s }') samples on 6 topics arrived once, in order, same bytes; 6 s played in $wall s"
+grep "timing error" "$run/play$n.log"
+
+sel=(--start 2 --end 4 --topics quad/plant/true_state,quad/trajectory/reference)
+play --rate 4 "${sel[@]}"
+[ "$(listing "$run/dst$n/recording.mcap")" = "$(listing "$src" "${sel[@]}")" ] || {
+  diff <(listing "$src" "${sel[@]}") <(listing "$run/dst$n/recording.mcap"); fail "--start/--end/--topics did not select exactly"; }
+echo "ok   --start 2 --end 4 --topics true_state,reference: exactly those samples arrived"
+
+"$bin/quad-plant" > "$run/logs/plant.log" 2>&1 &
+echo $! > "$run/pids/plant.pid"
+expect_2 "a live plant" "live plant" "$src"
+stop_pids "$run/pids/plant.pid"
+echo "ok   a live plant on the domain: refused (exit 2) with the reason"
