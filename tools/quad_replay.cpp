@@ -146,11 +146,12 @@ mcap::McapReadResult scan(const Options& o, std::map<std::string, TopicFigures>*
 }
 
 // A sample held in the reorder window: the recorder writes each topic's
-// batch in turn, so the file is in time order only within a few ms.
+// batch in turn, so the file is in time order only within a few ms. Its
+// bytes are in a pooled buffer: once the window has filled, playing a
+// sample allocates nothing.
 struct Pending {
   uint64_t publish_ns, order;
-  int writer;
-  std::vector<uint8_t> bytes;
+  int writer, buffer;
   bool operator>(const Pending& b) const { return publish_ns != b.publish_ns ? publish_ns > b.publish_ns : order > b.order; }
 };
 constexpr uint64_t kReorderWindowNs = 100'000'000;
@@ -168,21 +169,30 @@ void sleep_until(int64_t t_ns) {
 
 class Player {
  public:
-  Player(const Options& o, std::vector<std::unique_ptr<RawWriter>>* writers, std::map<std::string, int>* writer_of,
-         std::map<std::string, TopicFigures>* figures)
-      : o_(o), writers_(*writers), writer_of_(*writer_of), figures_(*figures) {}
+  Player(const Options& o, std::vector<std::unique_ptr<RawWriter>>* writers, std::map<std::string, int>* writer_of)
+      : o_(o), writers_(*writers), writer_of_(*writer_of) {}
 
   // One pass over the selection; false when stopped.
   bool play(double total_sim_s) {
     std::map<uint16_t, mcap::McapChannel> channels;
     origin_set_ = false;
+    newest_ns_ = 0;
     uint64_t order = 0;
     const auto result = mcap::read_mcap(o_.file, &channels, [&](const mcap::McapChannel& ch, const mcap::McapMessage& m) {
       if (g_replay_stop.load()) return;
       const double sim = sim_time_of(m);
       auto w = writer_of_.find(ch.topic);
       if (w == writer_of_.end() || !selected(o_, ch.topic, sim)) return;
-      window_.push(Pending{m.publish_time, order++, w->second, std::vector<uint8_t>(m.data, m.data + m.size)});
+      int buffer;
+      if (free_.empty()) {
+        buffer = static_cast<int>(buffers_.size());
+        buffers_.emplace_back();
+      } else {
+        buffer = free_.back();
+        free_.pop_back();
+      }
+      buffers_[buffer].assign(m.data, m.data + m.size);
+      window_.push(Pending{m.publish_time, order++, w->second, buffer});
       newest_ns_ = std::max(newest_ns_, m.publish_time);
       while (!window_.empty() && window_.top().publish_ns + kReorderWindowNs < newest_ns_ && !g_replay_stop.load()) send_oldest(total_sim_s);
     });
@@ -203,28 +213,31 @@ class Player {
     }
     const int64_t due = origin_wall_ns_ + static_cast<int64_t>(static_cast<double>(p.publish_ns - origin_publish_ns_) / o_.rate);
     sleep_until(due);
-    const bool ok = writers_[p.writer]->write(p.bytes.data(), p.bytes.size());
+    const std::vector<uint8_t>& bytes = buffers_[p.buffer];
+    const bool ok = writers_[p.writer]->write(bytes.data(), bytes.size());
     error_us_.add((now_ns() - due) * 1e-3);
     ++sent_;
-    TopicFigures& f = figures_[names_[p.writer]];
+    TopicFigures& f = *figures_of_[p.writer];
     if (ok) ++f.played; else ++f.refused;
     if (now_ns() - last_progress_ns_ > 1'000'000'000LL) {
       last_progress_ns_ = now_ns();
       std::fprintf(stderr, "quad-replay: %.1f of %.1f s of the recording, %llu samples\n",
                    (p.publish_ns - origin_publish_ns_) * 1e-9, total_sim_s, static_cast<unsigned long long>(sent_));
     }
+    free_.push_back(p.buffer);
     window_.pop();
   }
 
  public:
-  std::vector<std::string> names_;  // per writer: its topic
+  std::vector<TopicFigures*> figures_of_;  // per writer: its topic's figures
 
  private:
   const Options& o_;
   std::vector<std::unique_ptr<RawWriter>>& writers_;
   std::map<std::string, int>& writer_of_;
-  std::map<std::string, TopicFigures>& figures_;
   std::priority_queue<Pending, std::vector<Pending>, std::greater<Pending>> window_;
+  std::vector<std::vector<uint8_t>> buffers_;
+  std::vector<int> free_;
   uint64_t newest_ns_ = 0, origin_publish_ns_ = 0, sent_ = 0;
   int64_t origin_wall_ns_ = 0, last_progress_ns_ = 0;
   bool origin_set_ = false;
@@ -300,9 +313,9 @@ int main(int argc, char** argv) {
       if (!warning.empty()) std::fprintf(stderr, "quad-replay: %s\n", warning.c_str());
     }
     for (auto& [name, f] : figures) f.played = f.refused = 0;
-    Player player(o, &writers, &writer_of, &figures);
-    player.names_.resize(writers.size());
-    for (const auto& [name, i] : writer_of) player.names_[i] = name;
+    Player player(o, &writers, &writer_of);
+    player.figures_of_.resize(writers.size());
+    for (const auto& [name, i] : writer_of) player.figures_of_[i] = &figures[name];
     std::fprintf(stderr, "quad-replay: %zu topics, sim %.2f .. %.2f s, at %gx\n", writers.size(), first, last, o.rate);
     const int64_t play_start_ns = now_ns();
     bool complete = player.play(last - first);
