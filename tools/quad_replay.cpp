@@ -284,7 +284,7 @@ int main(int argc, char** argv) {
     sigaction(SIGINT, &sa, nullptr);
     sigaction(SIGTERM, &sa, nullptr);
     const Profile& p = node_opts.profile;
-    RuntimeConfig config{p.runtime.qos_file, p.runtime.participant_profile, p.runtime.domain_id, "replay"};
+    RuntimeConfig config{p.runtime.qos_file, p.runtime.participant_profile, p.runtime.domain_id, "replay", SecurityConfig{}};
     Runtime rt(config);
     if (!o.force && live_plant(rt)) {
       std::fprintf(stderr, "quad-replay: a live plant publishes %s on domain %d: refusing to replay onto a flying vehicle "
