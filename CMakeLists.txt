@@ -86,7 +86,8 @@ add_library(quad_summary STATIC components/summary/summary_io.cpp)
 target_link_libraries(quad_summary PUBLIC quad_config quad_estimator)
 
 # ---- quadsim: the whole loop in one process (a tool: uses the components) -------
-add_library(quad_sim STATIC tools/sim/simulation.cpp tools/sim/mcap_sink.cpp tools/sim/batch.cpp tools/sim/sweep.cpp)
+add_library(quad_sim STATIC tools/sim/simulation.cpp tools/sim/mcap_sink.cpp tools/sim/batch.cpp tools/sim/sweep.cpp
+  tools/sim/open_loop.cpp)
 target_include_directories(quad_sim PUBLIC ${CMAKE_SOURCE_DIR}/tools)
 find_package(Threads REQUIRED)
 target_link_libraries(quad_sim PUBLIC Threads::Threads quad_plant quad_sensors quad_observer quad_attitude quad_position quad_trajectory
@@ -153,7 +154,7 @@ target_link_libraries(quad_recorder PUBLIC quad_common quad_msgs quad_summary qu
 add_executable(quad-recorder components/recorder/recorder_node.cpp)
 target_link_libraries(quad-recorder PRIVATE quad_dds quad_recorder quad_mcap)
 add_executable(quad-replay tools/quad_replay.cpp)
-target_link_libraries(quad-replay PRIVATE quad_dds quad_mcap)
+target_link_libraries(quad-replay PRIVATE quad_dds quad_mcap quad_sim quad_config)
 target_include_directories(quad-replay PRIVATE ${CMAKE_SOURCE_DIR}/components)
 
 # ---- benchmarks (print figures, write JSON; not timed tests) --------------------
@@ -187,10 +188,13 @@ set_tests_properties(static.deploy_lib_test PROPERTIES TIMEOUT 60)
 
 # ---- integration tests: the real processes ------------------------------------
 foreach(t hover_test figure8_test load_test stall_test swap_test standby_test report_test bad_input_test supervise_test attribution_test
-        security_startup_test security_flight_test estimator_test replay_test)
+        security_startup_test security_flight_test estimator_test)
   add_test(NAME integration.${t} COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/${t}.sh)
   set_tests_properties(integration.${t} PROPERTIES TIMEOUT 180 SKIP_RETURN_CODE 77 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 endforeach()
+# Replay into a recorder: its best-effort streams lose samples when other tests hold both CPUs, so it runs alone.
+add_test(NAME integration.replay_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/replay_test.sh)
+set_tests_properties(integration.replay_test PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 # Squeezes of the chain's CPU, with and without the loops giving way to their starved inputs (two CPUs).
 add_test(NAME integration.starved_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/starved_test.sh)
 set_tests_properties(integration.starved_test PROPERTIES TIMEOUT 180 SKIP_RETURN_CODE 77 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")

@@ -7,6 +7,7 @@
 #include <signal.h>
 #include <time.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -24,6 +25,7 @@
 #include "dds/raw_reader.hpp"
 #include "dds/topics.hpp"
 #include "mcap/mcap_reader.hpp"
+#include "sim/open_loop.hpp"
 
 using namespace quad;
 using namespace quad::dds;
@@ -40,6 +42,11 @@ constexpr const char* kUsage =
     "  --strength N     ownership strength on exclusive topics (default 0: a live controller wins)\n"
     "  --force          play even when a live plant publishes on the domain\n"
     "  --list           print each topic's samples, sim-time span and payload hash, and exit\n"
+    "  --in-process --component attitude|position [--set key=value]... [--csv FILE]\n"
+    "                   re-run that controller's stage open loop on the recorded inputs (no DDS,\n"
+    "                   as fast as it computes) with the recording's profile and the overrides;\n"
+    "                   compare its outputs with the recorded ones (exit 0: every output the same\n"
+    "                   bits, 1: some differ; --csv: both per tick)\n"
     "Exit codes: 0 played (or listed), 1 DDS refused samples, 2 bad input or a live plant.";
 
 std::atomic<bool> g_replay_stop{false};
@@ -49,7 +56,9 @@ struct Options {
   std::string file;
   double rate = 1.0, start_s = -INFINITY, end_s = INFINITY, wait_match_s = 0.0;
   std::set<std::string> topics, exclude;
-  bool loop = false, force = false, list = false;
+  bool loop = false, force = false, list = false, in_process = false;
+  std::string component, csv;
+  std::vector<std::string> sets;  // --in-process: overrides of the recorded profile
   int strength = 0;
 };
 
@@ -94,6 +103,10 @@ Options parse_own(int argc, char** argv, std::vector<char*>* rest) {
     else if (a == "--loop") o.loop = true;
     else if (a == "--force") o.force = true;
     else if (a == "--list") o.list = true;
+    else if (a == "--in-process") o.in_process = true;
+    else if (a == "--component") o.component = value();
+    else if (a == "--csv") o.csv = value();
+    else if (a == "--set" && std::find(argv, argv + argc, std::string("--in-process")) != argv + argc) o.sets.push_back(value());
     else if (!a.empty() && a[0] != '-' && o.file.empty()) o.file = a;
     else {
       rest->push_back(argv[i]);
@@ -256,6 +269,24 @@ bool live_plant(Runtime& rt) {
   return false;
 }
 
+// --in-process: the controller's stage on the recorded inputs, compared.
+int open_loop(const Options& o) {
+  if (o.component.empty()) bad("--in-process needs --component attitude|position");
+  sim::OpenLoopResult r;
+  try {
+    r = sim::run_open_loop(o.file, o.component, o.sets, o.csv);
+  } catch (const std::invalid_argument& e) {
+    bad(e.what());
+  }
+  std::printf("quad-replay: %s controller open loop on %s%s: %ld outputs compared, %ld the same bits\n", r.component.c_str(),
+              o.file.c_str(), r.truncated ? " (truncated)" : "", r.ticks, r.identical);
+  std::printf("  %-20s %14s %14s %10s\n", "field", "max |diff|", "rmse", "differ");
+  for (const auto& f : r.fields)
+    std::printf("  %-20s %14.6g %14.6g %10ld\n", f.name.c_str(), f.max_abs_diff, f.rmse, f.differing);
+  std::printf("  verdict: %s\n", r.bit_identical() ? "bit-identical to the recording" : "differs from the recording");
+  return r.bit_identical() ? 0 : 1;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -265,6 +296,8 @@ int main(int argc, char** argv) {
       parse_node_args(static_cast<int>(rest.size()), rest.data(), "quad-replay RECORDING.mcap", kUsage);
   check(o);
   if (o.file.empty()) bad("give a recording: quad-replay RECORDING.mcap [options] (--help)");
+  if (o.in_process) return open_loop(o);
+  if (!o.component.empty() || !o.csv.empty()) bad("--component and --csv go with --in-process");
   std::map<std::string, TopicFigures> figures;
   const mcap::McapReadResult scanned = scan(o, &figures);
   if (!scanned.ok) bad(scanned.error);

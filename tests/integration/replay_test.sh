@@ -3,7 +3,10 @@
 # topic arrives once, in order, with the recorded bytes (per-topic payload
 # hashes of --list); --rate 2 plays in about half the recording's time;
 # --start/--end and --topics select exactly; bad input exits 2; a live
-# plant on the domain is refused.
+# plant on the domain is refused. The controllers' open-loop re-runs give
+# the recorded outputs bit for bit, and move with a gain. Runs alone
+# (RUN_SERIAL): like the live streams, a best-effort replay loses samples
+# when other processes hold every CPU (docs/limitations.md).
 source "$(dirname "$0")/lib.sh"
 mkdir -p "$run/pids" "$run/logs"
 replay="$bin/quad-replay"
@@ -31,24 +34,30 @@ topics=quad/plant/true_state,quad/sensors/measured_state,quad/observer/disturban
 n=0
 play() {
   n=$((n + 1))
-  "$bin/quad-recorder" --out "$run/dst$n" > "$run/logs/recorder$n.log" 2>&1 &
+  "$bin/quad-recorder" --realtime --out "$run/dst$n" > "$run/logs/recorder$n.log" 2>&1 &
   echo $! > "$run/pids/recorder.pid"
-  "$replay" "$src" --wait-match 10 "$@" > "$run/play$n.log" 2>&1 || fail "replay $*: exit $? ($(tail -3 "$run/play$n.log"))"
+  "$replay" "$src" --realtime --wait-match 10 "$@" > "$run/play$n.log" 2>&1 || fail "replay $*: exit $? ($(tail -3 "$run/play$n.log"))"
   stop_pids "$run/pids/recorder.pid"
 }
 stop_pids() { local pid; read -r pid < "$1"; kill -INT "$pid"; wait "$pid" 2>/dev/null || true; rm -f "$1"; }
 listing() { "$replay" "$@" --list | grep -v quad/health; }
 
-play --rate 2
+# Every topic at the recorded pace (1 kHz streams: 4 300 samples/s), then
+# the 100-200 Hz topics at --rate 2 for the pacing.
+play
 [ "$(listing "$run/dst$n/recording.mcap")" = "$(listing "$src")" ] || {
   diff <(listing "$src") <(listing "$run/dst$n/recording.mcap"); fail "the replayed topics differ from the recording"; }
+echo "ok   paced: $(listing "$src" | awk '{ s += $2 } END { print s }') samples on 6 topics arrived once, in order, same bytes"
+grep "timing error" "$run/play$n.log"
+slow=(--topics quad/trajectory/reference,quad/position/attitude_setpoint)
+play --rate 2 "${slow[@]}"
+[ "$(listing "$run/dst$n/recording.mcap")" = "$(listing "$src" "${slow[@]}")" ] || fail "--rate 2: the replayed topics differ"
 wall=$(sed -n 's/.*played in \([0-9.]*\) s/\1/p' "$run/play$n.log")
 awk -v w="$wall" 'BEGIN { exit !(w > 2.4 && w < 4.5) }' || fail "--rate 2 played 6 s of recording in $wall s (expected about 3)"
-echo "ok   paced at --rate 2: $(listing "$src" | awk '{ s += $2 } END { print s }') samples on 6 topics arrived once, in order, same bytes; 6 s played in $wall s"
-grep "timing error" "$run/play$n.log"
+echo "ok   --rate 2: 6 s of recording played in $wall s, every sample once"
 
 sel=(--start 2 --end 4 --topics quad/plant/true_state,quad/trajectory/reference)
-play --rate 4 "${sel[@]}"
+play --rate 2 "${sel[@]}"
 [ "$(listing "$run/dst$n/recording.mcap")" = "$(listing "$src" "${sel[@]}")" ] || {
   diff <(listing "$src" "${sel[@]}") <(listing "$run/dst$n/recording.mcap"); fail "--start/--end/--topics did not select exactly"; }
 echo "ok   --start 2 --end 4 --topics true_state,reference: exactly those samples arrived"
@@ -58,3 +67,21 @@ echo $! > "$run/pids/plant.pid"
 expect_2 "a live plant" "live plant" "$src"
 stop_pids "$run/pids/plant.pid"
 echo "ok   a live plant on the domain: refused (exit 2) with the reason"
+
+# The controllers' stages open loop on the recorded inputs (no DDS).
+for c in attitude position; do
+  "$replay" "$src" --in-process --component "$c" --csv "$run/$c.csv" > "$run/$c.txt" || fail "$c open loop: exit $? ($(tail -2 "$run/$c.txt"))"
+  grep -q "bit-identical" "$run/$c.txt" || fail "$c open loop: $(tail -1 "$run/$c.txt")"
+  "$replay" "$src" --in-process --component "$c" --csv "$run/$c.again.csv" > /dev/null || fail "$c open loop, again"
+  cmp -s "$run/$c.csv" "$run/$c.again.csv" || fail "$c open loop: two runs differ"
+  gain=gains.$c.tau1=$([ "$c" = attitude ] && echo 600 || echo 2)
+  "$replay" "$src" --in-process --component "$c" --set "$gain" > "$run/$c.gain.txt" && rc=0 || rc=$?
+  [ "$rc" = 1 ] || fail "$c open loop with $gain: exit $rc, expected 1 (differs)"
+  python3 - "$run/$c.gain.txt" <<'PY' || fail "$c open loop with a changed gain: no field moved"
+import sys
+rows = [l.split() for l in open(sys.argv[1]) if l.startswith("  ") and "[" in l.split()[0]]
+assert max(float(r[1]) for r in rows) > 0, rows
+PY
+  echo "ok   $c open loop: $(sed -n 's/.*: \([0-9]*\) outputs compared.*/\1/p' "$run/$c.txt") outputs the recorded bits, twice the same; $gain moves them (exit 1)"
+done
+expect_2 "an unknown component" "attitude or position" "$src" --in-process --component yaw

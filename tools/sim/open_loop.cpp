@@ -1,0 +1,224 @@
+#include "open_loop.hpp"
+
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <stdexcept>
+
+#include "attitude/attitude_stage.hpp"
+#include "cdr/cdr.hpp"
+#include "common/config.hpp"
+#include "common/topic_table.hpp"
+#include "mcap/mcap_reader.hpp"
+#include "msgs/convert.hpp"
+#include "position/position_stage.hpp"
+
+namespace quad::sim {
+
+namespace {
+
+// A tick's recorded samples: quadsim writes them with the tick's sim time,
+// inputs and outputs mixed; a tick is judged once all its samples are in.
+struct Tick {
+  double t = NAN;
+  bool meas = false, est = false, ref = false, sp = false, cmd = false;
+  MeasuredState measured;
+  DisturbanceEstimate estimate;
+  Reference reference;
+  AttitudeSetpoint setpoint;
+  ActuatorCmd command;
+};
+
+class Comparer {
+ public:
+  Comparer(std::vector<std::string> names, const std::string& csv_path) {
+    for (auto& n : names) fields_.push_back({n, 0.0, 0.0, 0});
+    sum_sq_.assign(fields_.size(), 0.0);
+    if (!csv_path.empty()) {
+      csv_.open(csv_path);
+      if (!csv_) throw std::invalid_argument("cannot write '" + csv_path + "'");
+      csv_ << "t";
+      for (auto& f : fields_) csv_ << "," << f.name << "_recorded," << f.name << "_replayed";
+      csv_ << "\n";
+      csv_.precision(17);
+    }
+  }
+  void add(double t, const std::vector<double>& recorded, const std::vector<double>& replayed) {
+    bool same = true;
+    if (csv_) csv_ << t;
+    for (size_t i = 0; i < fields_.size(); ++i) {
+      const double d = replayed[i] - recorded[i];
+      const bool bits = std::memcmp(&recorded[i], &replayed[i], sizeof(double)) == 0;
+      if (!bits) { ++fields_[i].differing; same = false; }
+      fields_[i].max_abs_diff = std::max(fields_[i].max_abs_diff, std::isfinite(d) ? std::abs(d) : INFINITY);
+      sum_sq_[i] += d * d;
+      if (csv_) csv_ << "," << recorded[i] << "," << replayed[i];
+    }
+    if (csv_) csv_ << "\n";
+    ++ticks_;
+    if (same) ++identical_;
+  }
+  void finish(OpenLoopResult* r) {
+    for (size_t i = 0; i < fields_.size(); ++i) fields_[i].rmse = ticks_ ? std::sqrt(sum_sq_[i] / ticks_) : 0.0;
+    r->fields = fields_;
+    r->ticks = ticks_;
+    r->identical = identical_;
+  }
+
+ private:
+  std::vector<FieldComparison> fields_;
+  std::vector<double> sum_sq_;
+  long ticks_ = 0, identical_ = 0;
+  std::ofstream csv_;
+};
+
+std::vector<std::string> indexed(const char* name, int n) {
+  std::vector<std::string> out;
+  for (int i = 0; i < n; ++i) out.push_back(std::string(name) + "[" + std::to_string(i) + "]");
+  return out;
+}
+std::vector<std::string> concat(std::vector<std::string> a, const std::vector<std::string>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
+template <int N, typename V> void append(std::vector<double>* out, const V& v) {
+  for (int i = 0; i < N; ++i) out->push_back(v[i]);
+}
+
+// The compared fields of each output, in the Comparer's order.
+std::vector<double> fields_of(const ActuatorCmd& c) {
+  std::vector<double> v;
+  append<4>(&v, c.rotor_speed());
+  append<4>(&v, c.wrench_desired());
+  append<4>(&v, c.wrench_achieved());
+  return v;
+}
+std::vector<double> fields_of(const AttitudeSetpoint& s) {
+  std::vector<double> v;
+  append<3>(&v, s.attitude());
+  append<3>(&v, s.rate());
+  append<3>(&v, s.acceleration());
+  v.push_back(s.thrust_u1());
+  append<3>(&v, s.virtual_accel());
+  return v;
+}
+
+// The attitude node's rule per measurement: the newest setpoint (fresh when
+// it came since the last step) and estimate (attitude_node.cpp).
+class AttitudeRun {
+ public:
+  AttitudeRun(const Profile& p, const std::string& csv)
+      : cmp_(concat(concat(indexed("rotor_speed", 4), indexed("wrench_desired", 4)), indexed("wrench_achieved", 4)), csv) {
+    stage_.configure(p);
+  }
+  void tick(const Tick& k) {
+    if (k.sp) { sp_ = k.setpoint; has_sp_ = true; }
+    if (k.est) { est_ = k.estimate; has_est_ = true; }
+    if (!(k.meas && k.cmd && has_sp_ && has_est_)) return;
+    const bool sp_fresh = sp_.hdr().sim_time() != sp_seen_;
+    sp_seen_ = sp_.hdr().sim_time();
+    ActuatorCmd out;
+    msgs::to_msg(stage_.step(k.t, msgs::rigid_state_of(k.measured), msgs::setpoint_of(sp_), sp_fresh,
+                             msgs::estimate_of(est_).tail<3>()), &out);
+    cmp_.add(k.t, fields_of(k.command), fields_of(out));
+  }
+  Comparer& comparer() { return cmp_; }
+
+ private:
+  attitude::AttitudeStage stage_;
+  Comparer cmp_;
+  AttitudeSetpoint sp_;
+  DisturbanceEstimate est_;
+  bool has_sp_ = false, has_est_ = false;
+  double sp_seen_ = -1.0;
+};
+
+// The position node's rule: the newest reference, a step per setpoint tick
+// on the newest measurement and estimate (position_node.cpp).
+class PositionRun {
+ public:
+  PositionRun(const Profile& p, const std::string& csv)
+      : cmp_(concat(concat(concat(indexed("attitude", 3), indexed("rate", 3)), indexed("acceleration", 3)),
+                    concat({"thrust_u1"}, indexed("virtual_accel", 3))), csv) {
+    stage_.configure(p);
+  }
+  void tick(const Tick& k) {
+    if (k.ref) { ref_ = k.reference; has_ref_ = true; }
+    if (k.est) { est_ = k.estimate; has_est_ = true; }
+    if (!(k.meas && k.sp && has_ref_ && has_est_)) return;
+    stage_.offer_reference(k.t, msgs::reference_of(ref_));
+    AttitudeSetpoint out;
+    msgs::to_msg(stage_.step(k.t, msgs::rigid_state_of(k.measured), msgs::estimate_of(est_).head<3>()), &out);
+    cmp_.add(k.t, fields_of(k.setpoint), fields_of(out));
+  }
+  Comparer& comparer() { return cmp_; }
+
+ private:
+  position::PositionStage stage_;
+  Comparer cmp_;
+  Reference ref_;
+  DisturbanceEstimate est_;
+  bool has_ref_ = false, has_est_ = false;
+};
+
+template <typename T> void decode(const mcap::McapMessage& m, T* out, const char* topic) {
+  if (!cdr::decode_cdr(m.data, m.size, out)) throw std::invalid_argument(std::string("undecodable sample on ") + topic);
+}
+
+}  // namespace
+
+OpenLoopResult run_open_loop(const std::string& mcap_path, const std::string& component,
+                             const std::vector<std::string>& sets, const std::string& csv_path) {
+  if (component != "attitude" && component != "position")
+    throw std::invalid_argument("--component '" + component + "': attitude or position");
+  // The flight's own profile (its run metadata), then the overrides.
+  std::map<uint16_t, mcap::McapChannel> channels;
+  const mcap::McapReadResult meta = mcap::read_mcap(mcap_path, &channels, [](const mcap::McapChannel&, const mcap::McapMessage&) {});
+  if (!meta.ok) throw std::invalid_argument(meta.error);
+  auto run_md = meta.metadata.find("run");
+  if (run_md == meta.metadata.end() || !run_md->second.count("profile"))
+    throw std::invalid_argument("'" + mcap_path + "' carries no run profile (record it with quad-recorder or quadsim --out)");
+  Profile p;
+  try {
+    p = load_profile_text(run_md->second.at("profile"), mcap_path + " (run profile)");
+    for (const std::string& s : sets) apply_override(p, s);
+    validate(p);
+  } catch (const std::exception& e) {
+    throw std::invalid_argument(e.what());
+  }
+  std::unique_ptr<AttitudeRun> att;
+  std::unique_ptr<PositionRun> pos;
+  if (component == "attitude") att = std::make_unique<AttitudeRun>(p, csv_path);
+  else pos = std::make_unique<PositionRun>(p, csv_path);
+  auto judge = [&](const Tick& k) { if (att) att->tick(k); else pos->tick(k); };
+  Tick tick;
+  channels.clear();
+  const mcap::McapReadResult r = mcap::read_mcap(mcap_path, &channels, [&](const mcap::McapChannel& ch, const mcap::McapMessage& m) {
+    cdr::RawHeader h;
+    if (!cdr::parse_header(m.data, m.size, &h)) return;
+    if (h.sim_time != tick.t) {
+      if (!std::isnan(tick.t)) judge(tick);
+      tick = Tick();
+      tick.t = h.sim_time;
+    }
+    const std::string& name = ch.topic;
+    if (name == topics::kMeasuredState.name) { decode(m, &tick.measured, topics::kMeasuredState.name); tick.meas = true; }
+    else if (name == topics::kDisturbanceEstimate.name) { decode(m, &tick.estimate, topics::kDisturbanceEstimate.name); tick.est = true; }
+    else if (name == topics::kReference.name) { decode(m, &tick.reference, topics::kReference.name); tick.ref = true; }
+    else if (name == topics::kAttitudeSetpoint.name) { decode(m, &tick.setpoint, topics::kAttitudeSetpoint.name); tick.sp = true; }
+    else if (name == topics::kActuatorCmd.name) { decode(m, &tick.command, topics::kActuatorCmd.name); tick.cmd = true; }
+  });
+  if (!r.ok) throw std::invalid_argument(r.error);
+  if (!std::isnan(tick.t)) judge(tick);
+  OpenLoopResult out;
+  out.component = component;
+  out.truncated = r.truncated;
+  (att ? att->comparer() : pos->comparer()).finish(&out);
+  if (out.ticks == 0)
+    throw std::invalid_argument("'" + mcap_path + "' has no tick with the " + component + " controller's inputs and output");
+  return out;
+}
+
+}  // namespace quad::sim

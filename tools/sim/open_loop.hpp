@@ -1,0 +1,36 @@
+// An open-loop re-run of one controller against a recorded flight, in
+// process (no DDS): the component's stage (the one its node and quadsim
+// drive) is fed the recording's inputs tick by tick, and its outputs are
+// compared with the recorded ones field by field. With the recorded profile
+// and a quadsim recording the outputs are the recorded ones bit for bit; a
+// changed gain or law (--set) shows by how much they move.
+#pragma once
+#include <string>
+#include <vector>
+
+namespace quad::sim {
+
+struct FieldComparison {
+  std::string name;            // e.g. "rotor_speed[1]"
+  double max_abs_diff = 0.0;   // largest |replayed - recorded|
+  double rmse = 0.0;           // over the compared ticks
+  long differing = 0;          // ticks where the two are not the same bits
+};
+
+struct OpenLoopResult {
+  std::string component;
+  long ticks = 0;       // recorded outputs compared
+  long identical = 0;   // of them: every field the same bits
+  std::vector<FieldComparison> fields;
+  bool truncated = false;  // the recording ended without its footer
+  bool bit_identical() const { return ticks > 0 && identical == ticks; }
+};
+
+// Throws std::invalid_argument on bad input: an unknown component, an
+// unreadable or non-MCAP file, a recording without the component's topics or
+// profile, a bad --set. csv_path (when not empty) gets a row per compared
+// tick: t and each field recorded, replayed.
+OpenLoopResult run_open_loop(const std::string& mcap_path, const std::string& component,
+                             const std::vector<std::string>& sets, const std::string& csv_path);
+
+}  // namespace quad::sim
