@@ -31,6 +31,19 @@ struct Tick {
   ActuatorCmd command;
 };
 
+// What each of a node's readers holds: the newest sample of its topic.
+struct Held {
+  AttitudeSetpoint sp;
+  DisturbanceEstimate est;
+  Reference ref;
+  bool has_sp = false, has_est = false, has_ref = false;
+  void take(const Tick& k) {
+    if (k.sp) { sp = k.setpoint; has_sp = true; }
+    if (k.est) { est = k.estimate; has_est = true; }
+    if (k.ref) { ref = k.reference; has_ref = true; }
+  }
+};
+
 class Comparer {
  public:
   Comparer(std::vector<std::string> names, const std::string& csv_path) {
@@ -113,15 +126,13 @@ class AttitudeRun {
       : cmp_(concat(concat(indexed("rotor_speed", 4), indexed("wrench_desired", 4)), indexed("wrench_achieved", 4)), csv) {
     stage_.configure(p);
   }
-  void tick(const Tick& k) {
-    if (k.sp) { sp_ = k.setpoint; has_sp_ = true; }
-    if (k.est) { est_ = k.estimate; has_est_ = true; }
-    if (!(k.meas && k.cmd && has_sp_ && has_est_)) return;
-    const bool sp_fresh = sp_.hdr().sim_time() != sp_seen_;
-    sp_seen_ = sp_.hdr().sim_time();
+  void tick(const Tick& k, const Held& held) {
+    if (!(k.meas && k.cmd && held.has_sp && held.has_est)) return;
+    const bool sp_fresh = held.sp.hdr().sim_time() != sp_seen_;
+    sp_seen_ = held.sp.hdr().sim_time();
     ActuatorCmd out;
-    msgs::to_msg(stage_.step(k.t, msgs::rigid_state_of(k.measured), msgs::setpoint_of(sp_), sp_fresh,
-                             msgs::estimate_of(est_).tail<3>()), &out);
+    msgs::to_msg(stage_.step(k.t, msgs::rigid_state_of(k.measured), msgs::setpoint_of(held.sp), sp_fresh,
+                             msgs::estimate_of(held.est).tail<3>()), &out);
     cmp_.add(k.t, fields_of(k.command), fields_of(out));
   }
   Comparer& comparer() { return cmp_; }
@@ -129,9 +140,6 @@ class AttitudeRun {
  private:
   attitude::AttitudeStage stage_;
   Comparer cmp_;
-  AttitudeSetpoint sp_;
-  DisturbanceEstimate est_;
-  bool has_sp_ = false, has_est_ = false;
   double sp_seen_ = -1.0;
 };
 
@@ -144,13 +152,11 @@ class PositionRun {
                     concat({"thrust_u1"}, indexed("virtual_accel", 3))), csv) {
     stage_.configure(p);
   }
-  void tick(const Tick& k) {
-    if (k.ref) { ref_ = k.reference; has_ref_ = true; }
-    if (k.est) { est_ = k.estimate; has_est_ = true; }
-    if (!(k.meas && k.sp && has_ref_ && has_est_)) return;
-    stage_.offer_reference(k.t, msgs::reference_of(ref_));
+  void tick(const Tick& k, const Held& held) {
+    if (!(k.meas && k.sp && held.has_ref && held.has_est)) return;
+    stage_.offer_reference(k.t, msgs::reference_of(held.ref));
     AttitudeSetpoint out;
-    msgs::to_msg(stage_.step(k.t, msgs::rigid_state_of(k.measured), msgs::estimate_of(est_).head<3>()), &out);
+    msgs::to_msg(stage_.step(k.t, msgs::rigid_state_of(k.measured), msgs::estimate_of(held.est).head<3>()), &out);
     cmp_.add(k.t, fields_of(k.setpoint), fields_of(out));
   }
   Comparer& comparer() { return cmp_; }
@@ -158,9 +164,6 @@ class PositionRun {
  private:
   position::PositionStage stage_;
   Comparer cmp_;
-  Reference ref_;
-  DisturbanceEstimate est_;
-  bool has_ref_ = false, has_est_ = false;
 };
 
 template <typename T> void decode(const mcap::McapMessage& m, T* out, const char* topic) {
@@ -192,7 +195,11 @@ OpenLoopResult run_open_loop(const std::string& mcap_path, const std::string& co
   std::unique_ptr<PositionRun> pos;
   if (component == "attitude") att = std::make_unique<AttitudeRun>(p, csv_path);
   else pos = std::make_unique<PositionRun>(p, csv_path);
-  auto judge = [&](const Tick& k) { if (att) att->tick(k); else pos->tick(k); };
+  Held held;
+  auto judge = [&](const Tick& k) {
+    held.take(k);
+    if (att) att->tick(k, held); else pos->tick(k, held);
+  };
   Tick tick;
   channels.clear();
   const mcap::McapReadResult r = mcap::read_mcap(mcap_path, &channels, [&](const mcap::McapChannel& ch, const mcap::McapMessage& m) {
