@@ -14,6 +14,8 @@
 #include <map>
 #include <memory>
 #include <queue>
+#include <thread>
+#include <atomic>
 #include <set>
 #include <sstream>
 #include <string>
@@ -41,6 +43,7 @@ constexpr const char* kUsage =
     "  --wait-match S   before playing, wait up to S seconds until every writer has a reader\n"
     "  --strength N     ownership strength on exclusive topics (default 0: a live controller wins)\n"
     "  --force          play even when a live plant publishes on the domain\n"
+    "  --json FILE      also write the summary's figures (samples, timing error) as JSON\n"
     "  --list           print each topic's samples, sim-time span and payload hash, and exit\n"
     "  --in-process --component attitude|position [--set key=value]... [--csv FILE]\n"
     "                   re-run that controller's stage open loop on the recorded inputs (no DDS,\n"
@@ -57,7 +60,7 @@ struct Options {
   double rate = 1.0, start_s = -INFINITY, end_s = INFINITY, wait_match_s = 0.0;
   std::set<std::string> topics, exclude;
   bool loop = false, force = false, list = false, in_process = false;
-  std::string component, csv;
+  std::string component, csv, json;
   std::vector<std::string> sets;  // --in-process: overrides of the recorded profile
   int strength = 0;
 };
@@ -106,6 +109,7 @@ Options parse_own(int argc, char** argv, std::vector<char*>* rest) {
     else if (a == "--in-process") o.in_process = true;
     else if (a == "--component") o.component = value();
     else if (a == "--csv") o.csv = value();
+    else if (a == "--json") o.json = value();
     else if (a == "--set" && std::find(argv, argv + argc, std::string("--in-process")) != argv + argc) o.sets.push_back(value());
     else if (!a.empty() && a[0] != '-' && o.file.empty()) o.file = a;
     else {
@@ -160,8 +164,7 @@ mcap::McapReadResult scan(const Options& o, std::map<std::string, TopicFigures>*
 
 // A sample held in the reorder window: the recorder writes each topic's
 // batch in turn, so the file is in time order only within a few ms. Its
-// bytes are in a pooled buffer: once the window has filled, playing a
-// sample allocates nothing.
+// bytes are in a buffer the reader thread reuses.
 struct Pending {
   uint64_t publish_ns, order;
   int writer, buffer;
@@ -180,55 +183,111 @@ void sleep_until(int64_t t_ns) {
   while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR && !g_replay_stop.load()) {}
 }
 
+// Plays one pass on two threads: a reader (SCHED_OTHER) decompresses the
+// file, passes the samples through the reorder window and queues them in a
+// fixed ring; the calling thread (real-time with --realtime) only sleeps to
+// each sample's time and writes it, so reading a chunk never delays a send.
 class Player {
  public:
+  static constexpr size_t kRingSlots = 16384;
+
   Player(const Options& o, std::vector<std::unique_ptr<RawWriter>>* writers, std::map<std::string, int>* writer_of)
-      : o_(o), writers_(*writers), writer_of_(*writer_of) {}
+      : o_(o), writers_(*writers), writer_of_(*writer_of), slots_(kRingSlots) {
+    for (const auto& w : writers_) slot_bytes_ = std::max(slot_bytes_, w->capacity());
+    bytes_.resize(kRingSlots * slot_bytes_);
+  }
 
   // One pass over the selection; false when stopped.
   bool play(double total_sim_s) {
-    std::map<uint16_t, mcap::McapChannel> channels;
+    head_ = tail_ = 0;
+    eof_ = false;
     origin_set_ = false;
-    newest_ns_ = 0;
-    uint64_t order = 0;
+    std::thread reader([this] { feed(); });
+    while (!g_replay_stop.load()) {
+      const uint64_t tail = tail_.load(std::memory_order_relaxed);
+      if (tail == head_.load(std::memory_order_acquire)) {
+        if (eof_.load(std::memory_order_acquire) && tail == head_.load(std::memory_order_acquire)) break;
+        if (origin_set_) ++underruns_;  // the reader is behind: a late sample, counted in the timing error
+        sleep_until(now_ns() + 200'000);
+        continue;
+      }
+      send(slots_[tail % kRingSlots], &bytes_[(tail % kRingSlots) * slot_bytes_], total_sim_s);
+      tail_.store(tail + 1, std::memory_order_release);
+    }
+    reader.join();
+    if (!read_error_.empty()) std::fprintf(stderr, "quad-replay: %s\n", read_error_.c_str());
+    return !g_replay_stop.load();
+  }
+  const LatencyHistogram& error() const { return error_us_; }
+  const LatencyHistogram& wake() const { return wake_us_; }
+  uint64_t sent() const { return sent_; }
+  uint64_t underruns() const { return underruns_; }
+
+ public:
+  std::vector<TopicFigures*> figures_of_;  // per writer: its topic's figures
+
+ private:
+  struct Slot { uint64_t publish_ns; int writer; uint32_t size; };
+
+  // The reader thread: file -> reorder window -> ring.
+  void feed() {
+    set_thread_priority(0);  // below the sending thread whatever it inherited
+    std::map<uint16_t, mcap::McapChannel> channels;
+    std::priority_queue<Pending, std::vector<Pending>, std::greater<Pending>> window;
+    std::vector<std::vector<uint8_t>> buffers;
+    std::vector<int> free;
+    uint64_t newest_ns = 0, order = 0;
+    auto enqueue_oldest = [&] {
+      const Pending& p = window.top();
+      while (head_.load(std::memory_order_relaxed) - tail_.load(std::memory_order_acquire) >= kRingSlots) {
+        if (g_replay_stop.load()) return;
+        sleep_until(now_ns() + 1'000'000);
+      }
+      const uint64_t head = head_.load(std::memory_order_relaxed);
+      const std::vector<uint8_t>& b = buffers[p.buffer];
+      const size_t n = std::min(b.size(), slot_bytes_);
+      std::memcpy(&bytes_[(head % kRingSlots) * slot_bytes_], b.data(), n);
+      slots_[head % kRingSlots] = Slot{p.publish_ns, p.writer, static_cast<uint32_t>(n)};
+      head_.store(head + 1, std::memory_order_release);
+      free.push_back(p.buffer);
+      window.pop();
+    };
     const auto result = mcap::read_mcap(o_.file, &channels, [&](const mcap::McapChannel& ch, const mcap::McapMessage& m) {
       if (g_replay_stop.load()) return;
       const double sim = sim_time_of(m);
       auto w = writer_of_.find(ch.topic);
       if (w == writer_of_.end() || !selected(o_, ch.topic, sim)) return;
       int buffer;
-      if (free_.empty()) {
-        buffer = static_cast<int>(buffers_.size());
-        buffers_.emplace_back();
+      if (free.empty()) {
+        buffer = static_cast<int>(buffers.size());
+        buffers.emplace_back();
       } else {
-        buffer = free_.back();
-        free_.pop_back();
+        buffer = free.back();
+        free.pop_back();
       }
-      buffers_[buffer].assign(m.data, m.data + m.size);
-      window_.push(Pending{m.publish_time, order++, w->second, buffer});
-      newest_ns_ = std::max(newest_ns_, m.publish_time);
-      while (!window_.empty() && window_.top().publish_ns + kReorderWindowNs < newest_ns_ && !g_replay_stop.load()) send_oldest(total_sim_s);
+      buffers[buffer].assign(m.data, m.data + m.size);
+      window.push(Pending{m.publish_time, order++, w->second, buffer});
+      newest_ns = std::max(newest_ns, m.publish_time);
+      while (!window.empty() && window.top().publish_ns + kReorderWindowNs < newest_ns && !g_replay_stop.load()) enqueue_oldest();
     });
-    while (!window_.empty() && !g_replay_stop.load()) send_oldest(total_sim_s);
-    if (!result.ok) std::fprintf(stderr, "quad-replay: %s\n", result.error.c_str());
-    return !g_replay_stop.load();
+    while (!window.empty() && !g_replay_stop.load()) enqueue_oldest();
+    if (!result.ok) read_error_ = result.error;
+    eof_.store(true, std::memory_order_release);
   }
-  const LatencyHistogram& error() const { return error_us_; }
-  uint64_t sent() const { return sent_; }
 
- private:
-  void send_oldest(double total_sim_s) {
-    const Pending& p = window_.top();
+  void send(const Slot& p, const uint8_t* bytes, double total_sim_s) {
     if (!origin_set_) {
       origin_publish_ns_ = p.publish_ns;
       origin_wall_ns_ = now_ns() + 1'000'000;  // 1 ms from now: the first sample is on time too
       origin_set_ = true;
     }
     const int64_t due = origin_wall_ns_ + static_cast<int64_t>(static_cast<double>(p.publish_ns - origin_publish_ns_) / o_.rate);
+    const bool waits = now_ns() < due;
     sleep_until(due);
-    const std::vector<uint8_t>& bytes = buffers_[p.buffer];
-    const bool ok = writers_[p.writer]->write(bytes.data(), bytes.size());
-    error_us_.add((now_ns() - due) * 1e-3);
+    const double late_us = (now_ns() - due) * 1e-3;
+    error_us_.add(late_us);  // sent (the write's start) minus scheduled
+    if (waits) wake_us_.add(late_us);  // the first of the samples due at once: the sleep's own lateness
+    const bool ok = writers_[p.writer]->write(bytes, p.size);
     ++sent_;
     TopicFigures& f = *figures_of_[p.writer];
     if (ok) ++f.played; else ++f.refused;
@@ -237,24 +296,21 @@ class Player {
       std::fprintf(stderr, "quad-replay: %.1f of %.1f s of the recording, %llu samples\n",
                    (p.publish_ns - origin_publish_ns_) * 1e-9, total_sim_s, static_cast<unsigned long long>(sent_));
     }
-    free_.push_back(p.buffer);
-    window_.pop();
   }
 
- public:
-  std::vector<TopicFigures*> figures_of_;  // per writer: its topic's figures
-
- private:
   const Options& o_;
   std::vector<std::unique_ptr<RawWriter>>& writers_;
   std::map<std::string, int>& writer_of_;
-  std::priority_queue<Pending, std::vector<Pending>, std::greater<Pending>> window_;
-  std::vector<std::vector<uint8_t>> buffers_;
-  std::vector<int> free_;
-  uint64_t newest_ns_ = 0, origin_publish_ns_ = 0, sent_ = 0;
+  std::vector<Slot> slots_;
+  std::vector<uint8_t> bytes_;
+  size_t slot_bytes_ = 64;
+  std::atomic<uint64_t> head_{0}, tail_{0};
+  std::atomic<bool> eof_{false};
+  std::string read_error_;
+  uint64_t origin_publish_ns_ = 0, sent_ = 0, underruns_ = 0;
   int64_t origin_wall_ns_ = 0, last_progress_ns_ = 0;
   bool origin_set_ = false;
-  LatencyHistogram error_us_;
+  LatencyHistogram error_us_, wake_us_;
 };
 
 // A plant already publishing true_state on the domain: its vehicle would be
@@ -367,9 +423,25 @@ int main(int argc, char** argv) {
                   f.refused ? (" " + std::to_string(f.refused) + " refused by DDS").c_str() : "");
       refused += f.refused;
     }
-    const HistogramStats e = player.error().stats();
+    const HistogramStats e = player.error().stats(), w = player.wake().stats();
     std::printf("  timing error (sent - scheduled) p50 %.0f us  p99 %.0f us  max %.0f us over %llu samples\n",
                 e.p50_us, e.p99_us, e.max_us, static_cast<unsigned long long>(player.sent()));
+    std::printf("  of them the sleeps' own lateness (first sample due at a time) p50 %.0f us  p99 %.0f us  max %.0f us over %llu\n",
+                w.p50_us, w.p99_us, w.max_us, static_cast<unsigned long long>(w.count));
+    if (player.underruns())
+      std::printf("  the file's reader fell behind the sending %llu times (samples sent late)\n",
+                  static_cast<unsigned long long>(player.underruns()));
+    if (!o.json.empty()) {
+      std::FILE* f = std::fopen(o.json.c_str(), "w");
+      if (!f) { std::fprintf(stderr, "quad-replay: cannot write '%s'\n", o.json.c_str()); return 2; }
+      std::fprintf(f, "{\"samples\": %llu, \"topics\": %zu, \"rate\": %g, \"recording_s\": %.6f, \"wall_s\": %.6f, "
+                   "\"error_us\": {\"p50\": %.1f, \"p99\": %.1f, \"max\": %.1f}, "
+                   "\"wake_us\": {\"count\": %llu, \"p50\": %.1f, \"p99\": %.1f, \"max\": %.1f}, \"refused\": %llu, \"underruns\": %llu}\n",
+                   static_cast<unsigned long long>(player.sent()), writers.size(), o.rate, last - first, play_wall_s,
+                   e.p50_us, e.p99_us, e.max_us, static_cast<unsigned long long>(w.count), w.p50_us, w.p99_us, w.max_us,
+                   static_cast<unsigned long long>(refused), static_cast<unsigned long long>(player.underruns()));
+      std::fclose(f);
+    }
     return refused ? 1 : 0;
   });
 }

@@ -119,6 +119,7 @@ class RawWriter {
   void flush(double timeout_s) {
     writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(timeout_s));
   }
+  size_t capacity() const { return sample_.bytes.size(); }  // the largest payload [bytes]
   int matched() const {
     fdds::PublicationMatchedStatus st;
     writer_->get_publication_matched_status(st);

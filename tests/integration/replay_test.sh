@@ -34,7 +34,7 @@ topics=quad/plant/true_state,quad/sensors/measured_state,quad/observer/disturban
 n=0
 play() {
   n=$((n + 1))
-  "$bin/quad-recorder" --realtime --out "$run/dst$n" > "$run/logs/recorder$n.log" 2>&1 &
+  "$bin/quad-recorder" --out "$run/dst$n" > "$run/logs/recorder$n.log" 2>&1 &
   echo $! > "$run/pids/recorder.pid"
   "$replay" "$src" --realtime --wait-match 10 "$@" > "$run/play$n.log" 2>&1 || fail "replay $*: exit $? ($(tail -3 "$run/play$n.log"))"
   stop_pids "$run/pids/recorder.pid"
