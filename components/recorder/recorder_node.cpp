@@ -50,7 +50,7 @@ int main(int argc, char** argv) {
     // One raw subscription per topic, on a participant of its own (the raw
     // types carry the IDL type names, which this process's typed participant
     // has registered for its health writer).
-    RuntimeConfig raw_config{p.runtime.qos_file, p.runtime.participant_profile, p.runtime.domain_id, "recorder_raw"};
+    RuntimeConfig raw_config{p.runtime.qos_file, p.runtime.participant_profile, p.runtime.domain_id, "recorder_raw", SecurityConfig{}};
     raw_config.security = node.security_config();  // the recorder's identity for both participants
     auto raw_rt = std::make_unique<Runtime>(raw_config);
     ReceiveBatching batching(static_cast<int64_t>(p.runtime.recorder_batch_ms * 1e6));
