@@ -376,7 +376,7 @@ int main(int argc, char** argv) {
     RuntimeConfig config{p.runtime.qos_file, p.runtime.participant_profile, p.runtime.domain_id, "replay", SecurityConfig{}};
     Runtime rt(config);
     if (!o.force && live_plant(rt)) {
-      std::fprintf(stderr, "quad-replay: a live plant publishes %s on domain %d: refusing to replay onto a flying vehicle "
+      std::fprintf(stderr, "quad-replay: a live plant (or another replay) publishes %s on domain %d: refusing to replay onto a flying vehicle "
                    "(--force to replay anyway)\n", topics::kTrueState.name, rt.domain_id());
       return 2;
     }
