@@ -14,6 +14,7 @@
 #include <map>
 #include <memory>
 #include <queue>
+#include <mutex>
 #include <thread>
 #include <atomic>
 #include <set>
@@ -40,6 +41,8 @@ constexpr const char* kUsage =
     "  --start S --end S  play only samples whose sim_time is in [S, E] [s]\n"
     "  --topics A,B     play only these topics; --exclude A,B: all but these\n"
     "  --loop           play the selection again and again (until Ctrl-C)\n"
+    "  --paused         start paused (quadctl replay resume|step)\n"
+    "While it plays: quadctl replay pause | resume | step [N] | seek SIM_TIME | rate X\n"
     "  --wait-match S   before playing, wait up to S seconds until every writer has a reader\n"
     "  --strength N     ownership strength on exclusive topics (default 0: a live controller wins)\n"
     "  --force          play even when a live plant publishes on the domain\n"
@@ -59,7 +62,7 @@ struct Options {
   std::string file;
   double rate = 1.0, start_s = -INFINITY, end_s = INFINITY, wait_match_s = 0.0;
   std::set<std::string> topics, exclude;
-  bool loop = false, force = false, list = false, in_process = false;
+  bool loop = false, force = false, list = false, in_process = false, paused = false;
   std::string component, csv, json;
   std::vector<std::string> sets;  // --in-process: overrides of the recorded profile
   int strength = 0;
@@ -104,6 +107,7 @@ Options parse_own(int argc, char** argv, std::vector<char*>* rest) {
     else if (a == "--wait-match") o.wait_match_s = number(a, value());
     else if (a == "--strength") o.strength = static_cast<int>(number(a, value()));
     else if (a == "--loop") o.loop = true;
+    else if (a == "--paused") o.paused = true;
     else if (a == "--force") o.force = true;
     else if (a == "--list") o.list = true;
     else if (a == "--in-process") o.in_process = true;
@@ -183,6 +187,15 @@ void sleep_until(int64_t t_ns) {
   while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR && !g_replay_stop.load()) {}
 }
 
+// What quadctl replay asks (quad/control/select with target "replay"): set
+// by the control thread, taken by the sending thread between samples.
+struct Control {
+  std::atomic<bool> paused{false};
+  std::atomic<int> steps{0};            // samples to send at once while paused
+  std::atomic<double> rate{1.0};
+  std::atomic<double> seek_s{NAN};      // sim time to jump to; NaN: none
+};
+
 // Plays one pass on two threads: a reader (SCHED_OTHER) decompresses the
 // file, passes the samples through the reorder window and queues them in a
 // fixed ring; the calling thread (real-time with --realtime) only sleeps to
@@ -191,8 +204,9 @@ class Player {
  public:
   static constexpr size_t kRingSlots = 16384;
 
-  Player(const Options& o, std::vector<std::unique_ptr<RawWriter>>* writers, std::map<std::string, int>* writer_of)
-      : o_(o), writers_(*writers), writer_of_(*writer_of), slots_(kRingSlots) {
+  Player(const Options& o, std::vector<std::unique_ptr<RawWriter>>* writers, std::map<std::string, int>* writer_of,
+         Control* control)
+      : o_(o), writers_(*writers), writer_of_(*writer_of), control_(*control), slots_(kRingSlots) {
     for (const auto& w : writers_) slot_bytes_ = std::max(slot_bytes_, w->capacity());
     bytes_.resize(kRingSlots * slot_bytes_);
   }
@@ -201,9 +215,19 @@ class Player {
   bool play(double total_sim_s) {
     head_ = tail_ = 0;
     eof_ = false;
+    finished_ = false;
     origin_set_ = false;
+    generation_ = 0;
     std::thread reader([this] { feed(); });
     while (!g_replay_stop.load()) {
+      const double seek = control_.seek_s.exchange(NAN);
+      if (!std::isnan(seek)) {  // the reader starts again at `seek`; what it queued before is dropped
+        std::lock_guard<std::mutex> lock(pass_mutex_);  // with the reader's end of a pass: one or the other
+        seek_from_s_.store(seek);
+        eof_ = false;
+        generation_.fetch_add(1);
+        origin_set_ = false;
+      }
       const uint64_t tail = tail_.load(std::memory_order_relaxed);
       if (tail == head_.load(std::memory_order_acquire)) {
         if (eof_.load(std::memory_order_acquire) && tail == head_.load(std::memory_order_acquire)) break;
@@ -211,9 +235,11 @@ class Player {
         sleep_until(now_ns() + 200'000);
         continue;
       }
-      send(slots_[tail % kRingSlots], &bytes_[(tail % kRingSlots) * slot_bytes_], total_sim_s);
+      const Slot& slot = slots_[tail % kRingSlots];
+      if (slot.generation == generation_.load()) send(slot, &bytes_[(tail % kRingSlots) * slot_bytes_], total_sim_s);
       tail_.store(tail + 1, std::memory_order_release);
     }
+    finished_ = true;
     reader.join();
     if (!read_error_.empty()) std::fprintf(stderr, "quad-replay: %s\n", read_error_.c_str());
     return !g_replay_stop.load();
@@ -227,36 +253,54 @@ class Player {
   std::vector<TopicFigures*> figures_of_;  // per writer: its topic's figures
 
  private:
-  struct Slot { uint64_t publish_ns; int writer; uint32_t size; };
+  struct Slot { uint64_t publish_ns; int writer; uint32_t size; uint64_t generation; };
 
   // The reader thread: file -> reorder window -> ring.
   void feed() {
     set_thread_priority(0);  // below the sending thread whatever it inherited
+    uint64_t generation = generation_.load();
+    double from_s = -INFINITY;
+    while (!g_replay_stop.load() && !finished_.load()) {
+      if (!feed_pass(generation, from_s)) {  // read to the end: the sender may still seek until it has sent it all
+        {
+          std::lock_guard<std::mutex> lock(pass_mutex_);
+          if (generation_.load() == generation) eof_.store(true, std::memory_order_release);
+        }
+        while (generation_.load() == generation && !finished_.load() && !g_replay_stop.load()) sleep_until(now_ns() + 5'000'000);
+      }
+      generation = generation_.load();  // a seek: again from its time
+      from_s = seek_from_s_.load();
+    }
+  }
+
+  // One read of the file into the ring; true when a seek cut it short.
+  bool feed_pass(uint64_t generation, double from_s) {
     std::map<uint16_t, mcap::McapChannel> channels;
     std::priority_queue<Pending, std::vector<Pending>, std::greater<Pending>> window;
     std::vector<std::vector<uint8_t>> buffers;
     std::vector<int> free;
     uint64_t newest_ns = 0, order = 0;
+    auto superseded = [&] { return generation_.load() != generation; };
     auto enqueue_oldest = [&] {
       const Pending& p = window.top();
       while (head_.load(std::memory_order_relaxed) - tail_.load(std::memory_order_acquire) >= kRingSlots) {
-        if (g_replay_stop.load()) return;
+        if (g_replay_stop.load() || superseded()) { window.pop(); return; }
         sleep_until(now_ns() + 1'000'000);
       }
       const uint64_t head = head_.load(std::memory_order_relaxed);
       const std::vector<uint8_t>& b = buffers[p.buffer];
       const size_t n = std::min(b.size(), slot_bytes_);
       std::memcpy(&bytes_[(head % kRingSlots) * slot_bytes_], b.data(), n);
-      slots_[head % kRingSlots] = Slot{p.publish_ns, p.writer, static_cast<uint32_t>(n)};
+      slots_[head % kRingSlots] = Slot{p.publish_ns, p.writer, static_cast<uint32_t>(n), generation};
       head_.store(head + 1, std::memory_order_release);
       free.push_back(p.buffer);
       window.pop();
     };
     const auto result = mcap::read_mcap(o_.file, &channels, [&](const mcap::McapChannel& ch, const mcap::McapMessage& m) {
-      if (g_replay_stop.load()) return;
+      if (g_replay_stop.load() || superseded()) return;
       const double sim = sim_time_of(m);
       auto w = writer_of_.find(ch.topic);
-      if (w == writer_of_.end() || !selected(o_, ch.topic, sim)) return;
+      if (w == writer_of_.end() || !selected(o_, ch.topic, sim) || sim < from_s) return;
       int buffer;
       if (free.empty()) {
         buffer = static_cast<int>(buffers.size());
@@ -268,25 +312,44 @@ class Player {
       buffers[buffer].assign(m.data, m.data + m.size);
       window.push(Pending{m.publish_time, order++, w->second, buffer});
       newest_ns = std::max(newest_ns, m.publish_time);
-      while (!window.empty() && window.top().publish_ns + kReorderWindowNs < newest_ns && !g_replay_stop.load()) enqueue_oldest();
+      while (!window.empty() && window.top().publish_ns + kReorderWindowNs < newest_ns && !g_replay_stop.load() && !superseded())
+        enqueue_oldest();
     });
-    while (!window.empty() && !g_replay_stop.load()) enqueue_oldest();
+    while (!window.empty() && !g_replay_stop.load() && !superseded()) enqueue_oldest();
     if (!result.ok) read_error_ = result.error;
-    eof_.store(true, std::memory_order_release);
+    return superseded();
   }
 
   void send(const Slot& p, const uint8_t* bytes, double total_sim_s) {
-    if (!origin_set_) {
+    const double rate = control_.rate.load();
+    if (!origin_set_ || rate != rate_) {  // the schedule starts here (first sample, new rate, after a seek)
       origin_publish_ns_ = p.publish_ns;
       origin_wall_ns_ = now_ns() + 1'000'000;  // 1 ms from now: the first sample is on time too
       origin_set_ = true;
+      rate_ = rate;
     }
-    const int64_t due = origin_wall_ns_ + static_cast<int64_t>(static_cast<double>(p.publish_ns - origin_publish_ns_) / o_.rate);
-    const bool waits = now_ns() < due;
-    sleep_until(due);
-    const double late_us = (now_ns() - due) * 1e-3;
-    error_us_.add(late_us);  // sent (the write's start) minus scheduled
-    if (waits) wake_us_.add(late_us);  // the first of the samples due at once: the sleep's own lateness
+    bool stepped = false;
+    if (control_.paused.load()) {  // hold until resumed or a step; the schedule moves by the pause
+      const int64_t paused_at = now_ns();
+      while (control_.paused.load() && !g_replay_stop.load()) {
+        int steps = control_.steps.load();
+        if (steps > 0 && control_.steps.compare_exchange_strong(steps, steps - 1)) {
+          stepped = true;
+          origin_set_ = false;  // the stepped samples took no wall time: the next one starts the schedule again
+          break;
+        }
+        sleep_until(now_ns() + 2'000'000);
+      }
+      origin_wall_ns_ += now_ns() - paused_at;
+    }
+    const int64_t due = origin_wall_ns_ + static_cast<int64_t>(static_cast<double>(p.publish_ns - origin_publish_ns_) / rate_);
+    if (!stepped) {
+      const bool waits = now_ns() < due;
+      sleep_until(due);
+      const double late_us = (now_ns() - due) * 1e-3;
+      error_us_.add(late_us);  // sent (the write's start) minus scheduled
+      if (waits) wake_us_.add(late_us);  // the first of the samples due at once: the sleep's own lateness
+    }
     const bool ok = writers_[p.writer]->write(bytes, p.size);
     ++sent_;
     TopicFigures& f = *figures_of_[p.writer];
@@ -301,16 +364,101 @@ class Player {
   const Options& o_;
   std::vector<std::unique_ptr<RawWriter>>& writers_;
   std::map<std::string, int>& writer_of_;
+  Control& control_;
   std::vector<Slot> slots_;
   std::vector<uint8_t> bytes_;
   size_t slot_bytes_ = 64;
   std::atomic<uint64_t> head_{0}, tail_{0};
-  std::atomic<bool> eof_{false};
+  std::atomic<bool> eof_{false}, finished_{false};
+  std::mutex pass_mutex_;
   std::string read_error_;
   uint64_t origin_publish_ns_ = 0, sent_ = 0, underruns_ = 0;
   int64_t origin_wall_ns_ = 0, last_progress_ns_ = 0;
   bool origin_set_ = false;
+  double rate_ = 1.0;
+  std::atomic<uint64_t> generation_{0};
+  std::atomic<double> seek_from_s_{-INFINITY};
   LatencyHistogram error_us_, wake_us_;
+};
+
+// quadctl replay ACTION [VALUE]: requests on quad/control/select with target
+// "replay", the action in `law` and its value as the first parameter;
+// answered on quad/control/status as quadctl expects. Its own participant
+// (typed), and a thread of its own below the sending one.
+class ControlLink {
+ public:
+  ControlLink(const RuntimeConfig& base, Control* control, double first_s, double last_s)
+      : control_(*control), first_s_(first_s), last_s_(last_s) {
+    RuntimeConfig c = base;
+    c.participant_name = "replay_ctl";
+    rt_ = std::make_unique<Runtime>(c);
+    select_ = rt_->make_reader<ControlSelect>(topics::kControlSelect);
+    select_->enable_queue(32);
+    status_ = rt_->make_writer<ControlStatus>(topics::kControlStatus);
+    thread_ = std::thread([this] {
+      set_thread_priority(0);
+      while (!done_.load()) {
+        select_->drain([&](const ControlSelect& r, int64_t) { if (r.target() == "replay") answer(r); });
+        sleep_until(now_ns() + 20'000'000);
+      }
+    });
+  }
+  ~ControlLink() {
+    done_ = true;
+    thread_.join();
+    rt_->destroy(select_);
+    rt_->destroy(status_);
+  }
+
+ private:
+  void answer(const ControlSelect& r) {
+    const std::string action = r.law().to_string();
+    const bool has_value = !r.parameters().empty();
+    const double value = has_value ? r.parameters()[0].value() : NAN;
+    char result[128];
+    bool ok = true;
+    if (action == "pause") {
+      control_.paused = true;
+      std::snprintf(result, sizeof result, "paused");
+    } else if (action == "resume") {
+      control_.paused = false;
+      std::snprintf(result, sizeof result, "resumed");
+    } else if (action == "step") {
+      const int n = has_value ? static_cast<int>(value) : 1;
+      ok = n >= 1;
+      if (ok) { control_.paused = true; control_.steps += n; }
+      std::snprintf(result, sizeof result, ok ? "paused, %d samples stepped" : "step expects a count >= 1, got %d", n);
+    } else if (action == "seek") {
+      ok = has_value && value >= first_s_ && value <= last_s_;
+      if (ok) control_.seek_s = value;
+      std::snprintf(result, sizeof result, ok ? "seeking to sim %.3f s" : "seek expects a sim time in [%.3f, %.3f] s",
+                    ok ? value : first_s_, last_s_);
+    } else if (action == "rate") {
+      ok = has_value && value > 0.0 && std::isfinite(value);
+      if (ok) control_.rate = value;
+      std::snprintf(result, sizeof result, ok ? "rate %gx" : "rate expects a factor > 0", value);
+    } else {
+      ok = false;
+      std::snprintf(result, sizeof result, "unknown replay action '%s' (pause, resume, step, seek, rate)", action.c_str());
+    }
+    ControlStatus st;
+    st.controller("replay");
+    st.instance("replay");
+    st.active_law(action.substr(0, 15));
+    st.ready(true);
+    st.last_request_id(r.request_id());
+    st.last_request_ok(ok);
+    st.last_result(result);
+    status_->publish(st, 0.0);
+  }
+
+  Control& control_;
+  double first_s_, last_s_;
+  std::unique_ptr<Runtime> rt_;
+  std::unique_ptr<Reader<ControlSelect>> select_;
+  std::unique_ptr<Writer<ControlStatus>> status_;
+  std::thread thread_;
+  std::atomic<bool> done_{false};
 };
 
 // A plant already publishing true_state on the domain: its vehicle would be
@@ -402,7 +550,11 @@ int main(int argc, char** argv) {
       if (!warning.empty()) std::fprintf(stderr, "quad-replay: %s\n", warning.c_str());
     }
     for (auto& [name, f] : figures) f.played = f.refused = 0;
-    Player player(o, &writers, &writer_of);
+    Control control;
+    control.rate = o.rate;
+    control.paused = o.paused;
+    ControlLink link(config, &control, first, last);
+    Player player(o, &writers, &writer_of, &control);
     player.figures_of_.resize(writers.size());
     for (const auto& [name, i] : writer_of) player.figures_of_[i] = &figures[name];
     std::fprintf(stderr, "quad-replay: %zu topics, sim %.2f .. %.2f s, at %gx\n", writers.size(), first, last, o.rate);

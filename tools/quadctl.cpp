@@ -3,6 +3,7 @@
 //   quadctl swap attitude|position LAW [--form F] [--set gain=value]... [--instance NAME]
 //   quadctl set attitude|position gain=value...   (gains only)
 //   quadctl promote INSTANCE [--strength N]   make a controller instance the owner
+//   quadctl replay pause|resume|step [N]|seek SIM_TIME|rate X   control a running quad-replay
 //   quadctl inject nan|range|zero [--strength N] [--seconds S]   fault injection: a stronger
 //                                             actuator_cmd writer (nan, range: the plant must reject
 //                                             them; zero: valid and fatal, what security must stop)
@@ -31,6 +32,7 @@ const char* kUsage =
     "       quadctl swap attitude|position LAW [--form paper|practical] [--set gain=value]... [--instance NAME]\n"
     "       quadctl set attitude|position gain=value... [--instance NAME]\n"
     "       quadctl promote INSTANCE [--strength N] [--controller attitude|position]\n"
+    "       quadctl replay pause|resume|step [N]|seek SIM_TIME|rate X   (a running quad-replay)\n"
     "       quadctl inject nan|range|zero [--strength N (default 1000)] [--seconds S (default 2)]\n"
     "         fault injection: publishes actuator_cmd at 1 kHz with non-finite (nan), out-of-range\n"
     "         (range: 10000 rad/s) or zero rotor speeds, as instance 'inject', stronger than the\n"
@@ -299,6 +301,29 @@ int main(int argc, char** argv) {
       if (!w.empty()) std::fprintf(stderr, "quadctl: inject: %s\n", w.c_str());
       Runtime rt(rc);
       return inject(rt, pos[0], strength_given ? strength : 1000, seconds);
+    }
+    if (cmd == "replay") {
+      static const std::vector<std::string> kActions = {"pause", "resume", "step", "seek", "rate"};
+      if (pos.empty() || std::find(kActions.begin(), kActions.end(), pos[0]) == kActions.end())
+        usage_error("replay: pause, resume, step [N], seek SIM_TIME or rate X?");
+      const bool wants_value = pos[0] == "seek" || pos[0] == "rate";
+      if ((wants_value && pos.size() != 2) || (pos[0] == "step" && pos.size() > 2) ||
+          ((pos[0] == "pause" || pos[0] == "resume") && pos.size() != 1))
+        usage_error("replay " + pos[0] + (wants_value ? ": one value" : pos[0] == "step" ? ": at most a count" : ": no value"));
+      req.target("replay");
+      req.law(pos[0]);
+      if (pos.size() == 2) {
+        char* end = nullptr;
+        const double v = std::strtod(pos[1].c_str(), &end);
+        if (*end || !std::isfinite(v)) usage_error("replay " + pos[0] + ": a number, got '" + pos[1] + "'");
+        Parameter p;
+        p.key("value");
+        p.value(v);
+        req.parameters().push_back(p);
+      }
+      req.instance("replay");
+      Runtime rt(rc);
+      return send(rt, req, timeout);
     }
     if (cmd == "promote") {
       if (pos.size() != 1) usage_error("promote: which instance?");

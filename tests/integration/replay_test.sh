@@ -62,6 +62,29 @@ play --rate 2 "${sel[@]}"
   diff <(listing "$src" "${sel[@]}") <(listing "$run/dst$n/recording.mcap"); fail "--start/--end/--topics did not select exactly"; }
 echo "ok   --start 2 --end 4 --topics true_state,reference: exactly those samples arrived"
 
+# quadctl replay while it plays: pause, a rejected rate, resume, seek.
+"$bin/quad-recorder" --out "$run/dst_ctl" > "$run/logs/recorder_ctl.log" 2>&1 &
+echo $! > "$run/pids/recorder.pid"
+"$replay" "$src" --wait-match 10 > "$run/play_ctl.log" 2>&1 &
+echo $! > "$run/pids/replay.pid"
+for _ in $(seq 1 100); do grep -q "1.0 of" "$run/play_ctl.log" && break; sleep 0.1; done
+ctl() { "$bin/quadctl" replay "$@" 2>&1; }
+out=$(ctl pause) || fail "quadctl replay pause: $out"
+grep -q "accepted: paused" <<<"$out" || fail "quadctl replay pause: $out"
+sleep 1
+out=$(ctl rate 0) && fail "quadctl replay rate 0 was accepted: $out"
+grep -q "REJECTED: rate expects a factor > 0" <<<"$out" || fail "quadctl replay rate 0: $out"
+out=$(ctl resume) || fail "quadctl replay resume: $out"
+out=$(ctl seek 5) || fail "quadctl replay seek 5: $out"
+read -r replay_pid < "$run/pids/replay.pid"
+wait "$replay_pid" || fail "the controlled replay: exit $? ($(tail -3 "$run/play_ctl.log"))"
+rm -f "$run/pids/replay.pid"
+stop_pids "$run/pids/recorder.pid"
+after=$(listing "$run/dst_ctl/recording.mcap" --topics quad/plant/true_state --start 5 --end 6 | awk '{ print $2 }')
+total=$(listing "$run/dst_ctl/recording.mcap" --topics quad/plant/true_state | awk '{ print $2 }')
+[ "$after" = 1000 ] && [ "$total" -lt 6000 ] || fail "after seek 5: $after samples in [5, 6] s (expected 1000), $total in all (expected fewer than 6000)"
+echo "ok   quadctl replay: pause, rate 0 rejected, resume, seek 5 (every sample from 5 s on, $((6000 - total)) skipped)"
+
 "$bin/quad-plant" > "$run/logs/plant.log" 2>&1 &
 echo $! > "$run/pids/plant.pid"
 expect_2 "a live plant" "live plant" "$src"
