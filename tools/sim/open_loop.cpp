@@ -44,49 +44,6 @@ struct Held {
   }
 };
 
-class Comparer {
- public:
-  Comparer(std::vector<std::string> names, const std::string& csv_path) {
-    for (auto& n : names) fields_.push_back({n, 0.0, 0.0, 0});
-    sum_sq_.assign(fields_.size(), 0.0);
-    if (!csv_path.empty()) {
-      csv_.open(csv_path);
-      if (!csv_) throw std::invalid_argument("cannot write '" + csv_path + "'");
-      csv_ << "t";
-      for (auto& f : fields_) csv_ << "," << f.name << "_recorded," << f.name << "_replayed";
-      csv_ << "\n";
-      csv_.precision(17);
-    }
-  }
-  void add(double t, const std::vector<double>& recorded, const std::vector<double>& replayed) {
-    bool same = true;
-    if (csv_) csv_ << t;
-    for (size_t i = 0; i < fields_.size(); ++i) {
-      const double d = replayed[i] - recorded[i];
-      const bool bits = std::memcmp(&recorded[i], &replayed[i], sizeof(double)) == 0;
-      if (!bits) { ++fields_[i].differing; same = false; }
-      fields_[i].max_abs_diff = std::max(fields_[i].max_abs_diff, std::isfinite(d) ? std::abs(d) : INFINITY);
-      sum_sq_[i] += d * d;
-      if (csv_) csv_ << "," << recorded[i] << "," << replayed[i];
-    }
-    if (csv_) csv_ << "\n";
-    ++ticks_;
-    if (same) ++identical_;
-  }
-  void finish(OpenLoopResult* r) {
-    for (size_t i = 0; i < fields_.size(); ++i) fields_[i].rmse = ticks_ ? std::sqrt(sum_sq_[i] / ticks_) : 0.0;
-    r->fields = fields_;
-    r->ticks = ticks_;
-    r->identical = identical_;
-  }
-
- private:
-  std::vector<FieldComparison> fields_;
-  std::vector<double> sum_sq_;
-  long ticks_ = 0, identical_ = 0;
-  std::ofstream csv_;
-};
-
 std::vector<std::string> indexed(const char* name, int n) {
   std::vector<std::string> out;
   for (int i = 0; i < n; ++i) out.push_back(std::string(name) + "[" + std::to_string(i) + "]");
@@ -118,12 +75,62 @@ std::vector<double> fields_of(const AttitudeSetpoint& s) {
   return v;
 }
 
+}  // namespace
+
+OutputComparer::OutputComparer(const std::string& component, const std::string& csv_path) {
+  const std::vector<std::string> names =
+      component == "attitude"
+          ? concat(concat(indexed("rotor_speed", 4), indexed("wrench_desired", 4)), indexed("wrench_achieved", 4))
+          : concat(concat(concat(indexed("attitude", 3), indexed("rate", 3)), indexed("acceleration", 3)),
+                   concat({"thrust_u1"}, indexed("virtual_accel", 3)));
+  for (const auto& n : names) fields_.push_back({n, 0.0, 0.0, 0});
+  sum_sq_.assign(fields_.size(), 0.0);
+  if (!csv_path.empty()) {
+    csv_.open(csv_path);
+    if (!csv_) throw std::invalid_argument("cannot write '" + csv_path + "'");
+    csv_ << "t";
+    for (auto& f : fields_) csv_ << "," << f.name << "_recorded," << f.name << "_replayed";
+    csv_ << "\n";
+    csv_.precision(17);
+  }
+}
+
+void OutputComparer::add(double t, const ActuatorCmd& recorded, const ActuatorCmd& replayed) {
+  add(t, fields_of(recorded), fields_of(replayed));
+}
+void OutputComparer::add(double t, const AttitudeSetpoint& recorded, const AttitudeSetpoint& replayed) {
+  add(t, fields_of(recorded), fields_of(replayed));
+}
+
+void OutputComparer::add(double t, const std::vector<double>& recorded, const std::vector<double>& replayed) {
+  bool same = true;
+  if (csv_.is_open()) csv_ << t;
+  for (size_t i = 0; i < fields_.size(); ++i) {
+    const double d = replayed[i] - recorded[i];
+    if (std::memcmp(&recorded[i], &replayed[i], sizeof(double)) != 0) { ++fields_[i].differing; same = false; }
+    fields_[i].max_abs_diff = std::max(fields_[i].max_abs_diff, std::isfinite(d) ? std::abs(d) : INFINITY);
+    sum_sq_[i] += d * d;
+    if (csv_.is_open()) csv_ << "," << recorded[i] << "," << replayed[i];
+  }
+  if (csv_.is_open()) csv_ << "\n";
+  ++ticks_;
+  if (same) ++identical_;
+}
+
+void OutputComparer::finish(OpenLoopResult* r) const {
+  r->fields = fields_;
+  for (size_t i = 0; i < fields_.size(); ++i) r->fields[i].rmse = ticks_ ? std::sqrt(sum_sq_[i] / ticks_) : 0.0;
+  r->ticks = ticks_;
+  r->identical = identical_;
+}
+
+namespace {
+
 // The attitude node's rule per measurement: the newest setpoint (fresh when
 // it came since the last step) and estimate (attitude_node.cpp).
 class AttitudeRun {
  public:
-  AttitudeRun(const Profile& p, const std::string& csv)
-      : cmp_(concat(concat(indexed("rotor_speed", 4), indexed("wrench_desired", 4)), indexed("wrench_achieved", 4)), csv) {
+  AttitudeRun(const Profile& p, const std::string& csv) : cmp_("attitude", csv) {
     stage_.configure(p);
   }
   void tick(const Tick& k, const Held& held) {
@@ -133,13 +140,13 @@ class AttitudeRun {
     ActuatorCmd out;
     msgs::to_msg(stage_.step(k.t, msgs::rigid_state_of(k.measured), msgs::setpoint_of(held.sp), sp_fresh,
                              msgs::estimate_of(held.est).tail<3>()), &out);
-    cmp_.add(k.t, fields_of(k.command), fields_of(out));
+    cmp_.add(k.t, k.command, out);
   }
-  Comparer& comparer() { return cmp_; }
+  const OutputComparer& comparer() const { return cmp_; }
 
  private:
   attitude::AttitudeStage stage_;
-  Comparer cmp_;
+  OutputComparer cmp_;
   double sp_seen_ = -1.0;
 };
 
@@ -147,9 +154,7 @@ class AttitudeRun {
 // on the newest measurement and estimate (position_node.cpp).
 class PositionRun {
  public:
-  PositionRun(const Profile& p, const std::string& csv)
-      : cmp_(concat(concat(concat(indexed("attitude", 3), indexed("rate", 3)), indexed("acceleration", 3)),
-                    concat({"thrust_u1"}, indexed("virtual_accel", 3))), csv) {
+  PositionRun(const Profile& p, const std::string& csv) : cmp_("position", csv) {
     stage_.configure(p);
   }
   void tick(const Tick& k, const Held& held) {
@@ -157,13 +162,13 @@ class PositionRun {
     stage_.offer_reference(k.t, msgs::reference_of(held.ref));
     AttitudeSetpoint out;
     msgs::to_msg(stage_.step(k.t, msgs::rigid_state_of(k.measured), msgs::estimate_of(held.est).head<3>()), &out);
-    cmp_.add(k.t, fields_of(k.setpoint), fields_of(out));
+    cmp_.add(k.t, k.setpoint, out);
   }
-  Comparer& comparer() { return cmp_; }
+  const OutputComparer& comparer() const { return cmp_; }
 
  private:
   position::PositionStage stage_;
-  Comparer cmp_;
+  OutputComparer cmp_;
 };
 
 template <typename T> void decode(const mcap::McapMessage& m, T* out, const char* topic) {

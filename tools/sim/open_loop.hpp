@@ -5,8 +5,11 @@
 // and a quadsim recording the outputs are the recorded ones bit for bit; a
 // changed gain or law (--set) shows by how much they move.
 #pragma once
+#include <fstream>
 #include <string>
 #include <vector>
+
+#include "quad.h"
 
 namespace quad::sim {
 
@@ -24,6 +27,24 @@ struct OpenLoopResult {
   std::vector<FieldComparison> fields;
   bool truncated = false;  // the recording ended without its footer
   bool bit_identical() const { return ticks > 0 && identical == ticks; }
+};
+
+// Compares a controller's outputs with the recorded ones, field by field
+// (the same bits or not, largest difference, RMSE); csv_path (when not
+// empty) gets a row per tick: t and each field recorded, replayed.
+class OutputComparer {
+ public:
+  OutputComparer(const std::string& component, const std::string& csv_path);  // attitude | position
+  void add(double t, const ActuatorCmd& recorded, const ActuatorCmd& replayed);
+  void add(double t, const AttitudeSetpoint& recorded, const AttitudeSetpoint& replayed);
+  void finish(OpenLoopResult* r) const;
+
+ private:
+  void add(double t, const std::vector<double>& recorded, const std::vector<double>& replayed);
+  std::vector<FieldComparison> fields_;
+  std::vector<double> sum_sq_;
+  long ticks_ = 0, identical_ = 0;
+  std::ofstream csv_;
 };
 
 // Throws std::invalid_argument on bad input: an unknown component, an
