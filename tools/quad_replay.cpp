@@ -48,6 +48,9 @@ constexpr const char* kUsage =
     "  --force          play even when a live plant publishes on the domain\n"
     "  --json FILE      also write the summary's figures (samples, timing error) as JSON\n"
     "  --list           print each topic's samples, sim-time span and payload hash, and exit\n"
+    "  --lockstep --component attitude [--csv FILE]\n"
+    "                   feed a running quad-attitude (runtime.trigger=input) one recorded tick at a time\n"
+    "                   and compare its actuator_cmd with the recorded one (exit 0: the same bits)\n"
     "  --in-process --component attitude|position [--set key=value]... [--csv FILE]\n"
     "                   re-run that controller's stage open loop on the recorded inputs (no DDS,\n"
     "                   as fast as it computes) with the recording's profile and the overrides;\n"
@@ -57,12 +60,18 @@ constexpr const char* kUsage =
 
 std::atomic<bool> g_replay_stop{false};
 void on_signal(int) { g_replay_stop.store(true); }
+void sigaction_stop() {
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
 
 struct Options {
   std::string file;
   double rate = 1.0, start_s = -INFINITY, end_s = INFINITY, wait_match_s = 0.0;
   std::set<std::string> topics, exclude;
-  bool loop = false, force = false, list = false, in_process = false, paused = false;
+  bool loop = false, force = false, list = false, in_process = false, paused = false, lockstep = false;
   std::string component, csv, json;
   std::vector<std::string> sets;  // --in-process: overrides of the recorded profile
   int strength = 0;
@@ -111,6 +120,7 @@ Options parse_own(int argc, char** argv, std::vector<char*>* rest) {
     else if (a == "--force") o.force = true;
     else if (a == "--list") o.list = true;
     else if (a == "--in-process") o.in_process = true;
+    else if (a == "--lockstep") o.lockstep = true;
     else if (a == "--component") o.component = value();
     else if (a == "--csv") o.csv = value();
     else if (a == "--json") o.json = value();
@@ -473,6 +483,100 @@ bool live_plant(Runtime& rt) {
   return false;
 }
 
+void print_comparison(const sim::OpenLoopResult& r, const std::string& how, const std::string& file) {
+  std::printf("quad-replay: %s controller %s on %s%s: %ld outputs compared, %ld the same bits\n", r.component.c_str(),
+              how.c_str(), file.c_str(), r.truncated ? " (truncated)" : "", r.ticks, r.identical);
+  std::printf("  %-20s %14s %14s %10s\n", "field", "max |diff|", "rmse", "differ");
+  for (const auto& f : r.fields)
+    std::printf("  %-20s %14.6g %14.6g %10ld\n", f.name.c_str(), f.max_abs_diff, f.rmse, f.differing);
+  std::printf("  verdict: %s\n", r.bit_identical() ? "bit-identical to the recording" : "differs from the recording");
+}
+
+// --lockstep --component attitude: a running quad-attitude fed one recorded
+// tick at a time over DDS (its estimate and setpoint, then the measurement
+// that triggers it), the next tick only once its actuator_cmd for this tick
+// has come, so the result does not depend on the machine's timing. One
+// participant writes all three: its samples reach the node in the order
+// written, so the measurement never overtakes the tick's other inputs.
+int lockstep(const Options& o, const Profile& p) {
+  if (o.component != "attitude") bad("--lockstep drives the attitude controller (--component attitude); "
+                                     "the position controller re-runs --in-process");
+  RuntimeConfig config{p.runtime.qos_file, p.runtime.participant_profile, p.runtime.domain_id, "replay", SecurityConfig{}};
+  Runtime rt(config);
+  if (!o.force && live_plant(rt)) bad("a live plant publishes on the domain: a lockstep run needs the attitude controller alone");
+  RawWriter est_w(rt, topics::kDisturbanceEstimate, 0), sp_w(rt, topics::kAttitudeSetpoint, 0), meas_w(rt, topics::kMeasuredState, 0);
+  RawReader out_r(rt, topics::kActuatorCmd.name, topics::kActuatorCmd.type_name, max_serialized_size(topics::kActuatorCmd),
+                  rt.reader_qos(topics::kActuatorCmd.reader_profile), 1024);
+  const double wait_s = o.wait_match_s > 0.0 ? o.wait_match_s : 10.0;
+  const int64_t until = now_ns() + static_cast<int64_t>(wait_s * 1e9);
+  while ((est_w.matched() == 0 || sp_w.matched() == 0 || meas_w.matched() == 0 || out_r.matched_writers() == 0) && now_ns() < until)
+    sleep_until(now_ns() + 20'000'000);
+  if (out_r.matched_writers() == 0 || meas_w.matched() == 0)
+    bad("no attitude controller on domain " + std::to_string(rt.domain_id()) + " within " + std::to_string(wait_s) +
+        " s (start quad-attitude --set runtime.trigger=input)");
+  sleep_until(now_ns() + 300'000'000);  // the node's side of the matches too
+  sim::OutputComparer cmp("attitude", o.csv);
+  struct Held { std::vector<uint8_t> bytes; bool now = false; };
+  Held est, sp, meas;
+  bool has_est = false, has_sp = false, has_cmd = false, failed = false;
+  ActuatorCmd recorded, replayed;
+  double tick_t = NAN;
+  long waited = 0;
+  std::string error;
+  const int64_t started = now_ns();
+  auto run_tick = [&] {
+    if (est.now) { est_w.write(est.bytes.data(), est.bytes.size()); has_est = true; }
+    if (sp.now) { sp_w.write(sp.bytes.data(), sp.bytes.size()); has_sp = true; }
+    if (!meas.now) return;
+    meas_w.write(meas.bytes.data(), meas.bytes.size());
+    if (!(has_cmd && has_est && has_sp)) return;
+    const int64_t deadline = now_ns() + 2'000'000'000LL;
+    bool got = false;
+    while (!got && now_ns() < deadline && !g_replay_stop.load()) {
+      out_r.drain([&](const RawReader::Entry& e) {
+        cdr::RawHeader h;
+        if (!got && cdr::parse_header(e.sample.bytes.data(), e.sample.size, &h) && h.sim_time == tick_t &&
+            cdr::decode_cdr(e.sample.bytes.data(), e.sample.size, &replayed))
+          got = true;
+      });
+      if (!got) sleep_until(now_ns() + 20'000);
+    }
+    if (!got) { failed = true; error = "no actuator_cmd for the tick at sim " + std::to_string(tick_t) + " s within 2 s"; return; }
+    cmp.add(tick_t, recorded, replayed);
+    ++waited;
+  };
+  std::map<uint16_t, mcap::McapChannel> channels;
+  const auto r = mcap::read_mcap(o.file, &channels, [&](const mcap::McapChannel& ch, const mcap::McapMessage& m) {
+    if (failed || g_replay_stop.load()) return;
+    cdr::RawHeader h;
+    if (!cdr::parse_header(m.data, m.size, &h)) return;
+    if (h.sim_time != tick_t) {
+      if (!std::isnan(tick_t)) run_tick();
+      tick_t = h.sim_time;
+      est.now = sp.now = meas.now = has_cmd = false;
+    }
+    auto take = [&](Held* held) { held->bytes.assign(m.data, m.data + m.size); held->now = true; };
+    if (ch.topic == topics::kDisturbanceEstimate.name) take(&est);
+    else if (ch.topic == topics::kAttitudeSetpoint.name) take(&sp);
+    else if (ch.topic == topics::kMeasuredState.name) take(&meas);
+    else if (ch.topic == topics::kActuatorCmd.name) has_cmd = cdr::decode_cdr(m.data, m.size, &recorded);
+  });
+  if (!r.ok) bad(r.error);
+  if (!failed && !std::isnan(tick_t)) run_tick();
+  if (failed) {
+    std::fprintf(stderr, "quad-replay: lockstep: %s\n", error.c_str());
+    return 1;
+  }
+  sim::OpenLoopResult res;
+  res.component = "attitude";
+  res.truncated = r.truncated;
+  cmp.finish(&res);
+  const double wall = (now_ns() - started) * 1e-9;
+  print_comparison(res, "in lockstep over DDS", o.file);
+  std::printf("  %ld ticks in %.2f s: %.0f ticks/s\n", waited, wall, waited / std::max(wall, 1e-9));
+  return res.bit_identical() ? 0 : 1;
+}
+
 // --in-process: the controller's stage on the recorded inputs, compared.
 int open_loop(const Options& o) {
   if (o.component.empty()) bad("--in-process needs --component attitude|position");
@@ -482,12 +586,7 @@ int open_loop(const Options& o) {
   } catch (const std::invalid_argument& e) {
     bad(e.what());
   }
-  std::printf("quad-replay: %s controller open loop on %s%s: %ld outputs compared, %ld the same bits\n", r.component.c_str(),
-              o.file.c_str(), r.truncated ? " (truncated)" : "", r.ticks, r.identical);
-  std::printf("  %-20s %14s %14s %10s\n", "field", "max |diff|", "rmse", "differ");
-  for (const auto& f : r.fields)
-    std::printf("  %-20s %14.6g %14.6g %10ld\n", f.name.c_str(), f.max_abs_diff, f.rmse, f.differing);
-  std::printf("  verdict: %s\n", r.bit_identical() ? "bit-identical to the recording" : "differs from the recording");
+  print_comparison(r, "open loop", o.file);
   return r.bit_identical() ? 0 : 1;
 }
 
@@ -501,7 +600,11 @@ int main(int argc, char** argv) {
   check(o);
   if (o.file.empty()) bad("give a recording: quad-replay RECORDING.mcap [options] (--help)");
   if (o.in_process) return open_loop(o);
-  if (!o.component.empty() || !o.csv.empty()) bad("--component and --csv go with --in-process");
+  if (o.lockstep) {
+    sigaction_stop();
+    return run_guarded([&] { return lockstep(o, node_opts.profile); });
+  }
+  if (!o.component.empty() || !o.csv.empty()) bad("--component and --csv go with --in-process or --lockstep");
   std::map<std::string, TopicFigures> figures;
   const mcap::McapReadResult scanned = scan(o, &figures);
   if (!scanned.ok) bad(scanned.error);
@@ -516,10 +619,7 @@ int main(int argc, char** argv) {
     return 0;
   }
   return run_guarded([&]() -> int {
-    struct sigaction sa {};
-    sa.sa_handler = on_signal;
-    sigaction(SIGINT, &sa, nullptr);
-    sigaction(SIGTERM, &sa, nullptr);
+    sigaction_stop();
     const Profile& p = node_opts.profile;
     RuntimeConfig config{p.runtime.qos_file, p.runtime.participant_profile, p.runtime.domain_id, "replay", SecurityConfig{}};
     Runtime rt(config);

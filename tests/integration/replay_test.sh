@@ -108,3 +108,20 @@ PY
   echo "ok   $c open loop: $(sed -n 's/.*: \([0-9]*\) outputs compared.*/\1/p' "$run/$c.txt") outputs the recorded bits, twice the same; $gain moves them (exit 1)"
 done
 expect_2 "an unknown component" "attitude or position" "$src" --in-process --component yaw
+
+# Lockstep over DDS: a running quad-attitude fed one recorded tick at a time.
+lockstep() {  # lockstep NAME [quad-attitude options...]: its output in $run/NAME.txt, its CSV in $run/NAME.csv
+  local name="$1" rc; shift
+  "$bin/quad-attitude" --profile "$run/src/profile.yaml" --set runtime.trigger=input "$@" > "$run/logs/attitude_$name.log" 2>&1 &
+  echo $! > "$run/pids/attitude.pid"
+  "$replay" "$src" --lockstep --component attitude --csv "$run/$name.csv" > "$run/$name.txt" 2>&1 && rc=0 || rc=$?
+  stop_pids "$run/pids/attitude.pid"
+  return $rc
+}
+lockstep ls1 || fail "lockstep: exit $? ($(tail -3 "$run/ls1.txt"))"
+grep -q "bit-identical" "$run/ls1.txt" || fail "lockstep: $(tail -2 "$run/ls1.txt")"
+lockstep ls2 || fail "lockstep, again: exit $?"
+cmp -s "$run/ls1.csv" "$run/ls2.csv" || fail "lockstep: two runs differ"
+lockstep ls_gain --set gains.attitude.tau1=600 && fail "lockstep with tau1=600 gave the recorded bits"
+grep -q "differs from the recording" "$run/ls_gain.txt" || fail "lockstep with tau1=600: $(tail -2 "$run/ls_gain.txt")"
+echo "ok   lockstep over DDS: quad-attitude reproduces $(sed -n 's/.*: \([0-9]*\) outputs compared.*/\1/p' "$run/ls1.txt") recorded actuator_cmd bit for bit, twice the same ($(grep -o '[0-9]* ticks/s' "$run/ls1.txt")); with tau1=600 it differs"
