@@ -5,20 +5,25 @@
 # SCHED_FIFO) in the same run: per-sample timing error and the sleeps' own
 # lateness p50/p99/max against the probe's wake-up lateness p99, the
 # replay's RSS and CPU; then the open-loop re-run's speed (--in-process,
-# attitude, ticks/s). Prints and writes --json FILE (default bench_replay.json).
+# attitude, ticks/s); then memory on a large recording (--big-seconds of
+# figure8, ~0.57 MB/s): RSS of a paced replay as fast as DDS writes
+# (--rate 1000, no reader) and of the open-loop re-run. Prints and writes
+# --json FILE (default bench_replay.json).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-seconds=60 repeats=3 json="bench_replay.json"
+seconds=60 repeats=3 json="bench_replay.json" big_seconds=800
 while [ $# -gt 0 ]; do
   case "$1" in
     --seconds) seconds="$2"; shift 2 ;;
     --repeats) repeats="$2"; shift 2 ;;
     --json) json="$2"; shift 2 ;;
-    -h|--help) sed -n '2,8p' "$0"; exit 0 ;;
+    --big-seconds) big_seconds="$2"; shift 2 ;;
+    -h|--help) sed -n '2,11p' "$0"; exit 0 ;;
     *) echo "bench_replay.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
 done
-[[ "$seconds" =~ ^[1-9][0-9]*$ && "$repeats" =~ ^[1-9][0-9]?$ ]] || { echo "bench_replay.sh: --seconds and --repeats expect counts" >&2; exit 2; }
+[[ "$seconds" =~ ^[1-9][0-9]*$ && "$repeats" =~ ^[1-9][0-9]?$ && "$big_seconds" =~ ^[1-9][0-9]*$ ]] || {
+  echo "bench_replay.sh: --seconds, --repeats and --big-seconds expect counts" >&2; exit 2; }
 "$root/tools/setup.sh"; "$root/tools/build.sh"
 bin="${BUILD_DIR:-$root/build}"
 work=$(mktemp -d /tmp/quad_bench_replay.XXXXXX)
@@ -40,9 +45,17 @@ done
 t0=$(date +%s.%N)
 "$bin/quad-replay" "$work/src/recording.mcap" --in-process --component attitude > "$work/openloop.txt"
 t1=$(date +%s.%N)
-python3 - "$json" "$work" "$repeats" "$seconds" "$t0" "$t1" <<'PY'
+"$bin/quadsim" --scenario figure8 --duration "$big_seconds" --out "$work/big" > /dev/null
+big_mb=$(( $(stat -c %s "$work/big/recording.mcap") / 1048576 ))
+echo "a ${big_mb} MB recording: replaying it as fast as DDS writes" >&2
+/usr/bin/time -f "%M" -o "$work/big_paced" "$bin/quad-replay" "$work/big/recording.mcap" --domain "$domain" --rate 1000 > /dev/null 2>&1
+/usr/bin/time -f "%M" -o "$work/big_open" "$bin/quad-replay" "$work/big/recording.mcap" --in-process --component attitude > /dev/null
+rm -rf "$work/big"
+python3 - "$json" "$work" "$repeats" "$seconds" "$t0" "$t1" "$big_mb" <<'PY'
 import json, re, statistics, sys
 out, work, repeats, seconds, t0, t1 = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4]), float(sys.argv[5]), float(sys.argv[6])
+big_mb = int(sys.argv[7])
+big_rss = {k: float(open(f"{work}/big_{k}").read().split()[-1]) / 1024 for k in ("paced", "open")}
 runs = []
 for r in range(1, repeats + 1):
     d = json.load(open(f"{work}/replay{r}.json"))
@@ -56,7 +69,8 @@ res = {"seconds": seconds, "repeats": repeats, "samples": runs[0]["samples"], "t
        "error_p50_us": med(lambda d: d["error_us"]["p50"]), "error_p99_us": med(lambda d: d["error_us"]["p99"]),
        "error_max_us": med(lambda d: d["error_us"]["max"]), "wake_p99_us": med(lambda d: d["wake_us"]["p99"]),
        "probe_p99_us": med(lambda d: d["probe_p99_us"] or 0), "rss_mb": med(lambda d: d["rss_mb"]),
-       "cpu_percent": med(lambda d: d["cpu_percent"]), "open_loop_ticks_per_s": ticks / (t1 - t0)}
+       "cpu_percent": med(lambda d: d["cpu_percent"]), "open_loop_ticks_per_s": ticks / (t1 - t0),
+       "big_recording_mb": big_mb, "big_paced_rss_mb": big_rss["paced"], "big_open_loop_rss_mb": big_rss["open"]}
 res["error_p99_over_probe"] = res["error_p99_us"] / max(res["probe_p99_us"], 1)
 res["wake_p99_over_probe"] = res["wake_p99_us"] / max(res["probe_p99_us"], 1)
 json.dump(res, open(out, "w"), indent=1)
@@ -65,5 +79,6 @@ print(f"paced, {res['samples']} samples on {res['topics']} topics over {seconds}
       f"the sleeps' own p99 {res['wake_p99_us']:.0f} us; probe p99 {res['probe_p99_us']:.0f} us "
       f"(ratios {res['error_p99_over_probe']:.2f} / {res['wake_p99_over_probe']:.2f}); RSS {res['rss_mb']:.0f} MB, CPU {res['cpu_percent']:.0f} %")
 print(f"open loop (--in-process, attitude): {res['open_loop_ticks_per_s']:.0f} ticks/s")
+print(f"a {big_mb} MB recording: RSS {big_rss['paced']:.0f} MB replayed paced, {big_rss['open']:.0f} MB re-run open loop")
 print("wrote", out)
 PY
