@@ -46,6 +46,8 @@ constexpr const char* kUsage =
     "  --wait-match S   before playing, wait up to S seconds until every writer has a reader\n"
     "  --strength N     ownership strength on exclusive topics (default 0: a live controller wins)\n"
     "  --force          play even when a live plant publishes on the domain\n"
+    "  --secure         DDS-Security as identity runtime.security.identity (default: replay) from\n"
+    "                   runtime.security.dir (deploy/security/make_certs.sh; also --set runtime.security.*)\n"
     "  --json FILE      also write the summary's figures (samples, timing error) as JSON\n"
     "  --list           print each topic's samples, sim-time span and payload hash, and exit\n"
     "  --lockstep --component attitude [--csv FILE]\n"
@@ -71,7 +73,7 @@ struct Options {
   std::string file;
   double rate = 1.0, start_s = -INFINITY, end_s = INFINITY, wait_match_s = 0.0;
   std::set<std::string> topics, exclude;
-  bool loop = false, force = false, list = false, in_process = false, paused = false, lockstep = false;
+  bool loop = false, force = false, list = false, in_process = false, paused = false, lockstep = false, secure = false;
   std::string component, csv, json;
   std::vector<std::string> sets;  // --in-process: overrides of the recorded profile
   int strength = 0;
@@ -117,6 +119,7 @@ Options parse_own(int argc, char** argv, std::vector<char*>* rest) {
     else if (a == "--strength") o.strength = static_cast<int>(number(a, value()));
     else if (a == "--loop") o.loop = true;
     else if (a == "--paused") o.paused = true;
+    else if (a == "--secure") o.secure = true;
     else if (a == "--force") o.force = true;
     else if (a == "--list") o.list = true;
     else if (a == "--in-process") o.in_process = true;
@@ -471,6 +474,17 @@ class ControlLink {
   std::atomic<bool> done_{false};
 };
 
+// The replay's participants: the profile's DDS settings, its own identity
+// under DDS-Security (deploy/security/access.table: may write every topic).
+RuntimeConfig replay_config(const Options& o, const Profile& p) {
+  RuntimeConfig c{p.runtime.qos_file, p.runtime.participant_profile, p.runtime.domain_id, "replay", SecurityConfig{}};
+  c.security.enabled = o.secure || p.runtime.security_enabled;
+  c.security.dir = p.runtime.security_dir;
+  c.security.identity = p.runtime.security_identity.empty() ? "replay" : p.runtime.security_identity;
+  c.security.log_dir = p.runtime.security_log_dir;
+  return c;
+}
+
 // A plant already publishing true_state on the domain: its vehicle would be
 // fed recorded commands and states.
 bool live_plant(Runtime& rt) {
@@ -501,8 +515,7 @@ void print_comparison(const sim::OpenLoopResult& r, const std::string& how, cons
 int lockstep(const Options& o, const Profile& p) {
   if (o.component != "attitude") bad("--lockstep drives the attitude controller (--component attitude); "
                                      "the position controller re-runs --in-process");
-  RuntimeConfig config{p.runtime.qos_file, p.runtime.participant_profile, p.runtime.domain_id, "replay", SecurityConfig{}};
-  Runtime rt(config);
+  Runtime rt(replay_config(o, p));
   if (!o.force && live_plant(rt)) bad("a live plant publishes on the domain: a lockstep run needs the attitude controller alone");
   RawWriter est_w(rt, topics::kDisturbanceEstimate, 0), sp_w(rt, topics::kAttitudeSetpoint, 0), meas_w(rt, topics::kMeasuredState, 0);
   RawReader out_r(rt, topics::kActuatorCmd.name, topics::kActuatorCmd.type_name, max_serialized_size(topics::kActuatorCmd),
@@ -621,7 +634,7 @@ int main(int argc, char** argv) {
   return run_guarded([&]() -> int {
     sigaction_stop();
     const Profile& p = node_opts.profile;
-    RuntimeConfig config{p.runtime.qos_file, p.runtime.participant_profile, p.runtime.domain_id, "replay", SecurityConfig{}};
+    const RuntimeConfig config = replay_config(o, p);
     Runtime rt(config);
     if (!o.force && live_plant(rt)) {
       std::fprintf(stderr, "quad-replay: a live plant (or another replay) publishes %s on domain %d: refusing to replay onto a flying vehicle "

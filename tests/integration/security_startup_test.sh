@@ -56,3 +56,12 @@ expect_refusal "topic not granted" "DDS-Security: identity 'sensors' may not (pu
 rc=0; out=$("$bin/quadctl" swap attitude ntsmc --domain "$domain" --timeout 1 --security-dir "$run/sec" --identity plant 2>&1) || rc=$?
 [ "$rc" = 2 ] && grep -qE "identity 'plant' may not (publish 'quad/control/select'|subscribe to 'quad/control/status')" <<<"$out" || fail "quadctl as plant: rc $rc: $out"
 echo "ok: quadctl with an identity that may not publish control/select -> $out"
+# quad-replay: its own identity may play every topic; another's may not.
+"$bin/quadsim" --scenario hover --duration 1 --out "$run/rec" >/dev/null || fail "quadsim"
+rc=0; out=$(timeout 30 "$bin/quad-replay" "$run/rec/recording.mcap" --domain "$domain" --secure --set "runtime.security.dir=$run/sec" 2>&1) || rc=$?
+[ "$rc" = 0 ] && grep -q "6 topics" <<<"$out" || fail "quad-replay --secure as replay: rc $rc: $out"
+echo "ok: quad-replay --secure plays a recording as identity 'replay'"
+rc=0; out=$(timeout 30 "$bin/quad-replay" "$run/rec/recording.mcap" --domain "$domain" --secure --set "runtime.security.dir=$run/sec" \
+  --set runtime.security.identity=sensors 2>&1) || rc=$?
+[ "$rc" = 2 ] && grep -qE "identity 'sensors' may not (publish|subscribe to)" <<<"$out" || fail "quad-replay --secure as sensors: rc $rc: $out"
+echo "ok: quad-replay with an identity that may not play the topics -> exit 2"
