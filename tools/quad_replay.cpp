@@ -50,7 +50,7 @@ constexpr const char* kUsage =
     "                   runtime.security.dir (deploy/security/make_certs.sh; also --set runtime.security.*)\n"
     "  --json FILE      also write the summary's figures (samples, timing error) as JSON\n"
     "  --list           print each topic's samples, sim-time span and payload hash, and exit\n"
-    "  --lockstep --component attitude [--csv FILE]\n"
+    "  --lockstep --component attitude [--compare] [--csv FILE]\n"
     "                   feed a running quad-attitude (runtime.trigger=input) one recorded tick at a time\n"
     "                   and compare its actuator_cmd with the recorded one (exit 0: the same bits)\n"
     "  --in-process --component attitude|position [--set key=value]... [--csv FILE]\n"
@@ -124,6 +124,7 @@ Options parse_own(int argc, char** argv, std::vector<char*>* rest) {
     else if (a == "--list") o.list = true;
     else if (a == "--in-process") o.in_process = true;
     else if (a == "--lockstep") o.lockstep = true;
+    else if (a == "--compare") {}  // a lockstep or open-loop run always compares (accepted for scripts that say so)
     else if (a == "--component") o.component = value();
     else if (a == "--csv") o.csv = value();
     else if (a == "--json") o.json = value();
