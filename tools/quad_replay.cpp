@@ -538,6 +538,7 @@ int lockstep(const Options& o, const Profile& p) {
   long waited = 0;
   std::string error;
   const int64_t started = now_ns();
+  int64_t last_progress_ns = started;
   auto run_tick = [&] {
     if (est.now) { est_w.write(est.bytes.data(), est.bytes.size()); has_est = true; }
     if (sp.now) { sp_w.write(sp.bytes.data(), sp.bytes.size()); has_sp = true; }
@@ -558,6 +559,10 @@ int lockstep(const Options& o, const Profile& p) {
     if (!got) { failed = true; error = "no actuator_cmd for the tick at sim " + std::to_string(tick_t) + " s within 2 s"; return; }
     cmp.add(tick_t, recorded, replayed);
     ++waited;
+    if (now_ns() - last_progress_ns > 1'000'000'000LL) {
+      last_progress_ns = now_ns();
+      std::fprintf(stderr, "quad-replay: lockstep at sim %.1f s, %ld ticks\n", tick_t, waited);
+    }
   };
   std::map<uint16_t, mcap::McapChannel> channels;
   const auto r = mcap::read_mcap(o.file, &channels, [&](const mcap::McapChannel& ch, const mcap::McapMessage& m) {
