@@ -126,49 +126,45 @@ void OutputComparer::finish(OpenLoopResult* r) const {
 
 namespace {
 
-// The attitude node's rule per measurement: the newest setpoint (fresh when
-// it came since the last step) and estimate (attitude_node.cpp).
-class AttitudeRun {
+// The component's stage on the recorded inputs, with its node's input rule.
+class Rerun {
  public:
-  AttitudeRun(const Profile& p, const std::string& csv) : cmp_("attitude", csv) {
-    stage_.configure(p);
+  Rerun(const std::string& component, const Profile& p, const std::string& csv)
+      : attitude_(component == "attitude"), cmp_(component, csv) {
+    if (attitude_) attitude_stage_.configure(p); else position_stage_.configure(p);
   }
   void tick(const Tick& k, const Held& held) {
+    if (attitude_) attitude(k, held); else position(k, held);
+  }
+  const OutputComparer& comparer() const { return cmp_; }
+
+ private:
+  // attitude_node.cpp: per measurement, the newest setpoint (fresh when it
+  // came since the last step) and estimate.
+  void attitude(const Tick& k, const Held& held) {
     if (!(k.meas && k.cmd && held.has_sp && held.has_est)) return;
     const bool sp_fresh = held.sp.hdr().sim_time() != sp_seen_;
     sp_seen_ = held.sp.hdr().sim_time();
     ActuatorCmd out;
-    msgs::to_msg(stage_.step(k.t, msgs::rigid_state_of(k.measured), msgs::setpoint_of(held.sp), sp_fresh,
-                             msgs::estimate_of(held.est).tail<3>()), &out);
+    msgs::to_msg(attitude_stage_.step(k.t, msgs::rigid_state_of(k.measured), msgs::setpoint_of(held.sp), sp_fresh,
+                                      msgs::estimate_of(held.est).tail<3>()), &out);
     cmp_.add(k.t, k.command, out);
   }
-  const OutputComparer& comparer() const { return cmp_; }
-
- private:
-  attitude::AttitudeStage stage_;
-  OutputComparer cmp_;
-  double sp_seen_ = -1.0;
-};
-
-// The position node's rule: the newest reference, a step per setpoint tick
-// on the newest measurement and estimate (position_node.cpp).
-class PositionRun {
- public:
-  PositionRun(const Profile& p, const std::string& csv) : cmp_("position", csv) {
-    stage_.configure(p);
-  }
-  void tick(const Tick& k, const Held& held) {
+  // position_node.cpp: the newest reference, a step per setpoint tick on the
+  // newest measurement and estimate.
+  void position(const Tick& k, const Held& held) {
     if (!(k.meas && k.sp && held.has_ref && held.has_est)) return;
-    stage_.offer_reference(k.t, msgs::reference_of(held.ref));
+    position_stage_.offer_reference(k.t, msgs::reference_of(held.ref));
     AttitudeSetpoint out;
-    msgs::to_msg(stage_.step(k.t, msgs::rigid_state_of(k.measured), msgs::estimate_of(held.est).head<3>()), &out);
+    msgs::to_msg(position_stage_.step(k.t, msgs::rigid_state_of(k.measured), msgs::estimate_of(held.est).head<3>()), &out);
     cmp_.add(k.t, k.setpoint, out);
   }
-  const OutputComparer& comparer() const { return cmp_; }
 
- private:
-  position::PositionStage stage_;
+  bool attitude_;
+  attitude::AttitudeStage attitude_stage_;
+  position::PositionStage position_stage_;
   OutputComparer cmp_;
+  double sp_seen_ = -1.0;
 };
 
 template <typename T> void decode(const mcap::McapMessage& m, T* out, const char* topic) {
@@ -196,14 +192,11 @@ OpenLoopResult run_open_loop(const std::string& mcap_path, const std::string& co
   } catch (const std::exception& e) {
     throw std::invalid_argument(e.what());
   }
-  std::unique_ptr<AttitudeRun> att;
-  std::unique_ptr<PositionRun> pos;
-  if (component == "attitude") att = std::make_unique<AttitudeRun>(p, csv_path);
-  else pos = std::make_unique<PositionRun>(p, csv_path);
+  Rerun rerun(component, p, csv_path);
   Held held;
   auto judge = [&](const Tick& k) {
     held.take(k);
-    if (att) att->tick(k, held); else pos->tick(k, held);
+    rerun.tick(k, held);
   };
   Tick tick;
   channels.clear();
@@ -227,7 +220,7 @@ OpenLoopResult run_open_loop(const std::string& mcap_path, const std::string& co
   OpenLoopResult out;
   out.component = component;
   out.truncated = r.truncated;
-  (att ? att->comparer() : pos->comparer()).finish(&out);
+  rerun.comparer().finish(&out);
   if (out.ticks == 0)
     throw std::invalid_argument("'" + mcap_path + "' has no tick with the " + component + " controller's inputs and output");
   return out;
