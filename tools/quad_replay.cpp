@@ -530,58 +530,68 @@ int lockstep(const Options& o, const Profile& p) {
         " s (start quad-attitude --set runtime.trigger=input)");
   sleep_until(now_ns() + 300'000'000);  // the node's side of the matches too
   sim::OutputComparer cmp("attitude", o.csv);
-  struct Held { std::vector<uint8_t> bytes; bool now = false; };
-  Held est, sp, meas;
-  bool has_est = false, has_sp = false, has_cmd = false, failed = false;
-  ActuatorCmd recorded, replayed;
-  double tick_t = NAN;
+  // A recorded tick: its inputs' bytes and its recorded output, gathered
+  // across the file's batches (a recorder writes each topic's in turn).
+  struct LockTick {
+    double t = NAN;
+    std::vector<uint8_t> est, sp, meas;
+    bool has_cmd = false;
+    ActuatorCmd recorded;
+  };
+  bool has_est = false, has_sp = false, failed = false;
+  ActuatorCmd replayed;
   long waited = 0;
   std::string error;
   const int64_t started = now_ns();
   int64_t last_progress_ns = started;
-  auto run_tick = [&] {
-    if (est.now) { est_w.write(est.bytes.data(), est.bytes.size()); has_est = true; }
-    if (sp.now) { sp_w.write(sp.bytes.data(), sp.bytes.size()); has_sp = true; }
-    if (!meas.now) return;
-    meas_w.write(meas.bytes.data(), meas.bytes.size());
-    if (!(has_cmd && has_est && has_sp)) return;
+  auto run_tick = [&](const LockTick& k) {
+    if (failed || g_replay_stop.load()) return;
+    if (!k.est.empty()) { est_w.write(k.est.data(), k.est.size()); has_est = true; }
+    if (!k.sp.empty()) { sp_w.write(k.sp.data(), k.sp.size()); has_sp = true; }
+    if (k.meas.empty()) return;
+    meas_w.write(k.meas.data(), k.meas.size());
+    if (!(k.has_cmd && has_est && has_sp)) return;
     const int64_t deadline = now_ns() + 2'000'000'000LL;
     bool got = false;
     while (!got && now_ns() < deadline && !g_replay_stop.load()) {
       out_r.drain([&](const RawReader::Entry& e) {
         cdr::RawHeader h;
-        if (!got && cdr::parse_header(e.sample.bytes.data(), e.sample.size, &h) && h.sim_time == tick_t &&
+        if (!got && cdr::parse_header(e.sample.bytes.data(), e.sample.size, &h) && h.sim_time == k.t &&
             cdr::decode_cdr(e.sample.bytes.data(), e.sample.size, &replayed))
           got = true;
       });
       if (!got) sleep_until(now_ns() + 20'000);
     }
-    if (!got) { failed = true; error = "no actuator_cmd for the tick at sim " + std::to_string(tick_t) + " s within 2 s"; return; }
-    cmp.add(tick_t, recorded, replayed);
+    if (!got) { failed = true; error = "no actuator_cmd for the tick at sim " + std::to_string(k.t) + " s within 2 s"; return; }
+    cmp.add(k.t, k.recorded, replayed);
     ++waited;
     if (now_ns() - last_progress_ns > 1'000'000'000LL) {
       last_progress_ns = now_ns();
-      std::fprintf(stderr, "quad-replay: lockstep at sim %.1f s, %ld ticks\n", tick_t, waited);
+      std::fprintf(stderr, "quad-replay: lockstep at sim %.1f s, %ld ticks\n", k.t, waited);
     }
   };
+  constexpr double kReorderS = 0.5;  // a tick is played once the file is this far past it
+  std::map<double, LockTick> pending;
+  double newest = -INFINITY;
   std::map<uint16_t, mcap::McapChannel> channels;
   const auto r = mcap::read_mcap(o.file, &channels, [&](const mcap::McapChannel& ch, const mcap::McapMessage& m) {
     if (failed || g_replay_stop.load()) return;
     cdr::RawHeader h;
-    if (!cdr::parse_header(m.data, m.size, &h)) return;
-    if (h.sim_time != tick_t) {
-      if (!std::isnan(tick_t)) run_tick();
-      tick_t = h.sim_time;
-      est.now = sp.now = meas.now = has_cmd = false;
+    if (!cdr::parse_header(m.data, m.size, &h) || !std::isfinite(h.sim_time)) return;
+    newest = std::max(newest, h.sim_time);
+    while (!pending.empty() && pending.begin()->first < newest - kReorderS) {
+      run_tick(pending.begin()->second);
+      pending.erase(pending.begin());
     }
-    auto take = [&](Held* held) { held->bytes.assign(m.data, m.data + m.size); held->now = true; };
-    if (ch.topic == topics::kDisturbanceEstimate.name) take(&est);
-    else if (ch.topic == topics::kAttitudeSetpoint.name) take(&sp);
-    else if (ch.topic == topics::kMeasuredState.name) take(&meas);
-    else if (ch.topic == topics::kActuatorCmd.name) has_cmd = cdr::decode_cdr(m.data, m.size, &recorded);
+    LockTick& k = pending[h.sim_time];
+    k.t = h.sim_time;
+    if (ch.topic == topics::kDisturbanceEstimate.name) k.est.assign(m.data, m.data + m.size);
+    else if (ch.topic == topics::kAttitudeSetpoint.name) k.sp.assign(m.data, m.data + m.size);
+    else if (ch.topic == topics::kMeasuredState.name) k.meas.assign(m.data, m.data + m.size);
+    else if (ch.topic == topics::kActuatorCmd.name) k.has_cmd = cdr::decode_cdr(m.data, m.size, &k.recorded);
   });
   if (!r.ok) bad(r.error);
-  if (!failed && !std::isnan(tick_t)) run_tick();
+  for (const auto& [t, k] : pending) run_tick(k);
   if (failed) {
     std::fprintf(stderr, "quad-replay: lockstep: %s\n", error.c_str());
     return 1;

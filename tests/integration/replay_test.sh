@@ -48,6 +48,10 @@ play
 [ "$(listing "$run/dst$n/recording.mcap")" = "$(listing "$src")" ] || {
   diff <(listing "$src") <(listing "$run/dst$n/recording.mcap"); fail "the replayed topics differ from the recording"; }
 echo "ok   paced: $(listing "$src" | awk '{ s += $2 } END { print s }') samples on 6 topics arrived once, in order, same bytes"
+# The recorder's file holds each topic's batch in turn: the open loop gathers the ticks across them.
+"$replay" "$run/dst$n/recording.mcap" --in-process --component attitude > "$run/dst_open.txt" ||
+  fail "open loop on the recorder's file: exit $? ($(head -1 "$run/dst_open.txt"))"
+grep -q ": 6000 outputs compared, 6000 the same bits" "$run/dst_open.txt" || fail "open loop on the recorder's file: $(head -1 "$run/dst_open.txt")"
 grep "timing error" "$run/play$n.log"
 slow=(--topics quad/trajectory/reference,quad/position/attitude_setpoint)
 play --rate 2 "${slow[@]}"

@@ -198,16 +198,22 @@ OpenLoopResult run_open_loop(const std::string& mcap_path, const std::string& co
     held.take(k);
     rerun.tick(k, held);
   };
-  Tick tick;
+  // A tick is judged once the file is kReorderS of sim time past it: a
+  // recorder writes each topic's batch in turn, quadsim a tick at a time.
+  constexpr double kReorderS = 0.5;
+  std::map<double, Tick> pending;
+  double newest = -INFINITY;
   channels.clear();
   const mcap::McapReadResult r = mcap::read_mcap(mcap_path, &channels, [&](const mcap::McapChannel& ch, const mcap::McapMessage& m) {
     cdr::RawHeader h;
-    if (!cdr::parse_header(m.data, m.size, &h)) return;
-    if (h.sim_time != tick.t) {
-      if (!std::isnan(tick.t)) judge(tick);
-      tick = Tick();
-      tick.t = h.sim_time;
+    if (!cdr::parse_header(m.data, m.size, &h) || !std::isfinite(h.sim_time)) return;
+    newest = std::max(newest, h.sim_time);
+    while (!pending.empty() && pending.begin()->first < newest - kReorderS) {
+      judge(pending.begin()->second);
+      pending.erase(pending.begin());
     }
+    Tick& tick = pending[h.sim_time];  // a sample later than the window: a tick of its own, judged late
+    tick.t = h.sim_time;
     const std::string& name = ch.topic;
     if (name == topics::kMeasuredState.name) { decode(m, &tick.measured, topics::kMeasuredState.name); tick.meas = true; }
     else if (name == topics::kDisturbanceEstimate.name) { decode(m, &tick.estimate, topics::kDisturbanceEstimate.name); tick.est = true; }
@@ -216,7 +222,7 @@ OpenLoopResult run_open_loop(const std::string& mcap_path, const std::string& co
     else if (name == topics::kActuatorCmd.name) { decode(m, &tick.command, topics::kActuatorCmd.name); tick.cmd = true; }
   });
   if (!r.ok) throw std::invalid_argument(r.error);
-  if (!std::isnan(tick.t)) judge(tick);
+  for (const auto& [t, tick] : pending) judge(tick);
   OpenLoopResult out;
   out.component = component;
   out.truncated = r.truncated;
