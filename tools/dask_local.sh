@@ -1,7 +1,8 @@
 # A Dask scheduler and N workers on 127.0.0.1 for tests and benchmarks.
 # Sourced: dask_local_start DIR N starts them (logs in DIR) and waits until
 # every worker has registered; dask_local_stop stops the workers, then the
-# scheduler, each within 5 s. Sets DASK_PORT, DASK_SCHEDULER and DASK_PIDS.
+# scheduler, each within 5 s (safe under set -e: one already gone does not
+# stop it). Sets DASK_PORT, DASK_SCHEDULER and DASK_PIDS.
 DASK_PIDS=()
 dask_local_start() {
   local dir="$1" n="$2" i
@@ -23,9 +24,9 @@ dask_local_start() {
 dask_local_stop() {
   local p i
   for p in $(printf '%s\n' "${DASK_PIDS[@]}" | tac); do
-    kill "$p" 2>/dev/null
+    kill "$p" 2>/dev/null || true
     for i in $(seq 1 50); do kill -0 "$p" 2>/dev/null || break; sleep 0.1; done
-    kill -9 "$p" 2>/dev/null
+    kill -9 "$p" 2>/dev/null || true
   done
   DASK_PIDS=()
 }
