@@ -570,20 +570,13 @@ int lockstep(const Options& o, const Profile& p) {
       std::fprintf(stderr, "quad-replay: lockstep at sim %.1f s, %ld ticks\n", k.t, waited);
     }
   };
-  constexpr double kReorderS = 0.5;  // a tick is played once the file is this far past it
-  std::map<double, LockTick> pending;
-  double newest = -INFINITY;
+  sim::TickWindow<LockTick> window(0.5);
   std::map<uint16_t, mcap::McapChannel> channels;
   const auto r = mcap::read_mcap(o.file, &channels, [&](const mcap::McapChannel& ch, const mcap::McapMessage& m) {
     if (failed || g_replay_stop.load()) return;
     cdr::RawHeader h;
     if (!cdr::parse_header(m.data, m.size, &h) || !std::isfinite(h.sim_time)) return;
-    newest = std::max(newest, h.sim_time);
-    while (!pending.empty() && pending.begin()->first < newest - kReorderS) {
-      run_tick(pending.begin()->second);
-      pending.erase(pending.begin());
-    }
-    LockTick& k = pending[h.sim_time];
+    LockTick& k = window.at(h.sim_time, run_tick);
     k.t = h.sim_time;
     if (ch.topic == topics::kDisturbanceEstimate.name) k.est.assign(m.data, m.data + m.size);
     else if (ch.topic == topics::kAttitudeSetpoint.name) k.sp.assign(m.data, m.data + m.size);
@@ -591,7 +584,7 @@ int lockstep(const Options& o, const Profile& p) {
     else if (ch.topic == topics::kActuatorCmd.name) k.has_cmd = cdr::decode_cdr(m.data, m.size, &k.recorded);
   });
   if (!r.ok) bad(r.error);
-  for (const auto& [t, k] : pending) run_tick(k);
+  window.flush(run_tick);
   if (failed) {
     std::fprintf(stderr, "quad-replay: lockstep: %s\n", error.c_str());
     return 1;

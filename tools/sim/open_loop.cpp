@@ -19,6 +19,8 @@ namespace quad::sim {
 
 namespace {
 
+constexpr double kReorderS = 0.5;  // sim time a recording's batches may lag each other [s]
+
 // A tick's recorded samples: quadsim writes them with the tick's sim time,
 // inputs and outputs mixed; a tick is judged once all its samples are in.
 struct Tick {
@@ -198,21 +200,12 @@ OpenLoopResult run_open_loop(const std::string& mcap_path, const std::string& co
     held.take(k);
     rerun.tick(k, held);
   };
-  // A tick is judged once the file is kReorderS of sim time past it: a
-  // recorder writes each topic's batch in turn, quadsim a tick at a time.
-  constexpr double kReorderS = 0.5;
-  std::map<double, Tick> pending;
-  double newest = -INFINITY;
+  TickWindow<Tick> window(kReorderS);
   channels.clear();
   const mcap::McapReadResult r = mcap::read_mcap(mcap_path, &channels, [&](const mcap::McapChannel& ch, const mcap::McapMessage& m) {
     cdr::RawHeader h;
     if (!cdr::parse_header(m.data, m.size, &h) || !std::isfinite(h.sim_time)) return;
-    newest = std::max(newest, h.sim_time);
-    while (!pending.empty() && pending.begin()->first < newest - kReorderS) {
-      judge(pending.begin()->second);
-      pending.erase(pending.begin());
-    }
-    Tick& tick = pending[h.sim_time];  // a sample later than the window: a tick of its own, judged late
+    Tick& tick = window.at(h.sim_time, judge);
     tick.t = h.sim_time;
     const std::string& name = ch.topic;
     if (name == topics::kMeasuredState.name) { decode(m, &tick.measured, topics::kMeasuredState.name); tick.meas = true; }
@@ -222,7 +215,7 @@ OpenLoopResult run_open_loop(const std::string& mcap_path, const std::string& co
     else if (name == topics::kActuatorCmd.name) { decode(m, &tick.command, topics::kActuatorCmd.name); tick.cmd = true; }
   });
   if (!r.ok) throw std::invalid_argument(r.error);
-  for (const auto& [t, tick] : pending) judge(tick);
+  window.flush(judge);
   OpenLoopResult out;
   out.component = component;
   out.truncated = r.truncated;

@@ -5,7 +5,9 @@
 // and a quadsim recording the outputs are the recorded ones bit for bit; a
 // changed gain or law (--set) shows by how much they move.
 #pragma once
+#include <algorithm>
 #include <fstream>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -45,6 +47,31 @@ class OutputComparer {
   std::vector<double> sum_sq_;
   long ticks_ = 0, identical_ = 0;
   std::ofstream csv_;
+};
+
+// A recording's samples gathered into ticks by sim time: a recorder writes
+// each topic's batch in turn, quadsim a tick at a time, so a tick is handed
+// on (oldest first) once the file is `reorder_s` of sim time past it.
+template <typename Tick> class TickWindow {
+ public:
+  explicit TickWindow(double reorder_s) : reorder_s_(reorder_s) {}
+  // The tick of sim time t, after emit(tick) for every tick older than the window.
+  template <typename Emit> Tick& at(double t, Emit&& emit) {
+    newest_ = std::max(newest_, t);
+    while (!pending_.empty() && pending_.begin()->first < newest_ - reorder_s_) {
+      emit(pending_.begin()->second);
+      pending_.erase(pending_.begin());
+    }
+    return pending_[t];  // a sample later than the window: a tick of its own, handed on late
+  }
+  template <typename Emit> void flush(Emit&& emit) {
+    for (auto& entry : pending_) emit(entry.second);
+    pending_.clear();
+  }
+
+ private:
+  double reorder_s_, newest_ = -1e300;
+  std::map<double, Tick> pending_;
 };
 
 // Throws std::invalid_argument on bad input: an unknown component, an
