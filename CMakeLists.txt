@@ -21,6 +21,8 @@ find_package(fastrtps 2.9 REQUIRED)
 find_package(Catch2 2 REQUIRED)
 find_package(OpenSSL REQUIRED)  # DDS-Security pre-flight checks (components/dds/security.cpp)
 find_program(FASTDDSGEN fastddsgen REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)       # quad-bridge: the Foxglove protocol's JSON
+find_package(Boost 1.74 REQUIRED)            # quad-bridge: Boost.Beast (HTTP, WebSocket), header-only
 
 # ---- IDL: generated at build time, in the build tree only -------------------
 set(IDL_FILE ${CMAKE_SOURCE_DIR}/idl/quad.idl)
@@ -120,8 +122,9 @@ add_executable(core_tests
   tests/unit/slowdown_estimator_test.cpp
   tests/unit/kernel_pass_tracker_test.cpp
   tests/unit/starvation_guard_test.cpp
-  tests/unit/stage_agreement_test.cpp)
-target_link_libraries(core_tests PRIVATE quad_sim quad_catch_main)
+  tests/unit/stage_agreement_test.cpp
+  tests/unit/bridge_protocol_test.cpp)
+target_link_libraries(core_tests PRIVATE quad_sim quad_bridge quad_catch_main)
 catch_discover_tests(core_tests TEST_PREFIX "core: " EXTRA_ARGS --warn NoAssertions)
 
 add_executable(scenario_tests tests/unit/scenario_test.cpp)
@@ -153,6 +156,15 @@ add_library(quad_recorder STATIC components/recorder/flight_collector.cpp compon
 target_link_libraries(quad_recorder PUBLIC quad_common quad_msgs quad_summary quad_mcap)
 add_executable(quad-recorder components/recorder/recorder_node.cpp)
 target_link_libraries(quad-recorder PRIVATE quad_dds quad_recorder quad_mcap)
+# The live view: the Foxglove WebSocket protocol's core (no socket, no DDS) and quad-bridge.
+add_library(quad_bridge STATIC components/bridge/bridge_protocol.cpp components/bridge/live_view.cpp)
+target_link_libraries(quad_bridge PUBLIC quad_common quad_idl_types nlohmann_json::nlohmann_json)
+set(BRIDGE_PAGE ${CMAKE_SOURCE_DIR}/components/bridge/page/index.html)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${BRIDGE_PAGE})
+file(READ ${BRIDGE_PAGE} QUAD_PAGE_HTML)
+configure_file(${CMAKE_SOURCE_DIR}/components/bridge/bridge_page.hpp.in ${IDL_OUT}/bridge_page.hpp @ONLY)
+add_executable(quad-bridge components/bridge/bridge_node.cpp)
+target_link_libraries(quad-bridge PRIVATE quad_dds quad_bridge quad_recorder Boost::boost)
 add_executable(quad-replay tools/quad_replay.cpp)
 target_link_libraries(quad-replay PRIVATE quad_dds quad_mcap quad_sim quad_config)
 target_include_directories(quad-replay PRIVATE ${CMAKE_SOURCE_DIR}/components)
