@@ -6,6 +6,8 @@
 #                [--secure [--security-dir DIR]]   DDS-Security (docs/security.md); the profile
 #                key runtime.security.enabled does the same. Certificates: deploy/security/make_certs.sh,
 #                made on first use into DIR (default $QUAD_SECURITY_DIR or runs/security).
+#                [--bridge [PORT]]   quad-bridge: the flight live for Foxglove and the built-in page at
+#                http://127.0.0.1:PORT/ (default 8765; 0: any free port; docs/live-view.md)
 #                [--netns [--netem "delay 5ms 1ms loss 1%"]]   (root) two hosts, vehicle and
 #                ground, in network namespaces joined by a veth pair; each component on the host
 #                of the profile's hosts.<component>; the link impaired in each direction
@@ -18,6 +20,7 @@ source "$root/deploy/lib.sh"
 bin="${BUILD_DIR:-$root/build}"
 profile="$root/deploy/profiles/default.yaml"
 netns=0 netem="" netem_given=0
+bridge_port=""
 out="" domain="${QUAD_DOMAIN_ID:-}" standby=0 sets=() secure=0 security_dir="${QUAD_SECURITY_DIR:-$root/runs/security}" own_dir=0
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -25,6 +28,7 @@ while [ $# -gt 0 ]; do
     --out) out="$2"; shift 2 ;;
     --domain) domain="$2"; shift 2 ;;
     --standby) standby=1; shift ;;
+    --bridge) bridge_port=8765; shift; if [[ "${1:-}" =~ ^[0-9]+$ ]]; then bridge_port="$1"; shift; fi ;;
     --netns) netns=1; shift ;;
     --netem) netem="$2"; netem_given=1; shift 2 ;;
     --secure) secure=1; shift ;;
@@ -33,12 +37,14 @@ while [ $# -gt 0 ]; do
     --controller) sets+=(--set "controller.attitude=$2" --set "controller.position=$2"); shift 2 ;;
     --duration) sets+=(--set "scenario.duration_s=$2"); shift 2 ;;
     --set) sets+=(--set "$2"); shift 2 ;;
-    --restart) for c in plant sensors estimator observer trajectory position attitude recorder probe; do sets+=(--set "supervisor.policy.$c=$2"); done; shift 2 ;;
-    -h|--help) sed -n '2,10p' "$0"; exit 0 ;;
+    --restart) for c in plant sensors estimator observer trajectory position attitude recorder probe bridge; do sets+=(--set "supervisor.policy.$c=$2"); done; shift 2 ;;
+    -h|--help) sed -n '2,12p' "$0"; exit 0 ;;
     *) echo "up.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
 done
 [ -f "$profile" ] || { echo "up.sh: profile '$profile' not found" >&2; exit 2; }
+[ -n "$bridge_port" ] && [ "$bridge_port" -gt 65535 ] && { echo "up.sh: --bridge PORT must be in [0, 65535]" >&2; exit 2; }
+[ -n "$bridge_port" ] && [ ! -x "$bin/quad-bridge" ] && { echo "up.sh: $bin/quad-bridge missing: build first (tools/build.sh)" >&2; exit 2; }
 [ "$netem_given" = 1 ] && [ "$netns" = 0 ] && { echo "up.sh: --netem needs --netns (one host has no link to impair)" >&2; exit 2; }
 if [ "$netns" = 1 ]; then
   [ "$(id -u)" = 0 ] || { echo "up.sh: --netns needs root (network namespaces)" >&2; exit 2; }
@@ -187,6 +193,12 @@ start observer observer "$bin/quad-observer" "${common[@]}"
 start trajectory trajectory "$bin/quad-trajectory" "${common[@]}"
 start position position "$bin/quad-position" "${common[@]}" --instance position
 start attitude attitude "$bin/quad-attitude" "${common[@]}" --instance attitude
+# The live view (docs/live-view.md): every thread at SCHED_OTHER, below the whole stack; on the ground host.
+if [ -n "$bridge_port" ]; then
+  bridge_secure=()
+  [ "$secure" = 1 ] && bridge_secure=(--security-dir "$security_dir")
+  start bridge bridge "$bin/quad-bridge" --profile "$out/profile.yaml" --domain "$domain" --port "$bridge_port" "${bridge_secure[@]}"
+fi
 if [ "$standby" = 1 ]; then
   start position_b position "$bin/quad-position" "${common[@]}" --instance position_b --standby
   start attitude_b attitude "$bin/quad-attitude" "${common[@]}" --instance attitude_b --standby
@@ -211,6 +223,14 @@ for f in "$out"/supervisors/*.pid; do
 done
 # The kernel's softirq threads of the stack's CPUs to FIFO (runtime.softirq_priority,
 # docs/realtime.md#scheduling): UDP is delivered there; down.sh puts them back.
+if [ -n "$bridge_port" ]; then
+  for i in $(seq 1 100); do grep -q "page at " "$out/logs/bridge.log" 2>/dev/null && break; sleep 0.02; done
+  grep -o "http://[^ ]*" "$out/logs/bridge.log" | head -1 > "$out/bridge_url"
+fi
 softirq_priority=$(profile_key "$out/profile.yaml" runtime.softirq_priority)
 softirq=$("$root/deploy/softirq.sh" raise "$out" "${softirq_priority:-0}" 2>&1) || echo "up.sh: $softirq" >&2
 echo "up: $(ls "$out"/pids | wc -l) components on domain $domain$([ "$secure" = 1 ] && echo ", DDS-Security ($security_dir)")${softirq:+, $softirq}, run folder $out"
+if [ -s "$out/bridge_url" ]; then
+  url=$(cat "$out/bridge_url"); ws=${url#http://}
+  echo "up: live view at $url (in the Foxglove app: open a connection to ws://${ws%%/*})"
+fi

@@ -403,7 +403,7 @@ void add_placement_keys(Registry& r) {
 // Supervisor (docs/fault-tolerance.md#supervisor).
 void add_supervisor_keys(Registry& r) {
   using P = Profile;
-  for (const char* c : {"plant", "sensors", "estimator", "observer", "attitude", "position", "trajectory", "recorder", "probe"}) {
+  for (const char* c : {"plant", "sensors", "estimator", "observer", "attitude", "position", "trajectory", "recorder", "probe", "bridge"}) {
     const std::string comp = c;
     add_string(r, "supervisor.policy." + comp, [comp](P& p) -> std::string& { return p.supervisor.policy[comp]; },
                {"always", "on-failure", "never"});
@@ -450,7 +450,7 @@ void add_estimator_keys(Registry& r) {
 // Hosts of the netns deployment (docs/hosts-and-links.md#two-hosts-in-network-namespaces).
 void add_deployment_keys(Registry& r) {
   using P = Profile;
-  for (const char* c : {"plant", "sensors", "estimator", "observer", "attitude", "position", "trajectory", "recorder", "probe"}) {
+  for (const char* c : {"plant", "sensors", "estimator", "observer", "attitude", "position", "trajectory", "recorder", "probe", "bridge"}) {
     const std::string comp = c;
     add_string(r, "hosts." + comp, [comp](P& p) -> std::string& { return p.deployment.host[comp]; }, {"vehicle", "ground"});
   }

@@ -398,7 +398,8 @@ struct SupervisorParams {
   std::map<std::string, std::string> policy{{"plant", "never"},       {"sensors", "on-failure"}, {"estimator", "on-failure"},
                                             {"observer", "on-failure"}, {"attitude", "on-failure"},
                                             {"position", "on-failure"}, {"trajectory", "on-failure"},
-                                            {"recorder", "never"},        {"probe", "on-failure"}};
+                                            {"recorder", "never"},        {"probe", "on-failure"},
+                                            {"bridge", "on-failure"}};
   int backoff_ms = 200;       // delay before the 2nd quick restart in a row, doubling; the 1st is immediate
   int backoff_max_ms = 3000;  // the doubling's cap
   double stable_s = 10.0;     // a run this long resets the back-off
@@ -416,7 +417,7 @@ struct SupervisorParams {
 struct DeploymentParams {
   std::map<std::string, std::string> host{{"plant", "vehicle"},     {"sensors", "vehicle"},  {"estimator", "vehicle"}, {"observer", "vehicle"},
                                           {"attitude", "vehicle"},  {"probe", "vehicle"},    {"position", "ground"},
-                                          {"trajectory", "ground"}, {"recorder", "ground"}};
+                                          {"trajectory", "ground"}, {"recorder", "ground"}, {"bridge", "ground"}};
 };
 
 struct Profile {
