@@ -127,6 +127,10 @@ struct Store {
   struct Outcome { uint32_t id; std::string controller, reason; bool ok; };
   std::vector<Outcome> outcomes;               // answers seen on quad/control/status
   uint64_t undecodable = 0;
+  // Per channel: the clients subscribed (set by the io thread). A topic
+  // nobody watches and the page does not need has no reader: receiving a
+  // 1 kHz stream is the bridge's largest cost.
+  std::unique_ptr<std::atomic<int>[]> watchers;
 };
 
 class Server;
@@ -157,7 +161,7 @@ class Server {
   Server(net::io_context& io, const Options& o, std::vector<bridge::Channel> channels, Store& store,
          const Profile& profile, std::function<void(const bridge::SelectRequest&)> publish)
       : io_(io), acceptor_(io), options_(o), channels_(std::move(channels)), store_(store), publish_(std::move(publish)),
-        tick_(io), session_id_(std::to_string(wall_ns())) {
+        session_id_(std::to_string(wall_ns())) {
     gains_.configure(profile);
     const tcp::endpoint at(net::ip::make_address(o.listen), static_cast<unsigned short>(o.port));
     acceptor_.open(at.protocol());
@@ -167,7 +171,7 @@ class Server {
     live_index_ = channels_.size() - 1;
   }
   unsigned short port() const { return acceptor_.local_endpoint().port(); }
-  void start() { accept(); schedule(monotonic_ns()); }
+  void start() { accept(); }
   const std::vector<bridge::Channel>& channels() const { return channels_; }
   const bridge::GainBook& gains() const { return gains_; }
   const Options& options() const { return options_; }
@@ -178,7 +182,16 @@ class Server {
   void add(std::shared_ptr<Client> c) { clients_.push_back(std::move(c)); }
   void remove(Client* c) {
     for (auto it = clients_.begin(); it != clients_.end(); ++it)
-      if (it->get() == c) { sent_gone_ += c->session().sent(); dropped_gone_ += c->session().dropped(); clients_.erase(it); return; }
+      if (it->get() == c) { sent_gone_ += c->session().sent(); dropped_gone_ += c->session().dropped(); clients_.erase(it); break; }
+    count_watchers();
+  }
+  // The subscriptions per channel, for the DDS side's readers.
+  void count_watchers() {
+    std::vector<int> n(store_.samples.size(), 0);
+    for (const auto& c : clients_)
+      for (const auto& sub : c->session().subscriptions())
+        if (sub.channel >= 1 && sub.channel <= n.size()) ++n[sub.channel - 1];
+    for (size_t i = 0; i < n.size(); ++i) store_.watchers[i].store(n[i], std::memory_order_relaxed);
   }
   void act(const bridge::Actions& a) {
     for (const auto& r : a.publish) publish_(r);  // a DDS write, outside every lock of ours
@@ -189,7 +202,7 @@ class Server {
   double cpu_percent() const { return cpu_percent_; }
   std::string stats_json() const {
     nlohmann::json j = {{"clients", clients()}, {"sent", sent()}, {"dropped", dropped()}, {"cpu_percent", cpu_percent_},
-                        {"rate_cap_hz", options_.rate_cap_hz}, {"tick_lateness_p99_us", lateness_.stats().p99_us}};
+                        {"rate_cap_hz", options_.rate_cap_hz}, {"pass_delay_p99_us", lateness_.stats().p99_us}};
     return j.dump();
   }
   HistogramStats lateness() const { return lateness_.stats(); }
@@ -201,37 +214,34 @@ class Server {
     return n;
   }
   void accept();
-  // The io thread's 100 Hz pass, on absolute times: newest samples to the
-  // due subscriptions, the live channel at 20 Hz, answers to their requests.
-  void schedule(int64_t at_ns) {
-    next_tick_ns_ = at_ns;
-    tick_.expires_after(std::chrono::nanoseconds(std::max<int64_t>(0, at_ns - monotonic_ns())));
-    tick_.async_wait([this](beast::error_code ec) {
-      if (ec) return;
+  // Posted by the DDS side after each drain (100 Hz): the newest samples to
+  // the due subscriptions, the live channel at 20 Hz, answers to their requests.
+ public:
+  void request_pass(int64_t posted_ns) {
+    if (pass_queued_.exchange(true)) return;  // one at a time: a slow io thread skips passes, never queues them
+    net::post(io_, [this, posted_ns] {
+      pass_queued_.store(false);
       const int64_t now = monotonic_ns();
-      lateness_.add((now - next_tick_ns_) * 1e-3);
+      lateness_.add((now - posted_ns) * 1e-3);
       pass(now);
-      int64_t next = next_tick_ns_ + kTickNs;
-      if (next < now) next = now + kTickNs;  // after a stall: on, not a burst
-      schedule(next);
     });
   }
+
+ private:
   void pass(int64_t now);
 
-  static constexpr int64_t kTickNs = 10'000'000;
   net::io_context& io_;
   tcp::acceptor acceptor_;
   Options options_;
   std::vector<bridge::Channel> channels_;
   Store& store_;
   std::function<void(const bridge::SelectRequest&)> publish_;
-  net::steady_timer tick_;
+  std::atomic<bool> pass_queued_{false};
   std::string session_id_;
   bridge::GainBook gains_;
   std::list<std::shared_ptr<Client>> clients_;
   uint64_t sent_gone_ = 0, dropped_gone_ = 0, passes_ = 0;
   size_t live_index_ = 0;
-  int64_t next_tick_ns_ = 0;
   double cpu_percent_ = 0.0;
   LatencyHistogram lateness_;
   bridge::ChannelSample live_;
@@ -343,7 +353,7 @@ void Server::pass(int64_t now) {
     for (const auto& o : outcomes) s.on_outcome(o.id, o.controller, o.ok, o.reason);
     s.expire(now);
     for (size_t i = 0; i < snapshot_.size(); ++i)
-      if (snapshot_[i].count) s.offer(channels_[i].id, snapshot_[i], now);
+      if (snapshot_[i].count && snapshot_[i].size) s.offer(channels_[i].id, snapshot_[i], now);
     if (live_.count) s.offer(channels_[live_index_].id, live_, now);
     ++it;  // before flush: a failed write may remove the client
     if (s.overflowed()) { spdlog::warn("a client left {} replies unread: disconnected", bridge::kMaxTextBacklog); c.close(); continue; }
@@ -387,6 +397,7 @@ void Client::read() {
       self->session_.on_binary(bytes, data.size(), monotonic_ns(), &actions);
     self->in_.consume(self->in_.size());
     self->server_.act(actions);
+    self->server_.count_watchers();
     self->flush();
     self->read();
   });
@@ -473,11 +484,37 @@ int main(int argc, char** argv) {
     channels.push_back({static_cast<uint32_t>(topics.size() + 1), "bridge/live", "json", "quad.bridge.Live", bridge::LiveView::schema(), "jsonschema"});
     Store store;
     store.samples.resize(topics.size());
-    std::vector<std::unique_ptr<RawReader>> readers;
-    for (const TopicSpec* t : topics) {
-      readers.push_back(std::make_unique<RawReader>(raw_rt, t->name, t->type_name, max_serialized_size(*t), raw_rt.reader_qos(t->reader_profile), 256));
-      store.samples[readers.size() - 1].bytes.resize(max_serialized_size(*t));
+    // The 1 kHz streams in batches (as the recorder's): one wake-up of the
+    // receive thread for several samples. On this VM a wake-up costs more
+    // than the sample; kBatchMs bounds what it adds to a sample's age.
+    constexpr double kBatchMs = 4.0;
+    ReceiveBatching batching(static_cast<int64_t>(kBatchMs * 1e6));
+    store.watchers.reset(new std::atomic<int>[topics.size()]);
+    // The page's topics (LiveView) are always read; the others while a client watches them.
+    std::vector<bool> always(topics.size(), false);
+    std::vector<std::unique_ptr<RawReader>> readers(topics.size());
+    for (size_t i = 0; i < topics.size(); ++i) {
+      const TopicSpec* t = topics[i];
+      store.samples[i].bytes.resize(max_serialized_size(*t));
+      store.watchers[i].store(0);
+      always[i] = t == &topics::kTrueState || t == &topics::kReference || t == &topics::kAttitudeSetpoint ||
+                  t == &topics::kHealth || t == &topics::kControlStatus || t == &topics::kControlSelect;
     }
+    auto update_readers = [&] {  // DDS calls: outside the store's lock
+      for (size_t i = 0; i < topics.size(); ++i) {
+        const TopicSpec* t = topics[i];
+        const bool wanted = always[i] || store.watchers[i].load(std::memory_order_relaxed) > 0;
+        if (wanted && !readers[i]) {
+          readers[i] = std::make_unique<RawReader>(raw_rt, t->name, t->type_name, max_serialized_size(*t), raw_rt.reader_qos(t->reader_profile), 256,
+                                                   t->deadline_ns == topics::kStreamDeadlineNs ? &batching : nullptr);
+        } else if (!wanted && readers[i]) {
+          readers[i].reset();
+          std::lock_guard<std::mutex> lock(store.mutex);
+          store.samples[i].size = 0;  // no stale sample for the next subscriber
+        }
+      }
+    };
+    update_readers();
     auto select_writer = typed_rt.make_writer<::quad::ControlSelect>(topics::kControlSelect);
     auto publish = [&](const bridge::SelectRequest& r) {
       ::quad::ControlSelect m = to_message(r);
@@ -515,10 +552,11 @@ int main(int argc, char** argv) {
       stop.store(true);
     });
     int64_t next_log = started + 10'000'000'000LL;
-    loop.run(stop, [&](int64_t now) {
+    auto drain_into_store = [&] {
       std::lock_guard<std::mutex> lock(store.mutex);
       for (size_t i = 0; i < readers.size(); ++i) {
         const TopicSpec* t = topics[i];
+        if (!readers[i]) continue;
         readers[i]->drain([&](const RawReader::Entry& e) {
           bridge::ChannelSample& s = store.samples[i];
           std::memcpy(s.bytes.data(), e.sample.bytes.data(), e.sample.size);
@@ -549,7 +587,11 @@ int main(int argc, char** argv) {
       newest(topics::kTrueState, ::quad::TrueState{});
       newest(topics::kReference, ::quad::Reference{});
       newest(topics::kAttitudeSetpoint, ::quad::AttitudeSetpoint{});
-      newest(topics::kActuatorCmd, ::quad::ActuatorCmd{});
+    };
+    loop.run(stop, [&](int64_t now) {
+      update_readers();
+      drain_into_store();
+      server->request_pass(monotonic_ns());
       if (now - cpu_wall_at >= 1'000'000'000) {
         const double cpu = process_cpu_s();
         const double pct = 100.0 * (cpu - cpu_at) / ((now - cpu_wall_at) * 1e-9);
@@ -570,7 +612,7 @@ int main(int argc, char** argv) {
     const double cpu_avg = 100.0 * (process_cpu_s() - cpu_total0) / std::max(wall_s, 1e-9);
     std::promise<std::string> summary;
     net::post(io, [&] {
-      summary.set_value(fmt::format("{} clients now; sent {} messages, {} dropped by the rate cap; io pass lateness p99 {:.0f} us",
+      summary.set_value(fmt::format("{} clients now; sent {} messages, {} dropped by the rate cap; io pass delay p99 {:.0f} us",
                                     server->clients(), server->sent(), server->dropped(), server->lateness().p99_us));
     });
     const std::string line = summary.get_future().get();

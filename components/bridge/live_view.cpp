@@ -34,7 +34,6 @@ void LiveView::on(const ::quad::TrueState& s) {
 }
 void LiveView::on(const ::quad::Reference& r) { reference_ = copy<3>(r.position()); }
 void LiveView::on(const ::quad::AttitudeSetpoint& s) { setpoint_ = copy<3>(s.attitude()); }
-void LiveView::on(const ::quad::ActuatorCmd& c) { rotor_cmd_ = copy<4>(c.rotor_speed()); }
 
 void LiveView::on(const ::quad::Health& h) {
   Component& c = components_[h.component_name().to_string() + "/" + h.instance().to_string()];
@@ -65,7 +64,6 @@ std::string LiveView::json(const BridgeFigures& bridge) const {
                       {"attitude", finite(attitude_)},
                       {"attitude_setpoint", finite(setpoint_)},
                       {"rotor_speed", finite(rotor_speed_)},
-                      {"rotor_command", finite(rotor_cmd_)},
                       {"failsafe", failsafe_},
                       {"failsafe_events", failsafe_events_}};
   nlohmann::json laws = nlohmann::json::object();
@@ -92,7 +90,6 @@ const char* LiveView::schema() {
 "attitude":{"type":"array","items":{"type":"number"},"description":"phi, theta, psi [rad]"},
 "attitude_setpoint":{"type":"array","items":{"type":"number"},"description":"phi_d, theta_d, psi_d [rad]"},
 "rotor_speed":{"type":"array","items":{"type":"number"},"description":"actual w1..w4 [rad/s]"},
-"rotor_command":{"type":"array","items":{"type":"number"},"description":"commanded w1..w4 [rad/s]"},
 "failsafe":{"type":"integer","description":"0 normal, 1 holding, 2 descent, 3 motors off"},
 "failsafe_events":{"type":"integer"},
 "laws":{"type":"object","description":"per loop: law, form, instance, ready"},

@@ -23,7 +23,6 @@ class LiveView {
   void on(const ::quad::TrueState& s);
   void on(const ::quad::Reference& r);
   void on(const ::quad::AttitudeSetpoint& s);
-  void on(const ::quad::ActuatorCmd& c);
   void on(const ::quad::Health& h);
   void on(const ::quad::ControlStatus& s);
   bool has_state() const { return has_state_; }
@@ -40,7 +39,7 @@ class LiveView {
   bool has_state_ = false;
   double sim_time_ = 0.0;
   std::array<double, 3> position_{}, velocity_{}, attitude_{}, reference_{}, setpoint_{};
-  std::array<double, 4> rotor_speed_{}, rotor_cmd_{};
+  std::array<double, 4> rotor_speed_{};
   int failsafe_ = 0;
   uint64_t failsafe_events_ = 0;
   std::map<std::string, Component> components_;  // "component/instance"
