@@ -12,9 +12,12 @@ PACKAGES=(
   python3 python3-matplotlib python3-numpy python3-distributed
   iproute2 procps iptables libnetfilter-queue-dev
   strace rt-tests
+  libboost-dev nlohmann-json3-dev
+  chromium
 )
 
-# The MCAP test's independent reader runs on Node.js: Debian's, unless the
+# quad-bridge: Boost.Beast and nlohmann-json; its page is tested in Chromium.
+# The MCAP and bridge tests' independent clients run on Node.js: Debian's, unless the
 # machine has a Node.js and npm of its own.
 command -v npm >/dev/null 2>&1 || PACKAGES+=(nodejs npm)
 

@@ -142,7 +142,7 @@ class Client : public std::enable_shared_from_this<Client> {
       : ws_(std::move(socket)), server_(server), session_(std::move(session)) {}
   void start(http::request<http::string_body> request, const std::string& subprotocol);
   void flush();
-  void close();
+  void close(const std::string& why = "");
   bridge::Session& session() { return session_; }
   bool open() const { return open_; }
 
@@ -385,7 +385,7 @@ void Client::read() {
   ws_.async_read(in_, [self = shared_from_this()](beast::error_code ec, size_t) {
     if (ec) {
       if (ec == websocket::error::message_too_big) spdlog::warn("a client sent a message over 1 MiB: disconnected");
-      self->close();
+      self->close(ec == websocket::error::closed ? "closed by the client" : "read: " + ec.message());
       return;
     }
     bridge::Actions actions;
@@ -411,16 +411,16 @@ void Client::flush() {
   ws_.binary(binary);
   ws_.async_write(net::buffer(out_), [self = shared_from_this()](beast::error_code ec, size_t) {
     self->writing_ = false;
-    if (ec) { self->close(); return; }
+    if (ec) { self->close("write: " + ec.message()); return; }
     self->flush();
   });
 }
 
-void Client::close() {
+void Client::close(const std::string& why) {
   if (!open_) return;
   open_ = false;
   server_.remove(this);
-  spdlog::info("client gone ({} left)", server_.clients());
+  spdlog::info("client gone{} ({} left)", why.empty() ? "" : ": " + why, server_.clients());
   beast::error_code ignored;
   beast::get_lowest_layer(ws_).socket().close(ignored);
 }

@@ -54,18 +54,12 @@ rec=$!
 "$bin/mcap_test_publisher" --domain "$domain" --count 2000 --matched 1 --rate 1000 >/dev/null
 kill -KILL "$rec"; wait "$rec" 2>/dev/null || true
 # 5) the independent reader (the checks above need no npm)
-# Installed once per user (npm's own cache too), not once per build tree.
-check="${QUAD_NPM_CACHE:-${XDG_CACHE_HOME:-$HOME/.cache}/quad-testbed}/mcap_check"
-mkdir -p "$check"
-cmp -s "$root/tests/mcap/package.json" "$check/package.json" || rm -rf "$check/node_modules"  # other versions: reinstall
-cp "$root/tests/mcap/package.json" "$root/tests/mcap/verify_mcap.mjs" "$check/"
-if [ ! -d "$check/node_modules/@mcap/core" ]; then
-  if ! command -v npm >/dev/null 2>&1 || ! (cd "$check" && timeout 300 npm install --no-audit --no-fund --loglevel=error > "$check/npm-install.log" 2>&1); then
-    echo "SKIP: npm install failed (npm missing or the registry unreachable; see $check/npm-install.log):"
-    echo "      the independent reader's decode and the killed recorder's readable chunks were not checked"
-    exit 77
-  fi
+if ! npm_checks "$root/tests/mcap"; then
+  echo "SKIP: npm install failed (npm missing or the registry unreachable; see $npm_dir/npm-install.log):"
+  echo "      the independent reader's decode and the killed recorder's readable chunks were not checked"
+  exit 77
 fi
+check="$npm_dir"
 node "$check/verify_mcap.mjs" "$run/rec/recording.mcap" "$n"
 node --input-type=module - "$run/killed/recording.mcap" "$check" <<'JS'
 import { readFile } from "node:fs/promises";
