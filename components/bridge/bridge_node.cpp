@@ -30,7 +30,6 @@
 #include "common/cli.hpp"
 #include "common/config.hpp"
 #include "common/histogram.hpp"
-#include "dds/periodic_loop.hpp"
 #include "dds/raw_reader.hpp"
 #include "dds/runtime.hpp"
 #include "idl_text.hpp"
@@ -202,10 +201,18 @@ class Server {
   double cpu_percent() const { return cpu_percent_; }
   std::string stats_json() const {
     nlohmann::json j = {{"clients", clients()}, {"sent", sent()}, {"dropped", dropped()}, {"cpu_percent", cpu_percent_},
-                        {"rate_cap_hz", options_.rate_cap_hz}, {"pass_delay_p99_us", lateness_.stats().p99_us}};
+                        {"rate_cap_hz", options_.rate_cap_hz}, {"tick_lateness_p99_us", lateness_.stats().p99_us},
+                        {"age_at_write_p50_us", age_.stats().p50_us}, {"age_at_write_p99_us", age_.stats().p99_us}};
     return j.dump();
   }
   HistogramStats lateness() const { return lateness_.stats(); }
+  // A CDR sample's age as its write starts: publish stamp (its header) to now.
+  void note_write(const std::string& frame) {
+    cdr::RawHeader h;
+    const auto* payload = reinterpret_cast<const uint8_t*>(frame.data()) + 13;
+    if (frame.size() > 13 && cdr::parse_header(payload, frame.size() - 13, &h)) age_.add((monotonic_ns() - h.stamp_ns) * 1e-3);
+  }
+  HistogramStats age() const { return age_.stats(); }
 
  private:
   template <typename F> uint64_t sum(F f) const {
@@ -214,18 +221,39 @@ class Server {
     return n;
   }
   void accept();
-  // Posted by the DDS side after each drain (100 Hz): the newest samples to
-  // the due subscriptions, the live channel at 20 Hz, answers to their requests.
+  // The one 100 Hz tick, on absolute times: the DDS side's work (its readers,
+  // their drain into the store), then the newest samples to the due
+  // subscriptions, the live channel at 20 Hz, answers to their requests. One
+  // thread for both: on this VM a wake-up costs more than the work.
  public:
-  void request_pass(int64_t posted_ns) {
-    if (pass_queued_.exchange(true)) return;  // one at a time: a slow io thread skips passes, never queues them
-    net::post(io_, [this, posted_ns] {
-      pass_queued_.store(false);
+  void start_ticks(std::function<void(int64_t)> dds_side) {
+    dds_side_ = std::move(dds_side);
+    schedule(monotonic_ns());
+  }
+  uint64_t ticks() const { return ticks_; }
+  uint64_t skipped() const { return skipped_; }
+
+ private:
+  void schedule(int64_t at_ns) {
+    next_tick_ns_ = at_ns;
+    tick_.expires_after(std::chrono::nanoseconds(std::max<int64_t>(0, at_ns - monotonic_ns())));
+    tick_.async_wait([this](beast::error_code ec) {
+      if (ec) return;
       const int64_t now = monotonic_ns();
-      lateness_.add((now - posted_ns) * 1e-3);
+      lateness_.add((now - next_tick_ns_) * 1e-3);
+      ++ticks_;
+      dds_side_(now);
       pass(now);
+      int64_t next = next_tick_ns_ + kTickNs;
+      const int64_t after = monotonic_ns();
+      if (next <= after) {  // overran or stalled: on from now, not a burst
+        skipped_ += static_cast<uint64_t>((after - next) / kTickNs) + 1;
+        next = after + kTickNs;
+      }
+      schedule(next);
     });
   }
+  static constexpr int64_t kTickNs = 10'000'000;
 
  private:
   void pass(int64_t now);
@@ -236,14 +264,17 @@ class Server {
   std::vector<bridge::Channel> channels_;
   Store& store_;
   std::function<void(const bridge::SelectRequest&)> publish_;
-  std::atomic<bool> pass_queued_{false};
   std::string session_id_;
   bridge::GainBook gains_;
   std::list<std::shared_ptr<Client>> clients_;
   uint64_t sent_gone_ = 0, dropped_gone_ = 0, passes_ = 0;
   size_t live_index_ = 0;
   double cpu_percent_ = 0.0;
-  LatencyHistogram lateness_;
+  LatencyHistogram lateness_, age_;
+  net::steady_timer tick_{io_};
+  std::function<void(int64_t)> dds_side_;
+  int64_t next_tick_ns_ = 0;
+  uint64_t ticks_ = 0, skipped_ = 0;
   bridge::ChannelSample live_;
   std::vector<bridge::ChannelSample> snapshot_;
 };
@@ -408,6 +439,7 @@ void Client::flush() {
   bool binary = false;
   if (!session_.next_frame(&out_, &binary)) return;
   writing_ = true;
+  if (binary) server_.note_write(out_);
   ws_.binary(binary);
   ws_.async_write(net::buffer(out_), [self = shared_from_this()](beast::error_code ec, size_t) {
     self->writing_ = false;
@@ -486,8 +518,9 @@ int main(int argc, char** argv) {
     store.samples.resize(topics.size());
     // The 1 kHz streams in batches (as the recorder's): one wake-up of the
     // receive thread for several samples. On this VM a wake-up costs more
-    // than the sample; kBatchMs bounds what it adds to a sample's age.
-    constexpr double kBatchMs = 4.0;
+    // than the sample; kBatchMs bounds what it adds to a sample's age
+    // (0 / 4 / 8 ms: bridge CPU 5.2 / 4.8 / 4.4 % of a core, no client).
+    constexpr double kBatchMs = 8.0;
     ReceiveBatching batching(static_cast<int64_t>(kBatchMs * 1e6));
     store.watchers.reset(new std::atomic<int>[topics.size()]);
     // The page's topics (LiveView) are always read; the others while a client watches them.
@@ -538,19 +571,12 @@ int main(int argc, char** argv) {
     std::fflush(stdout);
     std::thread io_thread([&] { io.run(); });
 
-    // The DDS side: at 100 Hz, every sample drained; the newest per channel
-    // kept, the page's topics decoded.
-    PeriodicLoop loop(100.0);
+    // The DDS side, on the io thread's tick: every sample drained; the
+    // newest per channel kept, the page's topics decoded.
     const int64_t started = monotonic_ns();
     double cpu_at = process_cpu_s();
     int64_t cpu_wall_at = started;
-    double cpu_total0 = cpu_at;
-    std::atomic<bool> stop{false};
-    std::thread watcher([&] {
-      while (!g_quit.load() && !(o.duration_s > 0 && monotonic_ns() - started > static_cast<int64_t>(o.duration_s * 1e9)))
-        std::this_thread::sleep_for(std::chrono::milliseconds(20));
-      stop.store(true);
-    });
+    const double cpu_total0 = cpu_at;
     int64_t next_log = started + 10'000'000'000LL;
     auto drain_into_store = [&] {
       std::lock_guard<std::mutex> lock(store.mutex);
@@ -588,39 +614,39 @@ int main(int argc, char** argv) {
       newest(topics::kReference, ::quad::Reference{});
       newest(topics::kAttitudeSetpoint, ::quad::AttitudeSetpoint{});
     };
-    loop.run(stop, [&](int64_t now) {
-      update_readers();
-      drain_into_store();
-      server->request_pass(monotonic_ns());
-      if (now - cpu_wall_at >= 1'000'000'000) {
-        const double cpu = process_cpu_s();
-        const double pct = 100.0 * (cpu - cpu_at) / ((now - cpu_wall_at) * 1e-9);
-        cpu_at = cpu;
-        cpu_wall_at = now;
-        net::post(io, [&server, pct] { server->set_cpu_percent(pct); });
-      }
-      if (now >= next_log) {
-        next_log += 10'000'000'000LL;
-        net::post(io, [&server] {
+    net::post(io, [&] {
+      server->start_ticks([&](int64_t now) {
+        update_readers();
+        drain_into_store();
+        if (now - cpu_wall_at >= 1'000'000'000) {
+          const double cpu = process_cpu_s();
+          server->set_cpu_percent(100.0 * (cpu - cpu_at) / ((now - cpu_wall_at) * 1e-9));
+          cpu_at = cpu;
+          cpu_wall_at = now;
+        }
+        if (now >= next_log) {
+          next_log += 10'000'000'000LL;
           spdlog::info("clients {} | sent {} | dropped by the rate cap {} | CPU {:.1f} % of one core", server->clients(), server->sent(),
                        server->dropped(), server->cpu_percent());
-        });
-      }
+        }
+      });
     });
-    watcher.join();
+    while (!g_quit.load() && !(o.duration_s > 0 && monotonic_ns() - started > static_cast<int64_t>(o.duration_s * 1e9)))
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
     const double wall_s = (monotonic_ns() - started) * 1e-9;
     const double cpu_avg = 100.0 * (process_cpu_s() - cpu_total0) / std::max(wall_s, 1e-9);
     std::promise<std::string> summary;
     net::post(io, [&] {
-      summary.set_value(fmt::format("{} clients now; sent {} messages, {} dropped by the rate cap; io pass delay p99 {:.0f} us",
-                                    server->clients(), server->sent(), server->dropped(), server->lateness().p99_us));
+      summary.set_value(fmt::format("{} clients now; sent {} messages, {} dropped by the rate cap; a sample's age at its write p50 {:.1f} ms, "
+                                    "p99 {:.1f} ms; tick {:.1f} Hz, lateness p99 {:.0f} us, {} skipped",
+                                    server->clients(), server->sent(), server->dropped(), server->age().p50_us * 1e-3,
+                                    server->age().p99_us * 1e-3, server->ticks() / std::max(wall_s, 1e-9), server->lateness().p99_us,
+                                    server->skipped()));
     });
     const std::string line = summary.get_future().get();
     io.stop();
     io_thread.join();
-    const LoopStats ls = loop.stats();
-    spdlog::info("summary: {:.1f} s, CPU {:.1f} % of one core; {}; DDS loop {:.1f} Hz, period error p99 {:.0f} us, {} overruns{}",
-                 wall_s, cpu_avg, line, ls.rate_hz, ls.period_error.p99_us, ls.overruns,
+    spdlog::info("summary: {:.1f} s, CPU {:.1f} % of one core; {}{}", wall_s, cpu_avg, line,
                  store.undecodable ? fmt::format(", {} undecodable samples", store.undecodable) : std::string());
     server.reset();
     readers.clear();
