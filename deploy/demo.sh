@@ -40,10 +40,17 @@ if [ "$inprocess" = 1 ]; then
 fi
 
 "$bin/quadsim" --profile "$profile" "${sets[@]}" --dump-profile >/dev/null  # clear error on bad input
-"$root/deploy/up.sh" --profile "$profile" --out "$out" "${sets[@]}" "${secure[@]}"
+# The live view on its usual port, or any free one when that is taken (docs/live-view.md).
+bridge_port=8765
+(exec 3<>/dev/tcp/127.0.0.1/$bridge_port) 2>/dev/null && bridge_port=0
+"$root/deploy/up.sh" --profile "$profile" --out "$out" "${sets[@]}" "${secure[@]}" --bridge "$bridge_port"
 cleanup() { "$root/deploy/down.sh" "$out" >/dev/null 2>&1 || true; }
 trap cleanup EXIT INT TERM
 echo "flying $scenario with $controller for $duration s of sim time$([ ${#secure[@]} -gt 0 ] && echo " with DDS-Security") (live status every second):"
+if [ -s "$out/bridge_url" ]; then
+  read -r url < "$out/bridge_url"; host=${url#http://}
+  echo "  watch it live: $url in a browser, or ws://${host%%/*} in the Foxglove app (docs/live-view.md)"
+fi
 # The watch below starts no process while the stack flies (deploy/lib.sh:
 # on this kernel a fork holds the real-time threads of its CPU).
 duration_ms=$(awk -v d="$duration" 'BEGIN { printf "%d", d * 1000 }')

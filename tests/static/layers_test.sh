@@ -25,7 +25,8 @@ may = {
     "msgs": ["common"] + cores,        # the conversions: above every core
     "recorder": ["common", "cdr", "mcap", "msgs", "summary"] + cores,  # the flight collector (the node below)
     "dds": ["common", "cdr"],          # the DDS layer: below every core and the conversions
-    "probe": ["common", "dds"],           # the probe's per-CPU measurement runs on the DDS layer's clock and stall log
+    "probe": ["common", "dds"],
+    "bridge": ["common"],              # the Foxglove protocol's core and the live view (the node below)           # the probe's per-CPU measurement runs on the DDS layer's clock and stall log
 }
 include = re.compile(r'^\s*#\s*include\s*[<"]([^>"]+)[>"]')
 fdds = re.compile(r'^(fastdds|fastrtps)/|PubSubTypes')
