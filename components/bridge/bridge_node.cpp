@@ -106,6 +106,10 @@ Options parse(int argc, char** argv) {
     else if (a == "--identity") { o.security.enabled = true; o.security.identity = next(); }
     else usage_error("unknown option '" + a + "'");
   }
+  if (o.listen == "localhost") o.listen = "127.0.0.1";
+  boost::system::error_code bad_address;
+  net::ip::make_address(o.listen, bad_address);
+  if (bad_address) usage_error("--listen expects an IP address, got '" + o.listen + "'");
   const std::string refusal = bridge::listen_refusal(o.listen, o.token);
   if (!refusal.empty()) usage_error(refusal);
   return o;
@@ -522,12 +526,6 @@ int main(int argc, char** argv) {
     // (0 / 4 / 8 ms: bridge CPU 5.2 / 4.8 / 4.4 % of a core, no client).
     constexpr double kBatchMs = 8.0;
     ReceiveBatching batching(static_cast<int64_t>(kBatchMs * 1e6));
-    // true_state, read all flight long for the page, at four times the rate cap:
-    // filtered at the plant's writer, so that the other samples cost neither
-    // the plant a send nor the bridge a receive (tick_filter.hpp).
-    ReaderOptions true_state_every;
-    true_state_every.take_every = std::max(1, static_cast<int>(profile.rates.plant_hz / (4.0 * o.rate_cap_hz)));
-    true_state_every.tick_us = static_cast<int64_t>(std::llround(1e6 / profile.rates.plant_hz));
     store.watchers.reset(new std::atomic<int>[topics.size()]);
     // The page's topics (LiveView) are always read; the others while a client watches them.
     std::vector<bool> always(topics.size(), false);
@@ -544,10 +542,8 @@ int main(int argc, char** argv) {
         const TopicSpec* t = topics[i];
         const bool wanted = always[i] || store.watchers[i].load(std::memory_order_relaxed) > 0;
         if (wanted && !readers[i]) {
-          const bool decimated = t == &topics::kTrueState && true_state_every.take_every > 1;
           readers[i] = std::make_unique<RawReader>(raw_rt, t->name, t->type_name, max_serialized_size(*t), raw_rt.reader_qos(t->reader_profile), 256,
-                                                   t->deadline_ns == topics::kStreamDeadlineNs && !decimated ? &batching : nullptr,
-                                                   decimated ? true_state_every : ReaderOptions{});
+                                                   t->deadline_ns == topics::kStreamDeadlineNs ? &batching : nullptr);
         } else if (!wanted && readers[i]) {
           readers[i].reset();
           std::lock_guard<std::mutex> lock(store.mutex);

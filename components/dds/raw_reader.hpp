@@ -138,10 +138,8 @@ class RawReader : public fdds::DataReaderListener {
  public:
   struct Entry { RawSample sample; int64_t receive_ns = 0; int64_t source_ns = 0; uint64_t writer = 0; };
 
-  // decimation.take_every > 1: one plant tick in that many, filtered at the writer (a shared stream only).
   RawReader(Runtime& rt, const std::string& topic, const std::string& type_name, uint32_t max_size,
-            const fdds::DataReaderQos& qos, size_t capacity, ReceiveBatching* batching = nullptr,
-            const ReaderOptions& decimation = {})
+            const fdds::DataReaderQos& qos, size_t capacity, ReceiveBatching* batching = nullptr)
       : subscriber_(rt.subscriber()), topic_name_(topic), ring_(capacity), batching_(batching) {
     fdds::DomainParticipant* participant = rt.participant();
     for (auto& e : ring_) e.sample.bytes.resize(max_size);
@@ -153,8 +151,7 @@ class RawReader : public fdds::DataReaderListener {
     if (!t) throw RuntimeError("recorder: cannot create topic '" + topic + "'");
     topic_ = t;
     participant_ = participant;
-    fdds::TopicDescription* source = decimation.take_every > 1 ? rt.decimated_topic(topic.c_str(), t, decimation) : t;
-    reader_ = subscriber_->create_datareader(source, qos, this, fdds::StatusMask::data_available());
+    reader_ = subscriber_->create_datareader(t, qos, this, fdds::StatusMask::data_available());
     if (!reader_) throw RuntimeError("recorder: " + rt.endpoint_error(topic.c_str(), false, "raw"));
   }
   int matched_writers() const {

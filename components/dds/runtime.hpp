@@ -413,12 +413,9 @@ class Runtime {
   // identity's permissions do not grant (the usual cause) is named as such.
   std::string endpoint_error(const char* topic, bool publish, const char* profile) const;
 
-  // The content-filtered topic that takes one plant tick in options.take_every
-  // of `topic` (tick_filter.hpp), made once per name and options.
-  fdds::TopicDescription* decimated_topic(const char* name, fdds::Topic* topic, const ReaderOptions& options);
-
  private:
   fdds::Topic* topic_for(const char* name, fdds::TypeSupport type);
+  fdds::TopicDescription* decimated_topic(const char* name, fdds::Topic* topic, const ReaderOptions& options);
 
   std::string qos_file_;
   int domain_id_ = 0;
