@@ -228,7 +228,8 @@ def bridge_md(data):
             f"{idle['software_misses']:.0f} ({rng(idle, 'software_misses')}) | {c['software_misses']:.0f} ({rng(c, 'software_misses')}) |",
             f"| the probe's wake-up p99 [us] | {none['probe_p99_us']:.0f} | {idle['probe_p99_us']:.0f} | {c['probe_p99_us']:.0f} |", "",
             "Each flight starts one Node.js process at the same moment (the client, or an idle one),",
-            "so that the fork's cost to the real-time threads is paid alike in every column.",
+            "so that the fork's cost to the real-time threads is paid alike in every column; the",
+            "comparison is between the columns (a quiet flight's figures: results/distributed.md).",
             "Receiving a 1 kHz stream is most of the bridge's CPU: a topic nobody watches is not read."]
     return "\n".join(out) + "\n"
 

@@ -12,7 +12,7 @@ PACKAGES=(
   python3 python3-matplotlib python3-numpy python3-distributed
   iproute2 procps iptables libnetfilter-queue-dev
   strace rt-tests
-  libboost-dev nlohmann-json3-dev
+  libboost-dev nlohmann-json3-dev curl
   chromium
 )
 

@@ -138,22 +138,22 @@ struct Store {
 
 class Server;
 
-// One WebSocket client: its protocol session, one write in flight at a time.
+// One WebSocket client: its protocol connection, one write in flight at a time.
 class Client : public std::enable_shared_from_this<Client> {
  public:
-  Client(tcp::socket socket, Server& server, bridge::Session session)
-      : ws_(std::move(socket)), server_(server), session_(std::move(session)) {}
+  Client(tcp::socket socket, Server& server, bridge::Connection connection)
+      : ws_(std::move(socket)), server_(server), connection_(std::move(connection)) {}
   void start(http::request<http::string_body> request, const std::string& subprotocol);
   void flush();
   void close(const std::string& why = "");
-  bridge::Session& session() { return session_; }
+  bridge::Connection& connection() { return connection_; }
   bool open() const { return open_; }
 
  private:
   void read();
   websocket::stream<beast::tcp_stream> ws_;
   Server& server_;
-  bridge::Session session_;
+  bridge::Connection connection_;
   beast::flat_buffer in_;
   std::string out_;
   bool writing_ = false, open_ = false;
@@ -179,32 +179,34 @@ class Server {
   const bridge::GainBook& gains() const { return gains_; }
   const Options& options() const { return options_; }
   int clients() const { return static_cast<int>(clients_.size()); }
-  uint64_t sent() const { return sent_gone_ + sum([](bridge::Session& s) { return s.sent(); }); }
-  uint64_t dropped() const { return dropped_gone_ + sum([](bridge::Session& s) { return s.dropped(); }); }
+  uint64_t sent() const { return sent_gone_ + sum([](bridge::Connection& s) { return s.sent(); }); }
+  uint64_t dropped() const { return dropped_gone_ + sum([](bridge::Connection& s) { return s.dropped(); }); }
   bool admit() const { return clients() < options_.max_clients; }
   void add(std::shared_ptr<Client> c) { clients_.push_back(std::move(c)); }
   void remove(Client* c) {
     for (auto it = clients_.begin(); it != clients_.end(); ++it)
-      if (it->get() == c) { sent_gone_ += c->session().sent(); dropped_gone_ += c->session().dropped(); clients_.erase(it); break; }
+      if (it->get() == c) { sent_gone_ += c->connection().sent(); dropped_gone_ += c->connection().dropped(); clients_.erase(it); break; }
     count_watchers();
   }
   // The subscriptions per channel, for the DDS side's readers.
   void count_watchers() {
     std::vector<int> n(store_.samples.size(), 0);
     for (const auto& c : clients_)
-      for (const auto& sub : c->session().subscriptions())
+      for (const auto& sub : c->connection().subscriptions())
         if (sub.channel >= 1 && sub.channel <= n.size()) ++n[sub.channel - 1];
     for (size_t i = 0; i < n.size(); ++i) store_.watchers[i].store(n[i], std::memory_order_relaxed);
   }
   void act(const bridge::Actions& a) {
     for (const auto& r : a.publish) publish_(r);  // a DDS write, outside every lock of ours
   }
-  bridge::Session new_session() { return bridge::Session(&channels_, &gains_, options_.rate_cap_hz); }
+  bridge::Connection new_connection() { return bridge::Connection(&channels_, &gains_, options_.rate_cap_hz); }
   const std::string& session_id() const { return session_id_; }
   void set_cpu_percent(double p) { cpu_percent_ = p; }
   double cpu_percent() const { return cpu_percent_; }
   std::string stats_json() const {
-    nlohmann::json j = {{"clients", clients()}, {"sent", sent()}, {"dropped", dropped()}, {"cpu_percent", cpu_percent_},
+    uint64_t received = 0;  // samples of every topic read so far
+    for (const auto& c : snapshot_) received += c.count;
+    nlohmann::json j = {{"clients", clients()}, {"received", received}, {"sent", sent()}, {"dropped", dropped()}, {"cpu_percent", cpu_percent_},
                         {"rate_cap_hz", options_.rate_cap_hz}, {"tick_lateness_p99_us", lateness_.stats().p99_us},
                         {"age_at_write_p50_us", age_.stats().p50_us}, {"age_at_write_p99_us", age_.stats().p99_us}};
     return j.dump();
@@ -221,7 +223,7 @@ class Server {
  private:
   template <typename F> uint64_t sum(F f) const {
     uint64_t n = 0;
-    for (const auto& c : clients_) n += f(c->session());
+    for (const auto& c : clients_) n += f(c->connection());
     return n;
   }
   void accept();
@@ -322,7 +324,7 @@ class HttpConnection : public std::enable_shared_from_this<HttpConnection> {
       if (sp.empty()) return respond(req, http::status::bad_request, "text/plain", "WebSocket subprotocol must be foxglove.websocket.v1 or foxglove.sdk.v1\n");
       if (!server_.admit()) return respond(req, http::status::service_unavailable, "text/plain", "too many clients (--max-clients)\n");
       stream_.expires_never();
-      auto client = std::make_shared<Client>(stream_.release_socket(), server_, server_.new_session());
+      auto client = std::make_shared<Client>(stream_.release_socket(), server_, server_.new_connection());
       client->start(std::move(req), sp);
       return;
     }
@@ -384,7 +386,7 @@ void Server::pass(int64_t now) {
   for (const auto& o : outcomes) gains_.on_outcome(o.id, o.ok);
   for (auto it = clients_.begin(); it != clients_.end();) {
     Client& c = **it;
-    bridge::Session& s = c.session();
+    bridge::Connection& s = c.connection();
     for (const auto& o : outcomes) s.on_outcome(o.id, o.controller, o.ok, o.reason);
     s.expire(now);
     for (size_t i = 0; i < snapshot_.size(); ++i)
@@ -403,13 +405,13 @@ void Client::start(http::request<http::string_body> request, const std::string& 
     res.set(http::field::sec_websocket_protocol, subprotocol);
   }));
   // Larger than the protocol's limit, so that an oversized message gets an
-  // error status (Session) instead of a closed connection; beyond 1 MiB: closed (1009).
+  // error status (Connection) instead of a closed connection; beyond 1 MiB: closed (1009).
   ws_.read_message_max(1 << 20);
   ws_.async_accept(request, [self = shared_from_this()](beast::error_code ec) {
     if (ec) return;
     self->open_ = true;
     self->server_.add(self);
-    self->session_.start("quad-bridge", self->server_.session_id());
+    self->connection_.start("quad-bridge", self->server_.session_id());
     spdlog::info("client connected ({} now)", self->server_.clients());
     self->read();
     self->flush();
@@ -427,9 +429,9 @@ void Client::read() {
     const auto data = self->in_.cdata();
     const auto* bytes = static_cast<const uint8_t*>(data.data());
     if (self->ws_.got_text())
-      self->session_.on_text(std::string_view(reinterpret_cast<const char*>(bytes), data.size()), monotonic_ns(), &actions);
+      self->connection_.on_text(std::string_view(reinterpret_cast<const char*>(bytes), data.size()), monotonic_ns(), &actions);
     else
-      self->session_.on_binary(bytes, data.size(), monotonic_ns(), &actions);
+      self->connection_.on_binary(bytes, data.size(), monotonic_ns(), &actions);
     self->in_.consume(self->in_.size());
     self->server_.act(actions);
     self->server_.count_watchers();
@@ -441,7 +443,7 @@ void Client::read() {
 void Client::flush() {
   if (writing_ || !open_) return;
   bool binary = false;
-  if (!session_.next_frame(&out_, &binary)) return;
+  if (!connection_.next_frame(&out_, &binary)) return;
   writing_ = true;
   if (binary) server_.note_write(out_);
   ws_.binary(binary);

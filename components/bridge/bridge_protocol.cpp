@@ -139,7 +139,7 @@ void GainBook::on_outcome(uint32_t request_id, bool ok) {
   }
 }
 
-// ---- Session ----------------------------------------------------------------------
+// ---- Connection ----------------------------------------------------------------------
 void encode_message_data(uint32_t subscription, uint64_t timestamp_ns, const uint8_t* payload, size_t size, std::string* out) {
   out->resize(1 + 4 + 8 + size);
   char* p = out->data();
@@ -149,13 +149,13 @@ void encode_message_data(uint32_t subscription, uint64_t timestamp_ns, const uin
   if (size) std::memcpy(p + 13, payload, size);
 }
 
-void Session::send_json(const json& j) { text_.push_back(j.dump()); }
+void Connection::send_json(const json& j) { text_.push_back(j.dump()); }
 
-void Session::status(int level, const std::string& message) {
+void Connection::status(int level, const std::string& message) {
   send_json({{"op", "status"}, {"level", level}, {"message", message}});
 }
 
-void Session::start(const std::string& server_name, const std::string& session_id) {
+void Connection::start(const std::string& server_name, const std::string& session_id) {
   send_json({{"op", "serverInfo"},
              {"name", server_name},
              {"capabilities", {"clientPublish", "parameters"}},
@@ -171,13 +171,13 @@ void Session::start(const std::string& server_name, const std::string& session_i
   send_json({{"op", "advertise"}, {"channels", channels}});
 }
 
-const Channel* Session::channel(uint32_t id) const {
+const Channel* Connection::channel(uint32_t id) const {
   for (const Channel& c : *channels_)
     if (c.id == id) return &c;
   return nullptr;
 }
 
-void Session::on_text(std::string_view text, int64_t now_ns, Actions* actions) {
+void Connection::on_text(std::string_view text, int64_t now_ns, Actions* actions) {
   if (text.size() > kMaxClientMessageBytes) {
     status(2, "message of " + std::to_string(text.size()) + " bytes ignored (at most " + std::to_string(kMaxClientMessageBytes) + ")");
     return;
@@ -194,7 +194,7 @@ void Session::on_text(std::string_view text, int64_t now_ns, Actions* actions) {
   }
 }
 
-void Session::handle(const json& m, int64_t now_ns, Actions* actions) {
+void Connection::handle(const json& m, int64_t now_ns, Actions* actions) {
   const std::string op = m["op"].get<std::string>();
   if (op == "subscribe") subscribe(m);
   else if (op == "unsubscribe") unsubscribe(m);
@@ -205,7 +205,7 @@ void Session::handle(const json& m, int64_t now_ns, Actions* actions) {
   else status(2, "unknown op '" + op + "'");
 }
 
-void Session::subscribe(const json& m) {
+void Connection::subscribe(const json& m) {
   for (const json& s : m.at("subscriptions")) {
     const uint32_t id = s.at("id").get<uint32_t>(), ch = s.at("channelId").get<uint32_t>();
     const Channel* c = channel(ch);
@@ -220,7 +220,7 @@ void Session::subscribe(const json& m) {
   }
 }
 
-void Session::unsubscribe(const json& m) {
+void Connection::unsubscribe(const json& m) {
   for (const json& j : m.at("subscriptionIds")) {
     const uint32_t id = j.get<uint32_t>();
     auto it = std::find_if(subs_.begin(), subs_.end(), [&](const Subscription& s) { return s.id == id; });
@@ -230,7 +230,7 @@ void Session::unsubscribe(const json& m) {
   next_sub_ = 0;
 }
 
-void Session::client_advertise(const json& m) {
+void Connection::client_advertise(const json& m) {
   for (const json& c : m.at("channels")) {
     const uint32_t id = c.at("id").get<uint32_t>();
     const std::string topic = c.at("topic").get<std::string>(), encoding = c.at("encoding").get<std::string>();
@@ -242,11 +242,11 @@ void Session::client_advertise(const json& m) {
   }
 }
 
-void Session::client_unadvertise(const json& m) {
+void Connection::client_unadvertise(const json& m) {
   for (const json& j : m.at("channelIds")) client_channels_.erase(j.get<uint32_t>());
 }
 
-json Session::parameter_values(const std::vector<std::string>& names) const {
+json Connection::parameter_values(const std::vector<std::string>& names) const {
   json ps = json::array();
   const auto& v = gains_->values();
   if (names.empty())
@@ -256,7 +256,7 @@ json Session::parameter_values(const std::vector<std::string>& names) const {
   return ps;
 }
 
-void Session::get_parameters(const json& m) {
+void Connection::get_parameters(const json& m) {
   std::vector<std::string> names;
   for (const json& n : m.at("parameterNames")) names.push_back(n.get<std::string>());
   for (const std::string& n : names)
@@ -266,7 +266,7 @@ void Session::get_parameters(const json& m) {
   send_json(reply);
 }
 
-void Session::set_parameters(const json& m, int64_t now_ns, Actions* actions) {
+void Connection::set_parameters(const json& m, int64_t now_ns, Actions* actions) {
   std::map<std::string, SelectRequest> by_target;
   Pending pending{{}, m.contains("id") ? m["id"].get<std::string>() : "", {}, now_ns + kParameterTimeoutNs, true};
   for (const json& p : m.at("parameters")) {
@@ -290,7 +290,7 @@ void Session::set_parameters(const json& m, int64_t now_ns, Actions* actions) {
   if (!pending.request_ids.empty()) pending_.push_back(std::move(pending));
 }
 
-void Session::on_binary(const uint8_t* data, size_t size, int64_t now_ns, Actions* actions) {
+void Connection::on_binary(const uint8_t* data, size_t size, int64_t now_ns, Actions* actions) {
   if (size > kMaxClientMessageBytes) { status(2, "binary message of " + std::to_string(size) + " bytes ignored"); return; }
   if (size < 5 || data[0] != 0x01) { status(2, "binary message: expected client message data (opcode 0x01, channel id, payload)"); return; }
   uint32_t ch = 0;
@@ -304,7 +304,7 @@ void Session::on_binary(const uint8_t* data, size_t size, int64_t now_ns, Action
   actions->publish.push_back(std::move(r));
 }
 
-void Session::on_outcome(uint32_t request_id, const std::string& controller, bool ok, const std::string& reason) {
+void Connection::on_outcome(uint32_t request_id, const std::string& controller, bool ok, const std::string& reason) {
   for (auto it = pending_.begin(); it != pending_.end(); ++it) {
     auto id = std::find(it->request_ids.begin(), it->request_ids.end(), request_id);
     if (id == it->request_ids.end()) continue;
@@ -320,7 +320,7 @@ void Session::on_outcome(uint32_t request_id, const std::string& controller, boo
   }
 }
 
-void Session::expire(int64_t now_ns) {
+void Connection::expire(int64_t now_ns) {
   for (auto it = pending_.begin(); it != pending_.end();) {
     if (now_ns < it->deadline_ns) { ++it; continue; }
     status(2, "no controller answered request " + std::to_string(it->request_ids.front()) + " within 3 s");
@@ -328,7 +328,7 @@ void Session::expire(int64_t now_ns) {
   }
 }
 
-void Session::offer(uint32_t channel, const ChannelSample& sample, int64_t now_ns) {
+void Connection::offer(uint32_t channel, const ChannelSample& sample, int64_t now_ns) {
   for (Subscription& s : subs_) {
     if (s.channel != channel || sample.count == s.taken || now_ns < s.next_due_ns) continue;
     if (s.taken != UINT64_MAX) s.dropped += sample.count - s.taken - 1;  // arrived between two takes
@@ -341,7 +341,7 @@ void Session::offer(uint32_t channel, const ChannelSample& sample, int64_t now_n
   }
 }
 
-bool Session::next_frame(std::string* out, bool* binary) {
+bool Connection::next_frame(std::string* out, bool* binary) {
   if (!text_.empty()) {
     *out = std::move(text_.front());
     text_.pop_front();
@@ -362,7 +362,7 @@ bool Session::next_frame(std::string* out, bool* binary) {
   return false;
 }
 
-uint64_t Session::dropped() const {
+uint64_t Connection::dropped() const {
   uint64_t d = 0;
   for (const Subscription& s : subs_) d += s.dropped;
   return d;

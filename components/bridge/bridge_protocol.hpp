@@ -1,5 +1,5 @@
 // The Foxglove WebSocket protocol (ws-protocol v1, docs/live-view.md) as a
-// pure core: one client's session state (its subscriptions, each a rate cap
+// pure core: one client's connection state (its subscriptions, each a rate cap
 // with a newest-sample-wins slot; its client channels; its pending parameter
 // requests) and the JSON and binary messages it exchanges. No socket, no DDS,
 // no clock: quad-bridge feeds it text, bytes and `now_ns`, and sends what it
@@ -88,9 +88,9 @@ struct Actions {
   std::vector<SelectRequest> publish;  // to quad/control/select (request ids given by the bridge)
 };
 
-class Session {
+class Connection {
  public:
-  Session(const std::vector<Channel>* channels, const GainBook* gains, double rate_cap_hz)
+  Connection(const std::vector<Channel>* channels, const GainBook* gains, double rate_cap_hz)
       : channels_(channels), gains_(gains), period_ns_(static_cast<int64_t>(1e9 / rate_cap_hz)) {}
 
   // serverInfo and advertise: the first two messages a client gets.
@@ -140,7 +140,7 @@ class Session {
   uint64_t sent_ = 0;
 };
 
-// Request ids for the bridge's publications, unique across sessions; seeded
+// Request ids for the bridge's publications, unique across connections; seeded
 // once (quad-bridge: from the clock, so that two bridges' ids differ).
 void seed_request_ids(uint32_t first);
 uint32_t next_request_id();

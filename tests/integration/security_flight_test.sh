@@ -29,8 +29,13 @@ cp "$run/sec/intruder/cert.pem" "$run/sec/intruder/key.pem" "$run/forged/intrude
 cp "$run/other/intruder/permissions.smime" "$run/forged/intruder/"
 
 "$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$run" --domain "$domain" --duration 60 \
-  --secure --security-dir "$run/sec"
+  --secure --security-dir "$run/sec" --bridge 0
 sleep 8
+# The live view as its own identity (bridge: reads every topic): it receives the flight.
+read -r bridge_url < "$run/bridge_url"
+received=$(curl --noproxy '*' -s "${bridge_url}stats.json" | python3 -c 'import json, sys; print(json.load(sys.stdin)["received"])')
+[ "$received" -gt 1000 ] || fail "the secure bridge received $received samples"
+echo "ok   quad-bridge as identity 'bridge': $received samples received"
 ctl() { "$bin/quadctl" "$@" --domain "$domain"; }
 out=$(ctl swap attitude ntsmc --timeout 10 --security-dir "$run/sec") || fail "secure swap: $out"
 echo "$out"; grep -q "accepted" <<<"$out" || fail "secure swap not confirmed: $out"

@@ -16,7 +16,7 @@ std::vector<Channel> two_channels() {
 }
 
 // Every queued reply, text ones parsed.
-std::vector<json> texts(Session& s) {
+std::vector<json> texts(Connection& s) {
   std::vector<json> out;
   std::string f;
   bool binary = false;
@@ -37,17 +37,17 @@ ChannelSample sample(uint64_t count, uint8_t fill) {
 struct Fixture {
   std::vector<Channel> channels = two_channels();
   GainBook gains;
-  Session session{&channels, &gains, 50.0};
+  Connection connection{&channels, &gains, 50.0};
   Actions actions;
-  Fixture() { gains.configure(Profile{}); session.start("test", "1"); texts(session); }
-  std::vector<json> send(const json& j) { session.on_text(j.dump(), 0, &actions); return texts(session); }
+  Fixture() { gains.configure(Profile{}); connection.start("test", "1"); texts(connection); }
+  std::vector<json> send(const json& j) { connection.on_text(j.dump(), 0, &actions); return texts(connection); }
 };
 }  // namespace
 
 TEST_CASE("bridge: a client gets serverInfo then every channel with its schema", "[bridge]") {
   std::vector<Channel> channels = two_channels();
   GainBook gains;
-  Session s(&channels, &gains, 50.0);
+  Connection s(&channels, &gains, 50.0);
   s.start("quad-bridge", "42");
   const auto m = texts(s);
   REQUIRE(m.size() == 2);
@@ -86,10 +86,10 @@ TEST_CASE("bridge: the rate cap takes the newest sample and counts the rest as d
   std::vector<uint64_t> taken;
   for (int pass = 0; pass < 10; ++pass) {
     const uint64_t count = 10 * (pass + 1);
-    f.session.offer(1, sample(count, static_cast<uint8_t>(count)), pass * 10 * ms);
+    f.connection.offer(1, sample(count, static_cast<uint8_t>(count)), pass * 10 * ms);
     std::string frame;
     bool binary = false;
-    while (f.session.next_frame(&frame, &binary)) {
+    while (f.connection.next_frame(&frame, &binary)) {
       REQUIRE(binary);
       REQUIRE(frame.size() == 13 + 8);
       CHECK(static_cast<uint8_t>(frame[0]) == 0x01);
@@ -98,7 +98,7 @@ TEST_CASE("bridge: the rate cap takes the newest sample and counts the rest as d
     }
   }
   CHECK(taken == std::vector<uint64_t>{10, 30, 50, 70, 90});
-  const Subscription& s = f.session.subscriptions().at(0);
+  const Subscription& s = f.connection.subscriptions().at(0);
   CHECK(s.sent == 5);
   CHECK(s.dropped == 4 * 19);  // between two takes; those before the first are not the subscription's
 }
@@ -106,23 +106,23 @@ TEST_CASE("bridge: the rate cap takes the newest sample and counts the rest as d
 TEST_CASE("bridge: a client that reads nothing holds one sample per subscription", "[bridge]") {
   Fixture f;
   f.send({{"op", "subscribe"}, {"subscriptions", {{{"id", 1}, {"channelId", 1}}}}});
-  for (int k = 1; k <= 1000; ++k) f.session.offer(1, sample(k, 0), k * 20'000'000LL);
-  const Subscription& s = f.session.subscriptions().at(0);
+  for (int k = 1; k <= 1000; ++k) f.connection.offer(1, sample(k, 0), k * 20'000'000LL);
+  const Subscription& s = f.connection.subscriptions().at(0);
   CHECK(s.pending);
   CHECK(s.sent == 0);
   CHECK(s.dropped == 999);  // every sample but the one waiting
   CHECK(s.frame.size() == 13 + 8);
   std::string frame;
   bool binary = false;
-  REQUIRE(f.session.next_frame(&frame, &binary));
-  CHECK_FALSE(f.session.next_frame(&frame, &binary));
+  REQUIRE(f.connection.next_frame(&frame, &binary));
+  CHECK_FALSE(f.connection.next_frame(&frame, &binary));
 }
 
 TEST_CASE("bridge: bad input gets an error status and changes nothing", "[bridge]") {
   Fixture f;
   auto error_of = [&](const std::string& text) {
-    f.session.on_text(text, 0, &f.actions);
-    const auto m = texts(f.session);
+    f.connection.on_text(text, 0, &f.actions);
+    const auto m = texts(f.connection);
     REQUIRE(m.size() >= 1);
     CHECK(m[0]["op"] == "status");
     CHECK(m[0]["level"] == 2);
@@ -136,18 +136,18 @@ TEST_CASE("bridge: bad input gets an error status and changes nothing", "[bridge
   CHECK_THAT(error_of(R"({"op": "subscribe", "subscriptions": [{"id": "x", "channelId": 1}]})"), Catch::Contains("subscribe: malformed"));
   CHECK_THAT(error_of(R"({"op": "subscribe"})"), Catch::Contains("subscribe: malformed"));
   CHECK_THAT(error_of(std::string(kMaxClientMessageBytes + 1, ' ')), Catch::Contains("ignored"));
-  CHECK(f.session.subscriptions().empty());
+  CHECK(f.connection.subscriptions().empty());
   // a second subscription to the same channel, or with an id in use
   f.send({{"op", "subscribe"}, {"subscriptions", {{{"id", 1}, {"channelId", 1}}}}});
   CHECK_THAT(error_of(R"({"op": "subscribe", "subscriptions": [{"id": 2, "channelId": 1}]})"), Catch::Contains("already"));
-  CHECK(f.session.subscriptions().size() == 1);
+  CHECK(f.connection.subscriptions().size() == 1);
   // binary: too short, wrong opcode, a channel never advertised
   const uint8_t junk[] = {0x07, 1, 0, 0, 0, '{', '}'};
-  f.session.on_binary(junk, sizeof junk, 0, &f.actions);
-  CHECK_THAT(texts(f.session).at(0)["message"].get<std::string>(), Catch::Contains("opcode 0x01"));
+  f.connection.on_binary(junk, sizeof junk, 0, &f.actions);
+  CHECK_THAT(texts(f.connection).at(0)["message"].get<std::string>(), Catch::Contains("opcode 0x01"));
   const uint8_t unknown[] = {0x01, 9, 0, 0, 0, '{', '}'};
-  f.session.on_binary(unknown, sizeof unknown, 0, &f.actions);
-  CHECK_THAT(texts(f.session).at(0)["message"].get<std::string>(), Catch::Contains("did not advertise"));
+  f.connection.on_binary(unknown, sizeof unknown, 0, &f.actions);
+  CHECK_THAT(texts(f.connection).at(0)["message"].get<std::string>(), Catch::Contains("did not advertise"));
   CHECK(f.actions.publish.empty());
 }
 
@@ -160,16 +160,16 @@ TEST_CASE("bridge: a client publishes a law swap on quad/control/select only", "
   auto publish = [&](const std::string& body) {
     std::vector<uint8_t> frame = {0x01, 4, 0, 0, 0};
     frame.insert(frame.end(), body.begin(), body.end());
-    f.session.on_binary(frame.data(), frame.size(), 0, &f.actions);
-    return texts(f.session);
+    f.connection.on_binary(frame.data(), frame.size(), 0, &f.actions);
+    return texts(f.connection);
   };
   CHECK(publish(R"({"target": "attitude", "law": "ntsmc"})").empty());
   REQUIRE(f.actions.publish.size() == 1);
   CHECK(f.actions.publish[0].target == "attitude");
   CHECK(f.actions.publish[0].law == "ntsmc");
   const uint32_t id = f.actions.publish[0].request_id;
-  f.session.on_outcome(id, "attitude", true, "switching to ntsmc");
-  m = texts(f.session);
+  f.connection.on_outcome(id, "attitude", true, "switching to ntsmc");
+  m = texts(f.connection);
   REQUIRE(m.size() == 1);
   CHECK(m[0]["level"] == 0);
   CHECK_THAT(m[0]["message"].get<std::string>(), Catch::Contains("accepted"));
@@ -181,8 +181,8 @@ TEST_CASE("bridge: a client publishes a law swap on quad/control/select only", "
   CHECK(f.actions.publish.size() == 1);
   // unanswered: an error after 3 s
   publish(R"({"target": "position", "law": "pid"})");
-  f.session.expire(kParameterTimeoutNs + 1);
-  CHECK_THAT(texts(f.session).at(0)["message"].get<std::string>(), Catch::Contains("no controller answered"));
+  f.connection.expire(kParameterTimeoutNs + 1);
+  CHECK_THAT(texts(f.connection).at(0)["message"].get<std::string>(), Catch::Contains("no controller answered"));
 }
 
 TEST_CASE("bridge: gains are parameters, set through the controllers' answer", "[bridge]") {
@@ -205,8 +205,8 @@ TEST_CASE("bridge: gains are parameters, set through the controllers' answer", "
   // The bridge sees its request on the bus and the controller's answer: the book follows.
   f.gains.on_select(r);
   f.gains.on_outcome(r.request_id, true);
-  f.session.on_outcome(r.request_id, "attitude", true, "kept stntsmc, gains updated");
-  m = texts(f.session);
+  f.connection.on_outcome(r.request_id, "attitude", true, "kept stntsmc, gains updated");
+  m = texts(f.connection);
   REQUIRE(m.size() == 1);
   CHECK(m[0]["op"] == "parameterValues");
   CHECK(m[0]["id"] == "s1");
@@ -216,8 +216,8 @@ TEST_CASE("bridge: gains are parameters, set through the controllers' answer", "
   const SelectRequest bad = f.actions.publish.back();
   f.gains.on_select(bad);
   f.gains.on_outcome(bad.request_id, false);
-  f.session.on_outcome(bad.request_id, "attitude", false, "value 7 out of range");
-  m = texts(f.session);
+  f.connection.on_outcome(bad.request_id, "attitude", false, "value 7 out of range");
+  m = texts(f.connection);
   CHECK(m.at(0)["level"] == 2);
   CHECK(f.gains.values().at("gains.attitude.gamma") == Profile{}.gains.attitude.gamma);
   // a non-number
