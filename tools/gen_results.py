@@ -159,11 +159,12 @@ def distributed_md(data):
     return "\n".join(out) + "\n"
 
 
-def take_replay(bench_json, dest):
+def take_bench(bench_json, dest, name, script):
+    """A benchmark's JSON (it has seconds and repeats) into docs/results/NAME.json, with the run's meta."""
     with open(bench_json) as f:
         d = json.load(f)
-    write_json(os.path.join(dest, "replay.json"),
-               {"meta": run_meta(f"tools/bench_replay.sh --seconds {d['seconds']} --repeats {d['repeats']}"), "bench": d})
+    write_json(os.path.join(dest, f"{name}.json"),
+               {"meta": run_meta(f"tools/{script} --seconds {d['seconds']} --repeats {d['repeats']}"), "bench": d})
 
 
 def replay_md(data):
@@ -191,13 +192,6 @@ def replay_md(data):
             "after another, so the later ones of a millisecond wait for the earlier writes:",
             "the per-sample figure is the sleeps' lateness plus those writes."]
     return "\n".join(out) + "\n"
-
-
-def take_bridge(bench_json, dest):
-    with open(bench_json) as f:
-        d = json.load(f)
-    write_json(os.path.join(dest, "live-view.json"),
-               {"meta": run_meta(f"tools/bench_bridge.sh --seconds {d['seconds']} --repeats {d['repeats']}"), "bench": d})
 
 
 def bridge_md(data):
@@ -267,9 +261,9 @@ def main():
         elif a.sweep:
             take_sweep(a.sweep, dest)
         elif a.replay:
-            take_replay(a.replay, dest)
+            take_bench(a.replay, dest, "replay", "bench_replay.sh")
         else:
-            take_bridge(a.bridge, dest)
+            take_bench(a.bridge, dest, "live-view", "bench_bridge.sh")
         render = dict(TAKEN)[name]
         with open(os.path.join(dest, f"{name}.json")) as f:
             md = render(json.load(f))
