@@ -584,6 +584,7 @@ int main(int argc, char** argv) {
     int64_t cpu_wall_at = started;
     const double cpu_total0 = cpu_at;
     int64_t next_log = started + 10'000'000'000LL;
+    std::vector<uint64_t> decoded(topics.size(), 0);  // per channel: the count of the sample the page last took
     auto drain_into_store = [&] {
       std::lock_guard<std::mutex> lock(store.mutex);
       for (size_t i = 0; i < readers.size(); ++i) {
@@ -611,14 +612,18 @@ int main(int argc, char** argv) {
         });
       }
       // The plotted streams: their newest sample only (decoding 3 kHz would be the bridge's largest cost).
-      auto newest = [&](const TopicSpec& t, auto msg) {
-        for (size_t i = 0; i < topics.size(); ++i)
-          if (topics[i] == &t && store.samples[i].count && cdr::decode_cdr(store.samples[i].bytes.data(), store.samples[i].size, &msg))
-            store.live.on(msg);
+      // (A sample already decoded is not decoded again.)
+      auto newest = [&](size_t i, auto msg) {
+        const bridge::ChannelSample& s = store.samples[i];
+        if (s.count == decoded[i]) return;
+        decoded[i] = s.count;
+        if (cdr::decode_cdr(s.bytes.data(), s.size, &msg)) store.live.on(msg);
       };
-      newest(topics::kTrueState, ::quad::TrueState{});
-      newest(topics::kReference, ::quad::Reference{});
-      newest(topics::kAttitudeSetpoint, ::quad::AttitudeSetpoint{});
+      for (size_t i = 0; i < topics.size(); ++i) {
+        if (topics[i] == &topics::kTrueState) newest(i, ::quad::TrueState{});
+        else if (topics[i] == &topics::kReference) newest(i, ::quad::Reference{});
+        else if (topics[i] == &topics::kAttitudeSetpoint) newest(i, ::quad::AttitudeSetpoint{});
+      }
     };
     net::post(io, [&] {
       server->start_ticks([&](int64_t now) {
