@@ -483,6 +483,7 @@ RuntimeConfig replay_config(const Options& o, const Profile& p) {
   c.security.dir = p.runtime.security_dir;
   c.security.identity = p.runtime.security_identity.empty() ? "replay" : p.runtime.security_identity;
   c.security.log_dir = p.runtime.security_log_dir;
+  c.vehicle = p.vehicle.name;
   return c;
 }
 

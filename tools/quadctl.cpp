@@ -38,6 +38,7 @@ const char* kUsage =
     "         (range: 10000 rad/s) or zero rotor speeds, as instance 'inject', stronger than the\n"
     "         controllers, and counts the true_state samples it can read meanwhile\n"
     "options: --domain N (default $QUAD_DOMAIN_ID or 0), --qos FILE, --timeout S (default 3)\n"
+    "         --vehicle NAME: a fleet's vehicle (its topics under quad/NAME/; docs/fleet.md)\n"
     "         --secure: DDS-Security with the identity --identity NAME (default quadctl) from\n"
     "         --security-dir DIR (default $QUAD_SECURITY_DIR or runs/security; deploy/security/make_certs.sh)\n"
     "exit codes: 0 ok, 1 rejected or no answer, 2 bad arguments\n";
@@ -230,7 +231,7 @@ int main(int argc, char** argv) {
   int domain = -1;
   double seconds = 2.5, timeout = 3.0;
   bool json = false;
-  std::string qos, form, instance, controller = "attitude";
+  std::string qos, form, instance, controller = "attitude", vehicle;
   SecurityConfig security;
   security.identity = "quadctl";
   long strength = 100;
@@ -241,6 +242,7 @@ int main(int argc, char** argv) {
     auto next = [&]() -> std::string { if (i + 1 >= argc) usage_error(a + " needs a value"); return argv[++i]; };
     if (a == "--domain") { const std::string v = next(); char* e; domain = (int)std::strtol(v.c_str(), &e, 10); if (*e || domain < 0 || domain > 232) usage_error("--domain expects [0, 232]"); }
     else if (a == "--qos") qos = next();
+    else if (a == "--vehicle") { vehicle = next(); if (const char* f = topics::vehicle_name_fault(vehicle)) usage_error("--vehicle '" + vehicle + "' " + f); }
     else if (a == "--secure") security.enabled = true;
     else if (a == "--security-dir") { security.enabled = true; security.dir = next(); }
     else if (a == "--identity") { security.enabled = true; security.identity = next(); }
@@ -262,6 +264,7 @@ int main(int argc, char** argv) {
     rc.participant_name = "quadctl";
     rc.participant_profile = "quad_participant_tool";  // long lease, UDP only (deploy/qos/quad_qos.xml)
     rc.security = security;
+    rc.vehicle = vehicle;
     if (cmd == "status") {
       if (!pos.empty()) usage_error("status takes no arguments");
       Runtime rt(rc);

@@ -61,6 +61,7 @@ const char* kUsage =
     "  --max-clients N   WebSocket clients at once (default 8; more get 503)\n"
     "  --profile FILE    the stack's profile (its gains, estimator, QoS); --set overrides a key\n"
     "  --domain N        DDS domain id (default: the profile's, or $QUAD_DOMAIN_ID)\n"
+    "  --vehicle NAME    a fleet's vehicle: its topics under quad/NAME/ (vehicle.name; docs/fleet.md)\n"
     "  --duration S      stop by itself after S seconds\n"
     "  --secure          DDS-Security as identity 'bridge' (reads every topic, writes only quad/control/select)\n"
     "exit codes: 0 ok, 1 runtime failure, 2 bad arguments (a non-loopback --listen without --token)\n";
@@ -98,6 +99,7 @@ Options parse(int argc, char** argv) {
     else if (a == "--max-clients") o.max_clients = static_cast<int>(number(1, 64));
     else if (a == "--profile") o.profile_file = next();
     else if (a == "--set") o.overrides.push_back(next());
+    else if (a == "--vehicle") o.overrides.push_back("vehicle.name=" + next());
     else if (a == "--domain") o.domain = static_cast<int>(number(0, 232));
     else if (a == "--qos") o.qos = next();
     else if (a == "--duration") o.duration_s = number(0, 1e7);
@@ -510,6 +512,7 @@ int main(int argc, char** argv) {
     rc.domain_id = o.domain >= 0 ? o.domain : domain_id_from_env(profile.runtime.domain_id);
     rc.security = o.security;
     rc.participant_name = "bridge_raw";
+    rc.vehicle = profile.vehicle.name;
     // Raw readers on a participant of their own (the raw types carry the IDL
     // names the typed participant registers for its select writer).
     Runtime raw_rt(rc);
@@ -544,7 +547,7 @@ int main(int argc, char** argv) {
         const TopicSpec* t = topics[i];
         const bool wanted = always[i] || store.watchers[i].load(std::memory_order_relaxed) > 0;
         if (wanted && !readers[i]) {
-          readers[i] = std::make_unique<RawReader>(raw_rt, t->name, t->type_name, max_serialized_size(*t), raw_rt.reader_qos(t->reader_profile), 256,
+          readers[i] = std::make_unique<RawReader>(raw_rt, raw_rt.topic_name(t->name), t->type_name, max_serialized_size(*t), raw_rt.reader_qos(t->reader_profile), 256,
                                                    t->deadline_ns == topics::kStreamDeadlineNs ? &batching : nullptr);
         } else if (!wanted && readers[i]) {
           readers[i].reset();

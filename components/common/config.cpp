@@ -3,6 +3,7 @@
 #include "cpu_list.hpp"
 #include "law_table.hpp"
 #include "time_windows.hpp"
+#include "topic_table.hpp"
 
 #include <fstream>
 #include <yaml-cpp/yaml.h>
@@ -183,7 +184,44 @@ void add_vehicle_keys(Registry& r) {
   add_double(r, "vehicle.jr", [](P& p) -> double& { return p.vehicle.jr; }, 0, 1, "kg m^2");
   add_double(r, "vehicle.rotor_min_rad_s", [](P& p) -> double& { return p.vehicle.rotor_min_rad_s; }, 0, 1e4, "rad/s");
   add_double(r, "vehicle.rotor_max_rad_s", [](P& p) -> double& { return p.vehicle.rotor_max_rad_s; }, 1, 1e4, "rad/s");
+  add_string(r, "vehicle.name", [](P& p) -> std::string& { return p.vehicle.name; }, {});
+  add_array<2>(r, "vehicle.offset_m", [](P& p) -> std::array<double, 2>& { return p.vehicle.offset_m; }, -1e4, 1e4, "m");
   add_double(r, "vehicle.motor_tau_s", [](P& p) -> double& { return p.vehicle.motor_tau_s; }, 0, 1, "s");
+}
+
+// A fleet's vehicles and bounds (docs/fleet.md).
+void add_fleet_keys(Registry& r) {
+  using P = Profile;
+  r["fleet.vehicles"] = KeyBinding{
+      "m", "list of {name: NAME, offset_m: [x, y]} (empty: one vehicle)",
+      [](P& p, const YAML::Node& n, const std::string& k) {
+        if (!n.IsSequence()) fail(k, "expected a list of {name: NAME, offset_m: [x, y]}");
+        std::vector<FleetVehicle> vehicles;
+        for (const auto& e : n) {
+          if (!e.IsMap() || !e["name"] || !e["name"].IsScalar()) fail(k, "each vehicle is {name: NAME, offset_m: [x, y]}");
+          FleetVehicle v;
+          v.name = e["name"].as<std::string>();
+          if (e["offset_m"]) {
+            if (!e["offset_m"].IsSequence() || e["offset_m"].size() != 2) fail(k, "vehicle '" + v.name + "': offset_m is [x, y]");
+            v.offset_m = {as_double(e["offset_m"][0], k), as_double(e["offset_m"][1], k)};
+          }
+          for (const auto& field : e)
+            if (field.first.as<std::string>() != "name" && field.first.as<std::string>() != "offset_m")
+              fail(k, "vehicle '" + v.name + "': unknown field '" + field.first.as<std::string>() + "' (name, offset_m)");
+          vehicles.push_back(v);
+        }
+        p.fleet.vehicles = vehicles;
+      },
+      [](const P& p, YAML::Emitter& e) {
+        e << YAML::BeginSeq;
+        for (const FleetVehicle& v : p.fleet.vehicles)
+          e << YAML::Flow << YAML::BeginMap << YAML::Key << "name" << YAML::Value << v.name << YAML::Key << "offset_m"
+            << YAML::Value << YAML::Flow << YAML::BeginSeq << v.offset_m[0] << v.offset_m[1] << YAML::EndSeq << YAML::EndMap;
+        e << YAML::EndSeq;
+      }};
+  add_double(r, "fleet.spacing_m", [](P& p) -> double& { return p.fleet.spacing_m; }, 0.1, 1000, "m");
+  add_double(r, "fleet.min_separation_m", [](P& p) -> double& { return p.fleet.min_separation_m; }, 0, 1000, "m");
+  add_double(r, "fleet.assemble_tolerance_m", [](P& p) -> double& { return p.fleet.assemble_tolerance_m; }, 1e-3, 100, "m");
 }
 
 // Gains (Table 2, ERRATA #15).
@@ -460,6 +498,7 @@ const Registry& registry() {
   static const Registry reg = [] {
     Registry r;
     add_vehicle_keys(r);
+    add_fleet_keys(r);
     add_gain_keys(r);
     add_loop_keys(r);
     add_flight_keys(r);
@@ -573,6 +612,23 @@ void validate(const Profile& p) {
       fail("failsafe.bridge_after_ms", "must be at least 1.5 attitude periods (or 0: off)");
     if (p.failsafe.bridge_after_ms >= p.failsafe.cmd_timeout_ms)
       fail("failsafe.bridge_after_ms", "must be below failsafe.cmd_timeout_ms (or 0: off)");
+  }
+  if (!p.vehicle.name.empty())
+    if (const char* fault = topics::vehicle_name_fault(p.vehicle.name)) fail("vehicle.name", "'" + p.vehicle.name + "' " + fault);
+  for (size_t i = 0; i < p.fleet.vehicles.size(); ++i) {
+    const FleetVehicle& a = p.fleet.vehicles[i];
+    if (const char* fault = topics::vehicle_name_fault(a.name)) fail("fleet.vehicles", "name '" + a.name + "' " + fault);
+    for (size_t j = 0; j < i; ++j) {
+      const FleetVehicle& b = p.fleet.vehicles[j];
+      if (a.name == b.name) fail("fleet.vehicles", "two vehicles are called '" + a.name + "'");
+      const double d = std::hypot(a.offset_m[0] - b.offset_m[0], a.offset_m[1] - b.offset_m[1]);
+      if (d < p.fleet.min_separation_m) {
+        std::ostringstream m;
+        m << "'" << b.name << "' and '" << a.name << "' start " << d << " m apart, closer than fleet.min_separation_m ("
+          << p.fleet.min_separation_m << " m)";
+        fail("fleet.vehicles", m.str());
+      }
+    }
   }
   try {
     parse_time_windows(p.estimator.mocap_dropouts);

@@ -31,6 +31,11 @@ struct VehicleParams {
   double rotor_min_rad_s = 0.0;
   double rotor_max_rad_s = 400.0;
   double motor_tau_s = 0.0;     // first-order motor lag; 0 = ideal motors
+  // Which vehicle of a fleet this is (docs/fleet.md): the namespace of its
+  // topics ("": the single vehicle, the table's names) and its place in the
+  // formation: it starts on the ground there and flies the scenario shifted by it.
+  std::string name;
+  std::array<double, 2> offset_m{0.0, 0.0};  // [x, y] [m]
 };
 
 // One sliding-mode channel group (Table 2).
@@ -420,6 +425,19 @@ struct DeploymentParams {
                                           {"trajectory", "ground"}, {"recorder", "ground"}, {"bridge", "ground"}};
 };
 
+// A fleet (docs/fleet.md): its vehicles, each a copy of this profile with its
+// vehicle.name and vehicle.offset_m, and the bounds its flight is judged by.
+struct FleetVehicle {
+  std::string name;
+  std::array<double, 2> offset_m{0.0, 0.0};  // [m]
+};
+struct FleetParams {
+  std::vector<FleetVehicle> vehicles;  // empty: one vehicle
+  double spacing_m = 3.0;              // --vehicles N: a square grid at this spacing
+  double min_separation_m = 1.0;       // two vehicles closer than this: a separation event, verdict "separation"
+  double assemble_tolerance_m = 0.25;  // formation error under this: assembled
+};
+
 struct Profile {
   VehicleParams vehicle;
   Gains gains;
@@ -436,6 +454,7 @@ struct Profile {
   SupervisorParams supervisor;
   DeploymentParams deployment;
   EstimatorParams estimator;
+  FleetParams fleet;
   unsigned long seed = 1;
 };
 

@@ -5,6 +5,7 @@
 #pragma once
 #include <cstdint>
 #include <cstring>
+#include <string>
 
 #include "owner_arbiter.hpp"
 
@@ -73,10 +74,50 @@ inline constexpr const TopicSpec* kFlight[] = {&kReference, &kAttitudeSetpoint, 
                                                &kAttitudeSetpointDiag, &kActuatorCmdDiag, &kControlSelect,
                                                &kControlStatus, &kMocap, &kEstimatorStatus};
 
-// The topic of this name among kFlight; nullptr when none.
-inline const TopicSpec* find(const char* name) {
+// The first segments of the table's names: no vehicle may be called so
+// (a vehicle's names would read as another topic's).
+inline constexpr const char* kReservedSegments[] = {"plant",    "sensors", "estimator", "observer", "trajectory",
+                                                    "position", "attitude", "control",  "health",   "bench"};
+
+// A vehicle's name (fleet, docs/fleet.md): 1-24 of [a-z0-9_], starting with a
+// letter, not a reserved segment. nullptr when valid, else why not.
+inline const char* vehicle_name_fault(const std::string& name) {
+  if (name.empty() || name.size() > 24) return "must be 1-24 characters";
+  if (name[0] < 'a' || name[0] > 'z') return "must start with a lower-case letter";
+  for (char c : name)
+    if (!((c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_')) return "may hold only a-z, 0-9 and _";
+  for (const char* r : kReservedSegments)
+    if (name == r) return "is a segment of the topic names (plant, sensors, ..., health, bench)";
+  return nullptr;
+}
+
+// The DDS name of a topic for a vehicle: "quad/<vehicle>/plant/true_state";
+// the table's own name for the single vehicle (an empty name).
+inline std::string vehicle_topic(const char* name, const std::string& vehicle) {
+  if (vehicle.empty() || std::strncmp(name, "quad/", 5) != 0) return name;
+  return "quad/" + vehicle + "/" + (name + 5);
+}
+
+// The topic of this name among kFlight, a vehicle's name included
+// ("quad/<vehicle>/..."); nullptr when none. `vehicle` (optional) gets the
+// vehicle's name, empty for the single vehicle.
+inline const TopicSpec* find(const char* name, std::string* vehicle = nullptr) {
   for (const TopicSpec* t : kFlight)
-    if (std::strcmp(t->name, name) == 0) return t;
+    if (std::strcmp(t->name, name) == 0) {
+      if (vehicle) vehicle->clear();
+      return t;
+    }
+  if (std::strncmp(name, "quad/", 5) != 0) return nullptr;
+  const char* slash = std::strchr(name + 5, '/');
+  if (!slash) return nullptr;
+  const std::string v(name + 5, slash);
+  if (vehicle_name_fault(v)) return nullptr;
+  const std::string base = "quad" + std::string(slash);
+  for (const TopicSpec* t : kFlight)
+    if (base == t->name) {
+      if (vehicle) *vehicle = v;
+      return t;
+    }
   return nullptr;
 }
 }  // namespace topics

@@ -29,6 +29,7 @@ std::string node_usage(const char* node, const char* extra_usage) {
           "  --profile FILE   YAML profile (deploy/profiles/); --set overrides any key (--help-keys)\n"
           "  --domain N       DDS domain id (default: runtime.domain_id, or $QUAD_DOMAIN_ID)\n"
           "  --instance NAME  instance name in health/status (default: the component name)\n"
+          "  --vehicle NAME   a fleet's vehicle: its topics under quad/NAME/ (vehicle.name; docs/fleet.md)\n"
           "  --strength N     ownership strength of exclusive outputs (controllers)\n"
           "  --standby        run as hot standby (lower strength: 1 unless --strength)\n"
           "  --duration S     stop by itself after S seconds of wall time\n"
@@ -66,6 +67,7 @@ NodeOptions parse_node_args(int argc, char** argv, const char* node, const char*
       if (v.empty() || *end || d < 0 || d > 232) usage_error("--domain expects an integer in [0, 232], got '" + v + "'");
       domain = static_cast<int>(d);
     } else if (a == "--instance") instance = next();
+    else if (a == "--vehicle") overrides.push_back("vehicle.name=" + next());
     else if (a == "--strength") strength = next();
     else if (a == "--standby") o.standby = true;
     else if (a == "--realtime") overrides.push_back("runtime.realtime=true");
@@ -202,6 +204,7 @@ Node::Node(const char* component, const NodeOptions& options)
   rc.domain_id = options.profile.runtime.domain_id;
   rc.participant_name = instance_;
   rc.security = security_config();
+  rc.vehicle = options.profile.vehicle.name;
   // Thread roles (docs/realtime.md#scheduling): this thread takes the DDS priority
   // before the participant exists, so every thread Fast DDS starts (event,
   // UDP receive) inherits it; start() gives the loop (this thread) and

@@ -97,12 +97,13 @@ class RawWriter {
     sample_.bytes.resize(std::max<uint32_t>(max_serialized_size(spec), 64));
     fdds::TypeSupport type(new RawType(spec.type_name, static_cast<uint32_t>(sample_.bytes.size())));
     type.register_type(participant_);
-    topic_ = participant_->create_topic(spec.name, spec.type_name, fdds::TOPIC_QOS_DEFAULT);
-    if (!topic_) throw RuntimeError(std::string("replay: cannot create topic '") + spec.name + "'");
+    const std::string name = rt.topic_name(spec.name);
+    topic_ = participant_->create_topic(name, spec.type_name, fdds::TOPIC_QOS_DEFAULT);
+    if (!topic_) throw RuntimeError("replay: cannot create topic '" + name + "'");
     fdds::DataWriterQos qos = rt.writer_qos(spec.writer_profile);
     if (spec.exclusive) qos.ownership_strength().value = ownership_strength;
     writer_ = publisher_->create_datawriter(topic_, qos);
-    if (!writer_) throw RuntimeError(rt.endpoint_error(spec.name, true, spec.writer_profile));
+    if (!writer_) throw RuntimeError(rt.endpoint_error(name.c_str(), true, spec.writer_profile));
   }
   ~RawWriter() {
     if (writer_) publisher_->delete_datawriter(writer_);

@@ -53,6 +53,12 @@ Runtime::Runtime(const RuntimeConfig& config) : qos_file_(config.qos_file.empty(
   domain_id_ = config.domain_id;
   if (domain_id_ < 0 || domain_id_ > 232)
     throw RuntimeError("domain id " + std::to_string(domain_id_) + " is invalid: expected [0, 232]");
+  vehicle_ = config.vehicle;
+  if (!vehicle_.empty()) {
+    if (const char* fault = topics::vehicle_name_fault(vehicle_)) throw RuntimeError("vehicle name '" + vehicle_ + "' " + fault);
+    // The access table grants the table's names; a vehicle's identities are not made yet.
+    if (config.security.enabled) throw RuntimeError("DDS-Security for a fleet's vehicle is not built (docs/fleet.md#limits)");
+  }
   load_profiles_once(qos_file_);
   process_stall_log().open_readonly(StallLog::path_for_domain(domain_id_));  // none yet: housekeeping retries
   auto* factory = fdds::DomainParticipantFactory::get_instance();

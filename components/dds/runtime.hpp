@@ -53,6 +53,7 @@ struct RuntimeConfig {
   int domain_id = 0;                                   // callers resolve QUAD_DOMAIN_ID first (domain_id_from_env)
   std::string participant_name = "quad";
   SecurityConfig security;                             // DDS-Security (docs/security.md)
+  std::string vehicle;                                 // a fleet's vehicle: its topics under quad/<vehicle>/ (docs/fleet.md)
 };
 
 // $ENV when set, else RELATIVE inside the source tree (default files and folders).
@@ -408,6 +409,9 @@ class Runtime {
   int domain_id() const { return domain_id_; }
   const std::string& qos_file() const { return qos_file_; }
   bool secure() const { return security_.enabled; }
+  // A topic's DDS name on this participant: the table's name under the vehicle's namespace.
+  std::string topic_name(const char* table_name) const { return topics::vehicle_topic(table_name, vehicle_); }
+  const std::string& vehicle() const { return vehicle_; }
 
   // Why an endpoint could not be created: with DDS-Security, a topic the
   // identity's permissions do not grant (the usual cause) is named as such.
@@ -419,6 +423,7 @@ class Runtime {
 
   std::string qos_file_;
   int domain_id_ = 0;
+  std::string vehicle_;
   SecurityConfig security_;  // enabled only once checked
   SecurityGrant grant_;
   fdds::DomainParticipant* participant_ = nullptr;
@@ -442,11 +447,11 @@ std::unique_ptr<Writer<T>> Runtime::make_writer(const TopicSpec& spec, EndpointO
   auto w = std::make_unique<Writer<T>>();
   fdds::DataWriterQos qos = writer_qos(spec.writer_profile);
   if (options.ownership_strength >= 0) qos.ownership_strength().value = static_cast<uint32_t>(options.ownership_strength);
-  fdds::Topic* topic = topic_for(spec.name, type_support_for<T>(spec));
+  fdds::Topic* topic = topic_for(topic_name(spec.name).c_str(), type_support_for<T>(spec));
   w->publisher_ = publisher_;
   w->writer_ = publisher_->create_datawriter(topic, qos, w.get(), fdds::StatusMask::all());
-  if (!w->writer_) throw RuntimeError(endpoint_error(spec.name, true, spec.writer_profile));
-  w->topic_name_ = spec.name;
+  if (!w->writer_) throw RuntimeError(endpoint_error(topic->get_name().c_str(), true, spec.writer_profile));
+  w->topic_name_ = topic->get_name().c_str();  // the Topic outlives its endpoints
   check_dds_deadline(spec, qos.deadline().period, spec.writer_profile);
   w->dds_deadline_ = has_dds_deadline(qos.deadline().period);
   w->deadline_ns_ = spec.deadline_ns;
@@ -459,8 +464,8 @@ template <typename T>
 std::unique_ptr<Reader<T>> Runtime::make_reader(const TopicSpec& spec, ReaderOptions options) {
   auto r = std::make_unique<Reader<T>>();
   const fdds::DataReaderQos qos = reader_qos(spec.reader_profile);
-  fdds::Topic* topic = topic_for(spec.name, type_support_for<T>(spec));
-  r->topic_name_ = spec.name;
+  fdds::Topic* topic = topic_for(topic_name(spec.name).c_str(), type_support_for<T>(spec));
+  r->topic_name_ = topic->get_name().c_str();
   check_dds_deadline(spec, qos.deadline().period, spec.reader_profile);
   r->dds_deadline_ = has_dds_deadline(qos.deadline().period);
   r->deadline_ns_ = spec.deadline_ns * std::max(1, options.take_every);
@@ -472,9 +477,9 @@ std::unique_ptr<Reader<T>> Runtime::make_reader(const TopicSpec& spec, ReaderOpt
   if (spec.exclusive && (!CarriesStrength<T>::value || spec.handover_ns <= 0))
     throw RuntimeError(std::string("'") + spec.name + "' is exclusive but its type carries no ownership_strength or it has no hand-over time");
   r->subscriber_ = subscriber_;
-  fdds::TopicDescription* source = r->decimated_ ? decimated_topic(spec.name, topic, options) : topic;
+  fdds::TopicDescription* source = r->decimated_ ? decimated_topic(r->topic_name_, topic, options) : topic;
   r->reader_ = subscriber_->create_datareader(source, qos, r.get(), fdds::StatusMask::all());
-  if (!r->reader_) throw RuntimeError(endpoint_error(spec.name, false, spec.reader_profile));
+  if (!r->reader_) throw RuntimeError(endpoint_error(r->topic_name_, false, spec.reader_profile));
   return r;
 }
 

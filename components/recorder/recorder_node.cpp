@@ -51,7 +51,8 @@ int main(int argc, char** argv) {
     // types carry the IDL type names, which this process's typed participant
     // has registered for its health writer).
     RuntimeConfig raw_config{p.runtime.qos_file, p.runtime.participant_profile, p.runtime.domain_id, "recorder_raw", SecurityConfig{}};
-    raw_config.security = node.security_config();  // the recorder's identity for both participants
+    raw_config.security = node.security_config();
+    raw_config.vehicle = p.vehicle.name;  // the recorder's identity for both participants
     auto raw_rt = std::make_unique<Runtime>(raw_config);
     ReceiveBatching batching(static_cast<int64_t>(p.runtime.recorder_batch_ms * 1e6));
     const std::vector<const TopicSpec*> topics_all = recorder::flight_topics(p.estimator.kind == "ekf");
@@ -66,7 +67,7 @@ int main(int argc, char** argv) {
       return 2;
     }
     for (const TopicSpec* t : topics_all)  // the 1 kHz topics pace the batches (never a local writer's thread)
-      raw_readers.push_back(std::make_unique<RawReader>(*raw_rt, t->name, t->type_name, max_serialized_size(*t),
+      raw_readers.push_back(std::make_unique<RawReader>(*raw_rt, raw_rt->topic_name(t->name), t->type_name, max_serialized_size(*t),
                                                         raw_rt->reader_qos(t->reader_profile), 8192,
                                                         t->deadline_ns == topics::kStreamDeadlineNs ? &batching : nullptr));
     if (mcap) spdlog::info("recording {} topics to {}/recording.mcap", chosen.size(), out_dir);

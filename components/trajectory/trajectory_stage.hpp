@@ -2,7 +2,8 @@
 // reference sampled on the plant's clock (the sim time of the newest
 // measurement), and nothing before that clock is known: a restarted
 // trajectory would otherwise publish the mission's t = 0 (the ground, 5 m
-// below a hover) until discovery delivered measured_state. Pure.
+// below a hover) until discovery delivered measured_state. A fleet's vehicle
+// flies the scenario shifted by its place in the formation. Pure.
 #pragma once
 #include "../common/params.hpp"
 #include "trajectory.hpp"
@@ -12,16 +13,21 @@ namespace quad::trajectory {
 class TrajectoryStage {
  public:
   // Throws std::invalid_argument (unknown scenario, bad waypoints).
-  void configure(const Profile& p) { traj_.configure(p.scenario); }
+  void configure(const Profile& p) {
+    traj_.configure(p.scenario);
+    offset_ = {p.vehicle.offset_m[0], p.vehicle.offset_m[1], 0.0};
+  }
   // The reference at plant time t.
   const ReferenceData& step(double t) {
     out_ = traj_.sample(t);
+    out_.position += offset_;
     return out_;
   }
 
  private:
   Trajectory traj_;
   ReferenceData out_;
+  Vector3 offset_ = Vector3::Zero();  // [m]
 };
 
 }  // namespace quad::trajectory
