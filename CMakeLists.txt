@@ -56,6 +56,7 @@ configure_file(${CMAKE_SOURCE_DIR}/idl/idl_text.hpp.in ${IDL_OUT}/idl_text.hpp @
 add_library(quad_common STATIC
   components/common/metrics.cpp
   components/common/flight_metrics.cpp
+  components/common/fleet.cpp
   components/common/mixer.cpp)
 target_include_directories(quad_common PUBLIC ${CMAKE_SOURCE_DIR}/components)
 target_link_libraries(quad_common PUBLIC Eigen3::Eigen)
@@ -89,7 +90,7 @@ target_link_libraries(quad_summary PUBLIC quad_config quad_estimator)
 
 # ---- quadsim: the whole loop in one process (a tool: uses the components) -------
 add_library(quad_sim STATIC tools/sim/simulation.cpp tools/sim/mcap_sink.cpp tools/sim/batch.cpp tools/sim/sweep.cpp
-  tools/sim/open_loop.cpp)
+  tools/sim/open_loop.cpp tools/sim/fleet_sim.cpp)
 target_include_directories(quad_sim PUBLIC ${CMAKE_SOURCE_DIR}/tools)
 find_package(Threads REQUIRED)
 target_link_libraries(quad_sim PUBLIC Threads::Threads quad_plant quad_sensors quad_observer quad_attitude quad_position quad_trajectory

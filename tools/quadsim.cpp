@@ -18,7 +18,9 @@
 #include "common/config.hpp"
 #include "common/law_table.hpp"
 #include "common/link_model.hpp"
+#include "common/fleet.hpp"
 #include "sim/batch.hpp"
+#include "sim/fleet_sim.hpp"
 #include "sim/sweep.hpp"
 #include "sim/mcap_sink.hpp"
 #include "sim/simulation.hpp"
@@ -57,6 +59,11 @@ const char* kUsage = R"(usage: quadsim [options]
   --sample N             with --sweep KEY=A:B ranges: N points of a Latin hypercube instead of the grid
   --points A..B          fly only the sweep's points A..B (a shard: tools/sweep.py); --count-points
                          prints how many points the sweep has and exits
+  --vehicles N           fly a fleet of N vehicles v1..vN on a grid at fleet.spacing_m (a profile's
+                         fleet.vehicles list: that fleet), each its own seed (seed + i), on --jobs
+                         threads; prints each vehicle and the fleet (separation, formation error);
+                         --out DIR writes DIR/summary.json and DIR/vehicles/NAME/ (docs/fleet.md)
+  --vehicle NAME         the vehicle's name (vehicle.name: its topics in a recording under quad/NAME/)
   --profile FILE         YAML profile (deploy/profiles/*.yaml); without it the built-in defaults
   --set key=value        override any profile key (repeatable); --help-keys lists them
   --dump-profile         print the complete profile (after overrides) as YAML and exit
@@ -84,6 +91,7 @@ struct Options {
   long samples = 0;                 // --sample
   std::string point_range;          // --points A..B
   bool count_points = false;        // --count-points
+  long vehicles = 0;                // --vehicles N
 };
 
 std::atomic<bool> g_interrupted{false};
@@ -165,7 +173,8 @@ void print_summary(const Profile& p, const RunOutcome& r, bool quiet) {
   std::printf("  verdict           %s\n", m.verdict.c_str());
 }
 
-void write_outputs(const Options& o, const Profile& p, const RunOutcome& r) {
+// The run folder's summary.json and profile.yaml of one vehicle's flight.
+void write_vehicle_outputs(const Options& o, const Profile& p, const RunOutcome& r) {
   if (o.out_dir.empty()) return;
   summary::make_directories(o.out_dir);
   JsonWriter j;
@@ -190,6 +199,11 @@ void write_outputs(const Options& o, const Profile& p, const RunOutcome& r) {
   j.end_object();
   summary::write_text_file(o.out_dir + "/summary.json", j.str() + "\n");
   summary::write_text_file(o.out_dir + "/profile.yaml", profile_to_yaml(p));
+}
+
+void write_outputs(const Options& o, const Profile& p, const RunOutcome& r) {
+  if (o.out_dir.empty()) return;
+  write_vehicle_outputs(o, p, r);
   std::printf("  wrote             %s/summary.json\n", o.out_dir.c_str());
 }
 
@@ -423,6 +437,14 @@ Options parse_args(int argc, char** argv) {
       o.samples = n;
     }
     else if (a == "--points") o.point_range = next();
+    else if (a == "--vehicles") {
+      const std::string v = next();
+      char* end = nullptr;
+      const long n = std::strtol(v.c_str(), &end, 10);
+      if (v.empty() || *end != '\0' || n < 1 || n > 10000) usage_error("--vehicles expects a count 1-10000, got '" + v + "'");
+      o.vehicles = n;
+    }
+    else if (a == "--vehicle") set.push_back("vehicle.name=" + next());
     else if (a == "--count-points") o.count_points = true;
     else if (a == "--profile") o.profile_file = next();
     else if (a == "--set") set.push_back(next());
@@ -452,6 +474,7 @@ Profile load(const Options& o) {
     if (profile.scenario.window_s[0] >= profile.scenario.duration_s) {
       profile.scenario.window_s[0] = 0.5 * profile.scenario.duration_s;
     }
+    if (o.vehicles > 0) profile.fleet.vehicles = fleet::grid(static_cast<int>(o.vehicles), profile.fleet.spacing_m);
     validate(profile);
     return profile;
   } catch (const ConfigError& e) {  // a profile error, not a command-line one: the key's message alone
@@ -670,6 +693,73 @@ int run_sweep(const Options& o, const Profile& profile, unsigned long seed_lo, u
 
 }  // namespace
 
+// quadsim --vehicles N (or a profile's fleet): each vehicle's row, the fleet's
+// line, and with --out the fleet's run folder (docs/fleet.md#run-folder).
+int run_fleet_mode(const Options& o, const Profile& profile) {
+  const size_t n = profile.fleet.vehicles.size();
+  std::printf("quadsim fleet: %zu vehicles, %s / %s (%s), seeds %lu..%lu\n", n, profile.scenario.name.c_str(),
+              profile.controller.attitude.c_str(), profile.controller.form.c_str(), profile.seed, profile.seed + n - 1);
+  const auto progress = [](const sim::BatchProgress& b) {
+    const double rate = b.done / std::max(b.elapsed_s, 1e-9);
+    std::fprintf(stderr, "quadsim: %zu of %zu vehicles, %.1f vehicles/s, %.0f s left\n", b.done, b.total, rate,
+                 rate > 0 ? (b.total - b.done) / rate : 0.0);
+  };
+  std::signal(SIGINT, on_interrupt);
+  const sim::FleetResult f = sim::run_fleet(profile, sim::batch_threads(o.jobs), g_interrupted, progress);
+  std::signal(SIGINT, SIG_DFL);
+  if (f.flown < n) {
+    std::printf("interrupted: %zu of %zu vehicles flown; no fleet figures\n", f.flown, n);
+    return 130;
+  }
+  std::printf("  %-10s %9s %9s %9s %9s  %s\n", "vehicle", "rmse_x", "rmse_y", "rmse_z", "max_xy", "verdict");
+  for (size_t i = 0; i < n; ++i) {
+    if (i == 20 && n > 21) {
+      std::printf("  ... %zu more (summary.json)\n", n - 20);
+      break;
+    }
+    const MetricsSummary& m = f.results[i].metrics;
+    std::printf("  %-10s %9.4f %9.4f %9.4f %9.4f  %s\n", profile.fleet.vehicles[i].name.c_str(), m.rmse_m[0], m.rmse_m[1],
+                m.rmse_m[2], std::max(m.max_m[0], m.max_m[1]), m.verdict.c_str());
+  }
+  const fleet::FleetSummary& s = f.fleet;
+  if (n > 1)
+    std::printf("  separation  min %.3f m (%s-%s at t=%.2f s; bound %.2f m, %zu events)\n", s.min_separation_m,
+                s.closest_first.c_str(), s.closest_second.c_str(), s.min_separation_t_s, profile.fleet.min_separation_m,
+                s.events.size());
+  for (size_t i = 0; i < s.events.size() && i < 5; ++i)
+    std::printf("  event       t=%.3f separation %s-%s %.3f m\n", s.events[i].t_s, s.events[i].first.c_str(),
+                s.events[i].second.c_str(), s.events[i].distance_m);
+  std::printf("  formation   error RMS %.4f m, max %.4f m in the window; assembled %s\n", s.formation_error_m,
+              s.formation_error_max_m, s.time_to_assemble_s < 0 ? "never (tolerance not held to the end)"
+                                                                  : ("at t=" + std::to_string(s.time_to_assemble_s).substr(0, 5) + " s").c_str());
+  const double simulated = n * profile.scenario.duration_s;
+  std::printf("  speed       %zu x %.1f s simulated in %.3f s wall on %d threads: %.0fx real time per vehicle-second\n", n,
+              profile.scenario.duration_s, f.wall_time_s, sim::batch_threads(o.jobs), simulated / std::max(f.wall_time_s, 1e-9));
+  std::printf("  verdict     %s\n", f.verdict.c_str());
+  if (!o.out_dir.empty()) {
+    JsonWriter j;
+    j.begin_object().value("scenario", profile.scenario.name).value("controller", profile.controller.attitude)
+        .value("deployment", "inprocess").value("verdict", f.verdict);
+    summary::write_fleet(j, profile.fleet.vehicles, s);
+    j.begin_array("vehicles");
+    for (size_t i = 0; i < n; ++i) {
+      const MetricsSummary& m = f.results[i].metrics;
+      j.begin_object().value("name", profile.fleet.vehicles[i].name).value("seed", f.profiles[i].seed).value("verdict", m.verdict);
+      j.begin_array("rmse_m");
+      for (double v : m.rmse_m) j.value(nullptr, v);
+      j.end_array().end_object();
+      Options vo = o;
+      vo.out_dir = o.out_dir + "/vehicles/" + profile.fleet.vehicles[i].name;
+      write_vehicle_outputs(vo, f.profiles[i], RunOutcome{f.profiles[i].controller.attitude, f.profiles[i].seed, f.results[i]});
+    }
+    j.end_array().end_object();
+    summary::write_text_file(o.out_dir + "/summary.json", j.str() + "\n");
+    summary::write_text_file(o.out_dir + "/profile.yaml", profile_to_yaml(profile));
+    std::printf("  wrote       %s/summary.json and vehicles/*/summary.json\n", o.out_dir.c_str());
+  }
+  return f.verdict == "ok" ? 0 : 1;
+}
+
 int main(int argc, char** argv) {
   const Options o = parse_args(argc, argv);
   const Profile profile = load(o);
@@ -682,6 +772,12 @@ int main(int argc, char** argv) {
   if (o.samples > 0 && o.sweeps.empty()) usage_error("--sample needs --sweep KEY=A:B ranges");
   if ((!o.point_range.empty() || o.count_points) && o.sweeps.empty()) usage_error("--points and --count-points need --sweep");
   if (!o.sweeps.empty() && laws.size() > 1) usage_error("--sweep flies one law pair (the profile's or --controller), not --controllers");
+  if (!profile.fleet.vehicles.empty()) {
+    if (!o.sweeps.empty() || laws.size() > 1 || seed_lo != seed_hi || !o.trace.empty() || !o.events.swaps.empty() ||
+        !o.events.stalls.empty() || !o.events.links.empty())
+      usage_error("a fleet (--vehicles, fleet.vehicles) flies one scenario: not with --sweep, --controllers, --seeds, --trace, --swap, --stall or --link-at");
+    return run_fleet_mode(o, profile);
+  }
   try {
     if (!o.sweeps.empty()) return run_sweep(o, profile, seed_lo, seed_hi);
     const bool single = laws.size() == 1 && seed_lo == seed_hi;

@@ -186,6 +186,7 @@ void add_vehicle_keys(Registry& r) {
   add_double(r, "vehicle.rotor_max_rad_s", [](P& p) -> double& { return p.vehicle.rotor_max_rad_s; }, 1, 1e4, "rad/s");
   add_string(r, "vehicle.name", [](P& p) -> std::string& { return p.vehicle.name; }, {});
   add_array<2>(r, "vehicle.offset_m", [](P& p) -> std::array<double, 2>& { return p.vehicle.offset_m; }, -1e4, 1e4, "m");
+  add_array<2>(r, "vehicle.start_m", [](P& p) -> std::array<double, 2>& { return p.vehicle.start_m; }, -1e4, 1e4, "m");
   add_double(r, "vehicle.motor_tau_s", [](P& p) -> double& { return p.vehicle.motor_tau_s; }, 0, 1, "s");
 }
 
@@ -193,7 +194,7 @@ void add_vehicle_keys(Registry& r) {
 void add_fleet_keys(Registry& r) {
   using P = Profile;
   r["fleet.vehicles"] = KeyBinding{
-      "m", "list of {name: NAME, offset_m: [x, y]} (empty: one vehicle)",
+      "m", "list of {name: NAME, offset_m: [x, y], start_m: [x, y]} (start_m: default offset_m; empty: one vehicle)",
       [](P& p, const YAML::Node& n, const std::string& k) {
         if (!n.IsSequence()) fail(k, "expected a list of {name: NAME, offset_m: [x, y]}");
         std::vector<FleetVehicle> vehicles;
@@ -201,13 +202,20 @@ void add_fleet_keys(Registry& r) {
           if (!e.IsMap() || !e["name"] || !e["name"].IsScalar()) fail(k, "each vehicle is {name: NAME, offset_m: [x, y]}");
           FleetVehicle v;
           v.name = e["name"].as<std::string>();
-          if (e["offset_m"]) {
-            if (!e["offset_m"].IsSequence() || e["offset_m"].size() != 2) fail(k, "vehicle '" + v.name + "': offset_m is [x, y]");
-            v.offset_m = {as_double(e["offset_m"][0], k), as_double(e["offset_m"][1], k)};
+          auto xy = [&](const char* field, std::array<double, 2>* out) {
+            const YAML::Node f = e[field];
+            if (!f.IsSequence() || f.size() != 2) fail(k, "vehicle '" + v.name + "': " + field + " is [x, y]");
+            *out = {as_double(f[0], k), as_double(f[1], k)};
+            if (std::abs((*out)[0]) > 1e4 || std::abs((*out)[1]) > 1e4) fail(k, "vehicle '" + v.name + "': " + field + " out of range [-10000, 10000] m");
+          };
+          if (e["offset_m"]) xy("offset_m", &v.offset_m);
+          v.start_m = v.offset_m;
+          if (e["start_m"]) xy("start_m", &v.start_m);
+          for (const auto& field : e) {
+            const std::string name = field.first.as<std::string>();
+            if (name != "name" && name != "offset_m" && name != "start_m")
+              fail(k, "vehicle '" + v.name + "': unknown field '" + name + "' (name, offset_m, start_m)");
           }
-          for (const auto& field : e)
-            if (field.first.as<std::string>() != "name" && field.first.as<std::string>() != "offset_m")
-              fail(k, "vehicle '" + v.name + "': unknown field '" + field.first.as<std::string>() + "' (name, offset_m)");
           vehicles.push_back(v);
         }
         p.fleet.vehicles = vehicles;
@@ -216,7 +224,9 @@ void add_fleet_keys(Registry& r) {
         e << YAML::BeginSeq;
         for (const FleetVehicle& v : p.fleet.vehicles)
           e << YAML::Flow << YAML::BeginMap << YAML::Key << "name" << YAML::Value << v.name << YAML::Key << "offset_m"
-            << YAML::Value << YAML::Flow << YAML::BeginSeq << v.offset_m[0] << v.offset_m[1] << YAML::EndSeq << YAML::EndMap;
+            << YAML::Value << YAML::Flow << YAML::BeginSeq << v.offset_m[0] << v.offset_m[1] << YAML::EndSeq << YAML::Key
+            << "start_m" << YAML::Value << YAML::Flow << YAML::BeginSeq << v.start_m[0] << v.start_m[1] << YAML::EndSeq
+            << YAML::EndMap;
         e << YAML::EndSeq;
       }};
   add_double(r, "fleet.spacing_m", [](P& p) -> double& { return p.fleet.spacing_m; }, 0.1, 1000, "m");
@@ -621,13 +631,16 @@ void validate(const Profile& p) {
     for (size_t j = 0; j < i; ++j) {
       const FleetVehicle& b = p.fleet.vehicles[j];
       if (a.name == b.name) fail("fleet.vehicles", "two vehicles are called '" + a.name + "'");
-      const double d = std::hypot(a.offset_m[0] - b.offset_m[0], a.offset_m[1] - b.offset_m[1]);
-      if (d < p.fleet.min_separation_m) {
+      auto apart = [&](const std::array<double, 2>& pa, const std::array<double, 2>& pb, const char* what) {
+        const double d = std::hypot(pa[0] - pb[0], pa[1] - pb[1]);
+        if (d >= p.fleet.min_separation_m) return;
         std::ostringstream m;
-        m << "'" << b.name << "' and '" << a.name << "' start " << d << " m apart, closer than fleet.min_separation_m ("
+        m << "'" << b.name << "' and '" << a.name << "' " << what << " " << d << " m apart, closer than fleet.min_separation_m ("
           << p.fleet.min_separation_m << " m)";
         fail("fleet.vehicles", m.str());
-      }
+      };
+      apart(a.start_m, b.start_m, "start");
+      apart(a.offset_m, b.offset_m, "have formation places");
     }
   }
   try {

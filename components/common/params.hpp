@@ -33,9 +33,11 @@ struct VehicleParams {
   double motor_tau_s = 0.0;     // first-order motor lag; 0 = ideal motors
   // Which vehicle of a fleet this is (docs/fleet.md): the namespace of its
   // topics ("": the single vehicle, the table's names) and its place in the
-  // formation: it starts on the ground there and flies the scenario shifted by it.
+  // formation (the scenario flown shifted by it) and where it stands on the
+  // ground before take-off; the take-off moves it from there to its place.
   std::string name;
   std::array<double, 2> offset_m{0.0, 0.0};  // [x, y] [m]
+  std::array<double, 2> start_m{0.0, 0.0};   // [x, y] [m]
 };
 
 // One sliding-mode channel group (Table 2).
@@ -430,6 +432,7 @@ struct DeploymentParams {
 struct FleetVehicle {
   std::string name;
   std::array<double, 2> offset_m{0.0, 0.0};  // [m]
+  std::array<double, 2> start_m{0.0, 0.0};   // [m]; a profile that names none starts it at its offset
 };
 struct FleetParams {
   std::vector<FleetVehicle> vehicles;  // empty: one vehicle

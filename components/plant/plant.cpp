@@ -7,8 +7,8 @@ namespace quad::plant {
 void Plant::configure(const Profile& p) {
   vehicle_params_ = p.vehicle;
   vehicle_.configure(p.vehicle, p.rates.plant_substeps);
-  RigidState start;  // on the ground at the vehicle's place in the formation
-  start.position = {p.vehicle.offset_m[0], p.vehicle.offset_m[1], 0.0};
+  RigidState start;  // on the ground where the vehicle stands (a fleet's: its start point)
+  start.position = {p.vehicle.start_m[0], p.vehicle.start_m[1], 0.0};
   vehicle_.reset(start);
   configure_environment(p, &env_);
   failsafe_.configure(p.failsafe, p.vehicle, p.limits.mixer_raise_ceiling_g);

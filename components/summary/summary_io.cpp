@@ -62,6 +62,29 @@ std::string with_deployment(const std::string& summary, const std::string& run_d
   return with_member(summary, "deployment", text.str());
 }
 
+void write_fleet(JsonWriter& j, const std::vector<FleetVehicle>& vehicles, const fleet::FleetSummary& s) {
+  j.begin_object("fleet").value("vehicles", static_cast<long>(vehicles.size()));
+  j.value("min_separation_m", s.min_separation_m);  // infinite (one vehicle): null
+  if (!s.closest_first.empty())
+    j.begin_object("closest").value("first", s.closest_first).value("second", s.closest_second).value("t_s", s.min_separation_t_s).end_object();
+  j.value("formation_error_m", s.formation_error_m).value("formation_error_max_m", s.formation_error_max_m);
+  if (s.time_to_assemble_s >= 0) j.value("time_to_assemble_s", s.time_to_assemble_s);
+  else j.null_value("time_to_assemble_s");
+  j.value("samples", s.samples);
+  j.begin_array("separation_events");
+  for (const fleet::SeparationEvent& e : s.events)
+    j.begin_object().value("t_s", e.t_s).value("first", e.first).value("second", e.second).value("distance_m", e.distance_m).end_object();
+  j.end_array();
+  j.begin_array("places");
+  for (const FleetVehicle& v : vehicles) {
+    j.begin_object().value("name", v.name);
+    j.begin_array("offset_m").value(nullptr, v.offset_m[0]).value(nullptr, v.offset_m[1]).end_array();
+    j.begin_array("start_m").value(nullptr, v.start_m[0]).value(nullptr, v.start_m[1]).end_array();
+    j.end_object();
+  }
+  j.end_array().end_object();
+}
+
 void write_text_file(const std::string& path, const std::string& text) {
   std::ofstream out(path, std::ios::trunc);
   if (!out) throw std::runtime_error("cannot write '" + path + "': " + std::strerror(errno));

@@ -3,6 +3,7 @@
 #include <map>
 #include <string>
 
+#include "../common/fleet.hpp"
 #include "../common/json.hpp"
 #include "../common/params.hpp"
 #include "../common/metrics.hpp"
@@ -23,6 +24,10 @@ void write_summary_fields(JsonWriter& json, const RunMeta& meta, const MetricsSu
 
 // summary.json `estimator` (docs/estimation.md): nothing for kind none.
 void write_estimator(JsonWriter& json, const estimator::EstimatorSummary& e);
+
+// summary.json `fleet` (docs/fleet.md#summaryjson): vehicles, min_separation_m
+// (null for one vehicle), formation error, time to assemble, separation events.
+void write_fleet(JsonWriter& json, const std::vector<FleetVehicle>& vehicles, const fleet::FleetSummary& s);
 
 // Writes `text` to `path`; throws std::runtime_error with the path on failure.
 void write_text_file(const std::string& path, const std::string& text);

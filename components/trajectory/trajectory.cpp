@@ -5,8 +5,6 @@
 
 namespace quad::trajectory {
 
-namespace {
-// Minimum-jerk profile s(tau), tau in [0,1]: 10 tau^3 - 15 tau^4 + 6 tau^5.
 void min_jerk(double tau, double T, double* s, double* ds, double* dds) {
   tau = std::clamp(tau, 0.0, 1.0);
   const double t2 = tau * tau, t3 = t2 * tau;
@@ -14,7 +12,6 @@ void min_jerk(double tau, double T, double* s, double* ds, double* dds) {
   *ds = (30 * t2 - 60 * t3 + 30 * t3 * tau) / T;
   *dds = (60 * tau - 180 * t2 + 120 * t3) / (T * T);
 }
-}  // namespace
 
 void Trajectory::configure(const ScenarioParams& sc) {
   name_ = sc.name;

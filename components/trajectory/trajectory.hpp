@@ -10,6 +10,10 @@
 
 namespace quad::trajectory {
 
+// Minimum-jerk profile s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5 for tau in [0, 1]
+// (clamped) of a move lasting T [s], with its first and second time derivatives.
+void min_jerk(double tau, double T, double* s, double* ds, double* dds);
+
 // A minimum-jerk (quintic, zero end velocity/acceleration) move.
 struct Leg {
   double t0, t1;      // [s]

@@ -1,0 +1,89 @@
+#include "fleet.hpp"
+
+#include <cmath>
+#include <limits>
+
+namespace quad::fleet {
+
+std::vector<FleetVehicle> grid(int n, double spacing_m) {
+  std::vector<FleetVehicle> v;
+  const int columns = static_cast<int>(std::ceil(std::sqrt(static_cast<double>(std::max(n, 1)))));
+  for (int i = 0; i < n; ++i) {
+    FleetVehicle f;
+    f.name = "v" + std::to_string(i + 1);
+    f.offset_m = {spacing_m * (i % columns), spacing_m * (i / columns)};
+    f.start_m = f.offset_m;
+    v.push_back(f);
+  }
+  return v;
+}
+
+Profile vehicle_profile(const Profile& fleet_profile, size_t i) {
+  Profile p = fleet_profile;
+  const FleetVehicle& v = fleet_profile.fleet.vehicles.at(i);
+  p.vehicle.name = v.name;
+  p.vehicle.offset_m = v.offset_m;
+  p.vehicle.start_m = v.start_m;
+  p.seed = fleet_profile.seed + i;
+  p.fleet.vehicles.clear();
+  return p;
+}
+
+FleetMetrics::FleetMetrics(const std::vector<FleetVehicle>& vehicles, const FleetParams& bounds, double window_start_s,
+                           double window_end_s)
+    : vehicles_(vehicles), bounds_(bounds), w0_(window_start_s), w1_(window_end_s) {
+  const size_t n = vehicles_.size();
+  Vector3 centroid = Vector3::Zero();
+  for (const FleetVehicle& v : vehicles_) centroid += Vector3(v.offset_m[0], v.offset_m[1], 0.0);
+  if (n > 0) centroid /= static_cast<double>(n);
+  for (const FleetVehicle& v : vehicles_) planned_.push_back(Vector3(v.offset_m[0], v.offset_m[1], 0.0) - centroid);
+  under_.assign(n * n, 0);
+  s_.vehicles = n;
+  s_.min_separation_m = std::numeric_limits<double>::infinity();
+}
+
+void FleetMetrics::add(double t, const std::vector<Vector3>& p) {
+  const size_t n = vehicles_.size();
+  if (p.size() != n) return;
+  for (const Vector3& x : p)
+    if (!x.allFinite()) return;
+  ++s_.samples;
+  for (size_t i = 0; i < n; ++i)
+    for (size_t j = i + 1; j < n; ++j) {
+      const double d = (p[i] - p[j]).norm();
+      if (d < s_.min_separation_m) {
+        s_.min_separation_m = d;
+        s_.min_separation_t_s = t;
+        s_.closest_first = vehicles_[i].name;
+        s_.closest_second = vehicles_[j].name;
+      }
+      char& under = under_[i * n + j];
+      const bool now = d < bounds_.min_separation_m;
+      if (now && !under && s_.events.size() < kMaxEvents) s_.events.push_back({t, vehicles_[i].name, vehicles_[j].name, d});
+      under = now;
+    }
+  // Formation error about the centroid (a fleet of one is always in formation).
+  Vector3 centroid = Vector3::Zero();
+  for (const Vector3& x : p) centroid += x;
+  if (n > 0) centroid /= static_cast<double>(n);
+  double worst = 0.0;
+  for (size_t i = 0; i < n; ++i) {
+    const double e = ((p[i] - centroid) - planned_[i]).norm();
+    worst = std::max(worst, e);
+    if (t >= w0_ && t <= w1_) {
+      sq_sum_ += e * e;
+      ++sq_n_;
+      s_.formation_error_max_m = std::max(s_.formation_error_max_m, e);
+    }
+  }
+  if (sq_n_ > 0) s_.formation_error_m = std::sqrt(sq_sum_ / static_cast<double>(sq_n_));
+  if (worst < bounds_.assemble_tolerance_m) {
+    if (!assembled_) s_.time_to_assemble_s = t;
+    assembled_ = true;
+  } else {
+    assembled_ = false;
+    s_.time_to_assemble_s = -1.0;
+  }
+}
+
+}  // namespace quad::fleet

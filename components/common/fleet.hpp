@@ -1,0 +1,62 @@
+// A fleet (docs/fleet.md): the profile of each of its vehicles, and the
+// metrics of their flight together (separation, formation error, time to
+// assemble). The same for quadsim's fleet and a distributed one (quad-report
+// over each vehicle's recording). Pure: positions and times are passed in.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "dynamics.hpp"
+#include "params.hpp"
+
+namespace quad::fleet {
+
+// N vehicles v1..vN on a square grid (row-major, ceil(sqrt N) columns) at
+// `spacing_m`, each starting at its place.
+std::vector<FleetVehicle> grid(int n, double spacing_m);
+
+// Vehicle i's profile: the fleet's with its name, place and start, seed + i
+// (its own noise), and no fleet list of its own.
+Profile vehicle_profile(const Profile& fleet_profile, size_t i);
+
+struct SeparationEvent {
+  double t_s = 0.0;
+  std::string first, second;  // the two vehicles' names
+  double distance_m = 0.0;    // at the first sample under the bound
+};
+
+struct FleetSummary {
+  size_t vehicles = 0;
+  long samples = 0;
+  double min_separation_m = 0.0;  // over the whole flight (on the ground too); 0 vehicles or 1: infinity
+  double min_separation_t_s = 0.0;
+  std::string closest_first, closest_second;
+  // Each vehicle's place in the formation against its planned one (both
+  // about the centroid), in the scenario's window: RMS over vehicles and samples, and the largest.
+  double formation_error_m = 0.0, formation_error_max_m = 0.0;
+  double time_to_assemble_s = -1.0;  // from then on every vehicle within fleet.assemble_tolerance_m; -1: never
+  std::vector<SeparationEvent> events;  // each run of samples under fleet.min_separation_m (the first 64)
+};
+
+class FleetMetrics {
+ public:
+  static constexpr size_t kMaxEvents = 64;
+  FleetMetrics(const std::vector<FleetVehicle>& vehicles, const FleetParams& bounds, double window_start_s,
+               double window_end_s);
+  // One sample of every vehicle's position at time t [s], in the vehicles' order; a sample with a non-finite position is skipped.
+  void add(double t_s, const std::vector<Vector3>& positions);
+  FleetSummary summary() const { return s_; }
+
+ private:
+  std::vector<FleetVehicle> vehicles_;
+  FleetParams bounds_;
+  double w0_, w1_;
+  std::vector<Vector3> planned_;  // offsets about their centroid
+  std::vector<char> under_;       // per pair (i < j, row-major): under the bound at the previous sample
+  FleetSummary s_;
+  double sq_sum_ = 0.0;
+  long sq_n_ = 0;
+  bool assembled_ = false;
+};
+
+}  // namespace quad::fleet
