@@ -124,7 +124,8 @@ add_executable(core_tests
   tests/unit/kernel_pass_tracker_test.cpp
   tests/unit/starvation_guard_test.cpp
   tests/unit/stage_agreement_test.cpp
-  tests/unit/bridge_protocol_test.cpp)
+  tests/unit/bridge_protocol_test.cpp
+  tests/unit/fleet_test.cpp)
 target_link_libraries(core_tests PRIVATE quad_sim quad_bridge quad_catch_main)
 catch_discover_tests(core_tests TEST_PREFIX "core: " EXTRA_ARGS --warn NoAssertions)
 

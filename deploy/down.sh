@@ -33,6 +33,24 @@ stop_group() {  # pid files...
   for f in "$@"; do [ -f "$f" ] && rm -f "$f"; done
 }
 shopt -s nullglob
+if [ -f "$run/fleet" ]; then  # a fleet (up.sh --vehicles): every vehicle's stack
+  # Every recorder first, while the whole fleet still flies: each summary then
+  # holds its vehicle's flight, and no recorder sees the others' participants
+  # leave (docs/fleet.md#limits).
+  recorders=()
+  while read -r name; do
+    v="$run/vehicles/$name"
+    [ -f "$v/supervisors/recorder.pid" ] && { pid=$(cat "$v/supervisors/recorder.pid"); alive "$pid" && kill -USR1 "$pid" 2>/dev/null; }
+    recorders+=("$v/pids/recorder.pid")
+  done < "$run/fleet"
+  stop_group "${recorders[@]}"
+  rc=0
+  while read -r name; do
+    [ -d "$run/vehicles/$name/pids" ] && { "$0" "$run/vehicles/$name" --timeout "$timeout" | sed "s/^down: /down: $name: /" || rc=1; }
+  done < "$run/fleet"
+  echo "down: the fleet stopped ($run)"
+  exit $rc
+fi
 # The supervisors first: no restarts from now on (SIGUSR1), then the components.
 for f in "$run"/supervisors/*.pid; do
   pid=$(cat "$f"); alive "$pid" && kill -USR1 "$pid" 2>/dev/null

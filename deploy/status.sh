@@ -5,6 +5,10 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$root/deploy/lib.sh"
 run="${1:-$root/runs/current}"
+if [ -f "$run/fleet" ]; then  # a fleet: each vehicle's stack in turn
+  while read -r name; do echo "== vehicle $name"; "$0" "$run/vehicles/$name" || true; done < "$run/fleet"
+  exit 0
+fi
 [ -f "$run/domain" ] || { echo "status.sh: no run at '$run'" >&2; exit 1; }
 for f in "$run"/pids/*.pid; do
   [ -f "$f" ] || continue

@@ -8,6 +8,9 @@
 #                made on first use into DIR (default $QUAD_SECURITY_DIR or runs/security).
 #                [--bridge [PORT]]   quad-bridge: the flight live for Foxglove and the built-in page at
 #                http://127.0.0.1:PORT/ (default 8765; 0: any free port; docs/live-view.md)
+#                [--vehicles N]   a fleet of N vehicles v1..vN on one domain (a profile's
+#                fleet.vehicles: that fleet), each a whole stack with its topics under quad/NAME/,
+#                in RUN_DIR/vehicles/NAME/ (docs/fleet.md)
 #                [--netns [--netem "delay 5ms 1ms loss 1%"]]   (root) two hosts, vehicle and
 #                ground, in network namespaces joined by a veth pair; each component on the host
 #                of the profile's hosts.<component>; the link impaired in each direction
@@ -20,7 +23,7 @@ source "$root/deploy/lib.sh"
 bin="${BUILD_DIR:-$root/build}"
 profile="$root/deploy/profiles/default.yaml"
 netns=0 netem="" netem_given=0
-bridge_port=""
+bridge_port="" vehicles=""
 out="" domain="${QUAD_DOMAIN_ID:-}" standby=0 sets=() secure=0 security_dir="${QUAD_SECURITY_DIR:-$root/runs/security}" own_dir=0
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -28,6 +31,8 @@ while [ $# -gt 0 ]; do
     --out) out="$2"; shift 2 ;;
     --domain) domain="$2"; shift 2 ;;
     --standby) standby=1; shift ;;
+    --vehicles) vehicles="$2"; shift 2; [[ "$vehicles" =~ ^[0-9]+$ ]] && [ "$vehicles" -ge 1 ] && [ "$vehicles" -le 64 ] ||
+      { echo "up.sh: --vehicles expects a count 1-64" >&2; exit 2; } ;;
     --bridge) bridge_port=8765; shift; if [[ "${1:-}" =~ ^[0-9]+$ ]]; then bridge_port="$1"; shift; fi ;;
     --netns) netns=1; shift ;;
     --netem) netem="$2"; netem_given=1; shift 2 ;;
@@ -38,7 +43,7 @@ while [ $# -gt 0 ]; do
     --duration) sets+=(--set "scenario.duration_s=$2"); shift 2 ;;
     --set) sets+=(--set "$2"); shift 2 ;;
     --restart) for c in plant sensors estimator observer trajectory position attitude recorder probe bridge; do sets+=(--set "supervisor.policy.$c=$2"); done; shift 2 ;;
-    -h|--help) sed -n '2,12p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,15p' "$0"; exit 0 ;;
     *) echo "up.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
 done
@@ -61,6 +66,32 @@ for exe in quad-supervise quad-probe quad-plant quad-sensors quad-estimator quad
 done
 domain="${domain:-$(( ($$ % 200) + 20 ))}"
 out="${out:-$root/runs/$(date +%Y%m%d-%H%M%S)}"
+# A fleet: each vehicle's whole stack started by this script with the
+# vehicle's own profile (quadsim --dump-vehicle), on the one domain.
+fleet_args=(--profile "$profile" "${sets[@]}")
+[ -n "$vehicles" ] && fleet_args+=(--vehicles "$vehicles")
+mkdir -p "$out/logs"
+names=$("$bin/quadsim" "${fleet_args[@]}" --list-vehicles 2>"$out/logs/validate.log") || { cat "$out/logs/validate.log" >&2; exit 2; }
+if [ -n "$names" ]; then
+  [ "$netns" = 1 ] || [ "$secure" = 1 ] || [ -n "$bridge_port" ] &&
+    { echo "up.sh: a fleet with --netns, --secure or --bridge is not built (docs/fleet.md#limits)" >&2; exit 2; }
+  "$bin/quadsim" "${fleet_args[@]}" --dump-profile > "$out/profile.yaml"
+  echo "$domain" > "$out/domain"
+  : > "$out/fleet"
+  for name in $names; do
+    mkdir -p "$out/vehicles/$name"
+    "$bin/quadsim" "${fleet_args[@]}" --dump-vehicle "$name" > "$out/vehicles/$name/profile_source.yaml"
+    echo "$name" >> "$out/fleet"
+    vehicle_args=(--profile "$out/vehicles/$name/profile_source.yaml" --out "$out/vehicles/$name" --domain "$domain")
+    [ "$standby" = 1 ] && vehicle_args+=(--standby)
+    "$0" "${vehicle_args[@]}" | sed "s/^up: /up: $name: /" ||
+      { echo "up.sh: vehicle $name did not start; stopping the fleet" >&2; "$root/deploy/down.sh" "$out" >/dev/null 2>&1; exit 1; }
+  done
+  mkdir -p "$root/runs"
+  ln -sfn "$out" "$root/runs/current"
+  echo "up: a fleet of $(wc -l < "$out/fleet") vehicles on domain $domain, run folder $out"
+  exit 0
+fi
 mkdir -p "$out/logs" "$out/pids"
 # Validate the profile once, with a clear message, before starting anything.
 "$bin/quadsim" --profile "$profile" "${sets[@]}" --dump-profile > "$out/profile.yaml" 2>"$out/logs/validate.log" || { cat "$out/logs/validate.log" >&2; exit 2; }
@@ -87,6 +118,8 @@ if [ "$secure" = 1 ]; then
   echo "$security_dir" > "$out/security_dir"  # quadctl and deploy/status.sh use it: quadctl --security-dir "$(cat RUN/security_dir)"
 fi
 echo "$domain" > "$out/domain"
+vehicle_name=$(profile_key "$out/profile.yaml" vehicle.name)
+[ -n "$vehicle_name" ] && echo "$vehicle_name" > "$out/vehicle"  # deploy/ctl.sh passes it to quadctl
 # The link's impairment from the profile (link.delay_ms, jitter_ms,
 # loss_percent, the keys quadsim's link model reads) unless --netem gave one.
 link_key() { profile_key "$out/profile.yaml" "link.$1"; }

@@ -1,6 +1,8 @@
 // quad-report: a recording (or a run folder) -> summary.json, report.md and
 // plots/*.png (via tools/plot_report.py), and per-topic CSV (--csv DIR).
 //   quad-report runs/<id> | runs/<id>/recording.mcap [--out DIR] [--csv DIR] [--no-plots]
+// A fleet's run folder (deploy/up.sh --vehicles): each vehicle's report, and
+// the fleet's summary.json from their true states on the common clock.
 // Truncated or corrupt files give a clear error (exit 2), never a crash.
 #include <sys/stat.h>
 
@@ -58,6 +60,7 @@ class CsvSet {
 struct Options {
   std::string mcap, out_dir, data_dir;
   bool plots = true;
+  std::string fleet_dir;  // a fleet's run folder: every vehicle's report and the fleet's
 };
 
 const char* kUsage =
@@ -79,6 +82,12 @@ Options parse_args(int argc, char** argv) {
     else input = a;
   }
   if (input.empty()) cli::usage_error("quad-report", "which recording? (a run folder or a .mcap file)", kUsage);
+  if (std::filesystem::exists(input + "/fleet")) {
+    if (!csv_dir.empty()) cli::usage_error("quad-report", "--csv is per vehicle: report a vehicle's folder (RUN/vehicles/NAME)", kUsage);
+    o.fleet_dir = input;
+    o.out_dir = o.out_dir.empty() ? input : o.out_dir;
+    return o;
+  }
   o.mcap = std::filesystem::is_directory(input) ? input + "/recording.mcap" : input;
   if (!std::filesystem::exists(o.mcap)) die("'" + o.mcap + "' not found");
   if (o.out_dir.empty()) o.out_dir = std::filesystem::path(o.mcap).parent_path().string();
@@ -237,8 +246,12 @@ void write_events(const std::string& data_dir, const FlightCollector& flight) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
-  const Options o = parse_args(argc, argv);
+struct VehicleReport {
+  int rc = 0;
+  MetricsSummary metrics;
+};
+
+VehicleReport report_one(const Options& o) {
   const std::string& mcap = o.mcap;
   McapReadResult meta;
   FlightCollector flight;
@@ -265,12 +278,111 @@ int main(int argc, char** argv) {
                  "(summary.json verdict no_data)\n", mcap.c_str(), m.window_s[0], m.window_s[1]);
   if (r.messages == 0) {
     std::fprintf(stderr, "quad-report: %s: no readable messages (summary.json written, verdict no_data)\n", mcap.c_str());
-    return 1;
+    return {1, m};
   }
   if (o.plots) {
     const char* py = std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";  // Debian's, with matplotlib
     const std::string cmd = std::string(py) + " '" + std::string(QUAD_SOURCE_DIR) + "/tools/plot_report.py' '" + o.out_dir + "' '" + o.data_dir + "'";
     if (std::system(cmd.c_str()) != 0) die("plotting failed (python3-matplotlib installed? tools/setup.sh installs it)", 1);
   }
-  return 0;
+  return {0, m};
+}
+
+// A vehicle's true positions: publish time (CLOCK_MONOTONIC, one clock on one
+// machine) [ns], its plant's sim time [s], position [m].
+struct Track {
+  std::vector<int64_t> stamp_ns;
+  std::vector<double> sim_time;
+  std::vector<Vector3> position;
+};
+
+Track read_track(const std::string& mcap) {
+  Track t;
+  std::map<uint16_t, McapChannel> channels;
+  read_mcap(mcap, &channels, [&](const McapChannel& ch, const McapMessage& m) {
+    if (topics::find(ch.topic.c_str()) != &topics::kTrueState) return;
+    TrueState s;
+    if (!decode(m, &s)) return;
+    t.stamp_ns.push_back(s.hdr().stamp_ns());
+    t.sim_time.push_back(s.hdr().sim_time());
+    t.position.emplace_back(s.position()[0], s.position()[1], s.position()[2]);
+  });
+  return t;
+}
+
+// The fleet: each vehicle's report, then the fleet's figures over 10 ms bins
+// of the common clock in which every vehicle has a sample (the first
+// vehicle's sim time names the bin; each plant's clock starts with its own flight).
+int report_fleet(const Options& o) {
+  Profile fp;
+  try {
+    fp = load_profile(o.fleet_dir + "/profile.yaml", {});
+  } catch (const ConfigError& e) {
+    die(std::string("fleet profile: ") + e.what());
+  }
+  if (fp.fleet.vehicles.empty()) die(o.fleet_dir + "/profile.yaml lists no fleet.vehicles");
+  const size_t n = fp.fleet.vehicles.size();
+  std::vector<VehicleReport> reports(n);
+  std::vector<Track> tracks(n);
+  int rc = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const std::string name = fp.fleet.vehicles[i].name;
+    Options vo = o;
+    vo.fleet_dir.clear();
+    vo.mcap = o.fleet_dir + "/vehicles/" + name + "/recording.mcap";
+    if (!std::filesystem::exists(vo.mcap)) die("vehicle '" + name + "': '" + vo.mcap + "' not found");
+    vo.out_dir = o.out_dir + "/vehicles/" + name;
+    vo.data_dir = vo.out_dir + "/data";
+    reports[i] = report_one(vo);
+    rc = std::max(rc, reports[i].rc);
+    tracks[i] = read_track(vo.mcap);
+  }
+  constexpr int64_t kBinNs = 10'000'000;
+  int64_t first = INT64_MAX, last = INT64_MIN;
+  for (const Track& t : tracks)
+    if (!t.stamp_ns.empty()) { first = std::min(first, t.stamp_ns.front()); last = std::max(last, t.stamp_ns.back()); }
+  fleet::FleetMetrics metrics(fp.fleet.vehicles, fp.fleet, fp.scenario.window_s[0], fp.scenario.window_s[1]);
+  if (first < last) {
+    const size_t bins = static_cast<size_t>((last - first) / kBinNs) + 1;
+    std::vector<std::vector<Vector3>> at(bins, std::vector<Vector3>(n, Vector3::Constant(NAN)));
+    std::vector<double> t0(bins, NAN);
+    for (size_t i = 0; i < n; ++i)
+      for (size_t k = 0; k < tracks[i].stamp_ns.size(); ++k) {
+        const size_t b = static_cast<size_t>((tracks[i].stamp_ns[k] - first) / kBinNs);
+        at[b][i] = tracks[i].position[k];  // the newest in the bin
+        if (i == 0) t0[b] = tracks[i].sim_time[k];
+      }
+    for (size_t b = 0; b < bins; ++b)
+      if (std::isfinite(t0[b])) metrics.add(t0[b], at[b]);  // skips a bin where a vehicle has none
+  }
+  const fleet::FleetSummary s = metrics.summary();
+  std::string verdict = "ok";
+  for (size_t i = 0; i < n && verdict == "ok"; ++i)
+    if (reports[i].metrics.verdict != "ok") verdict = fp.fleet.vehicles[i].name + ": " + reports[i].metrics.verdict;
+  if (!s.events.empty()) verdict = "separation";
+  if (s.samples == 0) verdict = "no_data";
+  JsonWriter j;
+  j.begin_object().value("scenario", fp.scenario.name).value("controller", fp.controller.attitude)
+      .value("deployment", "distributed").value("verdict", verdict);
+  summary::write_fleet(j, fp.fleet.vehicles, s);
+  j.begin_array("vehicles");
+  for (size_t i = 0; i < n; ++i) {
+    j.begin_object().value("name", fp.fleet.vehicles[i].name).value("verdict", reports[i].metrics.verdict);
+    j.begin_array("rmse_m");
+    for (double v : reports[i].metrics.rmse_m) j.value(nullptr, v);
+    j.end_array().value("summary", "vehicles/" + fp.fleet.vehicles[i].name + "/summary.json").end_object();
+  }
+  j.end_array().end_object();
+  summary::make_directories(o.out_dir);
+  summary::write_text_file(o.out_dir + "/summary.json", j.str() + "\n");
+  std::printf("quad-report: fleet of %zu: min separation %.3f m (%s-%s), formation error RMS %.4f m max %.4f m, "
+              "%zu separation events over %ld samples; verdict %s\n", n, s.min_separation_m, s.closest_first.c_str(),
+              s.closest_second.c_str(), s.formation_error_m, s.formation_error_max_m, s.events.size(), s.samples, verdict.c_str());
+  return rc;
+}
+
+int main(int argc, char** argv) {
+  const Options o = parse_args(argc, argv);
+  if (!o.fleet_dir.empty()) return report_fleet(o);
+  return report_one(o).rc;
 }

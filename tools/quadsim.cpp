@@ -63,6 +63,8 @@ const char* kUsage = R"(usage: quadsim [options]
                          fleet.vehicles list: that fleet), each its own seed (seed + i), on --jobs
                          threads; prints each vehicle and the fleet (separation, formation error);
                          --out DIR writes DIR/summary.json and DIR/vehicles/NAME/ (docs/fleet.md)
+  --list-vehicles        print the fleet's vehicle names, one a line (none for one vehicle), and exit
+  --dump-vehicle NAME    print that fleet vehicle's complete profile as YAML and exit (deploy/up.sh)
   --vehicle NAME         the vehicle's name (vehicle.name: its topics in a recording under quad/NAME/)
   --profile FILE         YAML profile (deploy/profiles/*.yaml); without it the built-in defaults
   --set key=value        override any profile key (repeatable); --help-keys lists them
@@ -92,6 +94,8 @@ struct Options {
   std::string point_range;          // --points A..B
   bool count_points = false;        // --count-points
   long vehicles = 0;                // --vehicles N
+  bool list_vehicles = false;       // --list-vehicles
+  std::string dump_vehicle;         // --dump-vehicle NAME
 };
 
 std::atomic<bool> g_interrupted{false};
@@ -445,6 +449,8 @@ Options parse_args(int argc, char** argv) {
       o.vehicles = n;
     }
     else if (a == "--vehicle") set.push_back("vehicle.name=" + next());
+    else if (a == "--list-vehicles") o.list_vehicles = true;
+    else if (a == "--dump-vehicle") o.dump_vehicle = next();
     else if (a == "--count-points") o.count_points = true;
     else if (a == "--profile") o.profile_file = next();
     else if (a == "--set") set.push_back(next());
@@ -764,6 +770,18 @@ int main(int argc, char** argv) {
   const Options o = parse_args(argc, argv);
   const Profile profile = load(o);
   if (o.dump) { std::fputs(profile_to_yaml(profile).c_str(), stdout); return 0; }
+  if (o.list_vehicles) {
+    for (const FleetVehicle& v : profile.fleet.vehicles) std::printf("%s\n", v.name.c_str());
+    return 0;
+  }
+  if (!o.dump_vehicle.empty()) {
+    for (size_t i = 0; i < profile.fleet.vehicles.size(); ++i)
+      if (profile.fleet.vehicles[i].name == o.dump_vehicle) {
+        std::fputs(profile_to_yaml(fleet::vehicle_profile(profile, i)).c_str(), stdout);
+        return 0;
+      }
+    usage_error("--dump-vehicle: the fleet has no vehicle '" + o.dump_vehicle + "'");
+  }
   if (o.swap_matrix) return swap_matrix(o, profile);
   if (o.link_margins) return link_margins(o, profile);
   const std::vector<std::string> laws = parse_laws(o.controllers);
