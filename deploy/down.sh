@@ -15,7 +15,6 @@ while [ $# -gt 0 ]; do
   esac
 done
 run="${run:-$root/runs/current}"
-[ -d "$run/pids" ] || { echo "down.sh: no pid files in '$run'" >&2; exit 1; }
 stop_group() {  # pid files...
   local pids=() f pid
   for f in "$@"; do
@@ -51,6 +50,7 @@ if [ -f "$run/fleet" ]; then  # a fleet (up.sh --vehicles): every vehicle's stac
   echo "down: the fleet stopped ($run)"
   exit $rc
 fi
+[ -d "$run/pids" ] || { echo "down.sh: no pid files in '$run'" >&2; exit 1; }
 # The supervisors first: no restarts from now on (SIGUSR1), then the components.
 for f in "$run"/supervisors/*.pid; do
   pid=$(cat "$f"); alive "$pid" && kill -USR1 "$pid" 2>/dev/null
