@@ -177,8 +177,9 @@ void print_summary(const Profile& p, const RunOutcome& r, bool quiet) {
   std::printf("  verdict           %s\n", m.verdict.c_str());
 }
 
-// The run folder's summary.json and profile.yaml of one vehicle's flight.
-void write_vehicle_outputs(const Options& o, const Profile& p, const RunOutcome& r) {
+// The run folder's summary.json and profile.yaml of one vehicle's flight; a
+// fleet's vehicle has no speed of its own (the fleet's threads flew them all).
+void write_vehicle_outputs(const Options& o, const Profile& p, const RunOutcome& r, bool with_speed = true) {
   if (o.out_dir.empty()) return;
   summary::make_directories(o.out_dir);
   JsonWriter j;
@@ -186,7 +187,8 @@ void write_vehicle_outputs(const Options& o, const Profile& p, const RunOutcome&
   summary::RunMeta meta{p.scenario.name, r.law, "inprocess", p.controller.form, p.controller.observer, p.sensors.noise,
                     r.seed, p.scenario.duration_s};
   summary::write_summary_fields(j, meta, r.result.metrics);
-  j.begin_object("speed").value("wall_time_s", r.result.wall_time_s).value("realtime_factor", r.result.realtime_factor).end_object();
+  if (with_speed)
+    j.begin_object("speed").value("wall_time_s", r.result.wall_time_s).value("realtime_factor", r.result.realtime_factor).end_object();
   if (r.result.link_active) {
     j.begin_object("link").value("delay_ms", p.link.delay_ms).value("jitter_ms", p.link.jitter_ms)
         .value("loss_percent", p.link.loss_percent).value("sent", static_cast<unsigned long long>(r.result.link_sent))
@@ -756,7 +758,7 @@ int run_fleet_mode(const Options& o, const Profile& profile) {
       j.end_array().end_object();
       Options vo = o;
       vo.out_dir = o.out_dir + "/vehicles/" + profile.fleet.vehicles[i].name;
-      write_vehicle_outputs(vo, f.profiles[i], RunOutcome{f.profiles[i].controller.attitude, f.profiles[i].seed, f.results[i]});
+      write_vehicle_outputs(vo, f.profiles[i], RunOutcome{f.profiles[i].controller.attitude, f.profiles[i].seed, f.results[i]}, false);
     }
     j.end_array().end_object();
     summary::write_text_file(o.out_dir + "/summary.json", j.str() + "\n");

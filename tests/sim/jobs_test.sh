@@ -29,3 +29,27 @@ wait "$pid"; rc=$?
 grep -q "interrupted: [0-9]* of 2000 runs done" "$work/int.txt" || fail "Ctrl-C: no account of the runs done: $(cat "$work/int.txt")"
 grep -q "mean" "$work/int.txt" || fail "Ctrl-C: the runs done were not reduced"
 echo "ok   Ctrl-C: progress seen ($(tail -1 "$work/int.err")), stopped with $(grep -o 'interrupted: [0-9]* of 2000' "$work/int.txt"), exit 130"
+# A fleet (quadsim --vehicles): the same rows, fleet line and files for any thread count.
+for j in 1 2; do
+  mkdir -p "$work/f$j"
+  (cd "$work/f$j" && "$bin" --vehicles 5 --duration 14 --jobs "$j" --out out > stdout.txt 2> stderr.txt) ||
+    fail "--vehicles 5 --jobs $j: exit $? ($(cat "$work/f$j/stderr.txt"))"
+  grep -v "^  speed" "$work/f$j/stdout.txt" > "$work/f$j/table.txt"  # the wall time differs
+done
+cmp "$work/f1/table.txt" "$work/f2/table.txt" || fail "--vehicles 5: --jobs 2 prints another fleet than --jobs 1"
+cmp "$work/f1/out/summary.json" "$work/f2/out/summary.json" || fail "--vehicles 5: --jobs 2 writes another summary.json"
+for v in v1 v2 v3 v4 v5; do
+  cmp "$work/f1/out/vehicles/$v/summary.json" "$work/f2/out/vehicles/$v/summary.json" || fail "vehicle $v: another summary.json on 2 threads"
+done
+python3 - "$work/f1/out/summary.json" <<'PY' || exit 1
+import json, sys
+s = json.load(open(sys.argv[1]))
+f = s["fleet"]
+assert f["vehicles"] == 5 and [v["seed"] for v in s["vehicles"]] == [1, 2, 3, 4, 5], s["vehicles"]
+assert 2.5 < f["min_separation_m"] < 3.5, f  # the grid's 3 m, less the tracking errors
+assert f["formation_error_max_m"] < 0.05 and not f["separation_events"] and s["verdict"] == "ok", f
+PY
+echo "ok   --vehicles 5 on 1 and 2 threads: the same table, fleet summary and vehicles' summaries, byte for byte"
+out=$("$bin" --vehicles 3 --set fleet.spacing_m=0.5 2>&1); rc=$?
+[ "$rc" = 2 ] && grep -q "start 0.5 m apart" <<<"$out" || fail "a fleet closer than its bound: exit $rc, $out"
+echo "ok   a grid closer than fleet.min_separation_m exits 2 naming the two vehicles"
