@@ -64,25 +64,31 @@ struct Options {
 };
 
 const char* kUsage =
-    "usage: quad-report RUN_DIR|recording.mcap [--out DIR] [--csv DIR] [--no-plots]\n"
-    "  rebuilds summary.json (and report.md, plots/, CSVs) from a recording\n"
+    "usage: quad-report RUN_DIR|recording.mcap [--out DIR] [--csv DIR] [--no-plots] [--vehicle NAME]\n"
+    "  rebuilds summary.json (and report.md, plots/, CSVs) from a recording; a fleet's RUN_DIR\n"
+    "  (deploy/up.sh --vehicles): every vehicle's and the fleet's summary.json, or --vehicle NAME's alone\n"
     "exit codes: 0 ok (also verdict no_data: no state in the window), 1 no readable message, 2 bad arguments or file\n";
 
 Options parse_args(int argc, char** argv) {
   cli::standard_flags(argc, argv, "quad-report", kUsage);
   Options o;
-  std::string input, csv_dir;
+  std::string input, csv_dir, vehicle;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if ((a == "--out" || a == "--csv") && i + 1 >= argc) cli::usage_error("quad-report", a + " needs a value", kUsage);
+    if ((a == "--out" || a == "--csv" || a == "--vehicle") && i + 1 >= argc) cli::usage_error("quad-report", a + " needs a value", kUsage);
     if (a == "--out") o.out_dir = argv[++i];
     else if (a == "--csv") csv_dir = argv[++i];
     else if (a == "--no-plots") o.plots = false;
+    else if (a == "--vehicle") vehicle = argv[++i];
     else if (!a.empty() && a[0] == '-') cli::usage_error("quad-report", "unknown option '" + a + "'", kUsage);
     else input = a;
   }
   if (input.empty()) cli::usage_error("quad-report", "which recording? (a run folder or a .mcap file)", kUsage);
-  if (std::filesystem::exists(input + "/fleet")) {
+  if (!vehicle.empty()) {
+    if (!std::filesystem::exists(input + "/fleet")) cli::usage_error("quad-report", "--vehicle needs a fleet's run folder", kUsage);
+    input += "/vehicles/" + vehicle;
+    if (!std::filesystem::is_directory(input)) die("the fleet has no vehicle '" + vehicle + "' ('" + input + "' not found)");
+  } else if (std::filesystem::exists(input + "/fleet")) {
     if (!csv_dir.empty()) cli::usage_error("quad-report", "--csv is per vehicle: report a vehicle's folder (RUN/vehicles/NAME)", kUsage);
     o.fleet_dir = input;
     o.out_dir = o.out_dir.empty() ? input : o.out_dir;

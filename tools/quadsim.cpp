@@ -702,7 +702,7 @@ int run_sweep(const Options& o, const Profile& profile, unsigned long seed_lo, u
 }  // namespace
 
 // quadsim --vehicles N (or a profile's fleet): each vehicle's row, the fleet's
-// line, and with --out the fleet's run folder (docs/fleet.md#run-folder).
+// line, and with --out the fleet's run folder (docs/fleet.md#the-run-folder).
 int run_fleet_mode(const Options& o, const Profile& profile) {
   const size_t n = profile.fleet.vehicles.size();
   std::printf("quadsim fleet: %zu vehicles, %s / %s (%s), seeds %lu..%lu\n", n, profile.scenario.name.c_str(),
