@@ -124,6 +124,14 @@ Profile recording_profile(const std::string& mcap, McapReadResult* meta) {
 // writes in arrival order, which depends on the machine; this order is the
 // one quadsim feeds its own metrics in (reference, setpoint, command, true
 // state, estimate), so quad-report reproduces quadsim exactly.
+// A vehicle's true positions: publish time (CLOCK_MONOTONIC, one clock on one
+// machine) [ns], its plant's sim time [s], position [m].
+struct Track {
+  std::vector<int64_t> stamp_ns;
+  std::vector<double> sim_time;
+  std::vector<Vector3> position;
+};
+
 struct Recording {
   struct Item { double t; int priority; const TopicSpec* topic; size_t offset, size; };
   std::vector<Item> order;
@@ -146,7 +154,9 @@ struct Recording {
 
 // Second pass: keeps the flight's samples in `rec` (health and the
 // estimator's status straight into `flight`) and writes one CSV per topic into data_dir.
-McapReadResult read_recording(const std::string& mcap, const std::string& data_dir, FlightCollector& flight, Recording* rec) {
+// `track` (optional, a fleet's vehicle): every true state's stamp, sim time and position.
+McapReadResult read_recording(const std::string& mcap, const std::string& data_dir, FlightCollector& flight, Recording* rec,
+                              Track* track = nullptr) {
   auto& counts = rec->counts;
   FlightCollector owners;  // which setpoints and commands the flight used
   CsvSet csv(data_dir);    // flushed and closed on return, before anyone reads them
@@ -160,6 +170,11 @@ McapReadResult read_recording(const std::string& mcap, const std::string& data_d
       TrueState s;
       if (!decode(m, &s)) return;
       rec->keep(*spec, m, s.hdr().sim_time());
+      if (track) {
+        track->stamp_ns.push_back(s.hdr().stamp_ns());
+        track->sim_time.push_back(s.hdr().sim_time());
+        track->position.emplace_back(s.position()[0], s.position()[1], s.position()[2]);
+      }
       FILE* f = csv.get("true_state", "sim_time,x,y,z,phi,theta,psi,vx,vy,vz,w1,w2,w3,w4,d_x,d_y,d_z,d_phi,d_theta,d_psi,kx,kphi,failsafe\n");
       std::fprintf(f, "%.4f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%d\n",
                    s.hdr().sim_time(), s.position()[0], s.position()[1], s.position()[2], s.attitude()[0], s.attitude()[1], s.attitude()[2],
@@ -257,13 +272,13 @@ struct VehicleReport {
   MetricsSummary metrics;
 };
 
-VehicleReport report_one(const Options& o) {
+VehicleReport report_one(const Options& o, Track* track = nullptr) {
   const std::string& mcap = o.mcap;
   McapReadResult meta;
   FlightCollector flight;
   flight.configure(recording_profile(mcap, &meta));
   Recording rec;
-  const McapReadResult r = read_recording(mcap, o.data_dir, flight, &rec);
+  const McapReadResult r = read_recording(mcap, o.data_dir, flight, &rec, track);
   if (!r.ok) die(r.error);
   rec.feed_in_order(flight);
   apply_recorder_counts(meta, &rec.counts);
@@ -294,28 +309,6 @@ VehicleReport report_one(const Options& o) {
   return {0, m};
 }
 
-// A vehicle's true positions: publish time (CLOCK_MONOTONIC, one clock on one
-// machine) [ns], its plant's sim time [s], position [m].
-struct Track {
-  std::vector<int64_t> stamp_ns;
-  std::vector<double> sim_time;
-  std::vector<Vector3> position;
-};
-
-Track read_track(const std::string& mcap) {
-  Track t;
-  std::map<uint16_t, McapChannel> channels;
-  read_mcap(mcap, &channels, [&](const McapChannel& ch, const McapMessage& m) {
-    if (topics::find(ch.topic.c_str()) != &topics::kTrueState) return;
-    TrueState s;
-    if (!decode(m, &s)) return;
-    t.stamp_ns.push_back(s.hdr().stamp_ns());
-    t.sim_time.push_back(s.hdr().sim_time());
-    t.position.emplace_back(s.position()[0], s.position()[1], s.position()[2]);
-  });
-  return t;
-}
-
 // The fleet: each vehicle's report, then the fleet's figures over 10 ms bins
 // of the common clock in which every vehicle has a sample (the first
 // vehicle's sim time names the bin; each plant's clock starts with its own flight).
@@ -339,9 +332,8 @@ int report_fleet(const Options& o) {
     if (!std::filesystem::exists(vo.mcap)) die("vehicle '" + name + "': '" + vo.mcap + "' not found");
     vo.out_dir = o.out_dir + "/vehicles/" + name;
     vo.data_dir = vo.out_dir + "/data";
-    reports[i] = report_one(vo);
+    reports[i] = report_one(vo, &tracks[i]);
     rc = std::max(rc, reports[i].rc);
-    tracks[i] = read_track(vo.mcap);
   }
   constexpr int64_t kBinNs = 10'000'000;
   int64_t first = INT64_MAX, last = INT64_MIN;
@@ -362,25 +354,15 @@ int report_fleet(const Options& o) {
       if (std::isfinite(t0[b])) metrics.add(t0[b], at[b]);  // skips a bin where a vehicle has none
   }
   const fleet::FleetSummary s = metrics.summary();
-  std::string verdict = "ok";
-  for (size_t i = 0; i < n && verdict == "ok"; ++i)
-    if (reports[i].metrics.verdict != "ok") verdict = fp.fleet.vehicles[i].name + ": " + reports[i].metrics.verdict;
-  if (!s.events.empty()) verdict = "separation";
-  if (s.samples == 0) verdict = "no_data";
-  JsonWriter j;
-  j.begin_object().value("scenario", fp.scenario.name).value("controller", fp.controller.attitude)
-      .value("deployment", "distributed").value("verdict", verdict);
-  summary::write_fleet(j, fp.fleet.vehicles, s);
-  j.begin_array("vehicles");
-  for (size_t i = 0; i < n; ++i) {
-    j.begin_object().value("name", fp.fleet.vehicles[i].name).value("verdict", reports[i].metrics.verdict);
-    j.begin_array("rmse_m");
-    for (double v : reports[i].metrics.rmse_m) j.value(nullptr, v);
-    j.end_array().value("summary", "vehicles/" + fp.fleet.vehicles[i].name + "/summary.json").end_object();
+  std::vector<MetricsSummary> per_vehicle;
+  std::vector<std::string> verdicts;
+  for (const VehicleReport& r : reports) {
+    per_vehicle.push_back(r.metrics);
+    verdicts.push_back(r.metrics.verdict);
   }
-  j.end_array().end_object();
+  const std::string verdict = fleet::verdict(s, fp.fleet.vehicles, verdicts);
   summary::make_directories(o.out_dir);
-  summary::write_text_file(o.out_dir + "/summary.json", j.str() + "\n");
+  summary::write_text_file(o.out_dir + "/summary.json", summary::fleet_summary_json(fp, "distributed", verdict, s, per_vehicle));
   std::printf("quad-report: fleet of %zu: min separation %.3f m (%s-%s), formation error RMS %.4f m max %.4f m, "
               "%zu separation events over %ld samples; verdict %s\n", n, s.min_separation_m, s.closest_first.c_str(),
               s.closest_second.c_str(), s.formation_error_m, s.formation_error_max_m, s.events.size(), s.samples, verdict.c_str());

@@ -533,17 +533,21 @@ int run_recorded(const Options& o, const Profile& profile, const std::string& la
   return r.result.metrics.verdict == "diverged" ? 1 : 0;
 }
 
+// A batch's progress line on stderr ("quadsim: 40 of 200 runs, 20.1 runs/s, 8 s left").
+std::function<void(const sim::BatchProgress&)> progress_line(const char* unit) {
+  return [unit](const sim::BatchProgress& b) {
+    const double rate = b.done / std::max(b.elapsed_s, 1e-9);
+    std::fprintf(stderr, "quadsim: %zu of %zu %s, %.1f %s/s, %.0f s left\n", b.done, b.total, unit, rate, unit,
+                 rate > 0 ? (b.total - b.done) / rate : 0.0);
+  };
+}
+
 // Comparison table and/or Monte Carlo: every law over every seed.
 // job(i) for every run on `jobs` threads, with progress on stderr; Ctrl-C
 // ends it after the runs in progress (said on stdout). Returns the runs done.
 size_t run_all(size_t total, int jobs, const std::function<void(size_t)>& job, std::vector<char>* done) {
-  const auto progress = [](const sim::BatchProgress& b) {
-    const double rate = b.done / std::max(b.elapsed_s, 1e-9);
-    std::fprintf(stderr, "quadsim: %zu of %zu runs, %.1f runs/s, %.0f s left\n", b.done, b.total, rate,
-                 rate > 0 ? (b.total - b.done) / rate : 0.0);
-  };
   std::signal(SIGINT, on_interrupt);
-  const size_t ran = sim::run_batch(total, sim::batch_threads(jobs), job, g_interrupted, done, progress);
+  const size_t ran = sim::run_batch(total, sim::batch_threads(jobs), job, g_interrupted, done, progress_line("runs"));
   std::signal(SIGINT, SIG_DFL);
   if (ran < total) std::printf("interrupted: %zu of %zu runs done; the rows below are of those\n", ran, total);
   return ran;
@@ -707,13 +711,8 @@ int run_fleet_mode(const Options& o, const Profile& profile) {
   const size_t n = profile.fleet.vehicles.size();
   std::printf("quadsim fleet: %zu vehicles, %s / %s (%s), seeds %lu..%lu\n", n, profile.scenario.name.c_str(),
               profile.controller.attitude.c_str(), profile.controller.form.c_str(), profile.seed, profile.seed + n - 1);
-  const auto progress = [](const sim::BatchProgress& b) {
-    const double rate = b.done / std::max(b.elapsed_s, 1e-9);
-    std::fprintf(stderr, "quadsim: %zu of %zu vehicles, %.1f vehicles/s, %.0f s left\n", b.done, b.total, rate,
-                 rate > 0 ? (b.total - b.done) / rate : 0.0);
-  };
   std::signal(SIGINT, on_interrupt);
-  const sim::FleetResult f = sim::run_fleet(profile, sim::batch_threads(o.jobs), g_interrupted, progress);
+  const sim::FleetResult f = sim::run_fleet(profile, sim::batch_threads(o.jobs), g_interrupted, progress_line("vehicles"));
   std::signal(SIGINT, SIG_DFL);
   if (f.flown < n) {
     std::printf("interrupted: %zu of %zu vehicles flown; no fleet figures\n", f.flown, n);
@@ -745,23 +744,14 @@ int run_fleet_mode(const Options& o, const Profile& profile) {
               profile.scenario.duration_s, f.wall_time_s, sim::batch_threads(o.jobs), simulated / std::max(f.wall_time_s, 1e-9));
   std::printf("  verdict     %s\n", f.verdict.c_str());
   if (!o.out_dir.empty()) {
-    JsonWriter j;
-    j.begin_object().value("scenario", profile.scenario.name).value("controller", profile.controller.attitude)
-        .value("deployment", "inprocess").value("verdict", f.verdict);
-    summary::write_fleet(j, profile.fleet.vehicles, s);
-    j.begin_array("vehicles");
+    std::vector<MetricsSummary> per_vehicle;
     for (size_t i = 0; i < n; ++i) {
-      const MetricsSummary& m = f.results[i].metrics;
-      j.begin_object().value("name", profile.fleet.vehicles[i].name).value("seed", f.profiles[i].seed).value("verdict", m.verdict);
-      j.begin_array("rmse_m");
-      for (double v : m.rmse_m) j.value(nullptr, v);
-      j.end_array().end_object();
+      per_vehicle.push_back(f.results[i].metrics);
       Options vo = o;
       vo.out_dir = o.out_dir + "/vehicles/" + profile.fleet.vehicles[i].name;
       write_vehicle_outputs(vo, f.profiles[i], RunOutcome{f.profiles[i].controller.attitude, f.profiles[i].seed, f.results[i]}, false);
     }
-    j.end_array().end_object();
-    summary::write_text_file(o.out_dir + "/summary.json", j.str() + "\n");
+    summary::write_text_file(o.out_dir + "/summary.json", summary::fleet_summary_json(profile, "inprocess", f.verdict, s, per_vehicle));
     summary::write_text_file(o.out_dir + "/profile.yaml", profile_to_yaml(profile));
     std::printf("  wrote       %s/summary.json and vehicles/*/summary.json\n", o.out_dir.c_str());
   }

@@ -19,7 +19,6 @@
 #include <cstdio>
 #include <list>
 #include <memory>
-#include <mutex>
 #include <future>
 #include <optional>
 #include <thread>
@@ -123,10 +122,10 @@ double process_cpu_s() {
   return u.ru_utime.tv_sec + u.ru_stime.tv_sec + 1e-6 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
 
-// What the DDS side hands the io thread, under one mutex (held for copies only, never across a DDS call).
+// What the DDS side hands the clients: the io thread's alone (its tick drains
+// the readers into it, then passes it on), so it needs no lock.
 struct Store {
-  std::mutex mutex;
-  std::vector<bridge::ChannelSample> samples;  // per channel index
+  std::vector<bridge::ChannelSample> samples;  // per channel index: the newest
   bridge::LiveView live;
   std::vector<bridge::SelectRequest> selects;  // seen on quad/control/select since the last pass
   struct Outcome { uint32_t id; std::string controller, reason; bool ok; };
@@ -135,7 +134,7 @@ struct Store {
   // Per channel: the clients subscribed (set by the io thread). A topic
   // nobody watches and the page does not need has no reader: receiving a
   // 1 kHz stream is the bridge's largest cost.
-  std::unique_ptr<std::atomic<int>[]> watchers;
+  std::vector<int> watchers;
 };
 
 class Server;
@@ -196,7 +195,7 @@ class Server {
     for (const auto& c : clients_)
       for (const auto& sub : c->connection().subscriptions())
         if (sub.channel >= 1 && sub.channel <= n.size()) ++n[sub.channel - 1];
-    for (size_t i = 0; i < n.size(); ++i) store_.watchers[i].store(n[i], std::memory_order_relaxed);
+    store_.watchers = n;
   }
   void act(const bridge::Actions& a) {
     for (const auto& r : a.publish) publish_(r);  // a DDS write, outside every lock of ours
@@ -207,7 +206,7 @@ class Server {
   double cpu_percent() const { return cpu_percent_; }
   std::string stats_json() const {
     uint64_t received = 0;  // samples of every topic read so far
-    for (const auto& c : snapshot_) received += c.count;
+    for (const auto& c : store_.samples) received += c.count;
     nlohmann::json j = {{"clients", clients()}, {"received", received}, {"sent", sent()}, {"dropped", dropped()}, {"cpu_percent", cpu_percent_},
                         {"rate_cap_hz", options_.rate_cap_hz}, {"tick_lateness_p99_us", lateness_.stats().p99_us},
                         {"age_at_write_p50_us", age_.stats().p50_us}, {"age_at_write_p99_us", age_.stats().p99_us}};
@@ -284,7 +283,6 @@ class Server {
   int64_t next_tick_ns_ = 0;
   uint64_t ticks_ = 0, skipped_ = 0;
   bridge::ChannelSample live_;
-  std::vector<bridge::ChannelSample> snapshot_;
 };
 
 http::response<http::string_body> reply(const http::request<http::string_body>& req, http::status status,
@@ -360,30 +358,16 @@ void Server::accept() {
 
 void Server::pass(int64_t now) {
   ++passes_;
-  std::vector<Store::Outcome> outcomes;
-  {
-    std::lock_guard<std::mutex> lock(store_.mutex);
-    if (snapshot_.size() != store_.samples.size()) snapshot_.resize(store_.samples.size());
-    for (size_t i = 0; i < store_.samples.size(); ++i) {
-      const bridge::ChannelSample& s = store_.samples[i];
-      bridge::ChannelSample& d = snapshot_[i];
-      if (s.count == d.count) continue;
-      if (d.bytes.size() < s.size) d.bytes.resize(s.bytes.size());
-      std::memcpy(d.bytes.data(), s.bytes.data(), s.size);
-      d.size = s.size;
-      d.receive_ns = s.receive_ns;
-      d.count = s.count;
-    }
-    for (const auto& r : store_.selects) gains_.on_select(r);
-    store_.selects.clear();
-    outcomes.swap(store_.outcomes);
-    if (passes_ % 5 == 0 && store_.live.has_state()) {  // 20 Hz
-      const std::string j = store_.live.json({clients(), sent(), dropped(), cpu_percent_});
-      live_.bytes.assign(j.begin(), j.end());
-      live_.size = static_cast<uint32_t>(j.size());
-      live_.receive_ns = wall_ns();
-      ++live_.count;
-    }
+  for (const auto& r : store_.selects) gains_.on_select(r);
+  store_.selects.clear();
+  const std::vector<Store::Outcome> outcomes = std::move(store_.outcomes);
+  store_.outcomes.clear();
+  if (passes_ % 5 == 0 && store_.live.has_state()) {  // 20 Hz
+    const std::string j = store_.live.json({clients(), sent(), dropped(), cpu_percent_});
+    live_.bytes.assign(j.begin(), j.end());
+    live_.size = static_cast<uint32_t>(j.size());
+    live_.receive_ns = wall_ns();
+    ++live_.count;
   }
   for (const auto& o : outcomes) gains_.on_outcome(o.id, o.ok);
   for (auto it = clients_.begin(); it != clients_.end();) {
@@ -391,8 +375,8 @@ void Server::pass(int64_t now) {
     bridge::Connection& s = c.connection();
     for (const auto& o : outcomes) s.on_outcome(o.id, o.controller, o.ok, o.reason);
     s.expire(now);
-    for (size_t i = 0; i < snapshot_.size(); ++i)
-      if (snapshot_[i].count && snapshot_[i].size) s.offer(channels_[i].id, snapshot_[i], now);
+    for (size_t i = 0; i < store_.samples.size(); ++i)
+      if (store_.samples[i].count && store_.samples[i].size) s.offer(channels_[i].id, store_.samples[i], now);
     if (live_.count) s.offer(channels_[live_index_].id, live_, now);
     ++it;  // before flush: a failed write may remove the client
     if (s.overflowed()) { spdlog::warn("a client left {} replies unread: disconnected", bridge::kMaxTextBacklog); c.close(); continue; }
@@ -531,27 +515,25 @@ int main(int argc, char** argv) {
     // (0 / 4 / 8 ms: bridge CPU 5.2 / 4.8 / 4.4 % of a core, no client).
     constexpr double kBatchMs = 8.0;
     ReceiveBatching batching(static_cast<int64_t>(kBatchMs * 1e6));
-    store.watchers.reset(new std::atomic<int>[topics.size()]);
+    store.watchers.assign(topics.size(), 0);
     // The page's topics (LiveView) are always read; the others while a client watches them.
     std::vector<bool> always(topics.size(), false);
     std::vector<std::unique_ptr<RawReader>> readers(topics.size());
     for (size_t i = 0; i < topics.size(); ++i) {
       const TopicSpec* t = topics[i];
       store.samples[i].bytes.resize(max_serialized_size(*t));
-      store.watchers[i].store(0);
       always[i] = t == &topics::kTrueState || t == &topics::kReference || t == &topics::kAttitudeSetpoint ||
                   t == &topics::kHealth || t == &topics::kControlStatus || t == &topics::kControlSelect;
     }
-    auto update_readers = [&] {  // DDS calls: outside the store's lock
+    auto update_readers = [&] {
       for (size_t i = 0; i < topics.size(); ++i) {
         const TopicSpec* t = topics[i];
-        const bool wanted = always[i] || store.watchers[i].load(std::memory_order_relaxed) > 0;
+        const bool wanted = always[i] || store.watchers[i] > 0;
         if (wanted && !readers[i]) {
           readers[i] = std::make_unique<RawReader>(raw_rt, raw_rt.topic_name(t->name), t->type_name, max_serialized_size(*t), raw_rt.reader_qos(t->reader_profile), 256,
                                                    t->deadline_ns == topics::kStreamDeadlineNs ? &batching : nullptr);
         } else if (!wanted && readers[i]) {
           readers[i].reset();
-          std::lock_guard<std::mutex> lock(store.mutex);
           store.samples[i].size = 0;  // no stale sample for the next subscriber
         }
       }
@@ -589,7 +571,6 @@ int main(int argc, char** argv) {
     int64_t next_log = started + 10'000'000'000LL;
     std::vector<uint64_t> decoded(topics.size(), 0);  // per channel: the count of the sample the page last took
     auto drain_into_store = [&] {
-      std::lock_guard<std::mutex> lock(store.mutex);
       for (size_t i = 0; i < readers.size(); ++i) {
         const TopicSpec* t = topics[i];
         if (!readers[i]) continue;

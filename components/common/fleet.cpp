@@ -29,6 +29,14 @@ Profile vehicle_profile(const Profile& fleet_profile, size_t i) {
   return p;
 }
 
+std::string verdict(const FleetSummary& s, const std::vector<FleetVehicle>& vehicles, const std::vector<std::string>& vehicle_verdicts) {
+  if (s.samples == 0) return "no_data";
+  if (!s.events.empty()) return "separation";
+  for (size_t i = 0; i < vehicles.size() && i < vehicle_verdicts.size(); ++i)
+    if (vehicle_verdicts[i] != "ok") return vehicles[i].name + ": " + vehicle_verdicts[i];
+  return "ok";
+}
+
 FleetMetrics::FleetMetrics(const std::vector<FleetVehicle>& vehicles, const FleetParams& bounds, double window_start_s,
                            double window_end_s)
     : vehicles_(vehicles), bounds_(bounds), w0_(window_start_s), w1_(window_end_s) {

@@ -38,6 +38,10 @@ struct FleetSummary {
   std::vector<SeparationEvent> events;  // each run of samples under fleet.min_separation_m (the first 64)
 };
 
+// The fleet's verdict: "separation" after a separation event, else the first
+// vehicle's that is not ok ("v2: diverged"), else ok; "no_data" without a sample.
+std::string verdict(const FleetSummary& s, const std::vector<FleetVehicle>& vehicles, const std::vector<std::string>& vehicle_verdicts);
+
 class FleetMetrics {
  public:
   static constexpr size_t kMaxEvents = 64;

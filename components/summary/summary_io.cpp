@@ -85,6 +85,24 @@ void write_fleet(JsonWriter& j, const std::vector<FleetVehicle>& vehicles, const
   j.end_array().end_object();
 }
 
+std::string fleet_summary_json(const Profile& fp, const std::string& deployment, const std::string& verdict,
+                               const fleet::FleetSummary& s, const std::vector<MetricsSummary>& vehicles) {
+  JsonWriter j;
+  j.begin_object().value("scenario", fp.scenario.name).value("controller", fp.controller.attitude)
+      .value("deployment", deployment).value("verdict", verdict);
+  write_fleet(j, fp.fleet.vehicles, s);
+  j.begin_array("vehicles");
+  for (size_t i = 0; i < vehicles.size() && i < fp.fleet.vehicles.size(); ++i) {
+    const std::string& name = fp.fleet.vehicles[i].name;
+    j.begin_object().value("name", name).value("seed", fp.seed + i).value("verdict", vehicles[i].verdict);
+    j.begin_array("rmse_m");
+    for (double v : vehicles[i].rmse_m) j.value(nullptr, v);
+    j.end_array().value("summary", "vehicles/" + name + "/summary.json").end_object();
+  }
+  j.end_array().end_object();
+  return j.str() + "\n";
+}
+
 void write_text_file(const std::string& path, const std::string& text) {
   std::ofstream out(path, std::ios::trunc);
   if (!out) throw std::runtime_error("cannot write '" + path + "': " + std::strerror(errno));

@@ -28,6 +28,11 @@ void write_estimator(JsonWriter& json, const estimator::EstimatorSummary& e);
 // summary.json `fleet` (docs/fleet.md#summaryjson): vehicles, min_separation_m
 // (null for one vehicle), formation error, time to assemble, separation events.
 void write_fleet(JsonWriter& json, const std::vector<FleetVehicle>& vehicles, const fleet::FleetSummary& s);
+// A fleet's whole summary.json (docs/fleet.md#summaryjson): scenario, controller,
+// deployment, verdict, `fleet`, and per vehicle its name, seed, verdict, RMSE
+// and its own summary's path (vehicles/NAME/summary.json).
+std::string fleet_summary_json(const Profile& fleet_profile, const std::string& deployment, const std::string& verdict,
+                               const fleet::FleetSummary& s, const std::vector<MetricsSummary>& vehicles);
 
 // Writes `text` to `path`; throws std::runtime_error with the path on failure.
 void write_text_file(const std::string& path, const std::string& text);

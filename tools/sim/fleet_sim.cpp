@@ -15,14 +15,14 @@ FleetResult run_fleet(const Profile& fp, int threads, const std::atomic<bool>& s
   // Positions at 100 Hz of sim time (every vehicle's plant ticks on the same clock from t = 0).
   const long every = std::max(1L, std::lround(fp.rates.plant_hz / 100.0));
   std::vector<std::vector<Vector3>> tracks(n);
-  std::vector<std::vector<double>> times(n);
+  std::vector<double> times;  // the common clock's, written by vehicle 0's job
   const auto job = [&](size_t i) {
     Simulation sim(out.profiles[i]);
     long tick = 0;
     out.results[i] = sim.run([&](const TickRecord& r) {
       if (tick++ % every) return;
       tracks[i].push_back(r.truth.state.position);
-      times[i].push_back(r.t);
+      if (i == 0) times.push_back(r.t);
     });
   };
   std::vector<char> done;
@@ -34,14 +34,13 @@ FleetResult run_fleet(const Profile& fp, int threads, const std::atomic<bool>& s
     std::vector<Vector3> at(n);
     for (size_t k = 0; k < samples; ++k) {
       for (size_t i = 0; i < n; ++i) at[i] = tracks[i][k];
-      metrics.add(times[0][k], at);
+      metrics.add(times[k], at);
     }
   }
   out.fleet = metrics.summary();
-  out.verdict = "ok";
-  for (size_t i = 0; i < n && out.verdict == "ok"; ++i)
-    if (done[i] && out.results[i].metrics.verdict != "ok") out.verdict = fp.fleet.vehicles[i].name + ": " + out.results[i].metrics.verdict;
-  if (!out.fleet.events.empty()) out.verdict = "separation";
+  std::vector<std::string> verdicts;
+  for (const SimResult& r : out.results) verdicts.push_back(r.metrics.verdict);
+  out.verdict = fleet::verdict(out.fleet, fp.fleet.vehicles, verdicts);
   out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }

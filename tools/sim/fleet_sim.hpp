@@ -18,7 +18,7 @@ struct FleetResult {
   std::vector<Profile> profiles;  // per vehicle
   std::vector<SimResult> results;
   fleet::FleetSummary fleet;
-  std::string verdict;  // "separation", the first vehicle's that is not ok ("v2: diverged"), or ok
+  std::string verdict;  // fleet::verdict
   size_t flown = 0;     // vehicles flown (fewer when stopped)
   double wall_time_s = 0.0;
 };
