@@ -478,12 +478,11 @@ class ControlLink {
 // The replay's participants: the profile's DDS settings, its own identity
 // under DDS-Security (deploy/security/access.table: may write every topic).
 RuntimeConfig replay_config(const Options& o, const Profile& p) {
-  RuntimeConfig c{p.runtime.qos_file, p.runtime.participant_profile, p.runtime.domain_id, "replay", SecurityConfig{}};
+  RuntimeConfig c{p.runtime.qos_file, p.runtime.participant_profile, p.runtime.domain_id, "replay", SecurityConfig{}, p.vehicle.name};
   c.security.enabled = o.secure || p.runtime.security_enabled;
   c.security.dir = p.runtime.security_dir;
   c.security.identity = p.runtime.security_identity.empty() ? "replay" : p.runtime.security_identity;
   c.security.log_dir = p.runtime.security_log_dir;
-  c.vehicle = p.vehicle.name;
   return c;
 }
 

@@ -50,9 +50,9 @@ int main(int argc, char** argv) {
     // One raw subscription per topic, on a participant of its own (the raw
     // types carry the IDL type names, which this process's typed participant
     // has registered for its health writer).
-    RuntimeConfig raw_config{p.runtime.qos_file, p.runtime.participant_profile, p.runtime.domain_id, "recorder_raw", SecurityConfig{}};
-    raw_config.security = node.security_config();
-    raw_config.vehicle = p.vehicle.name;  // the recorder's identity for both participants
+    // The recorder's identity for both participants.
+    const RuntimeConfig raw_config{p.runtime.qos_file, p.runtime.participant_profile, p.runtime.domain_id, "recorder_raw",
+                                   node.security_config(), p.vehicle.name};
     auto raw_rt = std::make_unique<Runtime>(raw_config);
     ReceiveBatching batching(static_cast<int64_t>(p.runtime.recorder_batch_ms * 1e6));
     const std::vector<const TopicSpec*> topics_all = recorder::flight_topics(p.estimator.kind == "ekf");
