@@ -505,7 +505,7 @@ int main(int argc, char** argv) {
     const std::vector<const TopicSpec*> topics = recorder::flight_topics(profile.estimator.kind == "ekf");
     std::vector<bridge::Channel> channels;
     for (size_t i = 0; i < topics.size(); ++i)
-      channels.push_back({static_cast<uint32_t>(i + 1), topics[i]->name, "cdr", topics[i]->type_name, kIdlText, "omgidl"});
+      channels.push_back({static_cast<uint32_t>(i + 1), raw_rt.topic_name(topics[i]->name), "cdr", topics[i]->type_name, kIdlText, "omgidl"});
     channels.push_back({static_cast<uint32_t>(topics.size() + 1), "bridge/live", "json", "quad.bridge.Live", bridge::LiveView::schema(), "jsonschema"});
     Store store;
     store.samples.resize(topics.size());
