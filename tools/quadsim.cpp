@@ -736,9 +736,10 @@ int run_fleet_mode(const Options& o, const Profile& profile) {
   for (size_t i = 0; i < s.events.size() && i < 5; ++i)
     std::printf("  event       t=%.3f separation %s-%s %.3f m\n", s.events[i].t_s, s.events[i].first.c_str(),
                 s.events[i].second.c_str(), s.events[i].distance_m);
+  char assembled[64] = "never (tolerance not held to the end)";
+  if (s.time_to_assemble_s >= 0) std::snprintf(assembled, sizeof assembled, "at t=%.3f s", s.time_to_assemble_s);
   std::printf("  formation   error RMS %.4f m, max %.4f m in the window; assembled %s\n", s.formation_error_m,
-              s.formation_error_max_m, s.time_to_assemble_s < 0 ? "never (tolerance not held to the end)"
-                                                                  : ("at t=" + std::to_string(s.time_to_assemble_s).substr(0, 5) + " s").c_str());
+              s.formation_error_max_m, assembled);
   const double simulated = n * profile.scenario.duration_s;
   std::printf("  speed       %zu x %.1f s simulated in %.3f s wall on %d threads: %.0fx real time per vehicle-second\n", n,
               profile.scenario.duration_s, f.wall_time_s, sim::batch_threads(o.jobs), simulated / std::max(f.wall_time_s, 1e-9));
