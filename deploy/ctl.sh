@@ -17,6 +17,7 @@ esac
 [ -f "$run/domain" ] || { echo "ctl.sh: no run at '$run' (deploy/up.sh --out DIR)" >&2; exit 2; }
 args=("$@" --domain "$(cat "$run/domain")")
 [ -f "$run/vehicle" ] && args+=(--vehicle "$(cat "$run/vehicle")")
+[ -f "$run/../../qos/fleet.xml" ] && args+=(--qos "$run/../../qos/fleet.xml")  # a fleet's vehicle: the fleet's discovery range
 [ -f "$run/fleet" ] && { echo "ctl.sh: '$run' is a fleet: name a vehicle's folder ($run/vehicles/NAME)" >&2; exit 2; }
 [ -f "$run/security_dir" ] && args+=(--security-dir "$(cat "$run/security_dir")")
 prefix=()

@@ -31,8 +31,8 @@ while [ $# -gt 0 ]; do
     --out) out="$2"; shift 2 ;;
     --domain) domain="$2"; shift 2 ;;
     --standby) standby=1; shift ;;
-    --vehicles) vehicles="$2"; shift 2; [[ "$vehicles" =~ ^[0-9]+$ ]] && [ "$vehicles" -ge 1 ] && [ "$vehicles" -le 64 ] ||
-      { echo "up.sh: --vehicles expects a count 1-64" >&2; exit 2; } ;;
+    --vehicles) vehicles="$2"; shift 2; [[ "$vehicles" =~ ^[0-9]+$ ]] && [ "$vehicles" -ge 1 ] && [ "$vehicles" -le 16 ] ||
+      { echo "up.sh: --vehicles expects a count 1-16" >&2; exit 2; } ;;
     --bridge) bridge_port=8765; shift; if [[ "${1:-}" =~ ^[0-9]+$ ]]; then bridge_port="$1"; shift; fi ;;
     --netns) netns=1; shift ;;
     --netem) netem="$2"; netem_given=1; shift 2 ;;
@@ -75,6 +75,18 @@ names=$("$bin/quadsim" "${fleet_args[@]}" --list-vehicles 2>"$out/logs/validate.
 if [ -n "$names" ]; then
   [ "$netns" = 1 ] || [ "$secure" = 1 ] || [ -n "$bridge_port" ] &&
     { echo "up.sh: a fleet with --netns, --secure or --bridge is not built (docs/fleet.md#limits)" >&2; exit 2; }
+  # SIMPLE discovery on loopback pings every participant id of a range, and a
+  # participant above it is met only by those below: the range must hold every
+  # vehicle's participants (up to 12 with an estimator and standbys) and the
+  # tools (quadctl, quad-bridge), so the fleet gets a QoS file of its own
+  # (docs/fleet.md#limits: the pings grow with the square of the vehicles).
+  count=$(printf '%s\n' $names | wc -l)
+  mkdir -p "$out/qos"
+  sed "s#<maxInitialPeersRange>20</maxInitialPeersRange>#<maxInitialPeersRange>$(( 12 * count + 8 ))</maxInitialPeersRange>#" \
+    "$root/deploy/qos/quad_qos.xml" > "$out/qos/fleet.xml"
+  grep -q "<maxInitialPeersRange>$(( 12 * count + 8 ))<" "$out/qos/fleet.xml" ||
+    { echo "up.sh: deploy/qos/quad_qos.xml has no maxInitialPeersRange of 20 to widen for the fleet" >&2; exit 2; }
+  fleet_args+=(--set "runtime.qos_file=$out/qos/fleet.xml")
   "$bin/quadsim" "${fleet_args[@]}" --dump-profile > "$out/profile.yaml"
   echo "$domain" > "$out/domain"
   : > "$out/fleet"

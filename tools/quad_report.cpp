@@ -363,6 +363,10 @@ int report_fleet(const Options& o) {
   const std::string verdict = fleet::verdict(s, fp.fleet.vehicles, verdicts);
   summary::make_directories(o.out_dir);
   summary::write_text_file(o.out_dir + "/summary.json", summary::fleet_summary_json(fp, "distributed", verdict, s, per_vehicle));
+  if (s.samples == 0) {
+    std::printf("quad-report: fleet of %zu: no instant with every vehicle's true state; verdict %s\n", n, verdict.c_str());
+    return rc;
+  }
   std::printf("quad-report: fleet of %zu: min separation %.3f m (%s-%s), formation error RMS %.4f m max %.4f m, "
               "%zu separation events over %ld samples; verdict %s\n", n, s.min_separation_m, s.closest_first.c_str(),
               s.closest_second.c_str(), s.formation_error_m, s.formation_error_max_m, s.events.size(), s.samples, verdict.c_str());

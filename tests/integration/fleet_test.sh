@@ -29,7 +29,7 @@ echo "ok   bad fleets (a count of 0, not a number, two vehicles of one name, sta
 [ "$(cat "$run/fleet" | tr '\n' ' ')" = "v1 v2 " ] || fail "fleet list: $(cat "$run/fleet")"
 flight_dir="$run/vehicles/v2"
 sleep 7
-"$bin/quadctl" inject nan --vehicle v1 --domain "$domain" --seconds 1 > "$run/inject.txt" 2>&1 ||
+"$bin/quadctl" inject nan --vehicle v1 --domain "$domain" --qos "$run/qos/fleet.xml" --seconds 1 > "$run/inject.txt" 2>&1 ||
   { cat "$run/inject.txt"; fail "quadctl --vehicle v1 inject nan failed"; }
 grep -qE "injected [0-9]+ nan actuator_cmd samples .* to [1-9]" "$run/inject.txt" || { cat "$run/inject.txt"; fail "the injection reached no reader of v1"; }
 sleep 1
