@@ -19,6 +19,10 @@ args=("$@" --domain "$(cat "$run/domain")")
 [ -f "$run/vehicle" ] && args+=(--vehicle "$(cat "$run/vehicle")")
 [ -f "$run/../../qos/fleet.xml" ] && args+=(--qos "$run/../../qos/fleet.xml")  # a fleet's vehicle: the fleet's discovery range
 [ -f "$run/fleet" ] && { echo "ctl.sh: '$run' is a fleet: name a vehicle's folder ($run/vehicles/NAME)" >&2; exit 2; }
+# A run with a discovery server (up.sh --discovery-server): quadctl is its client too.
+for ds in "$run/discovery_server" "$run/../../discovery_server"; do
+  [ -f "$ds" ] && { export ROS_DISCOVERY_SERVER; ROS_DISCOVERY_SERVER=$(cat "$ds"); break; }
+done
 [ -f "$run/security_dir" ] && args+=(--security-dir "$(cat "$run/security_dir")")
 prefix=()
 if [ -f "$run/netns" ]; then

@@ -47,6 +47,7 @@ if [ -f "$run/fleet" ]; then  # a fleet (up.sh --vehicles): every vehicle's stac
   while read -r name; do
     [ -d "$run/vehicles/$name/pids" ] && { "$0" "$run/vehicles/$name" --timeout "$timeout" | sed "s/^down: /down: $name: /" || rc=1; }
   done < "$run/fleet"
+  stop_group "$run/pids/discovery.pid"  # up.sh --discovery-server: after every participant
   echo "down: the fleet stopped ($run)"
   exit $rc
 fi
@@ -56,7 +57,7 @@ for f in "$run"/supervisors/*.pid; do
   pid=$(cat "$f"); alive "$pid" && kill -USR1 "$pid" 2>/dev/null
 done
 others=()
-for f in "$run"/pids/*.pid; do [ "$(basename "$f")" = recorder.pid ] || others+=("$f"); done
+for f in "$run"/pids/*.pid; do case "$(basename "$f")" in recorder.pid|discovery.pid) ;; *) others+=("$f") ;; esac; done
 stop_group "$run/pids/recorder.pid"
 stop_group "${others[@]}"
 # Each supervisor exits with its component. One still alive had a child that
@@ -76,6 +77,7 @@ for f in "$run"/supervisors/*.pid; do
   fi
   rm -f "$f" "$run/pids/$(basename "$f")"
 done
+stop_group "$run/pids/discovery.pid"  # up.sh --discovery-server: after every participant
 # The netns deployment's hosts (up.sh --netns): removing a namespace removes
 # its end of the veth pair (and so the pair) and its iptables rules.
 if [ -f "$run/netns" ]; then

@@ -11,6 +11,9 @@
 #                [--vehicles N]   a fleet of N vehicles v1..vN on one domain (a profile's
 #                fleet.vehicles: that fleet), each a whole stack with its topics under quad/NAME/,
 #                in RUN_DIR/vehicles/NAME/ (docs/fleet.md)
+#                [--discovery-server [PORT]]   Fast DDS's discovery server (fast-discovery-server on
+#                127.0.0.1:PORT, default 11811 + domain) instead of SIMPLE discovery: every participant
+#                a client of it (ROS_DISCOVERY_SERVER); deploy/ctl.sh's quadctl too (docs/fleet.md#discovery)
 #                [--netns [--netem "delay 5ms 1ms loss 1%"]]   (root) two hosts, vehicle and
 #                ground, in network namespaces joined by a veth pair; each component on the host
 #                of the profile's hosts.<component>; the link impaired in each direction
@@ -23,7 +26,7 @@ source "$root/deploy/lib.sh"
 bin="${BUILD_DIR:-$root/build}"
 profile="$root/deploy/profiles/default.yaml"
 netns=0 netem="" netem_given=0
-bridge_port="" vehicles=""
+bridge_port="" vehicles="" discovery_port=""
 out="" domain="${QUAD_DOMAIN_ID:-}" standby=0 sets=() secure=0 security_dir="${QUAD_SECURITY_DIR:-$root/runs/security}" own_dir=0
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -33,6 +36,7 @@ while [ $# -gt 0 ]; do
     --standby) standby=1; shift ;;
     --vehicles) vehicles="$2"; shift 2; [[ "$vehicles" =~ ^[0-9]+$ ]] && [ "$vehicles" -ge 1 ] && [ "$vehicles" -le 16 ] ||
       { echo "up.sh: --vehicles expects a count 1-16" >&2; exit 2; } ;;
+    --discovery-server) discovery_port=auto; shift; if [[ "${1:-}" =~ ^[0-9]+$ ]]; then discovery_port="$1"; shift; fi ;;
     --bridge) bridge_port=8765; shift; if [[ "${1:-}" =~ ^[0-9]+$ ]]; then bridge_port="$1"; shift; fi ;;
     --netns) netns=1; shift ;;
     --netem) netem="$2"; netem_given=1; shift 2 ;;
@@ -43,7 +47,7 @@ while [ $# -gt 0 ]; do
     --duration) sets+=(--set "scenario.duration_s=$2"); shift 2 ;;
     --set) sets+=(--set "$2"); shift 2 ;;
     --restart) for c in plant sensors estimator observer trajectory position attitude recorder probe bridge; do sets+=(--set "supervisor.policy.$c=$2"); done; shift 2 ;;
-    -h|--help) sed -n '2,15p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,18p' "$0"; exit 0 ;;
     *) echo "up.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
 done
@@ -66,6 +70,21 @@ for exe in quad-supervise quad-probe quad-plant quad-sensors quad-estimator quad
 done
 domain="${domain:-$(( ($$ % 200) + 20 ))}"
 out="${out:-$root/runs/$(date +%Y%m%d-%H%M%S)}"
+# The discovery server first: every participant started below (a fleet's
+# vehicles' too, through the environment) is its client.
+if [ -n "$discovery_port" ]; then
+  [ "$netns" = 1 ] && { echo "up.sh: --discovery-server with --netns is not built" >&2; exit 2; }
+  command -v fast-discovery-server >/dev/null || { echo "up.sh: --discovery-server needs fast-discovery-server (fastdds-tools; tools/setup.sh)" >&2; exit 2; }
+  [ "$discovery_port" = auto ] && discovery_port=$(( 11811 + domain ))
+  [ "$discovery_port" -ge 1024 ] && [ "$discovery_port" -le 65535 ] || { echo "up.sh: --discovery-server PORT must be in [1024, 65535]" >&2; exit 2; }
+  mkdir -p "$out/logs" "$out/pids"
+  fast-discovery-server -i 0 -l 127.0.0.1 -p "$discovery_port" > "$out/logs/discovery.log" 2>&1 &
+  echo $! > "$out/pids/discovery.pid"
+  sleep 0.3
+  alive "$(cat "$out/pids/discovery.pid")" || { echo "up.sh: the discovery server did not start:" >&2; tail -3 "$out/logs/discovery.log" >&2; exit 1; }
+  echo "127.0.0.1:$discovery_port" > "$out/discovery_server"  # deploy/ctl.sh exports it
+  export ROS_DISCOVERY_SERVER="127.0.0.1:$discovery_port"
+fi
 # A fleet: each vehicle's whole stack started by this script with the
 # vehicle's own profile (quadsim --dump-vehicle), on the one domain.
 fleet_args=(--profile "$profile" "${sets[@]}")
@@ -101,7 +120,7 @@ if [ -n "$names" ]; then
   done
   mkdir -p "$root/runs"
   ln -sfn "$out" "$root/runs/current"
-  echo "up: a fleet of $(wc -l < "$out/fleet") vehicles on domain $domain, run folder $out"
+  echo "up: a fleet of $(wc -l < "$out/fleet") vehicles on domain $domain${ROS_DISCOVERY_SERVER:+, discovery server $ROS_DISCOVERY_SERVER}, run folder $out"
   exit 0
 fi
 mkdir -p "$out/logs" "$out/pids"

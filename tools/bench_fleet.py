@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """Fleet benchmark: the cost of each vehicle, one process per component.
 
-For N in --vehicles (default 1,2,3), --repeats times: deploy/up.sh --vehicles N
-flies a hover; once every vehicle flies, a --seconds window measures each
+For N in --vehicles (default 1,2,3) and each discovery (SIMPLE, and Fast DDS's
+discovery server: up.sh --discovery-server), --repeats times: deploy/up.sh
+--vehicles N flies a hover; once every vehicle flies, a --seconds window measures each
 vehicle's CPU (% of one core, all its processes), RSS (per process and per
 vehicle), the machine's UDP datagrams per second (data and discovery: the
 default transport is UDP on loopback); from the logs, the time from a
@@ -102,11 +103,12 @@ def wait_flying(vdirs, timeout_s):
     return False
 
 
-def fly(n, seconds, work, domain):
-    out = os.path.join(work, f"fleet{n}")
+def fly(n, seconds, work, domain, discovery):
+    out = os.path.join(work, f"fleet{n}_{discovery}")
     duration = seconds + 20 + 3 * n
     subprocess.run([os.path.join(ROOT, "deploy", "up.sh"), "--vehicles", str(n), "--scenario", "hover", "--duration", str(duration),
-                    "--out", out, "--domain", str(domain), "--set", f"scenario.window_s=[6,{duration}]"],
+                    "--out", out, "--domain", str(domain), "--set", f"scenario.window_s=[6,{duration}]"] +
+                   (["--discovery-server"] if discovery == "server" else []),
                    check=True, stdout=subprocess.DEVNULL)
     try:
         names = open(os.path.join(out, "fleet")).read().split()
@@ -131,14 +133,20 @@ def fly(n, seconds, work, domain):
         cpu = {c: 100.0 * (c1[v][c] - c0[v][c]) / CLK_TCK / wall for c in c0[v]}
         with open(os.path.join(d, "summary.json")) as f:
             s = json.load(f)
-        misses = sum(t.get("deadline_missed_software", 0) for t in s.get("timing", {}).values())
+        # A component whose health never reached the recorder (its housekeeping
+        # thread starved on a saturated CPU) has no figures: None, not 0.
+        timing = s.get("timing", {})
+        complete = all(c in timing for c in ("plant", "sensors", "observer", "attitude", "position", "trajectory"))
+        misses = sum(t.get("deadline_missed_software", 0) for t in timing.values()) if complete else None
         vehicles.append({"name": v, "cpu_percent": sum(cpu.values()),
                          "cpu_percent_control": sum(x for c, x in cpu.items() if c not in ("recorder", "probe")),
                          "rss_mb": sum(rss[v].values()), "rss_max_process_mb": max(rss[v].values()),
                          "rss_max_process": max(rss[v], key=rss[v].get),
                          "start_to_first_command_s": loop_closed_s(d), "software_misses": misses,
-                         "e2e_p99_us": s.get("e2e_latency_us", {}).get("p99"), "verdict": s.get("verdict")})
-    return {"vehicles": n, "window_s": wall, "udp_datagrams_per_s": (u1 - u0) / wall, "per_vehicle": vehicles}
+                         "e2e_p99_us": (s.get("e2e_latency_us") or {}).get("p99"), "verdict": s.get("verdict"),
+                         "health_missing": sorted(c for c in ("plant", "sensors", "observer", "attitude", "position", "trajectory")
+                                                  if c not in timing)})
+    return {"vehicles": n, "discovery": discovery, "window_s": wall, "udp_datagrams_per_s": (u1 - u0) / wall, "per_vehicle": vehicles}
 
 
 def quadsim_speed(build, n):
@@ -171,19 +179,21 @@ def main():
     flights = []
     with tempfile.TemporaryDirectory(prefix="bench_fleet.") as work:
         for r in range(a.repeats):
-            for n in sizes:
-                print(f"bench_fleet: round {r + 1}/{a.repeats}: {n} vehicle(s), {a.seconds} s window", flush=True)
-                f = fly(n, a.seconds, os.path.join(work, f"r{r}"), 40 + os.getpid() % 100)
-                f["round"] = r
-                flights.append(f)
+            for discovery in ("simple", "server"):
+                for n in sizes:
+                    print(f"bench_fleet: round {r + 1}/{a.repeats}: {n} vehicle(s), {discovery} discovery, {a.seconds} s window", flush=True)
+                    f = fly(n, a.seconds, os.path.join(work, f"r{r}"), 40 + os.getpid() % 100, discovery)
+                    f["round"] = r
+                    flights.append(f)
     speed = [quadsim_speed(build, n) for n in (1, 10, 100)]
     print(f"{'N':>3} {'vehicle':>8} {'cpu %':>7} {'ctl cpu %':>9} {'rss MB':>7} {'max proc MB':>11} {'to 1st cmd s':>12} {'sw misses':>9} {'e2e p99 us':>10}")
     for f in flights:
         for v in f["per_vehicle"]:
             print(f"{f['vehicles']:>3} {v['name']:>8} {v['cpu_percent']:7.1f} {v['cpu_percent_control']:9.1f} {v['rss_mb']:7.0f} "
-                  f"{v['rss_max_process_mb']:11.0f} {v['start_to_first_command_s'] or float('nan'):12.2f} {v['software_misses']:9d} "
+                  f"{v['rss_max_process_mb']:11.0f} {v['start_to_first_command_s'] or float('nan'):12.2f} "
+                  f"{v['software_misses'] if v['software_misses'] is not None else '-':>9} "
                   f"{v['e2e_p99_us'] or float('nan'):10.0f}")
-        print(f"    UDP datagrams/s with {f['vehicles']} vehicle(s): {f['udp_datagrams_per_s']:.0f}")
+        print(f"    UDP datagrams/s with {f['vehicles']} vehicle(s), {f['discovery']} discovery: {f['udp_datagrams_per_s']:.0f}")
     for s in speed:
         print(f"quadsim --vehicles {s['vehicles']} --jobs 1: 50 s in {s['wall_s']:.3f} s wall, {s['realtime_factor']:.1f}x real time")
     with open(a.json, "w") as f:
