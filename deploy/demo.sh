@@ -8,19 +8,9 @@
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$root/deploy/lib.sh"
-scenario=figure8 controller=stntsmc duration=50 out="" inprocess=0 secure=()
-while [ $# -gt 0 ]; do
-  case "$1" in
-    --scenario) scenario="$2"; shift 2 ;;
-    --controller) controller="$2"; shift 2 ;;
-    --duration) duration="$2"; shift 2 ;;
-    --out) out="$2"; shift 2 ;;
-    --inprocess) inprocess=1; shift ;;
-    --secure) secure=(--secure); shift ;;
-    -h|--help) sed -n '2,8p' "$0"; exit 0 ;;
-    *) echo "demo.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
-  esac
-done
+scenario=figure8 controller=stntsmc duration=50 out="" inprocess=0 secure=0
+parse_options 2,8 "scenario controller duration out inprocess! secure!" "$@"
+secure_opt=(); [ "$secure" = 1 ] && secure_opt=(--secure)
 "$root/tools/setup.sh"
 if [ "$(id -u)" -ne 0 ] && [ "$(ulimit -r)" != unlimited ] && [ "$(ulimit -r)" -lt 99 ]; then
   echo "demo.sh: not root and no rtprio limit of 99: the stack flies without SCHED_FIFO and locked memory" >&2
@@ -43,10 +33,10 @@ fi
 # The live view on its usual port, or any free one when that is taken (docs/live-view.md).
 bridge_port=8765
 (exec 3<>/dev/tcp/127.0.0.1/$bridge_port) 2>/dev/null && bridge_port=0
-"$root/deploy/up.sh" --profile "$profile" --out "$out" "${sets[@]}" "${secure[@]}" --bridge "$bridge_port"
+"$root/deploy/up.sh" --profile "$profile" --out "$out" "${sets[@]}" "${secure_opt[@]}" --bridge "$bridge_port"
 cleanup() { "$root/deploy/down.sh" "$out" >/dev/null 2>&1 || true; }
 trap cleanup EXIT INT TERM
-echo "flying $scenario with $controller for $duration s of sim time$([ ${#secure[@]} -gt 0 ] && echo " with DDS-Security") (live status every second):"
+echo "flying $scenario with $controller for $duration s of sim time$([ "$secure" = 1 ] && echo " with DDS-Security") (live status every second):"
 if [ -s "$out/bridge_url" ]; then
   read -r url < "$out/bridge_url"; host=${url#http://}
   echo "  watch it live: $url in a browser, or ws://${host%%/*} in the Foxglove app (docs/live-view.md)"

@@ -12,6 +12,27 @@ alive() {
   stat=${stat##*) }  # the fields after the command name (which may hold spaces)
   [ "${stat%% *}" != Z ] && [ "${stat%% *}" != X ]
 }
+# parse_options HELP_LINES SPEC "$@": the scripts' option loop. SPEC lists
+# the long options: "name" (--name VALUE sets $name, a - in it is _), "name!"
+# (a flag: --name sets $name=1), "name+" (repeatable: --name VALUE appends to
+# the array $name). -h/--help prints lines HELP_LINES (e.g. 2,8) of the script
+# and exits 0; an unknown option or a missing value: exit 2 naming it.
+parse_options() {
+  local help=$1 spec=" $2 " name var; shift 2
+  while [ $# -gt 0 ]; do
+    case "$1" in -h|--help) sed -n "${help}p" "$0"; exit 0 ;; esac
+    name=${1#--} var=${1#--}; var=${var//-/_}
+    if [[ $1 == --?* && $spec == *" $name! "* ]]; then
+      printf -v "$var" 1; shift
+    elif [[ $1 == --?* && ( $spec == *" $name "* || $spec == *" $name+ "* ) ]]; then
+      [ $# -ge 2 ] || { echo "${0##*/}: $1 expects a value" >&2; exit 2; }
+      if [[ $spec == *" $name+ "* ]]; then eval "$var+=(\"\$2\")"; else printf -v "$var" '%s' "$2"; fi
+      shift 2
+    else
+      echo "${0##*/}: unknown option '$1' (see --help)" >&2; exit 2
+    fi
+  done
+}
 # pause SECONDS: sleep(1) without a new process (a read's timeout on a pipe
 # that this shell holds both ends of).
 pause() {

@@ -14,16 +14,8 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 seconds=30 repeats=3 json="bench_bridge.json"
 topics="quad/plant/true_state,quad/attitude/actuator_cmd,bridge/live"
-while [ $# -gt 0 ]; do
-  case "$1" in
-    --seconds) seconds="$2"; shift 2 ;;
-    --repeats) repeats="$2"; shift 2 ;;
-    --json) json="$2"; shift 2 ;;
-    --topics) topics="$2"; shift 2 ;;
-    -h|--help) sed -n '2,13p' "$0"; exit 0 ;;
-    *) echo "bench_bridge.sh: unknown option '$1'" >&2; exit 2 ;;
-  esac
-done
+source "$root/deploy/lib.sh"
+parse_options 2,13 "seconds repeats json topics" "$@"
 [[ "$seconds" =~ ^[1-9][0-9]*$ && "$seconds" -ge 20 && "$repeats" =~ ^[1-9][0-9]?$ ]] || {
   echo "bench_bridge.sh: --seconds expects a count of at least 20, --repeats a count" >&2; exit 2; }
 "$root/tools/setup.sh"; "$root/tools/build.sh"

@@ -15,16 +15,8 @@
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 seconds=10 json="bench_latency.json" cpus=last repeats=3
-while [ $# -gt 0 ]; do
-  case "$1" in
-    --seconds) seconds="$2"; shift 2 ;;
-    --json) json="$2"; shift 2 ;;
-    --cpus) cpus="$2"; shift 2 ;;
-    --repeats) repeats="$2"; shift 2 ;;
-    -h|--help) sed -n '2,13p' "$0"; exit 0 ;;
-    *) echo "bench_latency.sh: unknown option '$1'" >&2; exit 2 ;;
-  esac
-done
+source "$root/deploy/lib.sh"
+parse_options 2,13 "seconds json cpus repeats" "$@"
 [[ "$repeats" =~ ^[1-9][0-9]?$ ]] || { echo "bench_latency.sh: --repeats expects 1-99, got '$repeats'" >&2; exit 2; }
 "$root/tools/setup.sh"
 "$root/tools/build.sh" >/dev/null

@@ -5,14 +5,8 @@
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 runs=11 json="bench_quadsim.json"
-while [ $# -gt 0 ]; do
-  case "$1" in
-    --runs) runs="$2"; shift 2 ;;
-    --json) json="$2"; shift 2 ;;
-    -h|--help) sed -n '2,4p' "$0"; exit 0 ;;
-    *) echo "bench_quadsim.sh: unknown option '$1'" >&2; exit 2 ;;
-  esac
-done
+source "$root/deploy/lib.sh"
+parse_options 2,4 "runs json" "$@"
 "$root/tools/setup.sh"; "$root/tools/build.sh" >/dev/null
 bin="${BUILD_DIR:-$root/build}/quadsim"
 out=$(for noise in on off; do

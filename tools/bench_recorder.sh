@@ -7,15 +7,8 @@
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 seconds=8 json="bench_recorder.json" rates="1000 2000 4000 8000"
-while [ $# -gt 0 ]; do
-  case "$1" in
-    --seconds) seconds="$2"; shift 2 ;;
-    --json) json="$2"; shift 2 ;;
-    --rates) rates="$2"; shift 2 ;;
-    -h|--help) sed -n '2,7p' "$0"; exit 0 ;;
-    *) echo "bench_recorder.sh: unknown option '$1'" >&2; exit 2 ;;
-  esac
-done
+source "$root/deploy/lib.sh"
+parse_options 2,7 "seconds json rates" "$@"
 "$root/tools/setup.sh"; "$root/tools/build.sh" >/dev/null
 bin="${BUILD_DIR:-$root/build}"
 work=$(mktemp -d /tmp/quad_benchrec.XXXXXX)

@@ -12,16 +12,8 @@
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 seconds=60 repeats=3 json="bench_replay.json" big_seconds=800
-while [ $# -gt 0 ]; do
-  case "$1" in
-    --seconds) seconds="$2"; shift 2 ;;
-    --repeats) repeats="$2"; shift 2 ;;
-    --json) json="$2"; shift 2 ;;
-    --big-seconds) big_seconds="$2"; shift 2 ;;
-    -h|--help) sed -n '2,11p' "$0"; exit 0 ;;
-    *) echo "bench_replay.sh: unknown option '$1'" >&2; exit 2 ;;
-  esac
-done
+source "$root/deploy/lib.sh"
+parse_options 2,11 "seconds repeats json big-seconds" "$@"
 [[ "$seconds" =~ ^[1-9][0-9]*$ && "$repeats" =~ ^[1-9][0-9]?$ && "$big_seconds" =~ ^[1-9][0-9]*$ ]] || {
   echo "bench_replay.sh: --seconds, --repeats and --big-seconds expect counts" >&2; exit 2; }
 "$root/tools/setup.sh"; "$root/tools/build.sh"

@@ -9,15 +9,8 @@
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 seeds=200 repeats=3 json="bench_sweep.json"
-while [ $# -gt 0 ]; do
-  case "$1" in
-    --seeds) seeds="$2"; shift 2 ;;
-    --repeats) repeats="$2"; shift 2 ;;
-    --json) json="$2"; shift 2 ;;
-    -h|--help) sed -n '2,8p' "$0"; exit 0 ;;
-    *) echo "bench_sweep.sh: unknown option '$1'" >&2; exit 2 ;;
-  esac
-done
+source "$root/deploy/lib.sh"
+parse_options 2,8 "seeds repeats json" "$@"
 [[ "$seeds" =~ ^[1-9][0-9]*$ && "$repeats" =~ ^[1-9][0-9]?$ ]] || { echo "bench_sweep.sh: --seeds and --repeats expect counts" >&2; exit 2; }
 "$root/tools/setup.sh"; "$root/tools/build.sh" >/dev/null
 bin="${BUILD_DIR:-$root/build}/quadsim"

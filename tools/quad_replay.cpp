@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "cdr/cdr.hpp"
+#include "common/cli.hpp"
 #include "common/histogram.hpp"
 #include "dds/node.hpp"
 #include "dds/raw_reader.hpp"
@@ -59,15 +60,6 @@ constexpr const char* kUsage =
     "                   compare its outputs with the recorded ones (exit 0: every output the same\n"
     "                   bits, 1: some differ; --csv: both per tick)\n"
     "Exit codes: 0 played (or listed), 1 DDS refused samples, 2 bad input or a live plant.";
-
-std::atomic<bool> g_replay_stop{false};
-void on_signal(int) { g_replay_stop.store(true); }
-void sigaction_stop() {
-  struct sigaction sa {};
-  sa.sa_handler = on_signal;
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-}
 
 struct Options {
   std::string file;
@@ -198,7 +190,7 @@ int64_t now_ns() {
 
 void sleep_until(int64_t t_ns) {
   timespec ts{static_cast<time_t>(t_ns / 1'000'000'000LL), static_cast<long>(t_ns % 1'000'000'000LL)};
-  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR && !g_replay_stop.load()) {}
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR && !cli::stop_requested()) {}
 }
 
 // What quadctl replay asks (quad/control/select with target "replay"): set
@@ -233,7 +225,7 @@ class Player {
     origin_set_ = false;
     generation_ = 0;
     std::thread reader([this] { feed(); });
-    while (!g_replay_stop.load()) {
+    while (!cli::stop_requested()) {
       const double seek = control_.seek_s.exchange(NAN);
       if (!std::isnan(seek)) {  // the reader starts again at `seek`; what it queued before is dropped
         std::lock_guard<std::mutex> lock(pass_mutex_);  // with the reader's end of a pass: one or the other
@@ -256,7 +248,7 @@ class Player {
     finished_ = true;
     reader.join();
     if (!read_error_.empty()) std::fprintf(stderr, "quad-replay: %s\n", read_error_.c_str());
-    return !g_replay_stop.load();
+    return !cli::stop_requested();
   }
   const LatencyHistogram& error() const { return error_us_; }
   const LatencyHistogram& wake() const { return wake_us_; }
@@ -274,13 +266,13 @@ class Player {
     set_thread_priority(0);  // below the sending thread whatever it inherited
     uint64_t generation = generation_.load();
     double from_s = -INFINITY;
-    while (!g_replay_stop.load() && !finished_.load()) {
+    while (!cli::stop_requested() && !finished_.load()) {
       if (!feed_pass(generation, from_s)) {  // read to the end: the sender may still seek until it has sent it all
         {
           std::lock_guard<std::mutex> lock(pass_mutex_);
           if (generation_.load() == generation) eof_.store(true, std::memory_order_release);
         }
-        while (generation_.load() == generation && !finished_.load() && !g_replay_stop.load()) sleep_until(now_ns() + 5'000'000);
+        while (generation_.load() == generation && !finished_.load() && !cli::stop_requested()) sleep_until(now_ns() + 5'000'000);
       }
       generation = generation_.load();  // a seek: again from its time
       from_s = seek_from_s_.load();
@@ -298,7 +290,7 @@ class Player {
     auto enqueue_oldest = [&] {
       const Pending& p = window.top();
       while (head_.load(std::memory_order_relaxed) - tail_.load(std::memory_order_acquire) >= kRingSlots) {
-        if (g_replay_stop.load() || superseded()) { window.pop(); return; }
+        if (cli::stop_requested() || superseded()) { window.pop(); return; }
         sleep_until(now_ns() + 1'000'000);
       }
       const uint64_t head = head_.load(std::memory_order_relaxed);
@@ -311,7 +303,7 @@ class Player {
       window.pop();
     };
     const auto result = mcap::read_mcap(o_.file, &channels, [&](const mcap::McapChannel& ch, const mcap::McapMessage& m) {
-      if (g_replay_stop.load() || superseded()) return;
+      if (cli::stop_requested() || superseded()) return;
       const double sim = sim_time_of(m);
       auto w = writer_of_.find(ch.topic);
       if (w == writer_of_.end() || !selected(o_, ch.topic, sim) || sim < from_s) return;
@@ -326,10 +318,10 @@ class Player {
       buffers[buffer].assign(m.data, m.data + m.size);
       window.push(Pending{m.publish_time, order++, w->second, buffer});
       newest_ns = std::max(newest_ns, m.publish_time);
-      while (!window.empty() && window.top().publish_ns + kReorderWindowNs < newest_ns && !g_replay_stop.load() && !superseded())
+      while (!window.empty() && window.top().publish_ns + kReorderWindowNs < newest_ns && !cli::stop_requested() && !superseded())
         enqueue_oldest();
     });
-    while (!window.empty() && !g_replay_stop.load() && !superseded()) enqueue_oldest();
+    while (!window.empty() && !cli::stop_requested() && !superseded()) enqueue_oldest();
     if (!result.ok) read_error_ = result.error;
     return superseded();
   }
@@ -345,7 +337,7 @@ class Player {
     bool stepped = false;
     if (control_.paused.load()) {  // hold until resumed or a step; the schedule moves by the pause
       const int64_t paused_at = now_ns();
-      while (control_.paused.load() && !g_replay_stop.load()) {
+      while (control_.paused.load() && !cli::stop_requested()) {
         int steps = control_.steps.load();
         if (steps > 0 && control_.steps.compare_exchange_strong(steps, steps - 1)) {
           stepped = true;
@@ -545,7 +537,7 @@ int lockstep(const Options& o, const Profile& p) {
   const int64_t started = now_ns();
   int64_t last_progress_ns = started;
   auto run_tick = [&](const LockTick& k) {
-    if (failed || g_replay_stop.load()) return;
+    if (failed || cli::stop_requested()) return;
     if (!k.est.empty()) { est_w.write(k.est.data(), k.est.size()); has_est = true; }
     if (!k.sp.empty()) { sp_w.write(k.sp.data(), k.sp.size()); has_sp = true; }
     if (k.meas.empty()) return;
@@ -553,7 +545,7 @@ int lockstep(const Options& o, const Profile& p) {
     if (!(k.has_cmd && has_est && has_sp)) return;
     const int64_t deadline = now_ns() + 2'000'000'000LL;
     bool got = false;
-    while (!got && now_ns() < deadline && !g_replay_stop.load()) {
+    while (!got && now_ns() < deadline && !cli::stop_requested()) {
       out_r.drain([&](const RawReader::Entry& e) {
         cdr::RawHeader h;
         if (!got && cdr::parse_header(e.sample.bytes.data(), e.sample.size, &h) && h.sim_time == k.t &&
@@ -573,7 +565,7 @@ int lockstep(const Options& o, const Profile& p) {
   sim::TickWindow<LockTick> window(0.5);
   std::map<uint16_t, mcap::McapChannel> channels;
   const auto r = mcap::read_mcap(o.file, &channels, [&](const mcap::McapChannel& ch, const mcap::McapMessage& m) {
-    if (failed || g_replay_stop.load()) return;
+    if (failed || cli::stop_requested()) return;
     cdr::RawHeader h;
     if (!cdr::parse_header(m.data, m.size, &h) || !std::isfinite(h.sim_time)) return;
     LockTick& k = window.at(h.sim_time, run_tick);
@@ -623,7 +615,7 @@ int main(int argc, char** argv) {
   if (o.file.empty()) bad("give a recording: quad-replay RECORDING.mcap [options] (--help)");
   if (o.in_process) return open_loop(o);
   if (o.lockstep) {
-    sigaction_stop();
+    cli::stop_on_signals();
     return run_guarded([&] { return lockstep(o, node_opts.profile); });
   }
   if (!o.component.empty() || !o.csv.empty()) bad("--component and --csv go with --in-process or --lockstep");
@@ -641,7 +633,7 @@ int main(int argc, char** argv) {
     return 0;
   }
   return run_guarded([&]() -> int {
-    sigaction_stop();
+    cli::stop_on_signals();
     const Profile& p = node_opts.profile;
     const RuntimeConfig config = replay_config(o, p);
     Runtime rt(config);
@@ -664,7 +656,7 @@ int main(int argc, char** argv) {
     if (o.wait_match_s > 0.0) {
       const int64_t until = now_ns() + static_cast<int64_t>(o.wait_match_s * 1e9);
       auto all_matched = [&] { for (const auto& w : writers) if (w->matched() == 0) return false; return true; };
-      while (!all_matched() && now_ns() < until && !g_replay_stop.load()) sleep_until(now_ns() + 20'000'000);
+      while (!all_matched() && now_ns() < until && !cli::stop_requested()) sleep_until(now_ns() + 20'000'000);
       if (!all_matched()) std::fprintf(stderr, "quad-replay: not every topic has a reader after %.1f s: playing anyway\n", o.wait_match_s);
     }
     if (p.runtime.realtime) {

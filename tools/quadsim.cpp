@@ -429,25 +429,22 @@ Options parse_args(int argc, char** argv) {
     else if (a == "--seeds") o.seeds = next();
     else if (a == "--jobs") {
       const std::string v = next();
-      char* end = nullptr;
-      const long j = std::strtol(v.c_str(), &end, 10);
-      if (v.empty() || *end != '\0' || j < 1 || j > 1024) usage_error("--jobs expects a thread count 1-1024, got '" + v + "'");
+      long j = 0;
+      if (!cli::parse_count(v, 1, 1024, &j)) usage_error("--jobs expects a thread count 1-1024, got '" + v + "'");
       o.jobs = static_cast<int>(j);
     }
     else if (a == "--sweep") o.sweeps.push_back(next());
     else if (a == "--sample") {
       const std::string v = next();
-      char* end = nullptr;
-      const long n = std::strtol(v.c_str(), &end, 10);
-      if (v.empty() || *end != '\0' || n < 1 || n > 1000000) usage_error("--sample expects a point count >= 1, got '" + v + "'");
+      long n = 0;
+      if (!cli::parse_count(v, 1, 1000000, &n)) usage_error("--sample expects a point count >= 1, got '" + v + "'");
       o.samples = n;
     }
     else if (a == "--points") o.point_range = next();
     else if (a == "--vehicles") {
       const std::string v = next();
-      char* end = nullptr;
-      const long n = std::strtol(v.c_str(), &end, 10);
-      if (v.empty() || *end != '\0' || n < 1 || n > 10000) usage_error("--vehicles expects a count 1-10000, got '" + v + "'");
+      long n = 0;
+      if (!cli::parse_count(v, 1, 10000, &n)) usage_error("--vehicles expects a count 1-10000, got '" + v + "'");
       o.vehicles = n;
     }
     else if (a == "--vehicle") set.push_back("vehicle.name=" + next());

@@ -11,41 +11,42 @@
 #include "dds/node.hpp"
 #include "msgs/convert.hpp"
 
-using namespace quad;
-using namespace quad::dds;
+constexpr const char* kUsage =
+    "Reads quad/sensors/measured_state, quad/position/attitude_setpoint and\n"
+    "quad/observer/disturbance_estimate; publishes quad/attitude/actuator_cmd.\n"
+    "Laws: stntsmc (eq. 24), ntsmc (eq. 17), pid; controller.attitude, controller.form.";
 
-int main(int argc, char** argv) {
-  return run_stage_node<attitude::AttitudeStage>(argc, argv, "attitude",
-      "Reads measured_state, attitude_setpoint and disturbance_estimate; publishes actuator_cmd.\n"
-      "Laws: stntsmc (eq. 24), ntsmc (eq. 17), pid; controller.attitude, controller.form.",
-      [](Node& node, attitude::AttitudeStage& stage) -> int {
-    const Profile& p = node.profile();
-    auto& meas_reader = node.input<MeasuredState>(topics::kMeasuredState);
-    auto& sp_reader = node.input<AttitudeSetpoint>(topics::kAttitudeSetpoint, {}, [&] { return stage.rejected_setpoints().count(); });
-    auto& est_reader = node.input<DisturbanceEstimate>(topics::kDisturbanceEstimate);
-    ControllerPort<ActuatorCmd, attitude::AttitudeController> port(
-        node, "attitude", topics::kActuatorCmd, topics::kActuatorCmdDiag, p.rates.attitude_hz, stage.controller());
-    PeriodicLoop& loop = node.make_loop(p.rates.attitude_hz);
-    release_phased(loop, p, p.runtime.attitude_release_us);
-    AttitudeSetpoint sp;
-    DisturbanceEstimate est;
-    auto process = [&](const MeasuredState& meas) {
-      bool sp_fresh = false;
-      const bool has_sp = sp_reader.latest(sp, &sp_fresh), has_est = est_reader.latest(est);
-      const double sim = meas.hdr().sim_time();
-      port.poll(sim, stage.ready());
-      if (!(has_sp && has_est)) return;
-      msgs::to_msg(stage.step(sim, msgs::rigid_state_of(meas), msgs::setpoint_of(sp), sp_fresh, msgs::estimate_of(est).tail<3>()),
-                   &port.message());
-      port.publish(sim, meas.source_stamp_ns());
-      node.report(stage.events());
-      node.set_sim_time(sim);
-    };
-    spdlog::info("waiting for {}, {}, {}", topics::kMeasuredState.name, topics::kAttitudeSetpoint.name,
-                 topics::kDisturbanceEstimate.name);
-    node.start();
-    run_chain(loop, p.runtime.trigger, meas_reader, process);
-    node.finish();
-    return 0;
-  });
+namespace quad::dds {
+
+static int fly(Node& node, attitude::AttitudeStage& stage, const Profile& p) {
+  auto& meas_reader = node.input<MeasuredState>(topics::kMeasuredState);
+  auto& est_reader = node.input<DisturbanceEstimate>(topics::kDisturbanceEstimate);
+  auto& sp_reader = node.input<AttitudeSetpoint>(topics::kAttitudeSetpoint, {}, [&] { return stage.rejected_setpoints().count(); });
+  ControllerPort<ActuatorCmd, attitude::AttitudeController> port(
+      node, "attitude", topics::kActuatorCmd, topics::kActuatorCmdDiag, p.rates.attitude_hz, stage.controller());
+  PeriodicLoop& loop = node.make_loop(p.rates.attitude_hz);
+  release_phased(loop, p, p.runtime.attitude_release_us);
+  AttitudeSetpoint sp;
+  DisturbanceEstimate est;
+  auto process = [&](const MeasuredState& meas) {
+    bool sp_fresh = false;
+    const bool has_sp = sp_reader.latest(sp, &sp_fresh), has_est = est_reader.latest(est);
+    const double sim = meas.hdr().sim_time();
+    port.poll(sim, stage.ready());
+    if (!(has_sp && has_est)) return;
+    msgs::to_msg(stage.step(sim, msgs::rigid_state_of(meas), msgs::setpoint_of(sp), sp_fresh, msgs::estimate_of(est).tail<3>()),
+                 &port.message());
+    port.publish(sim, meas.source_stamp_ns());
+    node.report(stage.events());
+    node.set_sim_time(sim);
+  };
+  spdlog::info("waiting for {}, {}, {}", topics::kMeasuredState.name, topics::kAttitudeSetpoint.name,
+               topics::kDisturbanceEstimate.name);
+  node.start();
+  run_chain(loop, p.runtime.trigger, meas_reader, process);
+  return 0;
 }
+
+}  // namespace quad::dds
+
+int main(int argc, char** argv) { return quad::dds::run_stage_node<quad::attitude::AttitudeStage>(argc, argv, "attitude", kUsage, quad::dds::fly); }

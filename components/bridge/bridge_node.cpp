@@ -65,8 +65,6 @@ const char* kUsage =
     "  --secure          DDS-Security as identity 'bridge' (reads every topic, writes only quad/control/select)\n"
     "exit codes: 0 ok, 1 runtime failure, 2 bad arguments (a non-loopback --listen without --token)\n";
 
-std::atomic<bool> g_quit{false};
-void on_signal(int) { g_quit.store(true); }
 
 struct Options {
   std::string listen = "127.0.0.1", token, qos, profile_file;
@@ -485,8 +483,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "quad-bridge: %s\n", e.what());
     return 2;
   }
-  signal(SIGINT, on_signal);
-  signal(SIGTERM, on_signal);
+  cli::stop_on_signals();
   signal(SIGPIPE, SIG_IGN);
   try {
     bridge::seed_request_ids(static_cast<uint32_t>(monotonic_ns() >> 10));
@@ -626,7 +623,7 @@ int main(int argc, char** argv) {
         }
       });
     });
-    while (!g_quit.load() && !(o.duration_s > 0 && monotonic_ns() - started > static_cast<int64_t>(o.duration_s * 1e9)))
+    while (!cli::stop_requested() && !(o.duration_s > 0 && monotonic_ns() - started > static_cast<int64_t>(o.duration_s * 1e9)))
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     const double wall_s = (monotonic_ns() - started) * 1e-9;
     const double cpu_avg = 100.0 * (process_cpu_s() - cpu_total0) / std::max(wall_s, 1e-9);

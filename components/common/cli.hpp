@@ -2,6 +2,8 @@
 // the version and exits 0, a bad argument prints the reason and the usage to
 // stderr and exits 2. Tools call standard_flags() before their own parsing.
 #pragma once
+#include <atomic>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -35,6 +37,31 @@ inline void standard_flags(int argc, char** argv, const char* tool, const std::s
 [[noreturn]] inline void usage_error(const char* tool, const std::string& message, const std::string& usage) {
   std::fprintf(stderr, "%s: %s\n%s", tool, message.c_str(), usage.c_str());
   std::exit(2);
+}
+
+// A whole number in [lo, hi], all of `text`; false if it is not one.
+inline bool parse_count(const std::string& text, long lo, long hi, long* out) {
+  char* end = nullptr;
+  const long v = std::strtol(text.c_str(), &end, 10);
+  if (text.empty() || *end != '\0' || v < lo || v > hi) return false;
+  *out = v;
+  return true;
+}
+
+// SIGINT and SIGTERM set stop_requested() (no SA_RESTART: a sleep or a wait
+// returns EINTR, so the tool sees the request at once).
+inline std::atomic<bool>& stop_flag() {
+  static std::atomic<bool> flag{false};
+  return flag;
+}
+inline bool stop_requested() { return stop_flag().load(std::memory_order_relaxed); }
+inline void stop_on_signals() {
+  stop_flag();  // constructed before a handler can run
+  struct sigaction sa {};
+  sa.sa_handler = [](int) { stop_flag().store(true, std::memory_order_relaxed); };
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
 }
 
 }  // namespace quad::cli

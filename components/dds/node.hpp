@@ -159,8 +159,10 @@ class Node {
 
   // Starts the housekeeping thread (health at health_hz, logging of new deadline misses).
   void start();
-  // Stops housekeeping, publishes a last health sample, logs the timing summary.
+  // Stops housekeeping, publishes a last health sample, logs the timing summary
+  // (once, and only after start()).
   void finish();
+  bool started() const { return housekeeping_.joinable(); }
   bool stop_requested() const;
   // Each loop step's plant time; the first call also marks when the node first
   // had its inputs (its start-up time after a supervisor restart, docs/fault-tolerance.md#supervisor).
@@ -218,10 +220,12 @@ int run_node(int argc, char** argv, const char* component, const char* usage, co
 int bad_profile(const std::exception& e);
 
 // run_node for a component with a stage: the stage is configured from the
-// node's profile (std::invalid_argument: exit 2) and handed to the body.
+// node's profile (std::invalid_argument: exit 2) and handed to the body
+// with that profile; the body returns when its loop ends, and the node is
+// finished here.
 template <typename Stage>
 int run_stage_node(int argc, char** argv, const char* component, const char* usage,
-                   const std::function<int(Node&, Stage&)>& body) {
+                   int (*body)(Node&, Stage&, const Profile&)) {
   return run_node(argc, argv, component, usage, [&](Node& node) -> int {
     Stage stage;
     try {
@@ -229,7 +233,9 @@ int run_stage_node(int argc, char** argv, const char* component, const char* usa
     } catch (const std::invalid_argument& e) {
       return bad_profile(e);
     }
-    return body(node, stage);
+    const int rc = body(node, stage, node.profile());
+    if (node.started()) node.finish();  // the flight's health and summary
+    return rc;
   });
 }
 

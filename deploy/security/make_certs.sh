@@ -19,20 +19,8 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 dir="${QUAD_SECURITY_DIR:-$root/runs/security}"
 table="$root/deploy/security/access.table"
 days=365 protection=mixed org="quad-dds-testbed" force=0 expired=()
-usage() { sed -n '2,17p' "$0"; }
-while [ $# -gt 0 ]; do
-  case "$1" in
-    --dir) dir="$2"; shift 2 ;;
-    --table) table="$2"; shift 2 ;;
-    --days) days="$2"; shift 2 ;;
-    --protection) protection="$2"; shift 2 ;;
-    --org) org="$2"; shift 2 ;;
-    --expired) expired+=("$2"); shift 2 ;;
-    --force) force=1; shift ;;
-    -h|--help) usage; exit 0 ;;
-    *) echo "make_certs.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
-  esac
-done
+source "$root/deploy/lib.sh"
+parse_options 2,17 "dir table days protection org expired+ force!" "$@"
 command -v openssl >/dev/null || { echo "make_certs.sh: openssl not found (apt-get install openssl)" >&2; exit 2; }
 [ -f "$table" ] || { echo "make_certs.sh: access table '$table' not found" >&2; exit 2; }
 [[ "$days" =~ ^[1-9][0-9]*$ ]] || { echo "make_certs.sh: --days '$days': expected a positive integer" >&2; exit 2; }

@@ -55,6 +55,20 @@ printf 'tial\nnothing\n' >> "$log"; tail_follow "$log_fd" "sim "
 [ "$tail_line" = "x sim 2 partial" ] || bad "tail_follow across a partial line: '$tail_line'"
 
 # None of them starts a process (after pause's one-time pipe).
+# parse_options: values, flags, repeated values, --help, unknown and missing.
+opts() { bash -c 'source "$1/deploy/lib.sh"; shift; seconds=5 big_seconds=0 force=0 point=()
+  parse_options 2,3 "seconds big-seconds force! point+" "$@"
+  echo "$seconds $big_seconds $force ${#point[@]} ${point[*]}"' opts_test "$root" "$@" 2>&1; }
+[ "$(opts --seconds 9 --big-seconds 4 --force --point a --point "b c")" = "9 4 1 2 a b c" ] ||
+  bad "parse_options: got '$(opts --seconds 9 --big-seconds 4 --force --point a --point "b c")'"
+[ "$(opts)" = "5 0 0 0 " ] || bad "parse_options: defaults changed: '$(opts)'"
+out=$(opts --bogus); rc=$?
+[ "$rc" = 2 ] && [[ $out == *"unknown option '--bogus'"* ]] || bad "parse_options --bogus: rc $rc, '$out'"
+out=$(opts --seconds); rc=$?
+[ "$rc" = 2 ] && [[ $out == *"--seconds expects a value"* ]] || bad "parse_options --seconds (no value): rc $rc, '$out'"
+out=$(opts --force 1); rc=$?
+[ "$rc" = 2 ] && [[ $out == *"unknown option '1'"* ]] || bad "parse_options: a flag took a value: rc $rc, '$out'"
+
 if command -v strace >/dev/null; then
   marker="$tmp/marker"
   strace -f -qq -e trace=clone,clone3,fork,vfork,execve,openat -o "$tmp/strace" bash -c '
