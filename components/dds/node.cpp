@@ -189,6 +189,16 @@ std::vector<std::string> EventLog::recent() const {
   return out;
 }
 
+RuntimeConfig runtime_config(const Profile& p, const std::string& participant_name) {
+  RuntimeConfig rc;
+  rc.qos_file = p.runtime.qos_file;
+  rc.participant_profile = p.runtime.participant_profile;
+  rc.domain_id = p.runtime.domain_id;
+  rc.participant_name = participant_name;
+  rc.vehicle = p.vehicle.name;
+  return rc;
+}
+
 Node::Node(const char* component, const NodeOptions& options)
     : component_(component), instance_(options.profile.runtime.instance.empty() ? component : options.profile.runtime.instance),
       options_(options), created_ns_(monotonic_ns()) {
@@ -198,13 +208,8 @@ Node::Node(const char* component, const NodeOptions& options)
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
   spdlog::set_pattern("[%H:%M:%S.%e] [" + instance_ + "] [%l] %v");
-  RuntimeConfig rc;
-  rc.qos_file = options.profile.runtime.qos_file;
-  rc.participant_profile = options.profile.runtime.participant_profile;
-  rc.domain_id = options.profile.runtime.domain_id;
-  rc.participant_name = instance_;
+  RuntimeConfig rc = runtime_config(options.profile, instance_);
   rc.security = security_config();
-  rc.vehicle = options.profile.vehicle.name;
   // Thread roles (docs/realtime.md#scheduling): this thread takes the DDS priority
   // before the participant exists, so every thread Fast DDS starts (event,
   // UDP receive) inherits it; start() gives the loop (this thread) and

@@ -211,6 +211,10 @@ constexpr int kExitLibraryFault = 70;
 // exception escaping any thread (std::terminate) kExitLibraryFault.
 int run_guarded(const std::function<int()>& body);
 
+// A participant's settings from a profile: QoS file and participant profile,
+// domain (runtime.domain_id, already resolved), vehicle; no security.
+RuntimeConfig runtime_config(const Profile& p, const std::string& participant_name);
+
 // A node's whole main: the common options of quad-<component> (usage:
 // what it reads and publishes), the node, and `body(node)` under
 // run_guarded: it sets up, runs its loop and returns the exit code.

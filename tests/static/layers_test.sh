@@ -11,7 +11,8 @@ fail=0
 bad() { echo "FAIL: $*"; fail=1; }
 
 # What each folder may include besides itself (a *_node.cpp is its
-# component's thin node: it may include anything under components/).
+# component's thin node: it may include anything under components/; a
+# node's other parts are named in node_parts).
 python3 - "$root/components" <<'PY' || fail=1
 import os, re, sys
 root = sys.argv[1]
@@ -25,8 +26,12 @@ may = {
     "msgs": ["common"] + cores,        # the conversions: above every core
     "recorder": ["common", "cdr", "mcap", "msgs", "summary"] + cores,  # the flight collector (the node below)
     "dds": ["common", "cdr"],          # the DDS layer: below every core and the conversions
-    "probe": ["common", "dds"],
-    "bridge": ["common"],              # the Foxglove protocol's core and the live view (the node below)           # the probe's per-CPU measurement runs on the DDS layer's clock and stall log
+    "probe": ["common", "dds"],       # the probe's per-CPU measurement runs on the DDS layer's clock and stall log
+    "bridge": ["common"],              # the Foxglove protocol's core and the live view (the node below)
+}
+# A node's other files, besides its *_node.cpp, and what they may stand on.
+node_parts = {
+    "bridge": (("bridge_server.", "bridge_feed.", "bridge_options."), ["common", "cdr", "dds", "recorder"]),
 }
 include = re.compile(r'^\s*#\s*include\s*[<"]([^>"]+)[>"]')
 fdds = re.compile(r'^(fastdds|fastrtps)/|PubSubTypes')
@@ -58,7 +63,10 @@ for folder in sorted(os.listdir(root)):
             target = parts[0]
             if target == folder or not os.path.isdir(os.path.join(root, target)):
                 continue
-            if target not in may[folder]:
+            allowed = may[folder]
+            if folder in node_parts and name.startswith(node_parts[folder][0]):
+                allowed = node_parts[folder][1]
+            if target not in allowed:
                 print(f"FAIL: '{folder}' includes '{target}' (runs back up or across): {where}"); failed = 1
 sys.exit(failed)
 PY

@@ -1,0 +1,44 @@
+// quad-bridge's DDS side: every flight topic as raw CDR (as the recorder
+// reads them) into the server's Store, the page's topics decoded for the live
+// view, and the client's requests written as the typed quad/control/select
+// quadctl sends. Called on the server's io thread only.
+#pragma once
+#include <memory>
+#include <vector>
+
+#include "bridge_server.hpp"
+#include "dds/raw_reader.hpp"
+#include "dds/runtime.hpp"
+#include "dds/topics.hpp"
+
+namespace quad::bridge {
+
+class Feed {
+ public:
+  // raw: the participant of the raw readers; typed: the select writer's (the
+  // raw types carry the IDL names the typed participant registers).
+  Feed(dds::Runtime& raw, dds::Runtime& typed, const Profile& profile, Store& store);
+  ~Feed();
+  // The flight's topics (CDR, omgidl) and the bridge's own bridge/live (JSON).
+  const std::vector<Channel>& channels() const { return channels_; }
+  size_t topic_count() const { return topics_.size(); }
+  // A reader for each topic a client watches or the page needs; none for the rest.
+  void update_readers();
+  // Every sample received since the last call: the newest per channel kept.
+  void drain();
+  void publish(const SelectRequest& request);
+
+ private:
+  dds::Runtime& raw_;
+  dds::Runtime& typed_;
+  Store& store_;
+  std::vector<const dds::TopicSpec*> topics_;
+  std::vector<Channel> channels_;
+  std::vector<bool> always_;  // the page's topics (LiveView): always read
+  dds::ReceiveBatching batching_;
+  std::vector<std::unique_ptr<dds::RawReader>> readers_;
+  std::vector<uint64_t> decoded_;  // per channel: the count of the sample the page last took
+  std::unique_ptr<dds::Writer<::quad::ControlSelect>> select_writer_;
+};
+
+}  // namespace quad::bridge
