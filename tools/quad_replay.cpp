@@ -225,6 +225,7 @@ class Player {
     origin_set_ = false;
     generation_ = 0;
     std::thread reader([this] { feed(); });
+    std::thread progress([this, total_sim_s] { report_progress(total_sim_s); });
     while (!cli::stop_requested()) {
       const double seek = control_.seek_s.exchange(NAN);
       if (!std::isnan(seek)) {  // the reader starts again at `seek`; what it queued before is dropped
@@ -242,17 +243,18 @@ class Player {
         continue;
       }
       const Slot& slot = slots_[tail % kRingSlots];
-      if (slot.generation == generation_.load()) send(slot, &bytes_[(tail % kRingSlots) * slot_bytes_], total_sim_s);
+      if (slot.generation == generation_.load()) send(slot, &bytes_[(tail % kRingSlots) * slot_bytes_]);
       tail_.store(tail + 1, std::memory_order_release);
     }
     finished_ = true;
     reader.join();
+    progress.join();
     if (!read_error_.empty()) std::fprintf(stderr, "quad-replay: %s\n", read_error_.c_str());
     return !cli::stop_requested();
   }
   const LatencyHistogram& error() const { return error_us_; }
   const LatencyHistogram& wake() const { return wake_us_; }
-  uint64_t sent() const { return sent_; }
+  uint64_t sent() const { return sent_.load(std::memory_order_relaxed); }
   uint64_t underruns() const { return underruns_; }
 
  public:
@@ -326,7 +328,7 @@ class Player {
     return superseded();
   }
 
-  void send(const Slot& p, const uint8_t* bytes, double total_sim_s) {
+  void send(const Slot& p, const uint8_t* bytes) {
     const double rate = control_.rate.load();
     if (!origin_set_ || rate != rate_) {  // the schedule starts here (first sample, new rate, after a seek)
       origin_publish_ns_ = p.publish_ns;
@@ -357,13 +359,23 @@ class Player {
       if (waits) wake_us_.add(late_us);  // the first of the samples due at once: the sleep's own lateness
     }
     const bool ok = writers_[p.writer]->write(bytes, p.size);
-    ++sent_;
+    sent_.store(sent_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
+    played_ns_.store(p.publish_ns - origin_publish_ns_, std::memory_order_relaxed);
     TopicFigures& f = *figures_of_[p.writer];
     if (ok) ++f.played; else ++f.refused;
-    if (now_ns() - last_progress_ns_ > 1'000'000'000LL) {
-      last_progress_ns_ = now_ns();
-      std::fprintf(stderr, "quad-replay: %.1f of %.1f s of the recording, %llu samples\n",
-                   (p.publish_ns - origin_publish_ns_) * 1e-9, total_sim_s, static_cast<unsigned long long>(sent_));
+  }
+
+  // The progress line once a second, on a thread of its own below the
+  // sending one (a write to the terminal can block).
+  void report_progress(double total_sim_s) {
+    set_thread_priority(0);
+    int64_t next = now_ns() + 1'000'000'000LL;
+    while (!finished_.load() && !cli::stop_requested()) {
+      sleep_until(now_ns() + 50'000'000);
+      if (now_ns() < next) continue;
+      next += 1'000'000'000LL;
+      std::fprintf(stderr, "quad-replay: %.1f of %.1f s of the recording, %llu samples\n", played_ns_.load(std::memory_order_relaxed) * 1e-9,
+                   total_sim_s, static_cast<unsigned long long>(sent_.load(std::memory_order_relaxed)));
     }
   }
 
@@ -378,8 +390,9 @@ class Player {
   std::atomic<bool> eof_{false}, finished_{false};
   std::mutex pass_mutex_;
   std::string read_error_;
-  uint64_t origin_publish_ns_ = 0, sent_ = 0, underruns_ = 0;
-  int64_t origin_wall_ns_ = 0, last_progress_ns_ = 0;
+  uint64_t origin_publish_ns_ = 0, underruns_ = 0;
+  std::atomic<uint64_t> sent_{0}, played_ns_{0};  // the sender's, read by the progress thread
+  int64_t origin_wall_ns_ = 0;
   bool origin_set_ = false;
   double rate_ = 1.0;
   std::atomic<uint64_t> generation_{0};

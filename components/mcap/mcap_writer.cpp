@@ -232,20 +232,18 @@ bool McapWriter::flush_chunk() {
 }
 
 void McapWriter::add_metadata(const std::string& name, const std::map<std::string, std::string>& entries) {
-  pending_metadata_.push_back({name, entries});
+  if (!file_) return;
+  std::string b;
+  put_str(b, name);
+  put_map(b, entries);
+  const uint64_t at = offset_;
+  write_record(kMetadata, b);
+  metadata_indexes_.push_back({at, {offset_ - at, name}});
 }
 
 bool McapWriter::close() {
   if (!file_) return false;
   flush_chunk();
-  for (const auto& [name, entries] : pending_metadata_) {
-    std::string b;
-    put_str(b, name);
-    put_map(b, entries);
-    const uint64_t at = offset_;
-    write_record(kMetadata, b);
-    metadata_indexes_.push_back({at, {offset_ - at, name}});
-  }
   std::string de;
   put_u32(de, data_crc_);
   write_raw(record(kDataEnd, de).data(), 1 + 8 + 4);

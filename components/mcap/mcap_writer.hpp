@@ -25,6 +25,8 @@ class McapWriter {
   // Buffers one message; flushes a chunk when full. False once a write failed (see error()).
   bool write_message(uint16_t channel_id, uint32_t sequence, uint64_t log_time_ns, uint64_t publish_time_ns,
                      const uint8_t* data, size_t size);
+  // Written at once, between chunks (the chunk being filled follows it): a
+  // recording cut short keeps the metadata added before the cut.
   void add_metadata(const std::string& name, const std::map<std::string, std::string>& entries);
   // Flushes, writes the summary and footer. False (with error()) if anything failed.
   bool close();
@@ -54,7 +56,6 @@ class McapWriter {
   std::vector<Channel> channels_;
   std::vector<ChunkIndex> chunk_indexes_;
   std::vector<std::pair<uint64_t, std::pair<uint64_t, std::string>>> metadata_indexes_;  // offset, (length, name)
-  std::vector<std::pair<std::string, std::map<std::string, std::string>>> pending_metadata_;
   // Current chunk
   std::string chunk_;
   std::string compressed_;      // the chunk compressed so far (capacity kept across chunks)

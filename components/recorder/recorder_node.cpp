@@ -62,7 +62,7 @@ int main(int argc, char** argv) {
     mcap::McapWriter writer;
     bool writer_failed = !mcap;
     std::string error;
-    if (mcap && !recorder::open_recording(&writer, out_dir, topics_all, chosen, &channels, &error)) {
+    if (mcap && !recorder::open_recording(&writer, out_dir, p, topics_all, chosen, &channels, &error)) {
       spdlog::error("recording: {}", error);
       return 2;
     }

@@ -30,7 +30,7 @@ std::vector<const TopicSpec*> choose_topics(const std::string& topic_list) {
   return chosen;
 }
 
-bool open_recording(mcap::McapWriter* writer, const std::string& out_dir, const std::vector<const TopicSpec*>& topics,
+bool open_recording(mcap::McapWriter* writer, const std::string& out_dir, const Profile& p, const std::vector<const TopicSpec*>& topics,
                     const std::vector<const TopicSpec*>& chosen, std::vector<int>* channels, std::string* error) {
   try {
     summary::make_directories(out_dir);
@@ -39,6 +39,7 @@ bool open_recording(mcap::McapWriter* writer, const std::string& out_dir, const 
     return false;
   }
   if (!writer->open(out_dir + "/recording.mcap", "zstd", 1 << 20, error)) return false;
+  writer->add_metadata("run", summary::run_metadata(p, "distributed"));  // first: a recording cut short keeps its profile
   std::map<std::string, uint16_t> schemas;
   for (const TopicSpec* t : topics) {
     const bool wanted = std::find(chosen.begin(), chosen.end(), t) != chosen.end();
@@ -60,7 +61,6 @@ bool close_recording(mcap::McapWriter* writer, const Profile& p, const std::vect
     md[name + ".dropped_by_recorder"] = std::to_string(counts[i].dropped_by_recorder);
   }
   writer->add_metadata("recorder_counts", md);
-  writer->add_metadata("run", summary::run_metadata(p, "distributed"));
   return writer->close();
 }
 

@@ -40,12 +40,13 @@ struct TopicCount {
   }
 };
 
-// DIR/recording.mcap opened for writing, a channel per chosen topic (its
-// omgidl schema once per type); `channels` per topic of `topics`: its
-// channel, -1 when not recorded. False with the reason when it cannot be.
-bool open_recording(mcap::McapWriter* writer, const std::string& out_dir, const std::vector<const TopicSpec*>& topics,
+// DIR/recording.mcap opened for writing with the run's metadata (its
+// profile) first, a channel per chosen topic (its omgidl schema once per
+// type); `channels` per topic of `topics`: its channel, -1 when not
+// recorded. False with the reason when it cannot be.
+bool open_recording(mcap::McapWriter* writer, const std::string& out_dir, const Profile& p, const std::vector<const TopicSpec*>& topics,
                     const std::vector<const TopicSpec*>& chosen, std::vector<int>* channels, std::string* error);
-// The recording's metadata (the recorded topics' counts, the run) and its close; false on a write error.
+// The recorded topics' counts as metadata and the recording's close; false on a write error.
 bool close_recording(mcap::McapWriter* writer, const Profile& p, const std::vector<const TopicSpec*>& topics,
                      const std::vector<TopicCount>& counts, const std::vector<int>& channels);
 

@@ -27,7 +27,10 @@ expect_2 "start after end" "start is after" "$src" --start 4 --end 2
 head -c 2000000 "$src" > "$run/cut.mcap"
 cut_list=$("$replay" "$run/cut.mcap" --list 2>&1) || fail "--list of a truncated file: exit $?"
 grep -q "truncated" <<<"$cut_list" || fail "a truncated file played without saying so: $cut_list"
-echo "ok   bad input: missing, non-MCAP, rate 0, unknown topic, start after end exit 2; a truncated file says so"
+# A recording cut short keeps its profile (written first): its chunks re-run open loop.
+cut_run=$("$replay" "$run/cut.mcap" --in-process --component attitude 2>&1) || fail "open-loop re-run of a truncated file: exit $? ($cut_run)"
+grep -q "truncated" <<<"$cut_run" && grep -q "bit-identical" <<<"$cut_run" || fail "truncated re-run: $cut_run"
+echo "ok   bad input: missing, non-MCAP, rate 0, unknown topic, start after end exit 2; a truncated file says so and re-runs to its cut"
 
 topics=quad/plant/true_state,quad/sensors/measured_state,quad/observer/disturbance_estimate,quad/trajectory/reference,quad/position/attitude_setpoint,quad/attitude/actuator_cmd
 # play ARGS... into a fresh recorder; its recording in $run/dst<N>, the replay's output in $run/play<N>.log

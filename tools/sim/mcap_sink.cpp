@@ -46,6 +46,7 @@ void McapSink::open(const std::string& path, const Profile& profile) {
   m.profile = profile;
   std::string error;
   if (!m.writer.open(path, "zstd", 1 << 20, &error)) throw std::runtime_error("recording: " + error);
+  m.writer.add_metadata("run", summary::run_metadata(m.profile, "inprocess"));  // first: a recording cut short keeps its profile
   auto channel = [&](const TopicSpec& t) {
     return m.writer.add_channel(m.writer.add_schema(t.type_name, "omgidl", kIdlText), t.name, "cdr");
   };
@@ -89,7 +90,6 @@ void McapSink::write(const TickRecord& r) {
 
 void McapSink::close(const MetricsSummary&) {
   Impl& m = *impl_;
-  m.writer.add_metadata("run", summary::run_metadata(m.profile, "inprocess"));
   if (!m.writer.close()) throw std::runtime_error("recording: " + m.writer.error());
 }
 
