@@ -51,14 +51,15 @@ constexpr const char* kUsage =
     "                   runtime.security.dir (deploy/security/make_certs.sh; also --set runtime.security.*)\n"
     "  --json FILE      also write the summary's figures (samples, timing error) as JSON\n"
     "  --list           print each topic's samples, sim-time span and payload hash, and exit\n"
-    "  --lockstep --component attitude [--compare] [--csv FILE]\n"
+    "  --lockstep --component attitude [--compare] [--csv FILE] [--record FILE.mcap]\n"
     "                   feed a running quad-attitude (runtime.trigger=input) one recorded tick at a time\n"
     "                   and compare its actuator_cmd with the recorded one (exit 0: the same bits)\n"
-    "  --in-process --component attitude|position [--set key=value]... [--csv FILE]\n"
+    "  --in-process --component attitude|position [--set key=value]... [--csv FILE] [--record FILE.mcap]\n"
     "                   re-run that controller's stage open loop on the recorded inputs (no DDS,\n"
     "                   as fast as it computes) with the recording's profile and the overrides;\n"
     "                   compare its outputs with the recorded ones (exit 0: every output the same\n"
-    "                   bits, 1: some differ; --csv: both per tick)\n"
+    "                   bits, 1: some differ; --csv: both per tick; --record: both as an MCAP,\n"
+    "                   the re-run's on replay/TOPIC)\n"
     "Exit codes: 0 played (or listed), 1 DDS refused samples, 2 bad input or a live plant.";
 
 struct Options {
@@ -66,7 +67,7 @@ struct Options {
   double rate = 1.0, start_s = -INFINITY, end_s = INFINITY, wait_match_s = 0.0;
   std::set<std::string> topics, exclude;
   bool loop = false, force = false, list = false, in_process = false, paused = false, lockstep = false, secure = false;
-  std::string component, csv, json;
+  std::string component, csv, json, record;
   std::vector<std::string> sets;  // --in-process: overrides of the recorded profile
   int strength = 0;
 };
@@ -119,6 +120,7 @@ Options parse_own(int argc, char** argv, std::vector<char*>* rest) {
     else if (a == "--compare") {}  // a lockstep or open-loop run always compares (accepted for scripts that say so)
     else if (a == "--component") o.component = value();
     else if (a == "--csv") o.csv = value();
+    else if (a == "--record") o.record = value();
     else if (a == "--json") o.json = value();
     else if (a == "--set" && std::find(argv, argv + argc, std::string("--in-process")) != argv + argc) o.sets.push_back(value());
     else if (!a.empty() && a[0] != '-' && o.file.empty()) o.file = a;
@@ -534,7 +536,13 @@ int lockstep(const Options& o, const Profile& p) {
     bad("no attitude controller on domain " + std::to_string(rt.domain_id()) + " within " + std::to_string(wait_s) +
         " s (start quad-attitude --set runtime.trigger=input)");
   sleep_until(now_ns() + 300'000'000);  // the node's side of the matches too
-  sim::OutputComparer cmp("attitude", o.csv);
+  sim::OutputComparer cmp = [&] {
+    try {
+      return sim::OutputComparer("attitude", o.csv, o.record);
+    } catch (const std::invalid_argument& e) {
+      bad(e.what());
+    }
+  }();
   // A recorded tick: its inputs' bytes and its recorded output, gathered
   // across the file's batches (a recorder writes each topic's in turn).
   struct LockTick {
@@ -600,6 +608,7 @@ int lockstep(const Options& o, const Profile& p) {
   cmp.finish(&res);
   const double wall = (now_ns() - started) * 1e-9;
   print_comparison(res, "in lockstep over DDS", o.file);
+  if (!o.record.empty()) std::printf("quad-replay: wrote %s (recorded and re-run outputs)\n", o.record.c_str());
   std::printf("  %ld ticks in %.2f s: %.0f ticks/s\n", waited, wall, waited / std::max(wall, 1e-9));
   return res.bit_identical() ? 0 : 1;
 }
@@ -609,11 +618,15 @@ int open_loop(const Options& o) {
   if (o.component.empty()) bad("--in-process needs --component attitude|position");
   sim::OpenLoopResult r;
   try {
-    r = sim::run_open_loop(o.file, o.component, o.sets, o.csv);
+    r = sim::run_open_loop(o.file, o.component, o.sets, o.csv, o.record);
   } catch (const std::invalid_argument& e) {
     bad(e.what());
+  } catch (const std::runtime_error& e) {
+    std::fprintf(stderr, "quad-replay: %s\n", e.what());
+    return 1;
   }
   print_comparison(r, "open loop", o.file);
+  if (!o.record.empty()) std::printf("quad-replay: wrote %s (recorded and re-run outputs)\n", o.record.c_str());
   return r.bit_identical() ? 0 : 1;
 }
 
@@ -631,7 +644,7 @@ int main(int argc, char** argv) {
     cli::stop_on_signals();
     return run_guarded([&] { return lockstep(o, node_opts.profile); });
   }
-  if (!o.component.empty() || !o.csv.empty()) bad("--component and --csv go with --in-process or --lockstep");
+  if (!o.component.empty() || !o.csv.empty() || !o.record.empty()) bad("--component, --csv and --record go with --in-process or --lockstep");
   std::map<std::string, TopicFigures> figures;
   const mcap::McapReadResult scanned = scan(o, &figures);
   if (!scanned.ok) bad(scanned.error);

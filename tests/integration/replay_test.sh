@@ -105,8 +105,15 @@ for c in attitude position; do
   "$replay" "$src" --in-process --component "$c" --csv "$run/$c.again.csv" > /dev/null || fail "$c open loop, again"
   cmp -s "$run/$c.csv" "$run/$c.again.csv" || fail "$c open loop: two runs differ"
   gain=gains.$c.tau1=$([ "$c" = attitude ] && echo 600 || echo 2)
-  "$replay" "$src" --in-process --component "$c" --set "$gain" > "$run/$c.gain.txt" && rc=0 || rc=$?
+  "$replay" "$src" --in-process --component "$c" --set "$gain" --record "$run/$c.gain.mcap" > "$run/$c.gain.txt" && rc=0 || rc=$?
   [ "$rc" = 1 ] || fail "$c open loop with $gain: exit $rc, expected 1 (differs)"
+  # --record: the recorded and the re-run outputs, one sample each per compared tick.
+  n=$(sed -n 's/.*: \([0-9]*\) outputs compared.*/\1/p' "$run/$c.gain.txt")
+  out_topic=$([ "$c" = attitude ] && echo quad/attitude/actuator_cmd || echo quad/position/attitude_setpoint)
+  "$replay" "$run/$c.gain.mcap" --list > "$run/$c.gain.list" || fail "$c --record: its MCAP does not read back"
+  for t in "$out_topic" "replay/$out_topic"; do
+    grep -qE "^$t +$n samples" "$run/$c.gain.list" || fail "$c --record: no $n samples on $t: $(cat "$run/$c.gain.list")"
+  done
   python3 - "$run/$c.gain.txt" <<'PY' || fail "$c open loop with a changed gain: no field moved"
 import sys
 rows = [l.split() for l in open(sys.argv[1]) if l.startswith("  ") and "[" in l.split()[0]]

@@ -11,7 +11,9 @@
 #include "cdr/cdr.hpp"
 #include "common/config.hpp"
 #include "common/topic_table.hpp"
+#include "idl_text.hpp"
 #include "mcap/mcap_reader.hpp"
+#include "mcap/mcap_writer.hpp"
 #include "msgs/convert.hpp"
 #include "position/position_stage.hpp"
 
@@ -79,7 +81,38 @@ std::vector<double> fields_of(const AttitudeSetpoint& s) {
 
 }  // namespace
 
-OutputComparer::OutputComparer(const std::string& component, const std::string& csv_path) {
+// The recorded and the re-run outputs as an MCAP recording.
+struct OutputComparer::Recording {
+  mcap::McapWriter writer;
+  uint16_t recorded = 0, replayed = 0;
+  uint32_t seq = 0;
+  std::vector<uint8_t> payload = std::vector<uint8_t>(4096);
+  // The re-run's sample carries its tick's sim time (an in-process step stamps none).
+  template <typename T> void put_pair(const T& recorded_msg, T replayed_msg, double t) {
+    put(recorded, recorded_msg, t);
+    replayed_msg.hdr().sim_time(t);
+    put(replayed, replayed_msg, t);
+  }
+  template <typename T> void put(uint16_t channel, const T& msg, double t) {
+    const size_t n = cdr::encode_cdr(msg, payload.data(), payload.size());
+    const auto ns = static_cast<uint64_t>(std::max(0.0, t) * 1e9 + 0.5) + 1;
+    if (n == 0 || !writer.write_message(channel, ++seq, ns, ns, payload.data(), n))
+      throw std::runtime_error("--record: " + (n == 0 ? std::string("cannot serialize a sample") : writer.error()));
+  }
+};
+
+OutputComparer::~OutputComparer() = default;
+
+OutputComparer::OutputComparer(const std::string& component, const std::string& csv_path, const std::string& record_path) {
+  if (!record_path.empty()) {
+    recording_ = std::make_unique<Recording>();
+    std::string error;
+    if (!recording_->writer.open(record_path, "zstd", 1 << 20, &error)) throw std::invalid_argument("--record: " + error);
+    const TopicSpec& out = component == "attitude" ? topics::kActuatorCmd : topics::kAttitudeSetpoint;
+    const uint16_t schema = recording_->writer.add_schema(out.type_name, "omgidl", kIdlText);
+    recording_->recorded = recording_->writer.add_channel(schema, out.name, "cdr");
+    recording_->replayed = recording_->writer.add_channel(schema, std::string("replay/") + out.name, "cdr");
+  }
   const std::vector<std::string> names =
       component == "attitude"
           ? concat(concat(indexed("rotor_speed", 4), indexed("wrench_desired", 4)), indexed("wrench_achieved", 4))
@@ -99,9 +132,11 @@ OutputComparer::OutputComparer(const std::string& component, const std::string& 
 
 void OutputComparer::add(double t, const ActuatorCmd& recorded, const ActuatorCmd& replayed) {
   add(t, fields_of(recorded), fields_of(replayed));
+  if (recording_) recording_->put_pair(recorded, replayed, t);
 }
 void OutputComparer::add(double t, const AttitudeSetpoint& recorded, const AttitudeSetpoint& replayed) {
   add(t, fields_of(recorded), fields_of(replayed));
+  if (recording_) recording_->put_pair(recorded, replayed, t);
 }
 
 void OutputComparer::add(double t, const std::vector<double>& recorded, const std::vector<double>& replayed) {
@@ -119,7 +154,10 @@ void OutputComparer::add(double t, const std::vector<double>& recorded, const st
   if (same) ++identical_;
 }
 
-void OutputComparer::finish(OpenLoopResult* r) const {
+void OutputComparer::finish(OpenLoopResult* r) {
+  if (recording_ && !recording_->writer.close()) throw std::runtime_error("--record: " + recording_->writer.error());
+  recording_.reset();
+  if (csv_.is_open()) csv_.close();
   r->fields = fields_;
   for (size_t i = 0; i < fields_.size(); ++i) r->fields[i].rmse = ticks_ ? std::sqrt(sum_sq_[i] / ticks_) : 0.0;
   r->ticks = ticks_;
@@ -131,14 +169,14 @@ namespace {
 // The component's stage on the recorded inputs, with its node's input rule.
 class Rerun {
  public:
-  Rerun(const std::string& component, const Profile& p, const std::string& csv)
-      : attitude_(component == "attitude"), cmp_(component, csv) {
+  Rerun(const std::string& component, const Profile& p, const std::string& csv, const std::string& record)
+      : attitude_(component == "attitude"), cmp_(component, csv, record) {
     if (attitude_) attitude_stage_.configure(p); else position_stage_.configure(p);
   }
   void tick(const Tick& k, const Held& held) {
     if (attitude_) attitude(k, held); else position(k, held);
   }
-  const OutputComparer& comparer() const { return cmp_; }
+  OutputComparer& comparer() { return cmp_; }
 
  private:
   // attitude_node.cpp: per measurement, the newest setpoint (fresh when it
@@ -176,7 +214,8 @@ template <typename T> void decode(const mcap::McapMessage& m, T* out, const char
 }  // namespace
 
 OpenLoopResult run_open_loop(const std::string& mcap_path, const std::string& component,
-                             const std::vector<std::string>& sets, const std::string& csv_path) {
+                             const std::vector<std::string>& sets, const std::string& csv_path,
+                             const std::string& record_path) {
   if (component != "attitude" && component != "position")
     throw std::invalid_argument("--component '" + component + "': attitude or position");
   // The flight's own profile (its run metadata), then the overrides.
@@ -194,7 +233,7 @@ OpenLoopResult run_open_loop(const std::string& mcap_path, const std::string& co
   } catch (const std::exception& e) {
     throw std::invalid_argument(e.what());
   }
-  Rerun rerun(component, p, csv_path);
+  Rerun rerun(component, p, csv_path, record_path);
   Held held;
   auto judge = [&](const Tick& k) {
     held.take(k);

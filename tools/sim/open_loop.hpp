@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -33,20 +34,28 @@ struct OpenLoopResult {
 
 // Compares a controller's outputs with the recorded ones, field by field
 // (the same bits or not, largest difference, RMSE); csv_path (when not
-// empty) gets a row per tick: t and each field recorded, replayed.
+// empty) gets a row per tick: t and each field recorded, replayed;
+// record_path (when not empty) an MCAP with both as samples: the recorded
+// ones on their topic, the re-run's on replay/<topic> (Foxglove plots them
+// side by side), each at its tick's sim time.
 class OutputComparer {
  public:
-  OutputComparer(const std::string& component, const std::string& csv_path);  // attitude | position
+  OutputComparer(const std::string& component, const std::string& csv_path,  // attitude | position
+                 const std::string& record_path = "");
+  ~OutputComparer();
   void add(double t, const ActuatorCmd& recorded, const ActuatorCmd& replayed);
   void add(double t, const AttitudeSetpoint& recorded, const AttitudeSetpoint& replayed);
-  void finish(OpenLoopResult* r) const;
+  // The figures; closes the files (throws std::runtime_error when the MCAP cannot be written).
+  void finish(OpenLoopResult* r);
 
  private:
+  struct Recording;
   void add(double t, const std::vector<double>& recorded, const std::vector<double>& replayed);
   std::vector<FieldComparison> fields_;
   std::vector<double> sum_sq_;
   long ticks_ = 0, identical_ = 0;
   std::ofstream csv_;
+  std::unique_ptr<Recording> recording_;
 };
 
 // A recording's samples gathered into ticks by sim time: a recorder writes
@@ -76,9 +85,9 @@ template <typename Tick> class TickWindow {
 
 // Throws std::invalid_argument on bad input: an unknown component, an
 // unreadable or non-MCAP file, a recording without the component's topics or
-// profile, a bad --set. csv_path (when not empty) gets a row per compared
-// tick: t and each field recorded, replayed.
+// profile, a bad --set. csv_path and record_path: OutputComparer's.
 OpenLoopResult run_open_loop(const std::string& mcap_path, const std::string& component,
-                             const std::vector<std::string>& sets, const std::string& csv_path);
+                             const std::vector<std::string>& sets, const std::string& csv_path,
+                             const std::string& record_path = "");
 
 }  // namespace quad::sim
