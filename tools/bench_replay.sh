@@ -8,10 +8,11 @@
 # writes). Per recording: per-sample timing error and the sleeps' own
 # lateness p50/p99/max against the probe's wake-up lateness p99, the
 # replay's RSS and CPU; then the open-loop re-run's speed (--in-process,
-# attitude, ticks/s); then memory on a large recording (--big-seconds of
-# figure8, ~0.57 MB/s): RSS of a paced replay as fast as DDS writes (--rate
-# 1000, no reader) and of the open-loop re-run. Prints and writes --json
-# FILE (default bench_replay.json).
+# attitude, ticks/s) and the lockstep's over DDS (a quad-attitude on
+# input); then memory on a large recording (--big-seconds of figure8, ~0.57
+# MB/s): RSS of a paced replay as fast as DDS writes (--rate 1000, no
+# reader) and of the open-loop re-run. Prints and writes --json FILE
+# (default bench_replay.json).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 seconds=60 repeats=3 json="bench_replay.json" big_seconds=800
@@ -58,6 +59,13 @@ done
 t0=$(date +%s.%N)
 "$bin/quad-replay" "$work/src/recording.mcap" --in-process --component attitude > "$work/openloop.txt"
 t1=$(date +%s.%N)
+# Lockstep over DDS: a quad-attitude on input, fed one recorded tick at a time.
+"$bin/quad-attitude" --profile "$work/src/profile.yaml" --set runtime.trigger=input --domain "$domain" > "$work/attitude.log" 2>&1 &
+att=$!; pids+=($att)
+"$bin/quad-replay" "$work/src/recording.mcap" --lockstep --component attitude --domain "$domain" > "$work/lockstep.txt" 2>&1 ||
+  { echo "bench_replay.sh: lockstep: $(tail -3 "$work/lockstep.txt")" >&2; exit 1; }
+kill -INT "$att"; wait "$att" 2>/dev/null || true
+pids=()
 "$bin/quadsim" --scenario figure8 --duration "$big_seconds" --out "$work/big" > /dev/null
 big_mb=$(( $(stat -c %s "$work/big/recording.mcap") / 1048576 ))
 echo "a ${big_mb} MB recording: replaying it as fast as DDS writes" >&2
@@ -87,8 +95,9 @@ def paced(src):
     res["wake_p99_over_probe"] = res["wake_p99_us"] / max(res["probe_p99_us"], 1)
     return res
 ticks = int(re.search(r"(\d+) outputs compared", open(f"{work}/openloop.txt").read()).group(1))
+lockstep_ticks_per_s = float(re.search(r"([0-9.]+) ticks/s", open(f"{work}/lockstep.txt").read()).group(1))
 res = {"seconds": seconds, "repeats": repeats, **paced("quadsim"), "flown": paced("flown"),
-       "open_loop_ticks_per_s": ticks / (t1 - t0),
+       "open_loop_ticks_per_s": ticks / (t1 - t0), "lockstep_ticks_per_s": lockstep_ticks_per_s,
        "big_recording_mb": big_mb, "big_paced_rss_mb": big_rss["paced"], "big_open_loop_rss_mb": big_rss["open"]}
 json.dump(res, open(out, "w"), indent=1)
 for name, x in (("flown", res["flown"]), ("quadsim", res)):
@@ -96,7 +105,7 @@ for name, x in (("flown", res["flown"]), ("quadsim", res)):
           f"timing error p50 {x['error_p50_us']:.0f} us p99 {x['error_p99_us']:.0f} us max {x['error_max_us']:.0f} us; "
           f"the sleeps' own p99 {x['wake_p99_us']:.0f} us; probe p99 {x['probe_p99_us']:.0f} us "
           f"(ratios {x['error_p99_over_probe']:.2f} / {x['wake_p99_over_probe']:.2f}); RSS {x['rss_mb']:.0f} MB, CPU {x['cpu_percent']:.0f} %")
-print(f"open loop (--in-process, attitude): {res['open_loop_ticks_per_s']:.0f} ticks/s")
+print(f"open loop (--in-process, attitude): {res['open_loop_ticks_per_s']:.0f} ticks/s; lockstep over DDS: {lockstep_ticks_per_s:.0f} ticks/s")
 print(f"a {big_mb} MB recording: RSS {big_rss['paced']:.0f} MB replayed paced, {big_rss['open']:.0f} MB re-run open loop")
 print("wrote", out)
 PY

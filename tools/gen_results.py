@@ -196,6 +196,8 @@ def replay_md(data):
             "writes: there the per-sample figure is the sleeps' lateness plus those writes.", "",
             "| | |", "|---|---|",
             f"| open-loop re-run, attitude (`--in-process`) [ticks/s] | {b['open_loop_ticks_per_s']:.0f} |"]
+    if "lockstep_ticks_per_s" in b:
+        out.append(f"| lockstep over DDS, attitude (`--lockstep`, a running quad-attitude) [ticks/s] | {b['lockstep_ticks_per_s']:.0f} |")
     if "big_recording_mb" in b:
         out.append(f"| RSS replaying a {b['big_recording_mb']} MB recording as fast as DDS writes / re-running it open loop [MB] | "
                    f"{b['big_paced_rss_mb']:.0f} / {b['big_open_loop_rss_mb']:.0f} |")
