@@ -60,7 +60,7 @@ t0=$(date +%s.%N)
 "$bin/quad-replay" "$work/src/recording.mcap" --in-process --component attitude > "$work/openloop.txt"
 t1=$(date +%s.%N)
 # Lockstep over DDS: a quad-attitude on input, fed one recorded tick at a time.
-"$bin/quad-attitude" --profile "$work/src/profile.yaml" --set runtime.trigger=input --domain "$domain" > "$work/attitude.log" 2>&1 &
+"$bin/quad-attitude" --profile "$work/src/profile.yaml" --set runtime.lockstep=true --domain "$domain" > "$work/attitude.log" 2>&1 &
 att=$!; pids+=($att)
 "$bin/quad-replay" "$work/src/recording.mcap" --lockstep --component attitude --domain "$domain" > "$work/lockstep.txt" 2>&1 ||
   { echo "bench_replay.sh: lockstep: $(tail -3 "$work/lockstep.txt")" >&2; exit 1; }

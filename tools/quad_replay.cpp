@@ -51,9 +51,10 @@ constexpr const char* kUsage =
     "                   runtime.security.dir (deploy/security/make_certs.sh; also --set runtime.security.*)\n"
     "  --json FILE      also write the summary's figures (samples, timing error) as JSON\n"
     "  --list           print each topic's samples, sim-time span and payload hash, and exit\n"
-    "  --lockstep --component attitude [--compare] [--csv FILE] [--record FILE.mcap]\n"
-    "                   feed a running quad-attitude (runtime.trigger=input) one recorded tick at a time\n"
-    "                   and compare its actuator_cmd with the recorded one (exit 0: the same bits)\n"
+    "  --lockstep --component attitude|position [--compare] [--csv FILE] [--record FILE.mcap]\n"
+    "                   feed a running quad-attitude or quad-position (runtime.lockstep=true) one\n"
+    "                   recorded tick at a time and compare its output with the recorded one\n"
+    "                   (exit 0: the same bits)\n"
     "  --in-process --component attitude|position [--set key=value]... [--csv FILE] [--record FILE.mcap]\n"
     "                   re-run that controller's stage open loop on the recorded inputs (no DDS,\n"
     "                   as fast as it computes) with the recording's profile and the overrides;\n"
@@ -514,31 +515,35 @@ void print_comparison(const sim::OpenLoopResult& r, const std::string& how, cons
   std::printf("  verdict: %s\n", r.bit_identical() ? "bit-identical to the recording" : "differs from the recording");
 }
 
-// --lockstep --component attitude: a running quad-attitude fed one recorded
-// tick at a time over DDS (its estimate and setpoint, then the measurement
-// that triggers it), the next tick only once its actuator_cmd for this tick
-// has come, so the result does not depend on the machine's timing. One
-// participant writes all three: its samples reach the node in the order
-// written, so the measurement never overtakes the tick's other inputs.
+// --lockstep --component attitude|position: a running controller
+// (runtime.lockstep) fed one recorded tick at a time over DDS (the tick's
+// estimate and setpoint, or reference, then the measurement that triggers
+// it), the next tick only once its output for this tick has come, so the
+// result does not depend on the machine's timing. One participant writes
+// them all: its samples reach the node in the order written, so the
+// measurement never overtakes the tick's other inputs. The position
+// controller gets the measurement of the ticks it stepped at only.
 int lockstep(const Options& o, const Profile& p) {
-  if (o.component != "attitude") bad("--lockstep drives the attitude controller (--component attitude); "
-                                     "the position controller re-runs --in-process");
+  const bool attitude = o.component == "attitude";
+  if (!attitude && o.component != "position") bad("--lockstep --component attitude|position");
+  const TopicSpec& aux_topic = attitude ? topics::kAttitudeSetpoint : topics::kReference;  // the tick's other input
+  const TopicSpec& out_topic = attitude ? topics::kActuatorCmd : topics::kAttitudeSetpoint;
+  const std::string node_hint = "quad-" + o.component + " --set runtime.lockstep=true";
   Runtime rt(replay_config(o, p));
-  if (!o.force && live_plant(rt)) bad("a live plant publishes on the domain: a lockstep run needs the attitude controller alone");
-  RawWriter est_w(rt, topics::kDisturbanceEstimate, 0), sp_w(rt, topics::kAttitudeSetpoint, 0), meas_w(rt, topics::kMeasuredState, 0);
-  RawReader out_r(rt, topics::kActuatorCmd.name, topics::kActuatorCmd.type_name, max_serialized_size(topics::kActuatorCmd),
-                  rt.reader_qos(topics::kActuatorCmd.reader_profile), 1024);
+  if (!o.force && live_plant(rt)) bad("a live plant publishes on the domain: a lockstep run needs the " + o.component + " controller alone");
+  RawWriter est_w(rt, topics::kDisturbanceEstimate, 0), aux_w(rt, aux_topic, 0), meas_w(rt, topics::kMeasuredState, 0);
+  RawReader out_r(rt, out_topic.name, out_topic.type_name, max_serialized_size(out_topic), rt.reader_qos(out_topic.reader_profile), 1024);
   const double wait_s = o.wait_match_s > 0.0 ? o.wait_match_s : 10.0;
   const int64_t until = now_ns() + static_cast<int64_t>(wait_s * 1e9);
-  while ((est_w.matched() == 0 || sp_w.matched() == 0 || meas_w.matched() == 0 || out_r.matched_writers() == 0) && now_ns() < until)
+  while ((est_w.matched() == 0 || aux_w.matched() == 0 || meas_w.matched() == 0 || out_r.matched_writers() == 0) && now_ns() < until)
     sleep_until(now_ns() + 20'000'000);
   if (out_r.matched_writers() == 0 || meas_w.matched() == 0)
-    bad("no attitude controller on domain " + std::to_string(rt.domain_id()) + " within " + std::to_string(wait_s) +
-        " s (start quad-attitude --set runtime.trigger=input)");
+    bad("no " + o.component + " controller on domain " + std::to_string(rt.domain_id()) + " within " + std::to_string(wait_s) +
+        " s (start " + node_hint + ")");
   sleep_until(now_ns() + 300'000'000);  // the node's side of the matches too
   sim::OutputComparer cmp = [&] {
     try {
-      return sim::OutputComparer("attitude", o.csv, o.record);
+      return sim::OutputComparer(o.component, o.csv, o.record);
     } catch (const std::invalid_argument& e) {
       bad(e.what());
     }
@@ -547,12 +552,14 @@ int lockstep(const Options& o, const Profile& p) {
   // across the file's batches (a recorder writes each topic's in turn).
   struct LockTick {
     double t = NAN;
-    std::vector<uint8_t> est, sp, meas;
-    bool has_cmd = false;
-    ActuatorCmd recorded;
+    std::vector<uint8_t> est, aux, meas;
+    bool has_out = false;
+    ActuatorCmd cmd;
+    AttitudeSetpoint sp;
   };
-  bool has_est = false, has_sp = false, failed = false;
-  ActuatorCmd replayed;
+  bool has_est = false, has_aux = false, failed = false;
+  ActuatorCmd replayed_cmd;
+  AttitudeSetpoint replayed_sp;
   long waited = 0;
   std::string error;
   const int64_t started = now_ns();
@@ -560,23 +567,27 @@ int lockstep(const Options& o, const Profile& p) {
   auto run_tick = [&](const LockTick& k) {
     if (failed || cli::stop_requested()) return;
     if (!k.est.empty()) { est_w.write(k.est.data(), k.est.size()); has_est = true; }
-    if (!k.sp.empty()) { sp_w.write(k.sp.data(), k.sp.size()); has_sp = true; }
-    if (k.meas.empty()) return;
+    if (!k.aux.empty()) { aux_w.write(k.aux.data(), k.aux.size()); has_aux = true; }
+    if (k.meas.empty() || (!attitude && !k.has_out)) return;  // the position controller steps at its output's ticks
     meas_w.write(k.meas.data(), k.meas.size());
-    if (!(k.has_cmd && has_est && has_sp)) return;
+    if (!(k.has_out && has_est && has_aux)) return;
     const int64_t deadline = now_ns() + 2'000'000'000LL;
     bool got = false;
     while (!got && now_ns() < deadline && !cli::stop_requested()) {
       out_r.drain([&](const RawReader::Entry& e) {
         cdr::RawHeader h;
-        if (!got && cdr::parse_header(e.sample.bytes.data(), e.sample.size, &h) && h.sim_time == k.t &&
-            cdr::decode_cdr(e.sample.bytes.data(), e.sample.size, &replayed))
-          got = true;
+        if (got || !cdr::parse_header(e.sample.bytes.data(), e.sample.size, &h) || h.sim_time != k.t) return;
+        got = attitude ? cdr::decode_cdr(e.sample.bytes.data(), e.sample.size, &replayed_cmd)
+                       : cdr::decode_cdr(e.sample.bytes.data(), e.sample.size, &replayed_sp);
       });
       if (!got) sleep_until(now_ns() + 20'000);
     }
-    if (!got) { failed = true; error = "no actuator_cmd for the tick at sim " + std::to_string(k.t) + " s within 2 s"; return; }
-    cmp.add(k.t, k.recorded, replayed);
+    if (!got) {
+      failed = true;
+      error = "no " + std::string(out_topic.name) + " for the tick at sim " + std::to_string(k.t) + " s within 2 s (is it " + node_hint + "?)";
+      return;
+    }
+    if (attitude) cmp.add(k.t, k.cmd, replayed_cmd); else cmp.add(k.t, k.sp, replayed_sp);
     ++waited;
     if (now_ns() - last_progress_ns > 1'000'000'000LL) {
       last_progress_ns = now_ns();
@@ -592,9 +603,10 @@ int lockstep(const Options& o, const Profile& p) {
     LockTick& k = window.at(h.sim_time, run_tick);
     k.t = h.sim_time;
     if (ch.topic == topics::kDisturbanceEstimate.name) k.est.assign(m.data, m.data + m.size);
-    else if (ch.topic == topics::kAttitudeSetpoint.name) k.sp.assign(m.data, m.data + m.size);
+    else if (ch.topic == aux_topic.name) k.aux.assign(m.data, m.data + m.size);
     else if (ch.topic == topics::kMeasuredState.name) k.meas.assign(m.data, m.data + m.size);
-    else if (ch.topic == topics::kActuatorCmd.name) k.has_cmd = cdr::decode_cdr(m.data, m.size, &k.recorded);
+    if (ch.topic == out_topic.name)
+      k.has_out = attitude ? cdr::decode_cdr(m.data, m.size, &k.cmd) : cdr::decode_cdr(m.data, m.size, &k.sp);
   });
   if (!r.ok) bad(r.error);
   window.flush(run_tick);
@@ -603,7 +615,7 @@ int lockstep(const Options& o, const Profile& p) {
     return 1;
   }
   sim::OpenLoopResult res;
-  res.component = "attitude";
+  res.component = o.component;
   res.truncated = r.truncated;
   cmp.finish(&res);
   const double wall = (now_ns() - started) * 1e-9;

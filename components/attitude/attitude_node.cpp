@@ -43,7 +43,7 @@ static int fly(Node& node, attitude::AttitudeStage& stage, const Profile& p) {
   spdlog::info("waiting for {}, {}, {}", topics::kMeasuredState.name, topics::kAttitudeSetpoint.name,
                topics::kDisturbanceEstimate.name);
   node.start();
-  run_chain(loop, p.runtime.trigger, meas_reader, process);
+  run_chain(loop, p.runtime.lockstep ? std::string("input") : p.runtime.trigger, meas_reader, process);
   return 0;
 }
 

@@ -374,6 +374,7 @@ void add_runtime_keys(Registry& r) {
   add_string(r, "runtime.participant_profile", [](P& p) -> std::string& { return p.runtime.participant_profile; }, {});
   add_bool(r, "runtime.realtime", [](P& p) -> bool& { return p.runtime.realtime; });
   add_bool(r, "runtime.decimate", [](P& p) -> bool& { return p.runtime.decimate; });
+  add_bool(r, "runtime.lockstep", [](P& p) -> bool& { return p.runtime.lockstep; });
   add_int(r, "runtime.trajectory_phase_ticks", [](P& p) -> int& { return p.runtime.trajectory_phase_ticks; }, 0, 1000, "ticks");
   add_int(r, "runtime.position_phase_ticks", [](P& p) -> int& { return p.runtime.position_phase_ticks; }, 0, 1000, "ticks");
   add_int(r, "runtime.position_spin_us", [](P& p) -> int& { return p.runtime.position_spin_us; }, 0, 500, "us");

@@ -321,6 +321,10 @@ struct RuntimeParams {
   // writer, and run on their arrival (docs/realtime.md#where-the-cpu-goes); false:
   // every sample, each on its own timer.
   bool decimate = true;
+  // A controller node steps once per measurement that arrives, on nothing
+  // else (no timer, no decimation filter): for quad-replay --lockstep, which
+  // sends one recorded tick at a time and only the ticks to step.
+  bool lockstep = false;
   // The plant ticks they take (tick % N == phase): the trajectory the first
   // of each 10, the position controller the one after it, so that the
   // reference of that tick has reached it (the two would otherwise race for

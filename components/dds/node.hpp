@@ -339,6 +339,14 @@ void run_on_input_or_timer(PeriodicLoop& loop, const Profile& p, const ReaderOpt
   }
 }
 
+// runtime.lockstep: a tick per sample of `reader` that arrives, and the
+// loop's fallback ticks through a silence (the tick tells them apart by
+// freshness); no timer of its own.
+template <typename T, typename Tick>
+void run_on_each_input(PeriodicLoop& loop, Reader<T>& reader, Tick&& tick) {
+  loop.run_triggered(g_stop, [&](int64_t until_ns) { return reader.wait_fresh(until_ns); }, tick);
+}
+
 // A reader's silence up to now, explained by the machine when the probe saw
 // it stalled for all of it but the topic's deadline (docs/timing.md#attribution).
 template <typename T> class MachineSilence final : public SilenceCause {

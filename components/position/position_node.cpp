@@ -18,8 +18,10 @@ namespace quad::dds {
 
 static int fly(Node& node, position::PositionStage& stage, const Profile& p) {
   // One plant tick in 5 of the 1 kHz streams, filtered at their writers, and
-  // a step on each arrival (runtime.decimate; else every sample, a timer).
-  const ReaderOptions decimation = decimated_for(p, p.rates.position_hz, p.runtime.position_phase_ticks);
+  // a step on each arrival (runtime.decimate; else every sample, a timer);
+  // runtime.lockstep: every sample, a step per measurement that arrives.
+  const bool lockstep = p.runtime.lockstep;
+  const ReaderOptions decimation = lockstep ? ReaderOptions{} : decimated_for(p, p.rates.position_hz, p.runtime.position_phase_ticks);
   auto& meas_reader = node.input<MeasuredState>(topics::kMeasuredState, decimation);
   auto& ref_reader = node.input<Reference>(topics::kReference, {}, [&] { return stage.rejected_references().count(); });
   auto& est_reader = node.input<DisturbanceEstimate>(topics::kDisturbanceEstimate, decimation);
@@ -39,14 +41,15 @@ static int fly(Node& node, position::PositionStage& stage, const Profile& p) {
     if (ref_reader.latest(ref)) stage.offer_reference(sim, msgs::reference_of(ref));
     node.report(stage.events());
     port.poll(sim, stage.ready());
-    if (!(has_meas && has_est && stage.has_reference())) return 0;
+    if (!(has_meas && has_est && stage.has_reference()) || (lockstep && !fresh)) return 0;
     msgs::to_msg(stage.step(sim, msgs::rigid_state_of(meas), msgs::estimate_of(est).head<3>()), &port.message());
     port.publish(sim, meas.source_stamp_ns());
     node.report(stage.events());
     node.set_sim_time(sim);
     return fresh ? 1 : 0;
   };
-  run_on_input_or_timer(loop, p, decimation, meas_reader, tick);
+  if (lockstep) run_on_each_input(loop, meas_reader, tick);
+  else run_on_input_or_timer(loop, p, decimation, meas_reader, tick);
   return 0;
 }
 

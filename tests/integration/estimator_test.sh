@@ -43,10 +43,15 @@ assert e["samples"] > 5000, f"too few estimates aligned with the truth: {e['samp
 assert e["rmse"]["position_m"] < 0.005, e["rmse"]
 # The counts are the restarted estimator's (the last status): ~9 s of the
 # 18 at 100 Hz. It fuses nearly every pose it received (its input statistics,
-# the last in its log: the killed instance printed none).
+# the last in its log: the killed instance printed none), and it received
+# them all its life: a pose every 10 ms but in its first 3 s (its start, the
+# matching, the statistics' first second), within 10 %.
 import re
-received = [int(n) for n in re.findall(r"input quad/sensors/mocap: (\d+) samples", open(f"{run}/logs/estimator.log", errors="replace").read())]
-assert received and received[-1] > 800, f"the restarted estimator received too few poses: {received}"
+log = open(f"{run}/logs/estimator.log", errors="replace").read()
+received = [int(n) for n in re.findall(r"input quad/sensors/mocap: (\d+) samples", log)]
+life = [float(x) for x in re.findall(r"\[supervise\] estimator: exit: exited with code \d+ after ([0-9.]+) s", log)]
+assert received and life, f"the restarted estimator's statistics or lifetime not in its log: {received}, {life}"
+assert received[-1] > 0.9 * 100 * (life[-1] - 3.0), f"the restarted estimator received too few poses: {received[-1]} in {life[-1]} s"
 assert e["mocap"]["fused"] >= 0.9 * received[-1], f"fused {e['mocap']} of {received[-1]} poses received"
 rec = s["recorder"]
 for topic in ("quad/sensors/mocap", "quad/estimator/status"):

@@ -3,8 +3,8 @@
 # topic arrives once, in order, with the recorded bytes (per-topic payload
 # hashes of --list); --rate 2 plays in about half the recording's time;
 # --start/--end and --topics select exactly; bad input exits 2; a live
-# plant on the domain is refused. The controllers' open-loop re-runs give
-# the recorded outputs bit for bit, and move with a gain. Runs alone
+# plant on the domain is refused. The controllers' open-loop and lockstep
+# re-runs give the recorded outputs bit for bit, and move with a gain. Runs alone
 # (RUN_SERIAL): like the live streams, a best-effort replay loses samples
 # when other processes hold every CPU (docs/limitations.md).
 source "$(dirname "$0")/lib.sh"
@@ -123,19 +123,22 @@ PY
 done
 expect_2 "an unknown component" "attitude or position" "$src" --in-process --component yaw
 
-# Lockstep over DDS: a running quad-attitude fed one recorded tick at a time.
-lockstep() {  # lockstep NAME [quad-attitude options...]: its output in $run/NAME.txt, its CSV in $run/NAME.csv
-  local name="$1" rc; shift
-  "$bin/quad-attitude" --profile "$run/src/profile.yaml" --set runtime.trigger=input "$@" > "$run/logs/attitude_$name.log" 2>&1 &
-  echo $! > "$run/pids/attitude.pid"
-  "$replay" "$src" --lockstep --component attitude --csv "$run/$name.csv" > "$run/$name.txt" 2>&1 && rc=0 || rc=$?
-  stop_pids "$run/pids/attitude.pid"
+# Lockstep over DDS: a running controller fed one recorded tick at a time.
+lockstep() {  # lockstep COMPONENT NAME [node options...]: its output in $run/NAME.txt, its CSV in $run/NAME.csv
+  local c="$1" name="$2" rc; shift 2
+  "$bin/quad-$c" --profile "$run/src/profile.yaml" --set runtime.lockstep=true "$@" > "$run/logs/${c}_$name.log" 2>&1 &
+  echo $! > "$run/pids/$c.pid"
+  "$replay" "$src" --lockstep --component "$c" --csv "$run/$name.csv" > "$run/$name.txt" 2>&1 && rc=0 || rc=$?
+  stop_pids "$run/pids/$c.pid"
   return $rc
 }
-lockstep ls1 || fail "lockstep: exit $? ($(tail -3 "$run/ls1.txt"))"
-grep -q "bit-identical" "$run/ls1.txt" || fail "lockstep: $(tail -2 "$run/ls1.txt")"
-lockstep ls2 || fail "lockstep, again: exit $?"
-cmp -s "$run/ls1.csv" "$run/ls2.csv" || fail "lockstep: two runs differ"
-lockstep ls_gain --set gains.attitude.tau1=600 && fail "lockstep with tau1=600 gave the recorded bits"
-grep -q "differs from the recording" "$run/ls_gain.txt" || fail "lockstep with tau1=600: $(tail -2 "$run/ls_gain.txt")"
-echo "ok   lockstep over DDS: quad-attitude reproduces $(sed -n 's/.*: \([0-9]*\) outputs compared.*/\1/p' "$run/ls1.txt") recorded actuator_cmd bit for bit, twice the same ($(grep -o '[0-9]* ticks/s' "$run/ls1.txt")); with tau1=600 it differs"
+for c in attitude position; do
+  gain=gains.$c.tau1=$([ "$c" = attitude ] && echo 600 || echo 2)
+  lockstep "$c" "${c}_ls1" || fail "$c lockstep: exit $? ($(tail -3 "$run/${c}_ls1.txt"))"
+  grep -q "bit-identical" "$run/${c}_ls1.txt" || fail "$c lockstep: $(tail -2 "$run/${c}_ls1.txt")"
+  lockstep "$c" "${c}_ls2" || fail "$c lockstep, again: exit $?"
+  cmp -s "$run/${c}_ls1.csv" "$run/${c}_ls2.csv" || fail "$c lockstep: two runs differ"
+  lockstep "$c" "${c}_ls_gain" --set "$gain" && fail "$c lockstep with $gain gave the recorded bits"
+  grep -q "differs from the recording" "$run/${c}_ls_gain.txt" || fail "$c lockstep with $gain: $(tail -2 "$run/${c}_ls_gain.txt")"
+  echo "ok   lockstep over DDS: quad-$c reproduces $(sed -n 's/.*: \([0-9]*\) outputs compared.*/\1/p' "$run/${c}_ls1.txt") recorded outputs bit for bit, twice the same ($(grep -o '[0-9]* ticks/s' "$run/${c}_ls1.txt")); with $gain they differ"
+done
