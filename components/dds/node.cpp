@@ -15,10 +15,9 @@
 
 namespace quad::dds {
 
-std::atomic<bool> g_stop{false};
+std::atomic<bool>& g_stop = cli::stop_flag();
 
 namespace {
-void on_signal(int) { g_stop.store(true); }
 
 std::string node_usage(const char* node, const char* extra_usage) {
   char text[2048];
@@ -202,11 +201,7 @@ RuntimeConfig runtime_config(const Profile& p, const std::string& participant_na
 Node::Node(const char* component, const NodeOptions& options)
     : component_(component), instance_(options.profile.runtime.instance.empty() ? component : options.profile.runtime.instance),
       options_(options), created_ns_(monotonic_ns()) {
-  struct sigaction sa {};
-  sa.sa_handler = on_signal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
+  cli::stop_on_signals();
   spdlog::set_pattern("[%H:%M:%S.%e] [" + instance_ + "] [%l] %v");
   RuntimeConfig rc = runtime_config(options.profile, instance_);
   rc.security = security_config();

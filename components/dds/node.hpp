@@ -26,7 +26,7 @@
 
 namespace quad::dds {
 
-extern std::atomic<bool> g_stop;  // set by SIGINT/SIGTERM
+extern std::atomic<bool>& g_stop;  // set by SIGINT/SIGTERM (cli::stop_on_signals)
 
 struct NodeOptions {
   Profile profile;
