@@ -98,6 +98,12 @@ target_link_libraries(quad_sim PUBLIC Threads::Threads quad_plant quad_sensors q
 
 add_executable(quadsim tools/quadsim.cpp)
 target_link_libraries(quadsim PRIVATE quad_sim quad_summary)
+# The simulation's hot path (the cores, the stages inlined into quad_sim) at
+# -O3: about 6 % faster, the same bits (docs/decisions/quadsim-build-flags.md).
+foreach(t quad_common quad_plant quad_sensors quad_observer quad_attitude quad_position quad_trajectory
+        quad_estimator quad_sim quadsim)
+  target_compile_options(${t} PRIVATE $<$<CONFIG:RelWithDebInfo>:-O3>)
+endforeach()
 
 # ---- tests -----------------------------------------------------------------------
 enable_testing()

@@ -46,13 +46,15 @@ inline Vector6 nominal_drag(const VehicleParams& v) {
 inline Vector6 drift_terms(const VehicleParams& v, const Vector6& drag, const Vector3& vel,
                            const Vector3& rates, double sigma_bar) {
   const double p = rates[0], q = rates[1], r = rates[2];
+  // Reciprocals once: four divisions instead of eleven (on the plant's hot path).
+  const double im = 1.0 / v.mass_kg, ijx = 1.0 / v.jx, ijy = 1.0 / v.jy, ijz = 1.0 / v.jz;
   Vector6 a;
-  a[0] = -drag[0] / v.mass_kg * vel[0];
-  a[1] = -drag[1] / v.mass_kg * vel[1];
-  a[2] = -v.g - drag[2] / v.mass_kg * vel[2];
-  a[3] = q * r * (v.jy - v.jz) / v.jx - v.jr / v.jx * q * sigma_bar - drag[3] / v.jx * p * std::abs(p);
-  a[4] = p * r * (v.jz - v.jx) / v.jy + v.jr / v.jy * p * sigma_bar - drag[4] / v.jy * q * std::abs(q);
-  a[5] = p * q * (v.jx - v.jy) / v.jz - drag[5] / v.jz * r * std::abs(r);
+  a[0] = -drag[0] * im * vel[0];
+  a[1] = -drag[1] * im * vel[1];
+  a[2] = -v.g - drag[2] * im * vel[2];
+  a[3] = (q * r * (v.jy - v.jz) - v.jr * q * sigma_bar - drag[3] * p * std::abs(p)) * ijx;
+  a[4] = (p * r * (v.jz - v.jx) + v.jr * p * sigma_bar - drag[4] * q * std::abs(q)) * ijy;
+  a[5] = (p * q * (v.jx - v.jy) - drag[5] * r * std::abs(r)) * ijz;
   return a;
 }
 
@@ -63,6 +65,35 @@ struct EulerTrig {
   explicit EulerTrig(const Vector3& att)
       : sphi(std::sin(att[0])), cphi(std::cos(att[0])), sth(std::sin(att[1])), cth(std::cos(att[1])),
         spsi(std::sin(att[2])), cpsi(std::cos(att[2])) {}
+  // The trig of att + delta from this one's (att's), by the angle-sum
+  // identities: for the RK4 stages, whose attitudes differ from the step's by
+  // a fraction of a degree. Agrees with EulerTrig(att + delta) to a few ulp.
+  EulerTrig shifted(const Vector3& delta) const {
+    EulerTrig t = *this;
+    rotate(delta[0], &t.sphi, &t.cphi);
+    rotate(delta[1], &t.sth, &t.cth);
+    rotate(delta[2], &t.spsi, &t.cpsi);
+    return t;
+  }
+
+ private:
+  // (s, c) of a becomes that of a + d. For |d| <= 0.01 rad the series of sin d
+  // and cos d to d^7 and d^8 leave under 1e-21; a larger d (a tumbling
+  // vehicle) takes libm's.
+  static void rotate(double d, double* s, double* c) {
+    double sd, cd;
+    if (std::abs(d) <= 0.01) {
+      const double d2 = d * d;
+      sd = d * (1.0 - d2 * (1.0 / 6) * (1.0 - d2 * (1.0 / 20) * (1.0 - d2 * (1.0 / 42))));
+      cd = 1.0 - d2 * 0.5 * (1.0 - d2 * (1.0 / 12) * (1.0 - d2 * (1.0 / 30) * (1.0 - d2 * (1.0 / 56))));
+    } else {
+      sd = std::sin(d);
+      cd = std::cos(d);
+    }
+    const double s0 = *s, c0 = *c;
+    *s = s0 * cd + c0 * sd;
+    *c = c0 * cd - s0 * sd;
+  }
 };
 
 // B_h(chi) U_h of eq. (3): accelerations produced by the wrench.

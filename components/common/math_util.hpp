@@ -53,7 +53,10 @@ class StepInterval {
  public:
   StepInterval(double period_s, double max_periods) : period_(period_s), max_periods_(max_periods) {}
   double next(double now_s) {
-    const double dt = last_ > 0.0 ? std::clamp(now_s - last_, 0.2 * period_, max_periods_ * period_) : period_;
+    double dt = last_ > 0.0 ? std::clamp(now_s - last_, 0.2 * period_, max_periods_ * period_) : period_;
+    // Within a nanosecond of a period it is the period: the sim clock's
+    // rounding, not time; the laws' filters then keep their cached exp().
+    if (std::abs(dt - period_) <= 1e-9) dt = period_;
     note(now_s);
     return dt;
   }

@@ -30,6 +30,46 @@ Vector6 DisturbanceProfile::at(double t) const {
   return d;
 }
 
+void DisturbanceProfile::set_period(double period_s) {
+  period_s_ = period_s;
+  steps_left_ = 0;
+  for (int i = 0; i < count_; ++i) {
+    osc_[i].sin_step = std::sin(terms_[i].param * period_s);
+    osc_[i].cos_step = std::cos(terms_[i].param * period_s);
+  }
+}
+
+Vector6 DisturbanceProfile::next(double t_s) {
+  const bool one_period_on = steps_left_ > 0 && std::abs(t_s - last_t_ - period_s_) <= 1e-9 * period_s_;
+  steps_left_ = one_period_on ? steps_left_ - 1 : (period_s_ > 0.0 ? kResyncSteps : 0);
+  last_t_ = t_s;
+  Vector6 d = Vector6::Zero();
+  for (int i = 0; i < count_; ++i) {
+    const auto& term = terms_[i];
+    switch (term.kind) {
+      case DisturbanceTerm::Kind::kConstant: d[term.channel] += term.amplitude; break;
+      case DisturbanceTerm::Kind::kStep:
+        if (t_s >= term.param) d[term.channel] += term.amplitude;
+        break;
+      case DisturbanceTerm::Kind::kSine: {
+        Oscillator& o = osc_[i];
+        if (one_period_on) {
+          const double s = o.s * o.cos_step + o.c * o.sin_step;
+          o.c = o.c * o.cos_step - o.s * o.sin_step;
+          o.s = s;
+        } else {
+          const double arg = term.param * t_s + term.phase;
+          o.s = std::sin(arg);
+          o.c = std::cos(arg);
+        }
+        d[term.channel] += term.amplitude * o.s;
+        break;
+      }
+    }
+  }
+  return d;
+}
+
 namespace {
 int channel_index(const std::string& name) {
   static const char* names[] = {"x", "y", "z", "phi", "theta", "psi"};
@@ -133,6 +173,7 @@ const Vector6& RandomDrag::at(double t) {
 void configure_environment(const Profile& p, Environment* env) {
   env->disturbance = p.scenario.disturbance ? scenario_disturbance(p.scenario.name) : DisturbanceProfile();
   env->disturbance.add_from_text(p.scenario.extra_disturbance);
+  env->disturbance.set_period(1.0 / p.rates.plant_hz);
   const bool random_drag =
       p.scenario.random_drag == "on" || (p.scenario.random_drag == "auto" && p.scenario.name == "figure8");
   env->drag.configure(nominal_drag(p.vehicle), p.scenario.kmax_trans, p.scenario.kmax_rot, p.scenario.drag_redraw_s,

@@ -27,14 +27,28 @@ class DisturbanceProfile {
   void add(const DisturbanceTerm& term);
   Vector6 at(double t_s) const;
   int size() const { return count_; }
+  // at(t) for a plant that calls at times period_s apart: each sine the
+  // previous one rotated by omega * period (two products, no libm sine),
+  // from libm again every kResyncSteps calls and at any other interval.
+  // Agrees with at() to 1e-12 of each amplitude (sensors_test).
+  void set_period(double period_s);
+  Vector6 next(double t_s);
 
   // "phi:step:2:12; x:sine:0.4:0.8[:phase]; z:const:0.1" (usable from YAML and --set).
   // Throws std::invalid_argument naming the bad term.
   void add_from_text(const std::string& text);
 
  private:
+  static constexpr int kResyncSteps = 1000;
+  struct Oscillator {
+    double sin_step = 0.0, cos_step = 1.0;  // of omega * period
+    double s = 0.0, c = 1.0;                // of the term's argument at last_t_
+  };
   std::array<DisturbanceTerm, kMaxTerms> terms_{};
+  std::array<Oscillator, kMaxTerms> osc_{};
   int count_ = 0;
+  double period_s_ = 0.0, last_t_ = 0.0;
+  int steps_left_ = 0;  // recurrence steps before the next libm resync
 };
 
 // The scenario's Delta (square: paper scenario 1; figure8: scenario 2; hover: none).

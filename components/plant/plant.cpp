@@ -39,7 +39,7 @@ CommandResult Plant::command(double t_s, double dt_s, bool arrived, const Vector
 
 EnvironmentSample Plant::environment(double t_s) {
   EnvironmentSample e;
-  e.disturbance = env_.disturbance.at(t_s);
+  e.disturbance = env_.disturbance.next(t_s);
   e.drag = env_.drag.at(t_s);
   e.lumped = vehicle_.lumped_disturbance(e.disturbance, e.drag);
   return e;

@@ -69,11 +69,16 @@ void VehicleModel::step(double dt_s, const Vector6& dist, const Vector6& drag) {
     }
     const Wrench u = wrench();
     const double sb = sigma_bar();
-    const auto at = [&](const State12& xs) { return derivative(xs, EulerTrig(xs.segment<3>(6)), u, sb, dist, drag); };
-    const State12 k1 = derivative(x, trig_at(x.segment<3>(6)), u, sb, dist, drag);
-    const State12 k2 = at(x + 0.5 * h * k1);
-    const State12 k3 = at(x + 0.5 * h * k2);
-    const State12 k4 = at(x + h * k3);
+    // The stages' attitudes move from the step's by h times a rate: their trig
+    // from the step's (EulerTrig::shifted), a quarter of the plant's libm calls.
+    const EulerTrig& trig = trig_at(x.segment<3>(6));
+    const auto at = [&](double f, const State12& k) {
+      return derivative(x + f * h * k, trig.shifted(f * h * k.segment<3>(6)), u, sb, dist, drag);
+    };
+    const State12 k1 = derivative(x, trig, u, sb, dist, drag);
+    const State12 k2 = at(0.5, k1);
+    const State12 k3 = at(0.5, k2);
+    const State12 k4 = at(1.0, k3);
     x += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
   }
   state_.position = x.segment<3>(0);

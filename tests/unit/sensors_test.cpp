@@ -72,6 +72,22 @@ TEST_CASE("disturbance building blocks and scenario profiles") {
   CHECK(plant::scenario_disturbance("hover").at(20).norm() == 0);
 }
 
+TEST_CASE("disturbance: the plant's per-period recurrence follows the formula") {
+  for (const char* scenario : {"square", "figure8"}) {
+    auto profile = plant::scenario_disturbance(scenario);
+    profile.set_period(1e-3);
+    double worst = 0.0;
+    for (int k = 0; k < 60000; ++k) {  // a minute at 1 kHz: 60 resyncs
+      const double t = k * 1e-3;
+      worst = std::max(worst, (profile.next(t) - profile.at(t)).cwiseAbs().maxCoeff());
+    }
+    CHECK(worst < 1e-12);
+    CHECK(worst > 0.0);  // the recurrence ran: libm's sines would agree exactly
+    // Any other interval (a restart, a seek) is taken from libm again.
+    CHECK(profile.next(12.3456) == profile.at(12.3456));
+  }
+}
+
 TEST_CASE("random drag: K_nominal + U(0, Kmax), piecewise constant, seeded") {
   Vector6 nominal = Vector6::Constant(5.567e-5);
   plant::RandomDrag a, b;
