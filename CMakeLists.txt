@@ -151,11 +151,27 @@ add_library(quad_dds STATIC
 target_link_libraries(quad_dds PUBLIC quad_idl quad_config spdlog::spdlog fastrtps fastcdr pthread PRIVATE OpenSSL::Crypto)
 target_compile_definitions(quad_dds PUBLIC QUAD_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
-# One thin node per component, on its core (components/<c>/<c>_node.cpp -> quad-<c>).
-foreach(c plant sensors estimator observer attitude position trajectory)
-  add_executable(quad-${c} components/${c}/${c}_node.cpp)
-  target_link_libraries(quad-${c} PRIVATE quad_dds quad_${c})
+# One thin node per component, on its core (components/<c>/<c>_node.cpp), in
+# one library: quad-<c> runs one of them (vehicle/node_main.cpp), quad-vehicle
+# all of a vehicle on one participant (docs/fleet.md#one-process-per-vehicle).
+set(QUAD_NODES plant sensors estimator observer attitude position trajectory)
+set(node_sources)
+foreach(c ${QUAD_NODES})
+  list(APPEND node_sources components/${c}/${c}_node.cpp)
 endforeach()
+add_library(quad_nodes STATIC ${node_sources})
+target_link_libraries(quad_nodes PUBLIC quad_dds quad_plant quad_sensors quad_estimator quad_observer quad_attitude
+  quad_position quad_trajectory)
+foreach(c ${QUAD_NODES})
+  string(SUBSTRING ${c} 0 1 first)
+  string(TOUPPER ${first} first)
+  string(SUBSTRING ${c} 1 -1 rest)
+  add_executable(quad-${c} components/vehicle/node_main.cpp)
+  target_compile_definitions(quad-${c} PRIVATE QUAD_NODE=k${first}${rest})
+  target_link_libraries(quad-${c} PRIVATE quad_nodes)
+endforeach()
+add_executable(quad-vehicle components/vehicle/vehicle_node.cpp)
+target_link_libraries(quad-vehicle PRIVATE quad_nodes)
 add_executable(quad-probe components/probe/probe_node.cpp components/probe/cpu_probe.cpp)
 target_link_libraries(quad-probe PRIVATE quad_dds)
 add_executable(quadctl tools/quadctl.cpp)

@@ -46,7 +46,7 @@ while [ $# -gt 0 ]; do
     --controller) sets+=(--set "controller.attitude=$2" --set "controller.position=$2"); shift 2 ;;
     --duration) sets+=(--set "scenario.duration_s=$2"); shift 2 ;;
     --set) sets+=(--set "$2"); shift 2 ;;
-    --restart) for c in plant sensors estimator observer trajectory position attitude recorder probe bridge; do sets+=(--set "supervisor.policy.$c=$2"); done; shift 2 ;;
+    --restart) for c in plant sensors estimator observer trajectory position attitude recorder probe bridge vehicle; do sets+=(--set "supervisor.policy.$c=$2"); done; shift 2 ;;
     -h|--help) sed -n '2,18p' "$0"; exit 0 ;;
     *) echo "up.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
@@ -65,7 +65,7 @@ fi
 # A standby pair: a restarted controller rejoins beside its live partner, its
 # start-up below the flying stack (runtime.standby_pair, docs/fault-tolerance.md#supervisor).
 [ "$standby" = 1 ] && sets+=(--set runtime.standby_pair=true)
-for exe in quad-supervise quad-probe quad-plant quad-sensors quad-estimator quad-observer quad-trajectory quad-position quad-attitude quad-recorder quadctl; do
+for exe in quad-supervise quad-probe quad-plant quad-sensors quad-estimator quad-observer quad-trajectory quad-position quad-attitude quad-vehicle quad-recorder quadctl; do
   [ -x "$bin/$exe" ] || { echo "up.sh: $bin/$exe missing: build first (tools/build.sh)" >&2; exit 2; }
 done
 domain="${domain:-$(( ($$ % 200) + 20 ))}"
@@ -133,6 +133,11 @@ estimated=0
 # runtime.security.enabled in the profile means --secure.
 security_key() { profile_key "$out/profile.yaml" "runtime.security.$1"; }
 [ "$(security_key enabled)" = true ] && secure=1
+# vehicle.deployment process: every flying component a thread of one process (docs/fleet.md#one-process-per-vehicle).
+per_vehicle=0
+[ "$(profile_key "$out/profile.yaml" vehicle.deployment)" = process ] && per_vehicle=1
+[ "$per_vehicle" = 1 ] && { [ "$secure" = 1 ] || [ "$netns" = 1 ]; } &&
+  { echo "up.sh: vehicle.deployment process with --secure or --netns is not built (docs/fleet.md#limits)" >&2; exit 2; }
 # A folder named by the profile (runtime.security.dir) is used as made, like --security-dir.
 if [ "$own_dir" = 0 ] && [ -n "$(security_key dir)" ]; then security_dir="$(security_key dir)"; own_dir=1; fi
 if [ "$secure" = 1 ]; then
@@ -250,13 +255,17 @@ start() {  # name component executable args...   (deploy/restart.sh NAME replays
 # The machine-stall probe first, above every thread of the stack (docs/timing.md#attribution); its DDS threads (health only) stay SCHED_OTHER.
 start probe probe "$bin/quad-probe" "${common[@]}" --set runtime.rt_priority=99 --set runtime.dds_priority=0
 start recorder recorder "$bin/quad-recorder" "${common[@]}" --set runtime.rt_priority=40 --set runtime.dds_priority=30 --out "$out"
-start plant plant "$bin/quad-plant" "${common[@]}"
-start sensors sensors "$bin/quad-sensors" "${common[@]}"
-[ "$estimated" = 1 ] && start estimator estimator "$bin/quad-estimator" "${common[@]}"
-start observer observer "$bin/quad-observer" "${common[@]}"
-start trajectory trajectory "$bin/quad-trajectory" "${common[@]}"
-start position position "$bin/quad-position" "${common[@]}" --instance position
-start attitude attitude "$bin/quad-attitude" "${common[@]}" --instance attitude
+if [ "$per_vehicle" = 1 ]; then
+  start vehicle vehicle "$bin/quad-vehicle" "${common[@]}"
+else
+  start plant plant "$bin/quad-plant" "${common[@]}"
+  start sensors sensors "$bin/quad-sensors" "${common[@]}"
+  [ "$estimated" = 1 ] && start estimator estimator "$bin/quad-estimator" "${common[@]}"
+  start observer observer "$bin/quad-observer" "${common[@]}"
+  start trajectory trajectory "$bin/quad-trajectory" "${common[@]}"
+  start position position "$bin/quad-position" "${common[@]}" --instance position
+  start attitude attitude "$bin/quad-attitude" "${common[@]}" --instance attitude
+fi
 # The live view (docs/live-view.md): every thread at SCHED_OTHER, below the whole stack; on the ground host.
 if [ -n "$bridge_port" ]; then
   bridge_secure=()

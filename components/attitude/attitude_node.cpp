@@ -9,6 +9,7 @@
 #include "attitude_stage.hpp"
 #include "dds/control_link.hpp"
 #include "dds/node.hpp"
+#include "vehicle/nodes.hpp"
 #include "msgs/convert.hpp"
 
 constexpr const char* kUsage =
@@ -49,4 +50,4 @@ static int fly(Node& node, attitude::AttitudeStage& stage, const Profile& p) {
 
 }  // namespace quad::dds
 
-int main(int argc, char** argv) { return quad::dds::run_stage_node<quad::attitude::AttitudeStage>(argc, argv, "attitude", kUsage, quad::dds::fly); }
+const quad::dds::Component quad::nodes::kAttitude{"attitude", kUsage, quad::dds::run_stage<quad::attitude::AttitudeStage, quad::dds::fly>};

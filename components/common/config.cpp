@@ -185,6 +185,7 @@ void add_vehicle_keys(Registry& r) {
   add_double(r, "vehicle.rotor_min_rad_s", [](P& p) -> double& { return p.vehicle.rotor_min_rad_s; }, 0, 1e4, "rad/s");
   add_double(r, "vehicle.rotor_max_rad_s", [](P& p) -> double& { return p.vehicle.rotor_max_rad_s; }, 1, 1e4, "rad/s");
   add_string(r, "vehicle.name", [](P& p) -> std::string& { return p.vehicle.name; }, {});
+  add_string(r, "vehicle.deployment", [](P& p) -> std::string& { return p.vehicle.deployment; }, {"components", "process"});
   add_array<2>(r, "vehicle.offset_m", [](P& p) -> std::array<double, 2>& { return p.vehicle.offset_m; }, -1e4, 1e4, "m");
   add_array<2>(r, "vehicle.start_m", [](P& p) -> std::array<double, 2>& { return p.vehicle.start_m; }, -1e4, 1e4, "m");
   add_double(r, "vehicle.motor_tau_s", [](P& p) -> double& { return p.vehicle.motor_tau_s; }, 0, 1, "s");
@@ -194,7 +195,7 @@ void add_vehicle_keys(Registry& r) {
 void add_fleet_keys(Registry& r) {
   using P = Profile;
   r["fleet.vehicles"] = KeyBinding{
-      "m", "list of {name: NAME, offset_m: [x, y], start_m: [x, y]} (start_m: default offset_m; empty: one vehicle)",
+      "m", "list of {name: NAME, offset_m: [x, y], start_m: [x, y], deployment: components|process} (start_m: default offset_m; deployment: default vehicle.deployment; empty: one vehicle)",
       [](P& p, const YAML::Node& n, const std::string& k) {
         if (!n.IsSequence()) fail(k, "expected a list of {name: NAME, offset_m: [x, y]}");
         std::vector<FleetVehicle> vehicles;
@@ -211,10 +212,15 @@ void add_fleet_keys(Registry& r) {
           if (e["offset_m"]) xy("offset_m", &v.offset_m);
           v.start_m = v.offset_m;
           if (e["start_m"]) xy("start_m", &v.start_m);
+          if (e["deployment"]) {
+            v.deployment = e["deployment"].IsScalar() ? e["deployment"].as<std::string>() : std::string("?");
+            if (v.deployment != "components" && v.deployment != "process")
+              fail(k, "vehicle '" + v.name + "': deployment is components or process, not '" + v.deployment + "'");
+          }
           for (const auto& field : e) {
             const std::string name = field.first.as<std::string>();
-            if (name != "name" && name != "offset_m" && name != "start_m")
-              fail(k, "vehicle '" + v.name + "': unknown field '" + name + "' (name, offset_m, start_m)");
+            if (name != "name" && name != "offset_m" && name != "start_m" && name != "deployment")
+              fail(k, "vehicle '" + v.name + "': unknown field '" + name + "' (name, offset_m, start_m, deployment)");
           }
           vehicles.push_back(v);
         }
@@ -222,11 +228,13 @@ void add_fleet_keys(Registry& r) {
       },
       [](const P& p, YAML::Emitter& e) {
         e << YAML::BeginSeq;
-        for (const FleetVehicle& v : p.fleet.vehicles)
+        for (const FleetVehicle& v : p.fleet.vehicles) {
           e << YAML::Flow << YAML::BeginMap << YAML::Key << "name" << YAML::Value << v.name << YAML::Key << "offset_m"
             << YAML::Value << YAML::Flow << YAML::BeginSeq << v.offset_m[0] << v.offset_m[1] << YAML::EndSeq << YAML::Key
-            << "start_m" << YAML::Value << YAML::Flow << YAML::BeginSeq << v.start_m[0] << v.start_m[1] << YAML::EndSeq
-            << YAML::EndMap;
+            << "start_m" << YAML::Value << YAML::Flow << YAML::BeginSeq << v.start_m[0] << v.start_m[1] << YAML::EndSeq;
+          if (!v.deployment.empty()) e << YAML::Key << "deployment" << YAML::Value << v.deployment;
+          e << YAML::EndMap;
+        }
         e << YAML::EndSeq;
       }};
   add_double(r, "fleet.spacing_m", [](P& p) -> double& { return p.fleet.spacing_m; }, 0.1, 1000, "m");
@@ -452,7 +460,8 @@ void add_placement_keys(Registry& r) {
 // Supervisor (docs/fault-tolerance.md#supervisor).
 void add_supervisor_keys(Registry& r) {
   using P = Profile;
-  for (const char* c : {"plant", "sensors", "estimator", "observer", "attitude", "position", "trajectory", "recorder", "probe", "bridge"}) {
+  for (const char* c : {"plant", "sensors", "estimator", "observer", "attitude", "position", "trajectory", "recorder", "probe", "bridge",
+                        "vehicle"}) {
     const std::string comp = c;
     add_string(r, "supervisor.policy." + comp, [comp](P& p) -> std::string& { return p.supervisor.policy[comp]; },
                {"always", "on-failure", "never"});

@@ -24,6 +24,7 @@ Profile vehicle_profile(const Profile& fleet_profile, size_t i) {
   p.vehicle.name = v.name;
   p.vehicle.offset_m = v.offset_m;
   p.vehicle.start_m = v.start_m;
+  if (!v.deployment.empty()) p.vehicle.deployment = v.deployment;
   p.seed = fleet_profile.seed + i;
   p.fleet.vehicles.clear();
   return p;

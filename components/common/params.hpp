@@ -38,6 +38,9 @@ struct VehicleParams {
   std::string name;
   std::array<double, 2> offset_m{0.0, 0.0};  // [x, y] [m]
   std::array<double, 2> start_m{0.0, 0.0};   // [x, y] [m]
+  // How deploy/up.sh runs its flying components: "components", a process
+  // each; "process", all as threads of one quad-vehicle (docs/fleet.md).
+  std::string deployment = "components";
 };
 
 // One sliding-mode channel group (Table 2).
@@ -405,8 +408,9 @@ struct SupervisorParams {
   // restarts after a signal or a non-zero exit, except exit 2 (bad arguments or
   // profile: a restart would fail the same way). The plant stays down (a new
   // plant would be a new vehicle on the ground) and so does the recorder (a new
-  // one would start a new file over the old).
-  std::map<std::string, std::string> policy{{"plant", "never"},       {"sensors", "on-failure"}, {"estimator", "on-failure"},
+  // one would start a new file over the old), and so does a vehicle process
+  // (quad-vehicle: its plant among its components).
+  std::map<std::string, std::string> policy{{"plant", "never"},       {"vehicle", "never"},       {"sensors", "on-failure"}, {"estimator", "on-failure"},
                                             {"observer", "on-failure"}, {"attitude", "on-failure"},
                                             {"position", "on-failure"}, {"trajectory", "on-failure"},
                                             {"recorder", "never"},        {"probe", "on-failure"},
@@ -437,6 +441,7 @@ struct FleetVehicle {
   std::string name;
   std::array<double, 2> offset_m{0.0, 0.0};  // [m]
   std::array<double, 2> start_m{0.0, 0.0};   // [m]; a profile that names none starts it at its offset
+  std::string deployment;                    // vehicle.deployment of this vehicle ("": the profile's)
 };
 struct FleetParams {
   std::vector<FleetVehicle> vehicles;  // empty: one vehicle

@@ -6,6 +6,7 @@
 
 #include <signal.h>
 #include <unistd.h>
+#include <spdlog/pattern_formatter.h>
 #include <spdlog/spdlog.h>
 
 #include <chrono>
@@ -144,6 +145,29 @@ int run_guarded(const std::function<int()>& body) {
   }
 }
 
+namespace {
+thread_local std::string t_log_name;
+std::string g_process_log_name;  // a thread without a name of its own (the library's)
+
+class ThreadLogName final : public spdlog::custom_flag_formatter {
+ public:
+  void format(const spdlog::details::log_msg&, const std::tm&, spdlog::memory_buf_t& dest) override {
+    const std::string& name = t_log_name.empty() ? g_process_log_name : t_log_name;
+    dest.append(name.data(), name.data() + name.size());
+  }
+  std::unique_ptr<custom_flag_formatter> clone() const override { return spdlog::details::make_unique<ThreadLogName>(); }
+};
+}  // namespace
+
+void set_thread_log_name(const std::string& name) { t_log_name = name; }
+
+void use_thread_log_names(const std::string& process_name) {
+  g_process_log_name = process_name;
+  auto formatter = std::make_unique<spdlog::pattern_formatter>();
+  formatter->add_flag<ThreadLogName>('*').set_pattern("[%H:%M:%S.%e] [%*] [%l] %v");
+  spdlog::set_formatter(std::move(formatter));
+}
+
 int run_node(int argc, char** argv, const char* component, const char* usage, const std::function<int(Node&)>& body) {
   const std::string name = std::string("quad-") + component;
   const NodeOptions options = parse_node_args(argc, argv, name.c_str(), usage);
@@ -237,9 +261,18 @@ Node::Node(const char* component, const NodeOptions& options)
   const std::string warning =
       apply_realtime({rp.realtime, quiet_start_ ? rp.rejoin_dds_priority : priorities_.dds, rp.wake_latency_us});
   if (!warning.empty()) spdlog::warn("{}", warning);
-  runtime_ = std::make_unique<Runtime>(rc);
+  runtime_ = std::make_shared<Runtime>(rc);
   health_writer_ = runtime_->make_writer<::quad::Health>(topics::kHealth);
   spdlog::info("domain {}, QoS {}", runtime_->domain_id(), runtime_->qos_file());
+  start_ns_ = monotonic_ns();
+}
+
+Node::Node(const char* component, const NodeOptions& options, std::shared_ptr<Runtime> shared)
+    : component_(component), instance_(options.profile.runtime.instance.empty() ? component : options.profile.runtime.instance),
+      options_(options), priorities_(thread_priorities(options.profile.runtime)), runtime_(std::move(shared)),
+      shared_(true), created_ns_(monotonic_ns()) {
+  restarted_ = std::getenv("QUAD_RESTART") != nullptr;  // the vehicle process's restart (its own note)
+  health_writer_ = runtime_->make_writer<::quad::Health>(topics::kHealth);
   start_ns_ = monotonic_ns();
 }
 
@@ -276,7 +309,9 @@ bool Node::stop_requested() const {
 
 void Node::start() {
   const RuntimeParams& rp = options_.profile.runtime;
-  housekeeping_ = std::thread([this, realtime = rp.realtime, prio = priorities_.housekeeping] {
+  loop_tid_ = static_cast<pid_t>(gettid());
+  housekeeping_ = std::thread([this, realtime = rp.realtime, prio = priorities_.housekeeping, log_name = t_log_name] {
+    set_thread_log_name(log_name);
     // Logging and health never compete with the loop or the DDS delivery threads.
     if (realtime) {
       const std::string w = set_thread_priority(prio);
@@ -300,7 +335,10 @@ void Node::pin_to_cpus() {
   auto placed = rp.placement.find("standby");
   if (!options_.standby || placed == rp.placement.end() || placed->second.empty()) placed = rp.placement.find(component_);
   const std::string& cpus = placed != rp.placement.end() && !placed->second.empty() ? placed->second : rp.cpus;
-  const std::string warning = apply_cpu_affinity(cpus, &pinned);
+  // On a vehicle process's participant, its own threads only (the process
+  // places the library's threads; docs/fleet.md#one-process-per-vehicle).
+  const std::string warning = shared_ ? apply_cpu_affinity(cpus, &pinned, {loop_tid_, static_cast<pid_t>(gettid())})
+                                      : apply_cpu_affinity(cpus, &pinned);
   if (!warning.empty()) spdlog::warn("{}", warning);
   if (!pinned.empty()) spdlog::info("pinned to CPU {}", pinned);
 }

@@ -89,6 +89,11 @@ ThreadPriorities thread_priorities(const RuntimeParams& rp);
 class Node {
  public:
   Node(const char* component, const NodeOptions& options);
+  // One of the components of a vehicle process (quad-vehicle) on the
+  // process's participant: the process has set its logging, real-time and
+  // signal handling; this node places only its own threads (its loop, its
+  // housekeeping) on its CPUs.
+  Node(const char* component, const NodeOptions& options, std::shared_ptr<Runtime> shared);
   ~Node();
 
   Runtime& runtime() { return *runtime_; }
@@ -180,7 +185,9 @@ class Node {
   std::string component_, instance_;
   NodeOptions options_;
   ThreadPriorities priorities_;
-  std::unique_ptr<Runtime> runtime_;
+  std::shared_ptr<Runtime> runtime_;
+  bool shared_ = false;   // on a vehicle process's participant
+  pid_t loop_tid_ = 0;    // the thread that called start() (shared: pinned alone)
   std::vector<std::shared_ptr<void>> endpoints_;  // input() and output(): destroyed before the runtime
   std::unique_ptr<Writer<::quad::Health>> health_writer_;
   std::vector<InputStats> inputs_;
@@ -206,6 +213,20 @@ class Node {
 // Exit code of a process ended by an exception escaping a library thread.
 constexpr int kExitLibraryFault = 70;
 
+// A component a process can run: quad-<name> alone (run_component), or
+// with the rest of a vehicle in quad-vehicle. `run` sets the node up, flies
+// its loop and returns the exit code.
+struct Component {
+  const char* name;
+  const char* usage;  // what it reads and publishes
+  int (*run)(Node&);
+};
+
+// Thread-local name in the log lines of a process that runs several
+// components (the pattern's [%*] field, use_thread_log_names).
+void set_thread_log_name(const std::string& name);
+void use_thread_log_names(const std::string& process_name);
+
 // Runs a node's body and maps failures to exit codes with a logged message:
 // bad input (profile, QoS file, profile name, domain) 2, anything else 1; an
 // exception escaping any thread (std::terminate) kExitLibraryFault.
@@ -223,25 +244,24 @@ int run_node(int argc, char** argv, const char* component, const char* usage, co
 // Logs why a profile cannot configure a stage; the exit code (2).
 int bad_profile(const std::exception& e);
 
-// run_node for a component with a stage: the stage is configured from the
-// node's profile (std::invalid_argument: exit 2) and handed to the body
-// with that profile; the body returns when its loop ends, and the node is
+// A Component's run for a component with a stage: the stage is configured
+// from the node's profile (std::invalid_argument: exit 2) and handed to Fly
+// with that profile; Fly returns when its loop ends, and the node is
 // finished here.
-template <typename Stage>
-int run_stage_node(int argc, char** argv, const char* component, const char* usage,
-                   int (*body)(Node&, Stage&, const Profile&)) {
-  return run_node(argc, argv, component, usage, [&](Node& node) -> int {
-    Stage stage;
-    try {
-      stage.configure(node.profile());
-    } catch (const std::invalid_argument& e) {
-      return bad_profile(e);
-    }
-    const int rc = body(node, stage, node.profile());
-    if (node.started()) node.finish();  // the flight's health and summary
-    return rc;
-  });
+template <typename Stage, int (*Fly)(Node&, Stage&, const Profile&)> int run_stage(Node& node) {
+  Stage stage;
+  try {
+    stage.configure(node.profile());
+  } catch (const std::invalid_argument& e) {
+    return bad_profile(e);
+  }
+  const int rc = Fly(node, stage, node.profile());
+  if (node.started()) node.finish();  // the flight's health and summary
+  return rc;
 }
+
+// quad-<component>'s main: the component alone in its process.
+inline int run_component(int argc, char** argv, const Component& c) { return run_node(argc, argv, c.name, c.usage, c.run); }
 
 // The place release_us after the plant's release (runtime.chain_phase_us into
 // the period) [ns; a loop or the probe reduces it to its own period].

@@ -51,6 +51,10 @@ std::string set_thread_priority(int priority) {
 }
 
 std::string apply_cpu_affinity(const std::string& spec_text, std::string* applied) {
+  return apply_cpu_affinity(spec_text, applied, {});
+}
+
+std::string apply_cpu_affinity(const std::string& spec_text, std::string* applied, const std::vector<pid_t>& tids) {
   applied->clear();
   CpuSpec spec;
   std::string why;
@@ -76,7 +80,12 @@ std::string apply_cpu_affinity(const std::string& spec_text, std::string* applie
   // Every thread of the process (the caller among them): those the DDS
   // library has started already, and, through their masks, those started later.
   int pinned_threads = 0, failed = 0, first_errno = 0;
-  if (DIR* tasks = opendir("/proc/self/task")) {
+  if (!tids.empty()) {
+    for (pid_t tid : tids) {
+      if (sched_setaffinity(tid, sizeof set, &set) == 0) ++pinned_threads;
+      else if (!failed++) first_errno = errno;
+    }
+  } else if (DIR* tasks = opendir("/proc/self/task")) {
     while (dirent* e = readdir(tasks)) {
       if (e->d_name[0] < '0' || e->d_name[0] > '9') continue;
       if (sched_setaffinity(static_cast<pid_t>(std::atol(e->d_name)), sizeof set, &set) == 0) ++pinned_threads;

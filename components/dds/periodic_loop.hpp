@@ -38,6 +38,8 @@ std::string set_thread_priority(int priority);
 // CPUs of a runtime.cpus spec (common/cpu_list.hpp). Returns a warning (empty
 // when fine); *applied is the CPU list used (empty: not pinned).
 std::string apply_cpu_affinity(const std::string& spec, std::string* applied);
+// The same for the threads `tids` alone (a component of a vehicle process).
+std::string apply_cpu_affinity(const std::string& spec, std::string* applied, const std::vector<pid_t>& tids);
 // Every thread of the process but those listed: SCHED_FIFO at `priority`
 // (SCHED_OTHER for 0). Returns a warning (empty when fine).
 std::string set_other_threads_priority(int priority, const std::vector<pid_t>& except);

@@ -8,6 +8,7 @@
 #include <spdlog/spdlog.h>
 
 #include "dds/node.hpp"
+#include "vehicle/nodes.hpp"
 #include "estimator_stage.hpp"
 #include "msgs/convert.hpp"
 
@@ -67,4 +68,4 @@ static int fly(Node& node, estimator::EstimatorStage& stage, const Profile& p) {
 
 }  // namespace quad::dds
 
-int main(int argc, char** argv) { return quad::dds::run_stage_node<quad::estimator::EstimatorStage>(argc, argv, "estimator", kUsage, quad::dds::fly); }
+const quad::dds::Component quad::nodes::kEstimator{"estimator", kUsage, quad::dds::run_stage<quad::estimator::EstimatorStage, quad::dds::fly>};

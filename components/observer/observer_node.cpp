@@ -5,6 +5,7 @@
 #include <spdlog/spdlog.h>
 
 #include "dds/node.hpp"
+#include "vehicle/nodes.hpp"
 #include "msgs/convert.hpp"
 #include "observer_stage.hpp"
 
@@ -41,4 +42,4 @@ static int fly(Node& node, observer::ObserverStage& stage, const Profile& p) {
 
 }  // namespace quad::dds
 
-int main(int argc, char** argv) { return quad::dds::run_stage_node<quad::observer::ObserverStage>(argc, argv, "observer", kUsage, quad::dds::fly); }
+const quad::dds::Component quad::nodes::kObserver{"observer", kUsage, quad::dds::run_stage<quad::observer::ObserverStage, quad::dds::fly>};

@@ -5,6 +5,7 @@
 #include <spdlog/spdlog.h>
 
 #include "dds/node.hpp"
+#include "vehicle/nodes.hpp"
 #include "msgs/convert.hpp"
 #include "plant_stage.hpp"
 
@@ -71,4 +72,4 @@ static int fly(Node& node, plant::PlantStage& stage, const Profile& p) {
 
 }  // namespace quad::dds
 
-int main(int argc, char** argv) { return quad::dds::run_stage_node<quad::plant::PlantStage>(argc, argv, "plant", kUsage, quad::dds::fly); }
+const quad::dds::Component quad::nodes::kPlant{"plant", kUsage, quad::dds::run_stage<quad::plant::PlantStage, quad::dds::fly>};

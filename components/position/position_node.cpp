@@ -7,6 +7,7 @@
 
 #include "dds/control_link.hpp"
 #include "dds/node.hpp"
+#include "vehicle/nodes.hpp"
 #include "msgs/convert.hpp"
 #include "position_stage.hpp"
 
@@ -55,4 +56,4 @@ static int fly(Node& node, position::PositionStage& stage, const Profile& p) {
 
 }  // namespace quad::dds
 
-int main(int argc, char** argv) { return quad::dds::run_stage_node<quad::position::PositionStage>(argc, argv, "position", kUsage, quad::dds::fly); }
+const quad::dds::Component quad::nodes::kPosition{"position", kUsage, quad::dds::run_stage<quad::position::PositionStage, quad::dds::fly>};

@@ -6,6 +6,7 @@
 #include <spdlog/spdlog.h>
 
 #include "dds/node.hpp"
+#include "vehicle/nodes.hpp"
 #include "msgs/convert.hpp"
 #include "sensors_stage.hpp"
 
@@ -52,4 +53,4 @@ static int fly(Node& node, sensors::SensorsStage& stage, const Profile& p) {
 
 }  // namespace quad::dds
 
-int main(int argc, char** argv) { return quad::dds::run_stage_node<quad::sensors::SensorsStage>(argc, argv, "sensors", kUsage, quad::dds::fly); }
+const quad::dds::Component quad::nodes::kSensors{"sensors", kUsage, quad::dds::run_stage<quad::sensors::SensorsStage, quad::dds::fly>};

@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include "dds/node.hpp"
+#include "vehicle/nodes.hpp"
 #include "msgs/convert.hpp"
 #include "trajectory_stage.hpp"
 
@@ -39,4 +40,4 @@ static int fly(Node& node, trajectory::TrajectoryStage& stage, const Profile& p)
 
 }  // namespace quad::dds
 
-int main(int argc, char** argv) { return quad::dds::run_stage_node<quad::trajectory::TrajectoryStage>(argc, argv, "trajectory", kUsage, quad::dds::fly); }
+const quad::dds::Component quad::nodes::kTrajectory{"trajectory", kUsage, quad::dds::run_stage<quad::trajectory::TrajectoryStage, quad::dds::fly>};

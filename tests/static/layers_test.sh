@@ -28,6 +28,7 @@ may = {
     "dds": ["common", "cdr"],          # the DDS layer: below every core and the conversions
     "probe": ["common", "dds"],       # the probe's per-CPU measurement runs on the DDS layer's clock and stall log
     "bridge": ["common"],              # the Foxglove protocol's core and the live view (the node below)
+    "vehicle": ["common", "dds"],      # the table of the nodes (above it) and their mains
 }
 # A node's other files, besides its *_node.cpp, and what they may stand on.
 node_parts = {

@@ -1,0 +1,75 @@
+// quad-vehicle: every component that flies one vehicle (plant, sensors, the
+// estimator with estimator.kind ekf, observer, trajectory, position and
+// attitude) as threads of one process on one participant, as ROS 2's
+// component containers and PX4's modules run (vehicle.deployment process;
+// docs/fleet.md#one-process-per-vehicle). Each component keeps its loop,
+// rate, priorities, deadlines, health and timing summary; one that fails
+// stops the process, whose supervisor restarts the vehicle.
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <thread>
+
+#include "common/cli.hpp"
+#include "vehicle/nodes.hpp"
+
+constexpr const char* kUsage =
+    "Runs plant, sensors, estimator (estimator.kind ekf), observer, trajectory, position and\n"
+    "attitude as threads of this process on one participant; the recorder, the probe and any\n"
+    "standby stay processes of their own. Not with DDS-Security (one identity would write every topic).";
+
+namespace quad::dds {
+
+static std::vector<const Component*> components_of(const Profile& p) {
+  std::vector<const Component*> c{&nodes::kPlant, &nodes::kSensors};
+  if (p.estimator.kind == "ekf") c.push_back(&nodes::kEstimator);
+  for (const Component* x : {&nodes::kObserver, &nodes::kTrajectory, &nodes::kPosition, &nodes::kAttitude}) c.push_back(x);
+  return c;
+}
+
+static int fly_vehicle(const NodeOptions& options) {
+  const Profile& p = options.profile;
+  if (p.runtime.security_enabled) {
+    spdlog::error("one process per vehicle with DDS-Security is not built: its one identity would write every topic "
+                  "(vehicle.deployment components; docs/fleet.md#limits)");
+    return 2;
+  }
+  const std::string name = p.vehicle.name.empty() ? "vehicle" : p.vehicle.name;
+  use_thread_log_names(name);
+  cli::stop_on_signals();
+  // The participant's threads inherit this thread's DDS priority (docs/realtime.md#scheduling);
+  // each component's loop and housekeeping threads take their own in Node::start.
+  const std::string warning = apply_realtime({p.runtime.realtime, thread_priorities(p.runtime).dds, p.runtime.wake_latency_us});
+  if (!warning.empty()) spdlog::warn("{}", warning);
+  auto runtime = std::make_shared<Runtime>(runtime_config(p, "quad-vehicle-" + name));
+  const std::vector<const Component*> components = components_of(p);
+  spdlog::info("domain {}, QoS {}: {} components on one participant", runtime->domain_id(), runtime->qos_file(),
+               components.size());
+  std::vector<int> codes(components.size(), 0);
+  std::vector<std::thread> threads;
+  for (size_t i = 0; i < components.size(); ++i) {
+    threads.emplace_back([&, i] {
+      const Component& c = *components[i];
+      set_thread_log_name(c.name);
+      NodeOptions own = options;
+      own.profile.runtime.instance = c.name;
+      codes[i] = run_guarded([&] {
+        Node node(c.name, own, runtime);
+        return c.run(node);
+      });
+      if (codes[i] != 0) {
+        spdlog::error("ended with exit code {}: stopping the vehicle", codes[i]);
+        cli::stop_flag().store(true);
+      }
+    });
+  }
+  for (std::thread& t : threads) t.join();
+  return *std::max_element(codes.begin(), codes.end());
+}
+
+}  // namespace quad::dds
+
+int main(int argc, char** argv) {
+  const quad::dds::NodeOptions options = quad::dds::parse_node_args(argc, argv, "quad-vehicle", kUsage);
+  return quad::dds::run_guarded([&] { return quad::dds::fly_vehicle(options); });
+}
