@@ -398,6 +398,7 @@ void add_runtime_keys(Registry& r) {
   add_int(r, "runtime.starved_recover_releases", [](P& p) -> int& { return p.runtime.starved_recover_releases; }, 1, 100000, "releases");
   add_int(r, "runtime.softirq_priority", [](P& p) -> int& { return p.runtime.softirq_priority; }, 0, 99, "-");
   add_int(r, "runtime.wake_latency_us", [](P& p) -> int& { return p.runtime.wake_latency_us; }, -1, 100000, "us");
+  add_int(r, "runtime.thread_stack_kib", [](P& p) -> int& { return p.runtime.thread_stack_kib; }, 0, 65536, "KiB");
   add_string(r, "runtime.trigger", [](P& p) -> std::string& { return p.runtime.trigger; }, {"timer", "input", "phased"});
   add_int(r, "runtime.chain_phase_us", [](P& p) -> int& { return p.runtime.chain_phase_us; }, 0, 999, "us");
   add_int(r, "runtime.sensors_release_us", [](P& p) -> int& { return p.runtime.sensors_release_us; }, 0, 999, "us");

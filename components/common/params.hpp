@@ -278,6 +278,10 @@ struct RuntimeParams {
   // With realtime: PM QoS wake-latency request (/dev/cpu_dma_latency) [us];
   // -1 leaves the CPUs' idle states alone.
   int wake_latency_us = 0;
+  // With realtime: the stack of every thread the process starts after (ours
+  // and the library's) [KiB]; 0: the system's (8 MiB). mlockall locks a
+  // stack whole, so at 8 MiB the stacks were most of a process's memory.
+  int thread_stack_kib = 512;
   // CPU affinity of every thread of a node (components/common/cpu_list.hpp):
   // "" none, "last", or a list. Keeping the whole stack on one CPU makes every
   // hand-over between processes a same-CPU wake-up, no inter-processor

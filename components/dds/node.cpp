@@ -259,7 +259,8 @@ Node::Node(const char* component, const NodeOptions& options)
                    rp.rejoin_dds_priority, priorities_.dds);
   }
   const std::string warning =
-      apply_realtime({rp.realtime, quiet_start_ ? rp.rejoin_dds_priority : priorities_.dds, rp.wake_latency_us});
+      apply_realtime({rp.realtime, quiet_start_ ? rp.rejoin_dds_priority : priorities_.dds, rp.wake_latency_us,
+                      rp.thread_stack_kib});
   if (!warning.empty()) spdlog::warn("{}", warning);
   runtime_ = std::make_shared<Runtime>(rc);
   health_writer_ = runtime_->make_writer<::quad::Health>(topics::kHealth);

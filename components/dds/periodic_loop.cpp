@@ -21,6 +21,13 @@ std::string apply_realtime(const RealtimeOptions& options) {
   if (!options.enable) return "";
   std::string warning;
   const auto add = [&](const std::string& w) { warning += (warning.empty() ? "" : "; ") + w; };
+  if (options.thread_stack_kib > 0) {  // before mlockall: the threads to come get small stacks, locked whole
+    pthread_attr_t attr;
+    const int rc = pthread_attr_init(&attr);
+    const int set = rc == 0 ? pthread_attr_setstacksize(&attr, static_cast<size_t>(options.thread_stack_kib) * 1024) : rc;
+    if (set != 0 || pthread_setattr_default_np(&attr) != 0) add("runtime.thread_stack_kib: the default stack size not set");
+    if (rc == 0) pthread_attr_destroy(&attr);
+  }
   if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) add(std::string("mlockall failed (") + std::strerror(errno) + ")");
   const std::string policy = set_thread_priority(options.priority);
   if (!policy.empty()) add(policy);

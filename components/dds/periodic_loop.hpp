@@ -25,6 +25,9 @@ struct RealtimeOptions {
   // 0 keeps the CPUs out of idle states they wake from slowly: on this VM the
   // 1 kHz loop's period error p99 drops from ~120 us to ~17 us (docs/realtime.md#real-time-set-up).
   int wake_latency_us = 0;
+  // The stack of the threads started from here on [KiB] (0: the system's):
+  // mlockall locks each whole (runtime.thread_stack_kib).
+  int thread_stack_kib = 0;
 };
 
 // Applies SCHED_FIFO/mlockall to the calling thread and places the

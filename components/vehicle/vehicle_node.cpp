@@ -39,7 +39,8 @@ static int fly_vehicle(const NodeOptions& options) {
   cli::stop_on_signals();
   // The participant's threads inherit this thread's DDS priority (docs/realtime.md#scheduling);
   // each component's loop and housekeeping threads take their own in Node::start.
-  const std::string warning = apply_realtime({p.runtime.realtime, thread_priorities(p.runtime).dds, p.runtime.wake_latency_us});
+  const std::string warning = apply_realtime(
+      {p.runtime.realtime, thread_priorities(p.runtime).dds, p.runtime.wake_latency_us, p.runtime.thread_stack_kib});
   if (!warning.empty()) spdlog::warn("{}", warning);
   auto runtime = std::make_shared<Runtime>(runtime_config(p, "quad-vehicle-" + name));
   const std::vector<const Component*> components = components_of(p);
