@@ -1,0 +1,63 @@
+#!/usr/bin/env bash
+# One process per vehicle (vehicle.deployment process, docs/fleet.md#one-process-per-vehicle),
+# chosen per vehicle: a fleet of v1 in one quad-vehicle process and v2 in a
+# process per component flies one hover:
+#   - v1 runs as one process (its recorder and probe beside it), v2 as its components;
+#   - every component of v1 reports its health and timing (summary.json timing),
+#     and v1's log names each line's component;
+#   - both fly to the end with the same verdict, ok;
+#   - v1's process stays under a generous memory bound (each thread's stack
+#     is locked whole: runtime.thread_stack_kib);
+#   - with --secure, or a deployment that is neither value, up.sh exits 2 before starting anything.
+source "$(dirname "$0")/lib.sh"
+refused() {  # up.sh ARGS...: exit 2 with a message naming the deployment, nothing started
+  local out rc=0
+  out=$("$root/deploy/up.sh" --out "$run/bad" --domain "$domain" "$@" 2>&1) || rc=$?
+  [ "$rc" = 2 ] || fail "up.sh $*: exit $rc, expected 2 ($out)"
+  grep -q "deployment" <<<"$out" || fail "up.sh $*: no clear message: $out"
+  [ -d "$run/bad/pids" ] && [ -n "$(ls "$run/bad/pids")" ] && fail "up.sh $* left a stack behind"
+  rm -rf "$run/bad"
+}
+refused --set vehicle.deployment=process --secure --security-dir "$run/no_certs"
+refused --set vehicle.deployment=threads
+refused --set "fleet.vehicles=[{name: a, deployment: one}]"
+echo "ok   vehicle.deployment process with --secure, or an unknown deployment, exits 2 with the reason"
+"$root/deploy/up.sh" --scenario hover --duration 16 --out "$run" --domain "$domain" --restart never \
+  --set "fleet.vehicles=[{name: v1, deployment: process}, {name: v2, offset_m: [3, 0]}]" --set "scenario.window_s=[6,16]" \
+  > "$run/up.txt"
+v1="$run/vehicles/v1" v2="$run/vehicles/v2"
+[ "$(cd "$v1/pids" && ls | tr '\n' ' ')" = "probe.pid recorder.pid vehicle.pid " ] || fail "v1's processes: $(ls "$v1/pids")"
+for c in plant sensors observer trajectory position attitude; do [ -f "$v2/pids/$c.pid" ] || fail "v2 has no $c process"; done
+echo "ok   v1 flies as one quad-vehicle process, v2 as a process per component"
+flight_dir="$v1"
+sleep 6
+rss_kib=$(awk '/^VmRSS:/ {print $2}' "/proc/$(cat "$v1/pids/vehicle.pid")/status")
+wait_flight_end 16
+all_alive "(v1's vehicle process)"
+flight_dir="$v2" all_alive "(v2)"
+"$root/deploy/down.sh" "$run" > "$run/down.txt"
+"$bin/quad-report" "$run" --no-plots > "$run/report.txt" || { cat "$run/report.txt"; fail "quad-report on the fleet failed"; }
+# 6 components' threads with 8 MiB stacks locked were 160 MB; with 512 KiB about 40.
+[ "$rss_kib" -lt 100000 ] || fail "v1's vehicle process holds $rss_kib KiB, expected under 100 MB"
+echo "ok   v1's vehicle process: $(( rss_kib / 1024 )) MB resident (bound 100 MB)"
+for c in plant sensors observer trajectory position attitude; do
+  grep -q "\] \[$c\] \[info\] timing: " "$v1/logs/vehicle.log" || fail "v1's log has no timing summary line of [$c]"
+done
+echo "ok   v1's log: each component's timing summary under its own name"
+python3 - "$run" <<'PY' || exit 1
+import json, sys
+run = sys.argv[1]
+def load(p): return json.load(open(f"{run}/{p}"))
+v1, v2 = load("vehicles/v1/summary.json"), load("vehicles/v2/summary.json")
+def fail(m): print("FAIL:", m); sys.exit(1)
+components = ("plant", "sensors", "observer", "trajectory", "position", "attitude")
+missing = [c for c in components if c not in v1.get("timing", {})]
+if missing: fail(f"v1: no health of {missing} reached its recorder")
+low = {c: v1["timing"][c]["rate_hz"] for c in components if v1["timing"][c]["rate_hz"] < 0.9 * {"position": 200, "trajectory": 100}.get(c, 1000)}
+if low: fail(f"v1: loops below their rates: {low}")
+print("ok   v1: all six components report their loops at their rates (" +
+      ", ".join(f"{c} {v1['timing'][c]['rate_hz']:.0f} Hz" for c in components) + ")")
+if v1["verdict"] != v2["verdict"] or v1["verdict"] != "ok":
+    fail(f"verdicts: v1 {v1['verdict']}, v2 {v2['verdict']}")
+print(f"ok   the same verdict, ok: v1 RMSE {v1['tracking']['rmse_m']} m, v2 {v2['tracking']['rmse_m']} m")
+PY
