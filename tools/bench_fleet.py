@@ -1,9 +1,12 @@
 #!/usr/bin/env python3
-"""Fleet benchmark: the cost of each vehicle, one process per component.
+"""Fleet benchmark: the cost of each vehicle, per deployment.
 
-For N in --vehicles (default 1,2,3) and each discovery (SIMPLE, and Fast DDS's
-discovery server: up.sh --discovery-server), --repeats times: deploy/up.sh
---vehicles N flies a hover; once every vehicle flies, a --seconds window measures each
+For each deployment (vehicle.deployment components: a process per component;
+process: one quad-vehicle process per vehicle) and N in its sizes (--vehicles,
+default 1,2,3; --process-vehicles, default 1,2,3,4,6), each discovery of
+--discovery (SIMPLE, and Fast DDS's discovery server: up.sh
+--discovery-server), --repeats times: deploy/up.sh --vehicles N flies a
+hover; once every vehicle flies, a --seconds window measures each
 vehicle's CPU (% of one core, all its processes), RSS (per process and per
 vehicle), the machine's UDP datagrams per second (data and discovery: the
 default transport is UDP on loopback); from the logs, the time from a
@@ -72,6 +75,12 @@ def wall_of_log_line(line, day):
     return day + h * 3600 + mi * 60 + s + ms / 1000.0
 
 
+def plant_log(vdir):
+    """The log with the plant's lines: its own process's, or its vehicle process's."""
+    own = os.path.join(vdir, "logs", "plant.log")
+    return own if os.path.exists(own) else os.path.join(vdir, "logs", "vehicle.log")
+
+
 def loop_closed_s(vdir):
     """Seconds from the vehicle's first process start to its plant's first command; None if not seen."""
     starts = []
@@ -85,7 +94,7 @@ def loop_closed_s(vdir):
     t0 = min(starts)
     lt = time.localtime(t0)
     day = time.mktime((lt.tm_year, lt.tm_mon, lt.tm_mday, 0, 0, 0, 0, 0, -1))
-    with open(os.path.join(vdir, "logs", "plant.log")) as f:
+    with open(plant_log(vdir)) as f:
         for line in f:
             if "first actuator command" in line:
                 w = wall_of_log_line(line, day)
@@ -96,18 +105,18 @@ def loop_closed_s(vdir):
 def wait_flying(vdirs, timeout_s):
     end = time.monotonic() + timeout_s
     while time.monotonic() < end:
-        if all(os.path.exists(os.path.join(v, "logs", "plant.log")) and "first actuator command" in open(os.path.join(v, "logs", "plant.log")).read()
-               for v in vdirs):
+        if all(os.path.exists(plant_log(v)) and "first actuator command" in open(plant_log(v)).read() for v in vdirs):
             return True
         time.sleep(0.5)
     return False
 
 
-def fly(n, seconds, work, domain, discovery):
-    out = os.path.join(work, f"fleet{n}_{discovery}")
+def fly(n, seconds, work, domain, discovery, deployment):
+    out = os.path.join(work, f"fleet{n}_{discovery}_{deployment}")
     duration = seconds + 20 + 3 * n
     subprocess.run([os.path.join(ROOT, "deploy", "up.sh"), "--vehicles", str(n), "--scenario", "hover", "--duration", str(duration),
-                    "--out", out, "--domain", str(domain), "--set", f"scenario.window_s=[6,{duration}]"] +
+                    "--out", out, "--domain", str(domain), "--set", f"scenario.window_s=[6,{duration}]",
+                    "--set", f"vehicle.deployment={deployment}"] +
                    (["--discovery-server"] if discovery == "server" else []),
                    check=True, stdout=subprocess.DEVNULL)
     try:
@@ -146,7 +155,7 @@ def fly(n, seconds, work, domain, discovery):
                          "e2e_p99_us": (s.get("e2e_latency_us") or {}).get("p99"), "verdict": s.get("verdict"),
                          "health_missing": sorted(c for c in ("plant", "sensors", "observer", "attitude", "position", "trajectory")
                                                   if c not in timing)})
-    return {"vehicles": n, "discovery": discovery, "window_s": wall, "udp_datagrams_per_s": (u1 - u0) / wall, "per_vehicle": vehicles}
+    return {"vehicles": n, "discovery": discovery, "deployment": deployment, "window_s": wall, "udp_datagrams_per_s": (u1 - u0) / wall, "per_vehicle": vehicles}
 
 
 def quadsim_speed(build, n):
@@ -163,28 +172,36 @@ def quadsim_speed(build, n):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=int, default=15, help="measurement window once every vehicle flies [s] (>= 5)")
-    ap.add_argument("--vehicles", default="1,2,3", help="fleet sizes, e.g. 1,2,3")
+    ap.add_argument("--vehicles", default="1,2,3", help="fleet sizes with a process per component, e.g. 1,2,3")
+    ap.add_argument("--process-vehicles", default="1,2,3,4,6", help="fleet sizes with a process per vehicle")
+    ap.add_argument("--discovery", default="simple,server", help="simple, server or both")
     ap.add_argument("--repeats", type=int, default=1)
     ap.add_argument("--json", default="bench_fleet.json")
     a = ap.parse_args()
     try:
-        sizes = [int(x) for x in a.vehicles.split(",")]
+        sizes = {"components": [int(x) for x in a.vehicles.split(",") if x],
+                 "process": [int(x) for x in a.process_vehicles.split(",") if x]}
     except ValueError:
-        ap.error("--vehicles expects counts, e.g. 1,2,3")
-    if a.seconds < 5 or a.repeats < 1 or any(n < 1 or n > 8 for n in sizes):
+        ap.error("--vehicles and --process-vehicles expect counts, e.g. 1,2,3")
+    discoveries = a.discovery.split(",")
+    if a.seconds < 5 or a.repeats < 1 or any(n < 1 or n > 8 for ns in sizes.values() for n in ns):
         ap.error("--seconds >= 5, --repeats >= 1, fleet sizes 1-8")
+    if not discoveries or any(d not in ("simple", "server") for d in discoveries):
+        ap.error("--discovery: simple, server or simple,server")
     subprocess.run([os.path.join(ROOT, "tools", "setup.sh")], check=True)
     subprocess.run([os.path.join(ROOT, "tools", "build.sh")], check=True, stdout=subprocess.DEVNULL)
     build = os.environ.get("BUILD_DIR", os.path.join(ROOT, "build"))
     flights = []
     with tempfile.TemporaryDirectory(prefix="bench_fleet.") as work:
         for r in range(a.repeats):
-            for discovery in ("simple", "server"):
-                for n in sizes:
-                    print(f"bench_fleet: round {r + 1}/{a.repeats}: {n} vehicle(s), {discovery} discovery, {a.seconds} s window", flush=True)
-                    f = fly(n, a.seconds, os.path.join(work, f"r{r}"), 40 + os.getpid() % 100, discovery)
-                    f["round"] = r
-                    flights.append(f)
+            for deployment, ns in sizes.items():
+                for discovery in discoveries:
+                    for n in ns:
+                        print(f"bench_fleet: round {r + 1}/{a.repeats}: {n} vehicle(s), deployment {deployment}, {discovery} discovery, "
+                              f"{a.seconds} s window", flush=True)
+                        f = fly(n, a.seconds, os.path.join(work, f"r{r}"), 40 + os.getpid() % 100, discovery, deployment)
+                        f["round"] = r
+                        flights.append(f)
     speed = [quadsim_speed(build, n) for n in (1, 10, 100)]
     print(f"{'N':>3} {'vehicle':>8} {'cpu %':>7} {'ctl cpu %':>9} {'rss MB':>7} {'max proc MB':>11} {'to 1st cmd s':>12} {'sw misses':>9} {'e2e p99 us':>10}")
     for f in flights:
@@ -193,11 +210,12 @@ def main():
                   f"{v['rss_max_process_mb']:11.0f} {v['start_to_first_command_s'] or float('nan'):12.2f} "
                   f"{v['software_misses'] if v['software_misses'] is not None else '-':>9} "
                   f"{v['e2e_p99_us'] or float('nan'):10.0f}")
-        print(f"    UDP datagrams/s with {f['vehicles']} vehicle(s), {f['discovery']} discovery: {f['udp_datagrams_per_s']:.0f}")
+        print(f"    UDP datagrams/s with {f['vehicles']} vehicle(s), {f['deployment']}, {f['discovery']} discovery: {f['udp_datagrams_per_s']:.0f}")
     for s in speed:
         print(f"quadsim --vehicles {s['vehicles']} --jobs 1: 50 s in {s['wall_s']:.3f} s wall, {s['realtime_factor']:.1f}x real time")
     with open(a.json, "w") as f:
-        json.dump({"seconds": a.seconds, "repeats": a.repeats, "sizes": sizes, "flights": flights, "quadsim": speed}, f, indent=1)
+        json.dump({"seconds": a.seconds, "repeats": a.repeats, "sizes": sizes, "discovery": discoveries, "flights": flights,
+                   "quadsim": speed}, f, indent=1)
         f.write("\n")
     print(f"bench_fleet: wrote {a.json}")
 
