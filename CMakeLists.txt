@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.16)
-project(quad_dds_testbed VERSION 0.26.0 LANGUAGES CXX)
+project(quad_dds_testbed VERSION 0.27.0 LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -251,6 +251,8 @@ add_test(NAME integration.fleet_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/inte
 set_tests_properties(integration.fleet_test PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 add_test(NAME integration.vehicle_process_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/vehicle_process_test.sh)
 set_tests_properties(integration.vehicle_process_test PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
+add_test(NAME integration.fleet_security_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/fleet_security_test.sh)
+set_tests_properties(integration.fleet_security_test PROPERTIES TIMEOUT 240 RUN_SERIAL TRUE ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 add_test(NAME integration.fleet_discovery_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/fleet_discovery_test.sh)
 set_tests_properties(integration.fleet_discovery_test PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 

@@ -14,6 +14,7 @@
 #                [--discovery-server [PORT]]   Fast DDS's discovery server (fast-discovery-server on
 #                127.0.0.1:PORT, default 11811 + domain) instead of SIMPLE discovery: every participant
 #                a client of it (ROS_DISCOVERY_SERVER); deploy/ctl.sh's quadctl too (docs/fleet.md#discovery)
+#                [--no-probe]   no machine-stall probe (a fleet's vehicles after the first share its probe)
 #                [--netns [--netem "delay 5ms 1ms loss 1%"]]   (root) two hosts, vehicle and
 #                ground, in network namespaces joined by a veth pair; each component on the host
 #                of the profile's hosts.<component>; the link impaired in each direction
@@ -26,7 +27,7 @@ source "$root/deploy/lib.sh"
 bin="${BUILD_DIR:-$root/build}"
 profile="$root/deploy/profiles/default.yaml"
 netns=0 netem="" netem_given=0
-bridge_port="" vehicles="" discovery_port=""
+bridge_port="" vehicles="" discovery_port="" probe=1
 out="" domain="${QUAD_DOMAIN_ID:-}" standby=0 sets=() secure=0 security_dir="${QUAD_SECURITY_DIR:-$root/runs/security}" own_dir=0
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -39,6 +40,7 @@ while [ $# -gt 0 ]; do
     --discovery-server) discovery_port=auto; shift; if [[ "${1:-}" =~ ^[0-9]+$ ]]; then discovery_port="$1"; shift; fi ;;
     --bridge) bridge_port=8765; shift; if [[ "${1:-}" =~ ^[0-9]+$ ]]; then bridge_port="$1"; shift; fi ;;
     --netns) netns=1; shift ;;
+    --no-probe) probe=0; shift ;;
     --netem) netem="$2"; netem_given=1; shift 2 ;;
     --secure) secure=1; shift ;;
     --security-dir) secure=1; security_dir="$2"; own_dir=1; shift 2 ;;
@@ -47,7 +49,7 @@ while [ $# -gt 0 ]; do
     --duration) sets+=(--set "scenario.duration_s=$2"); shift 2 ;;
     --set) sets+=(--set "$2"); shift 2 ;;
     --restart) for c in plant sensors estimator observer trajectory position attitude recorder probe bridge vehicle; do sets+=(--set "supervisor.policy.$c=$2"); done; shift 2 ;;
-    -h|--help) sed -n '2,18p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,23p' "$0"; exit 0 ;;
     *) echo "up.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
 done
@@ -92,8 +94,8 @@ fleet_args=(--profile "$profile" "${sets[@]}")
 mkdir -p "$out/logs"
 names=$("$bin/quadsim" "${fleet_args[@]}" --list-vehicles 2>"$out/logs/validate.log") || { cat "$out/logs/validate.log" >&2; exit 2; }
 if [ -n "$names" ]; then
-  [ "$netns" = 1 ] || [ "$secure" = 1 ] || [ -n "$bridge_port" ] &&
-    { echo "up.sh: a fleet with --netns, --secure or --bridge is not built (docs/fleet.md#limits)" >&2; exit 2; }
+  [ "$netns" = 1 ] || [ -n "$bridge_port" ] &&
+    { echo "up.sh: a fleet with --netns or --bridge is not built (docs/fleet.md#limits)" >&2; exit 2; }
   # SIMPLE discovery on loopback pings every participant id of a range, and a
   # participant above it is met only by those below: the range must hold every
   # vehicle's participants (up to 12 with an estimator and standbys) and the
@@ -108,6 +110,18 @@ if [ -n "$names" ]; then
   fleet_args+=(--set "runtime.qos_file=$out/qos/fleet.xml")
   "$bin/quadsim" "${fleet_args[@]}" --dump-profile > "$out/profile.yaml"
   echo "$domain" > "$out/domain"
+  # A secure fleet: one folder with every vehicle's identities (NAME.<row> of
+  # the access table, its topics under quad/NAME/), handed to each vehicle as made.
+  [ "$(profile_key "$out/profile.yaml" runtime.security.enabled)" = true ] && secure=1
+  if [ "$secure" = 1 ]; then
+    [ "$own_dir" = 0 ] && [ -n "$(profile_key "$out/profile.yaml" runtime.security.dir)" ] && { security_dir="$(profile_key "$out/profile.yaml" runtime.security.dir)"; own_dir=1; }
+    if [ "$own_dir" = 0 ] || [ ! -f "$security_dir/made_from" ]; then
+      "$root/deploy/security/make_certs.sh" --dir "$security_dir" --vehicles "$(printf '%s\n' $names | paste -sd,)" \
+        >"$out/logs/make_certs.log" 2>&1 || { cat "$out/logs/make_certs.log" >&2; exit 2; }
+    fi
+    security_dir="$(cd "$security_dir" && pwd)"
+    echo "$security_dir" > "$out/security_dir"
+  fi
   : > "$out/fleet"
   for name in $names; do
     mkdir -p "$out/vehicles/$name"
@@ -115,6 +129,10 @@ if [ -n "$names" ]; then
     echo "$name" >> "$out/fleet"
     vehicle_args=(--profile "$out/vehicles/$name/profile_source.yaml" --out "$out/vehicles/$name" --domain "$domain")
     [ "$standby" = 1 ] && vehicle_args+=(--standby)
+    [ "$secure" = 1 ] && vehicle_args+=(--security-dir "$security_dir")
+    # One probe for the host: the stall log of the domain has one writer per CPU
+    # (docs/timing.md#attribution); the first vehicle's stack runs it.
+    [ "$name" = "$(printf '%s\n' $names | head -1)" ] || vehicle_args+=(--no-probe)
     "$0" "${vehicle_args[@]}" | sed "s/^up: /up: $name: /" ||
       { echo "up.sh: vehicle $name did not start; stopping the fleet" >&2; "$root/deploy/down.sh" "$out" >/dev/null 2>&1; exit 1; }
   done
@@ -146,7 +164,9 @@ if [ "$secure" = 1 ]; then
   # expiry; a folder given with --security-dir is used as made (its own table),
   # and made only when empty. Each component checks its own files at start-up.
   if [ "$own_dir" = 0 ] || [ ! -f "$security_dir/made_from" ]; then
-    "$root/deploy/security/make_certs.sh" --dir "$security_dir" >"$out/logs/make_certs.log" 2>&1 || { cat "$out/logs/make_certs.log" >&2; exit 2; }
+    named=$(profile_key "$out/profile.yaml" vehicle.name)  # a named vehicle's identities are NAME.<row>
+    "$root/deploy/security/make_certs.sh" --dir "$security_dir" ${named:+--vehicles "$named"} >"$out/logs/make_certs.log" 2>&1 ||
+      { cat "$out/logs/make_certs.log" >&2; exit 2; }
   fi
   security_dir="$(cd "$security_dir" && pwd)"
   sets+=(--set runtime.security.enabled=true --set "runtime.security.dir=$security_dir" --set "runtime.security.log_dir=$out/logs")
@@ -253,7 +273,7 @@ start() {  # name component executable args...   (deploy/restart.sh NAME replays
 # samples by UDP, compression) run below the loop's priority so that they
 # never delay it on a shared CPU.
 # The machine-stall probe first, above every thread of the stack (docs/timing.md#attribution); its DDS threads (health only) stay SCHED_OTHER.
-start probe probe "$bin/quad-probe" "${common[@]}" --set runtime.rt_priority=99 --set runtime.dds_priority=0
+[ "$probe" = 1 ] && start probe probe "$bin/quad-probe" "${common[@]}" --set runtime.rt_priority=99 --set runtime.dds_priority=0
 start recorder recorder "$bin/quad-recorder" "${common[@]}" --set runtime.rt_priority=40 --set runtime.dds_priority=30 --out "$out"
 if [ "$per_vehicle" = 1 ]; then
   start vehicle vehicle "$bin/quad-vehicle" "${common[@]}"

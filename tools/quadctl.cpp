@@ -39,7 +39,8 @@ const char* kUsage =
     "         controllers, and counts the true_state samples it can read meanwhile\n"
     "options: --domain N (default $QUAD_DOMAIN_ID or 0), --qos FILE, --timeout S (default 3)\n"
     "         --vehicle NAME: a fleet's vehicle (its topics under quad/NAME/; docs/fleet.md)\n"
-    "         --secure: DDS-Security with the identity --identity NAME (default quadctl) from\n"
+    "         --secure: DDS-Security with the identity --identity NAME (default quadctl; a fleet's\n"
+    "         vehicle: NAME.quadctl) from\n"
     "         --security-dir DIR (default $QUAD_SECURITY_DIR or runs/security; deploy/security/make_certs.sh)\n"
     "exit codes: 0 ok, 1 rejected or no answer, 2 bad arguments\n";
 
@@ -234,6 +235,7 @@ int main(int argc, char** argv) {
   std::string qos, form, instance, controller = "attitude", vehicle;
   SecurityConfig security;
   security.identity = "quadctl";
+  bool identity_given = false;
   long strength = 100;
   bool strength_given = false;
   ControlSelect req;
@@ -245,7 +247,7 @@ int main(int argc, char** argv) {
     else if (a == "--vehicle") { vehicle = next(); if (const char* f = topics::vehicle_name_fault(vehicle)) usage_error("--vehicle '" + vehicle + "' " + f); }
     else if (a == "--secure") security.enabled = true;
     else if (a == "--security-dir") { security.enabled = true; security.dir = next(); }
-    else if (a == "--identity") { security.enabled = true; security.identity = next(); }
+    else if (a == "--identity") { security.enabled = true; security.identity = next(); identity_given = true; }
     else if (a == "--seconds") seconds = std::atof(next().c_str());
     else if (a == "--timeout") timeout = std::atof(next().c_str());
     else if (a == "--json") json = true;
@@ -264,6 +266,7 @@ int main(int argc, char** argv) {
     rc.participant_name = "quadctl";
     rc.participant_profile = "quad_participant_tool";  // long lease, UDP only (deploy/qos/quad_qos.xml)
     rc.security = security;
+    if (!identity_given) rc.security.identity = vehicle_identity(vehicle, security.identity);  // a fleet's: <vehicle>.quadctl
     rc.vehicle = vehicle;
     if (cmd == "status") {
       if (!pos.empty()) usage_error("status takes no arguments");

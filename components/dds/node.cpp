@@ -291,7 +291,7 @@ SecurityConfig Node::security_config() const {
   SecurityConfig sc;
   sc.enabled = rp.security_enabled;
   sc.dir = rp.security_dir;
-  sc.identity = rp.security_identity.empty() ? instance_ : rp.security_identity;
+  sc.identity = rp.security_identity.empty() ? vehicle_identity(options_.profile.vehicle.name, instance_) : rp.security_identity;
   sc.log_dir = rp.security_log_dir;
   return sc;
 }

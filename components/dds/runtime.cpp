@@ -56,8 +56,6 @@ Runtime::Runtime(const RuntimeConfig& config) : qos_file_(config.qos_file.empty(
   vehicle_ = config.vehicle;
   if (!vehicle_.empty()) {
     if (const char* fault = topics::vehicle_name_fault(vehicle_)) throw RuntimeError("vehicle name '" + vehicle_ + "' " + fault);
-    // The access table grants the table's names; a vehicle's identities are not made yet.
-    if (config.security.enabled) throw RuntimeError("DDS-Security for a fleet's vehicle is not built (docs/fleet.md#limits)");
   }
   load_profiles_once(qos_file_);
   process_stall_log().open_readonly(StallLog::path_for_domain(domain_id_));  // none yet: housekeeping retries

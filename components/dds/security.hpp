@@ -26,6 +26,13 @@ struct SecurityConfig {
                          // <log_dir>/<participant name>.security.log; empty: none
 };
 
+// A fleet's vehicle's identity for a row of the access table: "<vehicle>.<row>"
+// (make_certs.sh --vehicles), whose grant is the row's topics under the
+// vehicle's namespace; the row itself for the single vehicle.
+inline std::string vehicle_identity(const std::string& vehicle, const std::string& row) {
+  return vehicle.empty() ? row : vehicle + "." + row;
+}
+
 // $QUAD_SECURITY_DIR, else runs/security of the source tree (what make_certs.sh makes by default).
 std::string default_security_dir();
 

@@ -3,6 +3,7 @@
 # (docs/security.md), made with openssl into a folder outside git:
 #   deploy/security/make_certs.sh [--dir DIR] [--table FILE] [--days N]
 #       [--protection mixed|encrypt|sign|none] [--org NAME] [--expired IDENTITY]... [--force]
+#       [--vehicles NAME,...]   a fleet: also NAME.<identity> per row, its topics under quad/NAME/
 #   DIR (default runs/security, or $QUAD_SECURITY_DIR) gets
 #     identity_ca.pem        the CA that signs identity certificates (PKI-DH)
 #     permissions_ca.pem     a separate CA that signs governance and permissions
@@ -18,9 +19,9 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 dir="${QUAD_SECURITY_DIR:-$root/runs/security}"
 table="$root/deploy/security/access.table"
-days=365 protection=mixed org="quad-dds-testbed" force=0 expired=()
+days=365 protection=mixed org="quad-dds-testbed" force=0 expired=() vehicles=""
 source "$root/deploy/lib.sh"
-parse_options 2,17 "dir table days protection org expired+ force!" "$@"
+parse_options 2,18 "dir table days protection org expired+ force! vehicles" "$@"
 command -v openssl >/dev/null || { echo "make_certs.sh: openssl not found (apt-get install openssl)" >&2; exit 2; }
 [ -f "$table" ] || { echo "make_certs.sh: access table '$table' not found" >&2; exit 2; }
 [[ "$days" =~ ^[1-9][0-9]*$ ]] || { echo "make_certs.sh: --days '$days': expected a positive integer" >&2; exit 2; }
@@ -45,11 +46,31 @@ while IFS= read -r line || [ -n "$line" ]; do
   names+=("$name") publishes+=("$pub") subscribes+=("$sub")
 done < "$table"
 [ "${#names[@]}" -gt 0 ] || { echo "make_certs.sh: $table has no identity" >&2; exit 2; }
+# A fleet (docs/security.md#a-fleet): each vehicle's identities hold the rows'
+# grants with every topic under the vehicle's namespace, so one vehicle's
+# components cannot write (or read) another's topics.
+under_vehicle() {  # VEHICLE LIST: quad/X -> quad/VEHICLE/X
+  [ "$2" = "-" ] && { echo "-"; return; }
+  local t out=""
+  IFS=',' read -ra ts <<<"$2"
+  for t in "${ts[@]}"; do out+="${out:+,}quad/$1/${t#quad/}"; done
+  echo "$out"
+}
+if [ -n "$vehicles" ]; then
+  rows=${#names[@]}
+  IFS=',' read -ra fleet <<<"$vehicles"
+  for v in "${fleet[@]}"; do
+    [[ "$v" =~ ^[a-z][a-z0-9_]{0,23}$ ]] || { echo "make_certs.sh: --vehicles '$v': a vehicle name is 1-24 of a-z 0-9 _, starting with a letter" >&2; exit 2; }
+    for (( i = 0; i < rows; i++ )); do
+      names+=("$v.${names[$i]}") publishes+=("$(under_vehicle "$v" "${publishes[$i]}")") subscribes+=("$(under_vehicle "$v" "${subscribes[$i]}")")
+    done
+  done
+fi
 for e in "${expired[@]}"; do
   printf '%s\n' "${names[@]}" | grep -qxF "$e" || { echo "make_certs.sh: --expired '$e' is not in $table" >&2; exit 2; }
 done
 
-made_from="table $(sha256sum "$table" | cut -d' ' -f1) protection $protection org $org expired ${expired[*]:-none} script $(sha256sum "$0" | cut -d' ' -f1)"
+made_from="table $(sha256sum "$table" | cut -d' ' -f1) protection $protection org $org expired ${expired[*]:-none} vehicles ${vehicles:-none} script $(sha256sum "$0" | cut -d' ' -f1)"
 complete() {
   [ -f "$dir/made_from" ] && [ "$(cat "$dir/made_from")" = "$made_from" ] || return 1
   local f n
@@ -156,6 +177,7 @@ EOF
 EOF
   for t in quad/attitude/actuator_cmd quad/position/attitude_setpoint quad/control/select quad/control/status; do
     topic_rule "$t" "$command_kind"
+    topic_rule "quad/*/${t#quad/}" "$command_kind"  # a fleet's vehicle's
   done
   topic_rule "*" "$stream_kind"  # streams, reference, diagnostics, health (first match wins)
   cat <<EOF
