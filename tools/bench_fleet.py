@@ -7,8 +7,8 @@ default 1,2,3; --process-vehicles, default 1,2,3,4,6), each discovery of
 --discovery (SIMPLE, and Fast DDS's discovery server: up.sh
 --discovery-server), --repeats times: deploy/up.sh --vehicles N flies a
 hover; once every vehicle flies, a --seconds window measures each
-vehicle's CPU (% of one core, all its processes), RSS (per process and per
-vehicle), the machine's UDP datagrams per second (data and discovery: the
+vehicle's CPU (% of one core, all its processes, the control processes
+apart from the recorder and the probe), RSS (per process and per vehicle), the machine's UDP datagrams per second (data and discovery: the
 default transport is UDP on loopback); from the logs, the time from a
 vehicle's first process start to its plant's first command (discovery and
 matching of the whole loop); after down.sh, quad-report's summaries: each
@@ -149,6 +149,8 @@ def fly(n, seconds, work, domain, discovery, deployment):
         misses = sum(t.get("deadline_missed_software", 0) for t in timing.values()) if complete else None
         vehicles.append({"name": v, "cpu_percent": sum(cpu.values()),
                          "cpu_percent_control": sum(x for c, x in cpu.items() if c not in ("recorder", "probe")),
+                         "cpu_by_process_percent": cpu, "rss_by_process_mb": rss[v],
+                         "rss_control_mb": sum(x for c, x in rss[v].items() if c not in ("recorder", "probe")),
                          "rss_mb": sum(rss[v].values()), "rss_max_process_mb": max(rss[v].values()),
                          "rss_max_process": max(rss[v], key=rss[v].get),
                          "start_to_first_command_s": loop_closed_s(d), "software_misses": misses,
@@ -203,10 +205,11 @@ def main():
                         f["round"] = r
                         flights.append(f)
     speed = [quadsim_speed(build, n) for n in (1, 10, 100)]
-    print(f"{'N':>3} {'vehicle':>8} {'cpu %':>7} {'ctl cpu %':>9} {'rss MB':>7} {'max proc MB':>11} {'to 1st cmd s':>12} {'sw misses':>9} {'e2e p99 us':>10}")
+    print(f"{'N':>3} {'vehicle':>8} {'cpu %':>7} {'ctl cpu %':>9} {'rss MB':>7} {'ctl rss MB':>10} {'max proc MB':>11} {'to 1st cmd s':>12} "
+          f"{'sw misses':>9} {'e2e p99 us':>10}")
     for f in flights:
         for v in f["per_vehicle"]:
-            print(f"{f['vehicles']:>3} {v['name']:>8} {v['cpu_percent']:7.1f} {v['cpu_percent_control']:9.1f} {v['rss_mb']:7.0f} "
+            print(f"{f['vehicles']:>3} {v['name']:>8} {v['cpu_percent']:7.1f} {v['cpu_percent_control']:9.1f} {v['rss_mb']:7.0f} {v['rss_control_mb']:10.0f} "
                   f"{v['rss_max_process_mb']:11.0f} {v['start_to_first_command_s'] or float('nan'):12.2f} "
                   f"{v['software_misses'] if v['software_misses'] is not None else '-':>9} "
                   f"{v['e2e_p99_us'] or float('nan'):10.0f}")

@@ -241,14 +241,16 @@ def bridge_md(data):
 def fleet_rows(deployment, discovery, sizes, by_n):
     """One row per fleet size of one deployment and discovery: medians over the rounds, per vehicle."""
     med = statistics.median
-    total_cpu = {n: med([sum(v["cpu_percent"] for v in f["per_vehicle"]) for f in fl]) for n, fl in by_n.items()}
+    # The marginal cost on the flying (control) processes: a fleet's first vehicle hosts the host's probe.
+    total_cpu = {n: med([sum(v["cpu_percent_control"] for v in f["per_vehicle"]) for f in fl]) for n, fl in by_n.items()}
     first, prev, prev_n, rows = total_cpu[sizes[0]] / sizes[0], 0.0, 0, []
     for n in sizes:
         fl = by_n[n]
         per = lambda key: [med([f["per_vehicle"][i][key] for f in fl if f["per_vehicle"][i][key] is not None] or [None])
                            for i in range(n)]
         fmt = lambda x, spec: "-" if x is None else format(x, spec)
-        cpu, ctl, rss, big = per("cpu_percent"), per("cpu_percent_control"), per("rss_mb"), per("rss_max_process_mb")
+        cpu, ctl, rss = per("cpu_percent"), per("cpu_percent_control"), per("rss_mb")
+        big = per("rss_control_mb") if all("rss_control_mb" in v for f in fl for v in f["per_vehicle"]) else per("rss_max_process_mb")
         start, miss, e2e = per("start_to_first_command_s"), per("software_misses"), per("e2e_p99_us")
         # The vehicles added since the last size: their CPU each, against the first vehicle's.
         marginal = (total_cpu[n] - prev) / (n - prev_n) / first if n > sizes[0] else 1.0
@@ -269,9 +271,10 @@ def fleet_md(data):
            f"(`deploy/up.sh --vehicles N`, a hover each, with `vehicle.deployment` components (a process per",
            f"component) or process (one quad-vehicle process per vehicle), the recorder and the probe processes",
            f"of their own in both; a {b['seconds']} s window once every vehicle flies; {b['repeats']} round(s), medians;",
-           "misses and sense-to-actuate over each vehicle's whole flight, the later vehicles' start-up included).", "",
-           "| deployment | discovery | vehicles | CPU per vehicle [% of one core] (control processes) | the added vehicles' CPU / the first's | "
-           "RSS per vehicle [MB] (largest process) | start to first command [s] (per vehicle) | "
+           "misses and sense-to-actuate over each vehicle's whole flight, the later vehicles' start-up included;",
+           "the host's one machine-stall probe runs in the first vehicle's stack).", "",
+           "| deployment | discovery | vehicles | CPU per vehicle [% of one core] (control processes) | the added vehicles' control CPU / the first's | "
+           "RSS per vehicle [MB] (control processes) | start to first command [s] (per vehicle) | "
            "software deadline misses (per vehicle) | sense-to-actuate p99 [us] (per vehicle) | UDP datagrams/s |",
            "|---|---|---|---|---|---|---|---|---|---|"]
     for deployment, ns in sizes.items():
