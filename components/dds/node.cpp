@@ -336,8 +336,8 @@ void Node::pin_to_cpus() {
   auto placed = rp.placement.find("standby");
   if (!options_.standby || placed == rp.placement.end() || placed->second.empty()) placed = rp.placement.find(component_);
   const std::string& cpus = placed != rp.placement.end() && !placed->second.empty() ? placed->second : rp.cpus;
-  // On a vehicle process's participant, its own threads only (the process
-  // places the library's threads; docs/fleet.md#one-process-per-vehicle).
+  // On a vehicle process's participant, its own threads only: the library's,
+  // shared by every component, stay where the kernel puts them (docs/fleet.md#one-process-per-vehicle).
   const std::string warning = shared_ ? apply_cpu_affinity(cpus, &pinned, {loop_tid_, static_cast<pid_t>(gettid())})
                                       : apply_cpu_affinity(cpus, &pinned);
   if (!warning.empty()) spdlog::warn("{}", warning);
