@@ -13,21 +13,27 @@ void DisturbanceProfile::add(const DisturbanceTerm& term) {
   terms_[count_++] = term;
 }
 
-Vector6 DisturbanceProfile::at(double t) const {
+namespace {
+// Every term at t, a sine's value sin(omega t + phase) from `sine(i)`.
+template <typename Sine>
+Vector6 sum_terms(const std::array<DisturbanceTerm, DisturbanceProfile::kMaxTerms>& terms, int count, double t, Sine&& sine) {
   Vector6 d = Vector6::Zero();
-  for (int i = 0; i < count_; ++i) {
-    const auto& term = terms_[i];
+  for (int i = 0; i < count; ++i) {
+    const auto& term = terms[i];
     switch (term.kind) {
       case DisturbanceTerm::Kind::kConstant: d[term.channel] += term.amplitude; break;
       case DisturbanceTerm::Kind::kStep:
         if (t >= term.param) d[term.channel] += term.amplitude;
         break;
-      case DisturbanceTerm::Kind::kSine:
-        d[term.channel] += term.amplitude * std::sin(term.param * t + term.phase);
-        break;
+      case DisturbanceTerm::Kind::kSine: d[term.channel] += term.amplitude * sine(i); break;
     }
   }
   return d;
+}
+}  // namespace
+
+Vector6 DisturbanceProfile::at(double t) const {
+  return sum_terms(terms_, count_, t, [&](int i) { return std::sin(terms_[i].param * t + terms_[i].phase); });
 }
 
 void DisturbanceProfile::set_period(double period_s) {
@@ -43,31 +49,19 @@ Vector6 DisturbanceProfile::next(double t_s) {
   const bool one_period_on = steps_left_ > 0 && std::abs(t_s - last_t_ - period_s_) <= 1e-9 * period_s_;
   steps_left_ = one_period_on ? steps_left_ - 1 : (period_s_ > 0.0 ? kResyncSteps : 0);
   last_t_ = t_s;
-  Vector6 d = Vector6::Zero();
-  for (int i = 0; i < count_; ++i) {
-    const auto& term = terms_[i];
-    switch (term.kind) {
-      case DisturbanceTerm::Kind::kConstant: d[term.channel] += term.amplitude; break;
-      case DisturbanceTerm::Kind::kStep:
-        if (t_s >= term.param) d[term.channel] += term.amplitude;
-        break;
-      case DisturbanceTerm::Kind::kSine: {
-        Oscillator& o = osc_[i];
-        if (one_period_on) {
-          const double s = o.s * o.cos_step + o.c * o.sin_step;
-          o.c = o.c * o.cos_step - o.s * o.sin_step;
-          o.s = s;
-        } else {
-          const double arg = term.param * t_s + term.phase;
-          o.s = std::sin(arg);
-          o.c = std::cos(arg);
-        }
-        d[term.channel] += term.amplitude * o.s;
-        break;
-      }
+  return sum_terms(terms_, count_, t_s, [&](int i) {
+    Oscillator& o = osc_[i];
+    if (one_period_on) {
+      const double s = o.s * o.cos_step + o.c * o.sin_step;
+      o.c = o.c * o.cos_step - o.s * o.sin_step;
+      o.s = s;
+    } else {
+      const double arg = terms_[i].param * t_s + terms_[i].phase;
+      o.s = std::sin(arg);
+      o.c = std::cos(arg);
     }
-  }
-  return d;
+    return o.s;
+  });
 }
 
 namespace {
