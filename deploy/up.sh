@@ -123,9 +123,13 @@ if [ -n "$names" ]; then
     echo "$security_dir" > "$out/security_dir"
   fi
   : > "$out/fleet"
-  for name in $names; do
+  for name in $names; do  # every vehicle's profile first: a fleet that cannot fly starts nothing
     mkdir -p "$out/vehicles/$name"
     "$bin/quadsim" "${fleet_args[@]}" --dump-vehicle "$name" > "$out/vehicles/$name/profile_source.yaml"
+    [ "$secure" = 1 ] && [ "$(profile_key "$out/vehicles/$name/profile_source.yaml" vehicle.deployment)" = process ] &&
+      { echo "up.sh: vehicle $name: vehicle.deployment process with --secure is not built (docs/fleet.md#limits)" >&2; exit 2; }
+  done
+  for name in $names; do
     echo "$name" >> "$out/fleet"
     vehicle_args=(--profile "$out/vehicles/$name/profile_source.yaml" --out "$out/vehicles/$name" --domain "$domain")
     [ "$standby" = 1 ] && vehicle_args+=(--standby)

@@ -19,9 +19,10 @@ refused() {  # up.sh ARGS...: exit 2 with a message naming the deployment, nothi
   rm -rf "$run/bad"
 }
 refused --set vehicle.deployment=process --secure --security-dir "$run/no_certs"
+refused --vehicles 2 --secure --security-dir "$run/fleet_certs" --set vehicle.deployment=process
 refused --set vehicle.deployment=threads
 refused --set "fleet.vehicles=[{name: a, deployment: one}]"
-echo "ok   vehicle.deployment process with --secure, or an unknown deployment, exits 2 with the reason"
+echo "ok   vehicle.deployment process with --secure (one vehicle or a fleet), or an unknown deployment, exits 2 with the reason"
 "$root/deploy/up.sh" --scenario hover --duration 16 --out "$run" --domain "$domain" --restart never \
   --set "fleet.vehicles=[{name: v1, deployment: process}, {name: v2, offset_m: [3, 0]}]" --set "scenario.window_s=[6,16]" \
   > "$run/up.txt"
