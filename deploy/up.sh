@@ -123,13 +123,9 @@ if [ -n "$names" ]; then
     echo "$security_dir" > "$out/security_dir"
   fi
   : > "$out/fleet"
-  for name in $names; do  # every vehicle's profile first: a fleet that cannot fly starts nothing
+  for name in $names; do
     mkdir -p "$out/vehicles/$name"
     "$bin/quadsim" "${fleet_args[@]}" --dump-vehicle "$name" > "$out/vehicles/$name/profile_source.yaml"
-    [ "$secure" = 1 ] && [ "$(profile_key "$out/vehicles/$name/profile_source.yaml" vehicle.deployment)" = process ] &&
-      { echo "up.sh: vehicle $name: vehicle.deployment process with --secure is not built (docs/fleet.md#limits)" >&2; exit 2; }
-  done
-  for name in $names; do
     echo "$name" >> "$out/fleet"
     vehicle_args=(--profile "$out/vehicles/$name/profile_source.yaml" --out "$out/vehicles/$name" --domain "$domain")
     [ "$standby" = 1 ] && vehicle_args+=(--standby)
@@ -158,8 +154,8 @@ security_key() { profile_key "$out/profile.yaml" "runtime.security.$1"; }
 # vehicle.deployment process: every flying component a thread of one process (docs/fleet.md#one-process-per-vehicle).
 per_vehicle=0
 [ "$(profile_key "$out/profile.yaml" vehicle.deployment)" = process ] && per_vehicle=1
-[ "$per_vehicle" = 1 ] && { [ "$secure" = 1 ] || [ "$netns" = 1 ]; } &&
-  { echo "up.sh: vehicle.deployment process with --secure or --netns is not built (docs/fleet.md#limits)" >&2; exit 2; }
+[ "$per_vehicle" = 1 ] && [ "$netns" = 1 ] &&
+  { echo "up.sh: vehicle.deployment process with --netns is not built: its components would all be on one host (docs/fleet.md#limits)" >&2; exit 2; }
 # A folder named by the profile (runtime.security.dir) is used as made, like --security-dir.
 if [ "$own_dir" = 0 ] && [ -n "$(security_key dir)" ]; then security_dir="$(security_key dir)"; own_dir=1; fi
 if [ "$secure" = 1 ]; then

@@ -286,15 +286,17 @@ ThreadPriorities thread_priorities(const RuntimeParams& rp) {
   return p;
 }
 
-SecurityConfig Node::security_config() const {
-  const RuntimeParams& rp = options_.profile.runtime;
+SecurityConfig security_config(const Profile& p, const std::string& row) {
+  const RuntimeParams& rp = p.runtime;
   SecurityConfig sc;
   sc.enabled = rp.security_enabled;
   sc.dir = rp.security_dir;
-  sc.identity = rp.security_identity.empty() ? vehicle_identity(options_.profile.vehicle.name, instance_) : rp.security_identity;
+  sc.identity = rp.security_identity.empty() ? vehicle_identity(p.vehicle.name, row) : rp.security_identity;
   sc.log_dir = rp.security_log_dir;
   return sc;
 }
+
+SecurityConfig Node::security_config() const { return dds::security_config(options_.profile, instance_); }
 
 Node::~Node() {
   if (housekeeping_.joinable()) {

@@ -232,6 +232,10 @@ void use_thread_log_names(const std::string& process_name);
 // exception escaping any thread (std::terminate) kExitLibraryFault.
 int run_guarded(const std::function<int()>& body);
 
+// runtime.security.* of a profile for the access table's row `row`: its
+// identity runtime.security.identity, else the row (a fleet's vehicle's: <vehicle>.<row>).
+SecurityConfig security_config(const Profile& p, const std::string& row);
+
 // A participant's settings from a profile: QoS file and participant profile,
 // domain (runtime.domain_id, already resolved), vehicle; no security.
 RuntimeConfig runtime_config(const Profile& p, const std::string& participant_name);

@@ -16,7 +16,7 @@
 constexpr const char* kUsage =
     "Runs plant, sensors, estimator (estimator.kind ekf), observer, trajectory, position and\n"
     "attitude as threads of this process on one participant; the recorder, the probe and any\n"
-    "standby stay processes of their own. Not with DDS-Security (one identity would write every topic).";
+    "standby stay processes of their own. Under DDS-Security its identity is the access table's 'vehicle'.";
 
 namespace quad::dds {
 
@@ -29,11 +29,6 @@ static std::vector<const Component*> components_of(const Profile& p) {
 
 static int fly_vehicle(const NodeOptions& options) {
   const Profile& p = options.profile;
-  if (p.runtime.security_enabled) {
-    spdlog::error("one process per vehicle with DDS-Security is not built: its one identity would write every topic "
-                  "(vehicle.deployment components; docs/fleet.md#limits)");
-    return 2;
-  }
   const std::string name = p.vehicle.name.empty() ? "vehicle" : p.vehicle.name;
   use_thread_log_names(name);
   cli::stop_on_signals();
@@ -42,7 +37,11 @@ static int fly_vehicle(const NodeOptions& options) {
   const std::string warning = apply_realtime(
       {p.runtime.realtime, thread_priorities(p.runtime).dds, p.runtime.wake_latency_us, p.runtime.thread_stack_kib});
   if (!warning.empty()) spdlog::warn("{}", warning);
-  auto runtime = std::make_shared<Runtime>(runtime_config(p, "quad-vehicle-" + name));
+  RuntimeConfig rc = runtime_config(p, "quad-vehicle-" + name);
+  // Under DDS-Security the one participant is the access table's `vehicle`
+  // row: the flying components' grants together (docs/security.md#a-fleet).
+  rc.security = security_config(p, "vehicle");
+  auto runtime = std::make_shared<Runtime>(rc);
   const std::vector<const Component*> components = components_of(p);
   spdlog::info("domain {}, QoS {}: {} components on one participant", runtime->domain_id(), runtime->qos_file(),
                components.size());

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# A secure fleet (deploy/up.sh --vehicles 2 --secure, docs/security.md#a-fleet):
+# A secure fleet (deploy/up.sh --secure with two vehicles, docs/security.md#a-fleet):
 # each vehicle's components hold the access table's grants under their
-# vehicle's namespace (identities v1.plant, v2.attitude, ...):
+# vehicle's namespace (identities v1.plant, v1.attitude, ...; v2 flies as one
+# quad-vehicle process, identity v2.vehicle):
 #   - both vehicles fly a hover to the end, verdict ok;
 #   - quadctl as v1.quadctl reads v1's components' status;
 #   - an identity of v2 (v2.attitude_b, which may command v2's motors) is
@@ -9,9 +10,10 @@
 #   - v1.attitude_b's injection reaches v1's plant, which rejects it, and v2
 #     never sees it (the channel the other vehicle's identity was denied).
 source "$(dirname "$0")/lib.sh"
-"$root/deploy/up.sh" --vehicles 2 --scenario hover --duration 25 --out "$run" --domain "$domain" --restart never \
+"$root/deploy/up.sh" --set "fleet.vehicles=[{name: v1}, {name: v2, offset_m: [3, 0], deployment: process}]" --scenario hover --duration 25 --out "$run" --domain "$domain" --restart never \
   --secure --security-dir "$run/sec" --set "scenario.window_s=[6,25]" > "$run/up.txt"
-for v in v1 v2; do for c in plant attitude quadctl attitude_b; do
+[ -f "$run/vehicles/v2/pids/vehicle.pid" ] || fail "v2 is not one vehicle process: $(ls "$run/vehicles/v2/pids")"
+for v in v1 v2; do for c in plant attitude quadctl attitude_b vehicle; do
   [ -s "$run/sec/$v.$c/cert.pem" ] || fail "no identity $v.$c in $run/sec"
 done; done
 echo "ok   a secure fleet: identities made per vehicle ($(ls -d "$run"/sec/v1.* | wc -l) for v1)"

@@ -8,7 +8,8 @@
 #   - both fly to the end with the same verdict, ok;
 #   - v1's process stays under a generous memory bound (each thread's stack
 #     is locked whole: runtime.thread_stack_kib);
-#   - with --secure, or a deployment that is neither value, up.sh exits 2 before starting anything.
+#   - a deployment that is neither value: up.sh exits 2 before starting anything.
+# (Under DDS-Security: integration.fleet_security_test.)
 source "$(dirname "$0")/lib.sh"
 refused() {  # up.sh ARGS...: exit 2 with a message naming the deployment, nothing started
   local out rc=0
@@ -18,11 +19,9 @@ refused() {  # up.sh ARGS...: exit 2 with a message naming the deployment, nothi
   [ -d "$run/bad/pids" ] && [ -n "$(ls "$run/bad/pids")" ] && fail "up.sh $* left a stack behind"
   rm -rf "$run/bad"
 }
-refused --set vehicle.deployment=process --secure --security-dir "$run/no_certs"
-refused --vehicles 2 --secure --security-dir "$run/fleet_certs" --set vehicle.deployment=process
 refused --set vehicle.deployment=threads
 refused --set "fleet.vehicles=[{name: a, deployment: one}]"
-echo "ok   vehicle.deployment process with --secure (one vehicle or a fleet), or an unknown deployment, exits 2 with the reason"
+echo "ok   an unknown deployment exits 2 with the reason"
 "$root/deploy/up.sh" --scenario hover --duration 16 --out "$run" --domain "$domain" --restart never \
   --set "fleet.vehicles=[{name: v1, deployment: process}, {name: v2, offset_m: [3, 0]}]" --set "scenario.window_s=[6,16]" \
   > "$run/up.txt"
