@@ -123,11 +123,23 @@ if [ -n "$names" ]; then
     echo "$security_dir" > "$out/security_dir"
   fi
   : > "$out/fleet"
+  ncpu=$(nproc) index=0
   for name in $names; do
     mkdir -p "$out/vehicles/$name"
     "$bin/quadsim" "${fleet_args[@]}" --dump-vehicle "$name" > "$out/vehicles/$name/profile_source.yaml"
     echo "$name" >> "$out/fleet"
     vehicle_args=(--profile "$out/vehicles/$name/profile_source.yaml" --out "$out/vehicles/$name" --domain "$domain")
+    # The default placement (the 1 kHz chain on the last CPU, the rest on CPU 0)
+    # turned round from vehicle to vehicle: the chains spread over the CPUs
+    # (docs/fleet.md#one-process-per-vehicle), not every vehicle's on one.
+    v="$out/vehicles/$name/profile_source.yaml"
+    if [ "$ncpu" -gt 1 ] && [ "$(profile_key "$v" runtime.cpus)" = last ] && [ "$(profile_key "$v" placement.position)" = 0 ] &&
+       [ "$(profile_key "$v" placement.trajectory)" = 0 ] && [ "$(profile_key "$v" placement.recorder)" = 0 ]; then
+      chain=$(( ncpu - 1 - index % ncpu )); rest=$(( chain == 0 ? ncpu - 1 : 0 ))
+      vehicle_args+=(--set "runtime.cpus=$chain")
+      for c in position trajectory recorder standby; do vehicle_args+=(--set "placement.$c=$rest"); done
+    fi
+    index=$(( index + 1 ))
     [ "$standby" = 1 ] && vehicle_args+=(--standby)
     [ "$secure" = 1 ] && vehicle_args+=(--security-dir "$security_dir")
     # One probe for the host: the stall log of the domain has one writer per CPU
