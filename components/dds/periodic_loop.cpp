@@ -84,8 +84,9 @@ std::string apply_cpu_affinity(const std::string& spec_text, std::string* applie
     CPU_SET(c, &set);
     *applied += (applied->empty() ? "" : ",") + std::to_string(c);
   }
-  // Every thread of the process (the caller among them): those the DDS
-  // library has started already, and, through their masks, those started later.
+  // The threads named, or else every thread of the process (the caller among
+  // them): those the DDS library has started already, and, through their
+  // masks, those started later.
   int pinned_threads = 0, failed = 0, first_errno = 0;
   if (!tids.empty()) {
     for (pid_t tid : tids) {
