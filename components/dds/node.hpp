@@ -98,7 +98,7 @@ class Node {
 
   Runtime& runtime() { return *runtime_; }
   const Profile& profile() const { return options_.profile; }
-  // runtime.security.* of the profile, identity defaulting to the instance name.
+  // runtime.security.* of the profile for its instance (security_config below).
   SecurityConfig security_config() const;
   const ThreadPriorities& priorities() const { return priorities_; }
   const NodeOptions& options() const { return options_; }
