@@ -3,6 +3,7 @@
 //   quadctl swap attitude|position LAW [--form F] [--set gain=value]... [--instance NAME]
 //   quadctl set attitude|position gain=value...   (gains only)
 //   quadctl promote INSTANCE [--strength N]   make a controller instance the owner
+//   quadctl trajectory hold|mission          stop the mission where it is, or resume it
 //   quadctl replay pause|resume|step [N]|seek SIM_TIME|rate X   control a running quad-replay
 //   quadctl inject nan|range|zero [--strength N] [--seconds S]   fault injection: a stronger
 //                                             actuator_cmd writer (nan, range: the plant must reject
@@ -32,6 +33,7 @@ const char* kUsage =
     "       quadctl swap attitude|position LAW [--form paper|practical] [--set gain=value]... [--instance NAME]\n"
     "       quadctl set attitude|position gain=value... [--instance NAME]\n"
     "       quadctl promote INSTANCE [--strength N] [--controller attitude|position]\n"
+    "       quadctl trajectory hold|mission   (hold: the reference rests where it is; mission: resumed from there)\n"
     "       quadctl replay pause|resume|step [N]|seek SIM_TIME|rate X   (a running quad-replay)\n"
     "       quadctl inject nan|range|zero [--strength N (default 1000)] [--seconds S (default 2)]\n"
     "         fault injection: publishes actuator_cmd at 1 kHz with non-finite (nan), out-of-range\n"
@@ -328,6 +330,13 @@ int main(int argc, char** argv) {
         req.parameters().push_back(p);
       }
       req.instance("replay");
+      Runtime rt(rc);
+      return send(rt, req, timeout);
+    }
+    if (cmd == "trajectory") {
+      if (pos.size() != 1 || (pos[0] != "hold" && pos[0] != "mission")) usage_error("trajectory: hold or mission?");
+      req.target("trajectory");
+      req.law(pos[0]);
       Runtime rt(rc);
       return send(rt, req, timeout);
     }

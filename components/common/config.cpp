@@ -240,6 +240,8 @@ void add_fleet_keys(Registry& r) {
   add_double(r, "fleet.spacing_m", [](P& p) -> double& { return p.fleet.spacing_m; }, 0.1, 1000, "m");
   add_double(r, "fleet.min_separation_m", [](P& p) -> double& { return p.fleet.min_separation_m; }, 0, 1000, "m");
   add_double(r, "fleet.assemble_tolerance_m", [](P& p) -> double& { return p.fleet.assemble_tolerance_m; }, 1e-3, 100, "m");
+  add_string(r, "fleet.separation_action", [](P& p) -> std::string& { return p.fleet.separation_action; }, {"hold", "report"});
+  add_double(r, "fleet.monitor_hz", [](P& p) -> double& { return p.fleet.monitor_hz; }, 1, 1000, "Hz");
 }
 
 // Gains (Table 2, ERRATA #15).

@@ -95,4 +95,33 @@ void FleetMetrics::add(double t, const std::vector<Vector3>& p) {
   }
 }
 
+SeparationFailsafe::SeparationFailsafe(const std::vector<FleetVehicle>& vehicles, const FleetParams& bounds)
+    : vehicles_(vehicles), hold_(bounds.separation_action == "hold"),
+      metrics_(vehicles, bounds, 0.0, std::numeric_limits<double>::infinity()), held_(vehicles.size(), 0) {
+  for (const FleetVehicle& v : vehicles_) positions_.push_back(Vector3(v.start_m[0], v.start_m[1], 0.0));
+  new_events_.reserve(FleetMetrics::kMaxEvents);
+}
+
+void SeparationFailsafe::set_position(size_t vehicle, const Vector3& p) {
+  if (vehicle < positions_.size() && p.allFinite()) positions_[vehicle] = p;
+}
+
+const std::vector<SeparationEvent>& SeparationFailsafe::check(double t, std::vector<size_t>* hold) {
+  new_events_.clear();
+  if (hold) hold->clear();
+  metrics_.add(t, positions_);
+  const std::vector<SeparationEvent>& events = metrics_.summary().events;
+  for (; events_seen_ < events.size(); ++events_seen_) {
+    const SeparationEvent& e = events[events_seen_];
+    new_events_.push_back(e);
+    if (!hold_ || !hold) continue;
+    for (size_t i = 0; i < vehicles_.size(); ++i)
+      if ((vehicles_[i].name == e.first || vehicles_[i].name == e.second) && !held_[i]) {
+        held_[i] = 1;
+        hold->push_back(i);
+      }
+  }
+  return new_events_;
+}
+
 }  // namespace quad::fleet

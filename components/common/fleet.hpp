@@ -49,7 +49,7 @@ class FleetMetrics {
                double window_end_s);
   // One sample of every vehicle's position at time t [s], in the vehicles' order; a sample with a non-finite position is skipped.
   void add(double t_s, const std::vector<Vector3>& positions);
-  FleetSummary summary() const { return s_; }
+  const FleetSummary& summary() const { return s_; }
 
  private:
   std::vector<FleetVehicle> vehicles_;
@@ -61,6 +61,31 @@ class FleetMetrics {
   double sq_sum_ = 0.0;
   long sq_n_ = 0;
   bool assembled_ = false;
+};
+
+// The separation failsafe in flight (quad-fleet, docs/fleet.md#separation-failsafe):
+// FleetMetrics on each vehicle's newest position, checked at fleet.monitor_hz;
+// on each new separation event with fleet.separation_action hold, the two
+// vehicles to hold (each once a flight). A vehicle not heard from yet stands
+// at its start point on the ground.
+class SeparationFailsafe {
+ public:
+  SeparationFailsafe(const std::vector<FleetVehicle>& vehicles, const FleetParams& bounds);
+  void set_position(size_t vehicle, const Vector3& position_m);
+  // One check at time t [s]: the events that began now, and in `hold` the
+  // indices of the vehicles to hold from now on.
+  const std::vector<SeparationEvent>& check(double t_s, std::vector<size_t>* hold);
+  const FleetSummary& summary() const { return metrics_.summary(); }
+  bool held(size_t vehicle) const { return held_.at(vehicle) != 0; }
+
+ private:
+  std::vector<FleetVehicle> vehicles_;
+  bool hold_;
+  FleetMetrics metrics_;
+  std::vector<Vector3> positions_;
+  std::vector<char> held_;
+  size_t events_seen_ = 0;
+  std::vector<SeparationEvent> new_events_;
 };
 
 }  // namespace quad::fleet

@@ -452,6 +452,10 @@ struct FleetParams {
   double spacing_m = 3.0;              // --vehicles N: a square grid at this spacing
   double min_separation_m = 1.0;       // two vehicles closer than this: a separation event, verdict "separation"
   double assemble_tolerance_m = 0.25;  // formation error under this: assembled
+  // In flight (quad-fleet, docs/fleet.md#separation-failsafe): on a separation
+  // event "hold" stops both vehicles' missions where they are; "report" only reports it.
+  std::string separation_action = "hold";
+  double monitor_hz = 50.0;            // quad-fleet's sampling of every vehicle's true_state
 };
 
 struct Profile {

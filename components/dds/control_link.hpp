@@ -66,6 +66,14 @@ class ControlLink {
     ready_ = ready;
     publish(sim_time);
   }
+  // A component with modes and no law table (the trajectory: "mission" | "hold").
+  void publish_mode(double sim_time, const char* mode, bool ready) {
+    active_law_ = mode;
+    form_ = "";
+    strength_ = 0;
+    ready_ = ready;
+    publish(sim_time);
+  }
 
  private:
   void publish(double sim_time) {  // the last state set, and the last request's outcome

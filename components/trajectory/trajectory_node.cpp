@@ -3,15 +3,35 @@
 // stage's rule (trajectory_stage.hpp, shared with quadsim).
 #include <spdlog/spdlog.h>
 
+#include "dds/control_link.hpp"
 #include "dds/node.hpp"
 #include "vehicle/nodes.hpp"
 #include "msgs/convert.hpp"
 #include "trajectory_stage.hpp"
 
 constexpr const char* kUsage =
-    "Publishes quad/trajectory/reference for scenario.name (hover, square, figure8, waypoints).";
+    "Publishes quad/trajectory/reference for scenario.name (hover, square, figure8, waypoints).\n"
+    "Holds or resumes its mission on quad/control/select (target trajectory; quadctl trajectory hold|mission).";
 
 namespace quad::dds {
+
+static bool apply_mode(trajectory::TrajectoryStage& stage, double sim, const ::quad::ControlSelect& req, std::string* reason) {
+  const std::string mode = req.law().to_string();
+  if ((mode != "hold" && mode != "mission") || req.form().size() != 0 || !req.parameters().empty() || req.ownership_strength() != 0) {
+    *reason = "the trajectory takes a mode: hold or mission";
+    return false;
+  }
+  if (mode == "hold") {
+    const bool changed = stage.hold(sim);
+    const Vector3& at = stage.step(sim).position;
+    char text[96];
+    std::snprintf(text, sizeof text, "%s at (%.2f, %.2f, %.2f) m", changed ? "holding" : "already holding", at.x(), at.y(), at.z());
+    *reason = text;
+  } else {
+    *reason = stage.resume(sim) ? "mission resumed" : "already on the mission";
+  }
+  return true;
+}
 
 static int fly(Node& node, trajectory::TrajectoryStage& stage, const Profile& p) {
   // The plant's clock from one tick in 10 of measured_state, filtered at the
@@ -21,6 +41,13 @@ static int fly(Node& node, trajectory::TrajectoryStage& stage, const Profile& p)
   auto& ref_writer = node.output<Reference>(topics::kReference);
   PeriodicLoop& loop = node.make_loop(p.rates.trajectory_hz);
   apply_release_waits(loop, p.runtime.trajectory_spin_us, p.runtime.trajectory_input_wake_us, "trajectory");
+  // Its mode on quad/control/select, target "trajectory": law "hold" (the
+  // separation failsafe's, or quadctl trajectory hold) or "mission".
+  double now = 0.0;
+  ControlLink link(node, "trajectory", [&](const ::quad::ControlSelect& req, std::string* reason) {
+    return apply_mode(stage, now, req, reason);
+  });
+  RateDivider status_rate(p.rates.trajectory_hz, kControlStatusHz);
   MeasuredState meas;
   Reference out;
   node.start();
@@ -29,6 +56,9 @@ static int fly(Node& node, trajectory::TrajectoryStage& stage, const Profile& p)
     bool fresh = false;
     if (!meas_reader.latest(meas, &fresh)) return 0;  // nothing before the plant's clock
     const double sim = meas.hdr().sim_time();
+    now = sim;
+    link.poll(sim);
+    if (status_rate.tick()) link.publish_mode(sim, stage.held() ? "hold" : "mission", true);
     msgs::to_msg(stage.step(sim), &out);
     ref_writer.publish(out, sim);
     node.set_sim_time(sim);

@@ -2,6 +2,7 @@
 // their validation, the grid, each vehicle's profile, and the fleet metrics
 // on positions made up for the purpose.
 #include <catch2/catch.hpp>
+#include <cmath>
 
 #include "common/config.hpp"
 #include "common/fleet.hpp"
@@ -87,6 +88,75 @@ TEST_CASE("a vehicle's reference: its start point at t = 0, its place in the for
   CHECK(after.position.y() == Approx(1));
   CHECK(after.position.z() == Approx(p.scenario.takeoff_height_m));
   CHECK(after.velocity.norm() == Approx(0).margin(1e-12));
+}
+
+TEST_CASE("a held reference rests where the mission was, and resuming continues the mission from there", "[fleet]") {
+  Profile p = load_profile("", {"scenario.name=figure8"});
+  trajectory::TrajectoryStage stage, mission;
+  stage.configure(p);
+  mission.configure(p);
+  const double t_hold = 12.0, held_s = 3.0;
+  const ReferenceData at_hold = mission.step(t_hold);
+  REQUIRE(at_hold.velocity.norm() > 0.1);  // moving: the hold is seen
+  CHECK(stage.hold(t_hold));
+  CHECK_FALSE(stage.hold(t_hold + 0.5));  // already held
+  for (double t : {t_hold, t_hold + 1.0, t_hold + held_s}) {
+    const ReferenceData r = stage.step(t);
+    CHECK((r.position - at_hold.position).norm() == Approx(0).margin(1e-12));
+    CHECK(r.velocity.norm() == 0.0);
+    CHECK(r.acceleration.norm() == 0.0);
+    CHECK(r.yaw == at_hold.yaw);
+    CHECK(r.sim_time == t);
+  }
+  CHECK(stage.resume(t_hold + held_s));
+  CHECK_FALSE(stage.resume(t_hold + held_s));
+  // From the resume on, the mission as it was, later by the time held.
+  for (double dt : {0.0, 0.5, 4.0}) {
+    const ReferenceData r = stage.step(t_hold + held_s + dt), m = mission.step(t_hold + dt);
+    CHECK((r.position - m.position).norm() == Approx(0).margin(1e-12));
+    CHECK((r.velocity - m.velocity).norm() == Approx(0).margin(1e-12));
+  }
+  CHECK_FALSE(stage.held());
+}
+
+TEST_CASE("the separation failsafe holds the two vehicles of each new event, once, and only with action hold", "[fleet]") {
+  std::vector<FleetVehicle> v = fleet::grid(3, 3.0);  // v1 (0, 0), v2 (3, 0), v3 (0, 3)
+  FleetParams bounds;
+  bounds.min_separation_m = 1.0;
+  fleet::SeparationFailsafe failsafe(v, bounds);
+  std::vector<size_t> hold;
+  // Not heard from yet: each at its start point, 3 m apart.
+  CHECK(failsafe.check(0.0, &hold).empty());
+  CHECK(hold.empty());
+  failsafe.set_position(0, {0, 0, 2});
+  failsafe.set_position(1, {0.5, 0, 2});  // v2 within 0.5 m of v1
+  failsafe.set_position(2, {0, 3, 2});
+  const auto& events = failsafe.check(0.02, &hold);
+  REQUIRE(events.size() == 1);
+  CHECK(events[0].first == "v1");
+  CHECK(events[0].second == "v2");
+  CHECK(events[0].distance_m == Approx(0.5));
+  CHECK(hold == std::vector<size_t>{0, 1});
+  CHECK(failsafe.held(0));
+  CHECK_FALSE(failsafe.held(2));
+  // Still close: no new event, nobody held twice.
+  CHECK(failsafe.check(0.04, &hold).empty());
+  CHECK(hold.empty());
+  // v3 comes close to v1 (held already): one new event, only v3 to hold.
+  failsafe.set_position(2, {-0.6, 0, 2});
+  CHECK(failsafe.check(0.06, &hold).size() == 1);
+  CHECK(hold == std::vector<size_t>{2});
+  // A non-finite position is ignored (the last one stands).
+  failsafe.set_position(2, {std::nan(""), 0, 2});
+  CHECK(failsafe.check(0.08, &hold).empty());
+  CHECK(failsafe.summary().samples == 5);
+
+  bounds.separation_action = "report";
+  fleet::SeparationFailsafe reporter(v, bounds);
+  reporter.set_position(1, {0.5, 0, 0});
+  CHECK(reporter.check(0.0, &hold).size() == 1);
+  CHECK(hold.empty());
+  CHECK_FALSE(reporter.held(0));
 }
 
 TEST_CASE("fleet metrics: separation events, formation error and time to assemble", "[fleet]") {
