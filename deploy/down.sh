@@ -36,6 +36,9 @@ if [ -f "$run/fleet" ]; then  # a fleet (up.sh --vehicles): every vehicle's stac
   # Every recorder first, while the whole fleet still flies: each summary then
   # holds its vehicle's flight, and no recorder sees the others' participants
   # leave (docs/fleet.md#limits).
+  # The separation failsafe is not restarted from now on, and stops last: it
+  # watches the fleet until every vehicle has stopped.
+  [ -f "$run/supervisors/fleet.pid" ] && { pid=$(cat "$run/supervisors/fleet.pid"); alive "$pid" && kill -USR1 "$pid" 2>/dev/null; }
   recorders=()
   while read -r name; do
     v="$run/vehicles/$name"
@@ -47,6 +50,7 @@ if [ -f "$run/fleet" ]; then  # a fleet (up.sh --vehicles): every vehicle's stac
   while read -r name; do
     [ -d "$run/vehicles/$name/pids" ] && { "$0" "$run/vehicles/$name" --timeout "$timeout" | sed "s/^down: /down: $name: /" || rc=1; }
   done < "$run/fleet"
+  stop_group "$run/pids/fleet.pid" "$run/supervisors/fleet.pid"
   stop_group "$run/pids/discovery.pid"  # up.sh --discovery-server: after every participant
   echo "down: the fleet stopped ($run)"
   exit $rc

@@ -6,6 +6,12 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$root/deploy/lib.sh"
 run="${1:-$root/runs/current}"
 if [ -f "$run/fleet" ]; then  # a fleet: each vehicle's stack in turn
+  if [ -f "$run/pids/fleet.pid" ]; then  # the separation failsafe (docs/fleet.md#separation-failsafe)
+    pid=$(cat "$run/pids/fleet.pid")
+    if alive "$pid"; then printf '%-12s pid %-7s running  cpu %5s%%\n' fleet "$pid" "$(ps -o %cpu= -p "$pid" | tr -d ' ')"
+    else printf '%-12s pid %-7s EXITED\n' fleet "$pid"; fi
+    grep -E "separation|hold" "$run/logs/fleet.log" 2>/dev/null | tail -5 || true
+  fi
   while read -r name; do echo "== vehicle $name"; "$0" "$run/vehicles/$name" || true; done < "$run/fleet"
   exit 0
 fi

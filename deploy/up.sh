@@ -67,7 +67,7 @@ fi
 # A standby pair: a restarted controller rejoins beside its live partner, its
 # start-up below the flying stack (runtime.standby_pair, docs/fault-tolerance.md#supervisor).
 [ "$standby" = 1 ] && sets+=(--set runtime.standby_pair=true)
-for exe in quad-supervise quad-probe quad-plant quad-sensors quad-estimator quad-observer quad-trajectory quad-position quad-attitude quad-vehicle quad-recorder quadctl; do
+for exe in quad-supervise quad-fleet quad-probe quad-plant quad-sensors quad-estimator quad-observer quad-trajectory quad-position quad-attitude quad-vehicle quad-recorder quadctl; do
   [ -x "$bin/$exe" ] || { echo "up.sh: $bin/$exe missing: build first (tools/build.sh)" >&2; exit 2; }
 done
 domain="${domain:-$(( ($$ % 200) + 20 ))}"
@@ -98,14 +98,14 @@ if [ -n "$names" ]; then
     { echo "up.sh: a fleet with --netns or --bridge is not built (docs/fleet.md#limits)" >&2; exit 2; }
   # SIMPLE discovery on loopback pings every participant id of a range, and a
   # participant above it is met only by those below: the range must hold every
-  # vehicle's participants (up to 12 with an estimator and standbys) and the
-  # tools (quadctl, quad-bridge), so the fleet gets a QoS file of its own
+  # vehicle's participants (up to 12 with an estimator and standbys, and
+  # quad-fleet's link to it) and the tools (quadctl, quad-bridge), so the fleet gets a QoS file of its own
   # (docs/fleet.md#limits: the pings grow with the square of the vehicles).
   count=$(printf '%s\n' $names | wc -l)
   mkdir -p "$out/qos"
-  sed "s#<maxInitialPeersRange>20</maxInitialPeersRange>#<maxInitialPeersRange>$(( 12 * count + 8 ))</maxInitialPeersRange>#" \
+  sed "s#<maxInitialPeersRange>20</maxInitialPeersRange>#<maxInitialPeersRange>$(( 13 * count + 8 ))</maxInitialPeersRange>#" \
     "$root/deploy/qos/quad_qos.xml" > "$out/qos/fleet.xml"
-  grep -q "<maxInitialPeersRange>$(( 12 * count + 8 ))<" "$out/qos/fleet.xml" ||
+  grep -q "<maxInitialPeersRange>$(( 13 * count + 8 ))<" "$out/qos/fleet.xml" ||
     { echo "up.sh: deploy/qos/quad_qos.xml has no maxInitialPeersRange of 20 to widen for the fleet" >&2; exit 2; }
   fleet_args+=(--set "runtime.qos_file=$out/qos/fleet.xml")
   "$bin/quadsim" "${fleet_args[@]}" --dump-profile > "$out/profile.yaml"
@@ -122,6 +122,16 @@ if [ -n "$names" ]; then
     security_dir="$(cd "$security_dir" && pwd)"
     echo "$security_dir" > "$out/security_dir"
   fi
+  # The separation failsafe (docs/fleet.md#separation-failsafe), one for the
+  # fleet, under a supervisor, before the vehicles: it knows each from its
+  # first sample, and no vehicle sees its participants arrive in flight.
+  mkdir -p "$out/pids" "$out/supervisors" "$out/cmd"
+  fleet_cmd=("$bin/quad-supervise" --profile "$out/profile.yaml" --component fleet --name fleet --run-dir "$out" --
+             "$bin/quad-fleet" --profile "$out/profile.yaml" --domain "$domain")
+  [ "$secure" = 1 ] && fleet_cmd+=(--set runtime.security.enabled=true --set "runtime.security.dir=$security_dir")
+  printf '%q ' "${fleet_cmd[@]}" > "$out/cmd/fleet"
+  "${fleet_cmd[@]}" > "$out/logs/fleet.log" 2>&1 &
+  echo $! > "$out/supervisors/fleet.pid"
   : > "$out/fleet"
   ncpu=$(nproc) index=0
   for name in $names; do

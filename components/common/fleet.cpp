@@ -67,7 +67,8 @@ void FleetMetrics::add(double t, const std::vector<Vector3>& p) {
         s_.closest_second = vehicles_[j].name;
       }
       char& under = under_[i * n + j];
-      const bool now = d < bounds_.min_separation_m;
+      // A run ends 5 % beyond the bound: a pair hovering at it (held there) is one event, not one per noise crossing.
+      const bool now = d < bounds_.min_separation_m * (under ? kSeparationHysteresis : 1.0);
       if (now && !under && s_.events.size() < kMaxEvents) s_.events.push_back({t, vehicles_[i].name, vehicles_[j].name, d});
       under = now;
     }

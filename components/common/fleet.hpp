@@ -35,7 +35,7 @@ struct FleetSummary {
   // about the centroid), in the scenario's window: RMS over vehicles and samples, and the largest.
   double formation_error_m = 0.0, formation_error_max_m = 0.0;
   double time_to_assemble_s = -1.0;  // from then on every vehicle within fleet.assemble_tolerance_m; -1: never
-  std::vector<SeparationEvent> events;  // each run of samples under fleet.min_separation_m (the first 64)
+  std::vector<SeparationEvent> events;  // each run of samples under fleet.min_separation_m, until 5 % beyond it (the first 64)
 };
 
 // The fleet's verdict: "separation" after a separation event, else the first
@@ -45,6 +45,7 @@ std::string verdict(const FleetSummary& s, const std::vector<FleetVehicle>& vehi
 class FleetMetrics {
  public:
   static constexpr size_t kMaxEvents = 64;
+  static constexpr double kSeparationHysteresis = 1.05;  // an event's run ends at this times the bound
   FleetMetrics(const std::vector<FleetVehicle>& vehicles, const FleetParams& bounds, double window_start_s,
                double window_end_s);
   // One sample of every vehicle's position at time t [s], in the vehicles' order; a sample with a non-finite position is skipped.

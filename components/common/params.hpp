@@ -418,7 +418,7 @@ struct SupervisorParams {
                                             {"observer", "on-failure"}, {"attitude", "on-failure"},
                                             {"position", "on-failure"}, {"trajectory", "on-failure"},
                                             {"recorder", "never"},        {"probe", "on-failure"},
-                                            {"bridge", "on-failure"}};
+                                            {"bridge", "on-failure"},     {"fleet", "on-failure"}};
   int backoff_ms = 200;       // delay before the 2nd quick restart in a row, doubling; the 1st is immediate
   int backoff_max_ms = 3000;  // the doubling's cap
   double stable_s = 10.0;     // a run this long resets the back-off

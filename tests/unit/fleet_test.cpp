@@ -176,19 +176,25 @@ TEST_CASE("fleet metrics: separation events, formation error and time to assembl
     m.add(t, {Vector3(0, 0, 5), Vector3(bx, 0, 5)});
   }
   m.add(11.0, {Vector3(NAN, 0, 5), Vector3(2, 0, 5)});  // skipped
+  const double assembled_at = m.summary().time_to_assemble_s;
+  // Around the bound (a pair held at it): one event until 5 % beyond.
+  for (double bx : {0.99, 1.01, 0.99, 1.04, 0.98, 1.06, 0.99}) m.add(12.0, {Vector3(0, 0, 5), Vector3(bx, 0, 5)});
   const fleet::FleetSummary s = m.summary();
-  CHECK(s.samples == 101);
+  CHECK(s.samples == 108);
+  REQUIRE(s.events.size() == 4);
+  CHECK(s.events[2].distance_m == Approx(0.99));
+  CHECK(s.events[3].distance_m == Approx(0.99));
   CHECK(s.min_separation_m == Approx(0.8));
   CHECK(s.closest_first == "a");
   CHECK(s.closest_second == "b");
-  REQUIRE(s.events.size() == 2);
   CHECK(s.events[0].t_s == Approx(5.1));
   CHECK(s.events[1].t_s == Approx(7.1));
   CHECK(s.events[0].distance_m == Approx(0.8));
   // Each vehicle is off its place by half the spacing's error; the largest 0.6 m at 0.8 m apart.
   CHECK(s.formation_error_max_m == Approx(0.6));
   CHECK(s.formation_error_m > 0.0);
-  CHECK(s.time_to_assemble_s == Approx(7.3));  // within 0.1 m from then on
+  CHECK(assembled_at == Approx(7.3));  // within 0.1 m from then on
+  CHECK(s.time_to_assemble_s == -1.0);  // until out of formation again
   // One vehicle: no pairs, always in formation.
   fleet::FleetMetrics one({v[0]}, bounds, 0.0, 10.0);
   one.add(0.0, {Vector3(0, 0, 0)});
