@@ -251,6 +251,8 @@ set_tests_properties(integration.kill_matrix_rest PROPERTIES TIMEOUT 180 SKIP_RE
 # Two vehicles on one domain: two stacks load both CPUs, so it runs alone.
 add_test(NAME integration.fleet_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/fleet_test.sh)
 set_tests_properties(integration.fleet_test PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
+add_test(NAME integration.fleet_separation_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/fleet_separation_test.sh)
+set_tests_properties(integration.fleet_separation_test PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 add_test(NAME integration.vehicle_process_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/vehicle_process_test.sh)
 set_tests_properties(integration.vehicle_process_test PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 add_test(NAME integration.fleet_security_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/fleet_security_test.sh)

@@ -112,16 +112,18 @@ const std::vector<SeparationEvent>& SeparationFailsafe::check(double t, std::vec
   if (hold) hold->clear();
   metrics_.add(t, positions_);
   const std::vector<SeparationEvent>& events = metrics_.summary().events;
-  for (; events_seen_ < events.size(); ++events_seen_) {
-    const SeparationEvent& e = events[events_seen_];
-    new_events_.push_back(e);
-    if (!hold_ || !hold) continue;
-    for (size_t i = 0; i < vehicles_.size(); ++i)
-      if ((vehicles_[i].name == e.first || vehicles_[i].name == e.second) && !held_[i]) {
-        held_[i] = 1;
-        hold->push_back(i);
-      }
-  }
+  for (; events_seen_ < events.size(); ++events_seen_) new_events_.push_back(events[events_seen_]);
+  if (!hold_ || !hold) return new_events_;
+  const size_t n = vehicles_.size();
+  for (size_t i = 0; i < n; ++i)
+    for (size_t j = i + 1; j < n; ++j) {
+      if (!metrics_.under(i, j)) continue;
+      for (size_t k : {i, j})
+        if (!held_[k]) {
+          held_[k] = 1;
+          hold->push_back(k);
+        }
+    }
   return new_events_;
 }
 

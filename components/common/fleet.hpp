@@ -51,6 +51,8 @@ class FleetMetrics {
   // One sample of every vehicle's position at time t [s], in the vehicles' order; a sample with a non-finite position is skipped.
   void add(double t_s, const std::vector<Vector3>& positions);
   const FleetSummary& summary() const { return s_; }
+  // Vehicles i < j under the bound at the last sample (in a separation event's run).
+  bool under(size_t i, size_t j) const { return under_[i * vehicles_.size() + j] != 0; }
 
  private:
   std::vector<FleetVehicle> vehicles_;
@@ -65,10 +67,12 @@ class FleetMetrics {
 };
 
 // The separation failsafe in flight (quad-fleet, docs/fleet.md#separation-failsafe):
-// FleetMetrics on each vehicle's newest position, checked at fleet.monitor_hz;
-// on each new separation event with fleet.separation_action hold, the two
-// vehicles to hold (each once a flight). A vehicle not heard from yet stands
-// at its start point on the ground.
+// FleetMetrics on each vehicle's newest position, checked at fleet.monitor_hz.
+// With fleet.separation_action hold, both vehicles of every pair under the
+// bound (from its event until 5 % beyond) are to hold; a vehicle released
+// (its trajectory back on the mission: resumed or restarted) is held again
+// while its pair is still under. A vehicle not heard from yet stands at its
+// start point on the ground.
 class SeparationFailsafe {
  public:
   SeparationFailsafe(const std::vector<FleetVehicle>& vehicles, const FleetParams& bounds);
@@ -76,6 +80,8 @@ class SeparationFailsafe {
   // One check at time t [s]: the events that began now, and in `hold` the
   // indices of the vehicles to hold from now on.
   const std::vector<SeparationEvent>& check(double t_s, std::vector<size_t>* hold);
+  // The vehicle's trajectory flies its mission again.
+  void release(size_t vehicle) { held_.at(vehicle) = 0; }
   const FleetSummary& summary() const { return metrics_.summary(); }
   bool held(size_t vehicle) const { return held_.at(vehicle) != 0; }
 

@@ -100,12 +100,13 @@ int main(int argc, char** argv) {
         }
         l.status->drain([&](const ::quad::ControlStatus& s, int64_t) {
           if (l.hold_request == 0 || s.controller() != "trajectory") return;
-          // A trajectory that answered no request and flies its mission: restarted after the hold; held again.
-          // (An operator's quadctl trajectory mission is a request: it stands.)
-          if (l.confirmed && s.last_request_id() == 0 && s.active_law() == "mission") {
-            spdlog::warn("{}: its trajectory restarted on the mission; holding it again", l.name);
+          // Back on the mission after the hold (resumed by hand, or restarted): released; held again while still too close.
+          if (l.confirmed && s.active_law() == "mission" && s.last_request_id() != l.hold_request) {
+            spdlog::info("{}: its trajectory flies the mission again ({})", l.name,
+                         s.last_request_id() == 0 ? "restarted" : "resumed");
             l.confirmed = false;
-            send_hold(l, id_base + ++requests, now_ns);
+            l.hold_request = 0;
+            failsafe.release(i);
             return;
           }
           if (l.confirmed || s.last_request_id() != l.hold_request) return;

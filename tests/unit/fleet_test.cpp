@@ -119,7 +119,7 @@ TEST_CASE("a held reference rests where the mission was, and resuming continues 
   CHECK_FALSE(stage.held());
 }
 
-TEST_CASE("the separation failsafe holds the two vehicles of each new event, once, and only with action hold", "[fleet]") {
+TEST_CASE("the separation failsafe holds both vehicles of a pair under the bound, again after a release, and only with action hold", "[fleet]") {
   std::vector<FleetVehicle> v = fleet::grid(3, 3.0);  // v1 (0, 0), v2 (3, 0), v3 (0, 3)
   FleetParams bounds;
   bounds.min_separation_m = 1.0;
@@ -142,6 +142,10 @@ TEST_CASE("the separation failsafe holds the two vehicles of each new event, onc
   // Still close: no new event, nobody held twice.
   CHECK(failsafe.check(0.04, &hold).empty());
   CHECK(hold.empty());
+  // v2 resumed by hand while still close: held again.
+  failsafe.release(1);
+  CHECK(failsafe.check(0.05, &hold).empty());
+  CHECK(hold == std::vector<size_t>{1});
   // v3 comes close to v1 (held already): one new event, only v3 to hold.
   failsafe.set_position(2, {-0.6, 0, 2});
   CHECK(failsafe.check(0.06, &hold).size() == 1);
@@ -149,7 +153,16 @@ TEST_CASE("the separation failsafe holds the two vehicles of each new event, onc
   // A non-finite position is ignored (the last one stands).
   failsafe.set_position(2, {std::nan(""), 0, 2});
   CHECK(failsafe.check(0.08, &hold).empty());
-  CHECK(failsafe.summary().samples == 5);
+  CHECK(failsafe.summary().samples == 6);
+  // Apart again (beyond the 5 %): released vehicles stay free.
+  failsafe.set_position(1, {3, 0, 2});
+  failsafe.set_position(2, {0, 3, 2});
+  failsafe.release(0);
+  failsafe.release(1);
+  failsafe.release(2);
+  CHECK(failsafe.check(0.10, &hold).empty());
+  CHECK(hold.empty());
+  CHECK_FALSE(failsafe.held(0));
 
   bounds.separation_action = "report";
   fleet::SeparationFailsafe reporter(v, bounds);
