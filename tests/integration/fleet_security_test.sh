@@ -4,7 +4,8 @@
 # vehicle's namespace (identities v1.plant, v1.attitude, ...; v2 flies as one
 # quad-vehicle process, identity v2.vehicle):
 #   - both vehicles fly a hover to the end, verdict ok;
-#   - quadctl as v1.quadctl reads v1's components' status;
+#   - quadctl as v1.quadctl reads v1's components' status; quad-fleet hears
+#     each vehicle through its identity NAME.fleet;
 #   - an identity of v2 (v2.attitude_b, which may command v2's motors) is
 #     refused v1's motors: it may not publish quad/v1/attitude/actuator_cmd;
 #   - v1.attitude_b's injection reaches v1's plant, which rejects it, and v2
@@ -23,6 +24,9 @@ ctl() { "$bin/quadctl" "$@" --domain "$domain" --qos "$run/qos/fleet.xml" --secu
 out=$(ctl status --vehicle v1 --seconds 3 2>&1) || fail "quadctl status --vehicle v1 as v1.quadctl: $out"
 grep -q "attitude" <<<"$out" || fail "quadctl status as v1.quadctl saw no attitude controller: $out"
 echo "ok   quadctl as v1.quadctl reads v1's status"
+# The separation failsafe's link to each vehicle as NAME.fleet (reads its true_state, may command its trajectory).
+for v in v1 v2; do grep -q "$v: heard" "$run/logs/fleet.log" || { cat "$run/logs/fleet.log"; fail "quad-fleet (as $v.fleet) does not hear $v"; }; done
+echo "ok   quad-fleet hears both vehicles as v1.fleet and v2.fleet"
 rc=0
 out=$(ctl inject nan --vehicle v1 --identity v2.attitude_b --seconds 1 2>&1) || rc=$?
 [ "$rc" != 0 ] || fail "v2.attitude_b's injection into v1's commands was not refused: $out"
