@@ -15,7 +15,7 @@ import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 EXECUTABLES = ["quadsim", "quadctl", "quad-report", "quad-plant", "quad-sensors", "quad-estimator", "quad-observer",
-               "quad-attitude", "quad-position", "quad-trajectory", "quad-recorder", "quad-bridge", "quad-replay", "quad-probe", "quad-supervise",
+               "quad-attitude", "quad-position", "quad-trajectory", "quad-vehicle", "quad-fleet", "quad-recorder", "quad-bridge", "quad-replay", "quad-probe", "quad-supervise",
                "quad-link"]
 SCRIPTS = ["deploy/demo.sh", "deploy/up.sh", "deploy/down.sh", "deploy/ctl.sh", "deploy/link.sh",
            "tools/machine_check.sh", "tools/gen_results.py", "tools/gen_docs.py", "tools/bench_distributed.sh",

@@ -29,6 +29,7 @@ may = {
     "probe": ["common", "dds"],       # the probe's per-CPU measurement runs on the DDS layer's clock and stall log
     "bridge": ["common"],              # the Foxglove protocol's core and the live view (the node below)
     "vehicle": ["common", "dds"],      # the table of the nodes (above it) and their mains
+    "fleet": ["common", "dds"],        # quad-fleet: the separation failsafe's node (its core in common)
 }
 # A node's other files, besides its *_node.cpp, and what they may stand on.
 node_parts = {
