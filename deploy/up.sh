@@ -7,7 +7,8 @@
 #                key runtime.security.enabled does the same. Certificates: deploy/security/make_certs.sh,
 #                made on first use into DIR (default $QUAD_SECURITY_DIR or runs/security).
 #                [--bridge [PORT]]   quad-bridge: the flight live for Foxglove and the built-in page at
-#                http://127.0.0.1:PORT/ (default 8765; 0: any free port; docs/live-view.md)
+#                http://127.0.0.1:PORT/ (default 8765; 0: any free port; docs/live-view.md); a fleet's
+#                vehicles one each, on PORT, PORT+1, ...
 #                [--vehicles N]   a fleet of N vehicles v1..vN on one domain (a profile's
 #                fleet.vehicles: that fleet), each a whole stack with its topics under quad/NAME/,
 #                in RUN_DIR/vehicles/NAME/ (docs/fleet.md)
@@ -49,7 +50,7 @@ while [ $# -gt 0 ]; do
     --duration) sets+=(--set "scenario.duration_s=$2"); shift 2 ;;
     --set) sets+=(--set "$2"); shift 2 ;;
     --restart) for c in plant sensors estimator observer trajectory position attitude recorder probe bridge vehicle; do sets+=(--set "supervisor.policy.$c=$2"); done; shift 2 ;;
-    -h|--help) sed -n '2,23p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,24p' "$0"; exit 0 ;;
     *) echo "up.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
 done
@@ -94,14 +95,16 @@ fleet_args=(--profile "$profile" "${sets[@]}")
 mkdir -p "$out/logs"
 names=$("$bin/quadsim" "${fleet_args[@]}" --list-vehicles 2>"$out/logs/validate.log") || { cat "$out/logs/validate.log" >&2; exit 2; }
 if [ -n "$names" ]; then
-  [ "$netns" = 1 ] || [ -n "$bridge_port" ] &&
-    { echo "up.sh: a fleet with --netns or --bridge is not built (docs/fleet.md#limits)" >&2; exit 2; }
+  [ "$netns" = 1 ] && { echo "up.sh: a fleet with --netns is not built (docs/fleet.md#limits)" >&2; exit 2; }
   # SIMPLE discovery on loopback pings every participant id of a range, and a
   # participant above it is met only by those below: the range must hold every
   # vehicle's participants (up to 12 with an estimator and standbys, and
   # quad-fleet's link to it) and the tools (quadctl, quad-bridge), so the fleet gets a QoS file of its own
   # (docs/fleet.md#limits: the pings grow with the square of the vehicles).
   count=$(printf '%s\n' $names | wc -l)
+  # --bridge PORT: a live view per vehicle, on PORT, PORT+1, ... (0: each a free port).
+  [ -n "$bridge_port" ] && [ "$bridge_port" != 0 ] && [ $(( bridge_port + count - 1 )) -gt 65535 ] &&
+    { echo "up.sh: --bridge $bridge_port: the fleet's $count live views need ports up to $(( bridge_port + count - 1 )), above 65535" >&2; exit 2; }
   mkdir -p "$out/qos"
   sed "s#<maxInitialPeersRange>20</maxInitialPeersRange>#<maxInitialPeersRange>$(( 13 * count + 8 ))</maxInitialPeersRange>#" \
     "$root/deploy/qos/quad_qos.xml" > "$out/qos/fleet.xml"
@@ -149,6 +152,7 @@ if [ -n "$names" ]; then
       vehicle_args+=(--set "runtime.cpus=$chain")
       for c in position trajectory recorder standby; do vehicle_args+=(--set "placement.$c=$rest"); done
     fi
+    [ -n "$bridge_port" ] && vehicle_args+=(--bridge $(( bridge_port == 0 ? 0 : bridge_port + index )))
     index=$(( index + 1 ))
     [ "$standby" = 1 ] && vehicle_args+=(--standby)
     [ "$secure" = 1 ] && vehicle_args+=(--security-dir "$security_dir")

@@ -40,6 +40,7 @@ int main(int argc, char** argv) {
     if (!o.qos.empty()) rc.qos_file = o.qos;
     rc.domain_id = o.domain >= 0 ? o.domain : domain_id_from_env(profile.runtime.domain_id);
     rc.security = o.security;
+    if (!o.identity_given) rc.security.identity = vehicle_identity(profile.vehicle.name, o.security.identity);
     Runtime raw_rt(rc);  // the raw readers' own participant
     rc.participant_name = "bridge";
     Runtime typed_rt(rc);

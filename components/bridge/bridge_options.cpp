@@ -28,7 +28,8 @@ const char* kUsage =
     "  --domain N        DDS domain id (default: the profile's, or $QUAD_DOMAIN_ID)\n"
     "  --vehicle NAME    a fleet's vehicle: its topics under quad/NAME/ (vehicle.name; docs/fleet.md)\n"
     "  --duration S      stop by itself after S seconds\n"
-    "  --secure          DDS-Security as identity 'bridge' (reads every topic, writes only quad/control/select)\n"
+    "  --secure          DDS-Security as identity 'bridge' (a fleet's vehicle's: NAME.bridge; reads every topic,\n"
+    "                    writes only quad/control/select)\n"
     "exit codes: 0 ok, 1 runtime failure, 2 bad arguments (a non-loopback --listen without --token)\n";
 
 }  // namespace
@@ -61,7 +62,7 @@ Options parse_options(int argc, char** argv) {
     else if (a == "--duration") o.duration_s = number(0, 1e7);
     else if (a == "--secure") o.security.enabled = true;
     else if (a == "--security-dir") { o.security.enabled = true; o.security.dir = next(); }
-    else if (a == "--identity") { o.security.enabled = true; o.security.identity = next(); }
+    else if (a == "--identity") { o.security.enabled = true; o.security.identity = next(); o.identity_given = true; }
     else usage_error("unknown option '" + a + "'");
   }
   if (o.server.listen == "localhost") o.server.listen = "127.0.0.1";

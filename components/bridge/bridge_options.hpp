@@ -15,6 +15,7 @@ struct Options {
   int domain = -1;
   double duration_s = 0.0;
   dds::SecurityConfig security;
+  bool identity_given = false;  // --identity; else 'bridge' (a fleet's vehicle's: NAME.bridge)
 };
 
 // The options, or exit 2 with the reason and the usage (a non-loopback

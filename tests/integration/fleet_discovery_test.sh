@@ -5,10 +5,14 @@
 #     through deploy/ctl.sh (a client) gets v1's status, quadctl with SIMPLE
 #     discovery on the same domain finds nobody;
 #   - both vehicles fly (their plants' first command, verdict ok);
+#   - --bridge 0: a live view per vehicle, each reading its own vehicle's
+#     topics (its /stats.json counts samples; a view on the single vehicle's
+#     names would read none in a fleet);
 #   - down.sh stops the server with the fleet.
 source "$(dirname "$0")/lib.sh"
-"$root/deploy/up.sh" --vehicles 2 --discovery-server --scenario hover --duration 14 --out "$run" --domain "$domain" \
+"$root/deploy/up.sh" --vehicles 2 --discovery-server --bridge 0 --scenario hover --duration 14 --out "$run" --domain "$domain" \
   --set "scenario.window_s=[6,14]" > "$run/up.txt"
+for v in v1 v2; do grep -q "^up: $v: live view at http://127.0.0.1:" "$run/up.txt" || fail "up.sh printed no live view of $v: $(cat "$run/up.txt")"; done
 grep -q "discovery server 127.0.0.1:" "$run/up.txt" || fail "up.sh named no discovery server: $(cat "$run/up.txt")"
 server=$(cat "$run/pids/discovery.pid")
 alive "$server" || fail "the discovery server is not running"
@@ -22,6 +26,15 @@ env -u ROS_DISCOVERY_SERVER "$bin/quadctl" status --vehicle v1 --domain "$domain
   > "$run/status_simple.json" 2>&1 || rc=$?
 [ "$rc" != 0 ] || fail "quadctl with SIMPLE discovery found v1's components: they are not (only) the server's clients"
 echo "ok   discovery through the server: ctl.sh's quadctl (a client) reads v1's status, a SIMPLE quadctl finds nobody (exit $rc)"
+views=""
+for v in v1 v2; do
+  url=$(cat "$run/vehicles/$v/bridge_url")
+  received=$(python3 -c "import json,sys,urllib.request; print(json.load(urllib.request.urlopen(sys.argv[1] + 'stats.json', timeout=5))['received'])" "$url") ||
+    fail "$v's live view at $url did not answer"
+  [ "$received" -gt 1000 ] || fail "$v's live view has read $received samples of its vehicle's topics"
+  views+="$v $received, "
+done
+echo "ok   a live view per vehicle, each reading its vehicle's topics (samples read: ${views%, })"
 wait_flight_end 14
 all_alive "(v2)"
 "$root/deploy/down.sh" "$run" > "$run/down.txt"
