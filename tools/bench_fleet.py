@@ -12,7 +12,9 @@ apart from the recorder and the probe), RSS (per process and per vehicle), the m
 default transport is UDP on loopback); from the logs, the time from a
 vehicle's first process start to its plant's first command (discovery and
 matching of the whole loop); after down.sh, quad-report's summaries: each
-vehicle's software-attributed deadline misses and sense-to-actuate p99. Then
+vehicle's software-attributed deadline misses (over its whole flight, and in
+the window from its recorded health) and sense-to-actuate p99; quad-fleet's
+CPU and RSS (the fleet's separation failsafe, one process). Then
 quadsim --vehicles N --jobs 1 for N = 1, 10, 100 (median wall time of 3).
 Reads /proc in this process (no process starts while the fleet flies).
 Prints a table and writes --json FILE (default bench_fleet.json;
@@ -102,6 +104,42 @@ def loop_closed_s(vdir):
     return None
 
 
+def sim_offset_s(vdir):
+    """Wall time minus the vehicle's sim time, from its recorder's progress lines (median); None if none."""
+    offs = []
+    with open(os.path.join(vdir, "logs", "recorder.log")) as f:
+        for line in f:
+            m = re.search(r"\[recorder\] \[info\] sim\s+([\d.]+) s", line)
+            if not m:
+                continue
+            lt = time.localtime()
+            w = wall_of_log_line(line, time.mktime((lt.tm_year, lt.tm_mon, lt.tm_mday, 0, 0, 0, 0, 0, -1)))
+            if w is not None:
+                offs.append(w - float(m.group(1)))
+    return statistics.median(offs) if offs else None
+
+
+def window_misses(vdir, wall0, wall1):
+    """Software-attributed deadline misses of every component between two wall times (quad-report's
+    data/health.csv: cumulative counts per health sample, at rates.health_hz), or None without the data."""
+    off, path = sim_offset_s(vdir), os.path.join(vdir, "data", "health.csv")
+    if off is None or not os.path.exists(path):
+        return None
+    sim0, sim1 = wall0 - off, wall1 - off
+    at0, at1 = {}, {}
+    with open(path) as f:
+        head = f.readline().strip().split(",")
+        ti, ii, mi = head.index("sim_time"), head.index("instance"), head.index("deadline_missed_software")
+        for line in f:
+            r = line.strip().split(",")
+            t, inst, n = float(r[ti]), r[ii], int(r[mi])
+            if t <= sim0:
+                at0[inst] = n
+            if t <= sim1:
+                at1[inst] = n
+    return sum(n - at0.get(inst, 0) for inst, n in at1.items())
+
+
 def wait_flying(vdirs, timeout_s):
     end = time.monotonic() + timeout_s
     while time.monotonic() < end:
@@ -126,12 +164,16 @@ def fly(n, seconds, work, domain, discovery, deployment):
             fail(f"{n} vehicles: not every plant got its first command within 60 s")
         time.sleep(3)
         pids = {v: pids_of(d) for v, d in zip(names, vdirs)}
-        t0, u0 = time.monotonic(), udp_datagrams()
+        monitor = pids_of(out).get("fleet")  # quad-fleet, the separation failsafe (a fleet of 2 or more)
+        t0, w0, u0 = time.monotonic(), time.time(), udp_datagrams()
         c0 = {v: {c: cpu_ticks(p) for c, p in ps.items()} for v, ps in pids.items()}
+        m0 = cpu_ticks(monitor) if monitor else 0
         time.sleep(seconds)
-        t1, u1 = time.monotonic(), udp_datagrams()
+        t1, w1, u1 = time.monotonic(), time.time(), udp_datagrams()
         c1 = {v: {c: cpu_ticks(p) for c, p in ps.items()} for v, ps in pids.items()}
+        m1 = cpu_ticks(monitor) if monitor else 0
         rss = {v: {c: rss_kb(p) / 1024.0 for c, p in ps.items()} for v, ps in pids.items()}
+        monitor_rss = rss_kb(monitor) / 1024.0 if monitor else None
     finally:
         subprocess.run([os.path.join(ROOT, "deploy", "down.sh"), out], stdout=subprocess.DEVNULL, check=False)
     subprocess.run([os.path.join(os.environ.get("BUILD_DIR", os.path.join(ROOT, "build")), "quad-report"), out, "--no-plots"],
@@ -154,10 +196,13 @@ def fly(n, seconds, work, domain, discovery, deployment):
                          "rss_mb": sum(rss[v].values()), "rss_max_process_mb": max(rss[v].values()),
                          "rss_max_process": max(rss[v], key=rss[v].get),
                          "start_to_first_command_s": loop_closed_s(d), "software_misses": misses,
+                         "software_misses_window": window_misses(d, w0, w1) if complete else None,
                          "e2e_p99_us": (s.get("e2e_latency_us") or {}).get("p99"), "verdict": s.get("verdict"),
                          "health_missing": sorted(c for c in ("plant", "sensors", "observer", "attitude", "position", "trajectory")
                                                   if c not in timing)})
-    return {"vehicles": n, "discovery": discovery, "deployment": deployment, "window_s": wall, "udp_datagrams_per_s": (u1 - u0) / wall, "per_vehicle": vehicles}
+    fleet_monitor = {"cpu_percent": 100.0 * (m1 - m0) / CLK_TCK / wall, "rss_mb": monitor_rss} if monitor else None
+    return {"vehicles": n, "discovery": discovery, "deployment": deployment, "window_s": wall, "udp_datagrams_per_s": (u1 - u0) / wall,
+            "per_vehicle": vehicles, "fleet_monitor": fleet_monitor}
 
 
 def quadsim_speed(build, n):

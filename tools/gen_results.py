@@ -252,12 +252,15 @@ def fleet_rows(deployment, discovery, sizes, by_n):
         cpu, ctl, rss = per("cpu_percent"), per("cpu_percent_control"), per("rss_mb")
         big = per("rss_control_mb")
         start, miss, e2e = per("start_to_first_command_s"), per("software_misses"), per("e2e_p99_us")
+        window = per("software_misses_window")
+        monitor = [f["fleet_monitor"]["cpu_percent"] for f in fl if f.get("fleet_monitor")]
         # The vehicles added since the last size: their CPU each, against the first vehicle's.
         marginal = (total_cpu[n] - prev) / (n - prev_n) / first if n > sizes[0] else 1.0
         prev, prev_n = total_cpu[n], n
         rows.append(f"| {deployment} | {discovery} | {n} | {' / '.join(f'{c:.0f} ({k:.0f})' for c, k in zip(cpu, ctl))} | {marginal:.2f} | "
                     f"{' / '.join(f'{r:.0f} ({g:.0f})' for r, g in zip(rss, big))} | {' / '.join(fmt(s, '.1f') for s in start)} | "
-                    f"{' / '.join(fmt(x, '.0f') for x in miss)} | {' / '.join(fmt(x, '.0f') for x in e2e)} | "
+                    f"{' / '.join(fmt(x, '.0f') for x in miss)} | {' / '.join(fmt(x, '.0f') for x in window)} | "
+                    f"{' / '.join(fmt(x, '.0f') for x in e2e)} | {fmt(med(monitor), '.1f') if monitor else '-'} | "
                     f"{med([f['udp_datagrams_per_s'] for f in fl]):.0f} |")
     return rows
 
@@ -271,12 +274,14 @@ def fleet_md(data):
            f"(`deploy/up.sh --vehicles N`, a hover each, with `vehicle.deployment` components (a process per",
            f"component) or process (one quad-vehicle process per vehicle), the recorder a process of its own",
            f"in both; a {b['seconds']} s window once every vehicle flies; {b['repeats']} round(s), medians;",
-           "misses and sense-to-actuate over each vehicle's whole flight, the later vehicles' start-up included;",
-           "the host's one machine-stall probe runs in the first vehicle's stack).", "",
+           "misses over each vehicle's whole flight, the later vehicles' start-up included, and in the window alone;",
+           "sense-to-actuate over the whole flight; the host's one machine-stall probe runs in the first vehicle's stack;",
+           "quad-fleet, the separation failsafe, one process for a fleet of two or more).", "",
            "| deployment | discovery | vehicles | CPU per vehicle [% of one core] (control processes) | the added vehicles' control CPU / the first's | "
            "RSS per vehicle [MB] (control processes) | start to first command [s] (per vehicle) | "
-           "software deadline misses (per vehicle) | sense-to-actuate p99 [us] (per vehicle) | UDP datagrams/s |",
-           "|---|---|---|---|---|---|---|---|---|---|"]
+           "software deadline misses, whole flight (per vehicle) | in the window | sense-to-actuate p99 [us] (per vehicle) | "
+           "quad-fleet CPU [% of one core] | UDP datagrams/s |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for deployment, ns in sizes.items():
         for discovery in ("simple", "server"):
             by_n = {n: [f for f in b["flights"] if f["vehicles"] == n and f["discovery"] == discovery
