@@ -125,16 +125,18 @@ if [ -n "$names" ]; then
     security_dir="$(cd "$security_dir" && pwd)"
     echo "$security_dir" > "$out/security_dir"
   fi
-  # The separation failsafe (docs/fleet.md#separation-failsafe), one for the
-  # fleet, under a supervisor, before the vehicles: it knows each from its
-  # first sample, and no vehicle sees its participants arrive in flight.
+  # The separation failsafe (docs/fleet.md#separation-failsafe), one for a
+  # fleet of two or more, under a supervisor, before the vehicles: it knows
+  # each from its first sample, and no vehicle sees its participants arrive in flight.
   mkdir -p "$out/pids" "$out/supervisors" "$out/cmd"
-  fleet_cmd=("$bin/quad-supervise" --profile "$out/profile.yaml" --component fleet --name fleet --run-dir "$out" --
-             "$bin/quad-fleet" --profile "$out/profile.yaml" --domain "$domain")
-  [ "$secure" = 1 ] && fleet_cmd+=(--set runtime.security.enabled=true --set "runtime.security.dir=$security_dir")
-  printf '%q ' "${fleet_cmd[@]}" > "$out/cmd/fleet"
-  "${fleet_cmd[@]}" > "$out/logs/fleet.log" 2>&1 &
-  echo $! > "$out/supervisors/fleet.pid"
+  if [ "$count" -ge 2 ]; then
+    fleet_cmd=("$bin/quad-supervise" --profile "$out/profile.yaml" --component fleet --name fleet --run-dir "$out" --
+               "$bin/quad-fleet" --profile "$out/profile.yaml" --domain "$domain")
+    [ "$secure" = 1 ] && fleet_cmd+=(--set runtime.security.enabled=true --set "runtime.security.dir=$security_dir")
+    printf '%q ' "${fleet_cmd[@]}" > "$out/cmd/fleet"
+    "${fleet_cmd[@]}" > "$out/logs/fleet.log" 2>&1 &
+    echo $! > "$out/supervisors/fleet.pid"
+  fi
   : > "$out/fleet"
   ncpu=$(nproc) index=0
   for name in $names; do

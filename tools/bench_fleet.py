@@ -165,6 +165,8 @@ def fly(n, seconds, work, domain, discovery, deployment):
         time.sleep(3)
         pids = {v: pids_of(d) for v, d in zip(names, vdirs)}
         monitor = pids_of(out).get("fleet")  # quad-fleet, the separation failsafe (a fleet of 2 or more)
+        if monitor and not os.path.exists(f"/proc/{monitor}"):
+            fail(f"{n} vehicles: quad-fleet (pid {monitor}) is not running: {out}/logs/fleet.log")
         t0, w0, u0 = time.monotonic(), time.time(), udp_datagrams()
         c0 = {v: {c: cpu_ticks(p) for c, p in ps.items()} for v, ps in pids.items()}
         m0 = cpu_ticks(monitor) if monitor else 0

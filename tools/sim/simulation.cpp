@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 #include "../../components/common/config.hpp"
@@ -285,6 +286,13 @@ SimResult Simulation::run(const std::function<void(const TickRecord&)>& on_tick,
     if (rec.fresh_estimate) rec.disturbance_hat = s.observer.step(t, rec.measured.state);
     link.apply_changes(events.links, &next_link_change, t);
     link.to_ground(t, rec);
+    if (events.hold_at_s >= 0.0 && t >= events.hold_at_s && !s.trajectory.held()) {
+      s.trajectory.hold(link.ground_time(t));
+      char text[96];
+      const Vector3& at = s.trajectory.step(link.ground_time(t)).position;
+      std::snprintf(text, sizeof text, "trajectory: holding at (%.2f, %.2f, %.2f) m (separation failsafe)", at.x(), at.y(), at.z());
+      if (out.events.size() < SimResult::kMaxEvents) out.events.push_back({t, text});
+    }
     if (rec.fresh_reference) rec.reference = s.trajectory.step(link.ground_time(t));
     apply_swaps(events.swaps, &next_swap, t, s);
     fly_position(s, link, t, &rec);

@@ -113,6 +113,8 @@ struct FlightEvents {
   std::vector<SwapRequest> swaps;
   std::vector<StallRequest> stalls;
   std::vector<LinkChange> links;  // in time order
+  // The trajectory holds from this plant time on (a fleet's separation failsafe); negative: never.
+  double hold_at_s = -1.0;
 };
 
 class Simulation {
