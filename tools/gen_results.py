@@ -256,8 +256,11 @@ def fleet_rows(deployment, discovery, sizes, by_n):
         monitor = [f["fleet_monitor"]["cpu_percent"] for f in fl if f.get("fleet_monitor")]
         # The vehicles added since the last size: their CPU each, against the first vehicle's.
         marginal = (total_cpu[n] - prev) / (n - prev_n) / first if n > sizes[0] else 1.0
+        # The last vehicle against the first in the same flight (one machine state for both).
+        last_vs_first = med([f["per_vehicle"][-1]["cpu_percent_control"] / f["per_vehicle"][0]["cpu_percent_control"] for f in fl])
         prev, prev_n = total_cpu[n], n
         rows.append(f"| {deployment} | {discovery} | {n} | {' / '.join(f'{c:.0f} ({k:.0f})' for c, k in zip(cpu, ctl))} | {marginal:.2f} | "
+                    f"{last_vs_first:.2f} | "
                     f"{' / '.join(f'{r:.0f} ({g:.0f})' for r, g in zip(rss, big))} | {' / '.join(fmt(s, '.1f') for s in start)} | "
                     f"{' / '.join(fmt(x, '.0f') for x in miss)} | {' / '.join(fmt(x, '.0f') for x in window)} | "
                     f"{' / '.join(fmt(x, '.0f') for x in e2e)} | {fmt(med(monitor), '.1f') if monitor else '-'} | "
@@ -276,12 +279,15 @@ def fleet_md(data):
            f"in both; a {b['seconds']} s window once every vehicle flies; {b['repeats']} round(s), medians;",
            "misses over each vehicle's whole flight, the later vehicles' start-up included, and in the window alone;",
            "sense-to-actuate over the whole flight; the host's one machine-stall probe runs in the first vehicle's stack;",
-           "quad-fleet, the separation failsafe, one process for a fleet of two or more).", "",
+           "quad-fleet, the separation failsafe, one process for a fleet of two or more). The added vehicles' control CPU:",
+           "the fleet's growth from the previous size, per vehicle added, against a vehicle of the smallest fleet (two",
+           "flights, two machine states); the last vehicle's against the first's: within one flight.", "",
            "| deployment | discovery | vehicles | CPU per vehicle [% of one core] (control processes) | the added vehicles' control CPU / the first's | "
+           "the last vehicle's control CPU / the first's, same flight | "
            "RSS per vehicle [MB] (control processes) | start to first command [s] (per vehicle) | "
            "software deadline misses, whole flight (per vehicle) | in the window | sense-to-actuate p99 [us] (per vehicle) | "
            "quad-fleet CPU [% of one core] | UDP datagrams/s |",
-           "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for deployment, ns in sizes.items():
         for discovery in ("simple", "server"):
             by_n = {n: [f for f in b["flights"] if f["vehicles"] == n and f["discovery"] == discovery

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The separation failsafe in flight (quad-fleet, docs/fleet.md#separation-failsafe):
 # v1 takes off from v2's place and v2 from v1's, so their take-off paths cross.
-#   - quadsim flies the same fleet with nobody to hold it: the two pass within 0.5 m;
+#   - quadsim flies the same fleet with the failsafe only reporting: the two pass within 0.5 m;
 #   - distributed, quad-fleet sees them come under fleet.min_separation_m
 #     (5 m) and holds both trajectories (each vehicle's events: the hold
 #     accepted), and the recorded minimum separation stays above 4 m;
@@ -22,7 +22,7 @@ echo "ok   quad-fleet without a fleet exits 2: $(head -1 "$run/nofleet.txt")"
 sim_min=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['fleet']['min_separation_m'])" "$run/sim/summary.json")
 python3 -c "import sys; sys.exit(0 if float(sys.argv[1]) < 0.5 else 1)" "$sim_min" ||
   fail "quadsim: the crossing fleet's minimum separation is $sim_min m, expected under 0.5 m (the paths cross)"
-echo "ok   quadsim, nobody holding: the take-off paths pass $sim_min m apart"
+echo "ok   quadsim, the failsafe reporting only: the take-off paths pass $sim_min m apart"
 "$root/deploy/up.sh" --scenario hover --duration 16 --out "$run" --domain "$domain" --restart never "${crossing[@]}" \
   --set vehicle.deployment=process --set "scenario.window_s=[6,16]" > "$run/up.txt"
 flight_dir="$run/vehicles/v2"

@@ -50,6 +50,30 @@ assert 2.5 < f["min_separation_m"] < 3.5, f  # the grid's 3 m, less the tracking
 assert f["formation_error_max_m"] < 0.05 and not f["separation_events"] and s["verdict"] == "ok", f
 PY
 echo "ok   --vehicles 5 on 1 and 2 threads: the same table, fleet summary and vehicles' summaries, byte for byte"
+# The separation failsafe in quadsim: take-off paths that cross, held as
+# quad-fleet holds them (the same on 1 and 3 threads), or only reported.
+crossing=(--scenario hover --duration 10 --set fleet.min_separation_m=5
+          --set "fleet.vehicles=[{name: v1, start_m: [6, 0], offset_m: [0, 0]}, {name: v2, start_m: [0, 0], offset_m: [6, 0]}, {name: v3, start_m: [0, 12], offset_m: [0, 12]}]")
+for run in hold:1 hold:3 report:1; do
+  mkdir -p "$work/x_${run%%:*}${run#*:}"
+  "$bin" "${crossing[@]}" --set "fleet.separation_action=${run%%:*}" --jobs "${run#*:}" --out "$work/x_${run%%:*}${run#*:}/out" \
+    > "$work/x_${run%%:*}${run#*:}/stdout.txt" 2>&1
+  rc=$?; [ "$rc" = 1 ] || fail "the crossing fleet ($run): exit $rc, expected 1 (verdict separation): $(cat "$work/x_${run%%:*}${run#*:}/stdout.txt")"
+done
+cmp "$work/x_hold1/out/summary.json" "$work/x_hold3/out/summary.json" || fail "the held fleet: another summary.json on 3 threads"
+python3 - "$work" <<'PY' || exit 1
+import json, sys
+w = sys.argv[1]
+held, free = (json.load(open(f"{w}/x_{k}/out/summary.json")) for k in ("hold1", "report1"))
+events = json.load(open(f"{w}/x_hold1/out/vehicles/v1/summary.json")).get("events", [])
+assert held["verdict"] == "separation" and held["fleet"]["min_separation_m"] > 4.0, held["fleet"]
+assert free["fleet"]["min_separation_m"] < 0.5, free["fleet"]
+assert any("holding at" in e for e in events), events
+assert not any("holding at" in e for e in json.load(open(f"{w}/x_hold1/out/vehicles/v3/summary.json")).get("events", []))
+print(f"ok   the separation failsafe in quadsim: crossing paths held {held['fleet']['min_separation_m']:.3f} m apart "
+      f"(bound 5 m; reported only: {free['fleet']['min_separation_m']:.3f} m), v3 far away not held, the same on 3 threads")
+PY
+grep -q "failsafe    hold: 2 vehicles held" "$work/x_hold1/stdout.txt" || fail "quadsim printed no failsafe line: $(cat "$work/x_hold1/stdout.txt")"
 out=$("$bin" --vehicles 3 --set fleet.spacing_m=0.5 2>&1); rc=$?
 [ "$rc" = 2 ] && grep -q "start 0.5 m apart" <<<"$out" || fail "a fleet closer than its bound: exit $rc, $out"
 echo "ok   a grid closer than fleet.min_separation_m exits 2 naming the two vehicles"
