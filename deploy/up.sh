@@ -49,7 +49,7 @@ while [ $# -gt 0 ]; do
     --controller) sets+=(--set "controller.attitude=$2" --set "controller.position=$2"); shift 2 ;;
     --duration) sets+=(--set "scenario.duration_s=$2"); shift 2 ;;
     --set) sets+=(--set "$2"); shift 2 ;;
-    --restart) for c in plant sensors estimator observer trajectory position attitude recorder probe bridge vehicle; do sets+=(--set "supervisor.policy.$c=$2"); done; shift 2 ;;
+    --restart) for c in plant sensors estimator observer trajectory position attitude recorder probe bridge vehicle fleet; do sets+=(--set "supervisor.policy.$c=$2"); done; shift 2 ;;
     -h|--help) sed -n '2,24p' "$0"; exit 0 ;;
     *) echo "up.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
