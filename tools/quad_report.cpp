@@ -270,6 +270,7 @@ void write_events(const std::string& data_dir, const FlightCollector& flight) {
 struct VehicleReport {
   int rc = 0;
   MetricsSummary metrics;
+  bool held = false;  // its trajectory held (an event of its hold)
 };
 
 VehicleReport report_one(const Options& o, Track* track = nullptr) {
@@ -291,6 +292,8 @@ VehicleReport report_one(const Options& o, Track* track = nullptr) {
                            summary::with_deployment(flight.summary_json(mode, rec.counts), run_dir.empty() ? "." : run_dir));
   write_events(o.data_dir, flight);
   const auto m = flight.metrics();
+  const bool held = std::any_of(flight.events().begin(), flight.events().end(),
+                                [](const std::string& e) { return e.rfind("trajectory: ", 0) == 0 && e.find(": holding at") != std::string::npos; });
   std::printf("quad-report: %s: %llu messages%s; verdict %s, position RMSE x %.2f y %.2f z %.2f mm\n", mcap.c_str(),
               static_cast<unsigned long long>(r.messages), r.truncated ? " (file truncated: the recorder did not finish; read up to the last complete chunk)" : "",
               m.verdict.c_str(), 1e3 * m.rmse_m[0], 1e3 * m.rmse_m[1], 1e3 * m.rmse_m[2]);
@@ -299,14 +302,14 @@ VehicleReport report_one(const Options& o, Track* track = nullptr) {
                  "(summary.json verdict no_data)\n", mcap.c_str(), m.window_s[0], m.window_s[1]);
   if (r.messages == 0) {
     std::fprintf(stderr, "quad-report: %s: no readable messages (summary.json written, verdict no_data)\n", mcap.c_str());
-    return {1, m};
+    return {1, m, held};
   }
   if (o.plots) {
     const char* py = std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";  // Debian's, with matplotlib
     const std::string cmd = std::string(py) + " '" + std::string(QUAD_SOURCE_DIR) + "/tools/plot_report.py' '" + o.out_dir + "' '" + o.data_dir + "'";
     if (std::system(cmd.c_str()) != 0) die("plotting failed (python3-matplotlib installed? tools/setup.sh installs it)", 1);
   }
-  return {0, m};
+  return {0, m, held};
 }
 
 // The fleet: each vehicle's report, then the fleet's figures over 10 ms bins
@@ -353,7 +356,9 @@ int report_fleet(const Options& o) {
     for (size_t b = 0; b < bins; ++b)
       if (std::isfinite(t0[b])) metrics.add(t0[b], at[b]);  // skips a bin where a vehicle has none
   }
-  const fleet::FleetSummary s = metrics.summary();
+  fleet::FleetSummary s = metrics.summary();
+  for (size_t i = 0; i < n; ++i)
+    if (reports[i].held) s.held.push_back(fp.fleet.vehicles[i].name);
   std::vector<MetricsSummary> per_vehicle;
   std::vector<std::string> verdicts;
   for (const VehicleReport& r : reports) {
@@ -368,8 +373,9 @@ int report_fleet(const Options& o) {
     return rc;
   }
   std::printf("quad-report: fleet of %zu: min separation %.3f m (%s-%s), formation error RMS %.4f m max %.4f m, "
-              "%zu separation events over %ld samples; verdict %s\n", n, s.min_separation_m, s.closest_first.c_str(),
-              s.closest_second.c_str(), s.formation_error_m, s.formation_error_max_m, s.events.size(), s.samples, verdict.c_str());
+              "%zu separation events over %ld samples, %zu vehicles held; verdict %s\n", n, s.min_separation_m, s.closest_first.c_str(),
+              s.closest_second.c_str(), s.formation_error_m, s.formation_error_max_m, s.events.size(), s.samples, s.held.size(),
+              verdict.c_str());
   return rc;
 }
 

@@ -734,7 +734,7 @@ int run_fleet_mode(const Options& o, const Profile& profile) {
     std::printf("  event       t=%.3f separation %s-%s %.3f m\n", s.events[i].t_s, s.events[i].first.c_str(),
                 s.events[i].second.c_str(), s.events[i].distance_m);
   if (!s.events.empty())
-    std::printf("  failsafe    %s: %zu vehicles held\n", profile.fleet.separation_action.c_str(), f.held);
+    std::printf("  failsafe    %s: %zu vehicles held\n", profile.fleet.separation_action.c_str(), s.held.size());
   char assembled[64] = "never (tolerance not held to the end)";
   if (s.time_to_assemble_s >= 0) std::snprintf(assembled, sizeof assembled, "at t=%.3f s", s.time_to_assemble_s);
   std::printf("  formation   error RMS %.4f m, max %.4f m in the window; assembled %s\n", s.formation_error_m,

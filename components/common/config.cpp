@@ -463,9 +463,8 @@ void add_placement_keys(Registry& r) {
 // Supervisor (docs/fault-tolerance.md#supervisor).
 void add_supervisor_keys(Registry& r) {
   using P = Profile;
-  for (const char* c : {"plant", "sensors", "estimator", "observer", "attitude", "position", "trajectory", "recorder", "probe", "bridge",
-                        "vehicle"}) {
-    const std::string comp = c;
+  for (const auto& entry : SupervisorParams{}.policy) {  // every supervised component has a default policy
+    const std::string comp = entry.first;
     add_string(r, "supervisor.policy." + comp, [comp](P& p) -> std::string& { return p.supervisor.policy[comp]; },
                {"always", "on-failure", "never"});
   }

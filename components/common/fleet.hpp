@@ -36,6 +36,7 @@ struct FleetSummary {
   double formation_error_m = 0.0, formation_error_max_m = 0.0;
   double time_to_assemble_s = -1.0;  // from then on every vehicle within fleet.assemble_tolerance_m; -1: never
   std::vector<SeparationEvent> events;  // each run of samples under fleet.min_separation_m, until 5 % beyond it (the first 64)
+  std::vector<std::string> held;        // the vehicles whose trajectory held in flight (the separation failsafe, or by hand)
 };
 
 // The fleet's verdict: "separation" after a separation event, else the first

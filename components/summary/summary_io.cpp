@@ -75,6 +75,9 @@ void write_fleet(JsonWriter& j, const std::vector<FleetVehicle>& vehicles, const
   for (const fleet::SeparationEvent& e : s.events)
     j.begin_object().value("t_s", e.t_s).value("first", e.first).value("second", e.second).value("distance_m", e.distance_m).end_object();
   j.end_array();
+  j.begin_array("held");
+  for (const std::string& name : s.held) j.value(nullptr, name);
+  j.end_array();
   j.begin_array("places");
   for (const FleetVehicle& v : vehicles) {
     j.begin_object().value("name", v.name);

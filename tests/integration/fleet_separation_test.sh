@@ -52,6 +52,7 @@ for name in ("v1", "v2"):
     events = " | ".join(load(f"vehicles/{name}/summary.json").get("events", []))
     if "holding at" not in events: fail(f"{name}: no hold in its events: {events[:400]}")
 if not fleet["separation_events"]: fail(f"no separation event in the fleet's summary: {fleet}")
+if fleet["held"] != ["v1", "v2"]: fail(f"the fleet's summary holds {fleet['held']}, expected v1 and v2")
 if not fleet["min_separation_m"] > 4.0: fail(f"held, the pair came {fleet['min_separation_m']:.3f} m close (bound 5 m, expected above 4 m)")
 print(f"ok   both trajectories held; the pair's minimum separation {fleet['min_separation_m']:.3f} m (bound 5 m)")
 PY

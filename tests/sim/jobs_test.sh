@@ -67,6 +67,7 @@ w = sys.argv[1]
 held, free = (json.load(open(f"{w}/x_{k}/out/summary.json")) for k in ("hold1", "report1"))
 events = json.load(open(f"{w}/x_hold1/out/vehicles/v1/summary.json")).get("events", [])
 assert held["verdict"] == "separation" and held["fleet"]["min_separation_m"] > 4.0, held["fleet"]
+assert held["fleet"]["held"] == ["v1", "v2"] and free["fleet"]["held"] == [], (held["fleet"]["held"], free["fleet"]["held"])
 assert free["fleet"]["min_separation_m"] < 0.5, free["fleet"]
 assert any("holding at" in e for e in events), events
 assert not any("holding at" in e for e in json.load(open(f"{w}/x_hold1/out/vehicles/v3/summary.json")).get("events", []))

@@ -86,7 +86,8 @@ FleetResult run_fleet(const Profile& fp, int threads, const std::atomic<bool>& s
     }
   }
   out.fleet = metrics.summary();
-  for (size_t i = 0; i < n; ++i) out.held += events[i].hold_at_s >= 0.0 ? 1 : 0;
+  for (size_t i = 0; i < n; ++i)
+    if (events[i].hold_at_s >= 0.0) out.fleet.held.push_back(fp.fleet.vehicles[i].name);
   std::vector<std::string> verdicts;
   for (const SimResult& r : out.results) verdicts.push_back(r.metrics.verdict);
   out.verdict = fleet::verdict(out.fleet, fp.fleet.vehicles, verdicts);

@@ -24,7 +24,6 @@ struct FleetResult {
   fleet::FleetSummary fleet;
   std::string verdict;  // fleet::verdict
   size_t flown = 0;     // vehicles flown (fewer when stopped)
-  size_t held = 0;      // vehicles the separation failsafe held
   double wall_time_s = 0.0;
 };
 
