@@ -8,9 +8,10 @@ namespace quad::sim {
 namespace {
 
 // The separation failsafe over the fleet's tracks, at fleet.monitor_hz as
-// quad-fleet checks it: the first check that holds a vehicle without a hold
-// yet. Before it every track is what it would be with that hold (the hold
-// changes a vehicle only from then on). Returns false when none does.
+// quad-fleet checks it (at most the tracks' 100 Hz): the first check that
+// holds a vehicle without a hold yet. Before it every track is what it would
+// be with that hold (the hold changes a vehicle only from then on). Returns
+// false when none does.
 bool first_new_hold(const Profile& fp, const std::vector<std::vector<Vector3>>& tracks, const std::vector<double>& times,
                     const std::vector<FlightEvents>& events, double* at_s, std::vector<size_t>* vehicles) {
   const size_t n = tracks.size();
