@@ -149,13 +149,13 @@ def wait_flying(vdirs, timeout_s):
     return False
 
 
-def fly(n, seconds, work, domain, discovery, deployment):
+def fly(n, seconds, work, domain, discovery, deployment, sets=()):
     out = os.path.join(work, f"fleet{n}_{discovery}_{deployment}")
     duration = seconds + 20 + 3 * n
     subprocess.run([os.path.join(ROOT, "deploy", "up.sh"), "--vehicles", str(n), "--scenario", "hover", "--duration", str(duration),
                     "--out", out, "--domain", str(domain), "--set", f"scenario.window_s=[6,{duration}]",
                     "--set", f"vehicle.deployment={deployment}"] +
-                   (["--discovery-server"] if discovery == "server" else []),
+                   (["--discovery-server"] if discovery == "server" else []) + [x for kv in sets for x in ("--set", kv)],
                    check=True, stdout=subprocess.DEVNULL)
     try:
         names = open(os.path.join(out, "fleet")).read().split()
@@ -226,6 +226,7 @@ def main():
     ap.add_argument("--discovery", default="simple,server", help="simple, server or both")
     ap.add_argument("--repeats", type=int, default=1)
     ap.add_argument("--json", default="bench_fleet.json")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="a profile key for every vehicle (repeatable)")
     a = ap.parse_args()
     try:
         sizes = {"components": [int(x) for x in a.vehicles.split(",") if x],
@@ -248,7 +249,7 @@ def main():
                     for n in ns:
                         print(f"bench_fleet: round {r + 1}/{a.repeats}: {n} vehicle(s), deployment {deployment}, {discovery} discovery, "
                               f"{a.seconds} s window", flush=True)
-                        f = fly(n, a.seconds, os.path.join(work, f"r{r}"), 40 + os.getpid() % 100, discovery, deployment)
+                        f = fly(n, a.seconds, os.path.join(work, f"r{r}"), 40 + os.getpid() % 100, discovery, deployment, a.set)
                         f["round"] = r
                         flights.append(f)
     speed = [quadsim_speed(build, n) for n in (1, 10, 100)]
@@ -264,7 +265,7 @@ def main():
     for s in speed:
         print(f"quadsim --vehicles {s['vehicles']} --jobs 1: 50 s in {s['wall_s']:.3f} s wall, {s['realtime_factor']:.1f}x real time")
     with open(a.json, "w") as f:
-        json.dump({"seconds": a.seconds, "repeats": a.repeats, "sizes": sizes, "discovery": discoveries, "flights": flights,
+        json.dump({"seconds": a.seconds, "repeats": a.repeats, "sizes": sizes, "discovery": discoveries, "sets": a.set, "flights": flights,
                    "quadsim": speed}, f, indent=1)
         f.write("\n")
     print(f"bench_fleet: wrote {a.json}")

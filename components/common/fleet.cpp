@@ -27,6 +27,15 @@ Profile vehicle_profile(const Profile& fleet_profile, size_t i) {
   if (!v.deployment.empty()) p.vehicle.deployment = v.deployment;
   p.seed = fleet_profile.seed + i;
   p.fleet.vehicles.clear();
+  // Several vehicles on one host: the 200 / 100 Hz loops wait by timer and
+  // input alone, without their release spins, whose CPU the other vehicles'
+  // loops need (docs/fleet.md#cost); spins set to other values stay.
+  const RuntimeParams defaults;
+  RuntimeParams& rt = p.runtime;
+  if (fleet_profile.fleet.vehicles.size() > 1 && rt.position_spin_us == defaults.position_spin_us &&
+      rt.trajectory_spin_us == defaults.trajectory_spin_us && rt.position_input_wake_us == defaults.position_input_wake_us &&
+      rt.trajectory_input_wake_us == defaults.trajectory_input_wake_us)
+    rt.position_spin_us = rt.trajectory_spin_us = rt.position_input_wake_us = rt.trajectory_input_wake_us = 0;
   return p;
 }
 

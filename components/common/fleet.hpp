@@ -16,7 +16,9 @@ namespace quad::fleet {
 std::vector<FleetVehicle> grid(int n, double spacing_m);
 
 // Vehicle i's profile: the fleet's with its name, place and start, seed + i
-// (its own noise), and no fleet list of its own.
+// (its own noise), and no fleet list of its own; in a fleet of two or more,
+// the position controller's and trajectory's release spins off when they are
+// the defaults (runtime.*_spin_us, *_input_wake_us: 0).
 Profile vehicle_profile(const Profile& fleet_profile, size_t i);
 
 struct SeparationEvent {

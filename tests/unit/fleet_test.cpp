@@ -74,6 +74,15 @@ TEST_CASE("the grid and each vehicle's profile", "[fleet]") {
   CHECK(v.vehicle.offset_m == g[3].offset_m);
   CHECK(v.seed == 10);
   CHECK(v.fleet.vehicles.empty());
+  // The 200 / 100 Hz loops' release spins off in a fleet, unless set otherwise.
+  CHECK(fp.runtime.position_spin_us > 0);
+  CHECK(v.runtime.position_spin_us == 0);
+  CHECK(v.runtime.trajectory_spin_us == 0);
+  CHECK(v.runtime.position_input_wake_us == 0);
+  CHECK(v.runtime.trajectory_input_wake_us == 0);
+  fp.runtime.position_spin_us = 30;
+  CHECK(fleet::vehicle_profile(fp, 0).runtime.position_spin_us == 30);
+  CHECK(fleet::vehicle_profile(fp, 0).runtime.trajectory_input_wake_us == fp.runtime.trajectory_input_wake_us);
 }
 
 TEST_CASE("a vehicle's reference: its start point at t = 0, its place in the formation after the take-off", "[fleet]") {
