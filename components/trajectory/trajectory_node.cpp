@@ -47,7 +47,10 @@ static int fly(Node& node, trajectory::TrajectoryStage& stage, const Profile& p)
   ControlLink link(node, "trajectory", [&](const ::quad::ControlSelect& req, std::string* reason) {
     return apply_mode(stage, now, req, reason);
   });
-  RateDivider status_rate(p.rates.trajectory_hz, kControlStatusHz);
+  // Its status at 1 Hz and at once after a request with the mode it left: a
+  // third writer at the controllers' 10 Hz would crowd their statuses out of
+  // a rate-capped live view; quad-fleet needs only the changes.
+  RateDivider status_rate(p.rates.trajectory_hz, 1.0);
   MeasuredState meas;
   Reference out;
   node.start();
@@ -57,8 +60,7 @@ static int fly(Node& node, trajectory::TrajectoryStage& stage, const Profile& p)
     if (!meas_reader.latest(meas, &fresh)) return 0;  // nothing before the plant's clock
     const double sim = meas.hdr().sim_time();
     now = sim;
-    link.poll(sim);
-    if (status_rate.tick()) link.publish_mode(sim, stage.held() ? "hold" : "mission", true);
+    if (link.poll(sim) || status_rate.tick()) link.publish_mode(sim, stage.held() ? "hold" : "mission", true);
     msgs::to_msg(stage.step(sim), &out);
     ref_writer.publish(out, sim);
     node.set_sim_time(sim);
