@@ -15,7 +15,9 @@
 #     bridge's memory stays bounded, the flight holds, the bridge still serves.
 source "$(dirname "$0")/../integration/lib.sh"
 ns="quadbr$$"
-remove_netns() { ip netns pids "$ns" | xargs -r kill; ip netns del "$ns"; }
+stall_pid=""
+# The test's own processes besides the stack's: its network namespace's and the stalled client.
+remove_netns() { [ -n "$stall_pid" ] && kill "$stall_pid" 2>/dev/null; ip netns pids "$ns" | xargs -r kill; ip netns del "$ns"; }
 cleanup_hook=remove_netns
 curl_code() { curl --noproxy '*' -s -o /dev/null -w "%{http_code}" "$@"; }
 upgrade_headers=(-H "Connection: Upgrade" -H "Upgrade: websocket" -H "Sec-WebSocket-Version: 13"
