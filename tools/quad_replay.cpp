@@ -696,6 +696,9 @@ int main(int argc, char** argv) {
       auto all_matched = [&] { for (const auto& w : writers) if (w->matched() == 0) return false; return true; };
       while (!all_matched() && now_ns() < until && !cli::stop_requested()) sleep_until(now_ns() + 20'000'000);
       if (!all_matched()) std::fprintf(stderr, "quad-replay: not every topic has a reader after %.1f s: playing anyway\n", o.wait_match_s);
+      // A writer sees the reader before the reader has matched it back: best-effort
+      // samples sent in between are lost, so let discovery finish both ways.
+      else sleep_until(now_ns() + 300'000'000);
     }
     if (p.runtime.realtime) {
       const std::string warning = apply_realtime({true, thread_priorities(p.runtime).loop, 0});
