@@ -3,6 +3,7 @@
 #   deploy/down.sh [RUN_DIR] [--timeout S]     (default: runs/current, 5 s)
 # The recorder stops first: its summary then holds the components' figures of
 # the flight itself, not of the shutdown (deadlines fire as upstream processes go).
+# A vehicle process, whose recorder is a thread of it, stops with the recorders.
 set -uo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$root/deploy/lib.sh"
@@ -43,7 +44,8 @@ if [ -f "$run/fleet" ]; then  # a fleet (up.sh --vehicles): every vehicle's stac
   while read -r name; do
     v="$run/vehicles/$name"
     [ -f "$v/supervisors/recorder.pid" ] && { pid=$(cat "$v/supervisors/recorder.pid"); alive "$pid" && kill -USR1 "$pid" 2>/dev/null; }
-    recorders+=("$v/pids/recorder.pid")
+    [ -f "$v/supervisors/vehicle.pid" ] && { pid=$(cat "$v/supervisors/vehicle.pid"); alive "$pid" && kill -USR1 "$pid" 2>/dev/null; }
+    recorders+=("$v/pids/recorder.pid" "$v/pids/vehicle.pid")
   done < "$run/fleet"
   stop_group "${recorders[@]}"
   rc=0
@@ -61,8 +63,8 @@ for f in "$run"/supervisors/*.pid; do
   pid=$(cat "$f"); alive "$pid" && kill -USR1 "$pid" 2>/dev/null
 done
 others=()
-for f in "$run"/pids/*.pid; do case "$(basename "$f")" in recorder.pid|discovery.pid) ;; *) others+=("$f") ;; esac; done
-stop_group "$run/pids/recorder.pid"
+for f in "$run"/pids/*.pid; do case "$(basename "$f")" in recorder.pid|vehicle.pid|discovery.pid) ;; *) others+=("$f") ;; esac; done
+stop_group "$run/pids/recorder.pid" "$run/pids/vehicle.pid"
 stop_group "${others[@]}"
 # Each supervisor exits with its component. One still alive had a child that
 # started as down.sh began: SIGTERM to the supervisor forwards it to that child.

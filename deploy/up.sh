@@ -298,14 +298,19 @@ start() {  # name component executable args...   (deploy/restart.sh NAME replays
   echo $! > "$out/supervisors/$name.pid"
 }
 # The recorder is not in the control loop: its threads (6 kHz of raw
-# samples by UDP, compression) run below the loop's priority so that they
+# samples, compression) run below the loop's priority so that they
 # never delay it on a shared CPU.
+recorder_priorities=(runtime.rt_priority=40 runtime.dds_priority=30)
 # The machine-stall probe first, above every thread of the stack (docs/timing.md#attribution); its DDS threads (health only) stay SCHED_OTHER.
 [ "$probe" = 1 ] && start probe probe "$bin/quad-probe" "${common[@]}" --set runtime.rt_priority=99 --set runtime.dds_priority=0
-start recorder recorder "$bin/quad-recorder" "${common[@]}" --set runtime.rt_priority=40 --set runtime.dds_priority=30 --out "$out"
 if [ "$per_vehicle" = 1 ]; then
-  start vehicle vehicle "$bin/quad-vehicle" "${common[@]}"
+  # The recorder as a thread of the vehicle process: the samples reach it
+  # in-process, not as a datagram each (docs/fleet.md#one-process-per-vehicle).
+  record=(--record "$out"); for kv in "${recorder_priorities[@]}"; do record+=(--record-set "$kv"); done
+  start vehicle vehicle "$bin/quad-vehicle" "${common[@]}" "${record[@]}"
 else
+  record=(--out "$out"); for kv in "${recorder_priorities[@]}"; do record+=(--set "$kv"); done
+  start recorder recorder "$bin/quad-recorder" "${common[@]}" "${record[@]}"
   start plant plant "$bin/quad-plant" "${common[@]}"
   start sensors sensors "$bin/quad-sensors" "${common[@]}"
   [ "$estimated" = 1 ] && start estimator estimator "$bin/quad-estimator" "${common[@]}"

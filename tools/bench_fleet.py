@@ -107,7 +107,10 @@ def loop_closed_s(vdir):
 def sim_offset_s(vdir):
     """Wall time minus the vehicle's sim time, from its recorder's progress lines (median); None if none."""
     offs = []
-    with open(os.path.join(vdir, "logs", "recorder.log")) as f:
+    log = os.path.join(vdir, "logs", "recorder.log")
+    if not os.path.exists(log):  # the recorder a thread of the vehicle process
+        log = os.path.join(vdir, "logs", "vehicle.log")
+    with open(log) as f:
         for line in f:
             m = re.search(r"\[recorder\] \[info\] sim\s+([\d.]+) s", line)
             if not m:

@@ -2,6 +2,8 @@
 // of the topic table by --topics), each topic's received and lost samples
 // (sequence gaps, per writer), and the recording.mcap they go into.
 #pragma once
+#include <algorithm>
+#include <cstddef>
 #include <cstdint>
 #include <map>
 #include <string>
@@ -12,6 +14,16 @@
 #include "../mcap/mcap_writer.hpp"
 
 namespace quad::recorder {
+
+// The samples a topic's receive ring holds between the recorder's drains:
+// 8192, or 1 MiB of the largest sample, whichever is fewer. That is more
+// than 2.5 s of each topic at its rate (1 kHz true_state: 2.9 s; quad/health,
+// 4.7 kB at about 80 a second: 2.8 s), far beyond the host's stalls, in a
+// seventh of the memory of 8192 each (health alone took 38 MB).
+inline size_t ring_capacity(uint32_t max_sample_bytes) {
+  constexpr size_t kRingBytes = 1u << 20, kMaxSamples = 8192;
+  return std::max<size_t>(16, std::min<size_t>(kMaxSamples, kRingBytes / std::max<uint32_t>(1, max_sample_bytes)));
+}
 
 // The topics of the table a flight has: the motion capture and the
 // estimator's status only with estimator.kind ekf.

@@ -49,16 +49,18 @@ all_alive() {  # builtins only, like the watch below (deploy/lib.sh)
   done
 }
 # Waits (at most 60 s) until the recorder's status line (of ${flight_dir:-$run}) reports sim time
-# $1 s, failing as soon as any process of the run has died.
+# $1 s, failing as soon as any process of the run has died. A vehicle process's
+# recorder logs into vehicle.log under its own name.
 wait_flight_end() {  # starts no process while the flight runs (deploy/lib.sh)
-  local end_s="$1" i log_fd
+  local end_s="$1" i log_fd dir="${flight_dir:-$run}" status="sim "
   ms_of "$end_s"; local end_ms=$REPLY
-  exec {log_fd}< "${flight_dir:-$run}/logs/recorder.log"
+  if [ -f "$dir/logs/recorder.log" ]; then exec {log_fd}< "$dir/logs/recorder.log"
+  else exec {log_fd}< "$dir/logs/vehicle.log"; status="] [recorder] [info] sim "; fi
   tail_line=""
   for (( i = 0; i < 60; i++ )); do
     pause 1
     all_alive
-    tail_follow "$log_fd" "sim "
+    tail_follow "$log_fd" "$status"
     if status_sim_ms "$tail_line" && (( REPLY >= end_ms )); then exec {log_fd}<&-; return 0; fi
   done
   exec {log_fd}<&-

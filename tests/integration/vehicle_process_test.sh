@@ -2,7 +2,7 @@
 # One process per vehicle (vehicle.deployment process, docs/fleet.md#one-process-per-vehicle),
 # chosen per vehicle: a fleet of v1 in one quad-vehicle process and v2 in a
 # process per component flies one hover:
-#   - v1 runs as one process (its recorder and probe beside it), v2 as its components;
+#   - v1 runs as one process (its recorder a thread of it, the probe beside it), v2 as its components;
 #   - every component of v1 reports its health and timing (summary.json timing),
 #     and v1's log names each line's component;
 #   - both fly to the end with the same verdict, ok;
@@ -26,7 +26,7 @@ echo "ok   an unknown deployment exits 2 with the reason"
   --set "fleet.vehicles=[{name: v1, deployment: process}, {name: v2, offset_m: [3, 0]}]" --set "scenario.window_s=[6,16]" \
   > "$run/up.txt"
 v1="$run/vehicles/v1" v2="$run/vehicles/v2"
-[ "$(cd "$v1/pids" && ls | tr '\n' ' ')" = "probe.pid recorder.pid vehicle.pid " ] || fail "v1's processes: $(ls "$v1/pids")"
+[ "$(cd "$v1/pids" && ls | tr '\n' ' ')" = "probe.pid vehicle.pid " ] || fail "v1's processes: $(ls "$v1/pids")"
 for c in plant sensors observer trajectory position attitude; do [ -f "$v2/pids/$c.pid" ] || fail "v2 has no $c process"; done
 echo "ok   v1 flies as one quad-vehicle process, v2 as a process per component"
 flight_dir="$v1"

@@ -28,12 +28,13 @@ may = {
     "dds": ["common", "cdr"],          # the DDS layer: below every core and the conversions
     "probe": ["common", "dds"],       # the probe's per-CPU measurement runs on the DDS layer's clock and stall log
     "bridge": ["common"],              # the Foxglove protocol's core and the live view (the node below)
-    "vehicle": ["common", "dds"],      # the table of the nodes (above it) and their mains
+    "vehicle": ["common", "dds", "recorder"],  # the table of the nodes (above it), their mains, the recorder beside them
     "fleet": ["common", "dds"],        # quad-fleet: the separation failsafe's node (its core in common)
 }
 # A node's other files, besides its *_node.cpp, and what they may stand on.
 node_parts = {
     "bridge": (("bridge_server.", "bridge_feed.", "bridge_options."), ["common", "cdr", "dds", "recorder"]),
+    "recorder": (("record.",), ["common", "cdr", "dds", "mcap", "msgs", "summary"]),
 }
 include = re.compile(r'^\s*#\s*include\s*[<"]([^>"]+)[>"]')
 fdds = re.compile(r'^(fastdds|fastrtps)/|PubSubTypes')
