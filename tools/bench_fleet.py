@@ -225,11 +225,12 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=int, default=15, help="measurement window once every vehicle flies [s] (>= 5)")
     ap.add_argument("--vehicles", default="1,2,3", help="fleet sizes with a process per component, e.g. 1,2,3")
-    ap.add_argument("--process-vehicles", default="1,2,3,4,6", help="fleet sizes with a process per vehicle")
+    ap.add_argument("--process-vehicles", default="1,2,3,4,6,8", help="fleet sizes with a process per vehicle")
     ap.add_argument("--discovery", default="simple,server", help="simple, server or both")
     ap.add_argument("--repeats", type=int, default=1)
     ap.add_argument("--json", default="bench_fleet.json")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="a profile key for every vehicle (repeatable)")
+    ap.add_argument("--keep", metavar="DIR", help="keep the flights' run folders in DIR (default: removed)")
     a = ap.parse_args()
     try:
         sizes = {"components": [int(x) for x in a.vehicles.split(",") if x],
@@ -245,7 +246,8 @@ def main():
     subprocess.run([os.path.join(ROOT, "tools", "build.sh")], check=True, stdout=subprocess.DEVNULL)
     build = os.environ.get("BUILD_DIR", os.path.join(ROOT, "build"))
     flights = []
-    with tempfile.TemporaryDirectory(prefix="bench_fleet.") as work:
+    with tempfile.TemporaryDirectory(prefix="bench_fleet.") as tmp:
+        work = os.path.abspath(a.keep) if a.keep else tmp
         for r in range(a.repeats):
             for deployment, ns in sizes.items():
                 for discovery in discoveries:
