@@ -3,6 +3,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <cmath>
 #include <cstring>
 
 #include "cdr/cdr.hpp"
@@ -48,9 +49,14 @@ constexpr double kBatchMs = 8.0;
 
 }  // namespace
 
-Feed::Feed(dds::Runtime& raw, dds::Runtime& typed, const Profile& profile, Store& store)
+Feed::Feed(dds::Runtime& raw, dds::Runtime& typed, const Profile& profile, Store& store, double rate_cap_hz)
     : raw_(raw), typed_(typed), store_(store), topics_(recorder::flight_topics(profile.estimator.kind == "ekf")),
       batching_(static_cast<int64_t>(kBatchMs * 1e6)) {
+  // A client gets a channel's newest sample at the cap: of a 1 kHz stream
+  // at 50 Hz, 19 in 20 were received only to be dropped. At twice the cap
+  // the newest is at most half a cap period old when it goes.
+  const int every = rate_cap_hz > 0.0 ? static_cast<int>(std::floor(profile.rates.plant_hz / (2.0 * rate_cap_hz))) : 1;
+  if (every > 1) stream_decimation_ = {every, static_cast<int64_t>(std::llround(1e6 / profile.rates.plant_hz)), 0};
   for (size_t i = 0; i < topics_.size(); ++i)
     channels_.push_back({static_cast<uint32_t>(i + 1), raw_.topic_name(topics_[i]->name), "cdr", topics_[i]->type_name, kIdlText, "omgidl"});
   channels_.push_back({static_cast<uint32_t>(topics_.size() + 1), "bridge/live", "json", "quad.bridge.Live", LiveView::schema(), "jsonschema"});
@@ -79,9 +85,14 @@ void Feed::update_readers() {
     const dds::TopicSpec* t = topics_[i];
     const bool wanted = always_[i] || store_.watchers[i] > 0;
     if (wanted && !readers_[i]) {
+      const bool stream = t->deadline_ns == topics::kStreamDeadlineNs;
+      // An exclusive topic's owner is chosen from every sample (failover): read whole,
+      // in batches. A decimated one comes a sample per plant tick selected, every topic at once.
+      const bool decimated = stream && !t->exclusive && stream_decimation_.take_every > 1;
       readers_[i] = std::make_unique<dds::RawReader>(raw_, raw_.topic_name(t->name), t->type_name, dds::max_serialized_size(*t),
                                                      raw_.reader_qos(t->reader_profile), 256,
-                                                     t->deadline_ns == topics::kStreamDeadlineNs ? &batching_ : nullptr);
+                                                     stream && !decimated ? &batching_ : nullptr,
+                                                     decimated ? stream_decimation_ : dds::ReaderOptions{});
     } else if (!wanted && readers_[i]) {
       readers_[i].reset();
       store_.samples[i].size = 0;  // no stale sample for the next subscriber

@@ -17,7 +17,9 @@ class Feed {
  public:
   // raw: the participant of the raw readers; typed: the select writer's (the
   // raw types carry the IDL names the typed participant registers).
-  Feed(dds::Runtime& raw, dds::Runtime& typed, const Profile& profile, Store& store);
+  // rate_cap_hz: the clients' cap per channel; the shared 1 kHz streams are
+  // read at it, filtered at their writers (none of the rest would be sent).
+  Feed(dds::Runtime& raw, dds::Runtime& typed, const Profile& profile, Store& store, double rate_cap_hz);
   ~Feed();
   // The flight's topics (CDR, omgidl) and the bridge's own bridge/live (JSON).
   const std::vector<Channel>& channels() const { return channels_; }
@@ -36,6 +38,7 @@ class Feed {
   std::vector<Channel> channels_;
   std::vector<bool> always_;  // the page's topics (LiveView): always read
   dds::ReceiveBatching batching_;
+  dds::ReaderOptions stream_decimation_;  // the shared 1 kHz streams' (take_every 1: all of them)
   std::vector<std::unique_ptr<dds::RawReader>> readers_;
   std::vector<uint64_t> decoded_;  // per channel: the count of the sample the page last took
   std::unique_ptr<dds::Writer<::quad::ControlSelect>> select_writer_;

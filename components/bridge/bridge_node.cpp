@@ -45,7 +45,7 @@ int main(int argc, char** argv) {
     rc.participant_name = "bridge";
     Runtime typed_rt(rc);
     bridge::Store store;
-    bridge::Feed feed(raw_rt, typed_rt, profile, store);
+    bridge::Feed feed(raw_rt, typed_rt, profile, store, o.server.rate_cap_hz);
     net::io_context io(1);
     std::unique_ptr<bridge::Server> server;
     try {

@@ -16,8 +16,10 @@
 #include <fastdds/dds/topic/TopicDataType.hpp>
 
 #include "clock.hpp"
+#include "pi_mutex.hpp"
 #include "common/owner_arbiter.hpp"  // writer_key
 #include "runtime.hpp"
+#include "tick_filter.hpp"
 #include "topics.hpp"  // max_serialized_size
 
 namespace quad::dds {
@@ -139,8 +141,11 @@ class RawReader : public fdds::DataReaderListener {
  public:
   struct Entry { RawSample sample; int64_t receive_ns = 0; int64_t source_ns = 0; uint64_t writer = 0; };
 
+  // decimation.take_every > 1: one plant tick in N, filtered at the writer
+  // (tick_filter.hpp), through a content-filtered topic of this reader's own.
   RawReader(Runtime& rt, const std::string& topic, const std::string& type_name, uint32_t max_size,
-            const fdds::DataReaderQos& qos, size_t capacity, ReceiveBatching* batching = nullptr)
+            const fdds::DataReaderQos& qos, size_t capacity, ReceiveBatching* batching = nullptr,
+            const ReaderOptions& decimation = {})
       : subscriber_(rt.subscriber()), topic_name_(topic), ring_(capacity), batching_(batching) {
     fdds::DomainParticipant* participant = rt.participant();
     for (auto& e : ring_) e.sample.bytes.resize(max_size);
@@ -152,7 +157,16 @@ class RawReader : public fdds::DataReaderListener {
     if (!t) throw RuntimeError("recorder: cannot create topic '" + topic + "'");
     topic_ = t;
     participant_ = participant;
-    reader_ = subscriber_->create_datareader(t, qos, this, fdds::StatusMask::data_available());
+    fdds::TopicDescription* source = t;
+    if (decimation.take_every > 1) {
+      const std::vector<std::string> parameters{std::to_string(decimation.take_every), std::to_string(decimation.tick_us),
+                                                std::to_string(decimation.phase)};
+      filtered_ = participant->create_contentfilteredtopic(topic + "|raw_every_" + parameters[0] + "_ticks", t,
+                                                           kTickFilterExpression, parameters, kTickFilterClass);
+      if (!filtered_) throw RuntimeError("cannot create the decimated topic of '" + topic + "'");
+      source = filtered_;
+    }
+    reader_ = subscriber_->create_datareader(source, qos, this, fdds::StatusMask::data_available());
     if (!reader_) throw RuntimeError("recorder: " + rt.endpoint_error(topic.c_str(), false, "raw"));
   }
   int matched_writers() const {
@@ -162,6 +176,7 @@ class RawReader : public fdds::DataReaderListener {
   }
   ~RawReader() override {
     if (reader_) { reader_->set_listener(nullptr); subscriber_->delete_datareader(reader_); }
+    if (filtered_) participant_->delete_contentfilteredtopic(filtered_);
     if (topic_) participant_->delete_topic(topic_);
   }
 
@@ -172,7 +187,7 @@ class RawReader : public fdds::DataReaderListener {
     while (r->take_next_sample(data, &info) == ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;
       const int64_t receive_ns = wall_ns();
-      std::lock_guard<std::mutex> lock(mutex_);
+      std::lock_guard<PiMutex> lock(mutex_);
       if (head_ - tail_ >= ring_.size()) { ++dropped_; continue; }
       Entry& e = ring_[head_ % ring_.size()];
       std::memcpy(e.sample.bytes.data(), incoming_.bytes.data(), incoming_.size);
@@ -194,7 +209,7 @@ class RawReader : public fdds::DataReaderListener {
     size_t n = 0;
     while (true) {
       {
-        std::lock_guard<std::mutex> lock(mutex_);
+        std::lock_guard<PiMutex> lock(mutex_);
         if (head_ == tail_) break;
         std::swap(scratch_, ring_[tail_ % ring_.size()]);  // O(1): buffers trade places
         ++tail_;
@@ -204,17 +219,20 @@ class RawReader : public fdds::DataReaderListener {
     }
     return n;
   }
-  uint64_t dropped() const { std::lock_guard<std::mutex> lock(mutex_); return dropped_; }
+  uint64_t dropped() const { std::lock_guard<PiMutex> lock(mutex_); return dropped_; }
   const std::string& topic_name() const { return topic_name_; }
 
  private:
   fdds::Subscriber* subscriber_;
   fdds::DomainParticipant* participant_ = nullptr;
   fdds::Topic* topic_ = nullptr;
+  fdds::ContentFilteredTopic* filtered_ = nullptr;
   fdds::DataReader* reader_ = nullptr;
   std::string topic_name_;
   RawSample incoming_;
-  mutable std::mutex mutex_;
+  // The listener may run in a publishing real-time thread (a writer of this
+  // process: intra-process delivery) while the draining loop ranks below it.
+  mutable PiMutex mutex_;
   std::vector<Entry> ring_;
   Entry scratch_;
   uint64_t head_ = 0, tail_ = 0, dropped_ = 0;

@@ -15,13 +15,14 @@
 
 namespace quad::recorder {
 
-// The samples a topic's receive ring holds between the recorder's drains:
-// 8192, or 1 MiB of the largest sample, whichever is fewer. That is more
-// than 2.5 s of each topic at its rate (1 kHz true_state: 2.9 s; quad/health,
-// 4.7 kB at about 80 a second: 2.8 s), far beyond the host's stalls, in a
-// seventh of the memory of 8192 each (health alone took 38 MB).
+// The samples a topic's receive ring holds between the recorder's drains
+// (every 5 ms): 8192, or 256 KiB of the largest sample, whichever is fewer.
+// That is half a second or more of each topic at its rate (1 kHz true_state:
+// 0.72 s; quad/health, 4.7 kB at about 80 a second: 0.7 s), many times the
+// host's longest stalls, in a thirtieth of the memory of 8192 each (health
+// alone took 38 MB): a vehicle process with its recorder stays under 60 MB.
 inline size_t ring_capacity(uint32_t max_sample_bytes) {
-  constexpr size_t kRingBytes = 1u << 20, kMaxSamples = 8192;
+  constexpr size_t kRingBytes = 1u << 18, kMaxSamples = 8192;
   return std::max<size_t>(16, std::min<size_t>(kMaxSamples, kRingBytes / std::max<uint32_t>(1, max_sample_bytes)));
 }
 
