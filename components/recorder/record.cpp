@@ -2,12 +2,15 @@
 
 #include <spdlog/spdlog.h>
 
+#include <atomic>
+#include <chrono>
 #include <cstdio>
 #include <map>
 #include <memory>
 #include <stdexcept>
 
 #include "cdr/cdr.hpp"
+#include "common/config.hpp"
 #include "dds/raw_reader.hpp"
 #include "flight_collector.hpp"
 #include "mcap/mcap_writer.hpp"
@@ -37,6 +40,58 @@ std::string check_topics(const RecordOptions& o) {
     return e.what();
   }
   return "";
+}
+
+std::vector<char*> take_beside_args(int argc, char** argv, BesideOptions* o) {
+  std::vector<char*> rest;
+  for (int i = 0; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--record" && i + 1 < argc) o->enabled = true;
+    if (a == "--record-set" && i + 1 < argc) { o->overrides.push_back(argv[++i]); continue; }
+    rest.push_back(argv[i]);
+  }
+  return take_record_args(static_cast<int>(rest.size()), rest.data(), "--record", &o->record);
+}
+
+std::string check_beside(const BesideOptions& o, const Profile& vehicle_profile) {
+  if (!o.enabled && (!o.overrides.empty() || !o.record.topic_list.empty() || !o.record.mcap))
+    return "--record-set, --topics and --no-mcap need --record DIR";
+  if (std::string bad = check_topics(o.record); !bad.empty()) return bad;
+  Profile p = vehicle_profile;
+  try {
+    for (const std::string& kv : o.overrides) apply_override(p, kv);
+  } catch (const std::exception& e) {
+    return std::string("--record-set: ") + e.what();
+  }
+  return "";
+}
+
+std::thread record_beside(const NodeOptions& vehicle, const BesideOptions& o, std::shared_ptr<Runtime> runtime, int* exit_code) {
+  NodeOptions own = vehicle;
+  own.profile.runtime.instance = "recorder";
+  for (const std::string& kv : o.overrides) apply_override(own.profile, kv);
+  RecordOptions ro = o.record;
+  ro.beside_writers = true;
+  auto ready = std::make_shared<std::atomic<bool>>(false);
+  std::thread t([own, ro, runtime, exit_code, ready] {
+    set_thread_log_name("recorder");
+    *exit_code = run_guarded([&] {
+      // Its raw participant's threads inherit this thread's priority.
+      if (own.profile.runtime.realtime) {
+        const std::string w = set_thread_priority(thread_priorities(own.profile.runtime).dds);
+        if (!w.empty()) spdlog::warn("{}", w);
+      }
+      Node node("recorder", own, runtime);
+      return record(node, ro, [&] { ready->store(true); });
+    });
+    ready->store(true);
+    if (*exit_code != 0) {
+      spdlog::error("ended with exit code {}: stopping the vehicle", *exit_code);
+      g_stop.store(true);
+    }
+  });
+  while (!ready->load() && !g_stop.load()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  return t;
 }
 
 int record(Node& node, const RecordOptions& o, const std::function<void()>& on_ready) {

@@ -3,7 +3,9 @@
 // (docs/recording.md, docs/fleet.md#one-process-per-vehicle).
 #pragma once
 #include <functional>
+#include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "dds/node.hpp"
@@ -31,5 +33,25 @@ std::string check_topics(const RecordOptions& o);
 // it, as the components go, is not the flight's). Returns the exit code.
 // on_ready: once every topic's reader exists.
 int record(dds::Node& node, const RecordOptions& o, const std::function<void()>& on_ready = {});
+
+// quad-vehicle's recorder, a thread beside the components it records.
+struct BesideOptions {
+  bool enabled = false;                // --record DIR
+  RecordOptions record;                // its folder, --topics, --no-mcap
+  std::vector<std::string> overrides;  // --record-set KEY=VALUE: the recorder's thread alone
+};
+
+// Takes --record DIR, --record-set, --topics and --no-mcap out of argv into
+// *o; returns the rest for the common parser.
+std::vector<char*> take_beside_args(int argc, char** argv, BesideOptions* o);
+
+// What is wrong with them on the vehicle's profile (empty: nothing).
+std::string check_beside(const BesideOptions& o, const Profile& vehicle_profile);
+
+// Starts the recorder on a thread of its own on the vehicle's participant and
+// returns once its readers exist. *exit_code: its code when the thread ends;
+// one that is not 0 sets the stop request (the vehicle stops).
+std::thread record_beside(const dds::NodeOptions& vehicle, const BesideOptions& o, std::shared_ptr<dds::Runtime> runtime,
+                          int* exit_code);
 
 }  // namespace quad::recorder

@@ -14,7 +14,6 @@
 #include <thread>
 
 #include "common/cli.hpp"
-#include "common/config.hpp"
 #include "recorder/record.hpp"
 #include "vehicle/nodes.hpp"
 
@@ -28,14 +27,6 @@ constexpr const char* kUsage =
     "processes of their own. Under DDS-Security its identity is the access table's 'vehicle'\n"
     "(the recorder's raw participant: the 'recorder' row's).";
 
-namespace {
-struct VehicleRecording {
-  bool enabled = false;
-  quad::recorder::RecordOptions options;
-  std::vector<std::string> overrides;  // --record-set
-};
-}  // namespace
-
 namespace quad::dds {
 
 static std::vector<const Component*> components_of(const Profile& p) {
@@ -45,7 +36,7 @@ static std::vector<const Component*> components_of(const Profile& p) {
   return c;
 }
 
-static int fly_vehicle(const NodeOptions& options, const VehicleRecording& recording) {
+static int fly_vehicle(const NodeOptions& options, const recorder::BesideOptions& recording) {
   const Profile& p = options.profile;
   const std::string name = p.vehicle.name.empty() ? "vehicle" : p.vehicle.name;
   use_thread_log_names(name);
@@ -65,32 +56,8 @@ static int fly_vehicle(const NodeOptions& options, const VehicleRecording& recor
                components.size());
   std::vector<int> codes(components.size() + 1, 0);
   std::vector<std::thread> threads;
-  std::atomic<bool> ready{false};  // the recorder's readers exist
-  if (recording.enabled) {  // first: its readers exist before the components publish
-    NodeOptions own = options;
-    own.profile.runtime.instance = "recorder";
-    for (const std::string& kv : recording.overrides) apply_override(own.profile, kv);
-    threads.emplace_back([&, own] {
-      set_thread_log_name("recorder");
-      codes.back() = run_guarded([&] {
-        // Its raw participant's threads inherit this thread's priority.
-        if (own.profile.runtime.realtime) {
-          const std::string w = set_thread_priority(thread_priorities(own.profile.runtime).dds);
-          if (!w.empty()) spdlog::warn("{}", w);
-        }
-        Node node("recorder", own, runtime);
-        quad::recorder::RecordOptions o = recording.options;
-        o.beside_writers = true;
-        return quad::recorder::record(node, o, [&] { ready.store(true); });
-      });
-      ready.store(true);
-      if (codes.back() != 0) {
-        spdlog::error("ended with exit code {}: stopping the vehicle", codes.back());
-        cli::stop_flag().store(true);
-      }
-    });
-    while (!ready.load() && !cli::stop_requested()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
+  // First: its readers exist before the components publish.
+  if (recording.enabled) threads.push_back(recorder::record_beside(options, recording, runtime, &codes.back()));
   for (size_t i = 0; i < components.size(); ++i) {
     threads.emplace_back([&, i] {
       const Component& c = *components[i];
@@ -114,33 +81,13 @@ static int fly_vehicle(const NodeOptions& options, const VehicleRecording& recor
 }  // namespace quad::dds
 
 int main(int argc, char** argv) {
-  VehicleRecording recording;
-  std::vector<char*> rest;  // the recorder's options, stripped before the common parser
-  for (int i = 0; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--record" && i + 1 < argc) { recording.enabled = true; rest.push_back(argv[i]); rest.push_back(argv[++i]); continue; }
-    if (a == "--record-set" && i + 1 < argc) { recording.overrides.push_back(argv[++i]); continue; }
-    rest.push_back(argv[i]);
-  }
-  std::vector<char*> args = quad::recorder::take_record_args(static_cast<int>(rest.size()), rest.data(), "--record", &recording.options);
+  quad::recorder::BesideOptions recording;  // the recorder's options, taken before the common parser
+  std::vector<char*> args = quad::recorder::take_beside_args(argc, argv, &recording);
   const quad::dds::NodeOptions options = quad::dds::parse_node_args(static_cast<int>(args.size()), args.data(), "quad-vehicle", kUsage);
-  const std::string bad_topics = quad::recorder::check_topics(recording.options);
-  if (!bad_topics.empty()) {
-    std::fprintf(stderr, "quad-vehicle: %s\n", bad_topics.c_str());
+  const std::string bad = quad::recorder::check_beside(recording, options.profile);  // exits 2 before anything starts
+  if (!bad.empty()) {
+    std::fprintf(stderr, "quad-vehicle: %s\n", bad.c_str());
     return 2;
-  }
-  if (!recording.enabled && (!recording.overrides.empty() || !recording.options.topic_list.empty() || !recording.options.mcap)) {
-    std::fprintf(stderr, "quad-vehicle: --record-set, --topics and --no-mcap need --record DIR\n");
-    return 2;
-  }
-  if (recording.enabled) {
-    quad::Profile check = options.profile;  // a bad key exits 2 before anything starts
-    try {
-      for (const std::string& kv : recording.overrides) quad::apply_override(check, kv);
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "quad-vehicle: --record-set: %s\n", e.what());
-      return 2;
-    }
   }
   return quad::dds::run_guarded([&] { return quad::dds::fly_vehicle(options, recording); });
 }

@@ -22,6 +22,13 @@ refused() {  # up.sh ARGS...: exit 2 with a message naming the deployment, nothi
 refused --set vehicle.deployment=threads
 refused --set "fleet.vehicles=[{name: a, deployment: one}]"
 echo "ok   an unknown deployment exits 2 with the reason"
+# The recorder beside the components: a bad key or topic exits 2 before anything starts.
+for args in "--record $run/bad --record-set runtime.bogus=1" "--record $run/bad --topics nope" "--no-mcap"; do
+  rc=0; msg=$("$bin/quad-vehicle" $args 2>&1) || rc=$?
+  [ "$rc" = 2 ] && grep -qE "bogus|nope|need --record" <<<"$msg" || fail "quad-vehicle $args: exit $rc ($msg)"
+done
+[ -e "$run/bad" ] && fail "quad-vehicle with bad recorder options left $run/bad"
+echo "ok   quad-vehicle's recorder options: an unknown key or topic, or one without --record, exits 2 with the reason"
 "$root/deploy/up.sh" --scenario hover --duration 16 --out "$run" --domain "$domain" --restart never \
   --set "fleet.vehicles=[{name: v1, deployment: process}, {name: v2, offset_m: [3, 0]}]" --set "scenario.window_s=[6,16]" \
   > "$run/up.txt"
