@@ -18,7 +18,8 @@ class Feed {
   // raw: the participant of the raw readers; typed: the select writer's (the
   // raw types carry the IDL names the typed participant registers).
   // rate_cap_hz: the clients' cap per channel; the shared 1 kHz streams are
-  // read at it, filtered at their writers (none of the rest would be sent).
+  // read at twice it, filtered at their writers (what a client would never
+  // get is not sent).
   Feed(dds::Runtime& raw, dds::Runtime& typed, const Profile& profile, Store& store, double rate_cap_hz);
   ~Feed();
   // The flight's topics (CDR, omgidl) and the bridge's own bridge/live (JSON).
