@@ -1,8 +1,8 @@
 // quad-bridge: a flight, live, for the Foxglove app and a built-in page
 // (docs/live-view.md): every topic as raw CDR (bridge_feed.hpp), served over
 // the Foxglove WebSocket protocol and HTTP on one port (bridge_server.hpp).
-// It never holds the vehicle back: every thread at SCHED_OTHER, per channel
-// and client a rate cap with newest-sample-wins, nothing it waits for upstream.
+// It never holds the vehicle back: every thread at SCHED_OTHER, a rate cap per
+// channel and client (newest wins), nothing it waits for upstream.
 #include <signal.h>
 
 #include <boost/asio.hpp>
@@ -63,7 +63,6 @@ int main(int argc, char** argv) {
     std::printf("quad-bridge: page at %s\n", url.c_str());
     std::fflush(stdout);
     std::thread io_thread([&] { io.run(); });
-
     const int64_t started = monotonic_ns();
     const double cpu_total0 = bridge::process_cpu_s();
     net::post(io, [&] {

@@ -4,9 +4,8 @@
 // component containers and PX4's modules run (vehicle.deployment process;
 // docs/fleet.md#one-process-per-vehicle). Each component keeps its loop,
 // rate, priorities, deadlines, health and timing summary; one that fails
-// stops the process, whose supervisor restarts the vehicle. With --record
-// the recorder runs beside them: the samples reach it by Fast DDS's
-// intra-process delivery instead of a datagram each.
+// stops the process, whose supervisor restarts the vehicle. With --record the
+// recorder runs beside them, its samples by intra-process delivery.
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -22,10 +21,9 @@ constexpr const char* kUsage =
     "                   DIR/summary.json (quad-recorder's --topics and --no-mcap apply)\n"
     "  --record-set KEY=VALUE   a profile key for the recorder's thread alone (repeatable;\n"
     "                   e.g. its priorities runtime.rt_priority, runtime.dds_priority)\n"
-    "Runs plant, sensors, estimator (estimator.kind ekf), observer, trajectory, position and\n"
-    "attitude as threads of this process on one participant; the probe and any standby stay\n"
-    "processes of their own. Under DDS-Security its identity is the access table's 'vehicle'\n"
-    "(the recorder's raw participant: the 'recorder' row's).";
+    "Runs plant, sensors, estimator (estimator.kind ekf), observer, trajectory, position and attitude\n"
+    "as threads of this process on one participant; the probe and any standby stay processes of their\n"
+    "own. Under DDS-Security: the access table's 'vehicle' identity (the recorder's: 'recorder').";
 
 namespace quad::dds {
 
@@ -47,8 +45,7 @@ static int fly_vehicle(const NodeOptions& options, const recorder::BesideOptions
       {p.runtime.realtime, thread_priorities(p.runtime).dds, p.runtime.wake_latency_us, p.runtime.thread_stack_kib});
   if (!warning.empty()) spdlog::warn("{}", warning);
   RuntimeConfig rc = runtime_config(p, "quad-vehicle-" + name);
-  // Under DDS-Security the one participant is the access table's `vehicle`
-  // row: the flying components' grants together (docs/security.md#a-fleet).
+  // Under DDS-Security: the `vehicle` row, every flying component's grants (docs/security.md#a-fleet).
   rc.security = security_config(p, "vehicle");
   auto runtime = std::make_shared<Runtime>(rc);
   const std::vector<const Component*> components = components_of(p);

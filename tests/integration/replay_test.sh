@@ -33,23 +33,29 @@ grep -q "truncated" <<<"$cut_run" && grep -q "bit-identical" <<<"$cut_run" || fa
 echo "ok   bad input: missing, non-MCAP, rate 0, unknown topic, start after end exit 2; a truncated file says so and re-runs to its cut"
 
 topics=quad/plant/true_state,quad/sensors/measured_state,quad/observer/disturbance_estimate,quad/trajectory/reference,quad/position/attitude_setpoint,quad/attitude/actuator_cmd
-# play ARGS... into a fresh recorder; its recording in $run/dst<N>, the replay's output in $run/play<N>.log
+# play ARGS... into a fresh recorder; its recording in $run/dst<N>, the replay's output in $run/play<N>.log.
+# The recorder as up.sh runs it, on SCHED_FIFO: at SCHED_OTHER beside a busy
+# CPU its receive thread waited 50-70 ms at times and the socket overflowed.
+recorder=("$bin/quad-recorder" --set runtime.realtime=true --set runtime.rt_priority=40 --set runtime.dds_priority=30)
 n=0
 play() {
   n=$((n + 1))
-  "$bin/quad-recorder" --out "$run/dst$n" > "$run/logs/recorder$n.log" 2>&1 &
+  "${recorder[@]}" --out "$run/dst$n" > "$run/logs/recorder$n.log" 2>&1 &
   echo $! > "$run/pids/recorder.pid"
   "$replay" "$src" --realtime --wait-match 10 "$@" > "$run/play$n.log" 2>&1 || fail "replay $*: exit $? ($(tail -3 "$run/play$n.log"))"
   stop_pids "$run/pids/recorder.pid"
 }
 stop_pids() { local pid; read -r pid < "$1"; kill -INT "$pid"; wait "$pid" 2>/dev/null || true; rm -f "$1"; }
+# What the receiving recorder counted per topic (lost: sequence gaps; missed at start: before it matched).
+counted() { python3 -c 'import json, sys
+for t, c in json.load(open(sys.argv[1]))["recorder"].items(): print(f"  {t}: {c}")' "$run/dst$n/summary.json"; grep "timing error" "$run/play$n.log"; }
 listing() { "$replay" "$@" --list | grep -v quad/health; }
 
 # Every topic at the recorded pace (1 kHz streams: 4 300 samples/s), then
 # the 100-200 Hz topics at --rate 2 for the pacing.
 play
 [ "$(listing "$run/dst$n/recording.mcap")" = "$(listing "$src")" ] || {
-  diff <(listing "$src") <(listing "$run/dst$n/recording.mcap"); fail "the replayed topics differ from the recording"; }
+  diff <(listing "$src") <(listing "$run/dst$n/recording.mcap") || true; counted; fail "the replayed topics differ from the recording"; }
 echo "ok   paced: $(listing "$src" | awk '{ s += $2 } END { print s }') samples on 6 topics arrived once, in order, same bytes"
 # The recorder's file holds each topic's batch in turn: the open loop gathers the ticks across them.
 "$replay" "$run/dst$n/recording.mcap" --in-process --component attitude > "$run/dst_open.txt" ||
@@ -58,7 +64,7 @@ grep -q ": 6000 outputs compared, 6000 the same bits" "$run/dst_open.txt" || fai
 grep "timing error" "$run/play$n.log"
 slow=(--topics quad/trajectory/reference,quad/position/attitude_setpoint)
 play --rate 2 "${slow[@]}"
-[ "$(listing "$run/dst$n/recording.mcap")" = "$(listing "$src" "${slow[@]}")" ] || fail "--rate 2: the replayed topics differ"
+[ "$(listing "$run/dst$n/recording.mcap")" = "$(listing "$src" "${slow[@]}")" ] || { counted; fail "--rate 2: the replayed topics differ"; }
 wall=$(sed -n 's/.*played in \([0-9.]*\) s/\1/p' "$run/play$n.log")
 awk -v w="$wall" 'BEGIN { exit !(w > 2.4 && w < 4.5) }' || fail "--rate 2 played 6 s of recording in $wall s (expected about 3)"
 echo "ok   --rate 2: 6 s of recording played in $wall s, every sample once"
@@ -66,11 +72,11 @@ echo "ok   --rate 2: 6 s of recording played in $wall s, every sample once"
 sel=(--start 2 --end 4 --topics quad/plant/true_state,quad/trajectory/reference)
 play --rate 2 "${sel[@]}"
 [ "$(listing "$run/dst$n/recording.mcap")" = "$(listing "$src" "${sel[@]}")" ] || {
-  diff <(listing "$src" "${sel[@]}") <(listing "$run/dst$n/recording.mcap"); fail "--start/--end/--topics did not select exactly"; }
+  diff <(listing "$src" "${sel[@]}") <(listing "$run/dst$n/recording.mcap") || true; counted; fail "--start/--end/--topics did not select exactly"; }
 echo "ok   --start 2 --end 4 --topics true_state,reference: exactly those samples arrived"
 
 # quadctl replay while it plays: pause, a rejected rate, resume, seek.
-"$bin/quad-recorder" --out "$run/dst_ctl" > "$run/logs/recorder_ctl.log" 2>&1 &
+"${recorder[@]}" --out "$run/dst_ctl" > "$run/logs/recorder_ctl.log" 2>&1 &
 echo $! > "$run/pids/recorder.pid"
 "$replay" "$src" --wait-match 10 > "$run/play_ctl.log" 2>&1 &
 echo $! > "$run/pids/replay.pid"
