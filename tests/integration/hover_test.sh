@@ -88,10 +88,18 @@ s2 = {c["instance"]: c for c in json.load(open(f"{run}/s2.json"))["components"]}
 s = json.load(open(f"{run}/summary.json"))
 j = Judge(os.environ["QUAD_TEST_NAME"], s)
 nominal = {"plant": 1000, "sensors": 1000, "observer": 1000, "attitude": 1000, "position": 200, "trajectory": 100}
+# A machine stall stops every loop for its length, and the rate is over the
+# loop's whole run: a rate short of 1 % by fewer ticks than the probe's
+# longest stall holds is the machine's (the run at least its sim time).
+stall_s = (s.get("machine", {}).get("stall_max_us", 0) or 0) * 1e-6
 for name, hz in nominal.items():
     j.check(name in s2, f"{name} reports health")
     if name not in s2: continue
-    j.check(abs(s2[name]["rate_hz"] - hz) <= 0.01 * hz, f"{name} rate {s2[name]['rate_hz']:.2f} Hz within 1% of {hz}")
+    rate = s2[name]["rate_hz"]
+    short_ticks = (0.99 * hz - rate) * max(s2[name].get("sim_time", 0.0), 1.0)
+    explains = (f"the probe's longest stall, {stall_s * 1e3:.0f} ms, holds {stall_s * hz:.0f} ticks: "
+                f"more than the {short_ticks:.1f} short" if 0 < short_ticks <= stall_s * hz else None)
+    j.timing(abs(rate - hz) <= 0.01 * hz, f"{name} rate {rate:.2f} Hz within 1% of {hz}", stall_explains=explains)
 span_s = s2["plant"]["sim_time"] - s1["plant"]["sim_time"]
 for name, inputs in (("plant", 1), ("attitude", 3)):
     # Our gap check's misses that no machine stall explains (docs/timing.md):

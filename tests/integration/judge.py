@@ -62,12 +62,13 @@ class Judge:
             self.failures.append(text)
         return bool(cond)
 
-    def timing(self, cond, text, main=False):
+    def timing(self, cond, text, main=False, stall_explains=None):
         """A check the machine's own stalls can break: waived (said) when it
-        fails on a machine out of spec."""
-        if cond or self.machine_in_spec:
+        fails on a machine out of spec, or when stall_explains (a reason: the
+        flight's own probe saw a stall that accounts for the failure) is given."""
+        if cond or (self.machine_in_spec and not stall_explains):
             return self.check(cond, text)
-        record_waiver(self.test, text, self.probe_p99)
+        record_waiver(self.test, text, self.probe_p99, reason=None if not self.machine_in_spec else stall_explains)
         self.waived += 1
         self.waived_main |= main
         return False
