@@ -243,10 +243,10 @@ set_tests_properties(integration.starved_test PROPERTIES TIMEOUT 180 SKIP_RETURN
 # deploy/softirq.sh on the kernel's ksoftirqd threads (root; skipped without).
 add_test(NAME integration.softirq_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/softirq_test.sh)
 set_tests_properties(integration.softirq_test PROPERTIES TIMEOUT 60 SKIP_RETURN_CODE 77 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
-# One short hover per real-process fault (~16 s each), in two halves so that no entry runs long.
+# One short hover per real-process fault, two at once (~23 s a pair), in two halves so that no entry runs long.
 add_test(NAME integration.kill_matrix_chain COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/kill_matrix_test.sh)
 set_tests_properties(integration.kill_matrix_chain PROPERTIES TIMEOUT 180 SKIP_RETURN_CODE 77
-  ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR};KILL_MATRIX=sensors estimator observer attitude attitude_standby;QUAD_TEST_NAME=kill_matrix_chain")
+  ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR};KILL_MATRIX=sensors estimator observer attitude;QUAD_TEST_NAME=kill_matrix_chain")
 add_test(NAME integration.kill_matrix_rest COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/kill_matrix_test.sh)
 set_tests_properties(integration.kill_matrix_rest PROPERTIES TIMEOUT 180 SKIP_RETURN_CODE 77
   ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR};KILL_MATRIX=trajectory position plant_recorder inject;QUAD_TEST_NAME=kill_matrix_rest")

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# Every single fault of a real process, flown once (docs/testing.md#the-tests):
-# kill -9 of each component at a random moment of a steady hover (attitude
-# also with a standby pair; the estimator in a hover flown on it), the
-# recorder and then the plant in one flight (neither's death changes what
+# Every single fault of a real process, flown once (docs/testing.md#the-tests),
+# two cases at a time in stacks of their own: kill -9 of each component at a
+# random moment of a steady hover (the estimator in a hover flown on it; the
+# attitude controller with a standby pair is standby_test's), the recorder
+# and then the plant in one flight (neither's death changes what
 # the other's shows), and bad actuator commands (NaN, then out of range)
 # from a second, stronger writer. Asserts per fault, from the recording's true_state:
 #   - no other process died (nor exited with the library-fault code);
@@ -18,9 +19,11 @@
 # the restarts. The same losses in a figure8 are quadsim scenario tests
 # (tests/unit/scenario_test.cpp). The hover is at 3 m, reached in 3 s, and the
 # failsafe descends at 1 m/s to 0.5 m, so a landing fits an 11 s flight.
+# The cases fly in the order given, two at once (inject takes 2 s of quadctl:
+# it goes second in its pair, its partner's faults come first).
 # KILL_MATRIX="sensors plant_recorder" chooses the cases (default: all of them).
 source "$(dirname "$0")/lib.sh"
-cases="${KILL_MATRIX:-sensors estimator observer trajectory position attitude attitude_standby plant_recorder inject}"
+cases="${KILL_MATRIX:-sensors estimator observer trajectory position attitude plant_recorder inject}"
 height_m=3
 flight_end_s=11  # wall time after up.sh returns at which a flight is stopped
 summary="$run/matrix.txt"
@@ -48,38 +51,10 @@ inject() {
   grep -qE "injected [0-9]+ $1 actuator_cmd samples .* to [1-9]" "$out/inject_$1.txt" ||
     { cat "$out/inject_$1.txt"; fail "inject: quadctl inject $1 reached no reader"; }
 }
-for c in $cases; do
-  out="$run/$c"
-  dom=$(( domain + 100 ))
-  extra=()
-  [ "$c" = attitude_standby ] && extra=(--standby)
-  [ "$c" = estimator ] && extra=(--set estimator.kind=ekf)  # flies on it (docs/estimation.md)
-  at_ms=$(( 3500 + RANDOM % 1000 ))  # a random moment of the steady hover (the flight starts ~0.5 s after up)
-  "$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$out" --domain "$dom" --duration 15 \
-      --set scenario.takeoff_height_m=$height_m --set scenario.takeoff_time_s=3 \
-      --set failsafe.descent_rate_m_s=1.0 --set failsafe.land_height_m=0.5 --restart never "${extra[@]}" >/dev/null
-  t0_ns=$(date +%s%N)
-  sleep_to_ms "$at_ms"
-  victims=()
-  case "$c" in
-    inject) inject nan; inject range ;;
-    attitude_standby) victims=(attitude) ;;
-    plant_recorder) victims=(recorder plant) ;;
-    *) victims=("$c") ;;
-  esac
-  for v in "${victims[@]}"; do
-    echo "$(date +%s.%N) kill -KILL $(cat "$out/pids/$v.pid") ($v)" >> "$out/kill.txt"
-    kill -KILL "$(cat "$out/pids/$v.pid")"
-    [ "$c" = plant_recorder ] && [ "$v" = recorder ] && sleep_to_ms $(( at_ms + 1000 ))
-  done
-  # The rest of the flight, then every other process must still be alive.
-  sleep_to_ms $(( flight_end_s * 1000 ))
-  for f in "$out"/pids/*.pid; do
-    name=$(basename "$f" .pid)
-    [[ " ${victims[*]} " == *" $name "* ]] && continue
-    alive "$(cat "$f")" || { tail -5 "$out/logs/$name.log"; fail "$c: $name died after the fault"; }
-  done
-  "$root/deploy/down.sh" "$out" >/dev/null 2>&1 || true
+# The checks of one case, its stack stopped: no restart, no library fault,
+# a readable recording, and the verdict from its true_state.
+check_case() {
+  local c="$1" out="$run/$1"
   if grep -q '"event": "restart"' "$out/supervisor.jsonl"; then
     grep '"restart"' "$out/supervisor.jsonl"; fail "$c: a process was restarted"
   fi
@@ -94,10 +69,10 @@ for c in $cases; do
     "$bin/quad-report" "$out" --csv "$out/csv" --no-plots >"$out/report.txt" 2>&1 ||
       { cat "$out/report.txt"; fail "$c: quad-report cannot read the recording"; }
   fi
-  python3 - "$out" "$c" "$at_ms" "$height_m" >"$out/verdict.txt" <<'PY' || { cat "$out/verdict.txt"; fail "$c: see above"; }
+  python3 - "$out" "$c" "${fault_ms_of[$c]}" "$height_m" >"$out/verdict.txt" <<'PY' || { cat "$out/verdict.txt"; fail "$c: see above"; }
 import csv, json, math, os, sys
 from judge import Judge
-out, case, at_ms, height = sys.argv[1], sys.argv[2], int(sys.argv[3]), float(sys.argv[4])
+out, case, fault_ms, height = sys.argv[1], sys.argv[2], int(sys.argv[3]), float(sys.argv[4])
 rows = [r for r in csv.DictReader(open(f"{out}/csv/true_state.csv"))]
 assert rows, f"{case}: no true_state in the recording"
 t = [float(r["sim_time"]) for r in rows]
@@ -114,7 +89,7 @@ j.check(not bad, "finite state" + (f" (non-finite at t={t[bad[0]]:.3f})" if bad 
 victim_topic = {"sensors": ("disturbance_estimate", None), "estimator": ("disturbance_estimate", None),
                 "observer": ("disturbance_estimate", None),
                 "trajectory": ("reference", None), "position": ("attitude_setpoint", "position"),
-                "attitude": ("actuator_cmd", "attitude"), "attitude_standby": ("actuator_cmd", "attitude")}.get(case)
+                "attitude": ("actuator_cmd", "attitude")}.get(case)
 t_kill = None
 if victim_topic:
     topic, instance = victim_topic
@@ -122,13 +97,13 @@ if victim_topic:
           if instance is None or r.get("instance", instance) == instance]
     if tk and tk[-1] < t[-1] - 1.0: t_kill = tk[-1]
 # The fault's moment: the first failsafe entry within 0.5 s of the kill, else
-# the kill; without a victim's topic (inject, a standby's hand-over) the
+# the kill; without a victim's topic (inject) the
 # first entry after the fault's wall time (sim time runs with wall time,
 # behind it by the start-up and the stalls the plant's clock pauses for),
 # else that moment. A machine stall's own hold before the fault is not it.
-t_from, t_to = (t_kill - 0.05, t_kill + 0.5) if t_kill is not None else (at_ms / 1000.0 - 1.5, math.inf)
+t_from, t_to = (t_kill - 0.05, t_kill + 0.5) if t_kill is not None else (fault_ms / 1000.0 - 1.5, math.inf)
 t_fault = next((t[i] for i in range(len(t)) if fs[i] != 0 and t_from <= t[i] <= t_to),
-               t_kill if t_kill is not None else at_ms / 1000.0 - 0.5)
+               t_kill if t_kill is not None else fault_ms / 1000.0 - 0.5)
 i_fault = min(range(len(t)), key=lambda i: abs(t[i] - t_fault))
 # Clusters of 20-40 ms machine stalls can drive the 1 kHz attitude loop into
 # a pitch oscillation by themselves: the tilt is machine-judged; falling,
@@ -142,7 +117,7 @@ kept_flying = (math.dist(end, hover) < 0.3 or holding) and t[-1] > t_fault + 5.0
 landed = [i for i in range(i_fault, len(p)) if p[i][2] <= 1e-6]
 if case == "plant_recorder":
     outcome = f"recording readable up to t={t[-1]:.2f}, the plant killed after it"
-    j.check(t[-1] >= at_ms / 1000.0 - 2.0, f"the recording reaches the recorder's kill (ends t={t[-1]:.2f})")
+    j.check(t[-1] >= fault_ms / 1000.0 - 2.0, f"the recording reaches the recorder's kill (ends t={t[-1]:.2f})")
 elif kept_flying:
     outcome = f"kept flying, end {end[0]:.2f},{end[1]:.2f},{end[2]:.2f}"
 elif landed:
@@ -167,13 +142,69 @@ if case == "inject":
 j.finish()
 PY
   grep -v '^ok   ' "$out/verdict.txt" | tee -a "$summary"
-  # This case's processes are gone: free its shared-memory files before the next.
+}
+# Two cases fly at once, each a stack of its own on a domain of its own (the
+# second's 1 kHz chain on the other CPU, as up.sh turns a fleet's second
+# vehicle): two independent faults in one flight's time. The faults run in
+# time order; each case's moments count from its own start.
+start_case() {  # case slot: its stack started, its start mark and its fault's planned moment
+  local c="$1" k="$2" extra=() p
+  [ "$c" = estimator ] && extra+=(--set estimator.kind=ekf)  # flies on it (docs/estimation.md)
+  if [ "$k" = 1 ] && [ "$(nproc)" -gt 1 ]; then
+    extra+=(--set runtime.cpus=0)
+    for p in position trajectory recorder standby; do extra+=(--set "placement.$p=$(( $(nproc) - 1 ))"); done
+  fi
+  "$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$run/$c" --domain "$(( domain + 100 + k ))" --duration 15 \
+      --set scenario.takeoff_height_m=$height_m --set scenario.takeoff_time_s=3 \
+      --set failsafe.descent_rate_m_s=1.0 --set failsafe.land_height_m=0.5 --restart never "${extra[@]}" >/dev/null
+  t0_of[$k]=$(date +%s%N)
+  at_of[$k]=$(( 3500 + RANDOM % 1000 ))  # a random moment of the steady hover (the flight starts ~0.5 s after up)
+}
+faults_of() {  # case: its faults, "OFFSET_MS ACTION" after its planned moment
+  case "$1" in
+    inject) echo "0 inject" ;;
+    plant_recorder) echo "0 kill recorder"; echo "1000 kill plant" ;;
+    *) echo "0 kill $1" ;;
+  esac
+}
+declare -A t0_of at_of fault_ms_of
+set -- $cases
+while [ $# -gt 0 ]; do
+  round=("$1"); shift
+  [ $# -gt 0 ] && { round+=("$1"); shift; }
+  for k in "${!round[@]}"; do start_case "${round[$k]}" "$k"; done
+  plan=$(for k in "${!round[@]}"; do  # "WHEN_NS SLOT ACTION", in time order
+    faults_of "${round[$k]}" | while read -r offset action; do echo "$(( t0_of[$k] + (at_of[$k] + offset) * 1000000 )) $k $action"; done
+  done | sort -n)
+  while read -r when_ns k action; do
+    c="${round[$k]}" out="$run/${round[$k]}" dom=$(( domain + 100 + k )) t0_ns=${t0_of[$k]}
+    sleep_to_ms $(( (when_ns - t0_ns) / 1000000 ))
+    [ -n "${fault_ms_of[$c]:-}" ] || fault_ms_of[$c]=$(( ($(date +%s%N) - t0_ns) / 1000000 ))  # the moment, as it came
+    echo "$c: $action at +${fault_ms_of[$c]} ms (planned +$(( (when_ns - t0_ns) / 1000000 )))" >> "$run/$c/kill.txt"
+    case "$action" in
+      inject) inject nan; inject range ;;
+      kill\ *) v=${action#kill }
+        echo "$(date +%s.%N) kill -KILL $(cat "$out/pids/$v.pid") ($v)" >> "$out/kill.txt"
+        kill -KILL "$(cat "$out/pids/$v.pid")" ;;
+    esac
+  done <<<"$plan"
+  # The rest of each flight, then every process but the victims must still be alive.
+  for k in "${!round[@]}"; do
+    c="${round[$k]}" out="$run/${round[$k]}" t0_ns=${t0_of[$k]}
+    sleep_to_ms $(( flight_end_s * 1000 ))
+    victims=" $(faults_of "$c" | awk '$2 == "kill" {printf "%s ", $3}')"
+    for f in "$out"/pids/*.pid; do
+      name=$(basename "$f" .pid)
+      [[ "$victims" == *" $name "* ]] && continue
+      alive "$(cat "$f")" || { tail -5 "$out/logs/$name.log"; fail "$c: $name died after the fault"; }
+    done
+  done
+  # Both stacks stop together: neither recorder's summary holds the other's shutdown.
+  for c in "${round[@]}"; do "$root/deploy/down.sh" "$run/$c" >/dev/null 2>&1 & done
+  wait
+  for c in "${round[@]}"; do check_case "$c"; done
+  # This round's processes are gone: free their shared-memory files before the next.
   command -v fastdds >/dev/null 2>&1 && fastdds shm clean >/dev/null 2>&1 || true
 done
-if [[ " $cases " == *" attitude_standby "* ]]; then
-  # The hand-over: the plant's owner event names the standby and the gap.
-  grep -ah "owner attitude -> attitude_b" "$run/attitude_standby/logs/plant.log" | head -1 ||
-    fail "attitude_standby: no hand-over to the standby in the plant's log"
-fi
 echo "kill matrix:"
 cat "$summary"
