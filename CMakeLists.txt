@@ -258,10 +258,6 @@ add_test(NAME integration.fleet_separation_test COMMAND bash ${CMAKE_SOURCE_DIR}
 set_tests_properties(integration.fleet_separation_test PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 add_test(NAME integration.vehicle_process_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/vehicle_process_test.sh)
 set_tests_properties(integration.vehicle_process_test PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
-add_test(NAME integration.fleet_security_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/fleet_security_test.sh)
-set_tests_properties(integration.fleet_security_test PROPERTIES TIMEOUT 240 RUN_SERIAL TRUE ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
-add_test(NAME integration.fleet_discovery_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/fleet_discovery_test.sh)
-set_tests_properties(integration.fleet_discovery_test PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 
 # The live view against a hover, with a Foxglove client and Chromium beside it: alone (they load both CPUs).
 add_test(NAME integration.bridge_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/bridge/bridge_test.sh)

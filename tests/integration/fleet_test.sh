@@ -1,8 +1,14 @@
 #!/usr/bin/env bash
-# Two vehicles on one domain (deploy/up.sh --vehicles 2, docs/fleet.md):
+# Two vehicles on one domain, secure (deploy/up.sh --secure with a fleet,
+# docs/fleet.md, docs/security.md#a-fleet): v1 a process per component, v2 one
+# quad-vehicle process. Each vehicle's components hold the access table's
+# grants under their vehicle's namespace (identities v1.plant, ...; v2.vehicle):
 #   - each vehicle's components publish only under quad/<vehicle>/;
-#   - a writer on v1's commands (quadctl --vehicle v1 inject nan) reaches v1's
-#     plant, which rejects it, and v2's plant never sees it;
+#   - quadctl as v1.quadctl reads v1's status; quad-fleet hears each vehicle
+#     through its identity NAME.fleet;
+#   - an identity of v2 (v2.attitude_b, which may command v2's motors) is
+#     refused v1's motors; v1.attitude_b's injection reaches v1's plant,
+#     which rejects it, and v2's plant never sees it;
 #   - v1's attitude controller killed: v1's plant holds and descends, v2 flies
 #     on untouched (verdict ok, no rejection, no failsafe but holds the probe
 #     explains by a machine stall);
@@ -10,7 +16,6 @@
 #     their separation about the grid's spacing and no separation event;
 #   - bad fleets exit 2 naming the fault before anything starts.
 source "$(dirname "$0")/lib.sh"
-expect_restarts=0
 bad_fleet() {  # up.sh ARGS... must exit 2 with a message naming the fleet, starting nothing
   local out rc=0
   out=$("$root/deploy/up.sh" --out "$run/bad" --domain "$domain" "$@" 2>&1) || rc=$?
@@ -24,18 +29,35 @@ bad_fleet --vehicles x
 bad_fleet --set "fleet.vehicles=[{name: a}, {name: a, offset_m: [3, 0]}]"
 bad_fleet --set "fleet.vehicles=[{name: a}, {name: b, start_m: [0.3, 0], offset_m: [3, 0]}]"
 echo "ok   bad fleets (a count of 0, not a number, two vehicles of one name, start points 0.3 m apart) exit 2 with the reason"
-"$root/deploy/up.sh" --vehicles 2 --scenario hover --duration 16 --out "$run" --domain "$domain" --restart never \
-  --set "scenario.window_s=[6,16]" > "$run/up.txt"
+"$root/deploy/up.sh" --set "fleet.vehicles=[{name: v1}, {name: v2, offset_m: [3, 0], deployment: process}]" --scenario hover --duration 22 \
+  --out "$run" --domain "$domain" --restart never --secure --security-dir "$run/sec" --set "scenario.window_s=[6,22]" > "$run/up.txt"
 [ "$(cat "$run/fleet" | tr '\n' ' ')" = "v1 v2 " ] || fail "fleet list: $(cat "$run/fleet")"
+[ -f "$run/vehicles/v2/pids/vehicle.pid" ] || fail "v2 is not one vehicle process: $(ls "$run/vehicles/v2/pids")"
+for v in v1 v2; do for c in plant attitude quadctl attitude_b vehicle; do
+  [ -s "$run/sec/$v.$c/cert.pem" ] || fail "no identity $v.$c in $run/sec"
+done; done
+echo "ok   a secure fleet: identities made per vehicle ($(ls -d "$run"/sec/v1.* | wc -l) for v1)"
 flight_dir="$run/vehicles/v2"
-sleep 7
-"$bin/quadctl" inject nan --vehicle v1 --domain "$domain" --qos "$run/qos/fleet.xml" --seconds 1 > "$run/inject.txt" 2>&1 ||
-  { cat "$run/inject.txt"; fail "quadctl --vehicle v1 inject nan failed"; }
-grep -qE "injected [0-9]+ nan actuator_cmd samples .* to [1-9]" "$run/inject.txt" || { cat "$run/inject.txt"; fail "the injection reached no reader of v1"; }
+sleep 8  # secure discovery: the handshakes of every pair of participants
+ctl() { "$bin/quadctl" "$@" --domain "$domain" --qos "$run/qos/fleet.xml" --security-dir "$run/sec"; }
+out=$(ctl status --vehicle v1 --seconds 3 2>&1) || fail "quadctl status --vehicle v1 as v1.quadctl: $out"
+grep -q "attitude" <<<"$out" || fail "quadctl status as v1.quadctl saw no attitude controller: $out"
+echo "ok   quadctl as v1.quadctl reads v1's status"
+# The separation failsafe's link to each vehicle as NAME.fleet (reads its true_state, may command its trajectory).
+for v in v1 v2; do grep -q "$v: heard" "$run/logs/fleet.log" || { cat "$run/logs/fleet.log"; fail "quad-fleet (as $v.fleet) does not hear $v"; }; done
+echo "ok   quad-fleet hears both vehicles as v1.fleet and v2.fleet"
+rc=0
+out=$(ctl inject nan --vehicle v1 --identity v2.attitude_b --seconds 1 2>&1) || rc=$?
+[ "$rc" != 0 ] || fail "v2.attitude_b's injection into v1's commands was not refused: $out"
+grep -q "identity 'v2.attitude_b' may not publish 'quad/v1/attitude/actuator_cmd'" <<<"$out" || fail "v2's identity refused without the reason: $out"
+echo "ok   v2.attitude_b may not publish quad/v1/attitude/actuator_cmd (exit $rc)"
+out=$(ctl inject nan --vehicle v1 --identity v1.attitude_b --seconds 1 2>&1) || fail "v1.attitude_b's injection: $out"
+grep -qE "injected [0-9]+ nan actuator_cmd samples .* to [1-9]" <<<"$out" || fail "v1.attitude_b's injection reached no reader: $out"
+echo "ok   v1.attitude_b's injection reaches v1's plant ($(grep -oE 'injected [0-9]+' <<<"$out"))"
 sleep 1
 kill -9 "$(cat "$run/vehicles/v1/pids/attitude.pid")"
-echo "ok   injected into v1's commands ($(grep -oE 'injected [0-9]+' "$run/inject.txt")), then killed v1's attitude controller"
-wait_flight_end 16
+echo "ok   killed v1's attitude controller"
+wait_flight_end 22
 all_alive "(v2, while v1 lost its attitude controller)"
 "$root/deploy/down.sh" "$run" > "$run/down.txt"
 "$bin/quad-report" "$run" --no-plots > "$run/report.txt" || { cat "$run/report.txt"; fail "quad-report on the fleet failed"; }
@@ -53,7 +75,7 @@ for name, s in (("v1", v1), ("v2", v2)):
     stray = [t for t in names if t.startswith("quad/") and not t.startswith(f"quad/{name}/")]
     if stray: fail(f"{name}: topics outside its namespace: {stray}")
 print("ok   each vehicle's topics under quad/<vehicle>/ only")
-if "rejected actuator_cmd from 'inject'" not in text(v1): fail(f"v1's plant did not reject the injection: {text(v1)[:400]}")
+if "rejected actuator_cmd from 'inject'" not in text(v1): fail(f"v1's plant did not reject v1.attitude_b's injection: {text(v1)[:400]}")
 if "failsafe" not in text(v1): fail(f"v1's plant shows no failsafe after its attitude controller died: {text(v1)[:400]}")
 print("ok   v1: the injection rejected by its plant, its failsafe after the kill")
 # A hold the machine explains (the probe saw the stall) is the VM's, not v1's; any other failsafe entry or a rejection is a cross-talk.
