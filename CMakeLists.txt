@@ -206,9 +206,10 @@ target_link_libraries(bench_pingpong PRIVATE quad_dds)
 add_executable(dds_tests tests/dds/endpoints_test.cpp tests/dds/periodic_loop_test.cpp tests/dds/stall_log_test.cpp
   tests/dds/threads_test.cpp tests/dds/loop_logic_test.cpp)
 target_link_libraries(dds_tests PRIVATE quad_dds quad_catch_main)
-catch_discover_tests(dds_tests TEST_PREFIX "dds: " TEST_SPEC "~[fifo]" EXTRA_ARGS --warn NoAssertions)
+# Real streams at rate, counted: each case alone under ctest -j2.
+catch_discover_tests(dds_tests TEST_PREFIX "dds: " TEST_SPEC "~[fifo]" EXTRA_ARGS --warn NoAssertions PROPERTIES RUN_SERIAL TRUE)
 add_test(NAME dds.fifo_cases COMMAND bash ${CMAKE_SOURCE_DIR}/tests/dds/fifo_cases.sh)
-set_tests_properties(dds.fifo_cases PROPERTIES TIMEOUT 60 SKIP_RETURN_CODE 77 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
+set_tests_properties(dds.fifo_cases PROPERTIES TIMEOUT 60 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 
 # ---- quadsim as a tool ----------------------------------------------------------------
 add_test(NAME sim.jobs_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/sim/jobs_test.sh)
@@ -229,44 +230,47 @@ add_test(NAME static.deploy_lib_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/stat
 set_tests_properties(static.deploy_lib_test PROPERTIES TIMEOUT 60)
 
 # ---- integration tests: the real processes ------------------------------------
-foreach(t hover_test figure8_test load_test stall_test swap_test standby_test report_test bad_input_test supervise_test attribution_test
-        security_startup_test security_flight_test estimator_test)
-  add_test(NAME integration.${t} COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/${t}.sh)
-  set_tests_properties(integration.${t} PROPERTIES TIMEOUT 180 SKIP_RETURN_CODE 77 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
+# tests/run.sh runs ctest -j2. An integration test runs alone (RUN_SERIAL) unless
+# it is SHARED: it judges no timing the neighbour's start-ups could break, so it
+# may run beside one other test, on a stack slot of its own (RESOURCE_GROUPS
+# stack:1, tests/stacks.json: its DDS domains and its chain's CPU, lib.sh).
+function(quad_integration_test name script)
+  cmake_parse_arguments(T "SHARED" "TIMEOUT" "ENV" ${ARGN})
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 180)
+  endif()
+  set(env "BUILD_DIR=${CMAKE_BINARY_DIR}" ${T_ENV})
+  add_test(NAME integration.${name} COMMAND bash ${CMAKE_SOURCE_DIR}/${script})
+  set_tests_properties(integration.${name} PROPERTIES TIMEOUT ${T_TIMEOUT} SKIP_RETURN_CODE 77 ENVIRONMENT "${env}")
+  if(T_SHARED)
+    set_tests_properties(integration.${name} PROPERTIES RESOURCE_GROUPS "stack:1")
+  else()
+    set_tests_properties(integration.${name} PROPERTIES RUN_SERIAL TRUE)
+  endif()
+endfunction()
+foreach(t hover_test figure8_test load_test stall_test standby_test attribution_test replay_test fleet_test
+        fleet_separation_test vehicle_process_test)
+  quad_integration_test(${t} tests/integration/${t}.sh)
 endforeach()
-# Replay into a recorder: its best-effort streams lose samples when other tests hold both CPUs, so it runs alone.
-add_test(NAME integration.replay_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/replay_test.sh)
-set_tests_properties(integration.replay_test PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
+foreach(t swap_test supervise_test security_flight_test estimator_test report_test bad_input_test security_startup_test)
+  quad_integration_test(${t} tests/integration/${t}.sh SHARED)
+endforeach()
+# Its round trip counts every sample of a real stream: alone.
+quad_integration_test(mcap_test tests/mcap/mcap_test.sh TIMEOUT 400)
 # Squeezes of the chain's CPU, with and without the loops giving way to their starved inputs (two CPUs).
-add_test(NAME integration.starved_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/starved_test.sh)
-set_tests_properties(integration.starved_test PROPERTIES TIMEOUT 180 SKIP_RETURN_CODE 77 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
+quad_integration_test(starved_test tests/integration/starved_test.sh)
 # deploy/softirq.sh on the kernel's ksoftirqd threads (root; skipped without).
-add_test(NAME integration.softirq_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/softirq_test.sh)
-set_tests_properties(integration.softirq_test PROPERTIES TIMEOUT 60 SKIP_RETURN_CODE 77 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
+quad_integration_test(softirq_test tests/integration/softirq_test.sh TIMEOUT 60)
 # One short hover per real-process fault, two at once (~23 s a pair), in two halves so that no entry runs long.
-add_test(NAME integration.kill_matrix_chain COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/kill_matrix_test.sh)
-set_tests_properties(integration.kill_matrix_chain PROPERTIES TIMEOUT 180 SKIP_RETURN_CODE 77
-  ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR};KILL_MATRIX=sensors estimator observer attitude;QUAD_TEST_NAME=kill_matrix_chain")
-add_test(NAME integration.kill_matrix_rest COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/kill_matrix_test.sh)
-set_tests_properties(integration.kill_matrix_rest PROPERTIES TIMEOUT 180 SKIP_RETURN_CODE 77
-  ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR};KILL_MATRIX=trajectory position plant_recorder inject;QUAD_TEST_NAME=kill_matrix_rest")
-
-# Two vehicles on one domain: two stacks load both CPUs, so it runs alone.
-add_test(NAME integration.fleet_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/fleet_test.sh)
-set_tests_properties(integration.fleet_test PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
-add_test(NAME integration.fleet_separation_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/fleet_separation_test.sh)
-set_tests_properties(integration.fleet_separation_test PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
-add_test(NAME integration.vehicle_process_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/vehicle_process_test.sh)
-set_tests_properties(integration.vehicle_process_test PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
-
-# The live view against a hover, with a Foxglove client and Chromium beside it: alone (they load both CPUs).
-add_test(NAME integration.bridge_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/bridge/bridge_test.sh)
-set_tests_properties(integration.bridge_test PROPERTIES TIMEOUT 240 RUN_SERIAL TRUE SKIP_RETURN_CODE 77 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
+quad_integration_test(kill_matrix_chain tests/integration/kill_matrix_test.sh
+  ENV "KILL_MATRIX=sensors estimator observer attitude;QUAD_TEST_NAME=kill_matrix_chain")
+quad_integration_test(kill_matrix_rest tests/integration/kill_matrix_test.sh
+  ENV "KILL_MATRIX=trajectory position plant_recorder inject;QUAD_TEST_NAME=kill_matrix_rest")
+# The live view against a hover, with a Foxglove client and Chromium beside it.
+quad_integration_test(bridge_test tests/bridge/bridge_test.sh TIMEOUT 240)
 
 add_executable(mcap_test_publisher tests/mcap/test_publisher.cpp)
 target_link_libraries(mcap_test_publisher PRIVATE quad_dds)
-add_test(NAME integration.mcap_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/mcap/mcap_test.sh)
-set_tests_properties(integration.mcap_test PROPERTIES TIMEOUT 400 SKIP_RETURN_CODE 77 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 
 add_executable(quad-report tools/quad_report.cpp)
 target_link_libraries(quad-report PRIVATE quad_recorder quad_mcap)
@@ -288,5 +292,4 @@ if(NFQ_FOUND)
 else()
   message(STATUS "libnetfilter_queue not found: quad-link (the netns link emulator) not built")
 endif()
-add_test(NAME integration.netns_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/integration/netns_test.sh)
-set_tests_properties(integration.netns_test PROPERTIES TIMEOUT 240 SKIP_RETURN_CODE 77 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
+quad_integration_test(netns_test tests/integration/netns_test.sh TIMEOUT 240)

@@ -16,6 +16,8 @@
 #                127.0.0.1:PORT, default 11811 + domain) instead of SIMPLE discovery: every participant
 #                a client of it (ROS_DISCOVERY_SERVER); deploy/ctl.sh's quadctl too (docs/fleet.md#discovery)
 #                [--no-probe]   no machine-stall probe (a fleet's vehicles after the first share its probe)
+#                [--chain-cpu N]   the profile's placement turned round: the 1 kHz chain on CPU N, the rest on
+#                another (two stacks on one host, each chain on a CPU of its own; a fleet's vehicles get it in turn)
 #                [--netns [--netem "delay 5ms 1ms loss 1%"]]   (root) two hosts, vehicle and
 #                ground, in network namespaces joined by a veth pair; each component on the host
 #                of the profile's hosts.<component>; the link impaired in each direction
@@ -28,7 +30,7 @@ source "$root/deploy/lib.sh"
 bin="${BUILD_DIR:-$root/build}"
 profile="$root/deploy/profiles/default.yaml"
 netns=0 netem="" netem_given=0
-bridge_port="" vehicles="" discovery_port="" probe=1
+bridge_port="" vehicles="" discovery_port="" probe=1 chain_cpu=""
 out="" domain="${QUAD_DOMAIN_ID:-}" standby=0 sets=() secure=0 security_dir="${QUAD_SECURITY_DIR:-$root/runs/security}" own_dir=0
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -42,6 +44,7 @@ while [ $# -gt 0 ]; do
     --bridge) bridge_port=8765; shift; if [[ "${1:-}" =~ ^[0-9]+$ ]]; then bridge_port="$1"; shift; fi ;;
     --netns) netns=1; shift ;;
     --no-probe) probe=0; shift ;;
+    --chain-cpu) chain_cpu="$2"; shift 2 ;;
     --netem) netem="$2"; netem_given=1; shift 2 ;;
     --secure) secure=1; shift ;;
     --security-dir) secure=1; security_dir="$2"; own_dir=1; shift 2 ;;
@@ -50,11 +53,17 @@ while [ $# -gt 0 ]; do
     --duration) sets+=(--set "scenario.duration_s=$2"); shift 2 ;;
     --set) sets+=(--set "$2"); shift 2 ;;
     --restart) for c in plant sensors estimator observer trajectory position attitude recorder probe bridge vehicle fleet; do sets+=(--set "supervisor.policy.$c=$2"); done; shift 2 ;;
-    -h|--help) sed -n '2,24p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,26p' "$0"; exit 0 ;;
     *) echo "up.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
 done
 [ -f "$profile" ] || { echo "up.sh: profile '$profile' not found" >&2; exit 2; }
+if [ -n "$chain_cpu" ]; then
+  ncpu=$(nproc)
+  [[ "$chain_cpu" =~ ^[0-9]+$ ]] && [ "$chain_cpu" -lt "$ncpu" ] || { echo "up.sh: --chain-cpu expects a CPU of this host, 0-$(( ncpu - 1 ))" >&2; exit 2; }
+  sets+=(--set "runtime.cpus=$chain_cpu")
+  for c in position trajectory recorder standby; do sets+=(--set "placement.$c=$(( chain_cpu == 0 ? ncpu - 1 : 0 ))"); done
+fi
 [ -n "$bridge_port" ] && [ "$bridge_port" -gt 65535 ] && { echo "up.sh: --bridge PORT must be in [0, 65535]" >&2; exit 2; }
 [ -n "$bridge_port" ] && [ ! -x "$bin/quad-bridge" ] && { echo "up.sh: $bin/quad-bridge missing: build first (tools/build.sh)" >&2; exit 2; }
 [ "$netem_given" = 1 ] && [ "$netns" = 0 ] && { echo "up.sh: --netem needs --netns (one host has no link to impair)" >&2; exit 2; }
@@ -150,9 +159,7 @@ if [ -n "$names" ]; then
     v="$out/vehicles/$name/profile_source.yaml"
     if [ "$ncpu" -gt 1 ] && [ "$(profile_key "$v" runtime.cpus)" = last ] && [ "$(profile_key "$v" placement.position)" = 0 ] &&
        [ "$(profile_key "$v" placement.trajectory)" = 0 ] && [ "$(profile_key "$v" placement.recorder)" = 0 ]; then
-      chain=$(( ncpu - 1 - index % ncpu )); rest=$(( chain == 0 ? ncpu - 1 : 0 ))
-      vehicle_args+=(--set "runtime.cpus=$chain")
-      for c in position trajectory recorder standby; do vehicle_args+=(--set "placement.$c=$rest"); done
+      vehicle_args+=(--chain-cpu $(( ncpu - 1 - index % ncpu )))
     fi
     [ -n "$bridge_port" ] && vehicle_args+=(--bridge $(( bridge_port == 0 ? 0 : bridge_port + index )))
     index=$(( index + 1 ))

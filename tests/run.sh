@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The README's test command: set-up, configure, build, the machine's own
-# timing, then every test (docs/testing.md). Tests run one at a time (they
-# start real processes and measure timing on a 2-core machine); each test
-# uses its own DDS domain id. Ends with the machine's figures, every check
+# timing, then every test (docs/testing.md). The real-process flights run one
+# at a time (they measure timing on a 2-core machine), the rest two at once;
+# each test uses DDS domain ids of its own. Ends with the machine's figures, every check
 # that was waived because the machine was out of spec, and their count.
 # Extra arguments go to ctest (e.g. -R kill_matrix, -L fast).
 set -euo pipefail
@@ -25,7 +25,10 @@ export QUAD_WAIVED_LOG="$build/Testing/waived.log"
 cd "$build"
 tests_started=$(date +%s)
 set +e
-ctest --output-on-failure --timeout 600 "$@"
+# Two at a time on two CPUs: the real-time flights alone, the tests that judge
+# no timing two at once, each on a stack slot of its own (CMakeLists.txt SHARED).
+jobs=1; [ "$(nproc)" -gt 1 ] && jobs=2
+ctest --output-on-failure --timeout 600 -j "$jobs" --resource-spec-file "$root/tests/stacks.json" "$@"
 rc=$?
 set -e
 ended=$(date +%s)

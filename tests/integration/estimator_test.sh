@@ -13,7 +13,7 @@
 #     flies on: tilt < 45 deg (the kill matrix's bound) and within 0.5 m of the hover point.
 source "$(dirname "$0")/lib.sh"
 expect_restarts=1
-"$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$run" --domain "$domain" --duration 18 \
+"$root/deploy/up.sh" "${stack_cpu[@]}" --profile "$root/deploy/profiles/hover.yaml" --out "$run" --domain "$domain" --duration 18 \
     --set estimator.kind=ekf >/dev/null
 [ -f "$run/pids/estimator.pid" ] || fail "up.sh started no estimator"
 for i in $(seq 1 200); do grep -qa "flight starts" "$run/logs/plant.log" && break; sleep 0.05; done

@@ -148,12 +148,9 @@ PY
 # vehicle): two independent faults in one flight's time. The faults run in
 # time order; each case's moments count from its own start.
 start_case() {  # case slot: its stack started, its start mark and its fault's planned moment
-  local c="$1" k="$2" extra=() p
+  local c="$1" k="$2" extra=()
   [ "$c" = estimator ] && extra+=(--set estimator.kind=ekf)  # flies on it (docs/estimation.md)
-  if [ "$k" = 1 ] && [ "$(nproc)" -gt 1 ]; then
-    extra+=(--set runtime.cpus=0)
-    for p in position trajectory recorder standby; do extra+=(--set "placement.$p=$(( $(nproc) - 1 ))"); done
-  fi
+  [ "$k" = 1 ] && extra+=(--chain-cpu 0)
   "$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$run/$c" --domain "$(( domain + 100 + k ))" --duration 15 \
       --set scenario.takeoff_height_m=$height_m --set scenario.takeoff_time_s=3 \
       --set failsafe.descent_rate_m_s=1.0 --set failsafe.land_height_m=0.5 --restart never "${extra[@]}" >/dev/null

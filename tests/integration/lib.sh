@@ -7,7 +7,14 @@ bin="${BUILD_DIR:-$root/build}"
 source "$root/deploy/lib.sh"
 run="$(mktemp -d /tmp/quad_it.XXXXXX)"
 touch "$run/.started"  # data-sharing segments newer than this are the test's
-domain=$(( ($$ % 100) + 30 ))
+# Under tests/run.sh's ctest -j2 a SHARED test (CMakeLists.txt) runs beside one
+# other on a stack slot of its own (tests/stacks.json): DDS domains apart from
+# its neighbour's, and its flight's 1 kHz chain on the other CPU (up.sh "${stack_cpu[@]}").
+stack_slot=0
+[[ "${CTEST_RESOURCE_GROUP_0_STACK:-}" =~ id:([0-9]+) ]] && stack_slot=${BASH_REMATCH[1]}
+domain=$(( 30 + stack_slot * 49 + $$ % 49 ))
+stack_cpu=()
+[ "$stack_slot" = 1 ] && [ "$(nproc)" -gt 1 ] && stack_cpu=(--chain-cpu 0)
 export QUAD_DOMAIN_ID="$domain"
 # The machine-judged checks' helper (judge.py) for the tests' Python, and the
 # test's name in its WAIVED lines (docs/testing.md#machine-judged-checks).

@@ -28,7 +28,7 @@ cp "$run/other/permissions_ca.pem" "$run/other/governance.smime" "$run/forged/"
 cp "$run/sec/intruder/cert.pem" "$run/sec/intruder/key.pem" "$run/forged/intruder/"
 cp "$run/other/intruder/permissions.smime" "$run/forged/intruder/"
 
-"$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$run" --domain "$domain" --duration 60 \
+"$root/deploy/up.sh" "${stack_cpu[@]}" --profile "$root/deploy/profiles/hover.yaml" --out "$run" --domain "$domain" --duration 60 \
   --secure --security-dir "$run/sec" --bridge 0
 sleep 8
 # The live view as its own identity (bridge: reads every topic): it receives the flight.

@@ -58,7 +58,7 @@ grep -q '"sleeper", "event": "restart"' "$run/alone/supervisor.jsonl" && fail "S
 echo "ok: quad-supervise alone (exit 2, back-off and limit, SIGTERM)"
 
 # 2. The flight.
-"$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$run" --domain "$domain" --duration 28 \
+"$root/deploy/up.sh" "${stack_cpu[@]}" --profile "$root/deploy/profiles/hover.yaml" --out "$run" --domain "$domain" --duration 28 \
     --set supervisor.restart_limit=2 --set supervisor.policy.observer=always >/dev/null
 kill_now() {  # name: kill -9 its current process, wait for the supervisor to note the exit
   local pid="" i

@@ -5,7 +5,7 @@
 # law and the gains both); an unknown law, a NaN gain and a component that
 # does not exist are rejected with a reason and change nothing.
 source "$(dirname "$0")/lib.sh"
-"$root/deploy/up.sh" --profile "$root/deploy/profiles/default.yaml" --out "$run" --domain "$domain" --duration 30
+"$root/deploy/up.sh" "${stack_cpu[@]}" --profile "$root/deploy/profiles/default.yaml" --out "$run" --domain "$domain" --duration 30
 sleep 7
 ctl() { local cmd="$1"; shift; "$bin/quadctl" "$cmd" --domain "$domain" "$@"; }
 for law in ntsmc pid stntsmc; do
