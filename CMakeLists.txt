@@ -248,11 +248,13 @@ function(quad_integration_test name script)
     set_tests_properties(integration.${name} PROPERTIES RUN_SERIAL TRUE)
   endif()
 endfunction()
-foreach(t hover_test figure8_test load_test stall_test standby_test attribution_test replay_test fleet_test
-        fleet_separation_test vehicle_process_test)
+foreach(t hover_test load_test stall_test standby_test attribution_test replay_test fleet_test vehicle_process_test
+        security_flight_test)  # the last: its secure handshakes take a CPU for seconds
   quad_integration_test(${t} tests/integration/${t}.sh)
 endforeach()
-foreach(t swap_test supervise_test security_flight_test estimator_test report_test bad_input_test security_startup_test)
+# In pairs as declared (ctest -j2 starts them in this order on a fresh build).
+foreach(t swap_test supervise_test figure8_test fleet_separation_test estimator_test security_startup_test report_test
+        bad_input_test)
   quad_integration_test(${t} tests/integration/${t}.sh SHARED)
 endforeach()
 # Its round trip counts every sample of a real stream: alone.

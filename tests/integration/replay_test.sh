@@ -38,11 +38,15 @@ topics=quad/plant/true_state,quad/sensors/measured_state,quad/observer/disturban
 # CPU its receive thread waited 50-70 ms at times and the socket overflowed.
 recorder=("$bin/quad-recorder" --set runtime.realtime=true --set runtime.rt_priority=40 --set runtime.dds_priority=30)
 n=0
+# The first paced play and the first lockstep look for a live plant (1.5 s,
+# and they find none); the later ones skip that look (--force), as the
+# refusal has its own case below.
 play() {
   n=$((n + 1))
   "${recorder[@]}" --out "$run/dst$n" > "$run/logs/recorder$n.log" 2>&1 &
   echo $! > "$run/pids/recorder.pid"
-  "$replay" "$src" --realtime --wait-match 10 "$@" > "$run/play$n.log" 2>&1 || fail "replay $*: exit $? ($(tail -3 "$run/play$n.log"))"
+  local force=(); [ "$n" -gt 1 ] && force=(--force)
+  "$replay" "$src" --realtime --wait-match 10 "${force[@]}" "$@" > "$run/play$n.log" 2>&1 || fail "replay $*: exit $? ($(tail -3 "$run/play$n.log"))"
   stop_pids "$run/pids/recorder.pid"
 }
 stop_pids() { local pid; read -r pid < "$1"; kill -INT "$pid"; wait "$pid" 2>/dev/null || true; rm -f "$1"; }
@@ -78,7 +82,7 @@ echo "ok   --start 2 --end 4 --topics true_state,reference: exactly those sample
 # quadctl replay while it plays: pause, a rejected rate, resume, seek.
 "${recorder[@]}" --out "$run/dst_ctl" > "$run/logs/recorder_ctl.log" 2>&1 &
 echo $! > "$run/pids/recorder.pid"
-"$replay" "$src" --wait-match 10 > "$run/play_ctl.log" 2>&1 &
+"$replay" "$src" --wait-match 10 --force > "$run/play_ctl.log" 2>&1 &
 echo $! > "$run/pids/replay.pid"
 for _ in $(seq 1 100); do grep -q "1.0 of" "$run/play_ctl.log" && break; sleep 0.1; done
 ctl() { "$bin/quadctl" replay "$@" 2>&1; }
@@ -134,7 +138,8 @@ lockstep() {  # lockstep COMPONENT NAME [node options...]: its output in $run/NA
   local c="$1" name="$2" rc; shift 2
   "$bin/quad-$c" --profile "$run/src/profile.yaml" --set runtime.lockstep=true "$@" > "$run/logs/${c}_$name.log" 2>&1 &
   echo $! > "$run/pids/$c.pid"
-  "$replay" "$src" --lockstep --component "$c" --csv "$run/$name.csv" > "$run/$name.txt" 2>&1 && rc=0 || rc=$?
+  local force=(); [ "$name" = attitude_ls1 ] || force=(--force)
+  "$replay" "$src" --lockstep --component "$c" --csv "$run/$name.csv" "${force[@]}" > "$run/$name.txt" 2>&1 && rc=0 || rc=$?
   stop_pids "$run/pids/$c.pid"
   return $rc
 }
