@@ -29,8 +29,8 @@ bad_fleet --vehicles x
 bad_fleet --set "fleet.vehicles=[{name: a}, {name: a, offset_m: [3, 0]}]"
 bad_fleet --set "fleet.vehicles=[{name: a}, {name: b, start_m: [0.3, 0], offset_m: [3, 0]}]"
 echo "ok   bad fleets (a count of 0, not a number, two vehicles of one name, start points 0.3 m apart) exit 2 with the reason"
-"$root/deploy/up.sh" --set "fleet.vehicles=[{name: v1}, {name: v2, offset_m: [3, 0], deployment: process}]" --scenario hover --duration 22 \
-  --out "$run" --domain "$domain" --restart never --secure --security-dir "$run/sec" --set "scenario.window_s=[6,22]" > "$run/up.txt"
+"$root/deploy/up.sh" --set "fleet.vehicles=[{name: v1}, {name: v2, offset_m: [3, 0], deployment: process}]" --scenario hover --duration 25 \
+  --out "$run" --domain "$domain" --restart never --secure --security-dir "$run/sec" --set "scenario.window_s=[6,25]" > "$run/up.txt"
 [ "$(cat "$run/fleet" | tr '\n' ' ')" = "v1 v2 " ] || fail "fleet list: $(cat "$run/fleet")"
 [ -f "$run/vehicles/v2/pids/vehicle.pid" ] || fail "v2 is not one vehicle process: $(ls "$run/vehicles/v2/pids")"
 for v in v1 v2; do for c in plant attitude quadctl attitude_b vehicle; do
@@ -38,9 +38,9 @@ for v in v1 v2; do for c in plant attitude quadctl attitude_b vehicle; do
 done; done
 echo "ok   a secure fleet: identities made per vehicle ($(ls -d "$run"/sec/v1.* | wc -l) for v1)"
 flight_dir="$run/vehicles/v2"
-sleep 8  # secure discovery: the handshakes of every pair of participants
+sleep 8  # secure discovery: the handshakes of every pair of participants (quadctl's own below take seconds too)
 ctl() { "$bin/quadctl" "$@" --domain "$domain" --qos "$run/qos/fleet.xml" --security-dir "$run/sec"; }
-out=$(ctl status --vehicle v1 --seconds 3 2>&1) || fail "quadctl status --vehicle v1 as v1.quadctl: $out"
+out=$(ctl status --vehicle v1 --seconds 6 2>&1) || fail "quadctl status --vehicle v1 as v1.quadctl: $out"
 grep -q "attitude" <<<"$out" || fail "quadctl status as v1.quadctl saw no attitude controller: $out"
 echo "ok   quadctl as v1.quadctl reads v1's status"
 # The separation failsafe's link to each vehicle as NAME.fleet (reads its true_state, may command its trajectory).
@@ -57,7 +57,7 @@ echo "ok   v1.attitude_b's injection reaches v1's plant ($(grep -oE 'injected [0
 sleep 1
 kill -9 "$(cat "$run/vehicles/v1/pids/attitude.pid")"
 echo "ok   killed v1's attitude controller"
-wait_flight_end 22
+wait_flight_end 25
 all_alive "(v2, while v1 lost its attitude controller)"
 "$root/deploy/down.sh" "$run" > "$run/down.txt"
 "$bin/quad-report" "$run" --no-plots > "$run/report.txt" || { cat "$run/report.txt"; fail "quad-report on the fleet failed"; }
