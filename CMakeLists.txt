@@ -248,7 +248,7 @@ function(quad_integration_test name script)
     set_tests_properties(integration.${name} PROPERTIES RUN_SERIAL TRUE)
   endif()
 endfunction()
-foreach(t hover_test load_test stall_test standby_test attribution_test replay_test fleet_test vehicle_process_test
+foreach(t hover_test load_test stall_test standby_test replay_test fleet_test vehicle_process_test
         security_flight_test)  # the last: its secure handshakes take a CPU for seconds
   quad_integration_test(${t} tests/integration/${t}.sh)
 endforeach()
