@@ -1,18 +1,15 @@
 #!/usr/bin/env bash
-# A 5 m hover across all processes, then the attitude controller killed:
+# A 5 m hover across all processes:
 #   - steady flight (the window 8-16 s): every process up, (0,0,5) held within
 #     a few cm, rates within 1 % of nominal, no deadline misses at the plant
 #     and the attitude controller that no machine stall explains
 #     (machine-judged), the profile's placement and thread priorities, the
-#     probe on every CPU, the send-timeout shim in every node;
-#   - kill -9 of the attitude controller at ~17 s: the plant's command
-#     deadline fires, the failsafe holds, then descends, and logs it; a
-#     restart by hand 0.4 s later resumes control (failsafe back to normal,
-#     altitude regained).
+#     probe on every CPU, the send-timeout shim in every node.
+# A killed component's failsafe and landing are the kill matrix's, its
+# restart supervise_test's.
 source "$(dirname "$0")/lib.sh"
-# The profile's placement (docs/realtime.md#placement): rates and hold must
-# not suffer from it. --restart never: the plant's failsafe alone; the restart
-# below is by hand.
+# The profile's placement (docs/realtime.md#placement): the rates must not
+# suffer from it. --restart never: any restart would be a crash.
 "$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$run" --domain "$domain" --duration 30 \
     --set "scenario.window_s=[8,16]" --restart never
 # quadctl is a new participant each time (with a long lease: its exit never
@@ -58,18 +55,7 @@ PY
 )
 [ "$probe_cpus" = "$(seq -s ' ' 0 "$last_cpu")" ] || fail "probe: FIFO 99 threads pinned to CPUs '$probe_cpus', expected every CPU"
 echo "ok   probe: a FIFO 99 thread on each CPU ($probe_cpus)"
-# The failsafe: kill -9 of the attitude controller and a restart while the
-# vehicle is still in the air (hold after 20 ms, descent after 220 ms; the new
-# process flies ~0.5-1 s later).
-kill -KILL "$(cat "$run/pids/attitude.pid")"
-sleep 0.4
-"$root/deploy/restart.sh" attitude "$run"
-sleep 6
-grep -q "failsafe hold" "$run/logs/plant.log" || fail "plant did not log the failsafe hold"
-grep -q "failsafe descent" "$run/logs/plant.log" || fail "plant did not enter the controlled descent"
-grep -q "deadline missed on quad/attitude/actuator_cmd" "$run/logs/plant.log" || fail "plant did not log the deadline miss"
-grep -q "failsafe normal" "$run/logs/plant.log" || fail "control did not resume after the restart"
-echo "ok   kill -9 of the attitude controller: failsafe hold, descent, deadline logged; normal after the restart"
+all_alive
 "$root/deploy/down.sh" "$run" >/dev/null
 # Every node's exit summary: the redundant send timeouts Fast DDS asks for
 # before each datagram were answered in user space (send_timeout_shim.hpp),
@@ -123,12 +109,9 @@ j.check(rec > 10000 and lost <= 0.01 * rec, f"recorder: true_state received {rec
 st = s["recorder"]["quad/control/status"]
 j.check(st["received"] > 100, f"recorder: control/status received {st['received']}")
 j.timing(st["lost"] == 0, f"recorder: control/status lost {st['lost']}")
-# The failsafe's events, and the plant's last status line back near z = 5 m.
-events = s.get("events", [])
-j.check(any("failsafe hold" in e for e in events), "a failsafe hold event in summary.json")
-j.check(any("failsafe normal" in e for e in events), "a recovery event in summary.json")
+# The plant's last status line at z = 5 m.
 import re
 z = [float(m.group(1)) for m in re.finditer(r"z (-?[0-9.]+) m, failsafe normal", open(f"{run}/logs/plant.log").read())]
-j.check(bool(z) and abs(z[-1] - 5.0) < 0.2, f"altitude after the recovery {z[-1] if z else None} m (5 +- 0.2)")
+j.check(bool(z) and abs(z[-1] - 5.0) < 0.2, f"altitude at the end {z[-1] if z else None} m (5 +- 0.2)")
 j.finish()
 PY

@@ -18,14 +18,14 @@
 # failsafe and the controllers' own degradation do alone; supervise_test has
 # the restarts. The same losses in a figure8 are quadsim scenario tests
 # (tests/unit/scenario_test.cpp). The hover is at 3 m, reached in 3 s, and the
-# failsafe descends at 1 m/s to 0.5 m, so a landing fits an 11 s flight.
+# failsafe descends at 1 m/s to 0.5 m, so a landing fits a 10 s flight.
 # The cases fly in the order given, two at once (inject takes 2 s of quadctl:
 # it goes second in its pair, its partner's faults come first).
 # KILL_MATRIX="sensors plant_recorder" chooses the cases (default: all of them).
 source "$(dirname "$0")/lib.sh"
 cases="${KILL_MATRIX:-sensors estimator observer trajectory position attitude plant_recorder inject}"
 height_m=3
-flight_end_s=11  # wall time after up.sh returns at which a flight is stopped
+flight_end_s=10  # wall time after up.sh returns at which a flight is stopped
 summary="$run/matrix.txt"
 : > "$summary"
 # Stop every case's processes too when the test fails half-way.
@@ -155,7 +155,7 @@ start_case() {  # case slot: its stack started, its start mark and its fault's p
       --set scenario.takeoff_height_m=$height_m --set scenario.takeoff_time_s=3 \
       --set failsafe.descent_rate_m_s=1.0 --set failsafe.land_height_m=0.5 --restart never "${extra[@]}" >/dev/null
   t0_of[$k]=$(date +%s%N)
-  at_of[$k]=$(( 3500 + RANDOM % 1000 ))  # a random moment of the steady hover (the flight starts ~0.5 s after up)
+  at_of[$k]=$(( 3000 + RANDOM % 1000 ))  # a random moment of the steady hover (sim time is ~2 s ahead of the mark)
 }
 faults_of() {  # case: its faults, "OFFSET_MS ACTION" after its planned moment
   case "$1" in
