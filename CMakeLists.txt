@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.16)
-project(quad_dds_testbed VERSION 0.29.0 LANGUAGES CXX)
+project(quad_dds_testbed VERSION 0.30.0 LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -294,4 +294,4 @@ if(NFQ_FOUND)
 else()
   message(STATUS "libnetfilter_queue not found: quad-link (the netns link emulator) not built")
 endif()
-quad_integration_test(netns_test tests/integration/netns_test.sh TIMEOUT 240)
+quad_integration_test(netns_test tests/integration/netns_test.sh TIMEOUT 240 SHARED)

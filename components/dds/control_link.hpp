@@ -11,6 +11,9 @@
 namespace quad::dds {
 
 constexpr double kControlStatusHz = 10.0;  // quad/control/status from each controller
+// The trajectory's, and at once after each request: a third writer at 10 Hz
+// would crowd the controllers' statuses out of a rate-capped live view.
+constexpr double kTrajectoryStatusHz = 1.0;
 
 class ControlLink {
  public:

@@ -47,10 +47,8 @@ static int fly(Node& node, trajectory::TrajectoryStage& stage, const Profile& p)
   ControlLink link(node, "trajectory", [&](const ::quad::ControlSelect& req, std::string* reason) {
     return apply_mode(stage, now, req, reason);
   });
-  // Its status at 1 Hz and at once after a request with the mode it left: a
-  // third writer at the controllers' 10 Hz would crowd their statuses out of
-  // a rate-capped live view; quad-fleet needs only the changes.
-  RateDivider status_rate(p.rates.trajectory_hz, 1.0);
+  // Its status with the mode it left (quad-fleet needs only the changes).
+  RateDivider status_rate(p.rates.trajectory_hz, kTrajectoryStatusHz);
   MeasuredState meas;
   Reference out;
   node.start();

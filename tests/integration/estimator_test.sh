@@ -16,8 +16,8 @@ expect_restarts=1
 "$root/deploy/up.sh" "${stack_cpu[@]}" --profile "$root/deploy/profiles/hover.yaml" --out "$run" --domain "$domain" --duration 18 \
     --set estimator.kind=ekf >/dev/null
 [ -f "$run/pids/estimator.pid" ] || fail "up.sh started no estimator"
-for i in $(seq 1 200); do grep -qa "flight starts" "$run/logs/plant.log" && break; sleep 0.05; done
-grep -qa "flight starts" "$run/logs/plant.log" || fail "the flight did not start (on the estimate)"
+for i in $(seq 1 200); do grep -qa "first actuator command" "$run/logs/plant.log" && break; sleep 0.05; done
+grep -qa "first actuator command" "$run/logs/plant.log" || fail "the flight did not start (on the estimate)"
 sleep 8
 victim=$(cat "$run/pids/estimator.pid")
 kill -KILL "$victim"

@@ -18,14 +18,14 @@
 # failsafe and the controllers' own degradation do alone; supervise_test has
 # the restarts. The same losses in a figure8 are quadsim scenario tests
 # (tests/unit/scenario_test.cpp). The hover is at 3 m, reached in 3 s, and the
-# failsafe descends at 1 m/s to 0.5 m, so a landing fits a 10 s flight.
+# failsafe descends at 1 m/s to 0.5 m, so a landing fits a 12 s flight.
 # The cases fly in the order given, two at once (inject takes 2 s of quadctl:
 # it goes second in its pair, its partner's faults come first).
 # KILL_MATRIX="sensors plant_recorder" chooses the cases (default: all of them).
 source "$(dirname "$0")/lib.sh"
 cases="${KILL_MATRIX:-sensors estimator observer trajectory position attitude plant_recorder inject}"
 height_m=3
-flight_end_s=10  # wall time after up.sh returns at which a flight is stopped
+flight_end_s=12  # after the flight's start (sim 0), when a flight is stopped
 summary="$run/matrix.txt"
 : > "$summary"
 # Stop every case's processes too when the test fails half-way.
@@ -69,10 +69,22 @@ check_case() {
     "$bin/quad-report" "$out" --csv "$out/csv" --no-plots >"$out/report.txt" 2>&1 ||
       { cat "$out/report.txt"; fail "$c: quad-report cannot read the recording"; }
   fi
-  python3 - "$out" "$c" "${fault_ms_of[$c]}" "$height_m" >"$out/verdict.txt" <<'PY' || { cat "$out/verdict.txt"; fail "$c: see above"; }
+  python3 - "$out" "$c" "${fault_tod_of[$c]}" "$height_m" >"$out/verdict.txt" <<'PY' || { cat "$out/verdict.txt"; fail "$c: see above"; }
 import csv, json, math, os, sys
 from judge import Judge
-out, case, fault_ms, height = sys.argv[1], sys.argv[2], int(sys.argv[3]), float(sys.argv[4])
+out, case, fault_tod, height = sys.argv[1], sys.argv[2], float(sys.argv[3]), float(sys.argv[4])
+# The fault's moment in sim time: its wall time of day against the plant's
+# last status line before it (its log stamp and sim time; the plant's clock
+# pauses for stalls, so the sim time at the fault is at most this).
+import re
+def tod(l):
+    h, m, sec = re.match(r"\[(\d+):(\d+):(\d+\.\d+)\]", l).groups()
+    return int(h) * 3600 + int(m) * 60 + float(sec)
+marks = [(tod(l), float(re.search(r"\] sim ([0-9.]+) s,", l)[1])) for l in open(f"{out}/logs/plant.log", errors="replace")
+         if re.search(r"\] sim [0-9.]+ s,", l)]
+before = [mk for mk in marks if (fault_tod - mk[0]) % 86400 < 43200]
+assert before, f"{case}: no status line of the plant before the fault"
+fault_sim = before[-1][1] + (fault_tod - before[-1][0]) % 86400
 rows = [r for r in csv.DictReader(open(f"{out}/csv/true_state.csv"))]
 assert rows, f"{case}: no true_state in the recording"
 t = [float(r["sim_time"]) for r in rows]
@@ -101,9 +113,9 @@ if victim_topic:
 # first entry after the fault's wall time (sim time runs with wall time,
 # behind it by the start-up and the stalls the plant's clock pauses for),
 # else that moment. A machine stall's own hold before the fault is not it.
-t_from, t_to = (t_kill - 0.05, t_kill + 0.5) if t_kill is not None else (fault_ms / 1000.0 - 1.5, math.inf)
+t_from, t_to = (t_kill - 0.05, t_kill + 0.5) if t_kill is not None else (fault_sim - 1.0, math.inf)
 t_fault = next((t[i] for i in range(len(t)) if fs[i] != 0 and t_from <= t[i] <= t_to),
-               t_kill if t_kill is not None else fault_ms / 1000.0 - 0.5)
+               t_kill if t_kill is not None else fault_sim - 0.5)
 i_fault = min(range(len(t)), key=lambda i: abs(t[i] - t_fault))
 # Clusters of 20-40 ms machine stalls can drive the 1 kHz attitude loop into
 # a pitch oscillation by themselves: the tilt is machine-judged; falling,
@@ -117,7 +129,7 @@ kept_flying = (math.dist(end, hover) < 0.3 or holding) and t[-1] > t_fault + 5.0
 landed = [i for i in range(i_fault, len(p)) if p[i][2] <= 1e-6]
 if case == "plant_recorder":
     outcome = f"recording readable up to t={t[-1]:.2f}, the plant killed after it"
-    j.check(t[-1] >= fault_ms / 1000.0 - 2.0, f"the recording reaches the recorder's kill (ends t={t[-1]:.2f})")
+    j.check(t[-1] >= fault_sim - 2.0, f"the recording reaches the recorder's kill at about t={fault_sim:.2f} (ends t={t[-1]:.2f})")
 elif kept_flying:
     outcome = f"kept flying, end {end[0]:.2f},{end[1]:.2f},{end[2]:.2f}"
 elif landed:
@@ -145,17 +157,25 @@ PY
 }
 # Two cases fly at once, each a stack of its own on a domain of its own (the
 # second's 1 kHz chain on the other CPU, as up.sh turns a fleet's second
-# vehicle): two independent faults in one flight's time. The faults run in
-# time order; each case's moments count from its own start.
-start_case() {  # case slot: its stack started, its start mark and its fault's planned moment
+# vehicle): two independent faults in one flight's time. Both stacks start
+# together; the faults run in time order; each case's moments count from its
+# own start.
+start_case() {  # case slot: its stack started, then its start mark in $run/CASE/t0_ns
   local c="$1" k="$2" extra=()
   [ "$c" = estimator ] && extra+=(--set estimator.kind=ekf)  # flies on it (docs/estimation.md)
   [ "$k" = 1 ] && extra+=(--chain-cpu 0)
   "$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$run/$c" --domain "$(( domain + 100 + k ))" --duration 15 \
       --set scenario.takeoff_height_m=$height_m --set scenario.takeoff_time_s=3 \
-      --set failsafe.descent_rate_m_s=1.0 --set failsafe.land_height_m=0.5 --restart never "${extra[@]}" >/dev/null
-  t0_of[$k]=$(date +%s%N)
-  at_of[$k]=$(( 3000 + RANDOM % 1000 ))  # a random moment of the steady hover (sim time is ~2 s ahead of the mark)
+      --set failsafe.descent_rate_m_s=1.0 --set failsafe.land_height_m=0.5 --restart never "${extra[@]}" >/dev/null || return 1
+  # The mark is the flight's start, sim 0: the plant's log stamp of its first command.
+  local i line now_ns now_tod
+  for i in $(seq 1 100); do line=$(grep -am1 "first actuator command" "$run/$c/logs/plant.log") && break; sleep 0.05; done
+  [ -n "$line" ] || { echo "$c: the flight did not start"; return 1; }
+  now_ns=$(date +%s%N) now_tod=$(date +%H:%M:%S.%N)
+  local since_ms  # from that stamp to now (awk for the times of day, bash for the 64-bit ns)
+  since_ms=$(awk -v now="$now_tod" -v line="$line" 'function ms(t, p) { split(t, p, ":"); return (p[1] * 3600 + p[2] * 60 + p[3]) * 1000 }
+    BEGIN { sub(/^\[/, "", line); sub(/\].*/, "", line); printf "%d\n", (ms(now) - ms(line) + 86400000) % 86400000 }')
+  echo $(( now_ns - since_ms * 1000000 )) > "$run/$c/t0_ns"
 }
 faults_of() {  # case: its faults, "OFFSET_MS ACTION" after its planned moment
   case "$1" in
@@ -164,20 +184,26 @@ faults_of() {  # case: its faults, "OFFSET_MS ACTION" after its planned moment
     *) echo "0 kill $1" ;;
   esac
 }
-declare -A t0_of at_of fault_ms_of
+declare -A t0_of at_of fault_tod_of
 set -- $cases
 while [ $# -gt 0 ]; do
-  round=("$1"); shift
+  round=("$1") starting=(); shift
   [ $# -gt 0 ] && { round+=("$1"); shift; }
-  for k in "${!round[@]}"; do start_case "${round[$k]}" "$k"; done
+  for k in "${!round[@]}"; do start_case "${round[$k]}" "$k" & starting+=($!); done
+  for k in "${!round[@]}"; do
+    wait "${starting[$k]}" || fail "${round[$k]}: its stack did not start"
+    read -r t0_of[$k] < "$run/${round[$k]}/t0_ns"
+    at_of[$k]=$(( 4000 + RANDOM % 1000 ))  # a random moment of the steady hover (at 3 m from 3 s)
+  done
   plan=$(for k in "${!round[@]}"; do  # "WHEN_NS SLOT ACTION", in time order
     faults_of "${round[$k]}" | while read -r offset action; do echo "$(( t0_of[$k] + (at_of[$k] + offset) * 1000000 )) $k $action"; done
   done | sort -n)
   while read -r when_ns k action; do
     c="${round[$k]}" out="$run/${round[$k]}" dom=$(( domain + 100 + k )) t0_ns=${t0_of[$k]}
     sleep_to_ms $(( (when_ns - t0_ns) / 1000000 ))
-    [ -n "${fault_ms_of[$c]:-}" ] || fault_ms_of[$c]=$(( ($(date +%s%N) - t0_ns) / 1000000 ))  # the moment, as it came
-    echo "$c: $action at +${fault_ms_of[$c]} ms (planned +$(( (when_ns - t0_ns) / 1000000 )))" >> "$run/$c/kill.txt"
+    # The fault's moment as it came, as a time of day (the plant's log stamps).
+    [ -n "${fault_tod_of[$c]:-}" ] || fault_tod_of[$c]=$(date +%H:%M:%S.%N | awk -F: '{ printf "%.3f", $1 * 3600 + $2 * 60 + $3 }')
+    echo "$c: $action at +$(( ($(date +%s%N) - t0_ns) / 1000000 )) ms (planned +$(( (when_ns - t0_ns) / 1000000 )))" >> "$out/kill.txt"
     case "$action" in
       inject) inject nan; inject range ;;
       kill\ *) v=${action#kill }

@@ -28,7 +28,7 @@ fi
 ip netns del "quadcheck$$"
 source "$(dirname "$0")/lib.sh"
 # The link's 2 ms from the profile's link.delay_ms (the key quadsim's link model reads; --netem would override it).
-"$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$run" --domain "$domain" --duration 22 \
+"$root/deploy/up.sh" "${stack_cpu[@]}" --profile "$root/deploy/profiles/hover.yaml" --out "$run" --domain "$domain" --duration 22 \
     --netns --set link.delay_ms=2
 read -r _ ns_v addr_v dev_v < <(grep '^vehicle ' "$run/netns")
 read -r _ ns_g addr_g dev_g < <(grep '^ground ' "$run/netns")

@@ -20,8 +20,8 @@
 #   - the recorder stopped for 0.4 s at 14 s: the reliable control/status loses nothing.
 source "$(dirname "$0")/lib.sh"
 "$root/deploy/up.sh" --profile "$root/deploy/profiles/default.yaml" --out "$run" --domain "$domain" --duration 25 >/dev/null
-for i in $(seq 1 200); do grep -qa "flight starts" "$run/logs/plant.log" && break; sleep 0.05; done
-grep -qa "flight starts" "$run/logs/plant.log" || fail "the flight did not start"
+for i in $(seq 1 200); do grep -qa "first actuator command" "$run/logs/plant.log" && break; sleep 0.05; done
+grep -qa "first actuator command" "$run/logs/plant.log" || fail "the flight did not start"
 last_cpu=$(( $(nproc) - 1 ))
 # Every injection, timed from the plant's own log stamp of the flight start.
 python3 - "$run/logs/plant.log" "$(cat "$run/pids/sensors.pid")" "$(cat "$run/pids/attitude.pid")" "$(cat "$run/pids/recorder.pid")" \
@@ -32,7 +32,7 @@ now = datetime.datetime.now()
 def stamp(l):
     m = re.match(r"\[(\d+):(\d+):(\d+\.\d+)\]", l)
     return now.replace(hour=int(m[1]), minute=int(m[2]), second=0, microsecond=0).timestamp() + float(m[3])
-start = stamp(next(l for l in open(plant_log, errors="replace") if "flight starts" in l))
+start = stamp(next(l for l in open(plant_log, errors="replace") if "first actuator command" in l))
 def stop(pid, at, seconds):  # SIGSTOP at `at` s after the flight start; returns when it came
     time.sleep(max(0.0, start + at - time.time()))
     came = time.time() - start

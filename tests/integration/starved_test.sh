@@ -38,8 +38,8 @@ fly() {
   local out="$run/$name"
   "$root/deploy/up.sh" --profile "$root/deploy/profiles/default.yaml" --out "$out" --domain "$domain" --duration 13 "$@" >/dev/null
   local i
-  for i in $(seq 1 200); do grep -qa "flight starts" "$out/logs/plant.log" && break; pause 0.05; done
-  grep -qa "flight starts" "$out/logs/plant.log" || fail "$name: the flight did not start"
+  for i in $(seq 1 200); do grep -qa "first actuator command" "$out/logs/plant.log" && break; pause 0.05; done
+  grep -qa "first actuator command" "$out/logs/plant.log" || fail "$name: the flight did not start"
   # The squeezer is started before the flight's steady part (it forks nothing later).
   "$root/tools/squeeze.py" --cpu "$last_cpu" --start-in 4 --every 1.2 --length-ms 40 --duty "$duty" --count 6 \
       > "$out/squeezes.txt" 2>&1 &
