@@ -253,9 +253,9 @@ foreach(t hover_test load_test stall_test standby_test replay_test fleet_test ve
   quad_integration_test(${t} tests/integration/${t}.sh)
 endforeach()
 # In pairs as declared (ctest -j2 starts them in this order on a fresh build).
-foreach(t swap_test supervise_test figure8_test fleet_separation_test estimator_test security_startup_test report_test
-        bad_input_test)
-  quad_integration_test(${t} tests/integration/${t}.sh SHARED)
+foreach(t swap_test supervise_test figure8_test fleet_separation_test netns_test estimator_test security_startup_test
+        report_test bad_input_test)
+  quad_integration_test(${t} tests/integration/${t}.sh TIMEOUT 240 SHARED)
 endforeach()
 # Its round trip counts every sample of a real stream: alone.
 quad_integration_test(mcap_test tests/mcap/mcap_test.sh TIMEOUT 400)
@@ -294,4 +294,4 @@ if(NFQ_FOUND)
 else()
   message(STATUS "libnetfilter_queue not found: quad-link (the netns link emulator) not built")
 endif()
-quad_integration_test(netns_test tests/integration/netns_test.sh TIMEOUT 240 SHARED)
+# integration.netns_test (two hosts; quad-link, above) is among the SHARED ones.

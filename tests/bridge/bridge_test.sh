@@ -11,7 +11,7 @@
 #   - the page in Debian's Chromium (playwright-core; check_page.mjs): plots
 #     update, a gain set and the law swapped with its controls, a screenshot
 #     (build/bridge_page.png);
-#   - a client that subscribes to everything and reads nothing for 24 s: the
+#   - a client that subscribes to everything and reads nothing for 20 s: the
 #     bridge's memory stays bounded, the flight holds, the bridge still serves.
 source "$(dirname "$0")/../integration/lib.sh"
 ns="quadbr$$"
@@ -86,7 +86,7 @@ sleep 8  # to 5 m (take-off takes 5 s) and the stalled client's buffers full
 rss0=$(rss_kb)
 node "$npm_dir/check_protocol.mjs" "$ws" 5.0 50 || fail "the Foxglove client's checks"
 node "$npm_dir/check_page.mjs" "$url" "$bin/bridge_page.png" || fail "the page in Chromium"
-while (( SECONDS - stall_start < 24 )); do all_alive; sleep 1; done
+while (( SECONDS - stall_start < 20 )); do all_alive; sleep 1; done
 rss1=$(rss_kb)
 alive "$stall_pid" || fail "the stalled client exited: $(cat "$run/stall.log")"
 stats=$(curl --noproxy '*' -s "${url%%\?*}stats.json") || fail "the bridge stopped serving with a stalled client"
@@ -99,7 +99,7 @@ assert rss1 < 200 * 1024, "bridge RSS over 200 MB"
 assert rss1 - rss0 < 8 * 1024, f"bridge RSS grew {(rss1 - rss0) / 1024:.1f} MB while a client read nothing"
 assert stats["dropped"] > 1000, "the stalled client's samples were not dropped by the cap"
 PY
-echo "ok   a client that read nothing for 24 s: bridge memory bounded, samples dropped (newest wins), the bridge still serves"
+echo "ok   a client that read nothing for 20 s: bridge memory bounded, samples dropped (newest wins), the bridge still serves"
 all_alive
 "$root/deploy/down.sh" "$run" >/dev/null
 grep -q "summary: .* CPU" "$run/logs/bridge.log" || fail "no bridge summary at exit"

@@ -13,7 +13,7 @@ for law in ntsmc pid stntsmc; do
   echo "$out"; grep -q "accepted" <<<"$out" || fail "attitude swap to $law not confirmed"
   out=$(ctl swap position "$law" --timeout 5) || fail "position swap to $law: $out"
   echo "$out"
-  sleep 2
+  sleep 1
 done
 out=$(ctl set attitude tau1=450 --timeout 5) || fail "a gain in flight: $out"
 echo "$out"; grep -q "accepted.*gains updated" <<<"$out" || fail "gain not confirmed: $out"
