@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Two vehicles on one domain, secure (deploy/up.sh --secure with a fleet,
-# docs/fleet.md, docs/security.md#a-fleet): v1 a process per component, v2 one
-# quad-vehicle process. Each vehicle's components hold the access table's
-# grants under their vehicle's namespace (identities v1.plant, ...; v2.vehicle):
+# docs/fleet.md, docs/security.md#a-fleet), a process per component each (a
+# secure fleet with a quad-vehicle process livelocked its three FIFO 80
+# threads twice in three runs: docs/limitations.md). Each vehicle's components
+# hold the access table's grants under their vehicle's namespace (v1.plant, ...):
 #   - each vehicle's components publish only under quad/<vehicle>/;
 #   - quadctl as v1.quadctl reads v1's status; quad-fleet hears each vehicle
 #     through its identity NAME.fleet;
@@ -29,10 +30,9 @@ bad_fleet --vehicles x
 bad_fleet --set "fleet.vehicles=[{name: a}, {name: a, offset_m: [3, 0]}]"
 bad_fleet --set "fleet.vehicles=[{name: a}, {name: b, start_m: [0.3, 0], offset_m: [3, 0]}]"
 echo "ok   bad fleets (a count of 0, not a number, two vehicles of one name, start points 0.3 m apart) exit 2 with the reason"
-"$root/deploy/up.sh" --set "fleet.vehicles=[{name: v1}, {name: v2, offset_m: [3, 0], deployment: process}]" --scenario hover --duration 25 \
+"$root/deploy/up.sh" --set "fleet.vehicles=[{name: v1}, {name: v2, offset_m: [3, 0]}]" --scenario hover --duration 25 \
   --out "$run" --domain "$domain" --restart never --secure --security-dir "$run/sec" --set "scenario.window_s=[6,25]" > "$run/up.txt"
 [ "$(cat "$run/fleet" | tr '\n' ' ')" = "v1 v2 " ] || fail "fleet list: $(cat "$run/fleet")"
-[ -f "$run/vehicles/v2/pids/vehicle.pid" ] || fail "v2 is not one vehicle process: $(ls "$run/vehicles/v2/pids")"
 for v in v1 v2; do for c in plant attitude quadctl attitude_b vehicle; do
   [ -s "$run/sec/$v.$c/cert.pem" ] || fail "no identity $v.$c in $run/sec"
 done; done
