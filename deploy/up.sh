@@ -310,14 +310,20 @@ start() {  # name component executable args...   (deploy/restart.sh NAME replays
 recorder_priorities=(runtime.rt_priority=40 runtime.dds_priority=30)
 # The machine-stall probe first, above every thread of the stack (docs/timing.md#attribution); its DDS threads (health only) stay SCHED_OTHER.
 [ "$probe" = 1 ] && start probe probe "$bin/quad-probe" "${common[@]}" --set runtime.rt_priority=99 --set runtime.dds_priority=0
+start_recorder() {
+  local record=(--out "$out"); for kv in "${recorder_priorities[@]}"; do record+=(--set "$kv"); done
+  start recorder recorder "$bin/quad-recorder" "${common[@]}" "${record[@]}"
+}
 if [ "$per_vehicle" = 1 ]; then
   # The recorder as a thread of the vehicle process: the samples reach it
   # in-process, not as a datagram each (docs/fleet.md#one-process-per-vehicle).
-  record=(--record "$out"); for kv in "${recorder_priorities[@]}"; do record+=(--record-set "$kv"); done
+  # Not under DDS-Security, where a process runs at one priority (docs/security.md).
+  record=()
+  if [ "$secure" = 1 ]; then start_recorder
+  else record=(--record "$out"); for kv in "${recorder_priorities[@]}"; do record+=(--record-set "$kv"); done; fi
   start vehicle vehicle "$bin/quad-vehicle" "${common[@]}" "${record[@]}"
 else
-  record=(--out "$out"); for kv in "${recorder_priorities[@]}"; do record+=(--set "$kv"); done
-  start recorder recorder "$bin/quad-recorder" "${common[@]}" "${record[@]}"
+  start_recorder
   start plant plant "$bin/quad-plant" "${common[@]}"
   start sensors sensors "$bin/quad-sensors" "${common[@]}"
   [ "$estimated" = 1 ] && start estimator estimator "$bin/quad-estimator" "${common[@]}"

@@ -35,10 +35,11 @@ const char* kUsage =
     "       quadctl promote INSTANCE [--strength N] [--controller attitude|position]\n"
     "       quadctl trajectory hold|mission   (hold: the reference rests where it is; mission: resumed from there)\n"
     "       quadctl replay pause|resume|step [N]|seek SIM_TIME|rate X   (a running quad-replay)\n"
-    "       quadctl inject nan|range|zero [--strength N (default 1000)] [--seconds S (default 2)]\n"
+    "       quadctl inject nan|range|zero [--strength N (default 1000)] [--seconds S (default 2)] [--readers N]\n"
     "         fault injection: publishes actuator_cmd at 1 kHz with non-finite (nan), out-of-range\n"
     "         (range: 10000 rad/s) or zero rotor speeds, as instance 'inject', stronger than the\n"
-    "         controllers, and counts the true_state samples it can read meanwhile\n"
+    "         controllers, and counts the true_state samples it can read meanwhile; it starts once\n"
+    "         its readers stop matching for 0.5 s, or with --readers N once N match (at most 10 s)\n"
     "options: --domain N (default $QUAD_DOMAIN_ID or 0), --qos FILE, --timeout S (default 3)\n"
     "         --vehicle NAME: a fleet's vehicle (its topics under quad/NAME/; docs/fleet.md)\n"
     "         --secure: DDS-Security with the identity --identity NAME (default quadctl; a fleet's\n"
@@ -126,6 +127,13 @@ int wait_for_readers(W& writer, int64_t deadline_ns, int64_t settle_ns) {
   return writer.matched();
 }
 
+// Waits until the writer has matched `wanted` readers or deadline_ns; returns the readers matched.
+template <class W>
+int wait_for_matches(W& writer, int wanted, int64_t deadline_ns) {
+  while (writer.matched() < wanted && monotonic_ns() < deadline_ns) sleep_s(0.01);
+  return writer.matched();
+}
+
 int send(Runtime& rt, ControlSelect& req, double timeout_s) {
   auto writer = rt.make_writer<ControlSelect>(topics::kControlSelect);
   auto status = rt.make_reader<ControlStatus>(topics::kControlStatus);
@@ -181,7 +189,7 @@ bool parse_assignment(const std::string& a, Parameter* p) {
 // speeds. Stronger than the controllers, so the readers apply only it: every
 // sample must be rejected and the failsafe must run (docs/fault-tolerance.md#failsafe).
 // It also reads true_state meanwhile: what an eavesdropper gets (security tests).
-int inject(Runtime& rt, const std::string& kind, long strength, double seconds) {
+int inject(Runtime& rt, const std::string& kind, long strength, double seconds, int readers_wanted) {
   std::unique_ptr<Reader<TrueState>> spy;
   try {
     spy = rt.make_reader<TrueState>(topics::kTrueState);
@@ -193,9 +201,17 @@ int inject(Runtime& rt, const std::string& kind, long strength, double seconds) 
   // Every reader that is matching, not the first: a fault that starts at the
   // first match (the recorder's) could end before the plant's under
   // DDS-Security (security_flight_test).
-  if (wait_for_readers(*writer, monotonic_ns() + 5'000'000'000LL, 500'000'000LL) == 0) {
-    std::printf("quadctl: inject: no reader of %s within 5 s; received %llu true_state samples\n",
-                topics::kActuatorCmd.name, received());
+  // Under DDS-Security each reader's handshake comes in its own time, seconds
+  // apart: --readers names how many must match (the plant's among them).
+  const int matched = readers_wanted > 0 ? wait_for_matches(*writer, readers_wanted, monotonic_ns() + 10'000'000'000LL)
+                                         : wait_for_readers(*writer, monotonic_ns() + 5'000'000'000LL, 500'000'000LL);
+  if (matched == 0 || matched < readers_wanted) {
+    if (readers_wanted > 0)
+      std::printf("quadctl: inject: %d of %d readers of %s matched within 10 s; received %llu true_state samples\n",
+                  matched, readers_wanted, topics::kActuatorCmd.name, received());
+    else
+      std::printf("quadctl: inject: no reader of %s within 5 s; received %llu true_state samples\n",
+                  topics::kActuatorCmd.name, received());
     rt.destroy(writer);
     if (spy) rt.destroy(spy);
     return 1;
@@ -240,6 +256,7 @@ int main(int argc, char** argv) {
   bool identity_given = false;
   long strength = 100;
   bool strength_given = false;
+  int readers_wanted = 0;
   ControlSelect req;
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
@@ -252,6 +269,7 @@ int main(int argc, char** argv) {
     else if (a == "--identity") { security.enabled = true; security.identity = next(); identity_given = true; }
     else if (a == "--seconds") seconds = std::atof(next().c_str());
     else if (a == "--timeout") timeout = std::atof(next().c_str());
+    else if (a == "--readers") { readers_wanted = std::atoi(next().c_str()); if (readers_wanted <= 0) usage_error("--readers must be > 0"); }
     else if (a == "--json") json = true;
     else if (a == "--form") form = next();
     else if (a == "--instance") instance = next();
@@ -261,6 +279,7 @@ int main(int argc, char** argv) {
     else if (!a.empty() && a[0] == '-') usage_error("unknown option '" + a + "'");
     else pos.push_back(a);
   }
+  if (readers_wanted > 0 && cmd != "inject") usage_error("--readers is inject's");
   try {
     RuntimeConfig rc;
     rc.qos_file = qos;
@@ -308,7 +327,7 @@ int main(int argc, char** argv) {
       const std::string w = set_thread_priority(70);
       if (!w.empty()) std::fprintf(stderr, "quadctl: inject: %s\n", w.c_str());
       Runtime rt(rc);
-      return inject(rt, pos[0], strength_given ? strength : 1000, seconds);
+      return inject(rt, pos[0], strength_given ? strength : 1000, seconds, readers_wanted);
     }
     if (cmd == "replay") {
       static const std::vector<std::string> kActions = {"pause", "resume", "step", "seek", "rate"};

@@ -57,6 +57,12 @@ std::string check_beside(const BesideOptions& o, const Profile& vehicle_profile)
   if (!o.enabled && (!o.overrides.empty() || !o.record.topic_list.empty() || !o.record.mcap))
     return "--record-set, --topics and --no-mcap need --record DIR";
   if (std::string bad = check_topics(o.record); !bad.empty()) return bad;
+  // One priority per secure process (dds::thread_priorities): the recorder's
+  // sit below the vehicle's, and OpenSSL's process-wide lock spun a vehicle
+  // thread on a recorder thread that held it (docs/security.md).
+  if (o.enabled && vehicle_profile.runtime.security_enabled)
+    return "--record under DDS-Security: a secure process runs every thread at one priority and the "
+           "recorder's are below the vehicle's; run quad-recorder as a process of its own (docs/security.md)";
   Profile p = vehicle_profile;
   try {
     for (const std::string& kv : o.overrides) apply_override(p, kv);

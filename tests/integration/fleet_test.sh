@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Two vehicles on one domain, secure (deploy/up.sh --secure with a fleet,
-# docs/fleet.md, docs/security.md#a-fleet), a process per component each (a
-# secure fleet with a quad-vehicle process livelocked its three FIFO 80
-# threads twice in three runs: docs/limitations.md). Each vehicle's components
-# hold the access table's grants under their vehicle's namespace (v1.plant, ...):
+# docs/fleet.md, docs/security.md#a-fleet): v1 a process per component, v2 one
+# quad-vehicle process with its recorder a process beside it (a secure process
+# runs at one priority). Each vehicle's components hold the access table's
+# grants under their vehicle's namespace (identities v1.plant, ...; v2.vehicle):
 #   - each vehicle's components publish only under quad/<vehicle>/;
 #   - quadctl as v1.quadctl reads v1's status; quad-fleet hears each vehicle
 #     through its identity NAME.fleet;
@@ -15,7 +15,8 @@
 #     explains by a machine stall);
 #   - quad-report on the fleet's folder: summary.json fleet with both vehicles,
 #     their separation about the grid's spacing and no separation event;
-#   - bad fleets exit 2 naming the fault before anything starts.
+#   - bad fleets exit 2 naming the fault before anything starts, and so does
+#     a secure quad-vehicle asked for its recorder beside it.
 source "$(dirname "$0")/lib.sh"
 bad_fleet() {  # up.sh ARGS... must exit 2 with a message naming the fleet, starting nothing
   local out rc=0
@@ -30,15 +31,24 @@ bad_fleet --vehicles x
 bad_fleet --set "fleet.vehicles=[{name: a}, {name: a, offset_m: [3, 0]}]"
 bad_fleet --set "fleet.vehicles=[{name: a}, {name: b, start_m: [0.3, 0], offset_m: [3, 0]}]"
 echo "ok   bad fleets (a count of 0, not a number, two vehicles of one name, start points 0.3 m apart) exit 2 with the reason"
-"$root/deploy/up.sh" --set "fleet.vehicles=[{name: v1}, {name: v2, offset_m: [3, 0]}]" --scenario hover --duration 25 \
-  --out "$run" --domain "$domain" --restart never --secure --security-dir "$run/sec" --set "scenario.window_s=[6,25]" > "$run/up.txt"
+rc=0; out=$("$bin/quad-vehicle" --set runtime.security.enabled=true --set "runtime.security.dir=$run" --record "$run/badrec" 2>&1) || rc=$?
+{ [ "$rc" = 2 ] && grep -q "one priority" <<<"$out"; } || fail "quad-vehicle --record under DDS-Security: exit $rc, expected 2 with the reason: $out"
+echo "ok   quad-vehicle refuses its recorder beside it under DDS-Security (exit 2)"
+"$root/deploy/up.sh" --set "fleet.vehicles=[{name: v1}, {name: v2, offset_m: [3, 0], deployment: process}]" --scenario hover --duration 60 \
+  --out "$run" --domain "$domain" --restart never --secure --security-dir "$run/sec" --set "scenario.window_s=[6,60]" > "$run/up.txt"
 [ "$(cat "$run/fleet" | tr '\n' ' ')" = "v1 v2 " ] || fail "fleet list: $(cat "$run/fleet")"
+[ "$(cd "$run/vehicles/v2/pids" && ls | tr '\n' ' ')" = "recorder.pid vehicle.pid " ] || fail "v2's processes: $(ls "$run/vehicles/v2/pids")"
 for v in v1 v2; do for c in plant attitude quadctl attitude_b vehicle; do
   [ -s "$run/sec/$v.$c/cert.pem" ] || fail "no identity $v.$c in $run/sec"
 done; done
 echo "ok   a secure fleet: identities made per vehicle ($(ls -d "$run"/sec/v1.* | wc -l) for v1)"
 flight_dir="$run/vehicles/v2"
-sleep 8  # secure discovery: the handshakes of every pair of participants (quadctl's own below take seconds too)
+# Secure discovery: the handshakes of every pair of participants, quadctl's own below too, take seconds;
+# the 60 s duration only bounds them on a slow machine (the flight is stopped below).
+for (( i = 0; i < 60; i++ )); do
+  grep -qs "v1: heard" "$run/logs/fleet.log" && grep -qs "v2: heard" "$run/logs/fleet.log" && break
+  pause 0.5
+done
 ctl() { "$bin/quadctl" "$@" --domain "$domain" --qos "$run/qos/fleet.xml" --security-dir "$run/sec"; }
 out=$(ctl status --vehicle v1 --seconds 6 2>&1) || fail "quadctl status --vehicle v1 as v1.quadctl: $out"
 grep -q "attitude" <<<"$out" || fail "quadctl status as v1.quadctl saw no attitude controller: $out"
@@ -51,13 +61,14 @@ out=$(ctl inject nan --vehicle v1 --identity v2.attitude_b --seconds 1 2>&1) || 
 [ "$rc" != 0 ] || fail "v2.attitude_b's injection into v1's commands was not refused: $out"
 grep -q "identity 'v2.attitude_b' may not publish 'quad/v1/attitude/actuator_cmd'" <<<"$out" || fail "v2's identity refused without the reason: $out"
 echo "ok   v2.attitude_b may not publish quad/v1/attitude/actuator_cmd (exit $rc)"
-out=$(ctl inject nan --vehicle v1 --identity v1.attitude_b --seconds 1 2>&1) || fail "v1.attitude_b's injection: $out"
+out=$(ctl inject nan --vehicle v1 --identity v1.attitude_b --seconds 1 --readers 3 2>&1) || fail "v1.attitude_b's injection (to its plant, observer and recorder): $out"
 grep -qE "injected [0-9]+ nan actuator_cmd samples .* to [1-9]" <<<"$out" || fail "v1.attitude_b's injection reached no reader: $out"
-echo "ok   v1.attitude_b's injection reaches v1's plant ($(grep -oE 'injected [0-9]+' <<<"$out"))"
+echo "ok   v1.attitude_b's injection reaches v1's plant, observer and recorder ($(grep -oE "injected [0-9]+.*readers" <<<"$out"))"
 sleep 1
 kill -9 "$(cat "$run/vehicles/v1/pids/attitude.pid")"
 echo "ok   killed v1's attitude controller"
-wait_flight_end 25
+sleep 2  # v1's hold and descent
+wait_flight_end 18 || fail "v2's flight did not reach sim 18 s within 60 s"
 all_alive "(v2, while v1 lost its attitude controller)"
 "$root/deploy/down.sh" "$run" > "$run/down.txt"
 "$bin/quad-report" "$run" --no-plots > "$run/report.txt" || { cat "$run/report.txt"; fail "quad-report on the fleet failed"; }
@@ -82,7 +93,7 @@ print("ok   v1: the injection rejected by its plant, its failsafe after the kill
 own = [e for e in v2.get("events", []) if "rejected" in e or ("failsafe" in e and "machine stall" not in e and "failsafe normal" not in e)]
 if own: fail(f"v2 was touched: {own[:5]}")
 if v2["verdict"] != "ok": fail(f"v2's verdict {v2['verdict']}")
-print(f"ok   v2 untouched: no rejection, no failsafe but machine-stall holds, verdict ok (position RMSE {v2['tracking']['rmse_m']} m)")
+print(f"ok   v2 untouched: no rejection, no failsafe but machine-stall holds, verdict ok (position RMSE x/y/z {v2['tracking']['rmse_m']['x']:.4f}/{v2['tracking']['rmse_m']['y']:.4f}/{v2['tracking']['rmse_m']['z']:.4f} m)")
 f = fleet["fleet"]
 if f["vehicles"] != 2 or [v["name"] for v in fleet["vehicles"]] != ["v1", "v2"]: fail(f"fleet summary: {fleet}")
 if f["min_separation_m"] is None or f["samples"] < 500: fail(f"fleet: {f}")

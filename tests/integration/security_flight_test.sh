@@ -77,8 +77,9 @@ altitudes_since "$mark" | awk '{ if ($1 < 4.9 || $1 > 5.1) { print "FAIL: altitu
   fail "the intruders moved the vehicle"
 all_alive "after the intruders"
 
-# Positive control: a permitted writer reaches the plant (which rejects NaN).
-out=$(ctl inject nan --seconds 1 --security-dir "$run/sec" --identity attitude_b 2>&1) || fail "permitted injection: $out"
+# Positive control: a permitted writer reaches the plant (which rejects NaN), the
+# observer and the recorder: all three matched (their handshakes come seconds apart).
+out=$(ctl inject nan --seconds 1 --readers 3 --security-dir "$run/sec" --identity attitude_b 2>&1) || fail "permitted injection: $out"
 echo "control (attitude_b): $out"
 grep -qE "injected [0-9]+ nan actuator_cmd samples at strength 1000 over 1.0 s to [1-9]" <<<"$out" ||
   fail "the permitted writer matched no reader: the intruder checks above prove nothing"
