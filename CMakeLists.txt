@@ -228,6 +228,8 @@ add_test(NAME static.docs_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/static/doc
 set_tests_properties(static.docs_test PROPERTIES TIMEOUT 120 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 add_test(NAME static.deploy_lib_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/static/deploy_lib_test.sh)
 set_tests_properties(static.deploy_lib_test PROPERTIES TIMEOUT 60)
+add_test(NAME static.watchdog_test COMMAND bash ${CMAKE_SOURCE_DIR}/tests/static/watchdog_test.sh)
+set_tests_properties(static.watchdog_test PROPERTIES TIMEOUT 60 ENVIRONMENT "BUILD_DIR=${CMAKE_BINARY_DIR}")
 
 # ---- integration tests: the real processes ------------------------------------
 # tests/run.sh runs ctest -j2. An integration test runs alone (RUN_SERIAL) unless
@@ -239,7 +241,9 @@ function(quad_integration_test name script)
   if(NOT T_TIMEOUT)
     set(T_TIMEOUT 180)
   endif()
-  set(env "BUILD_DIR=${CMAKE_BINARY_DIR}" ${T_ENV})
+  # lib.sh's watchdog stops the test (and its stack) 20 s before ctest's kill, which reaches only its shell.
+  math(EXPR watchdog_s "${T_TIMEOUT} - 20")
+  set(env "BUILD_DIR=${CMAKE_BINARY_DIR}" "QUAD_TEST_TIMEOUT_S=${watchdog_s}" ${T_ENV})
   add_test(NAME integration.${name} COMMAND bash ${CMAKE_SOURCE_DIR}/${script})
   set_tests_properties(integration.${name} PROPERTIES TIMEOUT ${T_TIMEOUT} SKIP_RETURN_CODE 77 ENVIRONMENT "${env}")
   if(T_SHARED)
