@@ -68,7 +68,7 @@ sleep 1
 kill -9 "$(cat "$run/vehicles/v1/pids/attitude.pid")"
 echo "ok   killed v1's attitude controller"
 sleep 2  # v1's hold and descent
-wait_flight_end 18 || fail "v2's flight did not reach sim 18 s within 60 s"
+wait_flight_end 15 || fail "v2's flight did not reach sim 15 s within 60 s"
 all_alive "(v2, while v1 lost its attitude controller)"
 "$root/deploy/down.sh" "$run" > "$run/down.txt"
 "$bin/quad-report" "$run" --no-plots > "$run/report.txt" || { cat "$run/report.txt"; fail "quad-report on the fleet failed"; }

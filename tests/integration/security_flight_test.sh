@@ -30,11 +30,16 @@ cp "$run/other/intruder/permissions.smime" "$run/forged/intruder/"
 
 "$root/deploy/up.sh" "${stack_cpu[@]}" --profile "$root/deploy/profiles/hover.yaml" --out "$run" --domain "$domain" --duration 60 \
   --secure --security-dir "$run/sec" --bridge 0
-sleep 8
-# The live view as its own identity (bridge: reads every topic): it receives the flight.
+# The live view as its own identity (bridge: reads every topic): it receives the flight
+# once its handshakes with every component are done (seconds each, under 20 s in all).
 read -r bridge_url < "$run/bridge_url"
-received=$(curl --noproxy '*' -s "${bridge_url}stats.json" | python3 -c 'import json, sys; print(json.load(sys.stdin)["received"])')
-[ "$received" -gt 1000 ] || fail "the secure bridge received $received samples"
+received=0
+for (( i = 0; i < 40; i++ )); do
+  received=$(curl --noproxy '*' -s "${bridge_url}stats.json" | python3 -c 'import json, sys; print(json.load(sys.stdin)["received"])' || echo 0)
+  [ "$received" -gt 1000 ] && break
+  sleep 0.5
+done
+[ "$received" -gt 1000 ] || fail "the secure bridge received $received samples in 20 s"
 echo "ok   quad-bridge as identity 'bridge': $received samples received"
 ctl() { "$bin/quadctl" "$@" --domain "$domain"; }
 out=$(ctl swap attitude ntsmc --timeout 10 --security-dir "$run/sec") || fail "secure swap: $out"
