@@ -26,12 +26,14 @@ source "$(dirname "$0")/lib.sh"
 cases="${KILL_MATRIX:-sensors estimator observer trajectory position attitude plant_recorder inject}"
 height_m=3
 flight_end_s=12  # after the flight's start (sim 0), when a flight is stopped
+# The two stacks of a round: domains 100 above the tests' own (lib.sh: 30-127), one per slot.
+case_domain=($(( domain + 100 )) $(( domain + 101 )))
 summary="$run/matrix.txt"
 : > "$summary"
 # Stop every case's processes too when the test fails half-way.
 stop_cases() {
   local rc=$?
-  for d in "$run"/*/; do [ -d "$d/pids" ] && "$root/deploy/down.sh" "$d" --timeout 3 >/dev/null 2>&1; done
+  for d in "$run"/*/; do [ -d "$d/pids" ] && { "$root/deploy/down.sh" "$d" --timeout 3 >/dev/null 2>&1 || true; }; done
   ( exit $rc )
   keep_on_failure
 }
@@ -77,14 +79,12 @@ out, case, fault_tod, height = sys.argv[1], sys.argv[2], float(sys.argv[3]), flo
 # last status line before it (its log stamp and sim time; the plant's clock
 # pauses for stalls, so the sim time at the fault is at most this).
 import re
-def tod(l):
-    h, m, sec = re.match(r"\[(\d+):(\d+):(\d+\.\d+)\]", l).groups()
-    return int(h) * 3600 + int(m) * 60 + float(sec)
-marks = [(tod(l), float(re.search(r"\] sim ([0-9.]+) s,", l)[1])) for l in open(f"{out}/logs/plant.log", errors="replace")
+from logstamp import before, seconds_between, time_of_day_s
+marks = [(time_of_day_s(l), float(re.search(r"\] sim ([0-9.]+) s,", l)[1])) for l in open(f"{out}/logs/plant.log", errors="replace")
          if re.search(r"\] sim [0-9.]+ s,", l)]
-before = [mk for mk in marks if (fault_tod - mk[0]) % 86400 < 43200]
-assert before, f"{case}: no status line of the plant before the fault"
-fault_sim = before[-1][1] + (fault_tod - before[-1][0]) % 86400
+earlier = [mk for mk in marks if before(mk[0], fault_tod)]
+assert earlier, f"{case}: no status line of the plant before the fault"
+fault_sim = earlier[-1][1] + seconds_between(earlier[-1][0], fault_tod)
 rows = [r for r in csv.DictReader(open(f"{out}/csv/true_state.csv"))]
 assert rows, f"{case}: no true_state in the recording"
 t = [float(r["sim_time"]) for r in rows]
@@ -164,7 +164,7 @@ start_case() {  # case slot: its stack started, then its start mark in $run/CASE
   local c="$1" k="$2" extra=()
   [ "$c" = estimator ] && extra+=(--set estimator.kind=ekf)  # flies on it (docs/estimation.md)
   [ "$k" = 1 ] && extra+=(--chain-cpu 0)
-  "$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$run/$c" --domain "$(( domain + 100 + k ))" --duration 15 \
+  "$root/deploy/up.sh" --profile "$root/deploy/profiles/hover.yaml" --out "$run/$c" --domain "${case_domain[$k]}" --duration 15 \
       --set scenario.takeoff_height_m=$height_m --set scenario.takeoff_time_s=3 \
       --set failsafe.descent_rate_m_s=1.0 --set failsafe.land_height_m=0.5 --restart never "${extra[@]}" >/dev/null || return 1
   # The mark is the flight's start, sim 0: the plant's log stamp of its first command.
@@ -172,7 +172,7 @@ start_case() {  # case slot: its stack started, then its start mark in $run/CASE
   for i in $(seq 1 100); do line=$(grep -am1 "first actuator command" "$run/$c/logs/plant.log") && break; sleep 0.05; done
   [ -n "$line" ] || { echo "$c: the flight did not start"; return 1; }
   now_ns=$(date +%s%N) now_tod=$(date +%H:%M:%S.%N)
-  local since_ms  # from that stamp to now (awk for the times of day, bash for the 64-bit ns)
+  local since_ms  # from that stamp to now, across midnight too (logstamp.py's rule; awk: no Python start in the flight)
   since_ms=$(awk -v now="$now_tod" -v line="$line" 'function ms(t, p) { split(t, p, ":"); return (p[1] * 3600 + p[2] * 60 + p[3]) * 1000 }
     BEGIN { sub(/^\[/, "", line); sub(/\].*/, "", line); printf "%d\n", (ms(now) - ms(line) + 86400000) % 86400000 }')
   echo $(( now_ns - since_ms * 1000000 )) > "$run/$c/t0_ns"
@@ -199,7 +199,7 @@ while [ $# -gt 0 ]; do
     faults_of "${round[$k]}" | while read -r offset action; do echo "$(( t0_of[$k] + (at_of[$k] + offset) * 1000000 )) $k $action"; done
   done | sort -n)
   while read -r when_ns k action; do
-    c="${round[$k]}" out="$run/${round[$k]}" dom=$(( domain + 100 + k )) t0_ns=${t0_of[$k]}
+    c="${round[$k]}" out="$run/${round[$k]}" dom=${case_domain[$k]} t0_ns=${t0_of[$k]}
     sleep_to_ms $(( (when_ns - t0_ns) / 1000000 ))
     # The fault's moment as it came, as a time of day (the plant's log stamps).
     [ -n "${fault_tod_of[$c]:-}" ] || fault_tod_of[$c]=$(date +%H:%M:%S.%N | awk -F: '{ printf "%.3f", $1 * 3600 + $2 * 60 + $3 }')
@@ -223,8 +223,9 @@ while [ $# -gt 0 ]; do
     done
   done
   # Both stacks stop together: neither recorder's summary holds the other's shutdown.
-  for c in "${round[@]}"; do "$root/deploy/down.sh" "$run/$c" >/dev/null 2>&1 & done
-  wait
+  stopping=()
+  for c in "${round[@]}"; do "$root/deploy/down.sh" "$run/$c" >/dev/null 2>&1 & stopping+=($!); done
+  wait "${stopping[@]}"
   for c in "${round[@]}"; do check_case "$c"; done
   # This round's processes are gone: free their shared-memory files before the next.
   command -v fastdds >/dev/null 2>&1 && fastdds shm clean >/dev/null 2>&1 || true

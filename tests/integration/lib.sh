@@ -24,38 +24,39 @@ SKIP=77  # ctest's skip code: the test's main claim was waived (judge.py)
 # A test that kills a component sets expect_restarts=1; in any other, a
 # supervisor restart is a crash the restart would otherwise hide: it fails.
 expect_restarts=0
-# Every process below pid $1, deepest first, but the subtree of pid $2 (the kernel's children lists).
+# Every process below pid $1, deepest first (the kernel's children lists).
 descendants() {
   local c
-  for c in $(cat /proc/"$1"/task/*/children 2>/dev/null); do
-    [ "$c" = "${2:-}" ] && continue
-    descendants "$c" "${2:-}"; echo "$c"
-  done
+  for c in $(cat /proc/"$1"/task/*/children 2>/dev/null); do descendants "$c"; echo "$c"; done
 }
 # Under ctest (QUAD_TEST_TIMEOUT_S, below the test's TIMEOUT, CMakeLists.txt)
 # a test that outlives its time stops itself: ctest's own kill reaches only
 # this shell, and the stack, started by up.sh, would fly on beside the next
 # test. The watchdog kills what this shell waits for (by pid), so that the
-# EXIT trap below runs and down.sh stops the stack by its pid files.
+# EXIT trap below runs and down.sh stops the stack by its pid files. It is
+# no child of this shell: a test's bare `wait` does not wait for it.
 watchdog_pid=""
 if [[ "${QUAD_TEST_TIMEOUT_S:-}" =~ ^[0-9]+$ ]]; then
   test_shell=$$
   (
-    exec </dev/null >/dev/null 2>&1  # holds none of ctest's pipes
-    sleep "$QUAD_TEST_TIMEOUT_S"
-    touch "$run/.timed_out"
-    kill -TERM "$test_shell"
-    me=$BASHPID
-    for p in $(descendants "$test_shell" "$me"); do kill -KILL "$p"; done
-  ) &
-  watchdog_pid=$!
+    (
+      exec </dev/null >/dev/null 2>&1  # holds none of ctest's pipes
+      sleep "$QUAD_TEST_TIMEOUT_S"
+      waited_for=$(descendants "$test_shell")  # before the clean-up starts its own
+      touch "$run/.timed_out"
+      kill -TERM "$test_shell"
+      for p in $waited_for; do kill -KILL "$p"; done
+    ) &
+    echo $! > "$run/.watchdog.pid"
+  )
+  read -r watchdog_pid < "$run/.watchdog.pid"
   trap 'exit 124' TERM
 fi
 keep_on_failure() {
   local rc=$?
   if [ -n "$watchdog_pid" ]; then
     if [ -f "$run/.timed_out" ]; then
-      wait "$watchdog_pid" 2>/dev/null || true
+      for (( i = 0; i < 50; i++ )); do alive "$watchdog_pid" || break; pause 0.1; done  # its kills done
       echo "FAIL: $QUAD_TEST_NAME timed out after $QUAD_TEST_TIMEOUT_S s: what it waited for was killed, its stack is stopped"
       rc=124
     else

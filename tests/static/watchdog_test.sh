@@ -2,7 +2,7 @@
 # tests/integration/lib.sh's watchdog (QUAD_TEST_TIMEOUT_S): a test that
 # outlives its time kills what it waits for, a command substitution's
 # process included, and exits 124 through its clean-up; a test that ends in
-# time leaves no watchdog behind.
+# time leaves no watchdog behind, and a bare `wait` does not wait for it.
 set -uo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 tmp="$(mktemp -d)"
@@ -41,4 +41,15 @@ for f in watchdog watchdog_sleep; do
   gone "$pid" || bad "the $f ($pid) outlived a test that ended in time"
 done
 echo "ok   a test that ends in time leaves neither its watchdog nor the watchdog's sleep"
+
+cat > "$tmp/bare_wait.sh" <<SH
+source "$root/tests/integration/lib.sh"
+sleep 0.2 &
+wait  # its own jobs only: the watchdog is none of them
+SH
+start=$(date +%s%N)
+out=$(QUAD_TEST_TIMEOUT_S=30 bash "$tmp/bare_wait.sh" 2>&1); rc=$?
+took_ms=$(( ($(date +%s%N) - start) / 1000000 ))
+{ [ "$rc" = 0 ] && (( took_ms < 10000 )); } || bad "a test's bare wait: exit $rc after $took_ms ms (waited for the watchdog?): $out"
+echo "ok   a test's bare wait does not wait for the watchdog ($took_ms ms)"
 exit $fail
