@@ -26,12 +26,9 @@ last_cpu=$(( $(nproc) - 1 ))
 # Every injection, timed from the plant's own log stamp of the flight start.
 python3 - "$run/logs/plant.log" "$(cat "$run/pids/sensors.pid")" "$(cat "$run/pids/attitude.pid")" "$(cat "$run/pids/recorder.pid")" \
     "$last_cpu" > "$run/injections.txt" <<'PY'
-import datetime, os, re, signal, sys, time
+import os, re, signal, sys, time
+from logstamp import epoch_s as stamp
 plant_log, sensors, attitude, recorder, burst_cpu = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4]), int(sys.argv[5])
-now = datetime.datetime.now()
-def stamp(l):
-    m = re.match(r"\[(\d+):(\d+):(\d+\.\d+)\]", l)
-    return now.replace(hour=int(m[1]), minute=int(m[2]), second=0, microsecond=0).timestamp() + float(m[3])
 start = stamp(next(l for l in open(plant_log, errors="replace") if "first actuator command" in l))
 def stop(pid, at, seconds):  # SIGSTOP at `at` s after the flight start; returns when it came
     time.sleep(max(0.0, start + at - time.time()))
