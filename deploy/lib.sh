@@ -1,4 +1,8 @@
 # Shared by the deploy scripts.
+# The recorder is not in the control loop: its threads (6 kHz of raw
+# samples, compression) run below the loop's priority so that they never
+# delay it on a shared CPU (docs/realtime.md#scheduling).
+recorder_priorities=(runtime.rt_priority=40 runtime.dds_priority=30)
 # alive PID: running and not a zombie (a killed child of a subreaper such as
 # ctest stays a zombie until reaped; kill -0 still succeeds on it).
 # Builtins only, as every helper below that a script calls while a stack

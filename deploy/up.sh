@@ -304,10 +304,6 @@ start() {  # name component executable args...   (deploy/restart.sh NAME replays
   "${cmd[@]}" >"$out/logs/$name.log" 2>&1 &
   echo $! > "$out/supervisors/$name.pid"
 }
-# The recorder is not in the control loop: its threads (6 kHz of raw
-# samples, compression) run below the loop's priority so that they
-# never delay it on a shared CPU.
-recorder_priorities=(runtime.rt_priority=40 runtime.dds_priority=30)
 # The machine-stall probe first, above every thread of the stack (docs/timing.md#attribution); its DDS threads (health only) stay SCHED_OTHER.
 [ "$probe" = 1 ] && start probe probe "$bin/quad-probe" "${common[@]}" --set runtime.rt_priority=99 --set runtime.dds_priority=0
 start_recorder() {
