@@ -145,6 +145,19 @@ int run_guarded(const std::function<int()>& body) {
   }
 }
 
+std::thread vehicle_component_thread(const std::string& name, std::function<int()> body, int* exit_code,
+                                     std::function<void()> done) {
+  return std::thread([name, body = std::move(body), exit_code, done = std::move(done)] {
+    set_thread_log_name(name);
+    *exit_code = run_guarded(body);
+    if (done) done();
+    if (*exit_code != 0) {
+      spdlog::error("ended with exit code {}: stopping the vehicle", *exit_code);
+      g_stop.store(true);
+    }
+  });
+}
+
 namespace {
 thread_local std::string t_log_name;
 std::string g_process_log_name;  // a thread without a name of its own (the library's)

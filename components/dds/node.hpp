@@ -232,6 +232,12 @@ void use_thread_log_names(const std::string& process_name);
 // exception escaping any thread (std::terminate) kExitLibraryFault.
 int run_guarded(const std::function<int()>& body);
 
+// One component of a vehicle process (quad-vehicle) on a thread of its own:
+// its log name, `body` under run_guarded (its exit code into *exit_code),
+// then `done`; a failure stops the whole vehicle (g_stop).
+std::thread vehicle_component_thread(const std::string& name, std::function<int()> body, int* exit_code,
+                                     std::function<void()> done = {});
+
 // runtime.security.* of a profile for the access table's row `row`: its
 // identity runtime.security.identity, else the row (a fleet's vehicle's: <vehicle>.<row>).
 SecurityConfig security_config(const Profile& p, const std::string& row);

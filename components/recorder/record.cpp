@@ -79,23 +79,15 @@ std::thread record_beside(const NodeOptions& vehicle, const BesideOptions& o, st
   RecordOptions ro = o.record;
   ro.beside_writers = true;
   auto ready = std::make_shared<std::atomic<bool>>(false);
-  std::thread t([own, ro, runtime, exit_code, ready] {
-    set_thread_log_name("recorder");
-    *exit_code = run_guarded([&] {
-      // Its raw participant's threads inherit this thread's priority.
-      if (own.profile.runtime.realtime) {
-        const std::string w = set_thread_priority(thread_priorities(own.profile.runtime).dds);
-        if (!w.empty()) spdlog::warn("{}", w);
-      }
-      Node node("recorder", own, runtime);
-      return record(node, ro, [&] { ready->store(true); });
-    });
-    ready->store(true);
-    if (*exit_code != 0) {
-      spdlog::error("ended with exit code {}: stopping the vehicle", *exit_code);
-      g_stop.store(true);
+  std::thread t = vehicle_component_thread("recorder", [own, ro, runtime, ready] {
+    // Its raw participant's threads inherit this thread's priority.
+    if (own.profile.runtime.realtime) {
+      const std::string w = set_thread_priority(thread_priorities(own.profile.runtime).dds);
+      if (!w.empty()) spdlog::warn("{}", w);
     }
-  });
+    Node node("recorder", own, runtime);
+    return record(node, ro, [&] { ready->store(true); });
+  }, exit_code, [ready] { ready->store(true); });
   while (!ready->load() && !g_stop.load()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
   return t;
 }

@@ -56,20 +56,13 @@ static int fly_vehicle(const NodeOptions& options, const recorder::BesideOptions
   // First: its readers exist before the components publish.
   if (recording.enabled) threads.push_back(recorder::record_beside(options, recording, runtime, &codes.back()));
   for (size_t i = 0; i < components.size(); ++i) {
-    threads.emplace_back([&, i] {
-      const Component& c = *components[i];
-      set_thread_log_name(c.name);
-      NodeOptions own = options;
-      own.profile.runtime.instance = c.name;
-      codes[i] = run_guarded([&] {
-        Node node(c.name, own, runtime);
-        return c.run(node);
-      });
-      if (codes[i] != 0) {
-        spdlog::error("ended with exit code {}: stopping the vehicle", codes[i]);
-        cli::stop_flag().store(true);
-      }
-    });
+    const Component& c = *components[i];
+    NodeOptions own = options;
+    own.profile.runtime.instance = c.name;
+    threads.push_back(vehicle_component_thread(c.name, [&c, own, runtime] {
+      Node node(c.name, own, runtime);
+      return c.run(node);
+    }, &codes[i]));
   }
   for (std::thread& t : threads) t.join();
   return *std::max_element(codes.begin(), codes.end());
