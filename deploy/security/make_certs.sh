@@ -118,7 +118,7 @@ commonName = supplied
 basicConstraints = critical, CA:FALSE
 keyUsage = critical, digitalSignature, keyAgreement
 EOF
-  openssl rand -hex 16 > "$work/$1/serial"
+  printf '%04X%04X%04X%04X%04X%04X%04X%04X\n' $RANDOM $RANDOM $RANDOM $RANDOM $RANDOM $RANDOM $RANDOM $RANDOM > "$work/$1/serial"
 }
 make_ca() {  # FILE-STEM CN
   openssl ecparam -name prime256v1 -genkey -noout -out "$dir/private/$1.key" 2>/dev/null
@@ -128,7 +128,6 @@ make_ca() {  # FILE-STEM CN
 }
 make_ca identity_ca "$org identity CA"
 make_ca permissions_ca "$org permissions CA"
-ca_conf identity_ca
 
 sign_smime() {  # IN OUT: S/MIME signed by the permissions CA (what Access-Permissions verifies)
   openssl smime -sign -text -in "$1" -out "$2" -signer "$dir/permissions_ca.pem" -inkey "$dir/private/permissions_ca.key"
@@ -196,20 +195,21 @@ topics_xml() {  # COMMA-LIST
   for t in "${ts[@]}"; do printf '              <topic>%s</topic>\n' "$t"; done
 }
 not_before="$(iso "now - 1 hour")" not_after="$(iso "now + $days days")"
-for i in "${!names[@]}"; do
-  n="${names[$i]}"
+make_identity() {  # INDEX: one row's key, certificate and signed permissions
+  local i="$1" n="${names[$1]}" subject dates
   mkdir -p "$dir/$n"
-  openssl ecparam -name prime256v1 -genkey -noout -out "$dir/$n/key.pem" 2>/dev/null
-  chmod 600 "$dir/$n/key.pem"
-  openssl req -new -sha256 -key "$dir/$n/key.pem" -subj "/C=DE/O=$org/CN=$n" -out "$work/$n.csr"
+  (umask 077; openssl req -new -sha256 -newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes -keyout "$dir/$n/key.pem" \
+    -subj "/C=DE/O=$org/CN=$n" -out "$work/$n.csr" 2>/dev/null)
   if printf '%s\n' "${expired[@]:-}" | grep -qxF "$n"; then
     dates=(-startdate "$(date -u -d '2 days ago' +%Y%m%d%H%M%SZ)" -enddate "$(date -u -d '1 day ago' +%Y%m%d%H%M%SZ)")
   else
     dates=(-days "$days")
   fi
-  openssl ca -batch -notext -config "$work/identity_ca/ca.cnf" -extensions leaf -cert "$dir/identity_ca.pem" \
-    -keyfile "$dir/private/identity_ca.key" "${dates[@]}" -in "$work/$n.csr" -out "$dir/$n/cert.pem" 2>"$work/ca.log" \
-    || { cat "$work/ca.log" >&2; exit 1; }
+  # A CA database of its own: identities are made in parallel.
+  ca_conf "ca_$n"
+  openssl ca -batch -notext -config "$work/ca_$n/ca.cnf" -extensions leaf -cert "$dir/identity_ca.pem" \
+    -keyfile "$dir/private/identity_ca.key" "${dates[@]}" -in "$work/$n.csr" -out "$dir/$n/cert.pem" 2>"$work/$n.ca.log" \
+    || { cat "$work/$n.ca.log" >&2; return 1; }
   # The grant's subject must be the certificate's, in RFC 2253 order as openssl prints it.
   subject="$(openssl x509 -in "$dir/$n/cert.pem" -noout -subject -nameopt RFC2253 | sed 's/^subject=//')"
   {
@@ -238,6 +238,14 @@ EOF
 EOF
   } > "$work/$n.permissions.xml"
   sign_smime "$work/$n.permissions.xml" "$dir/$n/permissions.smime"
+}
+# One identity per CPU at a time (a fleet's 48 take seconds one by one).
+running=() cpus=$(nproc)
+for i in "${!names[@]}"; do
+  make_identity "$i" &
+  running+=($!)
+  if (( ${#running[@]} >= cpus )); then wait "${running[0]}" || exit 1; running=("${running[@]:1}"); fi
 done
+for p in "${running[@]}"; do wait "$p" || exit 1; done
 echo "$made_from" > "$dir/made_from"
 echo "make_certs.sh: made ${#names[@]} identities in $dir (protection $protection, valid $days days)"
