@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.16)
-project(quad_dds_testbed VERSION 0.30.0 LANGUAGES CXX)
+project(quad_dds_testbed VERSION 0.31.0 LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

@@ -6,7 +6,8 @@
 #   - nothing refers to a path outside the repository (the team's shared folder);
 #   - no development history: "session" only as DDS-Security's session keys;
 #   - the generated pages match their generators (tools/gen_docs.py,
-#     tools/gen_results.py).
+#     tools/gen_results.py);
+#   - the tests docs/testing.md marks "shares" are those ctest runs beside another.
 set -uo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 build_dir="${BUILD_DIR:-$root/build}"
@@ -71,5 +72,24 @@ if [ -x "$build_dir/quadsim" ]; then
 else
   bad "no quadsim in $build_dir: the generated pages were not checked"
 fi
-[ $fail -eq 0 ] && echo "ok   README within 250 lines, every cited page and anchor exists, no outside path, no history words, generated pages current"
+# The tests that may run beside another (CMakeLists.txt, quad_integration_test SHARED: a stack slot)
+# are the ones docs/testing.md marks "shares".
+if [ -f "$build_dir/CTestTestfile.cmake" ]; then
+  python3 - "$build_dir" <<'PY' || fail=1
+import json, re, subprocess, sys
+listing = json.loads(subprocess.run(["ctest", "--test-dir", sys.argv[1], "--show-only=json-v1"],
+                                    capture_output=True, text=True, check=True).stdout)
+shared = {t["name"] for t in listing["tests"] if any(p["name"] == "RESOURCE_GROUPS" for p in t.get("properties", []))}
+marked = set()
+for line in open("docs/testing.md"):
+    m = re.match(r"\| `([\w.:]+)` \|.*\|([^|]*)\|\s*$", line)
+    if m and re.search(r"\bshares\b", m[2]): marked.add(m[1])
+if not shared: print("FAIL: ctest lists no shared test"); sys.exit(1)
+if shared != marked:
+    print(f"FAIL: docs/testing.md marks 'shares' {sorted(marked - shared)} not shared, misses {sorted(shared - marked)}"); sys.exit(1)
+PY
+else
+  bad "no ctest listing in $build_dir: the 'shares' marks were not checked"
+fi
+[ $fail -eq 0 ] && echo "ok   README within 250 lines, every cited page and anchor exists, no outside path, no history words, generated pages current, the \"shares\" marks ctest's"
 exit $fail
