@@ -3,6 +3,13 @@
 # samples, compression) run below the loop's priority so that they never
 # delay it on a shared CPU (docs/realtime.md#scheduling).
 recorder_priorities=(runtime.rt_priority=40 runtime.dds_priority=30)
+# add_recorder_priorities ARRAY FLAG: appends FLAG KEY=VALUE per priority to ARRAY
+# (FLAG --set; quad-vehicle's --record-set).
+add_recorder_priorities() {
+  local -n into="$1"
+  local kv
+  for kv in "${recorder_priorities[@]}"; do into+=("$2" "$kv"); done
+}
 # alive PID: running and not a zombie (a killed child of a subreaper such as
 # ctest stays a zombie until reaped; kill -0 still succeeds on it).
 # Builtins only, as every helper below that a script calls while a stack

@@ -307,7 +307,7 @@ start() {  # name component executable args...   (deploy/restart.sh NAME replays
 # The machine-stall probe first, above every thread of the stack (docs/timing.md#attribution); its DDS threads (health only) stay SCHED_OTHER.
 [ "$probe" = 1 ] && start probe probe "$bin/quad-probe" "${common[@]}" --set runtime.rt_priority=99 --set runtime.dds_priority=0
 start_recorder() {
-  local record=(--out "$out"); for kv in "${recorder_priorities[@]}"; do record+=(--set "$kv"); done
+  local record=(--out "$out"); add_recorder_priorities record --set
   start recorder recorder "$bin/quad-recorder" "${common[@]}" "${record[@]}"
 }
 if [ "$per_vehicle" = 1 ]; then
@@ -316,7 +316,7 @@ if [ "$per_vehicle" = 1 ]; then
   # Not under DDS-Security, where a process runs at one priority (docs/security.md).
   record=()
   if [ "$secure" = 1 ]; then start_recorder
-  else record=(--record "$out"); for kv in "${recorder_priorities[@]}"; do record+=(--record-set "$kv"); done; fi
+  else record=(--record "$out"); add_recorder_priorities record --record-set; fi
   start vehicle vehicle "$bin/quad-vehicle" "${common[@]}" "${record[@]}"
 else
   start_recorder

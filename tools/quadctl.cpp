@@ -112,25 +112,20 @@ int status(Runtime& rt, double seconds, bool json) {
   return 0;
 }
 
-// Waits until the writer has matched a reader and its matched count has not
-// changed for settle_ns (every reader that is matching has: discovery, and
-// under DDS-Security each pair's handshake, come in their own time), or until
-// deadline_ns. Returns the readers matched.
+// Waits until the writer has matched `wanted` readers or, with wanted 0, a
+// reader and its matched count has not changed for settle_ns (every reader
+// that is matching has: discovery, and under DDS-Security each pair's
+// handshake, come in their own time), or until deadline_ns. Returns the
+// readers matched.
 template <class W>
-int wait_for_readers(W& writer, int64_t deadline_ns, int64_t settle_ns) {
+int wait_for_readers(W& writer, int64_t deadline_ns, int64_t settle_ns, int wanted = 0) {
   int readers = writer.matched();
   int64_t settled_at = monotonic_ns() + settle_ns;
-  while (monotonic_ns() < deadline_ns && (readers == 0 || monotonic_ns() < settled_at)) {
+  auto done = [&] { return wanted > 0 ? readers >= wanted : readers > 0 && monotonic_ns() >= settled_at; };
+  while (monotonic_ns() < deadline_ns && !done()) {
     sleep_s(0.01);
     if (writer.matched() != readers) { readers = writer.matched(); settled_at = monotonic_ns() + settle_ns; }
   }
-  return writer.matched();
-}
-
-// Waits until the writer has matched `wanted` readers or deadline_ns; returns the readers matched.
-template <class W>
-int wait_for_matches(W& writer, int wanted, int64_t deadline_ns) {
-  while (writer.matched() < wanted && monotonic_ns() < deadline_ns) sleep_s(0.01);
   return writer.matched();
 }
 
@@ -198,13 +193,11 @@ int inject(Runtime& rt, const std::string& kind, long strength, double seconds, 
   }
   auto received = [&] { return spy ? static_cast<unsigned long long>(spy->received()) : 0ULL; };
   auto writer = rt.make_writer<ActuatorCmd>(topics::kActuatorCmd, {static_cast<int>(strength)});
-  // Every reader that is matching, not the first: a fault that starts at the
-  // first match (the recorder's) could end before the plant's under
-  // DDS-Security (security_flight_test).
-  // Under DDS-Security each reader's handshake comes in its own time, seconds
-  // apart: --readers names how many must match (the plant's among them).
-  const int matched = readers_wanted > 0 ? wait_for_matches(*writer, readers_wanted, monotonic_ns() + 10'000'000'000LL)
-                                         : wait_for_readers(*writer, monotonic_ns() + 5'000'000'000LL, 500'000'000LL);
+  // Every reader that is matching, not the first: under DDS-Security each
+  // pair's handshake comes seconds apart, and a fault started at the first
+  // match could miss the plant; --readers N names how many must match.
+  const int64_t wait_ns = readers_wanted > 0 ? 10'000'000'000LL : 5'000'000'000LL;
+  const int matched = wait_for_readers(*writer, monotonic_ns() + wait_ns, 500'000'000LL, readers_wanted);
   if (matched == 0 || matched < readers_wanted) {
     if (readers_wanted > 0)
       std::printf("quadctl: inject: %d of %d readers of %s matched within 10 s; received %llu true_state samples\n",

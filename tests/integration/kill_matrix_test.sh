@@ -71,20 +71,20 @@ check_case() {
     "$bin/quad-report" "$out" --csv "$out/csv" --no-plots >"$out/report.txt" 2>&1 ||
       { cat "$out/report.txt"; fail "$c: quad-report cannot read the recording"; }
   fi
-  python3 - "$out" "$c" "${fault_tod_of[$c]}" "$height_m" >"$out/verdict.txt" <<'PY' || { cat "$out/verdict.txt"; fail "$c: see above"; }
+  python3 - "$out" "$c" "${fault_ns_of[$c]}" "$height_m" >"$out/verdict.txt" <<'PY' || { cat "$out/verdict.txt"; fail "$c: see above"; }
 import csv, json, math, os, sys
 from judge import Judge
-out, case, fault_tod, height = sys.argv[1], sys.argv[2], float(sys.argv[3]), float(sys.argv[4])
+out, case, fault_epoch, height = sys.argv[1], sys.argv[2], int(sys.argv[3]) * 1e-9, float(sys.argv[4])
 # The fault's moment in sim time: its wall time of day against the plant's
 # last status line before it (its log stamp and sim time; the plant's clock
 # pauses for stalls, so the sim time at the fault is at most this).
 import re
-from logstamp import before, seconds_between, time_of_day_s
-marks = [(time_of_day_s(l), float(re.search(r"\] sim ([0-9.]+) s,", l)[1])) for l in open(f"{out}/logs/plant.log", errors="replace")
+from logstamp import epoch_s
+marks = [(epoch_s(l), float(re.search(r"\] sim ([0-9.]+) s,", l)[1])) for l in open(f"{out}/logs/plant.log", errors="replace")
          if re.search(r"\] sim [0-9.]+ s,", l)]
-earlier = [mk for mk in marks if before(mk[0], fault_tod)]
+earlier = [mk for mk in marks if mk[0] <= fault_epoch]
 assert earlier, f"{case}: no status line of the plant before the fault"
-fault_sim = earlier[-1][1] + seconds_between(earlier[-1][0], fault_tod)
+fault_sim = earlier[-1][1] + fault_epoch - earlier[-1][0]
 rows = [r for r in csv.DictReader(open(f"{out}/csv/true_state.csv"))]
 assert rows, f"{case}: no true_state in the recording"
 t = [float(r["sim_time"]) for r in rows]
@@ -184,7 +184,7 @@ faults_of() {  # case: its faults, "OFFSET_MS ACTION" after its planned moment
     *) echo "0 kill $1" ;;
   esac
 }
-declare -A t0_of at_of fault_tod_of
+declare -A t0_of at_of fault_ns_of
 set -- $cases
 while [ $# -gt 0 ]; do
   round=("$1") starting=(); shift
@@ -201,9 +201,9 @@ while [ $# -gt 0 ]; do
   while read -r when_ns k action; do
     c="${round[$k]}" out="$run/${round[$k]}" dom=${case_domain[$k]} t0_ns=${t0_of[$k]}
     sleep_to_ms $(( (when_ns - t0_ns) / 1000000 ))
-    # The fault's moment as it came, as a time of day (the plant's log stamps).
-    [ -n "${fault_tod_of[$c]:-}" ] || fault_tod_of[$c]=$(date +%H:%M:%S.%N | awk -F: '{ printf "%.3f", $1 * 3600 + $2 * 60 + $3 }')
-    echo "$c: $action at +$(( ($(date +%s%N) - t0_ns) / 1000000 )) ms (planned +$(( (when_ns - t0_ns) / 1000000 )))" >> "$out/kill.txt"
+    now_ns=$(date +%s%N)
+    [ -n "${fault_ns_of[$c]:-}" ] || fault_ns_of[$c]=$now_ns  # the fault's moment as it came
+    echo "$c: $action at +$(( (now_ns - t0_ns) / 1000000 )) ms (planned +$(( (when_ns - t0_ns) / 1000000 )))" >> "$out/kill.txt"
     case "$action" in
       inject) inject nan; inject range ;;
       kill\ *) v=${action#kill }

@@ -1,8 +1,8 @@
 """The components' log stamps, "[HH:MM:SS.fff]" in local time of day, as moments.
 
 A stamp carries no date: a moment is taken as the latest one at or before
-now with that time of day (within the last 12 h), so a flight across
-midnight still counts from its own start.
+now with that time of day, so a flight across midnight still counts from
+its own start.
 """
 import datetime
 import re
@@ -22,17 +22,7 @@ def now_time_of_day_s(now=None):
     return n.hour * 3600 + n.minute * 60 + n.second + n.microsecond * 1e-6
 
 
-def seconds_between(earlier_tod_s, later_tod_s):
-    """From one time of day to a later one, across midnight too."""
-    return (later_tod_s - earlier_tod_s) % DAY_S
-
-
-def before(earlier_tod_s, later_tod_s):
-    """Whether earlier_tod_s comes at or before later_tod_s (within 12 h)."""
-    return seconds_between(earlier_tod_s, later_tod_s) < DAY_S / 2
-
-
 def epoch_s(line):
     """The stamp's moment in epoch seconds (time.time()'s clock)."""
     n = datetime.datetime.now()
-    return n.timestamp() - seconds_between(time_of_day_s(line), now_time_of_day_s(n))
+    return n.timestamp() - (now_time_of_day_s(n) - time_of_day_s(line)) % DAY_S

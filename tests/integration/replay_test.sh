@@ -37,7 +37,7 @@ topics=quad/plant/true_state,quad/sensors/measured_state,quad/observer/disturban
 # The recorder as up.sh runs it, on SCHED_FIFO: at SCHED_OTHER beside a busy
 # CPU its receive thread waited 50-70 ms at times and the socket overflowed.
 recorder=("$bin/quad-recorder" --set runtime.realtime=true)
-for kv in "${recorder_priorities[@]}"; do recorder+=(--set "$kv"); done  # as up.sh starts it
+add_recorder_priorities recorder --set  # as up.sh starts it
 n=0
 # The first paced play and the first lockstep look for a live plant (1.5 s,
 # and they find none); the later ones skip that look (--force), as the

@@ -69,9 +69,9 @@ wait_flight_end 25.5 || fail "the flight did not reach 25.5 s"
 "$root/deploy/down.sh" "$run" >/dev/null
 "$bin/quad-report" "$run" --csv "$run/csv" --no-plots >/dev/null || fail "quad-report failed"
 # The attitude stall's hold: the plant's failsafe event within 0.3 s of the stop (sim time).
-hold=$({ grep -a "event: t=.* failsafe hold" "$run/logs/plant.log" || true; } | sed -n 's/.*event: t=\([0-9.]*\) .*/\1/p' |
-       awk -v a="$t_attitude" -v l="$lag" '$1 >= a - l - 0.05 && $1 <= a - l + 0.3 { print; exit }')
-[ -n "$hold" ] || fail "the 60 ms attitude stall did not engage the plant's failsafe (holds: $(grep -a 'event: t=.* failsafe hold' "$run/logs/plant.log" | sed -n 's/.*event: t=\([0-9.]*\) .*/\1/p' | tr '\n' ' '))"
+holds=$(sed -n 's/.*event: t=\([0-9.]*\) failsafe hold.*/\1/p' "$run/logs/plant.log" | tr '\n' ' ')
+hold=$(awk -v a="$t_attitude" -v l="$lag" '{ for (i = 1; i <= NF; i++) if ($i >= a - l - 0.05 && $i <= a - l + 0.3) { print $i; exit } }' <<<"$holds")
+[ -n "$hold" ] || fail "the 60 ms attitude stall did not engage the plant's failsafe (holds: $holds)"
 echo "ok   the attitude stall: the plant's failsafe held at t=$hold"
 python3 - "$run" "$hold" <<'PY'
 import bisect, csv, json, math, os, re, sys
