@@ -19,8 +19,8 @@
 # the restarts. The same losses in a figure8 are quadsim scenario tests
 # (tests/unit/scenario_test.cpp). The hover is at 3 m, reached in 3 s, and the
 # failsafe descends at 1 m/s to 0.5 m, so a landing fits a 12 s flight.
-# The cases fly in the order given, two at once (inject takes 2 s of quadctl:
-# it goes second in its pair, its partner's faults come first).
+# The cases fly in the order given, two at once (inject's quadctl runs take
+# seconds: they run in the background, so that its partner's faults come on time).
 # KILL_MATRIX="sensors plant_recorder" chooses the cases (default: all of them).
 source "$(dirname "$0")/lib.sh"
 cases="${KILL_MATRIX:-sensors estimator observer trajectory position attitude plant_recorder inject}"
@@ -187,7 +187,7 @@ faults_of() {  # case: its faults, "OFFSET_MS ACTION" after its planned moment
 declare -A t0_of at_of fault_ns_of
 set -- $cases
 while [ $# -gt 0 ]; do
-  round=("$1") starting=(); shift
+  round=("$1") starting=() injecting=(); shift
   [ $# -gt 0 ] && { round+=("$1"); shift; }
   for k in "${!round[@]}"; do start_case "${round[$k]}" "$k" & starting+=($!); done
   for k in "${!round[@]}"; do
@@ -205,12 +205,13 @@ while [ $# -gt 0 ]; do
     [ -n "${fault_ns_of[$c]:-}" ] || fault_ns_of[$c]=$now_ns  # the fault's moment as it came
     echo "$c: $action at +$(( (now_ns - t0_ns) / 1000000 )) ms (planned +$(( (when_ns - t0_ns) / 1000000 )))" >> "$out/kill.txt"
     case "$action" in
-      inject) inject nan; inject range ;;
+      inject) { inject nan && inject range; } & injecting+=($!) ;;
       kill\ *) v=${action#kill }
         echo "$(date +%s.%N) kill -KILL $(cat "$out/pids/$v.pid") ($v)" >> "$out/kill.txt"
         kill -KILL "$(cat "$out/pids/$v.pid")" ;;
     esac
   done <<<"$plan"
+  for p in "${injecting[@]}"; do wait "$p" || fail "inject: see above"; done
   # The rest of each flight, then every process but the victims must still be alive.
   for k in "${!round[@]}"; do
     c="${round[$k]}" out="$run/${round[$k]}" t0_ns=${t0_of[$k]}
